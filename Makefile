@@ -1,0 +1,62 @@
+# scalf_energy_ros: set-up, demo and tests from nothing.
+#   make demo   set up (if needed) and run the simulated SCalf demo
+#   make test   set up (if needed) and run the whole test suite
+# Set-up is idempotent and incremental: every step is a stamp file that depends on its inputs.
+
+PYTHON   ?= python3.11
+VENV     := $(CURDIR)/.venv
+PY       := $(VENV)/bin/python
+BUILD    := $(CURDIR)/build
+STAMPS   := $(VENV)/.stamps
+PYTEST_ARGS ?=
+
+export AMENT_PREFIX_PATH := $(VENV)
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+
+PKG_SOURCES := setup.py setup.cfg package.xml resource/scalf_energy_ros \
+               $(shell find scalf_energy_ros config -type f \( -name '*.py' -o -name '*.yaml' \) 2>/dev/null) \
+               $(wildcard msg_defs/msg/*.msg)
+MSG_SOURCES := msg_defs/CMakeLists.txt msg_defs/package.xml $(wildcard msg_defs/msg/*.msg)
+
+.PHONY: setup demo test bench clean distclean
+
+setup: $(STAMPS)/package
+
+$(STAMPS)/venv: requirements.lock tools/fix_wheel_cmake_paths.py
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.lock
+	$(PY) tools/fix_wheel_cmake_paths.py $(VENV)
+	@mkdir -p $(STAMPS) && touch $@
+
+$(STAMPS)/msgs: $(STAMPS)/venv $(MSG_SOURCES)
+	$(VENV)/bin/cmake -S msg_defs -B $(BUILD)/scalf_energy_msgs \
+	    -DCMAKE_PREFIX_PATH=$(VENV) -DCMAKE_INSTALL_PREFIX=$(VENV) \
+	    -DPython3_EXECUTABLE=$(PY) -DBUILD_TESTING=OFF -DCMAKE_BUILD_TYPE=Release > $(BUILD)/cmake-configure.log 2>&1 \
+	    || { cat $(BUILD)/cmake-configure.log; exit 1; }
+	$(VENV)/bin/cmake --build $(BUILD)/scalf_energy_msgs -j 2 > $(BUILD)/cmake-build.log 2>&1 \
+	    || { tail -50 $(BUILD)/cmake-build.log; exit 1; }
+	$(VENV)/bin/cmake --install $(BUILD)/scalf_energy_msgs > $(BUILD)/cmake-install.log 2>&1 \
+	    || { tail -50 $(BUILD)/cmake-install.log; exit 1; }
+	@echo "scalf_energy_msgs built and installed into $(VENV)"
+	@touch $@
+
+$(STAMPS)/package: $(STAMPS)/msgs $(PKG_SOURCES)
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-build-isolation --no-deps --force-reinstall . > /dev/null
+	@rm -rf build/lib build/bdist* *.egg-info
+	@echo "scalf_energy_ros installed into $(VENV)"
+	@touch $@
+
+demo: setup
+	$(VENV)/bin/scalf-energy demo
+
+test: setup
+	$(PY) -m pytest $(PYTEST_ARGS)
+
+bench: setup
+	$(PY) benchmarks/model.py
+
+clean:
+	rm -rf $(BUILD) *.egg-info
+
+distclean: clean
+	rm -rf $(VENV)

@@ -1,0 +1,63 @@
+# SCalf robot constants and the default trot gait, in the `ros2 param` format.
+# One source of truth: the nodes get these as ROS parameters (--params-file), the command-line
+# tools and the bag analyser load this same file; both build the model from the same flat
+# parameter names (scalf_energy_ros/model/config.py). SI units (REP-103) everywhere; the
+# paper's millimetres are converted here, once, with the printed value beside each number.
+/**:
+  ros__parameters:
+    # Default gait: paper Table 4 (velocity 1 m/s).
+    step_length: 0.25        # S, m
+    gait_cycle: 0.5          # T, s
+    step_height: 0.08        # H, m
+    standing_height: 0.6     # H0, m
+    duty_cycle: 0.5          # beta (the table's "gait cycle beta" is a typo)
+    support_model: paper     # "paper" (reproduces Tables 5-8) or "physical"
+
+    robot:
+      gravity: 9.81                  # m/s^2
+      body_mass: 200.0               # M, kg (Sec. 2 and 5)
+      hip_offset_x: 0.68             # |x| of each hip in the body frame {O_b}, m (Sec. 5)
+      hip_offset_z: -0.15            # z of each hip in {O_b}, m (Sec. 5; no effect while a = 0)
+      body_acceleration: 0.0         # a, m/s^2: V = [M a, M g, 0] (Sec. 4 sets a = 0)
+      leg_names: [rf, lf, rh, lh]
+      # Which legs are in front (hip at +hip_offset_x) and the trot pairs' phase offsets
+      # (fraction of a cycle; RF with LH, LF with RH half a cycle later, Fig. 7).
+      front_legs: [rf, lf]
+      phase_offsets: [0.0, 0.5, 0.5, 0.0]
+      joint_names: [hip_pitch, knee_pitch]
+
+      leg:                           # Table 1 (inertias about each link's COM, see docs/errata.md)
+        hip_length: 0.045            # l0, m (45 mm)
+        thigh_length: 0.451          # l1, m (451.00 mm)
+        shank_length: 0.405          # l2, m (405.00 mm)
+        thigh_mass: 4.10             # m1, kg
+        shank_mass: 2.24             # m2, kg
+        thigh_com_distance: 0.21043  # l_m1, m (210.43 mm)
+        shank_com_distance: 0.2272   # l_m2, m (227.20 mm)
+        thigh_com_angle: 0.037       # epsilon1, rad
+        shank_com_angle: -0.083      # epsilon2, rad
+        thigh_inertia: 0.178         # I1 about the thigh COM, kg m^2
+        shank_inertia: 0.057         # I2 about the shank COM, kg m^2
+
+      actuator:                      # Table 2, Fig. 5; index 0 = hip pitch, 1 = knee pitch
+        mount_a: [0.28926, 0.28926]  # a_i, m (289.26 mm, 289.26 mm)
+        mount_b: [0.05687, 0.05689]  # b_i, m (56.87 mm, 56.89 mm)
+        # e1..e4 as printed in Table 2, in the unit of `angle_unit` ("degrees" as its header
+        # says, which fits the published tables; "radians" is the other reading).
+        angles: [0.094, 0.96, 0.14, 0.041]
+        angle_unit: degrees
+        # Cylinder stroke, m (not in the paper: chosen to hold every gait of Sec. 5 with a margin,
+        # inside the geometric range |a - b| .. a + b of Eq. 36).
+        stroke_min: [0.300, 0.245]
+        stroke_max: [0.345, 0.320]
+        names: [hip_cylinder, knee_cylinder]   # actuator name = "<leg>_<name>"
+
+      friction:                      # Eq. 35 (Nissing), parameters of Polzer et al.
+        viscous_extend: 220.0        # B+, N s/m   (x_p' > 0)
+        coulomb_extend: 50.0         # Fc0+, N
+        static_extend: 30.0          # Fs0+, N
+        stribeck_velocity_extend: 0.015   # Cs+, m/s
+        viscous_retract: 180.0       # B-, N s/m   (x_p' < 0)
+        coulomb_retract: 50.0        # Fc0-, N
+        static_retract: 20.0         # Fs0-, N
+        stribeck_velocity_retract: 0.007  # Cs-, m/s

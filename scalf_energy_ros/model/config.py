@@ -1,0 +1,186 @@
+"""Load ``config/*.yaml`` (the ``ros2 param`` format) into the frozen model descriptions.
+
+Nodes receive the same file as ROS parameters; both paths end in :func:`robot_from_params` and
+:func:`gait_from_params` on the same flat, dotted parameter names, so live and offline tools
+build the same model by construction.
+"""
+from __future__ import annotations
+
+import os
+import pathlib
+import sys
+from typing import Any, Dict, Mapping
+
+import yaml
+
+from .errors import ConfigError
+from .params import (ActuatorGeometry, FrictionParameters, Gait, LegParameters,
+                     RobotParameters, degrees_or_radians, validate_gait, validate_support_model)
+
+PACKAGE = "scalf_energy_ros"
+DEFAULT_CONFIG_NAME = "scalf.yaml"
+CONFIG_ENV = "SCALF_ENERGY_CONFIG"
+
+_LEG_FIELDS = [f.name for f in LegParameters.__dataclass_fields__.values()]
+_FRICTION_FIELDS = [f.name for f in FrictionParameters.__dataclass_fields__.values()]
+
+
+def default_config_path() -> pathlib.Path:
+    """Where the default config lives: $SCALF_ENERGY_CONFIG, the install's share, or the repo."""
+    env = os.environ.get(CONFIG_ENV)
+    if env:
+        return pathlib.Path(env)
+    candidates = [pathlib.Path(sys.prefix, "share", PACKAGE, "config", DEFAULT_CONFIG_NAME),
+                  pathlib.Path(__file__).resolve().parents[2] / "config" / DEFAULT_CONFIG_NAME]
+    try:  # a real ROS install: the ament index knows the share directory
+        from ament_index_python.packages import get_package_share_directory
+        candidates.insert(0, pathlib.Path(get_package_share_directory(PACKAGE), "config",
+                                          DEFAULT_CONFIG_NAME))
+    except Exception:  # noqa: BLE001 - not installed through ament, or no ament index at all
+        pass
+    for path in candidates:
+        if path.is_file():
+            return path
+    raise ConfigError(f"no {DEFAULT_CONFIG_NAME} found (looked in "
+                      + ", ".join(str(c) for c in candidates) + f"); set {CONFIG_ENV}")
+
+
+def flatten(tree: Mapping[str, Any], prefix: str = "") -> Dict[str, Any]:
+    """Nested dicts to dotted names, as ROS 2 flattens a parameter file."""
+    flat: Dict[str, Any] = {}
+    for key, value in tree.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            flat.update(flatten(value, name + "."))
+        else:
+            flat[name] = value
+    return flat
+
+
+def load_params(path: str | os.PathLike | None = None, node_name: str | None = None
+                ) -> Dict[str, Any]:
+    """Read a ``ros2 param`` YAML file into flat parameter names.
+
+    The ``/**`` section applies to every node; a section named after ``node_name`` (with or
+    without a leading slash) overrides it, as ``--params-file`` does.
+
+    Raises:
+        ConfigError: the file is missing, not YAML, or not in the ``ros2 param`` layout.
+    """
+    path = pathlib.Path(path) if path is not None else default_config_path()
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise ConfigError(f"cannot read config {path}: {exc.strerror}") from exc
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"config {path} is not valid YAML: {exc}") from exc
+    if not isinstance(doc, Mapping):
+        raise ConfigError(f"config {path} must map node names to 'ros__parameters'")
+    flat: Dict[str, Any] = {}
+    sections = ["/**", "**"]
+    if node_name:
+        sections += [node_name.lstrip("/"), "/" + node_name.lstrip("/")]
+    for section in sections:
+        body = doc.get(section)
+        if body is None:
+            continue
+        if not isinstance(body, Mapping) or "ros__parameters" not in body:
+            raise ConfigError(f"config {path}: section {section!r} has no 'ros__parameters'")
+        flat.update(flatten(body["ros__parameters"]))
+    if not flat:
+        raise ConfigError(f"config {path} has no '/**: ros__parameters:' section")
+    return flat
+
+
+def _get(params: Mapping[str, Any], name: str) -> Any:
+    try:
+        return params[name]
+    except KeyError:
+        raise ConfigError(f"parameter {name!r} is missing from the configuration") from None
+
+
+def _floats(params: Mapping[str, Any], name: str, count: int) -> tuple:
+    value = _get(params, name)
+    try:
+        values = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"parameter {name!r} must be a list of {count} numbers") from None
+    if len(values) != count:
+        raise ConfigError(f"parameter {name!r} must have {count} values, not {len(values)}")
+    return values
+
+
+def robot_from_params(params: Mapping[str, Any]) -> RobotParameters:
+    """Build the robot description from flat ``robot.*`` parameters (config file or node)."""
+    try:
+        leg = LegParameters(**{f: float(_get(params, f"robot.leg.{f}")) for f in _LEG_FIELDS})
+        friction = FrictionParameters(
+            **{f: float(_get(params, f"robot.friction.{f}")) for f in _FRICTION_FIELDS})
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"robot parameter is not a number: {exc}") from None
+    angles = degrees_or_radians(_floats(params, "robot.actuator.angles", 4),
+                                str(_get(params, "robot.actuator.angle_unit")))
+    actuator = ActuatorGeometry(
+        mount_a=_floats(params, "robot.actuator.mount_a", 2),
+        mount_b=_floats(params, "robot.actuator.mount_b", 2),
+        angles=angles,
+        stroke_min=_floats(params, "robot.actuator.stroke_min", 2),
+        stroke_max=_floats(params, "robot.actuator.stroke_max", 2))
+    leg_names = tuple(str(n) for n in _get(params, "robot.leg_names"))
+    robot = RobotParameters(
+        leg=leg, actuator=actuator, friction=friction,
+        gravity=float(_get(params, "robot.gravity")),
+        body_mass=float(_get(params, "robot.body_mass")),
+        hip_offset_x=float(_get(params, "robot.hip_offset_x")),
+        hip_offset_z=float(_get(params, "robot.hip_offset_z")),
+        body_acceleration=float(_get(params, "robot.body_acceleration")),
+        leg_names=leg_names,
+        front_legs=tuple(str(n) for n in _get(params, "robot.front_legs")),
+        phase_offsets=_floats(params, "robot.phase_offsets", len(leg_names)),
+        joint_names=tuple(str(n) for n in _get(params, "robot.joint_names")),
+        actuator_suffixes=tuple(str(n) for n in _get(params, "robot.actuator.names")))
+    _check_robot(robot)
+    return robot
+
+
+def _check_robot(robot: RobotParameters) -> None:
+    if len(robot.leg_names) != 4 or len(set(robot.leg_names)) != 4:
+        raise ConfigError("robot.leg_names must name four distinct legs")
+    if "rf" not in robot.leg_names:
+        raise ConfigError("robot.leg_names must contain 'rf' (the paper's reference leg)")
+    if len(robot.joint_names) != 2 or len(robot.actuator_suffixes) != 2:
+        raise ConfigError("robot.joint_names and robot.actuator.names must have two entries")
+    for lo, hi, gmin, gmax in zip(robot.actuator.stroke_min, robot.actuator.stroke_max,
+                                  robot.actuator.geometric_min, robot.actuator.geometric_max):
+        if not gmin < lo < hi < gmax:
+            raise ConfigError(f"cylinder stroke [{lo}, {hi}] m must lie inside the geometric "
+                              f"range ({gmin:.5f}, {gmax:.5f}) m of Eq. 42")
+    if robot.body_mass <= 0 or robot.gravity <= 0:
+        raise ConfigError("robot.body_mass and robot.gravity must be > 0")
+
+
+def gait_from_params(params: Mapping[str, Any]) -> Gait:
+    """The default gait (Table 4) from the flat top-level parameters."""
+    try:
+        gait = Gait(**{n: float(_get(params, n)) for n in
+                       ("step_length", "gait_cycle", "step_height", "standing_height",
+                        "duty_cycle")})
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"gait parameter is not a number: {exc}") from None
+    validate_gait(gait)
+    return gait
+
+
+def support_from_params(params: Mapping[str, Any]) -> str:
+    """The configured support model name."""
+    return validate_support_model(str(params.get("support_model", "paper")))
+
+
+def load_config(path: str | os.PathLike | None = None):
+    """Load robot, default gait and support model from a config file.
+
+    Returns:
+        ``(RobotParameters, Gait, support_model)``.
+    """
+    params = load_params(path)
+    return robot_from_params(params), gait_from_params(params), support_from_params(params)

@@ -1,0 +1,189 @@
+"""Energy per gait cycle and energy cost (paper Eq. 34 and 37), vectorised over gait sets.
+
+E = integral over one cycle of sum over joints (|tau_i theta_dot_i| + f_f(x_p,i') x_p,i') dt
+(Eq. 34, summed per joint, errata). E_cost = E / distance (Eq. 37). Robot energy: 4 x RF for
+the ``paper`` support model (the paper's convention, Sec. 5), the sum of the four legs for
+``physical``.
+
+The cycle integral uses the midpoint rule on segments between the instants where any leg
+switches phase, so each segment's integrand is free of the force and acceleration jumps of
+the phase switches and the stance/swing split is exact for every beta.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Dict
+
+import numpy as np
+
+from . import hydraulics
+from .params import Gait, RobotParameters, validate_gait, validate_support_model
+from .robot_model import RobotState, robot_state
+from .feasibility import check_feasible, feasibility
+from .support import distance_per_cycle, equivalent_legs
+
+DEFAULT_SAMPLES_PER_CYCLE = 2000
+
+
+def cycle_quadrature(robot: RobotParameters, gait: Gait, samples_per_cycle: int):
+    """Midpoint nodes and weights over one cycle, split at every phase switch.
+
+    Returns:
+        ``(phase, weight)``, both of shape gait.shape + (n,), weights summing to 1.
+    """
+    beta = np.asarray(gait.arrays().duty_cycle, dtype=float)
+    offsets = np.unique(np.mod(np.asarray(robot.phase_offsets, dtype=float), 1.0))
+    switches = np.concatenate([np.broadcast_to(offsets, beta.shape + offsets.shape),
+                               np.mod(beta[..., None] + offsets, 1.0)], axis=-1)
+    edges = np.sort(np.concatenate([np.zeros(beta.shape + (1,)), switches,
+                                    np.ones(beta.shape + (1,))], axis=-1), axis=-1)
+    n_seg = edges.shape[-1] - 1
+    per_seg = max(1, int(np.ceil(samples_per_cycle / n_seg)))
+    start, width = edges[..., :-1], np.diff(edges, axis=-1)           # (..., n_seg)
+    unit = (np.arange(per_seg) + 0.5) / per_seg                        # (per_seg,)
+    phase = start[..., None] + width[..., None] * unit                 # (..., n_seg, per_seg)
+    weight = np.broadcast_to(width[..., None] / per_seg, phase.shape)
+    shape = beta.shape + (n_seg * per_seg,)
+    return phase.reshape(shape), weight.reshape(shape)
+
+
+def joint_power(robot: RobotParameters, state: RobotState):
+    """Mechanical |tau theta_dot| and friction f_f(x_p') x_p' power per joint (Eq. 34), W."""
+    mechanical = np.abs(state.torque * state.theta_dot)
+    friction = hydraulics.friction_power(robot.friction, state.cylinder_velocity)
+    return mechanical, friction
+
+
+@dataclass(frozen=True)
+class EnergyPrediction:
+    """Energy of one gait cycle for a gait or a set of gaits (shape ``gait.shape``)."""
+
+    gait: Gait
+    support_model: str
+    leg_names: tuple
+    joint_mechanical_energy: np.ndarray   # (..., n_legs, 2), J per cycle
+    joint_friction_energy: np.ndarray     # (..., n_legs, 2), J per cycle
+    leg_stance_energy: np.ndarray         # (..., n_legs), J per cycle
+    leg_swing_energy: np.ndarray          # (..., n_legs), J per cycle
+    stance_energy: np.ndarray             # robot, J per cycle
+    swing_energy: np.ndarray              # robot, J per cycle
+    distance: np.ndarray                  # m per cycle
+    body_weight: float                    # M g, N
+    extras: Dict[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def leg_energy(self) -> np.ndarray:
+        """(..., n_legs), J per cycle."""
+        return self.leg_stance_energy + self.leg_swing_energy
+
+    @property
+    def total_energy(self) -> np.ndarray:
+        """Robot energy per cycle, J."""
+        return self.stance_energy + self.swing_energy
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """Body velocity, m/s: distance per cycle / T (= 2S/T, Eq. 38, for ``paper``)."""
+        return self.distance / np.asarray(self.gait.gait_cycle, dtype=float)
+
+    @property
+    def mean_power(self) -> np.ndarray:
+        """Robot mean power, W."""
+        return self.total_energy / np.asarray(self.gait.gait_cycle, dtype=float)
+
+    @property
+    def energy_cost(self) -> np.ndarray:
+        """E_cost (Eq. 37), J/m."""
+        return self.total_energy / self.distance
+
+    @property
+    def cost_of_transport(self) -> np.ndarray:
+        """Dimensionless cost of transport E_cost / (M g)."""
+        return self.energy_cost / self.body_weight
+
+    def leg(self, name: str) -> int:
+        """Index of a leg by name."""
+        return self.leg_names.index(name)
+
+    def as_dict(self) -> dict:
+        """Robot totals and the RF leg's share, for one gait (floats)."""
+        rf = self.leg("rf")
+        out = {
+            "support_model": self.support_model,
+            **{k: float(v) for k, v in self.gait.as_dict().items()},
+            "stance_energy_j": float(self.stance_energy),
+            "swing_energy_j": float(self.swing_energy),
+            "total_energy_j": float(self.total_energy),
+            "energy_cost_j_per_m": float(self.energy_cost),
+            "mean_power_w": float(self.mean_power),
+            "velocity_m_s": float(self.velocity),
+            "distance_per_cycle_m": float(self.distance),
+            "cost_of_transport": float(self.cost_of_transport),
+            "rf_stance_energy_j": float(self.leg_stance_energy[..., rf]),
+            "rf_swing_energy_j": float(self.leg_swing_energy[..., rf]),
+            "rf_total_energy_j": float(self.leg_energy[..., rf]),
+            "rf_share": float(self.leg_energy[..., rf] / self.total_energy),
+            "legs": {n: {"stance_energy_j": float(self.leg_stance_energy[..., i]),
+                         "swing_energy_j": float(self.leg_swing_energy[..., i]),
+                         "total_energy_j": float(self.leg_energy[..., i])}
+                     for i, n in enumerate(self.leg_names)},
+            "sum_of_legs_energy_j": float(self.leg_energy.sum(-1)),
+        }
+        return out
+
+
+def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "paper", *,
+                   samples_per_cycle: int = DEFAULT_SAMPLES_PER_CYCLE,
+                   check: bool = True) -> EnergyPrediction:
+    """Energy per cycle of the trot (Eq. 34), its split and the energy cost (Eq. 37).
+
+    One call handles a whole set of gaits: every field of ``gait`` may be an array.
+    With ``check=False`` infeasible gaits (unreachable, beyond the stroke) are not raised but
+    come out as NaN, with ``extras["feasible"]`` and ``extras["reason"]`` saying which and why.
+
+    Raises:
+        InvalidParameterError: a gait parameter is out of range.
+        UnreachableError: a foot position of the trajectory is outside the workspace.
+    """
+    validate_gait(gait)
+    validate_support_model(support_model)
+    gait = gait.arrays()
+    feasible, reason = feasibility(robot, gait)
+    if check and not np.all(feasible):
+        check_feasible(robot, gait)
+    phase, weight = cycle_quadrature(robot, gait, samples_per_cycle)
+    reps, mapping = equivalent_legs(robot)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        state = robot_state(robot, gait, phase, support_model, legs=reps, check=False)
+        mechanical, friction = joint_power(robot, state)
+    nan = ~feasible[..., None, None, None]
+    mechanical = np.where(nan, np.nan, mechanical)
+    dt = weight[..., None] * np.asarray(gait.gait_cycle)[..., None, None]   # (..., N, 1), s
+    stance = state.stance
+    leg_power = (mechanical + friction).sum(-1)                  # (..., N, n_legs)
+    leg_stance = np.sum(leg_power * stance * dt, axis=-2)
+    leg_swing = np.sum(leg_power * ~stance * dt, axis=-2)
+    joint_mech = np.sum(mechanical * dt[..., None], axis=-3)
+    joint_fric = np.sum(friction * dt[..., None], axis=-3)
+    # expand the representative legs back to every leg
+    leg_stance, leg_swing = leg_stance[..., mapping], leg_swing[..., mapping]
+    joint_mech, joint_fric = joint_mech[..., mapping, :], joint_fric[..., mapping, :]
+    rf = robot.leg_names.index("rf")
+    if support_model == "paper":
+        n = len(robot.leg_names)
+        stance_e, swing_e = n * leg_stance[..., rf], n * leg_swing[..., rf]
+    else:
+        stance_e, swing_e = leg_stance.sum(-1), leg_swing.sum(-1)
+    return EnergyPrediction(
+        gait=gait, support_model=support_model, leg_names=tuple(robot.leg_names),
+        joint_mechanical_energy=joint_mech, joint_friction_energy=joint_fric,
+        leg_stance_energy=leg_stance, leg_swing_energy=leg_swing,
+        stance_energy=stance_e, swing_energy=swing_e,
+        distance=distance_per_cycle(support_model, gait), body_weight=robot.weight,
+        extras={"feasible": feasible, "reason": reason})
+
+
+def predicted_energy_cost(robot: RobotParameters, gait: Gait, support_model: str = "paper",
+                          **kwargs) -> float:
+    """E_cost of a single gait, J/m (convenience for the nodes)."""
+    return float(predict_energy(robot, gait, support_model, **kwargs).energy_cost)

@@ -1,0 +1,110 @@
+"""Hydraulic actuators: friction (Eq. 35), cylinder lengths (Eq. 36), joint angles from
+lengths (Eq. 42) and joint torque from force (Eq. 44, corrected).
+
+Index 0 of the actuator axis is the hip pitch cylinder, 1 the knee pitch cylinder; arrays
+broadcast with that axis last. Lengths in m, forces in N, angles in rad.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import StrokeLimitError
+from .params import ActuatorGeometry, FrictionParameters
+
+# Eq. 36 / 42: the triangle angle alpha_i between a_i and b_i is
+#   alpha_1 = pi/2 - theta1 - (e1 + e2),  alpha_2 = pi - theta2 - (e3 - e4)
+_ALPHA_BASE = np.array([np.pi / 2, np.pi])
+
+
+def friction_force(friction: FrictionParameters, piston_velocity) -> np.ndarray:
+    """f_f(x_p') of Eq. 35, N; f_f(0) = 0 (errata), sign of x_p'.
+
+    Extension (x_p' > 0): B+ x_p' + Fc0+ + Fs0+ exp(-|x_p'|/Cs+);
+    retraction (x_p' < 0): B- x_p' - (Fc0- + Fs0- exp(-|x_p'|/Cs-)).
+    """
+    v = np.asarray(piston_velocity, dtype=float)
+    speed = np.abs(v)
+    extend = (friction.viscous_extend * v + friction.coulomb_extend
+              + friction.static_extend * np.exp(-speed / friction.stribeck_velocity_extend))
+    retract = (friction.viscous_retract * v - friction.coulomb_retract
+               - friction.static_retract * np.exp(-speed / friction.stribeck_velocity_retract))
+    return np.where(v > 0, extend, np.where(v < 0, retract, 0.0))
+
+
+def friction_power(friction: FrictionParameters, piston_velocity) -> np.ndarray:
+    """Heat rate f_f(x_p') x_p' of Eq. 34, W; never negative."""
+    v = np.asarray(piston_velocity, dtype=float)
+    return friction_force(friction, v) * v
+
+
+def mount_angle(actuator: ActuatorGeometry, theta) -> np.ndarray:
+    """Triangle angle alpha_i between the mounts a_i and b_i for joint angles theta, rad."""
+    return _ALPHA_BASE - np.asarray(theta, dtype=float) - actuator.angle_offsets
+
+
+def cylinder_lengths(actuator: ActuatorGeometry, theta) -> np.ndarray:
+    """Cylinder lengths c_i from joint angles (Eq. 36), shape (..., 2), m."""
+    a, b = actuator.a, actuator.b
+    return np.sqrt(a ** 2 + b ** 2 - 2 * a * b * np.cos(mount_angle(actuator, theta)))
+
+
+def length_in_range(actuator: ActuatorGeometry, length, *, stroke: bool = True) -> np.ndarray:
+    """Whether each length is finite and inside the stroke (or only the geometric range)."""
+    length = np.asarray(length, dtype=float)
+    lo = np.asarray(actuator.stroke_min) if stroke else actuator.geometric_min
+    hi = np.asarray(actuator.stroke_max) if stroke else actuator.geometric_max
+    return np.isfinite(length) & (length >= lo) & (length <= hi)
+
+
+def check_stroke(actuator: ActuatorGeometry, length, what: str = "trajectory") -> None:
+    """Raise if any cylinder length leaves its stroke limits.
+
+    Raises:
+        StrokeLimitError: naming the cylinder, the worst length and the limit.
+    """
+    length = np.asarray(length, dtype=float)
+    for i, name in enumerate(("hip", "knee")):
+        col = length[..., i]
+        lo, hi = actuator.stroke_min[i], actuator.stroke_max[i]
+        if np.any(col < lo) or np.any(col > hi) or not np.all(np.isfinite(col)):
+            worst = float(np.nanmin(col)) if np.nanmin(col) < lo else float(np.nanmax(col))
+            raise StrokeLimitError(
+                f"{what} needs the {name} cylinder at {worst:.4f} m, outside its stroke "
+                f"[{lo:.3f}, {hi:.3f}] m", parameter=f"{name} cylinder length")
+
+
+def joint_angles(actuator: ActuatorGeometry, length) -> np.ndarray:
+    """Joint angles theta_i from cylinder lengths (Eq. 42), rad; NaN outside |a-b|..a+b."""
+    a, b = actuator.a, actuator.b
+    c = np.asarray(length, dtype=float)
+    cos_alpha = (a ** 2 + b ** 2 - c ** 2) / (2 * a * b)
+    with np.errstate(invalid="ignore"):
+        return _ALPHA_BASE - np.arccos(cos_alpha) - actuator.angle_offsets
+
+
+def moment_arm(actuator: ActuatorGeometry, length) -> np.ndarray:
+    """Moment arm a_i sin(psi_i) of the cylinder force about the joint (corrected Eq. 44), m.
+
+    cos psi = (a^2 + c^2 - b^2) / (2 a c); the paper prints sqrt(1 - cos(psi)) where
+    sqrt(1 - cos^2(psi)) = sin(psi) is meant (docs/errata.md). Equals |dc/dtheta|.
+    """
+    a, b = actuator.a, actuator.b
+    c = np.asarray(length, dtype=float)
+    cos_psi = (a ** 2 + c ** 2 - b ** 2) / (2 * a * c)
+    with np.errstate(invalid="ignore"):
+        return a * np.sqrt(1.0 - cos_psi ** 2)
+
+
+def joint_torque_from_force(actuator: ActuatorGeometry, length, force) -> np.ndarray:
+    """tau_i = f_i a_i sin(psi_i) (corrected Eq. 44), N m."""
+    return np.asarray(force, dtype=float) * moment_arm(actuator, length)
+
+
+def cylinder_force_from_torque(actuator: ActuatorGeometry, length, torque) -> np.ndarray:
+    """Inverse of Eq. 44: the force a sensor reads for a joint torque, N."""
+    return np.asarray(torque, dtype=float) / moment_arm(actuator, length)
+
+
+def cylinder_velocity(actuator: ActuatorGeometry, theta, theta_dot) -> np.ndarray:
+    """Piston velocity x_p' = dc/dt = -(moment arm) theta_dot (time derivative of Eq. 36), m/s."""
+    return -moment_arm(actuator, cylinder_lengths(actuator, theta)) * np.asarray(theta_dot)

@@ -1,0 +1,126 @@
+"""Planar leg kinematics of the RF leg model (paper Eq. 1-4), in the hip frame {O_h}.
+
+All functions broadcast over any leading shape (time samples, gaits, legs).
+"""
+from __future__ import annotations
+
+from typing import Tuple
+
+import numpy as np
+
+from .errors import UnreachableError
+from .params import LegParameters
+
+
+def forward_kinematics(leg: LegParameters, theta1, theta2) -> Tuple[np.ndarray, np.ndarray]:
+    """Foot position (x, z) in {O_h} from the joint angles (Eq. 1), m.
+
+    Args:
+        leg: Leg lengths (l0, l1, l2).
+        theta1: Hip pitch angle, rad.
+        theta2: Knee pitch angle, rad.
+    """
+    theta12 = np.asarray(theta1) + theta2
+    x = -leg.shank_length * np.sin(theta12) - leg.thigh_length * np.sin(theta1)
+    z = -leg.shank_length * np.cos(theta12) - leg.thigh_length * np.cos(theta1) - leg.hip_length
+    return x, z
+
+
+def reachable(leg: LegParameters, x, z) -> np.ndarray:
+    """Whether Eq. 2-3 have a real solution at (x, z): |l1 - l2| <= xi <= l1 + l2, below l0."""
+    depth = -np.asarray(z, dtype=float) - leg.hip_length
+    xi = np.hypot(depth, x)
+    lo = abs(leg.thigh_length - leg.shank_length)
+    hi = leg.thigh_length + leg.shank_length
+    return np.isfinite(xi) & (xi >= lo) & (xi <= hi) & (depth > 0)
+
+
+def inverse_kinematics(leg: LegParameters, x, z, *, check: bool = True
+                       ) -> Tuple[np.ndarray, np.ndarray]:
+    """Joint angles (theta1, theta2) for a foot position (Eq. 2-3), rad.
+
+    The knee branch is theta2 in [0, pi] (Eq. 2). Points with -z - l0 <= 0 are outside the
+    model's workspace (the arctan of Eq. 2 would switch branch).
+
+    Raises:
+        UnreachableError: if ``check`` and any point is outside the workspace.
+    """
+    x = np.asarray(x, dtype=float)
+    depth = -np.asarray(z, dtype=float) - leg.hip_length
+    if check:
+        ok = reachable(leg, x, z)
+        if not np.all(ok):
+            i = np.flatnonzero(~np.broadcast_to(ok, np.broadcast_shapes(x.shape, depth.shape)))[0]
+            xb = np.broadcast_to(x, ok.shape).ravel()[i]
+            zb = np.broadcast_to(np.asarray(z, float), ok.shape).ravel()[i]
+            reach = leg.thigh_length + leg.shank_length
+            raise UnreachableError(
+                f"foot position (x={xb:.4f} m, z={zb:.4f} m) is unreachable: the hip-to-foot "
+                f"distance must lie in [{abs(leg.thigh_length - leg.shank_length):.3f}, "
+                f"{reach:.3f}] m below the hip")
+    xi = np.hypot(depth, x)
+    l1, l2 = leg.thigh_length, leg.shank_length
+    cos_phi = np.clip((l1 ** 2 + xi ** 2 - l2 ** 2) / (2 * l1 * xi), -1.0, 1.0)
+    cos_knee = np.clip((l1 ** 2 + l2 ** 2 - xi ** 2) / (2 * l1 * l2), -1.0, 1.0)
+    phi = np.arccos(cos_phi)
+    theta1 = -phi - np.arctan2(x, depth)  # arctan(x / (-z - l0)) with depth > 0
+    theta2 = np.pi - np.arccos(cos_knee)
+    return theta1, theta2
+
+
+def jacobian(leg: LegParameters, theta1, theta2) -> np.ndarray:
+    """Foot Jacobian d(x, z)/d(theta1, theta2) (Eq. 4), shape (..., 2, 2), m/rad."""
+    theta1 = np.asarray(theta1, dtype=float)
+    theta12 = theta1 + theta2
+    l1, l2 = leg.thigh_length, leg.shank_length
+    c1, s1, c12, s12 = np.cos(theta1), np.sin(theta1), np.cos(theta12), np.sin(theta12)
+    jac = np.empty(theta12.shape + (2, 2))
+    jac[..., 0, 0] = -l1 * c1 - l2 * c12
+    jac[..., 0, 1] = -l2 * c12
+    jac[..., 1, 0] = l1 * s1 + l2 * s12
+    jac[..., 1, 1] = l2 * s12
+    return jac
+
+
+def jacobian_dot_qdot(leg: LegParameters, theta1, theta2, theta1_dot, theta2_dot
+                      ) -> np.ndarray:
+    """J_dot(theta, theta_dot) @ theta_dot, shape (..., 2), m/s^2 (time derivative of Eq. 4)."""
+    theta12 = np.asarray(theta1, dtype=float) + theta2
+    w12 = np.asarray(theta1_dot) + theta2_dot
+    l1, l2 = leg.thigh_length, leg.shank_length
+    ax = l1 * np.sin(theta1) * theta1_dot ** 2 + l2 * np.sin(theta12) * w12 ** 2
+    az = l1 * np.cos(theta1) * theta1_dot ** 2 + l2 * np.cos(theta12) * w12 ** 2
+    return np.stack(np.broadcast_arrays(ax, az), axis=-1)
+
+
+def joint_motion(leg: LegParameters, position, velocity, acceleration, *, check: bool = True):
+    """Joint angles, rates and accelerations for a foot motion (Eq. 2-4 and their derivatives).
+
+    Args:
+        position, velocity, acceleration: Foot (x, z) and its derivatives, shape (..., 2).
+
+    Returns:
+        ``(theta, theta_dot, theta_ddot, J)`` with shapes (..., 2), (..., 2), (..., 2),
+        (..., 2, 2).
+    """
+    position = np.asarray(position, dtype=float)
+    theta1, theta2 = inverse_kinematics(leg, position[..., 0], position[..., 1], check=check)
+    jac = jacobian(leg, theta1, theta2)
+    inv = inverse_2x2(jac)
+    theta_dot = np.einsum("...ij,...j->...i", inv, np.asarray(velocity, dtype=float))
+    bias = jacobian_dot_qdot(leg, theta1, theta2, theta_dot[..., 0], theta_dot[..., 1])
+    theta_ddot = np.einsum("...ij,...j->...i", inv, np.asarray(acceleration, dtype=float) - bias)
+    return np.stack([theta1, theta2], axis=-1), theta_dot, theta_ddot, jac
+
+
+def inverse_2x2(m: np.ndarray) -> np.ndarray:
+    """Closed-form inverse of stacked 2x2 matrices (NaN where singular: a straight knee)."""
+    det = m[..., 0, 0] * m[..., 1, 1] - m[..., 0, 1] * m[..., 1, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv_det = np.where(det != 0.0, 1.0 / det, np.nan)
+    out = np.empty_like(m)
+    out[..., 0, 0] = m[..., 1, 1] * inv_det
+    out[..., 0, 1] = -m[..., 0, 1] * inv_det
+    out[..., 1, 0] = -m[..., 1, 0] * inv_det
+    out[..., 1, 1] = m[..., 0, 0] * inv_det
+    return out

@@ -1,0 +1,211 @@
+"""Frozen descriptions of the robot (Tables 1-2, Eq. 35, Sec. 5) and of a trot gait (Table 4).
+
+The robot description is immutable and passed explicitly (like Pinocchio's ``Model``); nothing
+of the robot lives in module globals. All quantities are SI.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Tuple
+
+import numpy as np
+
+from .errors import InvalidParameterError
+
+SUPPORT_MODELS = ("paper", "physical")
+GAIT_PARAMETER_NAMES = ("step_length", "gait_cycle", "step_height", "standing_height",
+                        "duty_cycle")
+
+
+@dataclass(frozen=True)
+class LegParameters:
+    """Planar two-link leg of Fig. 2 and Table 1 (inertias about each link's COM)."""
+
+    hip_length: float          # l0, m
+    thigh_length: float        # l1, m
+    shank_length: float        # l2, m
+    thigh_mass: float          # m1, kg
+    shank_mass: float          # m2, kg
+    thigh_com_distance: float  # l_m1, m
+    shank_com_distance: float  # l_m2, m
+    thigh_com_angle: float     # epsilon1, rad
+    shank_com_angle: float     # epsilon2, rad
+    thigh_inertia: float       # I1 about the thigh COM, kg m^2
+    shank_inertia: float       # I2 about the shank COM, kg m^2
+
+
+@dataclass(frozen=True)
+class ActuatorGeometry:
+    """Cylinder mounts of Fig. 5 and Table 2, index 0 = hip pitch, 1 = knee pitch.
+
+    ``angles`` are e1..e4 in radians (converted from the config's unit at load time).
+    """
+
+    mount_a: Tuple[float, float]      # a_i, m
+    mount_b: Tuple[float, float]      # b_i, m
+    angles: Tuple[float, float, float, float]  # e1, e2, e3, e4, rad
+    stroke_min: Tuple[float, float]   # m
+    stroke_max: Tuple[float, float]   # m
+
+    @property
+    def a(self) -> np.ndarray:
+        """Mount distances a_i as an array, m."""
+        return np.asarray(self.mount_a, dtype=float)
+
+    @property
+    def b(self) -> np.ndarray:
+        """Mount distances b_i as an array, m."""
+        return np.asarray(self.mount_b, dtype=float)
+
+    @property
+    def angle_offsets(self) -> np.ndarray:
+        """The constant angle offsets of Eq. 36/42: [e1 + e2, e3 - e4], rad."""
+        e1, e2, e3, e4 = self.angles
+        return np.array([e1 + e2, e3 - e4])
+
+    @property
+    def geometric_min(self) -> np.ndarray:
+        """Shortest length the triangle of Eq. 42 allows, |a - b|, m."""
+        return np.abs(self.a - self.b)
+
+    @property
+    def geometric_max(self) -> np.ndarray:
+        """Longest length the triangle of Eq. 42 allows, a + b, m."""
+        return self.a + self.b
+
+
+@dataclass(frozen=True)
+class FrictionParameters:
+    """Asymmetric Coulomb-viscous-Stribeck friction of Eq. 35 (Nissing)."""
+
+    viscous_extend: float            # B+, N s/m
+    coulomb_extend: float            # Fc0+, N
+    static_extend: float             # Fs0+, N
+    stribeck_velocity_extend: float  # Cs+, m/s
+    viscous_retract: float           # B-, N s/m
+    coulomb_retract: float           # Fc0-, N
+    static_retract: float            # Fs0-, N
+    stribeck_velocity_retract: float  # Cs-, m/s
+
+
+@dataclass(frozen=True)
+class RobotParameters:
+    """The whole robot: legs, actuators, friction and body (Sec. 2, 3, 5)."""
+
+    leg: LegParameters
+    actuator: ActuatorGeometry
+    friction: FrictionParameters
+    gravity: float = 9.81            # m/s^2
+    body_mass: float = 200.0         # M, kg
+    hip_offset_x: float = 0.68       # m
+    hip_offset_z: float = -0.15      # m
+    body_acceleration: float = 0.0   # a, m/s^2
+    leg_names: Tuple[str, ...] = ("rf", "lf", "rh", "lh")
+    front_legs: Tuple[str, ...] = ("rf", "lf")
+    phase_offsets: Tuple[float, ...] = (0.0, 0.5, 0.5, 0.0)
+    joint_names: Tuple[str, str] = ("hip_pitch", "knee_pitch")
+    actuator_suffixes: Tuple[str, str] = ("hip_cylinder", "knee_cylinder")
+
+    @property
+    def hip_x(self) -> np.ndarray:
+        """x of each leg's hip in the body frame {O_b}, m, in ``leg_names`` order."""
+        return np.array([self.hip_offset_x if n in self.front_legs else -self.hip_offset_x
+                         for n in self.leg_names])
+
+    @property
+    def joint_names_full(self) -> Tuple[str, ...]:
+        """``<leg>_<joint>`` for every leg and joint, leg-major."""
+        return tuple(f"{leg}_{j}" for leg in self.leg_names for j in self.joint_names)
+
+    @property
+    def actuator_names(self) -> Tuple[str, ...]:
+        """``<leg>_<cylinder>`` for every leg and actuator, leg-major."""
+        return tuple(f"{leg}_{a}" for leg in self.leg_names for a in self.actuator_suffixes)
+
+    @property
+    def weight(self) -> float:
+        """M g, N."""
+        return self.body_mass * self.gravity
+
+
+@dataclass(frozen=True)
+class Gait:
+    """Trot gait parameters of Sec. 4 (Fig. 6): S, T, H, H0, beta.
+
+    Each field may be a float or a numpy array; arrays broadcast against each other, so one
+    ``Gait`` can stand for a whole sweep of gaits (shape ``Gait.shape``).
+    """
+
+    step_length: float | np.ndarray      # S, m
+    gait_cycle: float | np.ndarray       # T, s
+    step_height: float | np.ndarray      # H, m
+    standing_height: float | np.ndarray  # H0, m
+    duty_cycle: float | np.ndarray       # beta
+
+    @property
+    def shape(self) -> Tuple[int, ...]:
+        """Broadcast shape of the parameters (``()`` for a single gait)."""
+        return np.broadcast_shapes(*(np.shape(getattr(self, n)) for n in GAIT_PARAMETER_NAMES))
+
+    def arrays(self) -> "Gait":
+        """The same gait with every field a float array of the common broadcast shape."""
+        shape = self.shape
+        return Gait(*(np.broadcast_to(np.asarray(getattr(self, n), dtype=float), shape)
+                      for n in GAIT_PARAMETER_NAMES))
+
+    def replace(self, **changes: float) -> "Gait":
+        """A copy with some parameters changed."""
+        return dataclasses.replace(self, **changes)
+
+    def as_dict(self) -> dict:
+        """The five parameters by name."""
+        return {n: getattr(self, n) for n in GAIT_PARAMETER_NAMES}
+
+    def paper_velocity(self) -> float | np.ndarray:
+        """v_r = 2S/T (Eq. 38), m/s."""
+        return 2.0 * np.asarray(self.step_length) / np.asarray(self.gait_cycle)
+
+    def stance_velocity(self) -> float | np.ndarray:
+        """Body speed implied by the stance motion of Eq. 39, S/(beta T), m/s."""
+        return (np.asarray(self.step_length)
+                / (np.asarray(self.duty_cycle) * np.asarray(self.gait_cycle)))
+
+
+def validate_gait(gait: Gait) -> None:
+    """Check the ranges every gait must satisfy before any kinematics is evaluated.
+
+    Raises:
+        InvalidParameterError: naming the first offending parameter and its limit.
+    """
+    checks = (
+        ("step_length", lambda v: v > 0, "must be a finite number > 0 m"),
+        ("gait_cycle", lambda v: v > 0, "must be a finite number > 0 s"),
+        ("step_height", lambda v: v >= 0, "must be a finite number >= 0 m"),
+        ("standing_height", lambda v: v > 0, "must be a finite number > 0 m"),
+        ("duty_cycle", lambda v: (v > 0) & (v < 1), "must be inside (0, 1)"),
+    )
+    for name, ok, limit in checks:
+        value = np.asarray(getattr(gait, name), dtype=float)
+        bad = ~np.isfinite(value) | ~ok(np.where(np.isfinite(value), value, 0.5))
+        if np.any(bad):
+            shown = value if value.ndim == 0 else value[bad].ravel()[0]
+            raise InvalidParameterError(name, float(shown), limit)
+
+
+def validate_support_model(name: str) -> str:
+    """Return ``name`` if it is a known support model, else raise."""
+    if name not in SUPPORT_MODELS:
+        raise InvalidParameterError("support_model", name, f"must be one of {SUPPORT_MODELS}")
+    return name
+
+
+def degrees_or_radians(values, unit: str) -> Tuple[float, ...]:
+    """Convert Table 2's angles to radians from the unit the config states."""
+    if unit == "degrees":
+        return tuple(math.radians(v) for v in values)
+    if unit == "radians":
+        return tuple(float(v) for v in values)
+    raise InvalidParameterError("robot.actuator.angle_unit", unit,
+                                'must be "degrees" or "radians"')

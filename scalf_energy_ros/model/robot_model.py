@@ -1,0 +1,95 @@
+"""The whole robot along a gait: trajectory -> IK -> foot forces -> torques -> cylinders.
+
+This is the forward path shared by the predictor (energy per cycle), the trajectory publisher
+(setpoints and feed-forward torques) and the simulated sensors (cylinder lengths and forces).
+Arrays carry the axes (..., n_samples, n_legs[, 2]) where ``...`` is the gait set's shape.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import dynamics, hydraulics, kinematics
+from .errors import UnreachableError
+from .params import Gait, RobotParameters, validate_gait, validate_support_model
+from .support import foot_forces
+from .trajectory import FootMotion, foot_motion, leg_phases
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """Everything the model knows about the robot at a set of instants."""
+
+    motion: FootMotion           # foot targets, fields of shape (..., N, n_legs)
+    theta: np.ndarray            # joint angles, (..., N, n_legs, 2), rad
+    theta_dot: np.ndarray        # rad/s
+    theta_ddot: np.ndarray       # rad/s^2
+    foot_force: np.ndarray       # ground force on each foot, (..., N, n_legs, 2), N
+    torque: np.ndarray           # joint torques, (..., N, n_legs, 2), N m
+    cylinder_length: np.ndarray  # (..., N, n_legs, 2), m
+    cylinder_velocity: np.ndarray  # (..., N, n_legs, 2), m/s
+    cylinder_force: np.ndarray   # (..., N, n_legs, 2), N (Eq. 44 inverted)
+
+    @property
+    def stance(self) -> np.ndarray:
+        """Stance flags, (..., N, n_legs)."""
+        return self.motion.stance
+
+
+def _expand(gait: Gait, extra_dims: int) -> Gait:
+    g = gait.arrays()
+    return Gait(*(np.asarray(getattr(g, n))[(...,) + (None,) * extra_dims]
+                  for n in ("step_length", "gait_cycle", "step_height", "standing_height",
+                            "duty_cycle")))
+
+
+def robot_state(robot: RobotParameters, gait: Gait, cycle_phase, support_model: str = "paper",
+                *, check: bool = True, legs=None) -> RobotState:
+    """Evaluate the model at robot cycle phases (RF phase; 0 = RF touchdown).
+
+    Args:
+        robot: The robot description.
+        gait: A gait or a set of gaits of shape G.
+        cycle_phase: Phases of shape (N,) or G + (N,).
+        support_model: "paper" or "physical".
+        check: Raise on unreachable foot positions (else NaN propagates).
+        legs: Indices of the legs to evaluate (default all); the support forces still see
+            every foot. The leg axis of the result follows this order.
+
+    Raises:
+        InvalidParameterError, UnreachableError.
+    """
+    validate_gait(gait)
+    validate_support_model(support_model)
+    leg = robot.leg
+    g2 = _expand(gait, 2)                       # fields (G..., 1, 1)
+    phases = leg_phases(robot.phase_offsets, cycle_phase)   # (..., N, n_legs)
+    motion = foot_motion(g2, phases)
+    if check:
+        ok = kinematics.reachable(leg, motion.x, motion.z)
+        if not np.all(ok):
+            bad = np.argwhere(~ok)[0]
+            raise UnreachableError(
+                f"gait is unreachable: foot at x={motion.x[tuple(bad)]:.4f} m, "
+                f"z={motion.z[tuple(bad)]:.4f} m lies outside the leg's workspace "
+                f"(hip-to-foot distance in [{abs(leg.thigh_length - leg.shank_length):.3f}, "
+                f"{leg.thigh_length + leg.shank_length:.3f}] m)", parameter="standing_height")
+    hip_x = robot.hip_x
+    force = foot_forces(robot, support_model, hip_x + motion.x, robot.hip_offset_z + motion.z,
+                        motion.stance, np.asarray(gait.duty_cycle)[(...,) + (None,)])
+    if legs is not None:
+        legs = list(legs)
+        motion = FootMotion(*(getattr(motion, f)[..., legs] for f in
+                              ("x", "z", "x_dot", "z_dot", "x_ddot", "z_ddot", "stance", "phase")))
+        force = force[..., legs, :]
+    theta, theta_dot, theta_ddot, jac = kinematics.joint_motion(
+        leg, motion.position, motion.velocity, motion.acceleration, check=False)
+    torque = dynamics.joint_torques(leg, theta, theta_dot, theta_ddot, robot.gravity,
+                                    jac=jac, foot_force=force)
+    act = robot.actuator
+    length = hydraulics.cylinder_lengths(act, theta)
+    arm = hydraulics.moment_arm(act, length)
+    return RobotState(motion=motion, theta=theta, theta_dot=theta_dot, theta_ddot=theta_ddot,
+                      foot_force=force, torque=torque, cylinder_length=length,
+                      cylinder_velocity=-arm * theta_dot, cylinder_force=torque / arm)

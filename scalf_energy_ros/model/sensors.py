@@ -1,0 +1,339 @@
+"""The sensor path: cylinder length and force samples -> theta, theta_dot, tau, power, energy.
+
+Shared by the live energy monitor (streaming, sample by sample) and the bag analyser (batch):
+both call the same kernels, so their numbers agree by construction.
+
+* theta from lengths (Eq. 42), tau from forces (corrected Eq. 44);
+* theta_dot and the piston velocity x_p' by a local linear least-squares fit over a window of
+  +-k samples on the real (irregular) time stamps (Eq. 43); k = 1 is the central difference on a
+  uniform grid; the window never crosses a gap;
+* mechanical power |tau theta_dot| and friction power f_f(x_p') x_p' (Eq. 34, 35) per actuator;
+* energy by the trapezoidal rule on the real time stamps, never across a gap.
+
+Samples are validated first (:func:`validate_samples`): NaN/inf, lengths outside the stroke or
+the arccos domain of Eq. 42, and time stamps that do not increase are rejected and counted.
+"""
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from . import hydraulics
+from .params import RobotParameters
+
+REJECT_NONFINITE = "non-finite value"
+REJECT_RANGE = "cylinder length out of range"
+REJECT_TIME = "time stamp not increasing"
+
+
+@dataclass(frozen=True)
+class SensorPathConfig:
+    """Options of the sensor path."""
+
+    derivative_half_window: int = 1   # k: samples on each side of the derivative fit
+    max_gap: float = 0.1              # s: a longer step between samples is a gap
+    check_stroke: bool = True         # reject lengths outside the stroke (else only geometry)
+
+    def __post_init__(self) -> None:
+        if int(self.derivative_half_window) < 1:
+            raise ValueError("derivative_half_window must be >= 1")
+        if not self.max_gap > 0:
+            raise ValueError("max_gap must be > 0 s")
+
+
+@dataclass(frozen=True)
+class SampleCheck:
+    """Result of :func:`validate_samples`: which samples are usable and why not."""
+
+    valid: np.ndarray       # (N,) bool
+    reason: np.ndarray      # (N,) object: "" or the reason of rejection
+
+
+def validate_samples(robot: RobotParameters, t, length, force, *, last_time: float = -np.inf,
+                     check_stroke: bool = True) -> SampleCheck:
+    """Decide which samples the sensor path can use.
+
+    Args:
+        t: Time stamps (N,), s.
+        length, force: (N, n_legs, 2) lengths (m) and forces (N).
+        last_time: Time of the last accepted sample before these (streaming).
+    """
+    t = np.asarray(t, dtype=float)
+    length = np.asarray(length, dtype=float)
+    force = np.asarray(force, dtype=float)
+    n = t.shape[0]
+    reason = np.full(n, "", dtype=object)
+    finite = (np.isfinite(t) & np.isfinite(length).reshape(n, -1).all(-1)
+              & np.isfinite(force).reshape(n, -1).all(-1))
+    reason[~finite] = REJECT_NONFINITE
+    in_range = hydraulics.length_in_range(robot.actuator, length, stroke=check_stroke)
+    in_range = in_range.reshape(n, -1).all(-1)
+    reason[finite & ~in_range] = REJECT_RANGE
+    ok = finite & in_range
+    # time must strictly increase over the accepted samples (a running maximum)
+    prev = np.maximum.accumulate(np.concatenate([[last_time], np.where(ok, t, -np.inf)]))[:-1]
+    increasing = t > prev
+    reason[ok & ~increasing] = REJECT_TIME
+    return SampleCheck(valid=ok & increasing, reason=reason)
+
+
+def segment_ids(t, max_gap: float) -> np.ndarray:
+    """Segment number of each (valid, increasing) sample: a new one after every gap."""
+    t = np.asarray(t, dtype=float)
+    return np.concatenate([[0], np.cumsum(np.diff(t) > max_gap)]).astype(np.int64)
+
+
+def local_slope(t, y, seg, k: int) -> np.ndarray:
+    """Derivative dy/dt at every sample by a least-squares line over +-k samples (Eq. 43).
+
+    The window is cut at the ends of each segment (never crosses a gap). A segment of one
+    sample has no derivative (NaN).
+
+    Args:
+        t: (N,) time stamps, s; y: (N, ...) values; seg: (N,) segment ids.
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    n = t.shape[0]
+    flat = y.reshape(n, -1)
+    offsets = np.arange(-k, k + 1)
+    idx = np.arange(n)[:, None] + offsets                       # (N, 2k+1)
+    inside = (idx >= 0) & (idx < n)
+    idx_c = np.clip(idx, 0, n - 1)
+    inside &= seg[idx_c] == seg[:, None]
+    w = inside.astype(float)
+    dt = np.where(inside, t[idx_c] - t[:, None], 0.0)          # relative to the centre
+    count = w.sum(-1)
+    mean_t = (w * dt).sum(-1) / count
+    dtc = np.where(inside, dt - mean_t[:, None], 0.0)
+    sxx = (dtc ** 2).sum(-1)
+    yw = flat[idx_c]                                            # (N, 2k+1, m)
+    sxy = np.einsum("nw,nwm->nm", dtc, yw)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        slope = np.where((count >= 2)[:, None], sxy / sxx[:, None], np.nan)
+    return slope.reshape(y.shape)
+
+
+@dataclass(frozen=True)
+class SensorEstimate:
+    """Per-sample estimates of the sensor path for the accepted samples."""
+
+    t: np.ndarray                   # (N,) s
+    segment: np.ndarray             # (N,) segment id
+    theta: np.ndarray               # (N, n_legs, 2) rad
+    theta_dot: np.ndarray           # rad/s (NaN where no derivative)
+    torque: np.ndarray              # N m
+    cylinder_velocity: np.ndarray   # m/s
+    mechanical_power: np.ndarray    # W (0 where no derivative)
+    friction_power: np.ndarray      # W
+
+    @property
+    def power(self) -> np.ndarray:
+        """Total power per actuator, (N, n_legs, 2), W."""
+        return self.mechanical_power + self.friction_power
+
+    def interval_energy(self) -> np.ndarray:
+        """Trapezoid energy of each step i-1 -> i per actuator, (N, n_legs, 2), J (0 across gaps)."""
+        return interval_energy(self.t, self.segment, self.power)
+
+
+def estimate(robot: RobotParameters, t, length, force, seg, k: int) -> SensorEstimate:
+    """theta, theta_dot, tau, x_p', powers for valid samples (Eq. 42-44, 34, 35)."""
+    act = robot.actuator
+    length = np.asarray(length, dtype=float)
+    theta = hydraulics.joint_angles(act, length)
+    torque = hydraulics.joint_torque_from_force(act, length, force)
+    theta_dot = local_slope(t, theta, seg, k)
+    cyl_vel = local_slope(t, length, seg, k)
+    has = np.isfinite(theta_dot)
+    mech = np.where(has, np.abs(torque * np.where(has, theta_dot, 0.0)), 0.0)
+    fric = np.where(has, hydraulics.friction_power(robot.friction, np.where(has, cyl_vel, 0.0)),
+                    0.0)
+    return SensorEstimate(t=np.asarray(t, float), segment=seg, theta=theta, theta_dot=theta_dot,
+                          torque=torque, cylinder_velocity=cyl_vel, mechanical_power=mech,
+                          friction_power=fric)
+
+
+def interval_energy(t, seg, power) -> np.ndarray:
+    """Trapezoidal energy of each step (i-1, i], zero for the first sample and across gaps."""
+    t = np.asarray(t, dtype=float)
+    power = np.asarray(power, dtype=float)
+    out = np.zeros_like(power)
+    if t.shape[0] > 1:
+        same = (seg[1:] == seg[:-1]).reshape((-1,) + (1,) * (power.ndim - 1))
+        dt = np.diff(t).reshape((-1,) + (1,) * (power.ndim - 1))
+        out[1:] = np.where(same, 0.5 * (power[1:] + power[:-1]) * dt, 0.0)
+    return out
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """The sensor path over a whole recording."""
+
+    check: SampleCheck
+    estimate: SensorEstimate
+    energy_steps: np.ndarray   # (N_valid, n_legs, 2) J per step
+    gaps: int
+
+    @property
+    def energy(self) -> float:
+        """Total energy, J."""
+        return float(self.energy_steps.sum())
+
+
+def process_batch(robot: RobotParameters, t, length, force,
+                  config: SensorPathConfig = SensorPathConfig()) -> BatchResult:
+    """Run the sensor path over a whole recording (the bag analyser's form)."""
+    t = np.asarray(t, dtype=float)
+    length = np.asarray(length, dtype=float)
+    force = np.asarray(force, dtype=float)
+    check = validate_samples(robot, t, length, force, check_stroke=config.check_stroke)
+    v = check.valid
+    tv = t[v]
+    seg = segment_ids(tv, config.max_gap)
+    est = estimate(robot, tv, length[v], force[v], seg, int(config.derivative_half_window))
+    gaps = int(seg[-1]) if seg.size else 0
+    return BatchResult(check=check, estimate=est, energy_steps=est.interval_energy(), gaps=gaps)
+
+
+class StreamingSensorPath:
+    """Sample-by-sample form of :func:`process_batch` with the same numbers.
+
+    Feed samples with :meth:`push`; each accepted sample is emitted once its derivative window
+    is complete (k samples later, or at a gap, or at :meth:`flush`). Emitted rows are the same
+    values the batch form computes for them, because both call :func:`estimate` on the same
+    window of samples.
+    """
+
+    def __init__(self, robot: RobotParameters, config: SensorPathConfig = SensorPathConfig()):
+        self.robot = robot
+        self.config = config
+        self.k = int(config.derivative_half_window)
+        self._buf: deque = deque()      # (t, length, force, segment) of recent accepted samples
+        self._emitted_upto = -1         # sequence number of the last emitted sample
+        self._seq = -1                  # sequence number of the last accepted sample
+        self._segment = 0
+        self._last_t = -np.inf
+        self._last_power = None         # power of the last emitted sample (for the trapezoid)
+        self._last_emit_t = None
+        self._last_emit_seg = None
+        self.samples_used = 0
+        self.samples_rejected = 0
+        self.rejections: dict = {}
+        self.gaps = 0
+
+    def push(self, t: float, length, force):
+        """Offer one sample. Returns ``(rejection_reason_or_None, emitted_rows)``.
+
+        ``emitted_rows`` is a list of :class:`EmittedSample` for the samples that became final.
+        """
+        length = np.asarray(length, dtype=float)
+        force = np.asarray(force, dtype=float)
+        check = validate_samples(self.robot, np.array([t]), length[None], force[None],
+                                 last_time=self._last_t, check_stroke=self.config.check_stroke)
+        if not check.valid[0]:
+            self.samples_rejected += 1
+            why = str(check.reason[0])
+            self.rejections[why] = self.rejections.get(why, 0) + 1
+            return why, []
+        out = []
+        if self._buf and t - self._last_t > self.config.max_gap:
+            out += self._drain()            # the window may not cross the gap
+            self._segment += 1
+            self.gaps += 1
+        self._last_t = float(t)
+        self._seq += 1
+        self.samples_used += 1
+        self._buf.append((float(t), length, force, self._segment, self._seq))
+        # sample seq-k now has its full window (k before it may also be inside the buffer)
+        target = self._seq - self.k
+        if target > self._emitted_upto:
+            out += self._emit_through(target)
+        return None, out
+
+    def flush(self):
+        """Emit every sample still waiting for future neighbours (end of data)."""
+        return self._drain()
+
+    def _drain(self):
+        return self._emit_through(self._seq)
+
+    def _emit_through(self, target: int):
+        rows = []
+        buf = list(self._buf)
+        if not buf:
+            return rows
+        seqs = np.array([b[4] for b in buf])
+        t = np.array([b[0] for b in buf])
+        length = np.stack([b[1] for b in buf])
+        force = np.stack([b[2] for b in buf])
+        seg = np.array([b[3] for b in buf], dtype=np.int64)
+        est = estimate(self.robot, t, length, force, seg, self.k)
+        power = est.power
+        for i in np.flatnonzero((seqs > self._emitted_upto) & (seqs <= target)):
+            p = power[i]
+            if self._last_power is not None and self._last_emit_seg == seg[i]:
+                step = 0.5 * (p + self._last_power) * (t[i] - self._last_emit_t)
+            else:
+                step = np.zeros_like(p)
+            rows.append(EmittedSample(
+                t=float(t[i]), segment=int(seg[i]), theta=est.theta[i],
+                theta_dot=est.theta_dot[i], torque=est.torque[i],
+                cylinder_velocity=est.cylinder_velocity[i],
+                mechanical_power=est.mechanical_power[i], friction_power=est.friction_power[i],
+                energy_step=step))
+            self._last_power, self._last_emit_t, self._last_emit_seg = p, t[i], seg[i]
+            self._emitted_upto = int(seqs[i])
+        # keep only what a future window can still need: the last 2k samples
+        while len(self._buf) > 2 * self.k:
+            self._buf.popleft()
+        return rows
+
+
+@dataclass(frozen=True)
+class EmittedSample:
+    """One final row of the streaming sensor path (arrays of shape (n_legs, 2))."""
+
+    t: float
+    segment: int
+    theta: np.ndarray
+    theta_dot: np.ndarray
+    torque: np.ndarray
+    cylinder_velocity: np.ndarray
+    mechanical_power: np.ndarray
+    friction_power: np.ndarray
+    energy_step: np.ndarray
+
+    @property
+    def power(self) -> np.ndarray:
+        """Total power per actuator, W."""
+        return self.mechanical_power + self.friction_power
+
+
+def simulate_sensors(robot: RobotParameters, gait, t, support_model: str = "paper", *,
+                     noise_length: float = 0.0, noise_force: float = 0.0,
+                     rng: Optional[np.random.Generator] = None):
+    """Simulated cylinder lengths and forces along a gait (the reverse path).
+
+    Lengths by Eq. 36 from the IK angles, forces = model torque / moment arm (Eq. 44).
+
+    Args:
+        t: (N,) time stamps, s, with t = 0 at the RF touchdown.
+        noise_length, noise_force: standard deviations of added Gaussian noise (m, N).
+
+    Returns:
+        ``(length, force, state)`` with arrays of shape (N, n_legs, 2).
+    """
+    from .robot_model import robot_state  # local: keep the sensor path import-light
+    t = np.asarray(t, dtype=float)
+    state = robot_state(robot, gait, t / float(gait.gait_cycle), support_model)
+    length = state.cylinder_length.copy()
+    force = state.cylinder_force.copy()
+    if noise_length or noise_force:
+        rng = rng if rng is not None else np.random.default_rng()
+        length = length + rng.normal(0.0, noise_length, length.shape) if noise_length else length
+        force = force + rng.normal(0.0, noise_force, force.shape) if noise_force else force
+    return length, force, state

@@ -1,0 +1,103 @@
+"""Support models: which feet carry the body and with what load (Sec. 2.3, errata).
+
+``paper``: every diagonal pair in stance carries the whole body wrench V by the two-leg
+minimum-norm solution (Eq. 22-32), for every duty cycle; the distance per cycle is 2S (Eq. 38).
+That is how the paper's tables were computed.
+
+``physical``: at each instant all stance feet share V by the minimum-norm solution (four feet
+in the overlaps when beta > 0.5); when beta < 0.5 the trot has flight phases, so the stance
+pairs carry M g / (2 beta) on average (vertical impulse over a cycle = M g T); the body moves
+S / beta per cycle, the stance speed of Eq. 39 times T.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .forces import body_wrench, minimum_norm_forces, two_leg_forces
+from .params import Gait, RobotParameters, validate_support_model
+
+
+def trot_pairs(robot: RobotParameters):
+    """Leg index pairs that share a phase offset (RF with LH, LF with RH)."""
+    offsets = np.mod(np.asarray(robot.phase_offsets, dtype=float), 1.0)
+    pairs = []
+    for value in np.unique(np.round(offsets, 12)):
+        members = np.flatnonzero(np.isclose(offsets, value))
+        if members.size != 2:
+            raise ValueError(f"trot needs legs in pairs of equal phase offset; offset {value} "
+                             f"has {members.size} legs")
+        pairs.append(tuple(int(m) for m in members))
+    return pairs
+
+
+def load_factor(support_model: str, duty_cycle) -> np.ndarray:
+    """Multiplier of M g the stance feet carry on average: 1/(2 beta) in flight trots (physical)."""
+    beta = np.asarray(duty_cycle, dtype=float)
+    if support_model == "paper":
+        return np.ones_like(beta)
+    return 1.0 / np.minimum(1.0, 2.0 * beta)
+
+
+def distance_per_cycle(support_model: str, gait: Gait) -> np.ndarray:
+    """Body travel over one gait cycle, m: 2S (paper, Eq. 38) or S/beta (physical, Eq. 39)."""
+    validate_support_model(support_model)
+    s = np.asarray(gait.step_length, dtype=float)
+    if support_model == "paper":
+        return 2.0 * s
+    return s / np.asarray(gait.duty_cycle, dtype=float)
+
+
+def foot_forces(robot: RobotParameters, support_model: str, foot_x, foot_z, stance,
+                duty_cycle) -> np.ndarray:
+    """Ground forces on every foot, shape (..., n_legs, 2) [f_x, f_z], N.
+
+    Args:
+        foot_x, foot_z: Foot positions in the body frame {O_b}, shape (..., n_legs), m.
+        stance: Boolean (..., n_legs).
+        duty_cycle: beta, broadcastable to the leading shape (...,).
+    """
+    validate_support_model(support_model)
+    foot_x, foot_z, stance = np.broadcast_arrays(np.asarray(foot_x, float),
+                                                 np.asarray(foot_z, float), stance)
+    wrench = body_wrench(robot.body_mass, robot.gravity, robot.body_acceleration)
+    forces = np.zeros(foot_x.shape + (2,))
+    if support_model == "paper":
+        for i, j in trot_pairs(robot):
+            pair = two_leg_forces(foot_x[..., i], foot_z[..., i], foot_x[..., j],
+                                  foot_z[..., j], wrench)
+            on = stance[..., i, None]  # the pair moves together
+            forces[..., i, :] = np.where(on, pair[..., 0, :], 0.0)
+            forces[..., j, :] = np.where(on, pair[..., 1, :], 0.0)
+        return forces
+    scale = load_factor(support_model, duty_cycle)
+    scaled = np.asarray(scale)[..., None] * wrench
+    scaled = np.broadcast_to(scaled, foot_x.shape[:-1] + (3,))
+    return minimum_norm_forces(foot_x, foot_z, scaled, stance)
+
+
+def equivalent_legs(robot: RobotParameters):
+    """Map each leg to a representative leg with the same energy per cycle.
+
+    In a trot, LF repeats RF half a cycle later and RH repeats LH: their hips have the same
+    x, their phase offsets differ by half a cycle, and their diagonal partners do the same. The
+    support forces are symmetric under that exchange for both support models, so the energy per
+    cycle is equal. Returns ``(representatives, mapping)``: leg indices to evaluate and, for
+    every leg, the index into ``representatives`` whose energy it shares.
+    """
+    hip_x = robot.hip_x
+    offsets = np.mod(np.asarray(robot.phase_offsets, dtype=float), 1.0)
+    partner = {}
+    for i, j in trot_pairs(robot):
+        partner[i], partner[j] = j, i
+    reps, mapping = [], []
+    for i in range(len(robot.leg_names)):
+        for k, r in enumerate(reps):
+            half = np.isclose(np.mod(offsets[i] - offsets[r], 1.0), 0.5)
+            if (half and np.isclose(hip_x[i], hip_x[r])
+                    and np.isclose(hip_x[partner[i]], hip_x[partner[r]])):
+                mapping.append(k)
+                break
+        else:
+            mapping.append(len(reps))
+            reps.append(i)
+    return reps, mapping

@@ -1,0 +1,30 @@
+"""ament_python package scalf_energy_ros (its messages live in msg_defs/, package scalf_energy_msgs)."""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "scalf_energy_ros"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["tests", "tests.*", "benchmarks"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+        (f"share/{PACKAGE}/msg_defs/msg", glob("msg_defs/msg/*.msg")),
+    ],
+    install_requires=["setuptools", "numpy", "pyyaml"],
+    zip_safe=True,
+    maintainer="scalf_energy_ros developers",
+    maintainer_email="scalf-energy@example.org",
+    description="Energy model of the hydraulic quadruped SCalf: trajectories, live monitoring, bags, studies.",
+    license="Apache-2.0",
+    tests_require=["pytest"],
+    entry_points={
+        "console_scripts": [
+            "scalf-energy = scalf_energy_ros.cli.main:main",
+        ],
+    },
+)
