@@ -29,6 +29,7 @@ $(STAMPS)/venv: requirements.lock tools/fix_wheel_cmake_paths.py
 	@mkdir -p $(STAMPS) && touch $@
 
 $(STAMPS)/msgs: $(STAMPS)/venv $(MSG_SOURCES)
+	@mkdir -p $(BUILD)
 	$(VENV)/bin/cmake -S msg_defs -B $(BUILD)/scalf_energy_msgs \
 	    -DCMAKE_PREFIX_PATH=$(VENV) -DCMAKE_INSTALL_PREFIX=$(VENV) \
 	    -DPython3_EXECUTABLE=$(PY) -DBUILD_TESTING=OFF -DCMAKE_BUILD_TYPE=Release > $(BUILD)/cmake-configure.log 2>&1 \

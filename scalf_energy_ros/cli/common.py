@@ -1,0 +1,84 @@
+"""Shared pieces of the command line: gait options, config loading, error exit."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from typing import Optional, Tuple
+
+from ..model.config import load_params, robot_from_params, gait_from_params, support_from_params
+from ..model.params import SUPPORT_MODELS, Gait, RobotParameters, validate_gait
+
+EXIT_USAGE = 2
+
+GAIT_OPTIONS = (("--step-length", "step_length", "S, m"),
+                ("--gait-cycle", "gait_cycle", "T, s"),
+                ("--step-height", "step_height", "H, m"),
+                ("--standing-height", "standing_height", "H0, m"),
+                ("--duty-cycle", "duty_cycle", "beta, in (0, 1)"))
+
+
+def number(text: str) -> float:
+    """argparse type: a float; NaN and inf parse and are rejected by the model with a reason."""
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+
+
+def add_config_option(parser: argparse.ArgumentParser) -> None:
+    """--config FILE."""
+    parser.add_argument("--config", metavar="FILE",
+                        help="ros2-param YAML with the robot and default gait "
+                             "(default: the installed config/scalf.yaml)")
+
+
+def add_gait_options(parser: argparse.ArgumentParser) -> None:
+    """--step-length ... --duty-cycle and --support."""
+    for flag, dest, help_ in GAIT_OPTIONS:
+        parser.add_argument(flag, dest=dest, type=number, metavar="V",
+                            help=f"{help_} (default from config)")
+    parser.add_argument("--support", choices=SUPPORT_MODELS, default=None,
+                        help="support model (default from config)")
+
+
+def load(args) -> Tuple[RobotParameters, Gait, str]:
+    """Robot, default gait (overridden by the options) and support model."""
+    params = load_params(getattr(args, "config", None))
+    robot = robot_from_params(params)
+    gait = gait_from_params(params)
+    changes = {dest: getattr(args, dest) for _, dest, _ in GAIT_OPTIONS
+               if getattr(args, dest, None) is not None}
+    gait = gait.replace(**changes)
+    validate_gait(gait)
+    support = getattr(args, "support", None) or support_from_params(params)
+    return robot, gait, support
+
+
+def fail(message: str) -> int:
+    """Print one error line and return the usage exit status."""
+    print(f"scalf-energy: error: {message}", file=sys.stderr)
+    return EXIT_USAGE
+
+
+def dump_json(obj, stream=None) -> None:
+    """JSON with NaN written as null (strict JSON for other tools)."""
+    stream = stream or sys.stdout
+    json.dump(_clean(obj), stream, indent=2, allow_nan=False)
+    stream.write("\n")
+
+
+def _clean(obj):
+    if isinstance(obj, float):
+        return None if not math.isfinite(obj) else obj
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    return obj
+
+
+def maybe(value: Optional[float], fmt: str = "{:.2f}") -> str:
+    """Format a float or '-'."""
+    return "-" if value is None or not math.isfinite(value) else fmt.format(value)

@@ -1,0 +1,43 @@
+"""``scalf-energy predict``: energy per cycle and energy cost of one gait."""
+from __future__ import annotations
+
+import argparse
+
+from ..model.energy import predict_energy
+from ..model.feasibility import check_feasible
+from .common import add_config_option, add_gait_options, dump_json, load
+
+
+def register(sub) -> None:
+    """Add the sub-command."""
+    p = sub.add_parser("predict", help="energy per cycle and energy cost of a gait",
+                       description="Model prediction (Eq. 34, 37) for one trot gait.")
+    add_gait_options(p)
+    add_config_option(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--samples", type=int, default=2000, help=argparse.SUPPRESS)
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    """Predict and print."""
+    robot, gait, support = load(args)
+    check_feasible(robot, gait)
+    pred = predict_energy(robot, gait, support, samples_per_cycle=args.samples)
+    out = pred.as_dict()
+    if args.json:
+        dump_json(out)
+        return 0
+    print(f"gait: S={gait.step_length:g} m  T={gait.gait_cycle:g} s  H={gait.step_height:g} m  "
+          f"H0={gait.standing_height:g} m  beta={gait.duty_cycle:g}  support={support}")
+    print(f"  stance energy per cycle   {out['stance_energy_j']:10.2f} J   (robot)")
+    print(f"  swing energy per cycle    {out['swing_energy_j']:10.2f} J")
+    print(f"  total energy per cycle    {out['total_energy_j']:10.2f} J")
+    print(f"  RF leg per cycle          {out['rf_total_energy_j']:10.2f} J   "
+          f"(stance {out['rf_stance_energy_j']:.2f}, swing {out['rf_swing_energy_j']:.2f}; "
+          f"share {100 * out['rf_share']:.1f} %)")
+    print(f"  mean power                {out['mean_power_w']:10.2f} W")
+    print(f"  velocity                  {out['velocity_m_s']:10.3f} m/s")
+    print(f"  energy cost               {out['energy_cost_j_per_m']:10.2f} J/m")
+    print(f"  cost of transport         {out['cost_of_transport']:10.4f}")
+    return 0

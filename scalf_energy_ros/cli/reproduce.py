@@ -1,0 +1,63 @@
+"""``scalf-energy reproduce``: the paper's tables, ours beside them, with a report."""
+from __future__ import annotations
+
+import pathlib
+
+from ..studies.reproduce import reproduce, table_error_summary
+from .common import add_config_option, dump_json, load
+
+
+def register(sub) -> None:
+    """Add the sub-command."""
+    p = sub.add_parser("reproduce", help="Tables 5-8, beta = 0.4 and Sec. 5.1 vs the paper",
+                       description="Reproduce the paper's published numbers.")
+    add_config_option(p)
+    p.add_argument("--json", action="store_true", help="print a JSON list of rows")
+    p.add_argument("--out", metavar="DIR", help="write report.md and one PNG per table")
+    p.set_defaults(func=run)
+
+
+def _table(rows) -> str:
+    lines = [f"| {'table':<42} | {'parameter':<22} | {'value':>6} | {'paper':>9} | {'ours':>9} "
+             f"| {'error %':>8} | trend |",
+             "|" + "|".join("-" * w for w in (44, 24, 8, 11, 11, 10, 7)) + "|"]
+    for r in rows:
+        trend = "" if r.trend_ok is None else ("ok" if r.trend_ok else "WRONG")
+        lines.append(f"| {r.table:<42} | {r.parameter:<22} | {r.value:>6g} | {r.paper:>9.2f} | "
+                     f"{r.ours:>9.2f} | {r.error_pct:>+8.2f} | {trend:<5} |")
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    """Compute, print, and optionally write the report."""
+    robot, gait, _ = load(args)
+    rows = reproduce(robot, gait)
+    summary = table_error_summary(rows)
+    if args.json:
+        dump_json([r.as_dict() for r in rows])
+    else:
+        print(_table(rows))
+        print(f"\nTables 5-8: mean |error| {summary['mean_abs_error_pct']:.2f} %, "
+              f"max |error| {summary['max_abs_error_pct']:.2f} % over {summary['n']} values")
+        verdicts = {}
+        for r in rows:
+            if r.trend_ok is not None:
+                verdicts[r.table] = f"{r.table} {r.trend}: {'ok' if r.trend_ok else 'WRONG'}"
+        print("Trends of Sec. 5.2: " + "; ".join(verdicts.values()))
+    if args.out:
+        from ..plots.reproduce import plot_tables
+        out = pathlib.Path(args.out)
+        figures = plot_tables(rows, out)
+        report = out / "report.md"
+        with report.open("w") as f:
+            f.write("# Reproduction of Yang et al. (2019), Sec. 5\n\n")
+            f.write("Support model `paper` (two-leg RF+LH support, distance 2S per cycle, robot = "
+                    "4 x RF), corrected equations (docs/errata.md).\n\n")
+            f.write(_table(rows) + "\n\n")
+            f.write(f"Tables 5-8: mean |error| {summary['mean_abs_error_pct']:.2f} %, max "
+                    f"{summary['max_abs_error_pct']:.2f} %.\n\n")
+            for table, path in figures.items():
+                f.write(f"## {table}\n\n![{table}]({path.name})\n\n")
+        if not args.json:
+            print(f"wrote {report} and {len(figures)} figures")
+    return 0

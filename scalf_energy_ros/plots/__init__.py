@@ -1,0 +1,4 @@
+"""Figures (matplotlib, headless Agg backend) for reports and studies."""
+import matplotlib
+
+matplotlib.use("Agg")

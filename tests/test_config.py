@@ -1,0 +1,54 @@
+"""config/ YAML in the ros2-param format: loading, flattening, and clear errors."""
+import pytest
+
+from scalf_energy_ros.model.config import load_config, load_params, robot_from_params
+from scalf_energy_ros.model.errors import ConfigError
+
+
+def test_flat_ros2_param_names(config_path):
+    params = load_params(config_path)
+    assert params["step_length"] == 0.25
+    assert params["robot.leg.thigh_length"] == 0.451
+    assert params["robot.actuator.mount_a"] == [0.28926, 0.28926]
+
+
+def test_si_units_and_table_values(robot, gait):
+    assert robot.leg.hip_length == pytest.approx(0.045)
+    assert robot.body_mass == 200.0 and robot.hip_offset_x == 0.68
+    assert (gait.step_length, gait.gait_cycle, gait.step_height, gait.standing_height,
+            gait.duty_cycle) == (0.25, 0.5, 0.08, 0.6, 0.5)
+    assert robot.joint_names_full[:2] == ("rf_hip_pitch", "rf_knee_pitch")
+    assert robot.actuator_names[:2] == ("rf_hip_cylinder", "rf_knee_cylinder")
+
+
+def test_robot_is_frozen(robot):
+    with pytest.raises(Exception):
+        robot.body_mass = 1.0
+
+
+def test_node_section_overrides(tmp_path, config_path):
+    text = config_path.read_text() + "\nmy_node:\n  ros__parameters:\n    duty_cycle: 0.4\n"
+    path = tmp_path / "c.yaml"
+    path.write_text(text)
+    assert load_params(path, "my_node")["duty_cycle"] == 0.4
+    assert load_params(path)["duty_cycle"] == 0.5
+
+
+@pytest.mark.parametrize("mutate, message", [
+    (lambda p: p.pop("robot.leg.thigh_mass"), "robot.leg.thigh_mass' is missing"),
+    (lambda p: p.update({"robot.actuator.mount_a": [0.3]}), "must have 2 values"),
+    (lambda p: p.update({"robot.actuator.stroke_max": [0.5, 0.32]}), "geometric range"),
+    (lambda p: p.update({"robot.leg.shank_mass": "heavy"}), "not a number"),
+])
+def test_bad_robot_parameters(config_path, mutate, message):
+    params = load_params(config_path)
+    mutate(params)
+    with pytest.raises(ConfigError, match=message):
+        robot_from_params(params)
+
+
+def test_not_ros2_param_layout(tmp_path):
+    path = tmp_path / "x.yaml"
+    path.write_text("step_length: 0.25\n")
+    with pytest.raises(ConfigError, match="ros__parameters"):
+        load_config(path)

@@ -1,0 +1,90 @@
+"""Eq. 5-16 against Pinocchio's RNEA on the same planar two-link leg (independent reference).
+
+The leg is built in Pinocchio from Table 1: two revolute joints about the hip frame's y axis
+(theta positive turns the foot backwards, -x, as in Eq. 1), each link's COM at l_m along the
+link rotated by epsilon, inertia about the COM (the errata's reading), gravity -z. The foot
+force enters as an external force on the shank at the foot point.
+"""
+import numpy as np
+import pytest
+
+pin = pytest.importorskip("pinocchio")
+
+from scalf_energy_ros.model import dynamics, kinematics  # noqa: E402
+
+
+def build_leg(leg, gravity):
+    model = pin.Model()
+    model.gravity.linear = np.array([0.0, 0.0, -gravity])
+    # Joint axis: rotation about +y maps the downward link -z towards -x: R_y(theta)(0,0,-l) =
+    # (-l sin theta, 0, -l cos theta), which is Eq. 1's x = -l1 sin(theta1).
+    hip_placement = pin.SE3(np.eye(3), np.array([0.0, 0.0, -leg.hip_length]))
+    j1 = model.addJoint(0, pin.JointModelRY(), hip_placement, "hip_pitch")
+    com1 = leg.thigh_com_distance * np.array([-np.sin(leg.thigh_com_angle), 0.0,
+                                              -np.cos(leg.thigh_com_angle)])
+    inertia1 = np.diag([leg.thigh_inertia, leg.thigh_inertia, leg.thigh_inertia])
+    model.appendBodyToJoint(j1, pin.Inertia(leg.thigh_mass, com1, inertia1), pin.SE3.Identity())
+    knee_placement = pin.SE3(np.eye(3), np.array([0.0, 0.0, -leg.thigh_length]))
+    j2 = model.addJoint(j1, pin.JointModelRY(), knee_placement, "knee_pitch")
+    com2 = leg.shank_com_distance * np.array([-np.sin(leg.shank_com_angle), 0.0,
+                                              -np.cos(leg.shank_com_angle)])
+    inertia2 = np.diag([leg.shank_inertia, leg.shank_inertia, leg.shank_inertia])
+    model.appendBodyToJoint(j2, pin.Inertia(leg.shank_mass, com2, inertia2), pin.SE3.Identity())
+    return model, model.createData(), j2
+
+
+def rnea(model, data, knee_joint, leg, q, qd, qdd, foot_force=None):
+    fext = [pin.Force.Zero() for _ in range(model.njoints)]
+    if foot_force is not None:
+        # force on the foot, expressed in the world; RNEA wants it in the joint's local frame
+        pin.forwardKinematics(model, data, q)
+        o_m = data.oMi[knee_joint]
+        foot_local = np.array([0.0, 0.0, -leg.shank_length])
+        f_world = np.array([foot_force[0], 0.0, foot_force[1]])
+        f_local = o_m.rotation.T @ f_world
+        fext[knee_joint] = pin.Force(f_local, np.cross(foot_local, f_local))
+        return pin.rnea(model, data, q, qd, qdd, fext)
+    return pin.rnea(model, data, q, qd, qdd)
+
+
+@pytest.fixture(scope="module")
+def pin_leg(robot):
+    return build_leg(robot.leg, robot.gravity)
+
+
+def test_pinocchio_leg_has_the_papers_kinematics(robot, pin_leg):
+    model, data, knee = pin_leg
+    q = np.array([-0.7, 1.6])
+    pin.forwardKinematics(model, data, q)
+    foot = data.oMi[knee].act(np.array([0.0, 0.0, -robot.leg.shank_length]))
+    x, z = kinematics.forward_kinematics(robot.leg, q[0], q[1])
+    assert foot[0] == pytest.approx(float(x), abs=1e-12)
+    assert foot[2] == pytest.approx(float(z), abs=1e-12)
+
+
+def test_free_leg_torques_match_rnea(robot, pin_leg):
+    model, data, knee = pin_leg
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        q = rng.uniform([-1.5, 0.0], [1.0, 2.8])
+        qd = rng.normal(0.0, 4.0, 2)
+        qdd = rng.normal(0.0, 40.0, 2)
+        ours = dynamics.joint_torques(robot.leg, q, qd, qdd, robot.gravity)
+        ref = rnea(model, data, knee, robot.leg, q, qd, qdd)
+        np.testing.assert_allclose(ours, ref, atol=1e-9, rtol=0)
+
+
+def test_stance_leg_torques_with_foot_force_match_rnea(robot, pin_leg):
+    """Corrected Eq. 16: tau = D q'' + H q' + G - J^T F with F the ground force on the foot."""
+    model, data, knee = pin_leg
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        q = rng.uniform([-1.5, 0.3], [1.0, 2.6])
+        qd = rng.normal(0.0, 4.0, 2)
+        qdd = rng.normal(0.0, 40.0, 2)
+        force = rng.normal([0.0, 900.0], [150.0, 300.0])
+        jac = kinematics.jacobian(robot.leg, q[0], q[1])
+        ours = dynamics.joint_torques(robot.leg, q, qd, qdd, robot.gravity, jac=jac,
+                                      foot_force=force)
+        ref = rnea(model, data, knee, robot.leg, q, qd, qdd, foot_force=force)
+        np.testing.assert_allclose(ours, ref, atol=1e-9, rtol=0)

@@ -1,0 +1,115 @@
+"""The sensor path: simulated sensors -> Eq. 42-44 -> energy; streaming equals batch."""
+import numpy as np
+import pytest
+
+from scalf_energy_ros.model.energy import predict_energy
+from scalf_energy_ros.model.sensors import (REJECT_NONFINITE, REJECT_RANGE, REJECT_TIME,
+                                            SensorPathConfig, StreamingSensorPath, local_slope,
+                                            process_batch, simulate_sensors)
+
+
+def model_energy(robot, g, cycles, support="paper"):
+    return cycles * float(predict_energy(robot, g, support).leg_energy.sum())
+
+
+@pytest.mark.parametrize("beta", [0.5, 0.4])
+def test_sensor_path_energy_at_1khz_within_half_percent(robot, gait, beta):
+    g = gait.replace(duty_cycle=beta)
+    t = np.arange(0, 4 * g.gait_cycle + 1e-9, 1e-3)
+    length, force, _ = simulate_sensors(robot, g, t)
+    result = process_batch(robot, t, length, force)
+    assert result.check.valid.all()
+    assert result.energy == pytest.approx(model_energy(robot, g, 4), rel=5e-3)
+
+
+@pytest.mark.parametrize("beta", [0.5, 0.4])
+def test_sensor_path_energy_at_80hz_within_3_percent(robot, gait, beta):
+    g = gait.replace(duty_cycle=beta)
+    t = np.arange(0, 5 * g.gait_cycle + 1e-9, 1 / 80)
+    length, force, _ = simulate_sensors(robot, g, t)
+    result = process_batch(robot, t, length, force)
+    assert result.energy == pytest.approx(model_energy(robot, g, 5), rel=3e-2)
+
+
+def test_sensor_path_recovers_model_angles_rates_torques(robot, gait):
+    t = np.arange(0, 1.0, 1e-3)
+    length, force, state = simulate_sensors(robot, gait, t)
+    r = process_batch(robot, t, length, force)
+    np.testing.assert_allclose(r.estimate.theta, state.theta, atol=1e-10)
+    np.testing.assert_allclose(r.estimate.torque, state.torque, atol=1e-8)
+    inner = slice(5, -5)
+    err = np.abs(r.estimate.theta_dot[inner] - state.theta_dot[inner])
+    assert np.median(err) < 1e-3  # rad/s, away from the phase switches
+
+
+def test_irregular_time_stamps(robot, gait):
+    rng = np.random.default_rng(4)
+    t = np.cumsum(rng.uniform(0.5e-3, 1.5e-3, 2000))
+    length, force, _ = simulate_sensors(robot, gait, t)
+    r = process_batch(robot, t, length, force)
+    expected = model_energy(robot, gait, 1) * (t[-1] - t[0]) / gait.gait_cycle
+    assert r.energy == pytest.approx(expected, rel=1e-2)
+
+
+def test_local_slope_exact_on_lines_with_irregular_stamps():
+    t = np.array([0.0, 0.001, 0.0035, 0.004, 0.006])
+    y = 3.0 * t - 1.0
+    np.testing.assert_allclose(local_slope(t, y, np.zeros(5, dtype=np.int64), 1), 3.0)
+    np.testing.assert_allclose(local_slope(t, y, np.zeros(5, dtype=np.int64), 2), 3.0)
+
+
+@pytest.mark.parametrize("k", [1, 3])
+def test_streaming_equals_batch(robot, gait, k):
+    rng = np.random.default_rng(9)
+    t = np.cumsum(rng.uniform(1e-3, 3e-3, 600))
+    t[300:] += 0.5  # a gap
+    length, force, _ = simulate_sensors(robot, gait, t, noise_length=1e-5, noise_force=5.0,
+                                        rng=rng)
+    length[50, 0, 1] = np.nan       # rejected: non-finite
+    length[60, 1, 0] = 0.5          # rejected: out of range
+    t[70] = t[69]                   # rejected: duplicate stamp
+    cfg = SensorPathConfig(derivative_half_window=k, max_gap=0.1)
+    batch = process_batch(robot, t, length, force, cfg)
+    stream = StreamingSensorPath(robot, cfg)
+    rows, reasons = [], []
+    for i in range(t.size):
+        why, out = stream.push(t[i], length[i], force[i])
+        reasons.append(why)
+        rows += out
+    rows += stream.flush()
+    assert len(rows) == int(batch.check.valid.sum())
+    assert stream.samples_rejected == 3 and stream.gaps == batch.gaps == 1
+    assert reasons[50] == REJECT_NONFINITE and reasons[60] == REJECT_RANGE
+    assert reasons[70] == REJECT_TIME
+    np.testing.assert_allclose(np.array([r.theta_dot for r in rows]), batch.estimate.theta_dot,
+                               rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(np.array([r.energy_step for r in rows]), batch.energy_steps,
+                               rtol=1e-12, atol=1e-12)
+    assert sum(r.energy_step.sum() for r in rows) == pytest.approx(batch.energy, rel=1e-12)
+
+
+def test_gap_is_not_integrated(robot, gait):
+    t = np.arange(0, 1.0, 2e-3)
+    length, force, _ = simulate_sensors(robot, gait, t)
+    keep = (t < 0.3) | (t > 0.6)
+    full = process_batch(robot, t, length, force)
+    gapped = process_batch(robot, t[keep], length[keep], force[keep], SensorPathConfig(max_gap=0.05))
+    assert gapped.gaps == 1
+    first_after = np.flatnonzero(t > 0.6)[0]
+    last_before = np.flatnonzero(t < 0.3)[-1]
+    missing = full.energy_steps[last_before + 1:first_after + 1].sum()
+    # equal up to the one-sided derivative windows at the two new segment ends
+    assert gapped.energy == pytest.approx(full.energy - missing, rel=1e-2)
+    # one stretched step over the gap would have added energy instead
+    stretched = process_batch(robot, t[keep], length[keep], force[keep], SensorPathConfig(max_gap=1.0))
+    assert stretched.energy > gapped.energy + 1.0
+
+
+def test_backwards_time_rejected_not_integrated(robot, gait):
+    t = np.arange(0, 0.2, 2e-3)
+    length, force, _ = simulate_sensors(robot, gait, t)
+    t2 = t.copy()
+    t2[40] = t2[10]
+    r = process_batch(robot, t2, length, force)
+    assert not r.check.valid[40] and r.check.reason[40] == REJECT_TIME
+    assert np.all(np.diff(r.estimate.t) > 0)
