@@ -132,18 +132,23 @@ class EnergyPrediction:
         return out
 
 
+CHUNK_SAMPLES = 8_000  # gait-samples evaluated at once: bounds memory, keeps arrays in reused memory
+
+
 def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "paper", *,
                    samples_per_cycle: int = DEFAULT_SAMPLES_PER_CYCLE,
                    check: bool = True) -> EnergyPrediction:
     """Energy per cycle of the trot (Eq. 34), its split and the energy cost (Eq. 37).
 
-    One call handles a whole set of gaits: every field of ``gait`` may be an array.
+    One call handles a whole set of gaits: every field of ``gait`` may be an array (the set is
+    evaluated in chunks of about ``CHUNK_SAMPLES`` samples, so memory stays bounded).
     With ``check=False`` infeasible gaits (unreachable, beyond the stroke) are not raised but
     come out as NaN, with ``extras["feasible"]`` and ``extras["reason"]`` saying which and why.
 
     Raises:
         InvalidParameterError: a gait parameter is out of range.
         UnreachableError: a foot position of the trajectory is outside the workspace.
+        StrokeLimitError: a cylinder would leave its stroke.
     """
     validate_gait(gait)
     validate_support_model(support_model)
@@ -151,36 +156,50 @@ def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "pap
     feasible, reason = feasibility(robot, gait)
     if check and not np.all(feasible):
         check_feasible(robot, gait)
+    shape = gait.shape
+    flat = Gait(*(np.ravel(v) for v in gait.as_dict().values()))
+    n = max(1, int(np.prod(shape, dtype=int)))
+    step = max(1, CHUNK_SAMPLES // max(1, samples_per_cycle))
+    parts = [_integrate(robot, Gait(*(v[i:i + step] for v in flat.as_dict().values())),
+                        support_model, samples_per_cycle) for i in range(0, n, step)]
+    merged = {k: np.concatenate([p[k] for p in parts], axis=0).reshape(shape + parts[0][k].shape[1:])
+              for k in parts[0]}
+    bad = ~feasible
+    for key in merged:
+        merged[key] = np.where(bad.reshape(bad.shape + (1,) * (merged[key].ndim - bad.ndim)),
+                               np.nan, merged[key])
+    rf = robot.leg_names.index("rf")
+    leg_stance, leg_swing = merged["leg_stance"], merged["leg_swing"]
+    if support_model == "paper":
+        n_legs = len(robot.leg_names)
+        stance_e, swing_e = n_legs * leg_stance[..., rf], n_legs * leg_swing[..., rf]
+    else:
+        stance_e, swing_e = leg_stance.sum(-1), leg_swing.sum(-1)
+    return EnergyPrediction(
+        gait=gait, support_model=support_model, leg_names=tuple(robot.leg_names),
+        joint_mechanical_energy=merged["joint_mech"], joint_friction_energy=merged["joint_fric"],
+        leg_stance_energy=leg_stance, leg_swing_energy=leg_swing,
+        stance_energy=stance_e, swing_energy=swing_e,
+        distance=distance_per_cycle(support_model, gait), body_weight=robot.weight,
+        extras={"feasible": feasible, "reason": reason})
+
+
+def _integrate(robot: RobotParameters, gait: Gait, support_model: str, samples_per_cycle: int):
+    """Per-leg and per-joint energies of one chunk of gaits (1-D gait fields)."""
     phase, weight = cycle_quadrature(robot, gait, samples_per_cycle)
     reps, mapping = equivalent_legs(robot)
     with np.errstate(invalid="ignore", divide="ignore"):
         state = robot_state(robot, gait, phase, support_model, legs=reps, check=False)
         mechanical, friction = joint_power(robot, state)
-    nan = ~feasible[..., None, None, None]
-    mechanical = np.where(nan, np.nan, mechanical)
-    dt = weight[..., None] * np.asarray(gait.gait_cycle)[..., None, None]   # (..., N, 1), s
+    dt = weight[..., None] * np.asarray(gait.gait_cycle)[..., None, None]   # (G, N, 1), s
     stance = state.stance
-    leg_power = (mechanical + friction).sum(-1)                  # (..., N, n_legs)
-    leg_stance = np.sum(leg_power * stance * dt, axis=-2)
-    leg_swing = np.sum(leg_power * ~stance * dt, axis=-2)
-    joint_mech = np.sum(mechanical * dt[..., None], axis=-3)
-    joint_fric = np.sum(friction * dt[..., None], axis=-3)
-    # expand the representative legs back to every leg
-    leg_stance, leg_swing = leg_stance[..., mapping], leg_swing[..., mapping]
-    joint_mech, joint_fric = joint_mech[..., mapping, :], joint_fric[..., mapping, :]
-    rf = robot.leg_names.index("rf")
-    if support_model == "paper":
-        n = len(robot.leg_names)
-        stance_e, swing_e = n * leg_stance[..., rf], n * leg_swing[..., rf]
-    else:
-        stance_e, swing_e = leg_stance.sum(-1), leg_swing.sum(-1)
-    return EnergyPrediction(
-        gait=gait, support_model=support_model, leg_names=tuple(robot.leg_names),
-        joint_mechanical_energy=joint_mech, joint_friction_energy=joint_fric,
-        leg_stance_energy=leg_stance, leg_swing_energy=leg_swing,
-        stance_energy=stance_e, swing_energy=swing_e,
-        distance=distance_per_cycle(support_model, gait), body_weight=robot.weight,
-        extras={"feasible": feasible, "reason": reason})
+    leg_power = (mechanical + friction).sum(-1)                              # (G, N, legs)
+    out = {"leg_stance": np.sum(leg_power * stance * dt, axis=-2),
+           "leg_swing": np.sum(leg_power * ~stance * dt, axis=-2),
+           "joint_mech": np.sum(mechanical * dt[..., None], axis=-3),
+           "joint_fric": np.sum(friction * dt[..., None], axis=-3)}
+    # every leg takes the energy of its representative (LF = RF, RH = LH in a trot)
+    return {k: v[:, mapping] for k, v in out.items()}
 
 
 def predicted_energy_cost(robot: RobotParameters, gait: Gait, support_model: str = "paper",

@@ -18,6 +18,9 @@ UNREACHABLE = "unreachable"
 STROKE = "cylinder stroke"
 
 
+CHUNK_GAITS = 64  # gaits checked at once: small arrays stay in cache and in reused memory
+
+
 def feasibility(robot: RobotParameters, gait: Gait, samples: int = FEASIBILITY_SAMPLES):
     """Feasibility of every gait of a set.
 
@@ -29,6 +32,17 @@ def feasibility(robot: RobotParameters, gait: Gait, samples: int = FEASIBILITY_S
         "unreachable" / "cylinder stroke".
     """
     g = gait.arrays()
+    flat = [np.ravel(v) for v in g.as_dict().values()]
+    n = flat[0].size
+    ok = np.empty(n, dtype=bool)
+    reason = np.empty(n, dtype=object)
+    for i in range(0, n, CHUNK_GAITS):
+        chunk = Gait(*(v[i:i + CHUNK_GAITS] for v in flat))
+        ok[i:i + CHUNK_GAITS], reason[i:i + CHUNK_GAITS] = _feasibility(robot, chunk, samples)
+    return ok.reshape(g.shape), reason.reshape(g.shape)
+
+
+def _feasibility(robot: RobotParameters, g: Gait, samples: int):
     beta = np.asarray(g.duty_cycle)[..., None]
     phase = np.concatenate([np.broadcast_to(np.linspace(0.0, 1.0, samples, endpoint=False),
                                             beta.shape[:-1] + (samples,)),

@@ -1,0 +1,1 @@
+"""Independent reference implementations used to validate the model (tests, benchmarks)."""
