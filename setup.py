@@ -25,6 +25,9 @@ setup(
     entry_points={
         "console_scripts": [
             "scalf-energy = scalf_energy_ros.cli.main:main",
+            "trajectory_publisher = scalf_energy_ros.nodes.trajectory_publisher:main",
+            "scalf_sim = scalf_energy_ros.nodes.scalf_sim:main",
+            "energy_monitor = scalf_energy_ros.nodes.energy_monitor:main",
         ],
     },
 )

@@ -11,4 +11,6 @@ float64 velocity                    # body velocity the energy cost divides by, 
                                     # (paper: 2S/T, Eq. 38; physical: S/(beta*T))
 string support_model                # "paper" or "physical"
 
-builtin_interfaces/Time cycle_start # time at which the RF/LH pair starts its stance (phase 0)
+builtin_interfaces/Time cycle_start # when this gait begins: its phase 0, the RF/LH touchdown
+float64 blend_duration              # s over which the trajectory blends from the previous gait
+                                    # into this one, starting at cycle_start (0: no blend)

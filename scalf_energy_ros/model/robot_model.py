@@ -44,21 +44,13 @@ def _expand(gait: Gait, extra_dims: int) -> Gait:
                             "duty_cycle")))
 
 
-def robot_state(robot: RobotParameters, gait: Gait, cycle_phase, support_model: str = "paper",
-                *, check: bool = True, legs=None) -> RobotState:
-    """Evaluate the model at robot cycle phases (RF phase; 0 = RF touchdown).
+def support_state(robot: RobotParameters, gait: Gait, cycle_phase, support_model: str = "paper",
+                  *, check: bool = True):
+    """Foot targets of every leg and the ground forces on them at robot cycle phases.
 
-    Args:
-        robot: The robot description.
-        gait: A gait or a set of gaits of shape G.
-        cycle_phase: Phases of shape (N,) or G + (N,).
-        support_model: "paper" or "physical".
-        check: Raise on unreachable foot positions (else NaN propagates).
-        legs: Indices of the legs to evaluate (default all); the support forces still see
-            every foot. The leg axis of the result follows this order.
-
-    Raises:
-        InvalidParameterError, UnreachableError.
+    Returns:
+        ``(motion, foot_force)``: a :class:`FootMotion` with fields (..., N, n_legs) and forces
+        (..., N, n_legs, 2).
     """
     validate_gait(gait)
     validate_support_model(support_model)
@@ -75,14 +67,23 @@ def robot_state(robot: RobotParameters, gait: Gait, cycle_phase, support_model: 
                 f"z={motion.z[tuple(bad)]:.4f} m lies outside the leg's workspace "
                 f"(hip-to-foot distance in [{abs(leg.thigh_length - leg.shank_length):.3f}, "
                 f"{leg.thigh_length + leg.shank_length:.3f}] m)", parameter="standing_height")
-    hip_x = robot.hip_x
-    force = foot_forces(robot, support_model, hip_x + motion.x, robot.hip_offset_z + motion.z,
-                        motion.stance, np.asarray(gait.duty_cycle)[(...,) + (None,)])
-    if legs is not None:
-        legs = list(legs)
-        motion = FootMotion(*(getattr(motion, f)[..., legs] for f in
-                              ("x", "z", "x_dot", "z_dot", "x_ddot", "z_ddot", "stance", "phase")))
-        force = force[..., legs, :]
+    force = foot_forces(robot, support_model, robot.hip_x + motion.x,
+                        robot.hip_offset_z + motion.z, motion.stance,
+                        np.asarray(gait.duty_cycle)[(...,) + (None,)])
+    return motion, force
+
+
+def select_legs(motion: FootMotion, force: np.ndarray, legs):
+    """The same motion and forces for a subset of legs (leg axis in ``legs`` order)."""
+    legs = list(legs)
+    return (FootMotion(*(getattr(motion, f)[..., legs] for f in
+                         ("x", "z", "x_dot", "z_dot", "x_ddot", "z_ddot", "stance", "phase"))),
+            force[..., legs, :])
+
+
+def leg_state(robot: RobotParameters, motion: FootMotion, force: np.ndarray) -> RobotState:
+    """IK, inverse dynamics with the foot forces, and the cylinders for given foot motions."""
+    leg = robot.leg
     theta, theta_dot, theta_ddot, jac = kinematics.joint_motion(
         leg, motion.position, motion.velocity, motion.acceleration, check=False)
     torque = dynamics.joint_torques(leg, theta, theta_dot, theta_ddot, robot.gravity,
@@ -93,3 +94,25 @@ def robot_state(robot: RobotParameters, gait: Gait, cycle_phase, support_model: 
     return RobotState(motion=motion, theta=theta, theta_dot=theta_dot, theta_ddot=theta_ddot,
                       foot_force=force, torque=torque, cylinder_length=length,
                       cylinder_velocity=-arm * theta_dot, cylinder_force=torque / arm)
+
+
+def robot_state(robot: RobotParameters, gait: Gait, cycle_phase, support_model: str = "paper",
+                *, check: bool = True, legs=None) -> RobotState:
+    """Evaluate the model at robot cycle phases (RF phase; 0 = RF touchdown).
+
+    Args:
+        robot: The robot description.
+        gait: A gait or a set of gaits of shape G.
+        cycle_phase: Phases of shape (N,) or G + (N,).
+        support_model: "paper" or "physical".
+        check: Raise on unreachable foot positions (else NaN propagates).
+        legs: Indices of the legs to evaluate (default all); the support forces still see
+            every foot. The leg axis of the result follows this order.
+
+    Raises:
+        InvalidParameterError, UnreachableError.
+    """
+    motion, force = support_state(robot, gait, cycle_phase, support_model, check=check)
+    if legs is not None:
+        motion, force = select_legs(motion, force, legs)
+    return leg_state(robot, motion, force)

@@ -86,6 +86,27 @@ def segment_ids(t, max_gap: float) -> np.ndarray:
     return np.concatenate([[0], np.cumsum(np.diff(t) > max_gap)]).astype(np.int64)
 
 
+def slope_coefficients(dt, inside) -> np.ndarray:
+    """Least-squares slope weights c_w with dy/dt = sum_w c_w y_w (Eq. 43's derivative).
+
+    Args:
+        dt: (N, W) time of each window sample relative to the window's centre sample, s.
+        inside: (N, W) which window samples exist (same segment, inside the record).
+
+    Returns:
+        (N, W) weights; NaN rows where fewer than two samples are inside.
+    """
+    w = inside.astype(float)
+    dt = np.where(inside, dt, 0.0)
+    count = w.sum(-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean_t = (w * dt).sum(-1) / count
+        dtc = np.where(inside, dt - mean_t[:, None], 0.0)
+        sxx = (dtc ** 2).sum(-1)
+        coef = dtc / sxx[:, None]
+    return np.where((count >= 2)[:, None], coef, np.nan)
+
+
 def local_slope(t, y, seg, k: int) -> np.ndarray:
     """Derivative dy/dt at every sample by a least-squares line over +-k samples (Eq. 43).
 
@@ -99,22 +120,23 @@ def local_slope(t, y, seg, k: int) -> np.ndarray:
     y = np.asarray(y, dtype=float)
     n = t.shape[0]
     flat = y.reshape(n, -1)
-    offsets = np.arange(-k, k + 1)
-    idx = np.arange(n)[:, None] + offsets                       # (N, 2k+1)
+    idx = np.arange(n)[:, None] + np.arange(-k, k + 1)          # (N, 2k+1)
     inside = (idx >= 0) & (idx < n)
     idx_c = np.clip(idx, 0, n - 1)
     inside &= seg[idx_c] == seg[:, None]
-    w = inside.astype(float)
-    dt = np.where(inside, t[idx_c] - t[:, None], 0.0)          # relative to the centre
-    count = w.sum(-1)
-    mean_t = (w * dt).sum(-1) / count
-    dtc = np.where(inside, dt - mean_t[:, None], 0.0)
-    sxx = (dtc ** 2).sum(-1)
-    yw = flat[idx_c]                                            # (N, 2k+1, m)
-    sxy = np.einsum("nw,nwm->nm", dtc, yw)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        slope = np.where((count >= 2)[:, None], sxy / sxx[:, None], np.nan)
+    coef = slope_coefficients(t[idx_c] - t[:, None], inside)
+    slope = np.einsum("nw,nwm->nm", coef, np.where(inside[..., None], flat[idx_c], 0.0))
     return slope.reshape(y.shape)
+
+
+def sample_powers(robot: RobotParameters, torque, theta_dot, cylinder_velocity):
+    """Mechanical |tau theta_dot| and friction f_f(x_p') x_p' power (Eq. 34, 35); 0 where the
+    derivative is unknown (NaN)."""
+    has = np.isfinite(theta_dot)
+    mech = np.where(has, np.abs(torque * np.where(has, theta_dot, 0.0)), 0.0)
+    fric = np.where(has, hydraulics.friction_power(robot.friction,
+                                                   np.where(has, cylinder_velocity, 0.0)), 0.0)
+    return mech, fric
 
 
 @dataclass(frozen=True)
@@ -146,12 +168,9 @@ def estimate(robot: RobotParameters, t, length, force, seg, k: int) -> SensorEst
     length = np.asarray(length, dtype=float)
     theta = hydraulics.joint_angles(act, length)
     torque = hydraulics.joint_torque_from_force(act, length, force)
-    theta_dot = local_slope(t, theta, seg, k)
-    cyl_vel = local_slope(t, length, seg, k)
-    has = np.isfinite(theta_dot)
-    mech = np.where(has, np.abs(torque * np.where(has, theta_dot, 0.0)), 0.0)
-    fric = np.where(has, hydraulics.friction_power(robot.friction, np.where(has, cyl_vel, 0.0)),
-                    0.0)
+    slopes = local_slope(t, np.stack([theta, length], axis=1), seg, k)
+    theta_dot, cyl_vel = slopes[:, 0], slopes[:, 1]
+    mech, fric = sample_powers(robot, torque, theta_dot, cyl_vel)
     return SensorEstimate(t=np.asarray(t, float), segment=seg, theta=theta, theta_dot=theta_dot,
                           torque=torque, cylinder_velocity=cyl_vel, mechanical_power=mech,
                           friction_power=fric)
@@ -203,21 +222,26 @@ class StreamingSensorPath:
     """Sample-by-sample form of :func:`process_batch` with the same numbers.
 
     Feed samples with :meth:`push`; each accepted sample is emitted once its derivative window
-    is complete (k samples later, or at a gap, or at :meth:`flush`). Emitted rows are the same
-    values the batch form computes for them, because both call :func:`estimate` on the same
-    window of samples.
+    is complete (k samples later, at a gap, or at :meth:`flush`). Each sample's theta and tau
+    are computed once on arrival by the same element-wise functions as the batch form, and its
+    derivative by the same :func:`slope_coefficients` on the same window, so the emitted rows
+    equal the batch form's.
     """
 
     def __init__(self, robot: RobotParameters, config: SensorPathConfig = SensorPathConfig()):
         self.robot = robot
         self.config = config
         self.k = int(config.derivative_half_window)
-        self._buf: deque = deque()      # (t, length, force, segment) of recent accepted samples
-        self._emitted_upto = -1         # sequence number of the last emitted sample
-        self._seq = -1                  # sequence number of the last accepted sample
+        act = robot.actuator
+        self._lo = np.asarray(act.stroke_min if config.check_stroke else act.geometric_min)
+        self._hi = np.asarray(act.stroke_max if config.check_stroke else act.geometric_max)
+        # recent accepted samples: (t, segment, seq, theta, length, torque)
+        self._buf: deque = deque()
+        self._emitted_upto = -1
+        self._seq = -1
         self._segment = 0
         self._last_t = -np.inf
-        self._last_power = None         # power of the last emitted sample (for the trapezoid)
+        self._last_power = None
         self._last_emit_t = None
         self._last_emit_seg = None
         self.samples_used = 0
@@ -225,71 +249,77 @@ class StreamingSensorPath:
         self.rejections: dict = {}
         self.gaps = 0
 
-    def push(self, t: float, length, force):
-        """Offer one sample. Returns ``(rejection_reason_or_None, emitted_rows)``.
+    def check(self, t: float, length: np.ndarray, force: np.ndarray) -> Optional[str]:
+        """The rejection reason of one sample, or None (the rules of :func:`validate_samples`)."""
+        if not (np.isfinite(t) and np.isfinite(length).all() and np.isfinite(force).all()):
+            return REJECT_NONFINITE
+        if not ((length >= self._lo).all() and (length <= self._hi).all()):
+            return REJECT_RANGE
+        if not t > self._last_t:
+            return REJECT_TIME
+        return None
 
-        ``emitted_rows`` is a list of :class:`EmittedSample` for the samples that became final.
-        """
+    def push(self, t: float, length, force):
+        """Offer one sample. Returns ``(rejection_reason_or_None, emitted_rows)``."""
         length = np.asarray(length, dtype=float)
         force = np.asarray(force, dtype=float)
-        check = validate_samples(self.robot, np.array([t]), length[None], force[None],
-                                 last_time=self._last_t, check_stroke=self.config.check_stroke)
-        if not check.valid[0]:
+        why = self.check(t, length, force)
+        if why is not None:
             self.samples_rejected += 1
-            why = str(check.reason[0])
             self.rejections[why] = self.rejections.get(why, 0) + 1
             return why, []
         out = []
         if self._buf and t - self._last_t > self.config.max_gap:
-            out += self._drain()            # the window may not cross the gap
+            out += self._emit_through(self._seq)     # the window may not cross the gap
             self._segment += 1
             self.gaps += 1
         self._last_t = float(t)
         self._seq += 1
         self.samples_used += 1
-        self._buf.append((float(t), length, force, self._segment, self._seq))
-        # sample seq-k now has its full window (k before it may also be inside the buffer)
-        target = self._seq - self.k
-        if target > self._emitted_upto:
-            out += self._emit_through(target)
+        act = self.robot.actuator
+        theta = hydraulics.joint_angles(act, length)
+        torque = hydraulics.joint_torque_from_force(act, length, force)
+        self._buf.append((float(t), self._segment, self._seq, theta, length, torque))
+        out += self._emit_through(self._seq - self.k)
         return None, out
 
     def flush(self):
         """Emit every sample still waiting for future neighbours (end of data)."""
-        return self._drain()
-
-    def _drain(self):
         return self._emit_through(self._seq)
 
     def _emit_through(self, target: int):
         rows = []
-        buf = list(self._buf)
-        if not buf:
-            return rows
-        seqs = np.array([b[4] for b in buf])
-        t = np.array([b[0] for b in buf])
-        length = np.stack([b[1] for b in buf])
-        force = np.stack([b[2] for b in buf])
-        seg = np.array([b[3] for b in buf], dtype=np.int64)
-        est = estimate(self.robot, t, length, force, seg, self.k)
-        power = est.power
-        for i in np.flatnonzero((seqs > self._emitted_upto) & (seqs <= target)):
-            p = power[i]
-            if self._last_power is not None and self._last_emit_seg == seg[i]:
-                step = 0.5 * (p + self._last_power) * (t[i] - self._last_emit_t)
+        k = self.k
+        buf = self._buf
+        while buf and self._emitted_upto < target:
+            seq = self._emitted_upto + 1
+            centre = seq - buf[0][2]
+            t_c, seg_c = buf[centre][0], buf[centre][1]
+            window = [buf[j] if 0 <= j < len(buf) and buf[j][1] == seg_c else None
+                      for j in range(centre - k, centre + k + 1)]
+            inside = np.array([[w is not None for w in window]])
+            dt = np.array([[w[0] - t_c if w is not None else 0.0 for w in window]])
+            coef = slope_coefficients(dt, inside)
+            zero = np.zeros((2,) + buf[centre][3].shape)
+            y = np.stack([np.stack([w[3], w[4]]) if w is not None else zero for w in window])
+            slope = np.einsum("nw,nwm->nm", coef, y.reshape(1, len(window), -1))
+            theta_dot, cyl_vel = slope.reshape(zero.shape)
+            torque = buf[centre][5]
+            mech, fric = sample_powers(self.robot, torque, theta_dot, cyl_vel)
+            p = mech + fric
+            if self._last_power is not None and self._last_emit_seg == seg_c:
+                step = 0.5 * (p + self._last_power) * (t_c - self._last_emit_t)
             else:
                 step = np.zeros_like(p)
-            rows.append(EmittedSample(
-                t=float(t[i]), segment=int(seg[i]), theta=est.theta[i],
-                theta_dot=est.theta_dot[i], torque=est.torque[i],
-                cylinder_velocity=est.cylinder_velocity[i],
-                mechanical_power=est.mechanical_power[i], friction_power=est.friction_power[i],
-                energy_step=step))
-            self._last_power, self._last_emit_t, self._last_emit_seg = p, t[i], seg[i]
-            self._emitted_upto = int(seqs[i])
-        # keep only what a future window can still need: the last 2k samples
-        while len(self._buf) > 2 * self.k:
-            self._buf.popleft()
+            rows.append(EmittedSample(t=t_c, segment=seg_c, theta=buf[centre][3],
+                                      theta_dot=theta_dot, torque=torque,
+                                      cylinder_velocity=cyl_vel, mechanical_power=mech,
+                                      friction_power=fric, energy_step=step))
+            self._last_power, self._last_emit_t, self._last_emit_seg = p, t_c, seg_c
+            self._emitted_upto = seq
+            # drop what no future window can need: samples more than k before the next centre
+            while buf and buf[0][2] < seq + 1 - k:
+                buf.popleft()
         return rows
 
 

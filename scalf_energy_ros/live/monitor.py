@@ -1,0 +1,383 @@
+"""The energy monitor's bookkeeping, free of ROS: samples in, an energy estimate out.
+
+Per cylinder sample the model's streaming sensor path (Eq. 42-44, 34, 35) gives each
+actuator's power and the trapezoid energy of the step; this class adds them up per leg, splits
+them by stance/swing (the gait schedule's flags at the end of each step) and by gait cycle
+(steps ending inside a cycle), and divides by the distance (odometry, else the gait's velocity)
+for the energy cost (Eq. 37). A gap longer than ``max_gap`` is never integrated; a cycle with a
+gap is not whole and does not count in the energy cost over whole cycles.
+"""
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Deque, Dict, List, Optional, Tuple
+
+import numpy as np
+
+from ..model.energy import predict_energy
+from ..model.sensors import EmittedSample, SensorPathConfig, StreamingSensorPath
+from ..model.params import RobotParameters
+from .names import NameMap, SampleError
+from .schedule import GaitSchedule, GaitSegment
+
+SOURCE_ODOMETRY = "odometry"
+SOURCE_GAIT = "gait_velocity"
+
+
+@dataclass(frozen=True)
+class MonitorConfig:
+    """Options of the monitor (ROS parameters of the energy_monitor node)."""
+
+    sensor: SensorPathConfig = SensorPathConfig()
+    cost_window_cycles: int = 4        # whole cycles in the energy cost
+    odometry_history: float = 30.0     # s of odometry kept for interpolation
+    use_odometry: bool = True
+
+
+@dataclass
+class CycleRecord:
+    """Energy of one gait cycle (robot = sum over all actuators)."""
+
+    start: float
+    end: float
+    stance_energy: float = 0.0
+    swing_energy: float = 0.0
+    leg_energy: np.ndarray = field(default_factory=lambda: np.zeros(4))
+    samples: int = 0
+    whole: bool = True
+    distance: float = 0.0
+
+    @property
+    def total_energy(self) -> float:
+        """J."""
+        return self.stance_energy + self.swing_energy
+
+
+class EnergyAccumulator:
+    """Adds up step energies: totals, per leg, per phase, per cycle, and distance."""
+
+    def __init__(self, robot: RobotParameters, config: MonitorConfig = MonitorConfig()) -> None:
+        self.robot = robot
+        self.config = config
+        n = len(robot.leg_names)
+        self.schedule: Optional[GaitSchedule] = None
+        self.energy_actuator = np.zeros((n, 2))      # J since start
+        self.mech_energy = np.zeros((n, 2))
+        self.stance_energy = 0.0
+        self.swing_energy = 0.0
+        self.unknown_phase_energy = 0.0
+        self.integrated_time = 0.0                   # s over which energy was integrated
+        self.cycles: Deque[CycleRecord] = deque(maxlen=max(64, config.cost_window_cycles))
+        self.cycles_completed = 0
+        self._cycle: Optional[CycleRecord] = None
+        self._cycle_key = None
+        self._odom_t: Deque[float] = deque()
+        self._odom_x: Deque[float] = deque()
+        self._run_start: Optional[float] = None      # gap-free run of integrated steps
+        self._last_t: Optional[float] = None
+        self._last_segment: Optional[int] = None
+        self.distance_done = 0.0                     # m over closed runs
+        self.first_time: Optional[float] = None
+        self.last_row: Optional[EmittedSample] = None
+
+    # -- inputs -------------------------------------------------------------------------------
+    def set_gait(self, segment: GaitSegment) -> None:
+        """A gait segment from /scalf/gait_parameters (or the bag)."""
+        if self.schedule is None:
+            self.schedule = GaitSchedule(self.robot, segment.gait, segment.support_model,
+                                         segment.begin)
+        else:
+            self.schedule.add(segment)
+
+    def add_odometry(self, t: float, x: float) -> None:
+        """Body forward position at time t (m)."""
+        if not (np.isfinite(t) and np.isfinite(x)):
+            return
+        if self._odom_t and t <= self._odom_t[-1]:
+            return
+        self._odom_t.append(float(t))
+        self._odom_x.append(float(x))
+        while self._odom_t and self._odom_t[0] < t - self.config.odometry_history:
+            self._odom_t.popleft()
+            self._odom_x.popleft()
+
+    # -- distance ------------------------------------------------------------------------------
+    def odometry_covers(self, t0: float, t1: float) -> bool:
+        """Whether odometry brackets [t0, t1] (within 0.2 s of each end)."""
+        return (self.config.use_odometry and len(self._odom_t) >= 2
+                and self._odom_t[0] <= t0 + 0.2 and self._odom_t[-1] >= t1 - 0.2)
+
+    def odometry_position(self, t: float) -> float:
+        """Odometry x at time t: interpolated, or extrapolated with the last two samples'
+        velocity beyond the newest one (the odometry lags the cylinder samples a little)."""
+        ts, xs = self._odom_t, self._odom_x
+        if t > ts[-1]:
+            v = (xs[-1] - xs[-2]) / (ts[-1] - ts[-2])
+            return xs[-1] + v * (t - ts[-1])
+        return float(np.interp(t, np.asarray(ts), np.asarray(xs)))
+
+    def travel(self, t0: float, t1: float) -> Tuple[float, str]:
+        """Distance travelled in [t0, t1] and its source."""
+        if self.odometry_covers(t0, t1):
+            return self.odometry_position(t1) - self.odometry_position(t0), SOURCE_ODOMETRY
+        if self.schedule is not None:
+            return self.schedule.travel(t1) - self.schedule.travel(t0), SOURCE_GAIT
+        return 0.0, SOURCE_GAIT
+
+    def distance(self) -> Tuple[float, str]:
+        """Distance over all integrated time since start, m, and the source of the last part."""
+        if self._run_start is None or self._last_t is None:
+            return self.distance_done, self.distance_source()
+        d, src = self.travel(self._run_start, self._last_t)
+        return self.distance_done + d, src
+
+    def distance_source(self) -> str:
+        """Where distances currently come from."""
+        if self._last_t is not None and self.odometry_covers(self._last_t, self._last_t):
+            return SOURCE_ODOMETRY
+        return SOURCE_GAIT
+
+    # -- accounting ----------------------------------------------------------------------------
+    def add_row(self, row: EmittedSample) -> None:
+        """Account one final sample of the sensor path (its step (t_prev, t])."""
+        t = row.t
+        step = row.energy_step
+        new_run = self._last_segment is None or row.segment != self._last_segment
+        if new_run:
+            if self._run_start is not None and self._last_t is not None:
+                self.distance_done += self.travel(self._run_start, self._last_t)[0]
+                if self._cycle is not None:
+                    self._cycle.whole = False      # a gap inside the cycle
+            self._run_start = t
+        else:
+            self.integrated_time += t - self._last_t
+        if self.first_time is None:
+            self.first_time = t
+        self._last_t = t
+        self._last_segment = row.segment
+        self.last_row = row
+        self.energy_actuator += step
+        mech_step = row.energy_step * np.divide(row.mechanical_power, row.power,
+                                                out=np.zeros_like(row.power),
+                                                where=row.power > 0)
+        self.mech_energy += mech_step
+        leg_step = step.sum(-1)
+        if self.schedule is None:
+            self.unknown_phase_energy += float(leg_step.sum())
+            return
+        stance = self.schedule.stance_flags(t)
+        st_e = float(leg_step[stance].sum())
+        sw_e = float(leg_step[~stance].sum())
+        self.stance_energy += st_e
+        self.swing_energy += sw_e
+        self._account_cycle(t, st_e, sw_e, leg_step, new_run)
+
+    def _account_cycle(self, t, st_e, sw_e, leg_step, new_run) -> None:
+        begin, n, c0, c1 = self.schedule.cycle_of(t)
+        key = (begin, n)
+        if key != self._cycle_key:
+            self._close_cycle()
+            # a cycle is whole only if monitoring covered its start
+            whole = self._cycle_key is not None and not new_run
+            self._cycle = CycleRecord(start=c0, end=c1, leg_energy=np.zeros(len(leg_step)),
+                                      whole=whole)
+            self._cycle_key = key
+        c = self._cycle
+        c.stance_energy += st_e
+        c.swing_energy += sw_e
+        c.leg_energy = c.leg_energy + leg_step
+        c.samples += 1
+
+    def _close_cycle(self) -> None:
+        c = self._cycle
+        if c is None:
+            return
+        if c.whole:
+            c.distance = self.travel(c.start, c.end)[0]
+            self.cycles.append(c)
+            self.cycles_completed += 1
+        self._cycle = None
+
+    # -- results -------------------------------------------------------------------------------
+    @property
+    def energy(self) -> float:
+        """Robot energy since start, J."""
+        return float(self.energy_actuator.sum())
+
+    def whole_cycles(self, n: Optional[int] = None) -> List[CycleRecord]:
+        """The last n whole cycles."""
+        n = n or self.config.cost_window_cycles
+        return list(self.cycles)[-n:]
+
+    def energy_cost_recent(self) -> float:
+        """J/m over the last whole cycles (0 while none)."""
+        cycles = self.whole_cycles()
+        dist = sum(c.distance for c in cycles)
+        return sum(c.total_energy for c in cycles) / dist if cycles and dist > 0 else 0.0
+
+    def energy_cost_since_start(self) -> float:
+        """J/m over all integrated time."""
+        d, _ = self.distance()
+        return self.energy / d if d > 0 else 0.0
+
+    def mean_power(self) -> float:
+        """W over all integrated time."""
+        return self.energy / self.integrated_time if self.integrated_time > 0 else 0.0
+
+
+class EnergyMonitorCore:
+    """Messages in (as plain arrays), the fields of ``EnergyEstimate`` out."""
+
+    def __init__(self, robot: RobotParameters, config: MonitorConfig = MonitorConfig()) -> None:
+        self.robot = robot
+        self.config = config
+        self.names = NameMap(robot.actuator_names, len(robot.leg_names))
+        self.joint_names = NameMap(robot.joint_names_full, len(robot.leg_names))
+        self.path = StreamingSensorPath(robot, config.sensor)
+        self.acc = EnergyAccumulator(robot, config)
+        self.rejections: Dict[str, int] = {}
+        self.samples_rejected = 0
+        self.unknown_names: set = set()
+        self.last_sample_time: Optional[float] = None
+        self._predicted: Dict[Tuple, float] = {}
+        self._joint_prev = None   # (t, power) of the JointState path
+        self._joint_segment = 0
+
+    def _reject(self, reason: str) -> str:
+        self.samples_rejected += 1
+        self.rejections[reason] = self.rejections.get(reason, 0) + 1
+        return reason
+
+    def add_cylinder_state(self, t: float, names, length, force) -> Optional[str]:
+        """One CylinderState; returns the rejection reason or None."""
+        try:
+            (length, force), unknown = self.names.pick(names, length, force)
+        except SampleError as exc:
+            return self._reject(exc.reason)
+        if unknown:
+            self.unknown_names.update(unknown)
+        why, rows = self.path.push(t, length, force)
+        if why is not None:
+            return self._reject(why)
+        self.last_sample_time = t
+        for row in rows:
+            self.acc.add_row(row)
+        return None
+
+    def add_joint_state(self, t: float, names, velocity, effort) -> Optional[str]:
+        """One JointState with velocity and effort (an electric robot): power |tau omega|."""
+        try:
+            (velocity, effort), unknown = self.joint_names.pick(names, velocity, effort)
+        except SampleError as exc:
+            return self._reject(exc.reason)
+        if not (np.isfinite(t) and np.all(np.isfinite(velocity)) and np.all(np.isfinite(effort))):
+            return self._reject("non-finite value")
+        if self._joint_prev is not None and t <= self._joint_prev[0]:
+            return self._reject("time stamp not increasing")
+        power = np.abs(velocity * effort)
+        if self._joint_prev is not None and t - self._joint_prev[0] > self.config.sensor.max_gap:
+            self._joint_segment += 1
+            self.path.gaps += 1
+        if self._joint_prev is not None and self._joint_segment == self._joint_prev[2]:
+            step = 0.5 * (power + self._joint_prev[1]) * (t - self._joint_prev[0])
+        else:
+            step = np.zeros_like(power)
+        self._joint_prev = (t, power, self._joint_segment)
+        self.path.samples_used += 1
+        self.last_sample_time = t
+        self.acc.add_row(EmittedSample(t=t, segment=self._joint_segment,
+                                       theta=np.full_like(power, np.nan), theta_dot=velocity,
+                                       torque=effort, cylinder_velocity=np.full_like(power, np.nan),
+                                       mechanical_power=power, friction_power=np.zeros_like(power),
+                                       energy_step=step))
+        return None
+
+    def set_gait(self, segment: GaitSegment) -> None:
+        """The active gait (from /scalf/gait_parameters)."""
+        self.acc.set_gait(segment)
+
+    def add_odometry(self, t: float, x: float) -> None:
+        """Body forward position."""
+        self.acc.add_odometry(t, x)
+
+    def flush(self) -> None:
+        """End of data: account the samples still waiting for their derivative window."""
+        for row in self.path.flush():
+            self.acc.add_row(row)
+        self.acc._close_cycle()
+
+    def predicted_energy_cost(self, t: Optional[float] = None) -> float:
+        """The model's E_cost for the gait in effect (0 when no gait is known)."""
+        sched = self.acc.schedule
+        if sched is None:
+            return 0.0
+        seg = sched.segment_at(t if t is not None else (self.last_sample_time or 0.0))
+        key = (tuple(seg.gait.as_dict().values()), seg.support_model)
+        if key not in self._predicted:
+            try:
+                self._predicted[key] = float(predict_energy(self.robot, seg.gait,
+                                                            seg.support_model).energy_cost)
+            except ValueError:
+                self._predicted[key] = 0.0
+        return self._predicted[key]
+
+    @property
+    def samples_used(self) -> int:
+        """Samples accepted by the sensor path."""
+        return self.path.samples_used
+
+    @property
+    def total_rejected(self) -> int:
+        """Samples rejected by name matching or the sensor path."""
+        return self.samples_rejected
+
+    def snapshot(self) -> dict:
+        """Every field of EnergyEstimate (plain Python values, never NaN)."""
+        acc = self.acc
+        row = acc.last_row
+        n_legs = len(self.robot.leg_names)
+        zeros = np.zeros((n_legs, 2))
+        mech = row.mechanical_power if row is not None else zeros
+        fric = row.friction_power if row is not None else zeros
+        distance, source = acc.distance()
+        cycles = acc.whole_cycles(1)
+        last = cycles[-1] if cycles else None
+        cost = acc.energy_cost_recent()
+        predicted = self.predicted_energy_cost()
+        clean = _finite
+        return {
+            "leg_name": list(self.robot.leg_names),
+            "leg_mechanical_power": [clean(v) for v in mech.sum(-1)],
+            "leg_friction_power": [clean(v) for v in fric.sum(-1)],
+            "leg_total_power": [clean(v) for v in (mech + fric).sum(-1)],
+            "leg_energy": [clean(v) for v in acc.energy_actuator.sum(-1)],
+            "actuator_name": list(self.robot.actuator_names),
+            "joint_angle": [clean(v) for v in (row.theta.ravel() if row is not None else zeros.ravel())],
+            "joint_velocity": [clean(v) for v in (row.theta_dot.ravel() if row is not None else zeros.ravel())],
+            "joint_torque": [clean(v) for v in (row.torque.ravel() if row is not None else zeros.ravel())],
+            "cylinder_velocity": [clean(v) for v in (row.cylinder_velocity.ravel() if row is not None else zeros.ravel())],
+            "actuator_power": [clean(v) for v in (mech + fric).ravel()],
+            "total_power": clean(float((mech + fric).sum())),
+            "energy": clean(acc.energy),
+            "distance": clean(distance),
+            "distance_source": source,
+            "energy_cost": clean(cost),
+            "energy_cost_since_start": clean(acc.energy_cost_since_start()),
+            "mean_power": clean(acc.mean_power()),
+            "cost_of_transport": clean(cost / self.robot.weight),
+            "cycles_completed": int(acc.cycles_completed),
+            "cycle_stance_energy": clean(last.stance_energy if last else 0.0),
+            "cycle_swing_energy": clean(last.swing_energy if last else 0.0),
+            "cycle_total_energy": clean(last.total_energy if last else 0.0),
+            "predicted_energy_cost": clean(predicted),
+            "energy_cost_ratio": clean(cost / predicted if predicted > 0 and cost > 0 else 0.0),
+            "samples_used": int(self.samples_used),
+            "samples_rejected": int(self.total_rejected),
+            "gaps": int(self.path.gaps),
+        }
+
+
+def _finite(value) -> float:
+    value = float(value)
+    return value if np.isfinite(value) else 0.0

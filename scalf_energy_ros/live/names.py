@@ -1,0 +1,56 @@
+"""Match sensor arrays to the robot's actuators by name, never by index."""
+from __future__ import annotations
+
+from typing import Dict, Sequence, Tuple
+
+import numpy as np
+
+REJECT_SIZE = "arrays of different sizes"
+REJECT_DUPLICATE = "duplicate actuator name"
+REJECT_MISSING = "missing actuator"
+
+
+class SampleError(ValueError):
+    """A message that cannot be used; ``reason`` is a short category for counting."""
+
+    def __init__(self, reason: str, detail: str = "") -> None:
+        self.reason = reason
+        self.detail = detail
+        super().__init__(f"{reason}: {detail}" if detail else reason)
+
+
+class NameMap:
+    """Index arrays from message name order to the robot's (leg, joint) order, cached."""
+
+    def __init__(self, expected: Sequence[str], n_legs: int) -> None:
+        self.expected = tuple(expected)
+        self.n_legs = n_legs
+        self._cache: Dict[Tuple[str, ...], Tuple[np.ndarray, Tuple[str, ...]]] = {}
+
+    def order(self, names: Sequence[str]):
+        """(indices into the message arrays in robot order, unknown names) or SampleError."""
+        key = tuple(names)
+        hit = self._cache.get(key)
+        if hit is not None:
+            return hit
+        if len(set(key)) != len(key):
+            dup = sorted({n for n in key if key.count(n) > 1})
+            raise SampleError(REJECT_DUPLICATE, ", ".join(dup))
+        where = {n: i for i, n in enumerate(key)}
+        missing = [n for n in self.expected if n not in where]
+        if missing:
+            raise SampleError(REJECT_MISSING, ", ".join(missing))
+        idx = np.array([where[n] for n in self.expected], dtype=np.intp)
+        unknown = tuple(n for n in key if n not in set(self.expected))
+        if len(self._cache) < 64:
+            self._cache[key] = (idx, unknown)
+        return idx, unknown
+
+    def pick(self, names: Sequence[str], *arrays):
+        """The arrays reordered to the robot's order, shaped (n_legs, 2) each."""
+        sizes = {len(names)} | {len(a) for a in arrays}
+        if len(sizes) != 1:
+            raise SampleError(REJECT_SIZE, "/".join(str(len(a)) for a in (names,) + arrays))
+        idx, unknown = self.order(names)
+        out = [np.asarray(a, dtype=float)[idx].reshape(self.n_legs, 2) for a in arrays]
+        return out, unknown

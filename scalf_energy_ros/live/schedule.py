@@ -1,0 +1,207 @@
+"""Which gait is active when: live gait changes start at a cycle boundary and blend over a cycle.
+
+A change requested at time ``now`` starts at the next cycle boundary of the active gait (RF
+touchdown) and blends from the old to the new foot trajectory over one cycle of the new gait with
+a C2 "smootherstep" weight, so foot positions, velocities and accelerations, and hence the joint
+setpoints, never jump. Foot forces are blended with the same weight; the stance flags switch to
+the new gait at half the blend.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import List, Optional
+
+import numpy as np
+
+from ..model.params import Gait, RobotParameters, validate_gait, validate_support_model
+from ..model.robot_model import RobotState, leg_state, support_state
+from ..model.support import distance_per_cycle
+from ..model.trajectory import FootMotion
+
+
+@dataclass(frozen=True)
+class GaitSegment:
+    """A gait in effect from ``begin``; its phase 0 (RF touchdown) is at ``begin``."""
+
+    gait: Gait
+    support_model: str
+    begin: float               # s
+    blend_duration: float      # s of blending from the previous segment (0: none)
+
+    @property
+    def velocity(self) -> float:
+        """Body velocity by the support model's distance convention, m/s."""
+        return float(distance_per_cycle(self.support_model, self.gait)) / self.gait.gait_cycle
+
+    def phase(self, t) -> np.ndarray:
+        """Robot cycle phase (unwrapped: cycles since ``begin``)."""
+        return (np.asarray(t, dtype=float) - self.begin) / self.gait.gait_cycle
+
+
+def smootherstep(s):
+    """w(s) = 6s^5 - 15s^4 + 10s^3 on [0, 1] and its first two derivatives in s."""
+    s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
+    w = s ** 3 * (s * (6 * s - 15) + 10)
+    dw = 30 * s ** 2 * (s - 1) ** 2
+    ddw = 60 * s * (s - 1) * (2 * s - 1)
+    return w, dw, ddw
+
+
+class GaitSchedule:
+    """The sequence of gait segments, evaluated at any time since the first."""
+
+    def __init__(self, robot: RobotParameters, gait: Gait, support_model: str, start: float,
+                 *, history: int = 4) -> None:
+        validate_gait(gait)
+        validate_support_model(support_model)
+        self.robot = robot
+        self.history = history
+        self.segments: List[GaitSegment] = [GaitSegment(gait, support_model, float(start), 0.0)]
+
+    @property
+    def current(self) -> GaitSegment:
+        """The latest segment (possibly starting in the future)."""
+        return self.segments[-1]
+
+    def segment_at(self, t: float) -> GaitSegment:
+        """The segment in effect at time t."""
+        for seg in reversed(self.segments):
+            if t >= seg.begin:
+                return seg
+        return self.segments[0]
+
+    def next_boundary(self, t: float) -> float:
+        """The first cycle boundary of the segment in effect at/after t, after any blend."""
+        seg = self.current
+        earliest = max(t, seg.begin + seg.blend_duration)
+        cycles = math.ceil((earliest - seg.begin) / seg.gait.gait_cycle - 1e-9)
+        return seg.begin + max(cycles, 0) * seg.gait.gait_cycle
+
+    def request(self, gait: Gait, now: float, support_model: Optional[str] = None,
+                blend_cycles: float = 1.0) -> GaitSegment:
+        """Schedule a new gait: it begins at the next cycle boundary and blends over a cycle.
+
+        A request made while another one is still waiting to begin replaces it.
+        """
+        validate_gait(gait)
+        support_model = support_model or self.current.support_model
+        validate_support_model(support_model)
+        if len(self.segments) > 1 and self.current.begin > now:
+            self.segments.pop()          # replace the one not yet begun
+        begin = self.next_boundary(now)
+        seg = GaitSegment(gait, support_model, begin, blend_cycles * gait.gait_cycle)
+        self.add(seg)
+        return seg
+
+    def add(self, seg: GaitSegment) -> None:
+        """Append a segment (e.g. received from /scalf/gait_parameters)."""
+        while self.segments and self.segments[-1].begin >= seg.begin:
+            self.segments.pop()
+        self.segments.append(seg)
+        del self.segments[:-self.history]
+
+    def state_at(self, t) -> RobotState:
+        """Model state of all legs at times t (N,), blending where a transition is under way."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        n_legs = len(self.robot.leg_names)
+        parts = []
+        idx_all = np.arange(t.size)
+        order = np.full(t.size, -1)
+        for k, seg in enumerate(self.segments):
+            end = self.segments[k + 1].begin if k + 1 < len(self.segments) else np.inf
+            sel = (t >= (seg.begin if k else -np.inf)) & (t < end)
+            if np.any(sel):
+                order[sel] = k
+        states = []
+        for k in np.unique(order):
+            sel = order == k
+            states.append((idx_all[sel], self._segment_state(k, t[sel])))
+        if len(states) == 1:
+            return states[0][1]
+        return _concat_states(states, t.size, n_legs)
+
+    def _motion(self, seg: GaitSegment, t):
+        phase = np.mod(seg.phase(t), 1.0)
+        return support_state(self.robot, seg.gait, phase, seg.support_model, check=False)
+
+    def _segment_state(self, k: int, t) -> RobotState:
+        seg = self.segments[k]
+        motion, force = self._motion(seg, t)
+        if k == 0 or seg.blend_duration <= 0:
+            return leg_state(self.robot, motion, force)
+        s = (t - seg.begin) / seg.blend_duration
+        blending = s < 1.0
+        if not np.any(blending):
+            return leg_state(self.robot, motion, force)
+        old_motion, old_force = self._motion(self.segments[k - 1], t)
+        w, dw, ddw = smootherstep(s)
+        dw, ddw = dw / seg.blend_duration, ddw / seg.blend_duration ** 2
+        w, dw, ddw = (v[:, None] for v in (w, dw, ddw))
+        blended = _blend(old_motion, motion, w, dw, ddw)
+        force = old_force + w[..., None] * (force - old_force)
+        return leg_state(self.robot, blended, force)
+
+    def stance_flags(self, t: float) -> np.ndarray:
+        """Stance flags (n_legs,) at time t without evaluating the dynamics (same rule as
+        :meth:`state_at`: during a blend the old gait's flags hold until half of it)."""
+        seg = self.segment_at(t)
+        k = self.segments.index(seg)
+        if k and seg.blend_duration > 0 and (t - seg.begin) < 0.5 * seg.blend_duration:
+            seg = self.segments[k - 1]
+        phase = np.mod(seg.phase(t) - self._offsets, 1.0)
+        return phase <= seg.gait.duty_cycle
+
+    @property
+    def _offsets(self) -> np.ndarray:
+        return np.asarray(self.robot.phase_offsets, dtype=float)
+
+    def cycle_of(self, t: float):
+        """(segment begin, cycle number within it, cycle start, cycle end) at time t."""
+        seg = self.segment_at(t)
+        n = math.floor(seg.phase(t))
+        period = seg.gait.gait_cycle
+        return seg.begin, n, seg.begin + n * period, seg.begin + (n + 1) * period
+
+    def travel(self, t: float) -> float:
+        """Body travel since the first segment began, m (each segment at its own velocity)."""
+        x = 0.0
+        for k, seg in enumerate(self.segments):
+            end = self.segments[k + 1].begin if k + 1 < len(self.segments) else np.inf
+            if t <= seg.begin and k:
+                break
+            x += seg.velocity * (min(t, end) - seg.begin)
+        return x
+
+
+def _blend(old: FootMotion, new: FootMotion, w, dw, ddw) -> FootMotion:
+    dx, dz = new.x - old.x, new.z - old.z
+    dxd, dzd = new.x_dot - old.x_dot, new.z_dot - old.z_dot
+    dxdd, dzdd = new.x_ddot - old.x_ddot, new.z_ddot - old.z_ddot
+    return FootMotion(
+        x=old.x + w * dx, z=old.z + w * dz,
+        x_dot=old.x_dot + dw * dx + w * dxd, z_dot=old.z_dot + dw * dz + w * dzd,
+        x_ddot=old.x_ddot + ddw * dx + 2 * dw * dxd + w * dxdd,
+        z_ddot=old.z_ddot + ddw * dz + 2 * dw * dzd + w * dzdd,
+        stance=np.where(w < 0.5, old.stance, new.stance),
+        phase=new.phase)
+
+
+def _concat_states(parts, n: int, n_legs: int) -> RobotState:
+    fields = {}
+    for name in RobotState.__dataclass_fields__:
+        if name == "motion":
+            continue
+        first = getattr(parts[0][1], name)
+        out = np.empty((n,) + first.shape[1:], dtype=first.dtype)
+        for idx, st in parts:
+            out[idx] = getattr(st, name)
+        fields[name] = out
+    mfields = {}
+    for name in FootMotion.__dataclass_fields__:
+        first = getattr(parts[0][1].motion, name)
+        out = np.empty((n,) + first.shape[1:], dtype=first.dtype)
+        for idx, st in parts:
+            out[idx] = getattr(st.motion, name)
+        mfields[name] = out
+    return RobotState(motion=FootMotion(**mfields), **fields)

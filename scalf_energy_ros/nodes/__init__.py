@@ -1,0 +1,1 @@
+"""rclpy nodes: thin adapters (parameters, QoS, messages) over the model core and ``live``."""

@@ -1,0 +1,162 @@
+"""energy_monitor: live joint power and energy cost from the hydraulic cylinder sensors.
+
+Subscribes to /scalf/cylinder_states (sensor-data QoS) and, optionally, /scalf/odom,
+/scalf/gait_parameters and a sensor_msgs/JointState topic with velocity and effort (any electric
+robot); publishes /scalf/energy (EnergyEstimate) and /diagnostics. All physics is in the model
+core (``live.monitor`` over ``model.sensors``); this node only converts messages.
+"""
+from __future__ import annotations
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from scalf_energy_msgs.msg import CylinderState, EnergyEstimate, GaitParameters
+from sensor_msgs.msg import JointState
+
+from ..live.monitor import EnergyMonitorCore, MonitorConfig
+from ..model.sensors import SensorPathConfig
+from .common import (COMMAND_QOS, LATCHED_QOS, SENSOR_QOS, config_defaults,
+                     declare_robot_parameters, describe, now_sec, spin_nodes, to_sec, to_stamp)
+from .gait_msgs import msg_to_segment
+
+
+class EnergyMonitor(Node):
+    """A thin adapter over :class:`EnergyMonitorCore`."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("energy_monitor", **kwargs)
+        self.robot = declare_robot_parameters(self, config_defaults())
+        p = self.declare_parameter
+        p("publish_rate", 50.0, describe("EnergyEstimate rate, Hz", 0.1, 1000.0))
+        p("diagnostics_rate", 1.0, describe("/diagnostics rate, Hz", 0.1, 100.0))
+        p("max_gap", 0.1, describe("longest step between samples that is integrated, s",
+                                   1e-4, 10.0))
+        p("derivative_half_window", 1, describe("samples each side of the derivative fit"))
+        p("cost_window_cycles", 4, describe("whole cycles in energy_cost"))
+        p("use_odometry", True, describe("distance from /scalf/odom when it is received"))
+        p("stale_timeout", 0.5, describe("no sample for this long is a stale sensor, s",
+                                         0.01, 60.0))
+        p("cost_tolerance", 0.1, describe("|measured/predicted - 1| above this is a warning",
+                                          0.0, 10.0))
+        p("joint_state_topic", "", describe("also accept this sensor_msgs/JointState topic "
+                                            "(velocity and effort; '' to disable)"))
+        g = lambda n: self.get_parameter(n).value  # noqa: E731
+        k = int(g("derivative_half_window"))
+        if k < 1:
+            raise ValueError("derivative_half_window must be >= 1")
+        config = MonitorConfig(
+            sensor=SensorPathConfig(derivative_half_window=k, max_gap=float(g("max_gap"))),
+            cost_window_cycles=max(1, int(g("cost_window_cycles"))),
+            use_odometry=bool(g("use_odometry")))
+        self.core = EnergyMonitorCore(self.robot, config)
+        self._reported_rejections = 0
+        self.pub_energy = self.create_publisher(EnergyEstimate, "/scalf/energy", COMMAND_QOS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", COMMAND_QOS)
+        self.create_subscription(CylinderState, "/scalf/cylinder_states", self._on_cylinders,
+                                 SENSOR_QOS)
+        self.create_subscription(Odometry, "/scalf/odom", self._on_odom, SENSOR_QOS)
+        self.create_subscription(GaitParameters, "/scalf/gait_parameters", self._on_gait,
+                                 LATCHED_QOS)
+        if g("joint_state_topic"):
+            self.create_subscription(JointState, g("joint_state_topic"), self._on_joints,
+                                     SENSOR_QOS)
+        self.create_timer(1.0 / float(g("publish_rate")), self._publish)
+        self.create_timer(1.0 / float(g("diagnostics_rate")), self._diagnose)
+
+    # -- inputs ---------------------------------------------------------------------------------
+    def _on_cylinders(self, msg: CylinderState) -> None:
+        why = self.core.add_cylinder_state(to_sec(msg.header.stamp), msg.name, msg.length,
+                                           msg.force)
+        if why is not None:
+            self.get_logger().warn(f"rejected CylinderState: {why} "
+                                   f"({self.core.total_rejected} so far)",
+                                   throttle_duration_sec=2.0)
+
+    def _on_joints(self, msg: JointState) -> None:
+        why = self.core.add_joint_state(to_sec(msg.header.stamp), msg.name, msg.velocity,
+                                        msg.effort)
+        if why is not None:
+            self.get_logger().warn(f"rejected JointState: {why}", throttle_duration_sec=2.0)
+
+    def _on_odom(self, msg: Odometry) -> None:
+        self.core.add_odometry(to_sec(msg.header.stamp), msg.pose.pose.position.x)
+
+    def _on_gait(self, msg: GaitParameters) -> None:
+        try:
+            self.core.set_gait(msg_to_segment(msg))
+        except ValueError as exc:
+            self.get_logger().error(f"ignoring invalid GaitParameters: {exc}")
+
+    # -- outputs --------------------------------------------------------------------------------
+    def _publish(self) -> None:
+        snap = self.core.snapshot()
+        msg = EnergyEstimate()
+        t = self.core.last_sample_time
+        msg.header.stamp = to_stamp(t) if t is not None else self.get_clock().now().to_msg()
+        msg.header.frame_id = "base_link"
+        for key, value in snap.items():
+            setattr(msg, key, value)
+        self.pub_energy.publish(msg)
+
+    def _diagnose(self) -> None:
+        now = now_sec(self)
+        core = self.core
+        statuses = []
+        last = core.last_sample_time
+        if last is None:
+            stale = DiagnosticStatus(level=DiagnosticStatus.WARN, message="no cylinder sample yet")
+        elif now - last > float(self.get_parameter("stale_timeout").value):
+            stale = DiagnosticStatus(level=DiagnosticStatus.ERROR,
+                                     message=f"stale sensor: last sample {now - last:.2f} s ago")
+        else:
+            stale = DiagnosticStatus(level=DiagnosticStatus.OK, message="receiving")
+        stale.name = "energy_monitor: cylinder sensors"
+        stale.values = [KeyValue(key="samples_used", value=str(core.samples_used)),
+                        KeyValue(key="gaps", value=str(core.path.gaps))]
+        statuses.append(stale)
+
+        new_rej = core.total_rejected - self._reported_rejections
+        self._reported_rejections = core.total_rejected
+        rej = DiagnosticStatus(name="energy_monitor: rejected samples",
+                               level=DiagnosticStatus.WARN if new_rej else DiagnosticStatus.OK,
+                               message=(f"{new_rej} rejected since last report" if new_rej
+                                        else "none rejected since last report"))
+        rej.values = [KeyValue(key=k, value=str(v)) for k, v in sorted(core.rejections.items())]
+        rej.values.append(KeyValue(key="total", value=str(core.total_rejected)))
+        if core.unknown_names:
+            rej.values.append(KeyValue(key="unknown actuator names (ignored)",
+                                       value=", ".join(sorted(core.unknown_names))))
+        statuses.append(rej)
+
+        snap = core.snapshot()
+        tol = float(self.get_parameter("cost_tolerance").value)
+        ratio = snap["energy_cost_ratio"]
+        if ratio <= 0:
+            cost = DiagnosticStatus(level=DiagnosticStatus.OK,
+                                    message="no whole cycle or no prediction yet")
+        elif abs(ratio - 1.0) > tol:
+            cost = DiagnosticStatus(level=DiagnosticStatus.WARN,
+                                    message=f"energy cost {snap['energy_cost']:.1f} J/m is "
+                                            f"{100 * (ratio - 1):+.1f} % off the prediction "
+                                            f"{snap['predicted_energy_cost']:.1f} J/m")
+        else:
+            cost = DiagnosticStatus(level=DiagnosticStatus.OK,
+                                    message=f"energy cost within {100 * tol:.0f} % of the model")
+        cost.name = "energy_monitor: energy cost"
+        cost.values = [KeyValue(key="energy_cost", value=f"{snap['energy_cost']:.3f}"),
+                       KeyValue(key="predicted_energy_cost",
+                                value=f"{snap['predicted_energy_cost']:.3f}")]
+        statuses.append(cost)
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.status = statuses
+        self.pub_diag.publish(arr)
+
+
+def main(args=None) -> int:
+    """``ros2 run scalf_energy_ros energy_monitor``."""
+    return spin_nodes([EnergyMonitor], args=args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

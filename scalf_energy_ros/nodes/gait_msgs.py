@@ -1,0 +1,37 @@
+"""GaitParameters <-> GaitSegment (shared by the publisher, the simulator and the monitor)."""
+from __future__ import annotations
+
+from scalf_energy_msgs.msg import GaitParameters
+
+from ..live.schedule import GaitSegment
+from ..model.params import Gait
+from .common import to_sec, to_stamp
+
+
+def segment_to_msg(seg: GaitSegment, stamp_t: float) -> GaitParameters:
+    """The message announcing a gait segment (cycle_start = its begin)."""
+    msg = GaitParameters()
+    msg.header.stamp = to_stamp(stamp_t)
+    msg.header.frame_id = "base_link"
+    g = seg.gait
+    msg.step_length = float(g.step_length)
+    msg.gait_cycle = float(g.gait_cycle)
+    msg.step_height = float(g.step_height)
+    msg.standing_height = float(g.standing_height)
+    msg.duty_cycle = float(g.duty_cycle)
+    msg.velocity = float(seg.velocity)
+    msg.support_model = seg.support_model
+    msg.cycle_start = to_stamp(seg.begin)
+    msg.blend_duration = float(seg.blend_duration)
+    return msg
+
+
+def msg_to_segment(msg: GaitParameters) -> GaitSegment:
+    """The gait segment a message announces (raises ValueError on an invalid gait)."""
+    from ..model.params import validate_gait, validate_support_model
+    gait = Gait(msg.step_length, msg.gait_cycle, msg.step_height, msg.standing_height,
+                msg.duty_cycle)
+    validate_gait(gait)
+    validate_support_model(msg.support_model)
+    return GaitSegment(gait, msg.support_model, to_sec(msg.cycle_start),
+                       max(0.0, float(msg.blend_duration)))

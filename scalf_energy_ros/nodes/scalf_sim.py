@@ -1,0 +1,125 @@
+"""scalf_sim: a simulated SCalf whose sensors report what the model says (the demo's robot).
+
+Follows the active gait on /scalf/gait_parameters (the same schedule, blends included, as the
+trajectory publisher) and publishes at ``rate`` what SCalf's cylinder sensors would read:
+lengths by Eq. 36 from the joint angles and forces = model torque / moment arm (Eq. 44), with
+optional Gaussian noise and dropped samples; and the body's forward travel on /scalf/odom.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from scalf_energy_msgs.msg import CylinderState, GaitParameters
+
+from ..live.schedule import GaitSchedule
+from .common import (COMMAND_QOS, LATCHED_QOS, SENSOR_QOS, config_defaults,
+                     declare_robot_parameters, describe, now_sec, spin_nodes, to_stamp)
+from .gait_msgs import msg_to_segment
+
+MAX_BURST = 20  # samples published at most per timer call when the timer runs late
+
+
+class ScalfSim(Node):
+    """Simulated cylinder sensors and odometry."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("scalf_sim", **kwargs)
+        self.robot = declare_robot_parameters(self, config_defaults())
+        self.declare_parameter("rate", 500.0, describe("sensor rate, Hz (the paper's rig: 80)",
+                                                       1.0, 5000.0))
+        self.declare_parameter("odom_rate", 50.0, describe("odometry rate, Hz", 1.0, 1000.0))
+        self.declare_parameter("length_noise", 0.0,
+                               describe("std of Gaussian noise on lengths, m", 0.0, 0.01))
+        self.declare_parameter("force_noise", 0.0,
+                               describe("std of Gaussian noise on forces, N", 0.0, 1000.0))
+        self.declare_parameter("drop_rate", 0.0,
+                               describe("probability of dropping a sample", 0.0, 1.0))
+        self.declare_parameter("seed", 0, describe("random seed (0: from the clock)"))
+        seed = int(self.get_parameter("seed").value)
+        self.rng = np.random.default_rng(seed if seed else None)
+        self.schedule: GaitSchedule | None = None
+        self.rate = float(self.get_parameter("rate").value)
+        self._origin = now_sec(self)
+        self._next_tick = None
+        self._block = None
+        self.pub_cyl = self.create_publisher(CylinderState, "/scalf/cylinder_states", SENSOR_QOS)
+        self.pub_odom = self.create_publisher(Odometry, "/scalf/odom", COMMAND_QOS)
+        self.create_subscription(GaitParameters, "/scalf/gait_parameters", self._on_gait,
+                                 LATCHED_QOS)
+        self.create_timer(1.0 / self.rate, self._tick)
+        self.create_timer(1.0 / float(self.get_parameter("odom_rate").value), self._odom)
+        self.names = list(self.robot.actuator_names)
+
+    def _on_gait(self, msg: GaitParameters) -> None:
+        try:
+            seg = msg_to_segment(msg)
+        except ValueError as exc:
+            self.get_logger().error(f"ignoring invalid gait: {exc}")
+            return
+        if self.schedule is None:
+            self.schedule = GaitSchedule(self.robot, seg.gait, seg.support_model, seg.begin)
+        else:
+            self.schedule.add(seg)
+        self._block = None
+
+    def _tick(self) -> None:
+        if self.schedule is None:
+            return
+        now = now_sec(self)
+        k_now = int(math.floor((now - self._origin) * self.rate))
+        if self._next_tick is None or k_now - self._next_tick > MAX_BURST:
+            self._next_tick = k_now
+        while self._next_tick <= k_now:
+            self._publish(self._next_tick)
+            self._next_tick += 1
+
+    def _publish(self, k: int) -> None:
+        block = max(1, int(self.rate / 20))
+        if self._block is None or not (self._block[0] <= k < self._block[0] + block):
+            ticks = np.arange(k, k + block)
+            state = self.schedule.state_at(self._origin + ticks / self.rate)
+            self._block = (k, state.cylinder_length, state.cylinder_force)
+        start, lengths, forces = self._block
+        if self.get_parameter("drop_rate").value > 0 and \
+                self.rng.random() < self.get_parameter("drop_rate").value:
+            return
+        length = lengths[k - start].ravel()
+        force = forces[k - start].ravel()
+        sl = float(self.get_parameter("length_noise").value)
+        sf = float(self.get_parameter("force_noise").value)
+        if sl > 0:
+            length = length + self.rng.normal(0.0, sl, length.shape)
+        if sf > 0:
+            force = force + self.rng.normal(0.0, sf, force.shape)
+        msg = CylinderState()
+        msg.header.stamp = to_stamp(self._origin + k / self.rate)
+        msg.header.frame_id = "base_link"
+        msg.name = self.names
+        msg.length = length.tolist()
+        msg.force = force.tolist()
+        self.pub_cyl.publish(msg)
+
+    def _odom(self) -> None:
+        if self.schedule is None:
+            return
+        t = now_sec(self)
+        msg = Odometry()
+        msg.header.stamp = to_stamp(t)
+        msg.header.frame_id = "odom"
+        msg.child_frame_id = "base_link"
+        msg.pose.pose.position.x = float(self.schedule.travel(t))
+        msg.pose.pose.orientation.w = 1.0
+        msg.twist.twist.linear.x = float(self.schedule.segment_at(t).velocity)
+        self.pub_odom.publish(msg)
+
+
+def main(args=None) -> int:
+    """``ros2 run scalf_energy_ros scalf_sim``."""
+    return spin_nodes([ScalfSim], args=args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,218 @@
+"""trajectory_publisher: the trot foot trajectory and joint setpoints of all four legs.
+
+Publishes at ``publish_rate`` the foot targets (Eq. 38-41) on /scalf/foot_trajectory, the joint
+setpoints (IK Eq. 1-4, feed-forward torque Eq. 5-33) on /scalf/joint_setpoints and the positions
+on /scalf/joint_commands; the active gait on /scalf/gait_parameters (transient local). Gait
+parameters change live through the parameter services: validated as a whole, applied at the
+next cycle boundary and blended over one cycle (``live.schedule``).
+"""
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+import numpy as np
+from geometry_msgs.msg import Point, Twist, Vector3
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from scalf_energy_msgs.msg import FootTrajectory, GaitParameters
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from ..live.schedule import GaitSchedule
+from ..model.errors import ModelError
+from ..model.feasibility import check_feasible
+from ..model.params import GAIT_PARAMETER_NAMES, SUPPORT_MODELS, Gait
+from .common import (COMMAND_QOS, LATCHED_QOS, config_defaults, declare_robot_parameters,
+                     describe, now_sec, result, spin_nodes, to_stamp)
+from .gait_msgs import segment_to_msg
+
+GAIT_RANGES = {  # name: (lo, hi, description) - the descriptor ranges; feasibility is checked too
+    "step_length": (0.01, 1.0, "S, step length, m (Fig. 6)"),
+    "gait_cycle": (0.1, 5.0, "T, gait cycle, s"),
+    "step_height": (0.0, 0.4, "H, step height, m"),
+    "standing_height": (0.2, 0.95, "H0, standing height, m"),
+    "duty_cycle": (0.01, 0.99, "beta, duty cycle, in (0, 1)"),
+}
+
+
+class TrajectoryPublisher(Node):
+    """The trajectory and setpoint source (a thin adapter over ``live.schedule``)."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("trajectory_publisher", **kwargs)
+        defaults = config_defaults()
+        self.robot = declare_robot_parameters(self, defaults)
+        for name in GAIT_PARAMETER_NAMES:
+            lo, hi, text = GAIT_RANGES[name]
+            self.declare_parameter(name, float(defaults[name]), describe(text, lo, hi))
+        self.declare_parameter("support_model", str(defaults.get("support_model", "paper")),
+                               describe(f"support model, one of {SUPPORT_MODELS}"))
+        self.declare_parameter("publish_rate", 500.0, describe("setpoint rate, Hz", 1.0, 2000.0))
+        self.declare_parameter("blend_cycles", 1.0,
+                               describe("cycles over which a gait change blends", 0.0, 10.0))
+        self.declare_parameter("enable_cmd_vel", False,
+                               describe("follow /cmd_vel linear.x by the step length (v = 2S/T)"))
+        gait = self._gait_from_parameters({})
+        check_feasible(self.robot, gait)
+        start = now_sec(self)
+        self.schedule = GaitSchedule(self.robot, gait, self.get_parameter("support_model").value,
+                                     start)
+        self._origin = start
+        self._rate = float(self.get_parameter("publish_rate").value)
+        self._last_tick = -1
+        self._cache_ticks = np.empty(0, dtype=np.int64)
+        self._cache = None
+
+        self.pub_feet = self.create_publisher(FootTrajectory, "/scalf/foot_trajectory", COMMAND_QOS)
+        self.pub_joints = self.create_publisher(JointState, "/scalf/joint_setpoints", COMMAND_QOS)
+        self.pub_commands = self.create_publisher(Float64MultiArray, "/scalf/joint_commands",
+                                                  COMMAND_QOS)
+        self.pub_gait = self.create_publisher(GaitParameters, "/scalf/gait_parameters", LATCHED_QOS)
+        self.create_subscription(Twist, "/cmd_vel", self._on_cmd_vel, 10)
+        self.add_on_set_parameters_callback(self._validate)
+        self.add_post_set_parameters_callback(self._apply)
+        self.timer = self.create_timer(1.0 / self._rate, self._tick)
+        self.pub_gait.publish(segment_to_msg(self.schedule.current, start))
+        self.get_logger().info(
+            f"trot S={gait.step_length} T={gait.gait_cycle} H={gait.step_height} "
+            f"H0={gait.standing_height} beta={gait.duty_cycle} at {self._rate:g} Hz")
+
+    # -- parameters -----------------------------------------------------------------------------
+    def _gait_from_parameters(self, changes) -> Gait:
+        values = {n: float(self.get_parameter(n).value) for n in GAIT_PARAMETER_NAMES}
+        values.update({k: float(v) for k, v in changes.items() if k in values})
+        return Gait(**values)
+
+    def _validate(self, params):
+        changes = {p.name: p.value for p in params}
+        if "support_model" in changes and changes["support_model"] not in SUPPORT_MODELS:
+            return result(False, f"support_model must be one of {SUPPORT_MODELS}")
+        for name in GAIT_PARAMETER_NAMES:
+            if name in changes:
+                value = changes[name]
+                if not isinstance(value, (int, float)) or not math.isfinite(value):
+                    return result(False, f"{name} must be a finite number")
+        if any(n in changes for n in GAIT_PARAMETER_NAMES):
+            try:
+                check_feasible(self.robot, self._gait_from_parameters(changes))
+            except ModelError as exc:
+                return result(False, str(exc))
+        return result(True)
+
+    def _apply(self, params) -> None:
+        names = {p.name for p in params}
+        if "publish_rate" in names:
+            self._rate = float(self.get_parameter("publish_rate").value)
+            self.timer.cancel()
+            self.destroy_timer(self.timer)
+            self._origin = now_sec(self)
+            self._last_tick = -1
+            self._cache = None
+            self.timer = self.create_timer(1.0 / self._rate, self._tick)
+        if names & (set(GAIT_PARAMETER_NAMES) | {"support_model"}):
+            now = now_sec(self)
+            seg = self.schedule.request(self._gait_from_parameters({}), now,
+                                        self.get_parameter("support_model").value,
+                                        float(self.get_parameter("blend_cycles").value))
+            self._cache = None   # ticks after the change begins must be recomputed
+            self.pub_gait.publish(segment_to_msg(seg, now))
+            g = seg.gait
+            self.get_logger().info(
+                f"gait change at t={seg.begin:.3f} (in {seg.begin - now:.3f} s): "
+                f"S={g.step_length} T={g.gait_cycle} H={g.step_height} H0={g.standing_height} "
+                f"beta={g.duty_cycle} {seg.support_model}")
+
+    def _on_cmd_vel(self, msg: Twist) -> None:
+        if not self.get_parameter("enable_cmd_vel").value:
+            return
+        v = msg.linear.x
+        if not math.isfinite(v):
+            self.get_logger().warn("ignoring /cmd_vel with a non-finite linear.x",
+                                   throttle_duration_sec=2.0)
+            return
+        period = float(self.get_parameter("gait_cycle").value)
+        lo, hi, _ = GAIT_RANGES["step_length"]
+        target = min(max(v * period / 2.0, lo), self._max_feasible_step(hi))
+        if abs(target - float(self.get_parameter("step_length").value)) < 1e-3:
+            return
+        res = self.set_parameters([Parameter("step_length", value=float(target))])[0]
+        if not res.successful:
+            self.get_logger().warn(f"/cmd_vel: {res.reason}", throttle_duration_sec=2.0)
+
+    def _max_feasible_step(self, hi: float) -> float:
+        """Largest feasible step length of the current gait (bisection on feasibility)."""
+        base = self._gait_from_parameters({})
+        lo_s, hi_s = 0.0, hi
+        try:
+            check_feasible(self.robot, base.replace(step_length=hi_s))
+            return hi_s
+        except ModelError:
+            pass
+        for _ in range(30):
+            mid = 0.5 * (lo_s + hi_s)
+            try:
+                check_feasible(self.robot, base.replace(step_length=mid))
+                lo_s = mid
+            except ModelError:
+                hi_s = mid
+        return lo_s
+
+    # -- publishing -----------------------------------------------------------------------------
+    def _tick(self) -> None:
+        now = now_sec(self)
+        k = int(math.floor((now - self._origin) * self._rate))
+        if k <= self._last_tick:
+            return
+        self._last_tick = k          # stale ticks are skipped: setpoints are for "now"
+        state, i = self._state_for(k)
+        t = self._origin + k / self._rate
+        self._publish(t, state, i)
+
+    def _state_for(self, k: int):
+        """Model state of tick k, computed in blocks of ~50 ms of ticks (one numpy call)."""
+        if self._cache is None or not (self._cache_ticks[0] <= k <= self._cache_ticks[-1]):
+            block = max(1, int(self._rate / 20))
+            self._cache_ticks = np.arange(k, k + block)
+            self._cache = self.schedule.state_at(self._origin + self._cache_ticks / self._rate)
+        return self._cache, int(k - self._cache_ticks[0])
+
+    def _publish(self, t: float, state, i: int) -> None:
+        stamp = to_stamp(t)
+        m = state.motion
+        feet = FootTrajectory()
+        feet.header.stamp = stamp
+        feet.header.frame_id = "base_link"
+        feet.leg_name = list(self.robot.leg_names)
+        feet.position = [Point(x=float(m.x[i, j]), y=0.0, z=float(m.z[i, j]))
+                         for j in range(len(feet.leg_name))]
+        feet.velocity = [Vector3(x=float(m.x_dot[i, j]), y=0.0, z=float(m.z_dot[i, j]))
+                         for j in range(len(feet.leg_name))]
+        feet.acceleration = [Vector3(x=float(m.x_ddot[i, j]), y=0.0, z=float(m.z_ddot[i, j]))
+                             for j in range(len(feet.leg_name))]
+        feet.stance = [bool(v) for v in m.stance[i]]
+        feet.cycle_phase = [float(v) for v in m.phase[i]]
+        self.pub_feet.publish(feet)
+
+        joints = JointState()
+        joints.header.stamp = stamp
+        joints.name = list(self.robot.joint_names_full)
+        joints.position = state.theta[i].ravel().tolist()
+        joints.velocity = state.theta_dot[i].ravel().tolist()
+        joints.effort = state.torque[i].ravel().tolist()
+        self.pub_joints.publish(joints)
+
+        commands = Float64MultiArray()
+        commands.layout.dim = [MultiArrayDimension(label="joints", size=len(joints.name),
+                                                   stride=len(joints.name))]
+        commands.data = joints.position
+        self.pub_commands.publish(commands)
+
+
+def main(args=None) -> int:
+    """``ros2 run scalf_energy_ros trajectory_publisher``."""
+    return spin_nodes([TrajectoryPublisher], args=args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
