@@ -48,7 +48,7 @@ $(STAMPS)/package: $(STAMPS)/msgs $(PKG_SOURCES)
 	@touch $@
 
 demo: setup
-	$(VENV)/bin/scalf-energy demo
+	$(VENV)/bin/scalf-energy demo --out out/demo
 
 test: setup
 	$(PY) -m pytest $(PYTEST_ARGS)

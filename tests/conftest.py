@@ -29,3 +29,6 @@ def robot(loaded):
 @pytest.fixture(scope="session")
 def gait(loaded):
     return loaded[1]
+
+
+from ros_harness import domain, probe  # noqa: E402,F401  (fixtures for the DDS tests)

@@ -1,24 +1,167 @@
-"""``scalf-energy demo``: the embedded default job (until the live nodes exist: the model)."""
+"""``scalf-energy demo``: the simulated SCalf on the local bus, monitored live.
+
+Brings up trajectory_publisher, scalf_sim and energy_monitor in one process (one executor) on
+loopback discovery, with ROS_DOMAIN_ID if set, else a free domain; prints a line per second and
+a summary; with ``--out`` writes the summary as JSON and a plot of power and energy cost.
+"""
 from __future__ import annotations
 
-from . import predict
-from .common import add_config_option
+import json
+import os
+import pathlib
+import random
+import time
+from typing import List
+
+from .common import add_config_option, maybe
 
 
 def register(sub) -> None:
     """Add the sub-command."""
-    p = sub.add_parser("demo", help="run the simulated SCalf demo")
+    p = sub.add_parser("demo", help="run the simulated SCalf with the live energy monitor",
+                       description=__doc__.splitlines()[0])
     add_config_option(p)
-    p.add_argument("--duration", type=float, default=20.0, help="seconds (live demo)")
-    p.add_argument("--out", metavar="DIR", help="output directory")
+    p.add_argument("--duration", type=float, default=20.0, help="seconds to run (default 20)")
+    p.add_argument("--out", metavar="DIR", help="write demo_summary.json and demo_power.png")
+    p.add_argument("--domain-id", type=int, default=None,
+                   help="ROS domain (default: $ROS_DOMAIN_ID, else a free one)")
     p.set_defaults(func=run)
 
 
+def free_domain(candidates: List[int], listen: float = 0.6) -> int:
+    """The first candidate domain on which no other participant shows up within ``listen`` s."""
+    import rclpy
+    for domain in candidates:
+        ctx = rclpy.Context()
+        rclpy.init(context=ctx, domain_id=domain)
+        try:
+            node = rclpy.create_node("scalf_demo_probe", context=ctx)
+            deadline = time.monotonic() + listen
+            busy = False
+            while time.monotonic() < deadline and not busy:
+                time.sleep(0.05)
+                busy = len(node.get_node_names()) > 1
+            node.destroy_node()
+        finally:
+            ctx.try_shutdown()
+        if not busy:
+            return domain
+    return candidates[-1]
+
+
 def run(args) -> int:
-    """Print the model's prediction for the default gait."""
-    for name in ("step_length", "gait_cycle", "step_height", "standing_height", "duty_cycle",
-                 "support"):
-        setattr(args, name, None)
-    args.json = False
-    args.samples = 2000
-    return predict.run(args)
+    """Run the demo; returns 0 when energy was measured and it is close to the model."""
+    from ..nodes.common import ensure_ament_prefix
+    ensure_ament_prefix()
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    if args.config:
+        os.environ["SCALF_ENERGY_CONFIG"] = str(pathlib.Path(args.config).resolve())
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from scalf_energy_msgs.msg import EnergyEstimate, GaitParameters
+
+    from ..nodes.common import COMMAND_QOS, LATCHED_QOS
+    from ..nodes.energy_monitor import EnergyMonitor
+    from ..nodes.scalf_sim import ScalfSim
+    from ..nodes.trajectory_publisher import TrajectoryPublisher
+
+    if args.domain_id is not None:
+        domain = args.domain_id
+    elif os.environ.get("ROS_DOMAIN_ID"):
+        domain = int(os.environ["ROS_DOMAIN_ID"])
+    else:
+        start = random.Random(os.getpid()).randrange(100, 200)
+        domain = free_domain([start, start + 1, start + 2])
+    print(f"scalf-energy demo: simulated SCalf on ROS domain {domain} (loopback only), "
+          f"{args.duration:g} s")
+    rclpy.init(domain_id=domain)
+    nodes = []
+    history = []
+    latest = {}
+    trace = []
+    try:
+        nodes = [TrajectoryPublisher(), ScalfSim(), EnergyMonitor()]
+        viewer = rclpy.create_node("scalf_demo_viewer")
+        nodes.append(viewer)
+        trace = []
+
+        def on_energy(m):
+            latest["energy"] = m
+            trace.append((m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec, m.total_power,
+                          list(m.leg_total_power), m.energy_cost if m.cycles_completed else None,
+                          m.predicted_energy_cost))
+
+        viewer.create_subscription(EnergyEstimate, "/scalf/energy", on_energy, COMMAND_QOS)
+        viewer.create_subscription(GaitParameters, "/scalf/gait_parameters",
+                                   lambda m: latest.__setitem__("gait", m), LATCHED_QOS)
+        executor = SingleThreadedExecutor()
+        for node in nodes:
+            executor.add_node(node)
+        t0 = time.monotonic()
+        next_print = t0 + 1.0
+        print(f"{'t (s)':>6} | {'gait S/T/H/H0/beta':<26} | {'power W':>8} | {'energy J':>9} | "
+              f"{'E_cost J/m':>10} | {'predicted':>9}", flush=True)
+        while time.monotonic() - t0 < args.duration:
+            executor.spin_once(timeout_sec=0.01)
+            if time.monotonic() >= next_print:
+                next_print += 1.0
+                row = _line(time.monotonic() - t0, latest)
+                if row:
+                    history.append(row)
+    except KeyboardInterrupt:
+        print("interrupted")
+    finally:
+        monitor = next((n for n in nodes if isinstance(n, EnergyMonitor)), None)
+        summary = monitor.core.snapshot() if monitor is not None else {}
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return _summary(summary, history, trace, args)
+
+
+def _line(elapsed: float, latest: dict):
+    m = latest.get("energy")
+    g = latest.get("gait")
+    if m is None or g is None:
+        print(f"{elapsed:6.1f} | waiting for /scalf/energy ...", flush=True)
+        return None
+    gait = (f"{g.step_length:g}/{g.gait_cycle:g}/{g.step_height:g}/{g.standing_height:g}/"
+            f"{g.duty_cycle:g}")
+    cost = m.energy_cost if m.cycles_completed else float("nan")
+    prev = latest.get("printed")
+    power = ((m.energy - prev[1]) / (elapsed - prev[0])) if prev else m.mean_power
+    latest["printed"] = (elapsed, m.energy)
+    print(f"{elapsed:6.1f} | {gait:<26} | {power:8.1f} | {m.energy:9.1f} | "
+          f"{maybe(cost):>10} | {maybe(m.predicted_energy_cost):>9}", flush=True)
+    return {"t": elapsed, "total_power": m.total_power, "power_last_second": power, "energy": m.energy,
+            "energy_cost": m.energy_cost, "predicted_energy_cost": m.predicted_energy_cost,
+            "mean_power": m.mean_power}
+
+
+def _summary(snap: dict, history: list, trace: list, args) -> int:
+    if not snap or snap.get("samples_used", 0) == 0:
+        print("no cylinder samples were received: nothing measured")
+        return 1
+    print("\nsummary")
+    print(f"  samples used / rejected / gaps: {snap['samples_used']} / "
+          f"{snap['samples_rejected']} / {snap['gaps']}")
+    print(f"  energy {snap['energy']:.1f} J over {snap['distance']:.2f} m "
+          f"({snap['distance_source']}), mean power {snap['mean_power']:.1f} W")
+    print(f"  whole cycles: {snap['cycles_completed']}; last cycle: stance "
+          f"{snap['cycle_stance_energy']:.1f} J, swing {snap['cycle_swing_energy']:.1f} J, total "
+          f"{snap['cycle_total_energy']:.1f} J")
+    print(f"  energy cost {snap['energy_cost']:.1f} J/m (last whole cycles), "
+          f"{snap['energy_cost_since_start']:.1f} J/m since start; model "
+          f"{snap['predicted_energy_cost']:.1f} J/m; measured/model "
+          f"{snap['energy_cost_ratio']:.3f}; cost of transport {snap['cost_of_transport']:.3f}")
+    if args.out:
+        out = pathlib.Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "demo_summary.json").write_text(json.dumps(
+            {"summary": snap, "history": history}, indent=2))
+        if trace:
+            from ..plots.live import plot_demo_trace
+            plot_demo_trace(trace, out / "demo_power.png")
+        print(f"  wrote {out / 'demo_summary.json'}" + (f" and {out / 'demo_power.png'}"
+                                                       if trace else ""))
+    return 0

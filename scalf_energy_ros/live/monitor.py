@@ -104,9 +104,10 @@ class EnergyAccumulator:
 
     # -- distance ------------------------------------------------------------------------------
     def odometry_covers(self, t0: float, t1: float) -> bool:
-        """Whether odometry brackets [t0, t1] (within 0.2 s of each end)."""
+        """Whether odometry starts by t0 and reaches to within 0.2 s of t1 (the rest is
+        extrapolated at the odometry's last velocity)."""
         return (self.config.use_odometry and len(self._odom_t) >= 2
-                and self._odom_t[0] <= t0 + 0.2 and self._odom_t[-1] >= t1 - 0.2)
+                and self._odom_t[0] <= t0 and self._odom_t[-1] >= t1 - 0.2)
 
     def odometry_position(self, t: float) -> float:
         """Odometry x at time t: interpolated, or extrapolated with the last two samples'
@@ -118,12 +119,20 @@ class EnergyAccumulator:
         return float(np.interp(t, np.asarray(ts), np.asarray(xs)))
 
     def travel(self, t0: float, t1: float) -> Tuple[float, str]:
-        """Distance travelled in [t0, t1] and its source."""
+        """Distance travelled in [t0, t1] and its source: odometry where it covers the
+        interval, the gait's velocity before the odometry began."""
         if self.odometry_covers(t0, t1):
             return self.odometry_position(t1) - self.odometry_position(t0), SOURCE_ODOMETRY
-        if self.schedule is not None:
-            return self.schedule.travel(t1) - self.schedule.travel(t0), SOURCE_GAIT
-        return 0.0, SOURCE_GAIT
+        if self._odom_t and t0 < self._odom_t[0] < t1 and self.odometry_covers(self._odom_t[0], t1):
+            first = self._odom_t[0]
+            return (self._gait_travel(t0, first) + self.odometry_position(t1)
+                    - self.odometry_position(first)), SOURCE_ODOMETRY
+        return self._gait_travel(t0, t1), SOURCE_GAIT
+
+    def _gait_travel(self, t0: float, t1: float) -> float:
+        if self.schedule is None:
+            return 0.0
+        return self.schedule.travel(t1) - self.schedule.travel(t0)
 
     def distance(self) -> Tuple[float, str]:
         """Distance over all integrated time since start, m, and the source of the last part."""

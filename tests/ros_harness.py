@@ -1,0 +1,151 @@
+"""Real rclpy over real DDS on loopback: node processes, a test-side node, waiting on conditions.
+
+Every test gets its own ROS_DOMAIN_ID (from a per-run base) with
+ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST; every process started here is ended by its PID when
+the test ends, even when it fails. No fixed sleeps: everything waits for a condition with a
+timeout.
+"""
+from __future__ import annotations
+
+import atexit
+import itertools
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from typing import Callable, List, Optional
+
+import pytest
+
+BIN = pathlib.Path(sys.executable).parent
+_BASE = int(os.environ.get("SCALF_TEST_DOMAIN_BASE", str(20 + (os.getpid() % 40) * 5)))
+_COUNTER = itertools.count()
+_LOGS: List[str] = []
+atexit.register(lambda: [os.unlink(p) for p in _LOGS if os.path.exists(p)])
+
+
+def next_domain() -> int:
+    """A domain id for one test (base + counter, within 0..232)."""
+    return (_BASE + next(_COUNTER)) % 230 + 1
+
+
+def ros_env(domain: int) -> dict:
+    """The environment of a node process on ``domain``, loopback only."""
+    env = dict(os.environ)
+    env["ROS_DOMAIN_ID"] = str(domain)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+    env["PYTHONUNBUFFERED"] = "1"
+    return env
+
+
+def executable(name: str) -> List[str]:
+    """The console script of a node (installed into this venv by ``make setup``)."""
+    path = BIN / name
+    if not path.exists():
+        pytest.fail(f"{path} is missing: run 'make setup' first")
+    return [str(path)]
+
+
+class NodeProcess:
+    """A node in its own process; ended by PID (SIGINT, then SIGKILL) on exit."""
+
+    def __init__(self, name: str, domain: int, params: Optional[dict] = None) -> None:
+        args = executable(name) + ["--ros-args"]
+        for key, value in (params or {}).items():
+            if isinstance(value, bool):
+                value = "true" if value else "false"
+            args += ["-p", f"{key}:={value}"]
+        self.log = tempfile.NamedTemporaryFile(prefix=f"{name}-", suffix=".log", delete=False)
+        _LOGS.append(self.log.name)
+        self.proc = subprocess.Popen(args, env=ros_env(domain), stdout=self.log,
+                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+        self.name = name
+
+    def output(self) -> str:
+        """What the process printed so far."""
+        if not self.log.closed:
+            self.log.flush()
+        return pathlib.Path(self.log.name).read_text(errors="replace")
+
+    def stop(self) -> None:
+        """SIGINT, wait, then SIGKILL: only this PID."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(timeout=10)
+        self.log.close()
+
+    def __enter__(self) -> "NodeProcess":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
+class TestNode:
+    """An rclpy node of the test itself, in its own context on the test's domain."""
+
+    def __init__(self, domain: int, name: str = "test_probe") -> None:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def collect(self, msg_type, topic: str, qos=None) -> list:
+        """Subscribe and return the list that fills with (receive time, message)."""
+        from scalf_energy_ros.nodes.common import COMMAND_QOS
+        got: list = []
+        self.node.create_subscription(msg_type, topic, lambda m: got.append((time.monotonic(), m)),
+                                      qos or COMMAND_QOS)
+        return got
+
+    def wait_for(self, condition: Callable[[], bool], timeout: float, what: str,
+                 processes=()) -> None:
+        """Spin until ``condition()`` holds; fail with ``what`` and the processes' output."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.05)
+            if condition():
+                return
+            for p in processes:
+                if p.proc.poll() is not None:
+                    pytest.fail(f"{p.name} exited with {p.proc.returncode} while waiting for "
+                                f"{what}:\n{p.output()[-3000:]}")
+        logs = "\n".join(f"--- {p.name}\n{p.output()[-2000:]}" for p in processes)
+        pytest.fail(f"timed out after {timeout} s waiting for {what}\n{logs}")
+
+    def spin_for(self, seconds: float) -> None:
+        """Keep receiving for an observation window (to check that nothing arrives)."""
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def close(self) -> None:
+        """Destroy the node and shut the context down."""
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
+
+@pytest.fixture
+def domain() -> int:
+    return next_domain()
+
+
+@pytest.fixture
+def probe(domain):
+    node = TestNode(domain)
+    yield node
+    node.close()

@@ -1,0 +1,186 @@
+"""The energy monitor's bookkeeping (live.monitor) against the model, and every bad input."""
+import math
+
+import numpy as np
+import pytest
+
+from scalf_energy_ros.live.monitor import EnergyMonitorCore, MonitorConfig
+from scalf_energy_ros.live.schedule import GaitSegment
+from scalf_energy_ros.model.energy import predict_energy
+from scalf_energy_ros.model.sensors import SensorPathConfig, simulate_sensors
+
+
+def feed(core, robot, t, length, force, names=None):
+    names = list(names or robot.actuator_names)
+    reasons = []
+    for i in range(len(t)):
+        reasons.append(core.add_cylinder_state(t[i], names, length[i].ravel(), force[i].ravel()))
+    return reasons
+
+
+@pytest.fixture
+def stream(robot, gait):
+    t = np.arange(0.0107, 5.0, 0.002)
+    length, force, _ = simulate_sensors(robot, gait, t)
+    return t, length, force
+
+
+def make_core(robot, gait, support="paper", **cfg):
+    core = EnergyMonitorCore(robot, MonitorConfig(sensor=SensorPathConfig(**cfg)))
+    core.set_gait(GaitSegment(gait, support, 0.0, 0.0))
+    return core
+
+
+def assert_no_nan(snap):
+    for key, value in snap.items():
+        if isinstance(value, float):
+            assert math.isfinite(value), key
+        elif isinstance(value, list) and value and isinstance(value[0], float):
+            assert all(math.isfinite(v) for v in value), key
+
+
+def test_energy_cost_and_cycles_match_the_model(robot, gait, stream):
+    core = make_core(robot, gait)
+    assert all(r is None for r in feed(core, robot, *stream))
+    snap = core.snapshot()
+    pred = predict_energy(robot, gait)
+    per_cycle = float(pred.leg_energy.sum())
+    assert snap["cycle_total_energy"] == pytest.approx(per_cycle, rel=5e-3)
+    assert snap["energy_cost"] == pytest.approx(per_cycle / 0.5, rel=5e-3)
+    assert snap["predicted_energy_cost"] == pytest.approx(float(pred.energy_cost))
+    # [0, 0.5) began before monitoring, [4.5, 5) is not finished: 8 whole cycles
+    assert snap["cycles_completed"] == 8 and snap["distance_source"] == "gait_velocity"
+    # stance/swing split of the last cycle against the model's per-leg split
+    assert snap["cycle_stance_energy"] == pytest.approx(float(pred.leg_stance_energy.sum()), rel=1e-2)
+    assert snap["cycle_swing_energy"] == pytest.approx(float(pred.leg_swing_energy.sum()), rel=2e-2)
+    assert_no_nan(snap)
+
+
+def test_odometry_distance(robot, gait, stream):
+    core = make_core(robot, gait)
+    t = stream[0]
+    for tt in np.arange(0.0, 5.1, 0.02):
+        core.add_odometry(tt, 0.9 * tt)        # the body really moves at 0.9 m/s
+    feed(core, robot, *stream)
+    snap = core.snapshot()
+    assert snap["distance_source"] == "odometry"
+    assert snap["distance"] == pytest.approx(0.9 * (t[-2] - t[0]), rel=1e-3)
+    per_cycle = core.acc.whole_cycles(1)[0].total_energy
+    assert snap["energy_cost"] == pytest.approx(per_cycle / 0.45, rel=1e-6)
+
+
+def test_reordered_names_give_the_same_numbers(robot, gait, stream):
+    a = make_core(robot, gait)
+    feed(a, robot, *stream)
+    b = make_core(robot, gait)
+    names = list(robot.actuator_names)
+    perm = np.random.default_rng(0).permutation(8)
+    t, length, force = stream
+    for i in range(len(t)):
+        b.add_cylinder_state(t[i], [names[j] for j in perm], length[i].ravel()[perm],
+                             force[i].ravel()[perm])
+    assert b.snapshot()["energy"] == pytest.approx(a.snapshot()["energy"], rel=1e-12)
+
+
+def test_unknown_extra_names_are_ignored_and_reported(robot, gait, stream):
+    core = make_core(robot, gait)
+    t, length, force = stream
+    names = list(robot.actuator_names) + ["tail_cylinder"]
+    for i in range(50):
+        assert core.add_cylinder_state(t[i], names, list(length[i].ravel()) + [0.3],
+                                       list(force[i].ravel()) + [1.0]) is None
+    assert core.unknown_names == {"tail_cylinder"}
+
+
+@pytest.mark.parametrize("corrupt, reason", [
+    (lambda n, l, f: (n, l[:-1], f), "arrays of different sizes"),
+    (lambda n, l, f: (n[:-1], l[:-1], f[:-1]), "missing actuator"),
+    (lambda n, l, f: (n[:-1] + [n[0]], l, f), "duplicate actuator name"),
+    (lambda n, l, f: (n, [math.nan] + l[1:], f), "non-finite value"),
+    (lambda n, l, f: (n, l, [math.inf] + f[1:]), "non-finite value"),
+    (lambda n, l, f: (n, [0.5] + l[1:], f), "cylinder length out of range"),
+    (lambda n, l, f: (n, [0.2] + l[1:], f), "cylinder length out of range"),
+])
+def test_bad_samples_rejected_counted_never_nan(robot, gait, stream, corrupt, reason):
+    core = make_core(robot, gait)
+    t, length, force = stream
+    names = list(robot.actuator_names)
+    good = feed(core, robot, t[:400], length[:400], force[:400])
+    energy_before = core.acc.energy
+    n, l, f = corrupt(names, list(length[400].ravel()), list(force[400].ravel()))
+    assert core.add_cylinder_state(t[400], n, l, f) == reason
+    feed(core, robot, t[401:], length[401:], force[401:])
+    snap = core.snapshot()
+    assert snap["samples_rejected"] == 1 and core.rejections == {reason: 1}
+    assert snap["samples_used"] == len(t) - 1
+    assert core.acc.energy > energy_before and all(g is None for g in good)
+    assert_no_nan(snap)
+
+
+def test_duplicate_and_backward_stamps(robot, gait, stream):
+    core = make_core(robot, gait)
+    t, length, force = stream
+    t = t.copy()
+    t[100] = t[99]           # duplicate
+    t[200] = t[150]          # backwards
+    reasons = feed(core, robot, t, length, force)
+    assert reasons[100] == reasons[200] == "time stamp not increasing"
+    assert core.snapshot()["samples_rejected"] == 2
+
+
+def test_gap_bridged_not_stretched(robot, gait, stream):
+    t, length, force = stream
+    keep = (t < 2.0) | (t > 2.6)
+    full = make_core(robot, gait)
+    feed(full, robot, t, length, force)
+    core = make_core(robot, gait, max_gap=0.1)
+    feed(core, robot, t[keep], length[keep], force[keep])
+    snap = core.snapshot()
+    assert snap["gaps"] == 1
+    missing = 0.6 / 5.0 * full.acc.energy
+    assert snap["energy"] == pytest.approx(full.acc.energy - missing, rel=0.03)
+    # the cycles touched by the gap are not whole; the others are
+    assert snap["cycles_completed"] < full.snapshot()["cycles_completed"]
+    assert snap["energy_cost"] == pytest.approx(full.snapshot()["energy_cost"], rel=5e-3)
+    assert snap["mean_power"] == pytest.approx(full.snapshot()["mean_power"], rel=1e-2)
+    assert_no_nan(snap)
+
+
+def test_burst_of_samples(robot, gait):
+    """A burst at 20 kHz (a driver flushing its buffer) is integrated on its stamps."""
+    t = np.unique(np.round(np.concatenate([np.arange(0.0, 1.0, 0.002),
+                                           np.arange(1.0, 1.05, 5e-5),
+                                           np.arange(1.05, 2.0, 0.002)]), 9))
+    length, force, _ = simulate_sensors(robot, gait, t)
+    core = make_core(robot, gait)
+    assert all(r is None for r in feed(core, robot, t, length, force))
+    assert core.snapshot()["mean_power"] == pytest.approx(
+        float(predict_energy(robot, gait).leg_energy.sum()) / 0.5, rel=0.02)
+
+
+def test_no_gait_known_yet(robot, stream):
+    core = EnergyMonitorCore(robot)
+    feed(core, robot, *stream)
+    snap = core.snapshot()
+    assert snap["energy"] > 0 and snap["predicted_energy_cost"] == 0.0
+    assert snap["energy_cost"] == 0.0 and snap["energy_cost_ratio"] == 0.0
+    assert_no_nan(snap)
+
+
+def test_empty_snapshot_has_no_nan(robot):
+    snap = EnergyMonitorCore(robot).snapshot()
+    assert snap["samples_used"] == 0
+    assert_no_nan(snap)
+
+
+def test_joint_state_path(robot, gait):
+    t = np.arange(0.0, 2.0, 0.002)
+    _, _, state = simulate_sensors(robot, gait, t)
+    core = make_core(robot, gait)
+    names = list(robot.joint_names_full)
+    for i in range(len(t)):
+        core.add_joint_state(t[i], names, state.theta_dot[i].ravel(), state.torque[i].ravel())
+    assert core.add_joint_state(t[-1], names, [0.0] * 8, [0.0] * 8) == "time stamp not increasing"
+    assert core.add_joint_state(t[-1] + 1, names, [math.nan] * 8, [0.0] * 8) == "non-finite value"
+    mech = float(predict_energy(robot, gait).joint_mechanical_energy.sum())
+    assert core.acc.energy == pytest.approx(mech * (t[-1] - t[0]) / 0.5, rel=1e-2)

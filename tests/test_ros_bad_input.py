@@ -1,0 +1,96 @@
+"""energy_monitor over real DDS fed bad CylinderState messages: it rejects, counts, reports,
+never crashes and never publishes NaN."""
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
+from scalf_energy_msgs.msg import CylinderState, EnergyEstimate, GaitParameters  # noqa: E402
+
+from ros_harness import NodeProcess  # noqa: E402
+from scalf_energy_ros.live.schedule import GaitSegment  # noqa: E402
+from scalf_energy_ros.model.sensors import simulate_sensors  # noqa: E402
+from scalf_energy_ros.nodes.common import COMMAND_QOS, LATCHED_QOS, to_stamp  # noqa: E402
+from scalf_energy_ros.nodes.gait_msgs import segment_to_msg  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+
+def test_bad_inputs_over_dds(robot, gait, domain, probe):
+    t = np.arange(0.0, 4.0, 0.002) + 1000.0
+    length, force, _ = simulate_sensors(robot, gait, t - 1000.0)
+    names = list(robot.actuator_names)
+    msgs, expected_rejects = [], {}
+
+    def add(i, n=None, ln=None, fc=None, stamp=None, reason=None):
+        m = CylinderState()
+        m.header.stamp = to_stamp(t[i] if stamp is None else stamp)
+        m.name = list(n if n is not None else names)
+        m.length = [float(v) for v in (ln if ln is not None else length[i].ravel())]
+        m.force = [float(v) for v in (fc if fc is not None else force[i].ravel())]
+        msgs.append(m)
+        if reason:
+            expected_rejects[reason] = expected_rejects.get(reason, 0) + 1
+
+    gap = (t > 1002.0) & (t < 1002.5)
+    for i in range(len(t)):
+        if gap[i]:
+            continue
+        add(i)
+        L, F = list(length[i].ravel()), list(force[i].ravel())
+        if i == 300:
+            add(i, ln=[math.nan] + L[1:], stamp=t[i] + 1e-4, reason="non-finite value")
+            add(i, fc=[math.inf] + F[1:], stamp=t[i] + 2e-4, reason="non-finite value")
+        if i == 320:
+            add(i, ln=[0.9] + L[1:], stamp=t[i] + 1e-4, reason="cylinder length out of range")
+            add(i, ln=L[:-1], stamp=t[i] + 2e-4, reason="arrays of different sizes")
+        if i == 340:
+            add(i, n=names[:-1], ln=L[:-1], fc=F[:-1], stamp=t[i] + 1e-4, reason="missing actuator")
+            add(i, n=names[:-1] + names[:1], stamp=t[i] + 2e-4, reason="duplicate actuator name")
+            perm = list(reversed(range(8)))     # reordered: accepted
+            add(i, n=[names[j] for j in perm], ln=[L[j] for j in perm], fc=[F[j] for j in perm],
+                stamp=t[i] + 3e-4)
+        if i == 360:
+            add(i, reason="time stamp not increasing")                 # duplicate stamp
+            add(i, stamp=t[i] - 0.1, reason="time stamp not increasing")  # backwards
+    energy = probe.collect(EnergyEstimate, "/scalf/energy")
+    diags = probe.collect(DiagnosticArray, "/diagnostics")
+    pub = probe.node.create_publisher(CylinderState, "/scalf/cylinder_states", COMMAND_QOS)
+    gait_pub = probe.node.create_publisher(GaitParameters, "/scalf/gait_parameters", LATCHED_QOS)
+    gait_pub.publish(segment_to_msg(GaitSegment(gait, "paper", 1000.0, 0.0), 1000.0))
+    with NodeProcess("energy_monitor", domain, {"publish_rate": 100.0, "max_gap": 0.1}) as mon:
+        probe.wait_for(lambda: pub.get_subscription_count() > 0 and energy, 60,
+                       "the monitor to subscribe", [mon])
+        counted = lambda: energy[-1][1].samples_used + energy[-1][1].samples_rejected  # noqa: E731
+        for start in range(0, len(msgs), 25):
+            for m in msgs[start:start + 25]:
+                pub.publish(m)
+            sent = min(start + 25, len(msgs))
+            probe.wait_for(lambda: counted() >= sent, 30, f"the monitor to count {sent} samples",
+                           [mon])
+        probe.wait_for(lambda: any(s.name.endswith("rejected samples") and
+                                   s.level == DiagnosticStatus.WARN
+                                   for _, d in diags for s in d.status), 15,
+                       "a rejected-samples diagnostic", [mon])
+        assert mon.proc.poll() is None, "the monitor crashed"
+    last = energy[-1][1]
+    assert last.samples_rejected == sum(expected_rejects.values())
+    assert last.samples_used == len(msgs) - sum(expected_rejects.values())
+    assert last.gaps == 1
+    for _, m in energy:
+        for field in ("total_power", "energy", "energy_cost", "energy_cost_since_start",
+                      "mean_power", "cost_of_transport", "distance"):
+            assert math.isfinite(getattr(m, field)), field
+        for field in ("leg_total_power", "joint_velocity", "actuator_power"):
+            assert all(math.isfinite(v) for v in getattr(m, field)), field
+    reasons = {kv.key: int(kv.value) for _, d in diags for s in d.status
+               if s.name.endswith("rejected samples") for kv in s.values if kv.key != "total"
+               and not kv.key.startswith("unknown")}
+    assert reasons == expected_rejects
+    # the gap was not integrated as one stretched step: energy matches the covered time
+    power = last.energy / (4.0 - 0.5)
+    assert last.mean_power == pytest.approx(power, rel=0.02)
+    assert "rejected CylinderState" in mon.output()

@@ -1,0 +1,69 @@
+"""scalf_sim + energy_monitor over real DDS: the monitored energy cost equals `predict`."""
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+pytest.importorskip("rclpy")
+
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from scalf_energy_msgs.msg import EnergyEstimate  # noqa: E402
+
+from ros_harness import NodeProcess  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+
+def predict(**gait):
+    args = [sys.executable, "-m", "scalf_energy_ros.cli", "predict", "--json"]
+    for k, v in gait.items():
+        args += [f"--{k.replace('_', '-')}", str(v)]
+    out = subprocess.run(args, capture_output=True, text=True, timeout=120, check=True)
+    return json.loads(out.stdout)
+
+
+@pytest.mark.parametrize("gait", [{}, {"duty_cycle": 0.4}, {"duty_cycle": 0.4, "support_model": "physical"}],
+                         ids=["default", "beta0.4", "beta0.4-physical"])
+def test_monitored_energy_cost_equals_predict(domain, probe, gait):
+    support = gait.get("support_model", "paper")
+    pub_params = {"publish_rate": 100.0, **gait}
+    energy = probe.collect(EnergyEstimate, "/scalf/energy")
+    diags = probe.collect(DiagnosticArray, "/diagnostics")
+    with NodeProcess("energy_monitor", domain) as mon, \
+            NodeProcess("scalf_sim", domain, {"rate": 500.0}) as sim, \
+            NodeProcess("trajectory_publisher", domain, pub_params) as pub:
+        procs = [mon, sim, pub]
+        probe.wait_for(lambda: energy and energy[-1][1].cycles_completed >= 6, 90,
+                       "six whole cycles in /scalf/energy", procs)
+        probe.wait_for(lambda: diags, 10, "/diagnostics", procs)
+    m = energy[-1][1]
+    expected = predict(support=support, **{k: v for k, v in gait.items() if k != "support_model"})
+    assert m.predicted_energy_cost == pytest.approx(expected["energy_cost_j_per_m"], rel=1e-6)
+    assert m.energy_cost == pytest.approx(expected["energy_cost_j_per_m"], rel=0.02)
+    assert m.energy_cost_ratio == pytest.approx(m.energy_cost / m.predicted_energy_cost)
+    assert m.distance_source in ("odometry", "gait_velocity")
+    assert m.cycle_total_energy == pytest.approx(m.cycle_stance_energy + m.cycle_swing_energy)
+    # the last whole cycle against the model's robot energy per cycle (sum of the legs)
+    per_cycle = sum(leg["total_energy_j"] for leg in expected["legs"].values())
+    assert m.cycle_total_energy == pytest.approx(per_cycle, rel=0.01)
+    assert m.samples_used > 1000 and m.samples_rejected == 0
+    assert list(m.leg_name) == ["rf", "lf", "rh", "lh"]
+    for msg in (x for _, x in energy):
+        for field in ("total_power", "energy", "distance", "energy_cost", "mean_power"):
+            assert math.isfinite(getattr(msg, field))
+        assert all(math.isfinite(v) for v in msg.leg_total_power)
+
+
+def test_demo_command_runs_and_reports(tmp_path, domain):
+    """`scalf-energy demo` (what `make demo` runs) on a test-chosen domain."""
+    from ros_harness import ros_env
+    exe = [sys.executable, "-m", "scalf_energy_ros.cli", "demo", "--duration", "5",
+           "--out", str(tmp_path)]
+    r = subprocess.run(exe, capture_output=True, text=True, timeout=120, env=ros_env(domain))
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert f"ROS domain {domain}" in r.stdout and "summary" in r.stdout
+    data = json.loads((tmp_path / "demo_summary.json").read_text())
+    assert data["summary"]["energy_cost_ratio"] == pytest.approx(1.0, abs=0.03)
+    assert (tmp_path / "demo_power.png").read_bytes()[:4] == b"\x89PNG"

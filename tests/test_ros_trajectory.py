@@ -1,0 +1,136 @@
+"""trajectory_publisher over real DDS: its topics equal the model; live parameter changes."""
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+
+from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue  # noqa: E402
+from rcl_interfaces.srv import GetParameters, SetParameters, SetParametersAtomically  # noqa: E402
+from scalf_energy_msgs.msg import FootTrajectory, GaitParameters  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
+
+from ros_harness import NodeProcess  # noqa: E402
+from scalf_energy_ros.live.schedule import GaitSchedule  # noqa: E402
+from scalf_energy_ros.nodes.common import LATCHED_QOS, to_sec  # noqa: E402
+from scalf_energy_ros.nodes.gait_msgs import msg_to_segment  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+
+def schedule_from(robot, gait_msgs):
+    first = msg_to_segment(gait_msgs[0][1])
+    sched = GaitSchedule(robot, first.gait, first.support_model, first.begin)
+    for _, m in gait_msgs[1:]:
+        sched.add(msg_to_segment(m))
+    return sched
+
+
+def double(value):
+    return ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(value))
+
+
+def call(probe, client, request, timeout=10.0):
+    assert client.wait_for_service(timeout_sec=timeout), "parameter service not available"
+    future = client.call_async(request)
+    probe.wait_for(future.done, timeout, "the parameter service's answer")
+    return future.result()
+
+
+def test_trajectory_topics_equal_the_model(robot, domain, probe):
+    with NodeProcess("trajectory_publisher", domain, {"publish_rate": 200.0}) as pub:
+        feet = probe.collect(FootTrajectory, "/scalf/foot_trajectory")
+        joints = probe.collect(JointState, "/scalf/joint_setpoints")
+        commands = probe.collect(Float64MultiArray, "/scalf/joint_commands")
+        gaits = probe.collect(GaitParameters, "/scalf/gait_parameters", LATCHED_QOS)
+        probe.wait_for(lambda: len(feet) >= 150 and len(joints) >= 150 and gaits and commands,
+                       60, "150 trajectory messages", [pub])
+    sched = schedule_from(robot, gaits)
+    assert gaits[0][1].velocity == pytest.approx(1.0)
+    t = np.array([to_sec(m.header.stamp) for _, m in feet])
+    state = sched.state_at(t)
+    legs = list(robot.leg_names)
+    for i, (_, m) in enumerate(feet):
+        order = [m.leg_name.index(n) for n in legs]     # matched by name
+        np.testing.assert_allclose([m.position[j].x for j in order], state.motion.x[i], atol=1e-12)
+        np.testing.assert_allclose([m.position[j].z for j in order], state.motion.z[i], atol=1e-12)
+        np.testing.assert_allclose([m.velocity[j].x for j in order], state.motion.x_dot[i], atol=1e-12)
+        assert [m.stance[j] for j in order] == list(state.motion.stance[i])
+        np.testing.assert_allclose([m.cycle_phase[j] for j in order], state.motion.phase[i], atol=1e-12)
+    tj = np.array([to_sec(m.header.stamp) for _, m in joints])
+    js = sched.state_at(tj)
+    names = list(robot.joint_names_full)
+    assert set(names) == set(joints[0][1].name)
+    for i, (_, m) in enumerate(joints):
+        order = [m.name.index(n) for n in names]
+        np.testing.assert_allclose(np.array(m.position)[order], js.theta[i].ravel(), atol=1e-12)
+        np.testing.assert_allclose(np.array(m.velocity)[order], js.theta_dot[i].ravel(), atol=1e-9)
+        np.testing.assert_allclose(np.array(m.effort)[order], js.torque[i].ravel(), rtol=1e-9, atol=1e-6)
+    # stance legs carry the body: hip torque large in stance, feet forces balance M g
+    assert np.abs(js.torque).max() > 100.0
+    assert len(commands[0][1].data) == 8
+
+
+def test_live_change_at_cycle_boundary_without_jump(robot, domain, probe):
+    with NodeProcess("trajectory_publisher", domain, {"publish_rate": 250.0}) as pub:
+        joints = probe.collect(JointState, "/scalf/joint_setpoints")
+        gaits = probe.collect(GaitParameters, "/scalf/gait_parameters", LATCHED_QOS)
+        probe.wait_for(lambda: len(joints) >= 100 and gaits, 60, "setpoints", [pub])
+        client = probe.node.create_client(SetParametersAtomically,
+                                          "/trajectory_publisher/set_parameters_atomically")
+        req = SetParametersAtomically.Request(parameters=[
+            ParameterMsg(name="step_length", value=double(0.32)),
+            ParameterMsg(name="duty_cycle", value=double(0.42)),
+            ParameterMsg(name="gait_cycle", value=double(0.6))])
+        res = call(probe, client, req)
+        assert res.result.successful, res.result.reason
+        probe.wait_for(lambda: len(gaits) >= 2, 20, "the new GaitParameters", [pub])
+        new = msg_to_segment(gaits[-1][1])
+        assert new.gait.step_length == pytest.approx(0.32) and new.gait.duty_cycle == pytest.approx(0.42)
+        old = msg_to_segment(gaits[0][1])
+        # it begins at a cycle boundary of the old gait, after the request
+        cycles = (new.begin - old.begin) / old.gait.gait_cycle
+        assert cycles == pytest.approx(round(cycles), abs=1e-9) and round(cycles) >= 1
+        end = new.begin + new.blend_duration + 0.5
+        probe.wait_for(lambda: to_sec(joints[-1][1].header.stamp) > end, 30,
+                       "setpoints past the blend", [pub])
+    t = np.array([to_sec(m.header.stamp) for _, m in joints])
+    names = list(robot.joint_names_full)
+    pos = np.array([np.array(m.position)[[m.name.index(n) for n in names]] for _, m in joints])
+    dt = np.diff(t)
+    rate = np.abs(np.diff(pos, axis=0)) / dt[:, None]               # rad/s between setpoints
+    before = t[1:] < new.begin
+    across = (t[1:] >= new.begin) & (t[1:] <= new.begin + new.blend_duration)
+    after = t[1:] > new.begin + new.blend_duration
+    assert across.sum() > 50
+    # no jump: the joint speed across the change stays within what both gaits need
+    limit = 1.5 * max(rate[before].max(), rate[after].max())
+    assert rate[across].max() < limit
+    # after the blend the setpoints are the new gait's
+    sched = schedule_from(robot, gaits)
+    late = t > new.begin + new.blend_duration
+    np.testing.assert_allclose(pos[late], sched.state_at(t[late]).theta.reshape(-1, 8), atol=1e-12)
+    pure = GaitSchedule(robot, new.gait, new.support_model, new.begin)
+    np.testing.assert_allclose(pos[late], pure.state_at(t[late]).theta.reshape(-1, 8), atol=1e-12)
+
+
+@pytest.mark.parametrize("name, value, reason", [
+    ("standing_height", 0.9, "unreachable"),
+    ("standing_height", 0.4, "outside its stroke"),
+    ("duty_cycle", 1.5, ""),
+])
+def test_invalid_change_rejected_old_gait_stays(robot, domain, probe, name, value, reason):
+    with NodeProcess("trajectory_publisher", domain, {"publish_rate": 100.0}) as pub:
+        gaits = probe.collect(GaitParameters, "/scalf/gait_parameters", LATCHED_QOS)
+        probe.wait_for(lambda: gaits, 60, "the gait", [pub])
+        client = probe.node.create_client(SetParameters, "/trajectory_publisher/set_parameters")
+        res = call(probe, client, SetParameters.Request(
+            parameters=[ParameterMsg(name=name, value=double(value))]))
+        assert not res.results[0].successful
+        assert reason in res.results[0].reason
+        getter = probe.node.create_client(GetParameters, "/trajectory_publisher/get_parameters")
+        got = call(probe, getter, GetParameters.Request(names=[name]))
+        assert got.values[0].double_value == pytest.approx(getattr(msg_to_segment(gaits[0][1]).gait, name))
+        # and no new gait was announced
+        probe.spin_for(1.0)
+        assert len(gaits) == 1
