@@ -63,7 +63,6 @@ class EnergyAccumulator:
         n = len(robot.leg_names)
         self.schedule: Optional[GaitSchedule] = None
         self.energy_actuator = np.zeros((n, 2))      # J since start
-        self.mech_energy = np.zeros((n, 2))
         self.stance_energy = 0.0
         self.swing_energy = 0.0
         self.unknown_phase_energy = 0.0
@@ -167,10 +166,6 @@ class EnergyAccumulator:
         self._last_segment = row.segment
         self.last_row = row
         self.energy_actuator += step
-        mech_step = row.energy_step * np.divide(row.mechanical_power, row.power,
-                                                out=np.zeros_like(row.power),
-                                                where=row.power > 0)
-        self.mech_energy += mech_step
         leg_step = step.sum(-1)
         if self.schedule is None:
             self.unknown_phase_energy += float(leg_step.sum())

@@ -146,11 +146,13 @@ class GaitSchedule:
         """Stance flags (n_legs,) at time t without evaluating the dynamics (same rule as
         :meth:`state_at`: during a blend the old gait's flags hold until half of it)."""
         seg = self.segment_at(t)
-        k = self.segments.index(seg)
-        if k and seg.blend_duration > 0 and (t - seg.begin) < 0.5 * seg.blend_duration:
-            seg = self.segments[k - 1]
-        phase = np.mod(seg.phase(t) - self._offsets, 1.0)
-        return phase <= seg.gait.duty_cycle
+        if seg.blend_duration > 0 and (t - seg.begin) < 0.5 * seg.blend_duration:
+            k = self.segments.index(seg)
+            if k:
+                seg = self.segments[k - 1]
+        cycles = (t - seg.begin) / seg.gait.gait_cycle
+        beta = seg.gait.duty_cycle
+        return np.array([(cycles - o) % 1.0 <= beta for o in self.robot.phase_offsets])
 
     @property
     def _offsets(self) -> np.ndarray:

@@ -75,11 +75,16 @@ def check_stroke(actuator: ActuatorGeometry, length, what: str = "trajectory") -
 
 def joint_angles(actuator: ActuatorGeometry, length) -> np.ndarray:
     """Joint angles theta_i from cylinder lengths (Eq. 42), rad; NaN outside |a-b|..a+b."""
+    with np.errstate(invalid="ignore"):
+        return joint_angles_in_range(actuator, length)
+
+
+def joint_angles_in_range(actuator: ActuatorGeometry, length) -> np.ndarray:
+    """:func:`joint_angles` for lengths already checked to lie in the geometric range."""
     a, b = actuator.a, actuator.b
     c = np.asarray(length, dtype=float)
     cos_alpha = (a ** 2 + b ** 2 - c ** 2) / (2 * a * b)
-    with np.errstate(invalid="ignore"):
-        return _ALPHA_BASE - np.arccos(cos_alpha) - actuator.angle_offsets
+    return _ALPHA_BASE - np.arccos(cos_alpha) - actuator.angle_offsets
 
 
 def moment_arm(actuator: ActuatorGeometry, length) -> np.ndarray:
@@ -88,16 +93,26 @@ def moment_arm(actuator: ActuatorGeometry, length) -> np.ndarray:
     cos psi = (a^2 + c^2 - b^2) / (2 a c); the paper prints sqrt(1 - cos(psi)) where
     sqrt(1 - cos^2(psi)) = sin(psi) is meant (docs/errata.md). Equals |dc/dtheta|.
     """
+    with np.errstate(invalid="ignore"):
+        return moment_arm_in_range(actuator, length)
+
+
+def moment_arm_in_range(actuator: ActuatorGeometry, length) -> np.ndarray:
+    """:func:`moment_arm` for lengths already checked to lie in the geometric range."""
     a, b = actuator.a, actuator.b
     c = np.asarray(length, dtype=float)
     cos_psi = (a ** 2 + c ** 2 - b ** 2) / (2 * a * c)
-    with np.errstate(invalid="ignore"):
-        return a * np.sqrt(1.0 - cos_psi ** 2)
+    return a * np.sqrt(1.0 - cos_psi ** 2)
 
 
 def joint_torque_from_force(actuator: ActuatorGeometry, length, force) -> np.ndarray:
     """tau_i = f_i a_i sin(psi_i) (corrected Eq. 44), N m."""
     return np.asarray(force, dtype=float) * moment_arm(actuator, length)
+
+
+def joint_torque_in_range(actuator: ActuatorGeometry, length, force) -> np.ndarray:
+    """:func:`joint_torque_from_force` for lengths already checked to be in range."""
+    return np.asarray(force, dtype=float) * moment_arm_in_range(actuator, length)
 
 
 def cylinder_force_from_torque(actuator: ActuatorGeometry, length, torque) -> np.ndarray:

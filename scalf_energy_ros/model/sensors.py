@@ -15,6 +15,7 @@ the arccos domain of Eq. 42, and time stamps that do not increase are rejected a
 """
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass
 from typing import Optional
@@ -107,6 +108,26 @@ def slope_coefficients(dt, inside) -> np.ndarray:
     return np.where((count >= 2)[:, None], coef, np.nan)
 
 
+def slope_coefficients_row(dt, inside):
+    """:func:`slope_coefficients` for one window, in Python floats (the streaming form).
+
+    The same operations in the same order as the array form (IEEE double arithmetic either
+    way), without numpy's per-call overhead on a handful of numbers.
+    """
+    count = float(sum(1 for i in inside if i))
+    if count < 2:
+        return [math.nan] * len(dt)
+    mean_t = 0.0
+    for d, i in zip(dt, inside):
+        mean_t += (1.0 if i else 0.0) * (d if i else 0.0)
+    mean_t /= count
+    dtc = [(d - mean_t) if i else 0.0 for d, i in zip(dt, inside)]
+    sxx = 0.0
+    for c in dtc:
+        sxx += c ** 2
+    return [c / sxx for c in dtc]
+
+
 def local_slope(t, y, seg, k: int) -> np.ndarray:
     """Derivative dy/dt at every sample by a least-squares line over +-k samples (Eq. 43).
 
@@ -133,6 +154,9 @@ def sample_powers(robot: RobotParameters, torque, theta_dot, cylinder_velocity):
     """Mechanical |tau theta_dot| and friction f_f(x_p') x_p' power (Eq. 34, 35); 0 where the
     derivative is unknown (NaN)."""
     has = np.isfinite(theta_dot)
+    if has.all():
+        return (np.abs(torque * theta_dot),
+                hydraulics.friction_power(robot.friction, cylinder_velocity))
     mech = np.where(has, np.abs(torque * np.where(has, theta_dot, 0.0)), 0.0)
     fric = np.where(has, hydraulics.friction_power(robot.friction,
                                                    np.where(has, cylinder_velocity, 0.0)), 0.0)
@@ -166,8 +190,8 @@ def estimate(robot: RobotParameters, t, length, force, seg, k: int) -> SensorEst
     """theta, theta_dot, tau, x_p', powers for valid samples (Eq. 42-44, 34, 35)."""
     act = robot.actuator
     length = np.asarray(length, dtype=float)
-    theta = hydraulics.joint_angles(act, length)
-    torque = hydraulics.joint_torque_from_force(act, length, force)
+    theta = hydraulics.joint_angles_in_range(act, length)      # validated samples only
+    torque = hydraulics.joint_torque_in_range(act, length, force)
     slopes = local_slope(t, np.stack([theta, length], axis=1), seg, k)
     theta_dot, cyl_vel = slopes[:, 0], slopes[:, 1]
     mech, fric = sample_powers(robot, torque, theta_dot, cyl_vel)
@@ -277,9 +301,10 @@ class StreamingSensorPath:
         self._seq += 1
         self.samples_used += 1
         act = self.robot.actuator
-        theta = hydraulics.joint_angles(act, length)
-        torque = hydraulics.joint_torque_from_force(act, length, force)
-        self._buf.append((float(t), self._segment, self._seq, theta, length, torque))
+        theta = hydraulics.joint_angles_in_range(act, length)
+        torque = hydraulics.joint_torque_in_range(act, length, force)
+        stacked = np.stack([theta, length])        # the values whose slopes are needed
+        self._buf.append((float(t), self._segment, self._seq, theta, stacked, torque))
         out += self._emit_through(self._seq - self.k)
         return None, out
 
@@ -297,13 +322,16 @@ class StreamingSensorPath:
             t_c, seg_c = buf[centre][0], buf[centre][1]
             window = [buf[j] if 0 <= j < len(buf) and buf[j][1] == seg_c else None
                       for j in range(centre - k, centre + k + 1)]
-            inside = np.array([[w is not None for w in window]])
-            dt = np.array([[w[0] - t_c if w is not None else 0.0 for w in window]])
-            coef = slope_coefficients(dt, inside)
-            zero = np.zeros((2,) + buf[centre][3].shape)
-            y = np.stack([np.stack([w[3], w[4]]) if w is not None else zero for w in window])
-            slope = np.einsum("nw,nwm->nm", coef, y.reshape(1, len(window), -1))
-            theta_dot, cyl_vel = slope.reshape(zero.shape)
+            inside = [w is not None for w in window]
+            coef = slope_coefficients_row([w[0] - t_c if w is not None else 0.0
+                                           for w in window], inside)
+            slope = None
+            for c, w in zip(coef, window):          # sum_w c_w y_w, in window order
+                if w is not None:
+                    slope = c * w[4] if slope is None else slope + c * w[4]
+                else:
+                    slope = 0.0 * buf[centre][4] if slope is None else slope + 0.0
+            theta_dot, cyl_vel = slope
             torque = buf[centre][5]
             mech, fric = sample_powers(self.robot, torque, theta_dot, cyl_vel)
             p = mech + fric

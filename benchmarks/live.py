@@ -1,0 +1,163 @@
+"""Live monitoring speed: energy_monitor vs a bare rclpy relay, fed from another process.
+
+A publisher process sends CylinderState messages (eight cylinders, simulated SCalf values,
+a sequence number in header.frame_id, stamped at send time) at 1 kHz and then at higher rates.
+In this process, first a bare relay node (subscribe, republish) and then the real
+energy_monitor node receive them with the same sensor-data QoS; for each we print the
+messages lost, the latency from the header stamp to the end of the callback (p50/p99) and the
+CPU used. Everything stays on loopback on a domain of its own.
+
+    .venv/bin/python benchmarks/live.py [--rates 1000,2000,4000] [--seconds 5]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+ROLE_PUBLISHER = "--publisher"
+
+
+def publisher(rate: float, seconds: float) -> None:
+    """Send CylinderState at ``rate`` for ``seconds``; print how many were sent."""
+    import rclpy
+    from scalf_energy_msgs.msg import CylinderState
+
+    from scalf_energy_ros.model import load_config
+    from scalf_energy_ros.model.sensors import simulate_sensors
+    from scalf_energy_ros.nodes.common import SENSOR_QOS, to_stamp
+
+    robot, gait, _ = load_config()
+    t = np.arange(0.0, gait.gait_cycle, 1.0 / rate)
+    length, force, _ = simulate_sensors(robot, gait, t)
+    length = [row.ravel().tolist() for row in length]
+    force = [row.ravel().tolist() for row in force]
+    rclpy.init()
+    node = rclpy.create_node("bench_publisher")
+    pub = node.create_publisher(CylinderState, "/bench/cylinder_states", SENSOR_QOS)
+    deadline = time.monotonic() + 10.0
+    while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    names = list(robot.actuator_names)
+    sent = 0
+    start = time.perf_counter()
+    period = 1.0 / rate
+    msg = CylinderState()
+    msg.name = names
+    while True:
+        now = time.perf_counter()
+        if now - start >= seconds:
+            break
+        due = int((now - start) / period) + 1
+        while sent < due:
+            i = sent % len(length)
+            msg.header.stamp = to_stamp(time.time())
+            msg.header.frame_id = str(sent)
+            msg.length = length[i]
+            msg.force = force[i]
+            pub.publish(msg)
+            sent += 1
+        sleep = start + sent * period - time.perf_counter()
+        if sleep > 0:
+            time.sleep(sleep)
+    print(sent, flush=True)
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
+def measure(kind: str, rate: float, seconds: float, env: dict) -> dict:
+    """Receive one publisher run with ``kind`` ('relay' or 'monitor')."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from scalf_energy_msgs.msg import CylinderState
+
+    from scalf_energy_ros.nodes.common import SENSOR_QOS, to_sec
+    from scalf_energy_ros.nodes.energy_monitor import EnergyMonitor
+
+    latencies, seqs, compute = [], [], []
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=int(env["ROS_DOMAIN_ID"]))
+    if kind == "relay":
+        node = rclpy.create_node("bench_relay", context=ctx)
+        out = node.create_publisher(CylinderState, "/bench/relayed", SENSOR_QOS)
+
+        def callback(msg):
+            out.publish(msg)
+            latencies.append(time.time() - to_sec(msg.header.stamp))
+            seqs.append(int(msg.header.frame_id))
+        node.create_subscription(CylinderState, "/bench/cylinder_states", callback, SENSOR_QOS)
+    else:
+        class Instrumented(EnergyMonitor):
+            def _on_cylinders(self, msg):
+                start = time.perf_counter()
+                super()._on_cylinders(msg)
+                compute.append(time.perf_counter() - start)
+                latencies.append(time.time() - to_sec(msg.header.stamp))
+                seqs.append(int(msg.header.frame_id))
+        node = Instrumented(context=ctx, cli_args=None,
+                            parameter_overrides=[])
+        node.destroy_subscription(next(s for s in node.subscriptions
+                                       if s.topic_name == "/scalf/cylinder_states"))
+        node.create_subscription(CylinderState, "/bench/cylinder_states", node._on_cylinders,
+                                 SENSOR_QOS)
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(node)
+    proc = subprocess.Popen([sys.executable, __file__, ROLE_PUBLISHER, str(rate), str(seconds)],
+                            env=env, stdout=subprocess.PIPE, text=True)
+    cpu0, wall0 = time.process_time(), time.monotonic()
+    try:
+        while proc.poll() is None:
+            executor.spin_once(timeout_sec=0.01)
+        end = time.monotonic() + 0.5
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.01)
+        cpu, wall = time.process_time() - cpu0, time.monotonic() - wall0
+        sent = int(proc.stdout.read().strip() or 0)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        executor.shutdown()
+        node.destroy_node()
+        ctx.try_shutdown()
+    lat = np.array(latencies) * 1e6
+    return {"sent": sent, "received": len(set(seqs)), "lost": sent - len(set(seqs)),
+            "p50_us": float(np.percentile(lat, 50)) if lat.size else float("nan"),
+            "p99_us": float(np.percentile(lat, 99)) if lat.size else float("nan"),
+            "cpu_pct": 100.0 * cpu / wall,
+            "callback_us": float(np.median(compute) * 1e6) if compute else float("nan")}
+
+
+def main() -> None:
+    if len(sys.argv) > 1 and sys.argv[1] == ROLE_PUBLISHER:
+        publisher(float(sys.argv[2]), float(sys.argv[3]))
+        return
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rates", default="1000,2000,4000", help="Hz, comma separated")
+    parser.add_argument("--seconds", type=float, default=5.0, help="per run")
+    args = parser.parse_args()
+    env = dict(os.environ)
+    env.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.setdefault("ROS_DOMAIN_ID", str(150 + os.getpid() % 50))
+    os.environ.update(env)
+    print(f"domain {env['ROS_DOMAIN_ID']}, {args.seconds:g} s per run, 8 cylinders per message")
+    print(f"{'rate Hz':>8} | {'node':<8} | {'sent':>6} | {'lost':>6} | {'p50 us':>8} | "
+          f"{'p99 us':>8} | {'CPU %':>6} | latency vs relay (monitor callback median)")
+    for rate in (float(r) for r in args.rates.split(",")):
+        relay = measure("relay", rate, args.seconds, env)
+        monitor = measure("monitor", rate, args.seconds, env)
+        for name, r in (("relay", relay), ("monitor", monitor)):
+            ratio = "" if name == "relay" else (
+                f"p50 x{r['p50_us'] / relay['p50_us']:.2f}, p99 x{r['p99_us'] / relay['p99_us']:.2f}"
+                f" ({r['callback_us']:.0f} us)")
+            print(f"{rate:8.0f} | {name:<8} | {r['sent']:6d} | {r['lost']:6d} | "
+                  f"{r['p50_us']:8.0f} | {r['p99_us']:8.0f} | {r['cpu_pct']:6.1f} | {ratio}",
+                  flush=True)
+
+
+if __name__ == "__main__":
+    main()
