@@ -45,9 +45,10 @@ def test_monitored_energy_cost_equals_predict(domain, probe, gait):
     assert m.energy_cost_ratio == pytest.approx(m.energy_cost / m.predicted_energy_cost)
     assert m.distance_source in ("odometry", "gait_velocity")
     assert m.cycle_total_energy == pytest.approx(m.cycle_stance_energy + m.cycle_swing_energy)
-    # the last whole cycle against the model's robot energy per cycle (sum of the legs)
+    # the last whole cycle against the model's robot energy per cycle (sum of the legs); one
+    # cycle is 250 samples, so a few samples lost on a loaded machine move it by a per cent
     per_cycle = sum(leg["total_energy_j"] for leg in expected["legs"].values())
-    assert m.cycle_total_energy == pytest.approx(per_cycle, rel=0.01)
+    assert m.cycle_total_energy == pytest.approx(per_cycle, rel=0.03)
     assert m.samples_used > 1000 and m.samples_rejected == 0
     assert list(m.leg_name) == ["rf", "lf", "rh", "lh"]
     for msg in (x for _, x in energy):

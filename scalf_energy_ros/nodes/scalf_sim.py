@@ -19,7 +19,7 @@ from .common import (COMMAND_QOS, LATCHED_QOS, SENSOR_QOS, config_defaults,
                      declare_robot_parameters, describe, now_sec, spin_nodes, to_stamp)
 from .gait_msgs import msg_to_segment
 
-MAX_BURST = 20  # samples published at most per timer call when the timer runs late
+MAX_BURST = 100  # samples published at most per timer call when the timer runs late (0.2 s at 500 Hz)
 
 
 class ScalfSim(Node):
