@@ -106,14 +106,14 @@ def test_bad_samples_rejected_counted_never_nan(robot, gait, stream, corrupt, re
     t, length, force = stream
     names = list(robot.actuator_names)
     good = feed(core, robot, t[:400], length[:400], force[:400])
-    energy_before = core.acc.energy
+    energy_before = core.snapshot()["energy"]
     n, l, f = corrupt(names, list(length[400].ravel()), list(force[400].ravel()))
     assert core.add_cylinder_state(t[400], n, l, f) == reason
     feed(core, robot, t[401:], length[401:], force[401:])
     snap = core.snapshot()
     assert snap["samples_rejected"] == 1 and core.rejections == {reason: 1}
     assert snap["samples_used"] == len(t) - 1
-    assert core.acc.energy > energy_before and all(g is None for g in good)
+    assert snap["energy"] > energy_before and all(g is None for g in good)
     assert_no_nan(snap)
 
 
@@ -137,8 +137,9 @@ def test_gap_bridged_not_stretched(robot, gait, stream):
     feed(core, robot, t[keep], length[keep], force[keep])
     snap = core.snapshot()
     assert snap["gaps"] == 1
-    missing = 0.6 / 5.0 * full.acc.energy
-    assert snap["energy"] == pytest.approx(full.acc.energy - missing, rel=0.03)
+    full_energy = full.snapshot()["energy"]
+    missing = 0.6 / 5.0 * full_energy
+    assert snap["energy"] == pytest.approx(full_energy - missing, rel=0.03)
     # the cycles touched by the gap are not whole; the others are
     assert snap["cycles_completed"] < full.snapshot()["cycles_completed"]
     assert snap["energy_cost"] == pytest.approx(full.snapshot()["energy_cost"], rel=5e-3)
@@ -183,4 +184,29 @@ def test_joint_state_path(robot, gait):
     assert core.add_joint_state(t[-1], names, [0.0] * 8, [0.0] * 8) == "time stamp not increasing"
     assert core.add_joint_state(t[-1] + 1, names, [math.nan] * 8, [0.0] * 8) == "non-finite value"
     mech = float(predict_energy(robot, gait).joint_mechanical_energy.sum())
-    assert core.acc.energy == pytest.approx(mech * (t[-1] - t[0]) / 0.5, rel=1e-2)
+    assert core.snapshot()["energy"] == pytest.approx(mech * (t[-1] - t[0]) / 0.5, rel=1e-2)
+
+
+def test_blocks_equal_rows(robot, gait, stream):
+    """The accountant gives the same numbers for rows fed one by one or in blocks."""
+    from scalf_energy_ros.live.monitor import EnergyAccumulator
+    from scalf_energy_ros.model.sensors import process_batch
+    t, length, force = stream
+    keep = (t < 2.0) | (t > 2.3)
+    batch = process_batch(robot, t[keep], length[keep], force[keep])
+    est = batch.estimate
+    accs = []
+    for block in (1, 7, 10_000):
+        acc = EnergyAccumulator(robot)
+        acc.set_gait(GaitSegment(gait, "paper", 0.0, 0.0))
+        for i in range(0, est.t.size, block):
+            acc.add_rows(est.t[i:i + block], est.segment[i:i + block],
+                         batch.energy_steps[i:i + block])
+        accs.append(acc)
+    for acc in accs[1:]:
+        assert acc.energy == pytest.approx(accs[0].energy, rel=1e-12)
+        assert acc.cycles_completed == accs[0].cycles_completed
+        assert acc.energy_cost_recent() == pytest.approx(accs[0].energy_cost_recent(), rel=1e-12)
+        assert acc.stance_energy == pytest.approx(accs[0].stance_energy, rel=1e-12)
+        assert acc.distance()[0] == pytest.approx(accs[0].distance()[0], rel=1e-12)
+        assert acc.integrated_time == pytest.approx(accs[0].integrated_time, rel=1e-12)

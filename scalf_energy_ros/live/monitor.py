@@ -85,7 +85,7 @@ class EnergyAccumulator:
         """A gait segment from /scalf/gait_parameters (or the bag)."""
         if self.schedule is None:
             self.schedule = GaitSchedule(self.robot, segment.gait, segment.support_model,
-                                         segment.begin)
+                                         segment.begin, history=1024)
         else:
             self.schedule.add(segment)
 
@@ -149,49 +149,62 @@ class EnergyAccumulator:
     # -- accounting ----------------------------------------------------------------------------
     def add_row(self, row: EmittedSample) -> None:
         """Account one final sample of the sensor path (its step (t_prev, t])."""
-        t = row.t
-        step = row.energy_step
-        new_run = self._last_segment is None or row.segment != self._last_segment
-        if new_run:
-            if self._run_start is not None and self._last_t is not None:
-                self.distance_done += self.travel(self._run_start, self._last_t)[0]
-                if self._cycle is not None:
-                    self._cycle.whole = False      # a gap inside the cycle
-            self._run_start = t
-        else:
-            self.integrated_time += t - self._last_t
+        self.add_rows(np.array([row.t]), np.array([row.segment]), row.energy_step[None])
+
+    def add_rows(self, t, seg, energy_step) -> None:
+        """Account a block of final samples: times (n,), segment ids (n,), step energies
+        (n, n_legs, 2) J. Blocks of any size give the same result as one row at a time."""
+        t = np.asarray(t, dtype=float)
+        n = t.size
+        if n == 0:
+            return
+        seg = np.asarray(seg)
+        step = np.asarray(energy_step, dtype=float)
+        prev_t = np.concatenate([[self._last_t if self._last_t is not None else t[0]], t[:-1]])
+        new_run = np.empty(n, dtype=bool)
+        new_run[0] = self._last_segment is None or seg[0] != self._last_segment
+        new_run[1:] = seg[1:] != seg[:-1]
+        self.integrated_time += float((t - prev_t)[~new_run].sum())
+        for i in np.flatnonzero(new_run):        # close the gap-free runs (one per gap)
+            if self._run_start is not None:
+                self.distance_done += self.travel(self._run_start, float(prev_t[i]))[0]
+            self._run_start = float(t[i])
         if self.first_time is None:
-            self.first_time = t
-        self._last_t = t
-        self._last_segment = row.segment
-        self.last_row = row
-        self.energy_actuator += step
-        leg_step = step.sum(-1)
+            self.first_time = float(t[0])
+        self._last_t = float(t[-1])
+        self._last_segment = seg[-1]
+        self.energy_actuator += step.sum(0)
+        leg_step = step.sum(-1)                                  # (n, n_legs)
         if self.schedule is None:
             self.unknown_phase_energy += float(leg_step.sum())
             return
         stance = self.schedule.stance_flags(t)
-        st_e = float(leg_step[stance].sum())
-        sw_e = float(leg_step[~stance].sum())
-        self.stance_energy += st_e
-        self.swing_energy += sw_e
-        self._account_cycle(t, st_e, sw_e, leg_step, new_run)
-
-    def _account_cycle(self, t, st_e, sw_e, leg_step, new_run) -> None:
-        begin, n, c0, c1 = self.schedule.cycle_of(t)
-        key = (begin, n)
-        if key != self._cycle_key:
-            self._close_cycle()
-            # a cycle is whole only if monitoring covered its start
-            whole = self._cycle_key is not None and not new_run
-            self._cycle = CycleRecord(start=c0, end=c1, leg_energy=np.zeros(len(leg_step)),
-                                      whole=whole)
-            self._cycle_key = key
-        c = self._cycle
-        c.stance_energy += st_e
-        c.swing_energy += sw_e
-        c.leg_energy = c.leg_energy + leg_step
-        c.samples += 1
+        st_e = (leg_step * stance).sum(-1)
+        sw_e = (leg_step * ~stance).sum(-1)
+        self.stance_energy += float(st_e.sum())
+        self.swing_energy += float(sw_e.sum())
+        k, num, c0, c1 = self.schedule.cycle_of(t)
+        begins = np.array([sg.begin for sg in self.schedule.segments])[k]
+        change = np.flatnonzero(np.r_[True, (num[1:] != num[:-1]) | (begins[1:] != begins[:-1])])
+        for a, b in zip(change, np.r_[change[1:], n]):            # one group per cycle
+            key = (float(begins[a]), int(num[a]))
+            if key != self._cycle_key:
+                if new_run[a] and self._cycle is not None:
+                    self._cycle.whole = False                     # it ended in a gap
+                self._close_cycle()
+                whole = self._cycle_key is not None and not new_run[a]
+                self._cycle = CycleRecord(start=float(c0[a]), end=float(c1[a]),
+                                          leg_energy=np.zeros(leg_step.shape[1]), whole=whole)
+                self._cycle_key = key
+            elif new_run[a]:
+                self._cycle.whole = False
+            if new_run[a + 1:b].any():
+                self._cycle.whole = False                         # a gap inside the cycle
+            c = self._cycle
+            c.stance_energy += float(st_e[a:b].sum())
+            c.swing_energy += float(sw_e[a:b].sum())
+            c.leg_energy = c.leg_energy + leg_step[a:b].sum(0)
+            c.samples += int(b - a)
 
     def _close_cycle(self) -> None:
         c = self._cycle
@@ -246,6 +259,7 @@ class EnergyMonitorCore:
         self.last_sample_time: Optional[float] = None
         self._predicted: Dict[Tuple, float] = {}
         self._joint_prev = None   # (t, power) of the JointState path
+        self._pending: List[EmittedSample] = []   # final rows not yet accounted
         self._joint_segment = 0
 
     def _reject(self, reason: str) -> str:
@@ -265,9 +279,20 @@ class EnergyMonitorCore:
         if why is not None:
             return self._reject(why)
         self.last_sample_time = t
-        for row in rows:
-            self.acc.add_row(row)
+        self._pending.extend(rows)
+        if len(self._pending) >= 256:
+            self._account()
         return None
+
+    def _account(self) -> None:
+        """Hand the final rows to the accountant as one block (same result as one by one)."""
+        rows = self._pending
+        if not rows:
+            return
+        self._pending = []
+        self.acc.last_row = rows[-1]
+        self.acc.add_rows(np.array([r.t for r in rows]), np.array([r.segment for r in rows]),
+                          np.stack([r.energy_step for r in rows]))
 
     def add_joint_state(self, t: float, names, velocity, effort) -> Optional[str]:
         """One JointState with velocity and effort (an electric robot): power |tau omega|."""
@@ -290,7 +315,7 @@ class EnergyMonitorCore:
         self._joint_prev = (t, power, self._joint_segment)
         self.path.samples_used += 1
         self.last_sample_time = t
-        self.acc.add_row(EmittedSample(t=t, segment=self._joint_segment,
+        self._pending.append(EmittedSample(t=t, segment=self._joint_segment,
                                        theta=np.full_like(power, np.nan), theta_dot=velocity,
                                        torque=effort, cylinder_velocity=np.full_like(power, np.nan),
                                        mechanical_power=power, friction_power=np.zeros_like(power),
@@ -307,12 +332,13 @@ class EnergyMonitorCore:
 
     def flush(self) -> None:
         """End of data: account the samples still waiting for their derivative window."""
-        for row in self.path.flush():
-            self.acc.add_row(row)
+        self._pending.extend(self.path.flush())
+        self._account()
         self.acc._close_cycle()
 
     def predicted_energy_cost(self, t: Optional[float] = None) -> float:
         """The model's E_cost for the gait in effect (0 when no gait is known)."""
+        self._account()
         sched = self.acc.schedule
         if sched is None:
             return 0.0
@@ -338,6 +364,7 @@ class EnergyMonitorCore:
 
     def snapshot(self) -> dict:
         """Every field of EnergyEstimate (plain Python values, never NaN)."""
+        self._account()
         acc = self.acc
         row = acc.last_row
         n_legs = len(self.robot.leg_names)

@@ -52,7 +52,7 @@ class GaitSchedule:
     """The sequence of gait segments, evaluated at any time since the first."""
 
     def __init__(self, robot: RobotParameters, gait: Gait, support_model: str, start: float,
-                 *, history: int = 4) -> None:
+                 *, history: int = 64) -> None:
         validate_gait(gait)
         validate_support_model(support_model)
         self.robot = robot
@@ -142,28 +142,38 @@ class GaitSchedule:
         force = old_force + w[..., None] * (force - old_force)
         return leg_state(self.robot, blended, force)
 
-    def stance_flags(self, t: float) -> np.ndarray:
-        """Stance flags (n_legs,) at time t without evaluating the dynamics (same rule as
-        :meth:`state_at`: during a blend the old gait's flags hold until half of it)."""
-        seg = self.segment_at(t)
-        if seg.blend_duration > 0 and (t - seg.begin) < 0.5 * seg.blend_duration:
-            k = self.segments.index(seg)
-            if k:
-                seg = self.segments[k - 1]
-        cycles = (t - seg.begin) / seg.gait.gait_cycle
-        beta = seg.gait.duty_cycle
-        return np.array([(cycles - o) % 1.0 <= beta for o in self.robot.phase_offsets])
+    def segment_index(self, t) -> np.ndarray:
+        """Index of the segment in effect at each time (0 before the first begins)."""
+        begins = np.array([seg.begin for seg in self.segments])
+        return np.maximum(np.searchsorted(begins, np.asarray(t, dtype=float), side="right") - 1, 0)
+
+    def stance_flags(self, t) -> np.ndarray:
+        """Stance flags (N, n_legs) at times t without evaluating the dynamics (the rule of
+        :meth:`state_at`: during a blend the old gait's flags hold for its first half)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        k = self.segment_index(t)
+        blend = np.array([seg.blend_duration for seg in self.segments])
+        begin = np.array([seg.begin for seg in self.segments])
+        use_old = (k > 0) & (blend[k] > 0) & (t - begin[k] < 0.5 * blend[k])
+        k_flags = np.where(use_old, k - 1, k)
+        period = np.array([seg.gait.gait_cycle for seg in self.segments])[k_flags]
+        beta = np.array([seg.gait.duty_cycle for seg in self.segments])[k_flags]
+        cycles = (t - begin[k_flags]) / period
+        phase = np.mod(cycles[:, None] - self._offsets, 1.0)
+        return phase <= beta[:, None]
 
     @property
     def _offsets(self) -> np.ndarray:
         return np.asarray(self.robot.phase_offsets, dtype=float)
 
-    def cycle_of(self, t: float):
-        """(segment begin, cycle number within it, cycle start, cycle end) at time t."""
-        seg = self.segment_at(t)
-        n = math.floor(seg.phase(t))
-        period = seg.gait.gait_cycle
-        return seg.begin, n, seg.begin + n * period, seg.begin + (n + 1) * period
+    def cycle_of(self, t):
+        """Per time: (segment index, cycle number in it, cycle start, cycle end)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        k = self.segment_index(t)
+        begin = np.array([seg.begin for seg in self.segments])[k]
+        period = np.array([seg.gait.gait_cycle for seg in self.segments])[k]
+        n = np.floor((t - begin) / period).astype(np.int64)
+        return k, n, begin + n * period, begin + (n + 1) * period
 
     def travel(self, t: float) -> float:
         """Body travel since the first segment began, m (each segment at its own velocity)."""
