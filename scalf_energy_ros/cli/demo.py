@@ -22,7 +22,10 @@ def register(sub) -> None:
                        description=__doc__.splitlines()[0])
     add_config_option(p)
     p.add_argument("--duration", type=float, default=20.0, help="seconds to run (default 20)")
-    p.add_argument("--out", metavar="DIR", help="write demo_summary.json and demo_power.png")
+    p.add_argument("--out", metavar="DIR",
+                   help="output directory: the bag, demo_summary.json, demo_power.png and the "
+                        "offline report (default: a new temporary directory)")
+    p.add_argument("--no-record", action="store_true", help="do not record a bag")
     p.add_argument("--domain-id", type=int, default=None,
                    help="ROS domain (default: $ROS_DOMAIN_ID, else a free one)")
     p.set_defaults(func=run)
@@ -65,6 +68,11 @@ def run(args) -> int:
     from ..nodes.scalf_sim import ScalfSim
     from ..nodes.trajectory_publisher import TrajectoryPublisher
 
+    import tempfile
+    out = pathlib.Path(args.out) if args.out else pathlib.Path(tempfile.mkdtemp(prefix="scalf_demo_"))
+    out.mkdir(parents=True, exist_ok=True)
+    args.out = str(out)
+    bag_dir = out / time.strftime("bag_%Y%m%d_%H%M%S")
     if args.domain_id is not None:
         domain = args.domain_id
     elif os.environ.get("ROS_DOMAIN_ID"):
@@ -80,7 +88,10 @@ def run(args) -> int:
     latest = {}
     trace = []
     try:
-        nodes = [TrajectoryPublisher(), ScalfSim(), EnergyMonitor()]
+        nodes = [EnergyMonitor(), ScalfSim(), TrajectoryPublisher()]
+        if not args.no_record:
+            from ..nodes.bag_recorder import BagRecorder
+            nodes.append(BagRecorder(out=str(bag_dir)))
         viewer = rclpy.create_node("scalf_demo_viewer")
         nodes.append(viewer)
         trace = []
@@ -114,9 +125,33 @@ def run(args) -> int:
         monitor = next((n for n in nodes if isinstance(n, EnergyMonitor)), None)
         summary = monitor.core.snapshot() if monitor is not None else {}
         for node in nodes:
+            if hasattr(node, "close"):
+                node.close()       # the recorder: finish the bag
             node.destroy_node()
         rclpy.try_shutdown()
-    return _summary(summary, history, trace, args)
+    status = _summary(summary, history, trace, args)
+    if status == 0 and not args.no_record and bag_dir.exists():
+        status = _offline(bag_dir, out, args)
+    return status
+
+
+def _offline(bag_dir: pathlib.Path, out: pathlib.Path, args) -> int:
+    """Analyse the recorded bag with the offline tool and compare with the live monitor."""
+    import argparse
+    from . import analyze
+    print(f"\noffline analysis of the recorded bag {bag_dir}")
+    ns = argparse.Namespace(bags=[str(bag_dir)], start=None, end=None, topic=None,
+                            out=str(out / "report"), json=False, csv=False, config=args.config)
+    status = analyze.run(ns)
+    from ..bag.analysis import analyze_bag
+    from ..model.config import load_params, robot_from_params
+    res = analyze_bag(bag_dir, robot_from_params(load_params(args.config)))
+    if res.monitor and res.energy_at is not None:
+        offline = res.energy_at(res.monitor["stamp"])
+        live = res.monitor["energy"]
+        print(f"  live monitor vs offline, same data up to the last published estimate: energy "
+              f"{live:.2f} J vs {offline:.2f} J ({100 * (offline / live - 1):+.3f} %)")
+    return status
 
 
 def _line(elapsed: float, latest: dict):

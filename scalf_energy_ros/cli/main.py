@@ -24,8 +24,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _register_optional(sub) -> None:
     """Sub-commands that need ROS or bag libraries register themselves lazily."""
-    from . import demo
-    demo.register(sub)
+    from . import analyze, demo, record, recover
+    for module in (demo, record, analyze, recover):
+        module.register(sub)
 
 
 def main(argv: Optional[List[str]] = None) -> int:

@@ -31,6 +31,7 @@ class MonitorConfig:
 
     sensor: SensorPathConfig = SensorPathConfig()
     cost_window_cycles: int = 4        # whole cycles in the energy cost
+    keep_cycles: int = 64              # whole cycles kept for reports
     odometry_history: float = 30.0     # s of odometry kept for interpolation
     use_odometry: bool = True
 
@@ -67,7 +68,8 @@ class EnergyAccumulator:
         self.swing_energy = 0.0
         self.unknown_phase_energy = 0.0
         self.integrated_time = 0.0                   # s over which energy was integrated
-        self.cycles: Deque[CycleRecord] = deque(maxlen=max(64, config.cost_window_cycles))
+        self.cycles: Deque[CycleRecord] = deque(
+            maxlen=max(config.keep_cycles, config.cost_window_cycles))
         self.cycles_completed = 0
         self._cycle: Optional[CycleRecord] = None
         self._cycle_key = None
@@ -206,6 +208,10 @@ class EnergyAccumulator:
             c.leg_energy = c.leg_energy + leg_step[a:b].sum(0)
             c.samples += int(b - a)
 
+    def discard_open_cycle(self) -> None:
+        """End of data: the cycle under way is not whole (its end was never seen)."""
+        self._cycle = None
+
     def _close_cycle(self) -> None:
         c = self._cycle
         if c is None:
@@ -215,6 +221,11 @@ class EnergyAccumulator:
             self.cycles.append(c)
             self.cycles_completed += 1
         self._cycle = None
+
+    @property
+    def last_time(self) -> Optional[float]:
+        """Time of the last accounted sample (the estimate holds up to it)."""
+        return self._last_t
 
     # -- results -------------------------------------------------------------------------------
     @property
@@ -334,7 +345,7 @@ class EnergyMonitorCore:
         """End of data: account the samples still waiting for their derivative window."""
         self._pending.extend(self.path.flush())
         self._account()
-        self.acc._close_cycle()
+        self.acc.discard_open_cycle()
 
     def predicted_energy_cost(self, t: Optional[float] = None) -> float:
         """The model's E_cost for the gait in effect (0 when no gait is known)."""

@@ -140,6 +140,8 @@ def local_slope(t, y, seg, k: int) -> np.ndarray:
     t = np.asarray(t, dtype=float)
     y = np.asarray(y, dtype=float)
     n = t.shape[0]
+    if n == 0:
+        return np.empty(y.shape)
     flat = y.reshape(n, -1)
     idx = np.arange(n)[:, None] + np.arange(-k, k + 1)          # (N, 2k+1)
     inside = (idx >= 0) & (idx < n)
@@ -395,3 +397,104 @@ def simulate_sensors(robot: RobotParameters, gait, t, support_model: str = "pape
         length = length + rng.normal(0.0, noise_length, length.shape) if noise_length else length
         force = force + rng.normal(0.0, noise_force, force.shape) if noise_force else force
     return length, force, state
+
+
+@dataclass(frozen=True)
+class Block:
+    """Final rows of :class:`BlockSensorPath` (accepted samples only)."""
+
+    estimate: SensorEstimate
+    energy_steps: np.ndarray     # (n, n_legs, 2) J
+
+
+class BlockSensorPath:
+    """The batch sensor path over a recording fed in blocks, with bounded memory.
+
+    Feeding a recording block by block and calling :meth:`finish` gives exactly the rows of
+    :func:`process_batch` on the whole recording: each block is estimated together with the k
+    samples before it and waits for the k samples after it, segments and the trapezoid carry
+    across blocks.
+    """
+
+    def __init__(self, robot: RobotParameters, config: SensorPathConfig = SensorPathConfig()):
+        self.robot = robot
+        self.config = config
+        self.k = int(config.derivative_half_window)
+        self._t = np.empty(0)
+        self._length = np.empty((0, len(robot.leg_names), 2))
+        self._force = np.empty((0, len(robot.leg_names), 2))
+        self._seg = np.empty(0, dtype=np.int64)
+        self._n_context = 0          # leading rows of the buffers that were emitted already
+        self._last_t = -np.inf
+        self._last_seg = 0
+        self._last_power = None
+        self.samples_used = 0
+        self.samples_rejected = 0
+        self.rejections: dict = {}
+        self.gaps = 0
+
+    def push(self, t, length, force) -> Block:
+        """Add samples (validated here); return the rows that became final."""
+        t = np.asarray(t, dtype=float)
+        length = np.asarray(length, dtype=float)
+        force = np.asarray(force, dtype=float)
+        check = validate_samples(self.robot, t, length, force, last_time=self._last_t,
+                                 check_stroke=self.config.check_stroke)
+        bad = ~check.valid
+        self.samples_rejected += int(bad.sum())
+        for why in check.reason[bad]:
+            self.rejections[why] = self.rejections.get(why, 0) + 1
+        v = check.valid
+        tv = t[v]
+        if tv.size:
+            jumps = np.diff(np.concatenate([[self._last_t], tv])) > self.config.max_gap
+            if not np.isfinite(self._last_t):
+                jumps[0] = False
+            seg = self._last_seg + np.cumsum(jumps)
+            self.gaps += int(jumps.sum())
+            self._last_t, self._last_seg = float(tv[-1]), int(seg[-1])
+            self.samples_used += int(tv.size)
+            self._t = np.concatenate([self._t, tv])
+            self._length = np.concatenate([self._length, length[v]])
+            self._force = np.concatenate([self._force, force[v]])
+            self._seg = np.concatenate([self._seg, seg])
+        return self._emit(final=False)
+
+    def finish(self) -> Block:
+        """End of data: the remaining rows (their windows end with the recording)."""
+        return self._emit(final=True)
+
+    def _emit(self, final: bool) -> Block:
+        n = self._t.size
+        stop = n if final else max(self._n_context, n - self.k)
+        est = estimate(self.robot, self._t, self._length, self._force, self._seg, self.k)
+        sel = slice(self._n_context, stop)
+        power = est.power
+        rows = np.arange(self._n_context, stop)
+        steps = np.zeros((rows.size,) + power.shape[1:])
+        if rows.size:
+            prev_power = np.concatenate([[self._last_power] if self._last_power is not None
+                                         else [np.zeros(power.shape[1:])], power[rows[:-1]]])
+            prev_t = np.concatenate([[self._t[rows[0] - 1] if rows[0] > 0 else -np.inf],
+                                     self._t[rows[:-1]]])
+            prev_seg = np.concatenate([[self._seg[rows[0] - 1] if rows[0] > 0 else -1],
+                                       self._seg[rows[:-1]]])
+            same = (prev_seg == self._seg[rows]) & (self._last_power is not None or
+                                                    np.arange(rows.size) > 0)
+            dt = self._t[rows] - prev_t
+            steps = np.where(same[:, None, None],
+                             0.5 * (power[rows] + prev_power) * np.where(same, dt, 0.0)[:, None, None],
+                             0.0)
+            self._last_power = power[rows[-1]]
+        block = Block(estimate=SensorEstimate(
+            t=est.t[sel], segment=est.segment[sel], theta=est.theta[sel],
+            theta_dot=est.theta_dot[sel], torque=est.torque[sel],
+            cylinder_velocity=est.cylinder_velocity[sel],
+            mechanical_power=est.mechanical_power[sel], friction_power=est.friction_power[sel]),
+            energy_steps=steps)
+        # keep the k emitted rows before the first pending one as context
+        keep_from = max(0, stop - self.k)
+        self._t, self._length = self._t[keep_from:], self._length[keep_from:]
+        self._force, self._seg = self._force[keep_from:], self._seg[keep_from:]
+        self._n_context = stop - keep_from
+        return block

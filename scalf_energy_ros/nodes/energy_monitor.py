@@ -89,9 +89,9 @@ class EnergyMonitor(Node):
 
     # -- outputs --------------------------------------------------------------------------------
     def _publish(self) -> None:
-        snap = self.core.snapshot()
         msg = EnergyEstimate()
-        t = self.core.last_sample_time
+        snap = self.core.snapshot()
+        t = self.core.acc.last_time    # the estimate holds up to the last integrated sample
         msg.header.stamp = to_stamp(t) if t is not None else self.get_clock().now().to_msg()
         msg.header.frame_id = "base_link"
         for key, value in snap.items():

@@ -1,0 +1,348 @@
+"""Offline analysis of a recorded bag with exactly the live monitor's model code.
+
+Cylinder samples stream through :class:`model.sensors.BlockSensorPath` (the batch form of the
+live sensor path, equal to it row for row) into :class:`live.monitor.EnergyAccumulator` (the
+live monitor's bookkeeping, fed in blocks); gait and odometry messages from the bag feed the
+same accumulator. Memory stays bounded: the bag is read chunk by chunk and only decimated
+series are kept for the plots.
+"""
+from __future__ import annotations
+
+import math
+import pathlib
+from dataclasses import dataclass, field
+from typing import Dict, List, Optional
+
+import numpy as np
+
+from ..live.monitor import EnergyAccumulator, MonitorConfig
+from ..live.names import NameMap, REJECT_MISSING, SampleError
+from ..model.energy import predict_energy
+from ..model.params import RobotParameters
+from ..model.sensors import BlockSensorPath
+from . import cdr, reader
+from .errors import BagProblem
+from .typestore import CYLINDER_STATE, ENERGY_ESTIMATE, GAIT_PARAMETERS
+
+ODOMETRY = "nav_msgs/msg/Odometry"
+SERIES_POINTS = 20_000
+
+
+class Decimator:
+    """Keeps at most ``limit`` evenly spaced rows of a stream of unknown length."""
+
+    def __init__(self, limit: int = SERIES_POINTS) -> None:
+        self.limit = limit
+        self.stride = 1
+        self.seen = 0
+        self.parts: Dict[str, List[np.ndarray]] = {}
+
+    def add(self, **arrays) -> None:
+        n = len(next(iter(arrays.values())))
+        idx = np.arange(self.seen, self.seen + n)
+        keep = idx % self.stride == 0
+        self.seen += n
+        for k, v in arrays.items():
+            self.parts.setdefault(k, []).append(np.asarray(v)[keep])
+        if sum(len(p) for p in self.parts[next(iter(arrays))]) > 2 * self.limit:
+            self.stride *= 2
+            for k in self.parts:
+                whole = np.concatenate(self.parts[k])
+                self.parts[k] = [whole[::2]]
+
+    def series(self) -> Dict[str, np.ndarray]:
+        return {k: np.concatenate(v) if v else np.empty(0) for k, v in self.parts.items()}
+
+
+@dataclass
+class BagResult:
+    """Everything the report needs about one bag."""
+
+    path: str
+    storage: str
+    topic: Optional[str]
+    problems: List[BagProblem] = field(default_factory=list)
+    summary: dict = field(default_factory=dict)
+    legs: dict = field(default_factory=dict)
+    joints: dict = field(default_factory=dict)
+    phases: dict = field(default_factory=dict)
+    cycles: List[dict] = field(default_factory=list)
+    prediction: dict = field(default_factory=dict)
+    monitor: dict = field(default_factory=dict)
+    gait: dict = field(default_factory=dict)
+    series: Dict[str, np.ndarray] = field(default_factory=dict)
+    energy_at: Optional[object] = None      # callable t -> cumulative energy (J)
+    acc: Optional[EnergyAccumulator] = None
+
+    @property
+    def ok(self) -> bool:
+        """No problem found."""
+        return not self.problems
+
+
+def _segment(msg):
+    from ..live.schedule import GaitSegment
+    from ..model.params import Gait, validate_gait, validate_support_model
+    gait = Gait(msg.step_length, msg.gait_cycle, msg.step_height, msg.standing_height,
+                msg.duty_cycle)
+    validate_gait(gait)
+    validate_support_model(msg.support_model)
+    return GaitSegment(gait, msg.support_model,
+                       msg.cycle_start.sec + 1e-9 * msg.cycle_start.nanosec,
+                       max(0.0, float(msg.blend_duration)))
+
+
+def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
+                start: Optional[float] = None, end: Optional[float] = None,
+                config: MonitorConfig = MonitorConfig(keep_cycles=1_000_000),
+                progress=None) -> BagResult:
+    """Analyse one bag; problems are collected, partial results always returned.
+
+    Args:
+        topic: The CylinderState topic (default: every topic of that type; the first one).
+        start, end: Window in seconds from the first cylinder sample.
+        progress: ``callable(bytes_done, bytes_total)`` for a progress bar.
+
+    Raises:
+        BagError: the path is not a bag at all.
+    """
+    bag = reader.open_bag(path)
+    from .typestore import base_types
+    base_types()                   # fix the known types before any bag schema is registered
+    result = BagResult(path=str(path), storage=bag.storage, topic=topic)
+    where = bag.files[0] if len(bag.files) == 1 else bag.path   # name the file in problems
+    acc = EnergyAccumulator(robot, config)
+    sensor = BlockSensorPath(robot, config.sensor)
+    names = NameMap(robot.actuator_names, len(robot.leg_names))
+    rejections: Dict[str, int] = {}
+    unknown_names: set = set()
+    decim = Decimator()
+    cum_t: List[np.ndarray] = []
+    cum_e: List[np.ndarray] = []
+    joint_mech = np.zeros((len(robot.leg_names), 2))
+    joint_fric = np.zeros((len(robot.leg_names), 2))
+    carry = {"mech": None, "fric": None, "t": None, "seg": None}
+    monitor_msgs: List[dict] = []
+    chosen: Dict[str, Optional[str]] = {"topic": topic}
+    t_first: Dict[str, float] = {}
+    undecodable = 0
+
+    def wanted(name: str, msgtype: str) -> bool:
+        if msgtype == CYLINDER_STATE:
+            return topic is None or name == topic
+        return msgtype in (GAIT_PARAMETERS, ODOMETRY, ENERGY_ESTIMATE)
+
+    def account(block) -> None:
+        est = block.estimate
+        if est.t.size == 0:
+            return
+        acc.add_rows(est.t, est.segment, block.energy_steps)
+        cum_t.append(est.t)
+        cum_e.append(np.cumsum(block.energy_steps.sum((1, 2))))
+        # per-joint mechanical / friction split of the same trapezoid steps
+        for key, power in (("mech", est.mechanical_power), ("fric", est.friction_power)):
+            prev = np.concatenate([[carry[key] if carry[key] is not None else power[0]],
+                                   power[:-1]])
+            prev_t = np.concatenate([[carry["t"] if carry["t"] is not None else est.t[0]],
+                                     est.t[:-1]])
+            prev_seg = np.concatenate([[carry["seg"] if carry["seg"] is not None else -1],
+                                       est.segment[:-1]])
+            same = (prev_seg == est.segment)[:, None, None]
+            step = np.where(same, 0.5 * (power + prev) * (est.t - prev_t)[:, None, None], 0.0)
+            (joint_mech if key == "mech" else joint_fric)[...] += step.sum(0)
+            carry[key] = power[-1]
+        carry["t"], carry["seg"] = est.t[-1], est.segment[-1]
+        decim.add(t=est.t, theta=est.theta.reshape(len(est.t), -1),
+                  torque=est.torque.reshape(len(est.t), -1),
+                  power=(est.mechanical_power + est.friction_power).reshape(len(est.t), -1))
+
+    batches = reader.batches(bag, wanted, (lambda n: progress(n, bag.size)) if progress else None)
+    for batch in batches:
+        if batch.msgtype == GAIT_PARAMETERS or batch.msgtype == ODOMETRY \
+                or batch.msgtype == ENERGY_ESTIMATE:
+            for i in range(len(batch)):
+                try:
+                    msg = cdr.deserialize(batch, i)
+                except Exception:  # noqa: BLE001 - corrupted message: count it
+                    undecodable += 1
+                    continue
+                if batch.msgtype == GAIT_PARAMETERS:
+                    try:
+                        acc.set_gait(_segment(msg))
+                        result.gait = {"step_length": msg.step_length,
+                                       "gait_cycle": msg.gait_cycle,
+                                       "step_height": msg.step_height,
+                                       "standing_height": msg.standing_height,
+                                       "duty_cycle": msg.duty_cycle,
+                                       "support_model": msg.support_model}
+                    except ValueError as exc:
+                        result.problems.append(BagProblem(f"invalid gait in {batch.topic}: "
+                                                          f"{exc}", path))
+                elif batch.msgtype == ODOMETRY:
+                    stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+                    acc.add_odometry(stamp, msg.pose.pose.position.x)
+                else:
+                    monitor_msgs.append({"stamp": msg.header.stamp.sec
+                                         + 1e-9 * msg.header.stamp.nanosec,
+                                         "energy": msg.energy, "energy_cost": msg.energy_cost,
+                                         "cycles_completed": msg.cycles_completed,
+                                         "samples_used": msg.samples_used})
+            continue
+        if chosen["topic"] is None:
+            chosen["topic"] = batch.topic
+        elif batch.topic != chosen["topic"]:
+            continue
+        groups, bad = cdr.decode_cylinder_states(batch)
+        undecodable += bad
+        order = []
+        for g in groups:
+            if len(g.stamp) == 0:
+                continue
+            if g.reason:
+                rejections[g.reason] = rejections.get(g.reason, 0) + len(g.stamp)
+                continue
+            try:
+                idx, unknown = names.order(g.names)
+            except SampleError as exc:
+                rejections[exc.reason] = rejections.get(exc.reason, 0) + len(g.stamp)
+                continue
+            unknown_names.update(unknown)
+            n_legs = len(robot.leg_names)
+            order.append((g.log_time, g.stamp, g.length[:, idx].reshape(-1, n_legs, 2),
+                          g.force[:, idx].reshape(-1, n_legs, 2)))
+        if not order:
+            continue
+        log = np.concatenate([o[0] for o in order])
+        srt = np.argsort(log, kind="stable")            # bag (receive) order, as live
+        stamp = np.concatenate([o[1] for o in order])[srt]
+        length = np.concatenate([o[2] for o in order])[srt]
+        force = np.concatenate([o[3] for o in order])[srt]
+        if "t0" not in t_first and stamp.size:
+            t_first["t0"] = float(stamp[0])
+        if start is not None or end is not None:
+            t0 = t_first["t0"]
+            keep = np.ones(stamp.size, dtype=bool)
+            if start is not None:
+                keep &= stamp >= t0 + start
+            if end is not None:
+                keep &= stamp <= t0 + end
+            stamp, length, force = stamp[keep], length[keep], force[keep]
+        account(sensor.push(stamp, length, force))
+    account(sensor.finish())
+    acc.discard_open_cycle()
+    result.acc = acc
+    result.topic = chosen["topic"]
+    result.problems = list(bag.problems) + result.problems
+    if undecodable:
+        result.problems.append(BagProblem(f"{undecodable} message(s) could not be decoded "
+                                          "(corrupted bytes)", where))
+    cyl_topics = [t for t, info in bag.topics.items() if info.msgtype == CYLINDER_STATE]
+    unknown_types = [f"{t} ({info.msgtype or 'no schema'})" for t, info in bag.topics.items()
+                     if not _known(info)]
+    if unknown_types:
+        result.problems.append(BagProblem("unknown message type(s), skipped: "
+                                          + ", ".join(sorted(unknown_types)), where))
+    if not cyl_topics or result.topic is None:
+        result.problems.append(BagProblem(
+            "no CylinderState topic (scalf_energy_msgs/msg/CylinderState) in the bag"
+            + (f" named {topic}" if topic else ""), where))
+    for why, n in sensor.rejections.items():
+        rejections[why] = rejections.get(why, 0) + n
+    if rejections.get("time stamp not increasing"):
+        result.problems.append(BagProblem(
+            f"{rejections['time stamp not increasing']} cylinder message(s) out of time order "
+            "(not integrated)", where))
+    _fill(result, robot, acc, sensor, rejections, unknown_names, joint_mech, joint_fric,
+          decim, cum_t, cum_e, monitor_msgs)
+    return result
+
+
+def _known(info) -> bool:
+    from .typestore import is_known
+    return bool(info.msgtype) and is_known(info.msgtype)
+
+
+def _fill(result: BagResult, robot, acc: EnergyAccumulator, sensor, rejections, unknown_names,
+          joint_mech, joint_fric, decim, cum_t, cum_e, monitor_msgs) -> None:
+    duration = acc.integrated_time
+    distance, source = acc.distance()
+    energy = acc.energy
+    cycles = list(acc.cycles)
+    whole_e = sum(c.total_energy for c in cycles)
+    whole_d = sum(c.distance for c in cycles)
+    cost_all = whole_e / whole_d if cycles and whole_d > 0 else float("nan")
+    cost_since = energy / distance if distance > 0 else float("nan")
+    weight = robot.weight
+    result.summary = {
+        "samples_used": sensor.samples_used,
+        "samples_rejected": int(sum(rejections.values())),
+        "rejections": dict(sorted(rejections.items())),
+        "unknown_actuator_names": sorted(unknown_names),
+        "gaps": sensor.gaps,
+        "first_time": acc.first_time, "last_time": acc.last_time,
+        "integrated_time_s": duration,
+        "energy_j": energy,
+        "distance_m": distance, "distance_source": source,
+        "mean_power_w": energy / duration if duration > 0 else float("nan"),
+        "whole_cycles": len(cycles),
+        "energy_cost_j_per_m": cost_all,
+        "energy_cost_last_cycles_j_per_m": acc.energy_cost_recent() or float("nan"),
+        "energy_cost_since_start_j_per_m": cost_since,
+        "cost_of_transport": cost_all / weight if math.isfinite(cost_all) else float("nan"),
+        "stance_energy_j": acc.stance_energy, "swing_energy_j": acc.swing_energy,
+        "unknown_phase_energy_j": acc.unknown_phase_energy,
+    }
+    result.phases = {"stance": {"energy_j": acc.stance_energy},
+                     "swing": {"energy_j": acc.swing_energy}}
+    leg_e = acc.energy_actuator.sum(-1)
+    for i, leg in enumerate(robot.leg_names):
+        st = sum(c.leg_energy[i] for c in cycles) if cycles else 0.0
+        result.legs[leg] = {"energy_j": float(leg_e[i]),
+                            "mean_power_w": float(leg_e[i] / duration) if duration > 0 else 0.0,
+                            "whole_cycle_energy_j": float(st)}
+        for j, joint in enumerate(robot.joint_names):
+            e_m, e_f = float(joint_mech[i, j]), float(joint_fric[i, j])
+            result.joints[f"{leg}_{joint}"] = {
+                "mechanical_energy_j": e_m, "friction_energy_j": e_f,
+                "energy_j": e_m + e_f,
+                "mean_power_w": (e_m + e_f) / duration if duration > 0 else 0.0}
+    for c in cycles:
+        result.cycles.append({"start": c.start, "end": c.end,
+                              "stance_energy_j": c.stance_energy,
+                              "swing_energy_j": c.swing_energy,
+                              "total_energy_j": c.total_energy, "distance_m": c.distance,
+                              "energy_cost_j_per_m": c.total_energy / c.distance
+                              if c.distance > 0 else float("nan"),
+                              "cost_of_transport": c.total_energy / c.distance / weight
+                              if c.distance > 0 else float("nan"),
+                              "samples": c.samples,
+                              "legs": {leg: float(c.leg_energy[i])
+                                       for i, leg in enumerate(robot.leg_names)}})
+    sched = acc.schedule
+    if sched is not None and acc.last_time is not None:
+        seg = sched.segment_at(acc.last_time)
+        pred = predict_energy(robot, seg.gait, seg.support_model)
+        d = pred.as_dict()
+        per_cycle = float(pred.leg_energy.sum())
+        result.prediction = {
+            "support_model": seg.support_model,
+            "energy_cost_j_per_m": d["energy_cost_j_per_m"],
+            "robot_energy_per_cycle_j": d["total_energy_j"],
+            "sum_of_legs_energy_per_cycle_j": per_cycle,
+            "stance_energy_per_cycle_j": float(pred.leg_stance_energy.sum()),
+            "swing_energy_per_cycle_j": float(pred.leg_swing_energy.sum()),
+            "mean_power_w": d["mean_power_w"],
+            "velocity_m_s": d["velocity_m_s"],
+            "legs": {leg: float(pred.leg_energy[i]) for i, leg in enumerate(robot.leg_names)},
+        }
+        if math.isfinite(cost_all):
+            result.prediction["measured_over_predicted"] = cost_all / d["energy_cost_j_per_m"]
+    if monitor_msgs:
+        result.monitor = max(monitor_msgs, key=lambda m: m["stamp"])
+        result.monitor["count"] = len(monitor_msgs)
+    result.series = decim.series()
+    if cum_t:
+        t_all = np.concatenate(cum_t)
+        offsets = np.concatenate([[0.0], np.cumsum([c[-1] for c in cum_e])[:-1]])
+        e_all = np.concatenate([c + o for c, o in zip(cum_e, offsets)])
+        result.energy_at = lambda t: float(np.interp(t, t_all, e_all, left=0.0))

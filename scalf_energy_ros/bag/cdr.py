@@ -1,0 +1,139 @@
+"""Decode serialized messages: CylinderState in bulk with numpy, anything else by rosbags.
+
+When every CylinderState of a batch has the same byte layout (same frame id, same names, same
+array sizes: the normal case), the batch is one 2-D byte array and stamps, lengths and forces
+are numpy views of its columns. Messages with another layout are decoded one by one.
+"""
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass
+from typing import List, Tuple
+
+import numpy as np
+
+from .reader import RawBatch
+from .typestore import CYLINDER_STATE, typestore
+
+_U32 = struct.Struct("<I")
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Byte layout of a CylinderState (offsets from the start of the serialized message)."""
+
+    size: int
+    names: Tuple[str, ...]
+    prefix_end: int     # bytes [12, prefix_end) (frame id, names, counts) are the same
+    length_at: int
+    force_at: int
+    count: int
+
+
+def _align(pos: int, n: int) -> int:
+    """Align a serialized offset (the CDR payload starts after the 4-byte header)."""
+    rel = pos - 4
+    return pos + (-rel) % n
+
+
+def layout_of(data: bytes) -> Layout:
+    """Parse one serialized CylinderState's layout (raises on malformed data)."""
+    if len(data) < 16 or data[1] != 1:
+        raise ValueError("not little-endian CDR")
+    pos = 12                                   # encapsulation 4, stamp 8
+    n, = _U32.unpack_from(data, pos)           # frame_id
+    pos += 4 + n
+    pos = _align(pos, 4)
+    count, = _U32.unpack_from(data, pos)
+    pos += 4
+    names = []
+    for _ in range(count):
+        pos = _align(pos, 4)
+        n, = _U32.unpack_from(data, pos)
+        names.append(data[pos + 4:pos + 4 + n - 1].decode("utf-8"))
+        pos += 4 + n
+    pos = _align(pos, 4)
+    m1, = _U32.unpack_from(data, pos)
+    length_at = _align(pos + 4, 8)
+    pos = length_at + 8 * m1
+    pos = _align(pos, 4)
+    m2, = _U32.unpack_from(data, pos)
+    force_at = _align(pos + 4, 8)
+    end = force_at + 8 * m2
+    if m1 != m2 or m1 != count or end > len(data):
+        raise ValueError("arrays of different sizes")
+    return Layout(size=len(data), names=tuple(names), prefix_end=length_at, length_at=length_at,
+                  force_at=force_at, count=count)
+
+
+@dataclass
+class CylinderArrays:
+    """Decoded CylinderState messages of one layout."""
+
+    stamp: np.ndarray       # (n,) s, from the header
+    log_time: np.ndarray    # (n,) ns, when recorded
+    names: Tuple[str, ...]
+    length: np.ndarray      # (n, count) m
+    force: np.ndarray       # (n, count) N
+    reason: str = ""        # why the whole group is unusable ("" if it is usable)
+
+
+def decode_cylinder_states(batch: RawBatch) -> Tuple[List[CylinderArrays], int]:
+    """All messages of a batch, grouped by layout, in bag order within each group.
+
+    Returns:
+        ``(groups, undecodable)``: groups of equal layout (the common one in bulk, the others
+        one message each) and the number of messages that could not be decoded at all.
+    """
+    n = len(batch)
+    if n == 0:
+        return [], 0
+    buf = np.frombuffer(batch.buffer, dtype=np.uint8)
+    try:
+        first = layout_of(batch.message(0))
+    except (ValueError, struct.error, UnicodeDecodeError):
+        first = None
+    groups: List[CylinderArrays] = []
+    fast = np.zeros(n, dtype=bool)
+    if first is not None:
+        cand = np.flatnonzero(batch.size == first.size)
+        if cand.size:
+            rows = buf[batch.offset[cand, None] + np.arange(first.size)]
+            template = np.frombuffer(batch.message(int(cand[0])), dtype=np.uint8)
+            same = (rows[:, 12:first.prefix_end] == template[12:first.prefix_end]).all(-1) \
+                & (rows[:, :4] == template[:4]).all(-1)
+            rows = rows[same]
+            idx = cand[same]
+            fast[idx] = True
+        if first is not None and cand.size and idx.size:
+            m = first.count
+            stamp = (rows[:, 4:8].copy().view("<i4").ravel()
+                     + 1e-9 * rows[:, 8:12].copy().view("<u4").ravel())
+            length = rows[:, first.length_at:first.length_at + 8 * m].copy().view("<f8")
+            force = rows[:, first.force_at:first.force_at + 8 * m].copy().view("<f8")
+            groups.append(CylinderArrays(stamp, batch.log_time[idx], first.names,
+                                         length.reshape(-1, m), force.reshape(-1, m)))
+    bad = 0
+    store = typestore()
+    for i in np.flatnonzero(~fast):                 # other layouts: one by one
+        try:
+            msg = store.deserialize_cdr(batch.message(int(i)), CYLINDER_STATE)
+        except Exception:  # noqa: BLE001 - corrupted bytes: count, go on
+            bad += 1
+            continue
+        stamp = np.array([msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec])
+        length = np.asarray(msg.length, dtype=float)
+        force = np.asarray(msg.force, dtype=float)
+        if not (len(msg.name) == length.size == force.size):
+            groups.append(CylinderArrays(stamp, batch.log_time[[i]], tuple(msg.name),
+                                         np.zeros((1, 0)), np.zeros((1, 0)),
+                                         reason="arrays of different sizes"))
+            continue
+        groups.append(CylinderArrays(stamp, batch.log_time[[i]], tuple(msg.name),
+                                     length[None], force[None]))
+    return groups, bad
+
+
+def deserialize(batch: RawBatch, i: int):
+    """One message of any type known to the type store."""
+    return typestore().deserialize_cdr(batch.message(i), batch.msgtype)

@@ -1,0 +1,251 @@
+"""A tolerant MCAP scanner: chunk by chunk, with the message data left in place for numpy.
+
+It reads what is readable and reports the rest: a file cut mid-chunk (a recording killed
+hard), corrupted record lengths or chunk checksums, unknown compression. Schemas and channels
+are taken from wherever they appear (rosbags writes them into the first chunk).
+"""
+from __future__ import annotations
+
+import mmap
+import pathlib
+import struct
+import zlib
+from dataclasses import dataclass, field
+from typing import Dict, Iterator, List, Optional
+
+import numpy as np
+
+from .errors import BagError, BagProblem
+
+MAGIC = b"\x89MCAP0\r\n"
+OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK, OP_FOOTER, OP_DATA_END = 0x03, 0x04, 0x05, 0x06, 0x02, 0x0F
+_U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
+
+
+@dataclass
+class Channel:
+    """An MCAP channel with its schema."""
+
+    id: int
+    topic: str
+    schema_name: str = ""
+    schema_encoding: str = ""
+    schema_data: str = ""
+    message_encoding: str = ""
+
+
+@dataclass
+class MessageBatch:
+    """The messages of one chunk for one channel: data in ``buffer`` at offsets/sizes."""
+
+    channel: int
+    log_time: np.ndarray     # (n,) ns
+    offset: np.ndarray       # (n,) into buffer
+    size: np.ndarray         # (n,)
+    buffer: memoryview
+
+
+@dataclass
+class McapScan:
+    """Schemas, channels and problems found so far."""
+
+    path: pathlib.Path
+    schemas: Dict[int, tuple] = field(default_factory=dict)
+    channels: Dict[int, Channel] = field(default_factory=dict)
+    problems: List[BagProblem] = field(default_factory=list)
+    bytes_total: int = 0
+    bytes_done: int = 0
+    complete: bool = False   # a footer was reached
+
+
+def _string(buf, pos):
+    n = _U32.unpack_from(buf, pos)[0]
+    return bytes(buf[pos + 4:pos + 4 + n]).decode("utf-8", "replace"), pos + 4 + n
+
+
+def _decompress(data, compression: str, size: int) -> bytes:
+    if compression == "":
+        return data
+    if compression == "zstd":
+        import zstandard
+        return zstandard.ZstdDecompressor().decompress(bytes(data), max_output_size=size)
+    if compression == "lz4":
+        import lz4.frame
+        return lz4.frame.decompress(bytes(data))
+    raise ValueError(f"unsupported chunk compression {compression!r}")
+
+
+def scan(path, progress=None, state: Optional[McapScan] = None) -> Iterator[tuple]:
+    """Yield ``(scan, batches)`` per chunk: the running :class:`McapScan` and a list of
+    :class:`MessageBatch`. Problems go to ``scan.problems`` (pass ``state`` to keep them even
+    when nothing is readable); only a file that is not MCAP at all raises :class:`BagError`."""
+    path = pathlib.Path(path)
+    try:
+        f = path.open("rb")
+    except OSError as exc:
+        raise BagError(f"cannot open: {exc.strerror}", path) from None
+    with f:
+        size = path.stat().st_size
+        if size < len(MAGIC) or f.read(len(MAGIC)) != MAGIC:
+            raise BagError("not an MCAP file (bad magic)", path)
+        mm = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
+        try:
+            if state is None:
+                state = McapScan(path=path)
+            state.bytes_total = size
+            yield from _records(mm, size, state, progress)
+        finally:
+            mm.close()
+
+
+def _records(mm, size: int, state: McapScan, progress) -> Iterator[tuple]:
+    buf = memoryview(mm)
+    pos = len(MAGIC)
+    try:
+        while pos < size:
+            if pos + 9 > size:
+                state.problems.append(BagProblem(f"truncated after byte {pos} (no footer: the "
+                                                 "recording did not finish)", state.path))
+                break
+            op = buf[pos]
+            length = _U64.unpack_from(buf, pos + 1)[0]
+            body, end = pos + 9, pos + 9 + length
+            if end > size:
+                what = "a chunk" if op == OP_CHUNK else f"record 0x{op:02x}"
+                state.problems.append(BagProblem(
+                    f"truncated in the middle of {what} at byte {pos} (the recording did not "
+                    f"finish; the complete messages before byte {size} are used)", state.path))
+                if op == OP_CHUNK:
+                    batches = _chunk(buf, body, size, pos, state, partial=True)
+                    if batches:
+                        yield state, batches
+                break
+            if op == OP_CHUNK:
+                batches = _chunk(buf, body, end, pos, state)
+                if batches:
+                    yield state, batches
+            elif op in (OP_SCHEMA, OP_CHANNEL):
+                _meta(buf, op, body, end, state)
+            elif op == OP_MESSAGE:
+                ch, = _U16.unpack_from(buf, body)
+                log, = _U64.unpack_from(buf, body + 6)
+                yield state, [MessageBatch(ch, np.array([log], np.int64),
+                                           np.array([body + 22]), np.array([end - body - 22]),
+                                           buf)]
+            elif op == OP_FOOTER:
+                state.complete = True
+                break
+            elif op == 0 or op > 0x0F:
+                state.problems.append(BagProblem(f"corrupted record (opcode 0x{op:02x}) at byte "
+                                                 f"{pos}; the rest is skipped", state.path))
+                break
+            pos = end
+            state.bytes_done = pos
+            if progress is not None:
+                progress(pos)
+    finally:
+        buf.release()
+
+
+def _meta(buf, op, pos, end, state: McapScan) -> None:
+    try:
+        if op == OP_SCHEMA:
+            sid, = _U16.unpack_from(buf, pos)
+            name, p = _string(buf, pos + 2)
+            enc, p = _string(buf, p)
+            n, = _U32.unpack_from(buf, p)
+            data = bytes(buf[p + 4:p + 4 + n]).decode("utf-8", "replace")
+            state.schemas[sid] = (name, enc, data)
+            for ch in state.channels.values():
+                if ch.schema_name == "" and getattr(ch, "_schema_id", None) == sid:
+                    ch.schema_name, ch.schema_encoding, ch.schema_data = name, enc, data
+        else:
+            cid, sid = _U16.unpack_from(buf, pos)[0], _U16.unpack_from(buf, pos + 2)[0]
+            topic, p = _string(buf, pos + 4)
+            enc, p = _string(buf, p)
+            name, senc, data = state.schemas.get(sid, ("", "", ""))
+            ch = Channel(cid, topic, name, senc, data, enc)
+            ch._schema_id = sid  # type: ignore[attr-defined]
+            state.channels[cid] = ch
+    except (struct.error, IndexError):
+        state.problems.append(BagProblem(f"corrupted schema/channel record at byte {pos}",
+                                         state.path))
+
+
+def _chunk(buf, pos, end, start, state: McapScan, partial: bool = False
+           ) -> Optional[List[MessageBatch]]:
+    try:
+        p = pos + 24
+        crc, = _U32.unpack_from(buf, p)
+        compression, p = _string(buf, p + 4)
+        n, = _U64.unpack_from(buf, p)
+        if partial:                       # the file ends inside this chunk's records
+            if compression:
+                return None
+            n = min(n, end - (p + 8))
+        raw = buf[p + 8:p + 8 + n]
+        usize, = _U64.unpack_from(buf, pos + 16)
+        data = _decompress(raw, compression, usize)
+    except (struct.error, ValueError, Exception) as exc:  # noqa: BLE001 - report and go on
+        state.problems.append(BagProblem(f"unreadable chunk at byte {start}: {exc}", state.path))
+        return None
+    if crc and not partial and zlib.crc32(data) != crc:
+        state.problems.append(BagProblem(f"corrupted chunk at byte {start} (checksum "
+                                         "mismatch): skipped", state.path))
+        return None
+    view = memoryview(data)
+    base = 0 if compression else p + 8   # offsets relative to ``buf`` when uncompressed
+    target = buf if not compression else view
+    records = view if compression else buf[p + 8:p + 8 + n]
+    fast = None if partial else _uniform(records)
+    if fast is not None:
+        cid, log, off, sz = fast
+        return [MessageBatch(cid, log, off + base, sz, target)]
+    per: Dict[int, tuple] = {}
+    q, m = 0, len(records)
+    while q < m:
+        if q + 9 > m:
+            break
+        op = records[q]
+        ln, = _U64.unpack_from(records, q + 1)
+        if q + 9 + ln > m or op == 0 or op > 0x0F:
+            if not (partial and q + 9 + ln > m and 0 < op <= 0x0F):
+                state.problems.append(BagProblem(f"corrupted record inside the chunk at byte "
+                                                 f"{start}: rest of the chunk skipped",
+                                                 state.path))
+            break
+        if op == OP_MESSAGE:
+            cid, = _U16.unpack_from(records, q + 9)
+            log, = _U64.unpack_from(records, q + 15)
+            lst = per.get(cid)
+            if lst is None:
+                lst = per[cid] = ([], [], [])
+            lst[0].append(log)
+            lst[1].append(q + 9 + 22 + base)
+            lst[2].append(ln - 22)
+        elif op in (OP_SCHEMA, OP_CHANNEL):
+            _meta(records, op, q + 9, q + 9 + ln, state)
+        q += 9 + ln
+    return [MessageBatch(cid, np.array(v[0], np.int64), np.array(v[1], np.int64),
+                         np.array(v[2], np.int64), target) for cid, v in per.items()]
+
+
+def _uniform(records):
+    """Chunk of equally sized message records of one channel: parse with numpy, no loop."""
+    m = len(records)
+    if m < 9 + 22 or records[0] != OP_MESSAGE:
+        return None
+    ln, = _U64.unpack_from(records, 1)
+    rec = 9 + ln
+    if m % rec:
+        return None
+    arr = np.frombuffer(records, dtype=np.uint8).reshape(-1, rec)
+    if not (arr[:, 0] == OP_MESSAGE).all():
+        return None
+    lens = arr[:, 1:9].copy().view("<u8").ravel()
+    cids = arr[:, 9:11].copy().view("<u2").ravel()
+    if not ((lens == ln).all() and (cids == cids[0]).all()):
+        return None
+    log = arr[:, 15:23].copy().view("<u8").ravel().astype(np.int64)
+    off = np.arange(arr.shape[0], dtype=np.int64) * rec + 31
+    return int(cids[0]), log, off, np.full(arr.shape[0], ln - 22, dtype=np.int64)

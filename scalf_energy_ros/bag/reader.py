@@ -1,0 +1,208 @@
+"""Open a rosbag2 bag (MCAP or sqlite3), tolerantly, and stream its messages in batches.
+
+A bag is a directory with ``metadata.yaml`` and its storage files, or one ``.mcap``/``.db3``
+file. A missing ``metadata.yaml`` (a recording that was killed), a truncated or corrupted file
+are reported as problems and everything readable is still returned; a path that is not a bag
+raises :class:`BagError`.
+"""
+from __future__ import annotations
+
+import pathlib
+import sqlite3
+from dataclasses import dataclass, field
+from typing import Callable, Dict, Iterator, List, Optional
+
+import numpy as np
+import yaml
+
+from . import mcap_scan
+from .errors import BagError, BagProblem
+
+STORAGE_SUFFIXES = {".mcap": "mcap", ".db3": "sqlite3"}
+
+
+@dataclass
+class RawBatch:
+    """Serialized messages of one topic: ``buffer[offset[i]:offset[i] + size[i]]``."""
+
+    topic: str
+    msgtype: str
+    log_time: np.ndarray   # ns
+    offset: np.ndarray
+    size: np.ndarray
+    buffer: object         # bytes or memoryview
+
+    def __len__(self) -> int:
+        return int(self.log_time.size)
+
+    def message(self, i: int) -> bytes:
+        """The serialized bytes of message i."""
+        o = int(self.offset[i])
+        return bytes(self.buffer[o:o + int(self.size[i])])
+
+
+@dataclass
+class TopicInfo:
+    """A topic of the bag."""
+
+    name: str
+    msgtype: str
+    msgdef: str = ""
+    count: int = 0
+
+
+@dataclass
+class Bag:
+    """A resolved bag: its storage files, the storage kind and problems found."""
+
+    path: pathlib.Path
+    storage: str
+    files: List[pathlib.Path]
+    problems: List[BagProblem] = field(default_factory=list)
+    topics: Dict[str, TopicInfo] = field(default_factory=dict)
+    size: int = 0
+
+
+def open_bag(path) -> Bag:
+    """Resolve ``path`` to its storage files.
+
+    Raises:
+        BagError: the path does not exist or holds no rosbag2 storage file.
+    """
+    path = pathlib.Path(path)
+    if not path.exists():
+        raise BagError("no such file or directory", path)
+    if path.is_file():
+        kind = STORAGE_SUFFIXES.get(path.suffix)
+        if kind is None:
+            raise BagError("not a rosbag2 bag (expected a directory, an .mcap or a .db3 file)",
+                           path)
+        return _sized(Bag(path=path, storage=kind, files=[path]))
+    meta = path / "metadata.yaml"
+    problems: List[BagProblem] = []
+    files: List[pathlib.Path] = []
+    kind: Optional[str] = None
+    if meta.is_file():
+        try:
+            info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
+            kind = {"mcap": "mcap", "sqlite3": "sqlite3"}.get(info.get("storage_identifier"))
+            files = [path / f for f in info.get("relative_file_paths", [])]
+        except (yaml.YAMLError, KeyError, TypeError):
+            problems.append(BagProblem("metadata.yaml is unreadable: storage files found by "
+                                       "name instead", meta))
+        missing = [f for f in files if not f.is_file()]
+        if missing:
+            problems.append(BagProblem(f"storage file {missing[0].name} listed in "
+                                       "metadata.yaml is missing", path))
+            files = [f for f in files if f.is_file()]
+    else:
+        problems.append(BagProblem("metadata.yaml is missing (the recording did not finish?): "
+                                   "reading the storage files directly", path))
+    if not files:
+        files = sorted(p for p in path.iterdir() if p.suffix in STORAGE_SUFFIXES)
+    if not files:
+        raise BagError("not a rosbag2 bag (no metadata.yaml and no .mcap or .db3 file)", path)
+    kinds = {STORAGE_SUFFIXES.get(f.suffix) for f in files}
+    kind = kind or kinds.pop()
+    return _sized(Bag(path=path, storage=kind, files=files, problems=problems))
+
+
+def _sized(bag: Bag) -> Bag:
+    bag.size = sum(f.stat().st_size for f in bag.files)
+    return bag
+
+
+def batches(bag: Bag, wanted: Optional[Callable[[str, str], bool]] = None,
+            progress: Optional[Callable[[int], None]] = None) -> Iterator[RawBatch]:
+    """Stream the bag's messages, file by file and chunk by chunk, as :class:`RawBatch`.
+
+    ``wanted(topic, msgtype)`` selects topics; ``progress(bytes)`` is told how far it got.
+    Fills ``bag.topics`` and ``bag.problems`` as it goes.
+    """
+    done = 0
+    for f in bag.files:
+        reader = _mcap_batches if f.suffix == ".mcap" else _sqlite_batches
+        base = done
+        for batch in reader(bag, f, wanted,
+                            (lambda n, b=base: progress(b + n)) if progress else None):
+            yield batch
+        done += f.stat().st_size
+        if progress:
+            progress(done)
+
+
+def _mcap_batches(bag: Bag, path, wanted, progress) -> Iterator[RawBatch]:
+    state = mcap_scan.McapScan(path=pathlib.Path(path))
+    try:
+        yield from _mcap_scan_batches(bag, path, wanted, progress, state)
+    finally:
+        bag.problems.extend(p for p in state.problems if str(p) not in map(str, bag.problems))
+
+
+def _mcap_scan_batches(bag: Bag, path, wanted, progress, state) -> Iterator[RawBatch]:
+    for state, raw in mcap_scan.scan(path, progress, state):
+        for b in raw:
+            ch = state.channels.get(b.channel)
+            if ch is None:
+                bag.problems.append(BagProblem(f"messages of unknown channel {b.channel}", path))
+                continue
+            info = bag.topics.get(ch.topic)
+            if info is None:
+                info = bag.topics[ch.topic] = TopicInfo(ch.topic, ch.schema_name, ch.schema_data)
+            info.count += len(b.log_time)
+            if wanted is None or wanted(ch.topic, ch.schema_name):
+                yield RawBatch(ch.topic, ch.schema_name, b.log_time, b.offset, b.size, b.buffer)
+
+
+SQL_BATCH = 50_000
+
+
+def _sqlite_batches(bag: Bag, path, wanted, progress) -> Iterator[RawBatch]:
+    try:
+        conn = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+        topics = conn.execute("SELECT id, name, type FROM topics").fetchall()
+    except sqlite3.DatabaseError as exc:
+        bag.problems.append(BagProblem(f"not a readable sqlite3 bag file: {exc}", path))
+        return
+    try:
+        defs = {}
+        try:
+            defs = dict(conn.execute(
+                "SELECT topic_type, encoded_message_definition FROM message_definitions"))
+        except sqlite3.DatabaseError:
+            pass
+        by_id = {}
+        for tid, name, msgtype in topics:
+            bag.topics.setdefault(name, TopicInfo(name, msgtype, defs.get(msgtype, "")))
+            by_id[tid] = (name, msgtype)
+        total = max(1, path.stat().st_size)
+        count = conn.execute("SELECT COUNT(*) FROM messages").fetchone()[0] or 1
+        seen = 0
+        for tid, (name, msgtype) in by_id.items():
+            if wanted is not None and not wanted(name, msgtype):
+                seen += conn.execute("SELECT COUNT(*) FROM messages WHERE topic_id=?",
+                                     (tid,)).fetchone()[0]
+                continue
+            cur = conn.execute("SELECT timestamp, data FROM messages WHERE topic_id=? "
+                               "ORDER BY id", (tid,))
+            while True:
+                try:
+                    rows = cur.fetchmany(SQL_BATCH)
+                except sqlite3.DatabaseError as exc:
+                    bag.problems.append(BagProblem(f"corrupted sqlite3 data: {exc}", path))
+                    break
+                if not rows:
+                    break
+                stamps = np.fromiter((r[0] for r in rows), dtype=np.int64, count=len(rows))
+                datas = [r[1] for r in rows]
+                sizes = np.fromiter((len(d) for d in datas), dtype=np.int64, count=len(rows))
+                offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+                bag.topics[name].count += len(rows)
+                seen += len(rows)
+                if progress:
+                    progress(int(total * seen / count))
+                yield RawBatch(name, msgtype, stamps, offsets, sizes, b"".join(datas))
+    except sqlite3.DatabaseError as exc:
+        bag.problems.append(BagProblem(f"corrupted sqlite3 bag file: {exc}", path))
+    finally:
+        conn.close()

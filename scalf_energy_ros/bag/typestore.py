@@ -1,0 +1,74 @@
+"""The rosbags type store: ROS 2 Jazzy types plus scalf_energy_msgs from its .msg files."""
+from __future__ import annotations
+
+import functools
+import pathlib
+import sys
+
+from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+
+PACKAGE_MSGS = "scalf_energy_msgs"
+CYLINDER_STATE = "scalf_energy_msgs/msg/CylinderState"
+GAIT_PARAMETERS = "scalf_energy_msgs/msg/GaitParameters"
+ENERGY_ESTIMATE = "scalf_energy_msgs/msg/EnergyEstimate"
+FOOT_TRAJECTORY = "scalf_energy_msgs/msg/FootTrajectory"
+
+
+def msg_dir() -> pathlib.Path:
+    """Where the .msg files are: the install's share/ or the repository's msg_defs/msg."""
+    candidates = [pathlib.Path(sys.prefix, "share", "scalf_energy_ros", "msg_defs", "msg"),
+                  pathlib.Path(__file__).resolve().parents[2] / "msg_defs" / "msg"]
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        candidates.insert(0, pathlib.Path(get_package_share_directory("scalf_energy_ros"),
+                                          "msg_defs", "msg"))
+    except Exception:  # noqa: BLE001 - no ament index: use the other places
+        pass
+    for path in candidates:
+        if (path / "CylinderState.msg").is_file():
+            return path
+    raise FileNotFoundError("scalf_energy_msgs .msg files not found in "
+                            + ", ".join(str(c) for c in candidates))
+
+
+@functools.lru_cache(maxsize=1)
+def typestore():
+    """Jazzy's types and this package's messages, registered from their .msg text."""
+    store = get_typestore(Stores.ROS2_JAZZY)
+    types = {}
+    for path in sorted(msg_dir().glob("*.msg")):
+        types.update(get_types_from_msg(path.read_text(), f"{PACKAGE_MSGS}/msg/{path.stem}"))
+    store.register(types)
+    return store
+
+
+@functools.lru_cache(maxsize=1)
+def base_types() -> frozenset:
+    """The types known without reading any bag: ROS 2 Jazzy and scalf_energy_msgs."""
+    return frozenset(typestore().types)
+
+
+def is_known(msgtype: str) -> bool:
+    """Whether a type is one this package knows (not only from a bag's embedded schema)."""
+    return msgtype in base_types()
+
+
+def register_embedded(store, msgtype: str, msgdef: str) -> bool:
+    """Register a type from the definition stored in the bag; False if it cannot be parsed."""
+    if msgtype in store.types:
+        return True
+    types = {}
+    try:
+        # the rosbag2 "ros2msg" schema: the type, then "====...\nMSG: pkg/Type" sections
+        sections = [sec for sec in msgdef.split("\n" + "=" * 80 + "\n")]
+        types.update(get_types_from_msg(sections[0], msgtype))
+        for sec in sections[1:]:
+            head, _, body = sec.partition("\n")
+            name = head.replace("MSG:", "").strip()
+            if "/msg/" not in name and name.count("/") == 1:
+                name = name.replace("/", "/msg/")
+            types.update(get_types_from_msg(body, name))
+        store.register(types)
+    except Exception:  # noqa: BLE001 - any parse failure means: unknown type
+        return False
+    return msgtype in store.types

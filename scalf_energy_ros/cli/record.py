@@ -1,0 +1,42 @@
+"""``scalf-energy record``: record the package's topics into a rosbag2 bag."""
+from __future__ import annotations
+
+import os
+import pathlib
+
+
+def register(sub) -> None:
+    """Add the sub-command."""
+    p = sub.add_parser("record", help="record topics into a rosbag2 bag (MCAP or sqlite3)",
+                       description="Record until --duration or Ctrl-C/SIGTERM; no message "
+                                   "received is lost, and a hard kill loses at most 0.5 s.")
+    p.add_argument("--out", required=True, metavar="DIR", help="bag directory to create")
+    p.add_argument("--topics", nargs="*", default=None, metavar="TOPIC",
+                   help="topics (default: the package's; give none for every known type)")
+    p.add_argument("--duration", type=float, default=None, metavar="S", help="seconds")
+    p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
+    p.add_argument("--flush-interval", type=float, default=0.5, metavar="S",
+                   help="seconds between durability points")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    """Record."""
+    from ..nodes.bag_recorder import BagRecorder, run_recorder
+    from .common import fail
+    out = pathlib.Path(args.out)
+    if out.exists():
+        return fail(f"{out} exists already: choose a new bag directory")
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    topics = args.topics
+
+    def make():
+        node = BagRecorder(out=str(out), topics=topics if topics is not None else None,
+                           storage=args.storage)
+        node.set_flush_interval(args.flush_interval)
+        return node
+
+    writer = run_recorder(make, args.duration)
+    counts = ", ".join(f"{t} {n}" for t, n in sorted(writer.counts.items()))
+    print(f"recorded {writer.total} messages to {out} ({args.storage}): {counts or 'none'}")
+    return 0

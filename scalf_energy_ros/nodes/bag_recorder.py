@@ -1,0 +1,144 @@
+"""bag_recorder: record the package's topics (and any other known type) into a rosbag2 bag.
+
+Serialized messages are written as received (rclpy raw subscriptions) with rosbags' writer,
+MCAP by default, with every schema stored. The subscription QoS follows the publishers (a
+transient-local publisher, such as /scalf/gait_parameters, is recorded with transient local).
+The writer is made durable every ``flush_interval`` s, so a hard kill loses at most that much
+(``scalf-energy recover``); SIGINT and SIGTERM drain the subscriptions and close the bag.
+"""
+from __future__ import annotations
+
+import importlib
+import signal
+import time
+from typing import Dict, List, Optional
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from ..bag.typestore import typestore
+from ..bag.writer import DurableBagWriter
+from .common import describe, now_sec
+
+DEFAULT_TOPICS = ["/scalf/cylinder_states", "/scalf/joint_setpoints", "/scalf/foot_trajectory",
+                  "/scalf/joint_commands", "/scalf/gait_parameters", "/scalf/odom",
+                  "/scalf/energy", "/diagnostics"]
+
+
+def ros_type(msgtype: str):
+    """The rclpy message class of 'pkg/msg/Type', or None."""
+    try:
+        pkg, _, name = msgtype.split("/")
+        return getattr(importlib.import_module(f"{pkg}.msg"), name)
+    except (ValueError, ImportError, AttributeError):
+        return None
+
+
+class BagRecorder(Node):
+    """Records topics into a bag; ``topics`` empty means every topic of a known type."""
+
+    def __init__(self, out: Optional[str] = None, topics: Optional[List[str]] = None,
+                 storage: Optional[str] = None, **kwargs) -> None:
+        super().__init__("bag_recorder", **kwargs)
+        self.declare_parameter("out", out or f"scalf_{time.strftime('%Y%m%d_%H%M%S')}",
+                               describe("bag directory to create"))
+        self.declare_parameter("topics", topics if topics is not None else DEFAULT_TOPICS,
+                               describe("topics to record ([''] or []: every known type)"))
+        self.declare_parameter("storage", storage or "mcap", describe("mcap or sqlite3"))
+        self.declare_parameter("flush_interval", 0.5,
+                               describe("s between durability points", 0.01, 60.0))
+        self.declare_parameter("discovery_period", 0.5,
+                               describe("s between looks for new topics", 0.05, 60.0))
+        g = lambda n: self.get_parameter(n).value  # noqa: E731
+        self.topics = [t for t in (g("topics") or []) if t]
+        self.writer = DurableBagWriter(g("out"), g("storage"), float(g("flush_interval")))
+        self.subs: Dict[str, object] = {}
+        self.store = typestore()
+        self._discover()
+        self.timer = self.create_timer(float(g("discovery_period")), self._discover)
+        self.flush_timer = self.create_timer(float(g("flush_interval")), self.writer.flush)
+        self.get_logger().info(f"recording to {self.writer.path} ({self.writer.storage})")
+
+    def _discover(self) -> None:
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.subs or (self.topics and topic not in self.topics):
+                continue
+            msgtype = types[0]
+            if msgtype not in self.store.types or ros_type(msgtype) is None:
+                continue
+            pubs = self.get_publishers_info_by_topic(topic)
+            if not pubs:
+                continue
+            latched = any(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                          for p in pubs)
+            reliable = all(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in pubs)
+            qos = QoSProfile(depth=1000,
+                             reliability=ReliabilityPolicy.RELIABLE if reliable
+                             else ReliabilityPolicy.BEST_EFFORT,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
+                             else DurabilityPolicy.VOLATILE)
+            self.writer.add_topic(topic, msgtype)
+            self.subs[topic] = self.create_subscription(
+                ros_type(msgtype), topic,
+                lambda data, t=topic: self.writer.write(t, self.get_clock().now().nanoseconds,
+                                                        data), qos, raw=True)
+
+    def set_flush_interval(self, seconds: float) -> None:
+        """Change the time between durability points."""
+        self.writer.flush_interval = float(seconds)
+        self.destroy_timer(self.flush_timer)
+        self.flush_timer = self.create_timer(float(seconds), self.writer.flush)
+
+    def close(self) -> None:
+        """Finish the bag (metadata.yaml, MCAP summary)."""
+        self.writer.close()
+
+
+def run_recorder(make, duration: Optional[float] = None, domain_id: Optional[int] = None,
+                 args=None, on_start=None) -> DurableBagWriter:
+    """Record until ``duration`` elapses or SIGINT/SIGTERM; drain, close, return the writer."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    from .common import ensure_ament_prefix
+    ensure_ament_prefix()
+    stop = {"flag": False}
+
+    def handler(signum, frame):  # noqa: ARG001
+        stop["flag"] = True
+
+    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    rclpy.init(args=args, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
+    node = None
+    try:
+        node = make()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        if on_start:
+            on_start(node)
+        t0 = now_sec(node)
+        while not stop["flag"] and (duration is None or now_sec(node) - t0 < duration):
+            executor.spin_once(timeout_sec=0.05)
+        drain_end = time.monotonic() + 0.5           # what DDS already delivered is written
+        while time.monotonic() < drain_end:
+            executor.spin_once(timeout_sec=0.01)
+        return node.writer
+    finally:
+        if node is not None:
+            node.close()
+            node.get_logger().info(f"closed {node.writer.path}: {node.writer.total} messages")
+            node.destroy_node()
+        rclpy.try_shutdown()
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+def main(args=None) -> int:
+    """``ros2 run scalf_energy_ros bag_recorder --ros-args -p out:=DIR``."""
+    run_recorder(BagRecorder, args=args)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,78 @@
+"""Make real rosbag2 bags (rosbags' writer) of a simulated SCalf for the bag tests."""
+from __future__ import annotations
+
+import numpy as np
+
+from scalf_energy_ros.bag.typestore import CYLINDER_STATE, GAIT_PARAMETERS, typestore
+from scalf_energy_ros.bag.writer import write_messages
+from scalf_energy_ros.live.schedule import GaitSegment
+from scalf_energy_ros.model.sensors import simulate_sensors
+
+T0 = 1_700_000_000.0
+
+
+def stamp(t):
+    st = typestore()
+    sec = int(t // 1)
+    return st.types["builtin_interfaces/msg/Time"](sec=sec, nanosec=int(round((t - sec) * 1e9)))
+
+
+def cylinder_msg(robot, t, length, force, names=None):
+    st = typestore()
+    header = st.types["std_msgs/msg/Header"](stamp=stamp(t), frame_id="base_link")
+    return st.types[CYLINDER_STATE](header=header, name=list(names or robot.actuator_names),
+                                   length=np.asarray(length, float).ravel(),
+                                   force=np.asarray(force, float).ravel())
+
+
+def gait_msg(gait, support="paper", begin=T0):
+    st = typestore()
+    seg = GaitSegment(gait, support, begin, 0.0)
+    return st.types[GAIT_PARAMETERS](
+        header=st.types["std_msgs/msg/Header"](stamp=stamp(begin), frame_id="base_link"),
+        step_length=gait.step_length, gait_cycle=gait.gait_cycle, step_height=gait.step_height,
+        standing_height=gait.standing_height, duty_cycle=gait.duty_cycle,
+        velocity=seg.velocity, support_model=support, cycle_start=stamp(begin),
+        blend_duration=0.0)
+
+
+def odom_msg(t, x):
+    st = typestore()
+    T = st.types
+    pose = T["geometry_msgs/msg/PoseWithCovariance"](
+        pose=T["geometry_msgs/msg/Pose"](position=T["geometry_msgs/msg/Point"](x=x, y=0.0, z=0.0),
+                                         orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0)),
+        covariance=np.zeros(36))
+    twist = T["geometry_msgs/msg/TwistWithCovariance"](
+        twist=T["geometry_msgs/msg/Twist"](linear=T["geometry_msgs/msg/Vector3"](x=1.0, y=0.0, z=0.0),
+                                           angular=T["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.0)),
+        covariance=np.zeros(36))
+    return T["nav_msgs/msg/Odometry"](
+        header=T["std_msgs/msg/Header"](stamp=stamp(t), frame_id="odom"),
+        child_frame_id="base_link", pose=pose, twist=twist)
+
+
+def simulated_messages(robot, gait, seconds=3.0, rate=500.0, support="paper", odom=True,
+                       offset=0.0107):
+    """(topic, msgtype, log time ns, message) of a simulated walk, in receive order."""
+    t = np.arange(offset, seconds, 1.0 / rate)
+    length, force, _ = simulate_sensors(robot, gait, t, support)
+    msgs = [("/scalf/gait_parameters", GAIT_PARAMETERS, int(T0 * 1e9), gait_msg(gait, support))]
+    odom_t = np.arange(0.0, seconds + 0.1, 0.02) if odom else np.empty(0)
+    j = 0
+    v = 2 * gait.step_length / gait.gait_cycle if support == "paper" else \
+        gait.step_length / (gait.duty_cycle * gait.gait_cycle)
+    for i in range(t.size):
+        while j < odom_t.size and odom_t[j] <= t[i]:
+            msgs.append(("/scalf/odom", "nav_msgs/msg/Odometry", int((T0 + odom_t[j]) * 1e9) + 1,
+                         odom_msg(T0 + odom_t[j], v * odom_t[j])))
+            j += 1
+        msgs.append(("/scalf/cylinder_states", CYLINDER_STATE, int((T0 + t[i]) * 1e9) + 2,
+                     cylinder_msg(robot, T0 + t[i], length[i], force[i])))
+    return msgs, t + T0, length, force
+
+
+def make_bag(path, robot, gait, storage="mcap", **kw):
+    msgs, t, length, force = simulated_messages(robot, gait, **kw)
+    write_messages(path, msgs, storage)
+    return t, length, force
