@@ -26,6 +26,7 @@ from .typestore import CYLINDER_STATE, ENERGY_ESTIMATE, GAIT_PARAMETERS
 
 ODOMETRY = "nav_msgs/msg/Odometry"
 SERIES_POINTS = 20_000
+BLOCK_SAMPLES = 32_768   # cylinder samples handed to the sensor path at once
 
 
 class Decimator:
@@ -156,6 +157,30 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
                   torque=est.torque.reshape(len(est.t), -1),
                   power=(est.mechanical_power + est.friction_power).reshape(len(est.t), -1))
 
+    pending: List[tuple] = []
+    pending_n = [0]
+
+    def push_pending() -> None:
+        """Hand the buffered samples to the sensor path as one block."""
+        if not pending:
+            return
+        stamp = np.concatenate([p[0] for p in pending])
+        length = np.concatenate([p[1] for p in pending])
+        force = np.concatenate([p[2] for p in pending])
+        pending.clear()
+        pending_n[0] = 0
+        if "t0" not in t_first and stamp.size:
+            t_first["t0"] = float(stamp[0])
+        if start is not None or end is not None:
+            t0 = t_first["t0"]
+            keep = np.ones(stamp.size, dtype=bool)
+            if start is not None:
+                keep &= stamp >= t0 + start
+            if end is not None:
+                keep &= stamp <= t0 + end
+            stamp, length, force = stamp[keep], length[keep], force[keep]
+        account(sensor.push(stamp, length, force))
+
     batches = reader.batches(bag, wanted, (lambda n: progress(n, bag.size)) if progress else None)
     for batch in batches:
         if batch.msgtype == GAIT_PARAMETERS or batch.msgtype == ODOMETRY \
@@ -214,20 +239,13 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
             continue
         log = np.concatenate([o[0] for o in order])
         srt = np.argsort(log, kind="stable")            # bag (receive) order, as live
-        stamp = np.concatenate([o[1] for o in order])[srt]
-        length = np.concatenate([o[2] for o in order])[srt]
-        force = np.concatenate([o[3] for o in order])[srt]
-        if "t0" not in t_first and stamp.size:
-            t_first["t0"] = float(stamp[0])
-        if start is not None or end is not None:
-            t0 = t_first["t0"]
-            keep = np.ones(stamp.size, dtype=bool)
-            if start is not None:
-                keep &= stamp >= t0 + start
-            if end is not None:
-                keep &= stamp <= t0 + end
-            stamp, length, force = stamp[keep], length[keep], force[keep]
-        account(sensor.push(stamp, length, force))
+        pending.append((np.concatenate([o[1] for o in order])[srt],
+                        np.concatenate([o[2] for o in order])[srt],
+                        np.concatenate([o[3] for o in order])[srt]))
+        pending_n[0] += srt.size
+        if pending_n[0] >= BLOCK_SAMPLES:
+            push_pending()
+    push_pending()
     account(sensor.finish())
     acc.discard_open_cycle()
     result.acc = acc

@@ -98,7 +98,7 @@ def decode_cylinder_states(batch: RawBatch) -> Tuple[List[CylinderArrays], int]:
     if first is not None:
         cand = np.flatnonzero(batch.size == first.size)
         if cand.size:
-            rows = buf[batch.offset[cand, None] + np.arange(first.size)]
+            rows = _rows(buf, batch.offset[cand], first.size)
             template = np.frombuffer(batch.message(int(cand[0])), dtype=np.uint8)
             same = (rows[:, 12:first.prefix_end] == template[12:first.prefix_end]).all(-1) \
                 & (rows[:, :4] == template[:4]).all(-1)
@@ -132,6 +132,22 @@ def decode_cylinder_states(batch: RawBatch) -> Tuple[List[CylinderArrays], int]:
         groups.append(CylinderArrays(stamp, batch.log_time[[i]], tuple(msg.name),
                                      length[None], force[None]))
     return groups, bad
+
+
+def _rows(buf: np.ndarray, offsets: np.ndarray, size: int) -> np.ndarray:
+    """(n, size) bytes of messages at ``offsets``: a strided view when they are evenly spaced
+    (one topic per chunk, or equal sizes in sqlite3), else gathered in pieces."""
+    n = offsets.size
+    if n == 1 or (n > 1 and np.all(np.diff(offsets) == offsets[1] - offsets[0])):
+        stride = int(offsets[1] - offsets[0]) if n > 1 else size
+        if stride >= size and offsets[0] + stride * (n - 1) + size <= buf.size:
+            return np.lib.stride_tricks.as_strided(buf[offsets[0]:], shape=(n, size),
+                                                   strides=(stride, 1), writeable=False)
+    out = np.empty((n, size), dtype=np.uint8)
+    cols = np.arange(size)
+    for a in range(0, n, 4096):
+        out[a:a + 4096] = buf[offsets[a:a + 4096, None] + cols]
+    return out
 
 
 def deserialize(batch: RawBatch, i: int):

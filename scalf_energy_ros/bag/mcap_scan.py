@@ -6,7 +6,6 @@ are taken from wherever they appear (rosbags writes them into the first chunk).
 """
 from __future__ import annotations
 
-import mmap
 import pathlib
 import struct
 import zlib
@@ -88,63 +87,59 @@ def scan(path, progress=None, state: Optional[McapScan] = None) -> Iterator[tupl
         size = path.stat().st_size
         if size < len(MAGIC) or f.read(len(MAGIC)) != MAGIC:
             raise BagError("not an MCAP file (bad magic)", path)
-        mm = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
-        try:
-            if state is None:
-                state = McapScan(path=path)
-            state.bytes_total = size
-            yield from _records(mm, size, state, progress)
-        finally:
-            mm.close()
+        if state is None:
+            state = McapScan(path=path)
+        state.bytes_total = size
+        yield from _records(f, size, state, progress)
 
 
-def _records(mm, size: int, state: McapScan, progress) -> Iterator[tuple]:
-    buf = memoryview(mm)
+def _records(f, size: int, state: McapScan, progress) -> Iterator[tuple]:
+    """Top-level records, read one at a time (memory: one chunk)."""
     pos = len(MAGIC)
-    try:
-        while pos < size:
-            if pos + 9 > size:
-                state.problems.append(BagProblem(f"truncated after byte {pos} (no footer: the "
-                                                 "recording did not finish)", state.path))
-                break
-            op = buf[pos]
-            length = _U64.unpack_from(buf, pos + 1)[0]
-            body, end = pos + 9, pos + 9 + length
-            if end > size:
-                what = "a chunk" if op == OP_CHUNK else f"record 0x{op:02x}"
-                state.problems.append(BagProblem(
-                    f"truncated in the middle of {what} at byte {pos} (the recording did not "
-                    f"finish; the complete messages before byte {size} are used)", state.path))
-                if op == OP_CHUNK:
-                    batches = _chunk(buf, body, size, pos, state, partial=True)
-                    if batches:
-                        yield state, batches
-                break
+    while pos < size:
+        if pos + 9 > size:
+            state.problems.append(BagProblem(f"truncated after byte {pos} (no footer: the "
+                                             "recording did not finish)", state.path))
+            break
+        f.seek(pos)
+        head = f.read(9)
+        op = head[0]
+        length = _U64.unpack_from(head, 1)[0]
+        end = pos + 9 + length
+        truncated = end > size
+        if op == 0 or op > 0x0F:
+            state.problems.append(BagProblem(f"corrupted record (opcode 0x{op:02x}) at byte "
+                                             f"{pos}; the rest is skipped", state.path))
+            break
+        if truncated:
+            what = "a chunk" if op == OP_CHUNK else f"record 0x{op:02x}"
+            state.problems.append(BagProblem(
+                f"truncated in the middle of {what} at byte {pos} (the recording did not "
+                f"finish; the complete messages before byte {size} are used)", state.path))
+        if op in (OP_CHUNK, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE):
+            body = memoryview(f.read(min(end, size) - pos - 9))
             if op == OP_CHUNK:
-                batches = _chunk(buf, body, end, pos, state)
+                batches = _chunk(body, 0, len(body), pos, state, partial=truncated)
                 if batches:
                     yield state, batches
+            elif truncated:
+                pass
             elif op in (OP_SCHEMA, OP_CHANNEL):
-                _meta(buf, op, body, end, state)
-            elif op == OP_MESSAGE:
-                ch, = _U16.unpack_from(buf, body)
-                log, = _U64.unpack_from(buf, body + 6)
-                yield state, [MessageBatch(ch, np.array([log], np.int64),
-                                           np.array([body + 22]), np.array([end - body - 22]),
-                                           buf)]
-            elif op == OP_FOOTER:
-                state.complete = True
-                break
-            elif op == 0 or op > 0x0F:
-                state.problems.append(BagProblem(f"corrupted record (opcode 0x{op:02x}) at byte "
-                                                 f"{pos}; the rest is skipped", state.path))
-                break
-            pos = end
-            state.bytes_done = pos
-            if progress is not None:
-                progress(pos)
-    finally:
-        buf.release()
+                _meta(body, op, 0, len(body), state)
+            else:
+                ch, = _U16.unpack_from(body, 0)
+                log, = _U64.unpack_from(body, 6)
+                yield state, [MessageBatch(ch, np.array([log], np.int64), np.array([22]),
+                                           np.array([len(body) - 22]), body)]
+        elif op == OP_FOOTER:
+            state.complete = True
+            break
+        if truncated:
+            break
+        pos = end
+        state.bytes_done = pos
+        if progress is not None:
+            progress(pos)
 
 
 def _meta(buf, op, pos, end, state: McapScan) -> None:

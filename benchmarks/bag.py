@@ -1,0 +1,122 @@
+"""Bag analysis speed and memory: `analyze` against a bare rosbags read + deserialize loop.
+
+Writes a bag of N CylinderState messages (default 1,000,000; a simulated SCalf at 500 Hz) in
+MCAP and in sqlite3 storage, then, each in a fresh process, times (a) the baseline: rosbags'
+Reader and ``deserialize_cdr`` over every message, and (b) ``analyze_bag`` (decoding in bulk,
+the sensor path and the live monitor's accounting, streamed chunk by chunk). Prints msg/s,
+the ratio and the peak RSS of each process.
+
+    .venv/bin/python benchmarks/bag.py [--messages 1000000] [--storage mcap,sqlite3]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import pathlib
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+ROLE = "--child"
+
+
+def write_bag(path: pathlib.Path, n: int, storage: str) -> None:
+    """N CylinderState messages; serialized once, stamps and values patched in the bytes."""
+    from scalf_energy_ros.bag.cdr import layout_of
+    from scalf_energy_ros.bag.typestore import CYLINDER_STATE, typestore
+    from scalf_energy_ros.bag.writer import DurableBagWriter
+    from scalf_energy_ros.model import load_config
+    from scalf_energy_ros.model.sensors import simulate_sensors
+    robot, gait, _ = load_config()
+    st = typestore()
+    T = st.types
+    period = 250                                   # one gait cycle at 500 Hz, repeated
+    t = np.arange(period) / 500.0
+    length, force, _ = simulate_sensors(robot, gait, t)
+    msg = T[CYLINDER_STATE](header=T["std_msgs/msg/Header"](
+        stamp=T["builtin_interfaces/msg/Time"](sec=0, nanosec=0), frame_id="base_link"),
+        name=list(robot.actuator_names), length=length[0].ravel(), force=force[0].ravel())
+    template = np.frombuffer(bytes(st.serialize_cdr(msg, CYLINDER_STATE)), dtype=np.uint8)
+    lay = layout_of(template.tobytes())
+    w = DurableBagWriter(path, storage, flush_interval=1e9)
+    w.add_topic("/scalf/cylinder_states", CYLINDER_STATE)
+    block = 10_000
+    for start in range(0, n, block):
+        idx = np.arange(start, min(n, start + block))
+        rows = np.tile(template, (idx.size, 1))
+        stamp_ns = 1_000_000_000_000 + idx * 2_000_000
+        rows[:, 4:8] = (stamp_ns // 1_000_000_000).astype("<i4").view(np.uint8).reshape(-1, 4)
+        rows[:, 8:12] = (stamp_ns % 1_000_000_000).astype("<u4").view(np.uint8).reshape(-1, 4)
+        k = idx % period
+        rows[:, lay.length_at:lay.length_at + 64] = length[k].reshape(-1, 8).view(np.uint8)
+        rows[:, lay.force_at:lay.force_at + 64] = force[k].reshape(-1, 8).view(np.uint8)
+        for i, row in zip(stamp_ns, rows):
+            w.write("/scalf/cylinder_states", int(i), row.tobytes())
+    w.close()
+
+
+def child(kind: str, path: str) -> None:
+    """Time one reader (imports excluded) and print messages and seconds."""
+    from rosbags.rosbag2 import Reader
+    from scalf_energy_ros.bag.analysis import analyze_bag
+    from scalf_energy_ros.bag.typestore import typestore
+    from scalf_energy_ros.model import load_config
+    st = typestore()
+    robot, _, _ = load_config()
+    start = time.perf_counter()
+    if kind == "baseline":
+        n = 0
+        with Reader(path) as r:
+            for conn, _, raw in r.messages():
+                st.deserialize_cdr(raw, conn.msgtype)
+                n += 1
+    else:
+        n = analyze_bag(path, robot).summary["samples_used"]
+    seconds = time.perf_counter() - start
+    # peak RSS of this process since exec (ru_maxrss of a child would include the parent's
+    # memory at fork time)
+    hwm = next(int(line.split()[1]) for line in open("/proc/self/status")
+               if line.startswith("VmHWM:"))
+    print(n, seconds, hwm / 1024.0)
+
+
+def run_child(kind: str, path: pathlib.Path):
+    proc = subprocess.Popen([sys.executable, __file__, ROLE, kind, str(path)],
+                            stdout=subprocess.PIPE, text=True)
+    out = proc.stdout.read()
+    if proc.wait():
+        raise SystemExit(f"{kind} failed")
+    n, seconds, rss = out.split()
+    return int(n), float(seconds), float(rss)
+
+
+def main() -> None:
+    if len(sys.argv) > 1 and sys.argv[1] == ROLE:
+        child(sys.argv[2], sys.argv[3])
+        return
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--messages", type=int, default=1_000_000)
+    parser.add_argument("--storage", default="mcap,sqlite3")
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory(prefix="scalf_bag_bench_") as tmp:
+        for storage in args.storage.split(","):
+            bag = pathlib.Path(tmp) / f"bench_{storage}"
+            t0 = time.perf_counter()
+            write_bag(bag, args.messages, storage)
+            size = sum(f.stat().st_size for f in bag.iterdir()) / 2 ** 20
+            print(f"{storage}: wrote {args.messages:,} CylinderState messages "
+                  f"({size:.0f} MiB) in {time.perf_counter() - t0:.1f} s")
+            base = run_child("baseline", bag)
+            ours = run_child("analyze", bag)
+            for name, (n, s, rss) in (("rosbags read + deserialize_cdr", base),
+                                      ("scalf-energy analyze", ours)):
+                print(f"  {name:<32} {n:>9,} msg in {s:6.2f} s = {n / s:>10,.0f} msg/s, "
+                      f"peak RSS {rss:6.0f} MiB")
+            print(f"  ratio analyze / baseline: {(ours[0] / ours[1]) / (base[0] / base[1]):.1f} x")
+
+
+if __name__ == "__main__":
+    main()

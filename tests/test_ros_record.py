@@ -1,0 +1,120 @@
+"""Recording real DDS traffic: no message lost on SIGINT/SIGTERM, recoverable after SIGKILL,
+and the demo's bag analyses to what the live monitor published."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+
+from rosbags.rosbag2 import Reader  # noqa: E402
+from scalf_energy_msgs.msg import CylinderState  # noqa: E402
+
+from ros_harness import ros_env  # noqa: E402
+from scalf_energy_ros.bag.analysis import analyze_bag  # noqa: E402
+from scalf_energy_ros.nodes.common import COMMAND_QOS, to_stamp  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+
+def start_recorder(domain, out, *extra):
+    cmd = [sys.executable, "-m", "scalf_energy_ros.cli", "record", "--out", str(out),
+           "--topics", "/scalf/cylinder_states", *extra]
+    return subprocess.Popen(cmd, env=ros_env(domain), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+
+
+def publish(probe, robot, pub, n, rate=400.0, first=0):
+    period = 1.0 / rate
+    start = time.monotonic()
+    for i in range(first, first + n):
+        m = CylinderState()
+        m.header.stamp = to_stamp(1000.0 + i * period)
+        m.header.frame_id = str(i)
+        m.name = list(robot.actuator_names)
+        m.length = [0.32, 0.28] * 4
+        m.force = [float(i)] * 8
+        pub.publish(m)
+        probe.executor.spin_once(timeout_sec=0)
+        delay = start + (i - first + 1) * period - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)   # pacing the publisher, not waiting for a result
+
+
+def count(bag):
+    with Reader(bag) as r:
+        return sum(c.msgcount for c in r.connections)
+
+
+@pytest.mark.parametrize("sig, storage", [(signal.SIGINT, "mcap"), (signal.SIGTERM, "sqlite3")])
+def test_no_message_lost_on_signal(tmp_path, robot, domain, probe, sig, storage):
+    out = tmp_path / "bag"
+    rec = start_recorder(domain, out, "--storage", storage)
+    try:
+        pub = probe.node.create_publisher(CylinderState, "/scalf/cylinder_states", COMMAND_QOS)
+        probe.wait_for(lambda: pub.get_subscription_count() > 0, 60, "the recorder to subscribe")
+        publish(probe, robot, pub, 600)
+        rec.send_signal(sig)
+        output, _ = rec.communicate(timeout=60)
+    finally:
+        if rec.poll() is None:
+            rec.kill()
+            rec.wait()
+    assert rec.returncode == 0, output
+    assert "recorded 600 messages" in output
+    assert count(out) == 600
+    with Reader(out) as r:
+        conn = r.connections[0]
+        assert conn.msgtype == "scalf_energy_msgs/msg/CylinderState" and conn.digest.startswith("RIHS01_")
+
+
+def test_hard_kill_is_recoverable(tmp_path, robot, domain, probe):
+    out = tmp_path / "bag"
+    rec = start_recorder(domain, out, "--flush-interval", "0.2")
+    try:
+        pub = probe.node.create_publisher(CylinderState, "/scalf/cylinder_states", COMMAND_QOS)
+        probe.wait_for(lambda: pub.get_subscription_count() > 0, 60, "the recorder to subscribe")
+        publish(probe, robot, pub, 800)           # 2 s
+        probe.spin_for(0.5)                       # past two durability points
+        rec.send_signal(signal.SIGKILL)
+        rec.wait(timeout=30)
+    finally:
+        if rec.poll() is None:
+            rec.kill()
+            rec.wait()
+    assert not (out / "metadata.yaml").exists()
+    res = analyze_bag(out, robot)
+    assert any("metadata.yaml is missing" in p.problem for p in res.problems)
+    assert res.summary["samples_used"] == 800     # everything up to the last durability point
+    fixed = tmp_path / "fixed"
+    r = subprocess.run([sys.executable, "-m", "scalf_energy_ros.cli", "recover", str(out),
+                        "--out", str(fixed)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert count(fixed) == 800
+    assert analyze_bag(fixed, robot).ok
+
+
+def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain):
+    exe = [sys.executable, "-m", "scalf_energy_ros.cli", "demo", "--duration", "8",
+           "--out", str(tmp_path)]
+    r = subprocess.run(exe, capture_output=True, text=True, timeout=180, env=ros_env(domain))
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "offline analysis of the recorded bag" in r.stdout
+    bag = next(tmp_path.glob("bag_*"))
+    res = analyze_bag(bag, robot)
+    assert res.ok, res.problems
+    live = res.monitor
+    assert live and live["count"] > 100
+    offline_energy = res.energy_at(live["stamp"])
+    assert offline_energy == pytest.approx(live["energy"], rel=1e-3)
+    # energy cost over the same last whole cycles the monitor used
+    done = [c for c in res.cycles if c["end"] <= live["stamp"]][-4:]
+    offline_cost = sum(c["total_energy_j"] for c in done) / sum(c["distance_m"] for c in done)
+    assert offline_cost == pytest.approx(live["energy_cost"], rel=1e-3)
+    report = json.loads((tmp_path / "report" / "report.json").read_text())
+    assert report["summary"]["samples_used"] > 3000
