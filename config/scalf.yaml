@@ -61,3 +61,12 @@
         coulomb_retract: 50.0        # Fc0-, N
         static_retract: 20.0         # Fs0-, N
         stribeck_velocity_retract: 0.007  # Cs-, m/s
+
+    # Parameter studies (scalf-energy optimize): the search box of the gait. step_height's lower
+    # bound is the obstacle clearance the robot must keep.
+    optimize:
+      step_length: [0.05, 0.60]      # m
+      gait_cycle: [0.30, 1.20]       # s
+      step_height: [0.04, 0.20]      # m
+      standing_height: [0.50, 0.70]  # m
+      duty_cycle: [0.20, 0.80]

@@ -6,7 +6,7 @@ import sys
 from typing import List, Optional
 
 from ..model.errors import ModelError
-from . import predict, reproduce
+from . import optimize, predict, reproduce, sweep
 from .common import fail
 
 
@@ -16,7 +16,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="scalf-energy",
         description="Energy model of the hydraulic quadruped SCalf (Yang et al., 2019).")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for module in (predict, reproduce):
+    for module in (predict, reproduce, sweep, optimize):
         module.register(sub)
     _register_optional(sub)
     return parser

@@ -28,6 +28,39 @@ def _table(rows) -> str:
     return "\n".join(lines)
 
 
+FIGURE_SWEEPS = (  # (figure, parameter, values) of Sec. 5.2
+    ("Fig. 13", "step_length", (0.15, 0.20, 0.25, 0.30, 0.35, 0.40, 0.45, 0.50)),
+    ("Fig. 14", "step_height", (0.04, 0.08, 0.12, 0.16, 0.20)),
+    ("Fig. 15", "standing_height", (0.50, 0.55, 0.60, 0.65, 0.70)),
+    ("Fig. 16", "gait_cycle", (0.5, 0.6, 0.7, 0.8, 0.9, 1.0)),
+    ("Fig. 17", "duty_cycle", (0.2, 0.3, 0.4, 0.5, 0.6, 0.7)),
+)
+
+
+def render_study_figures(robot, gait, out: pathlib.Path) -> dict:
+    """Fig. 8 (foot trajectory) and Figs. 13-17 (energy split and E_cost per parameter),
+    and Fig. 17 again with the physical support model."""
+    import numpy as np
+
+    from ..plots.studies import plot_foot_trajectory, plot_sweep_1d
+    from ..studies.sweep import sweep
+    written = {}
+    path = out / "fig08_foot_trajectory.png"
+    plot_foot_trajectory(robot, gait.replace(standing_height=0.5, duty_cycle=0.3), path)
+    written["Fig. 8: foot trajectory (S=0.25, T=0.5, H=0.08, H0=0.5, beta=0.3)"] = path
+    for fig, name, values in FIGURE_SWEEPS:
+        res = sweep(robot, gait, {name: np.array(values)}, "paper", samples_per_cycle=2000)
+        path = out / f"fig{fig.split()[-1]}_{name}.png"
+        plot_sweep_1d(res, path, f"{fig} analogue: energy with {name} (paper support model)")
+        written[f"{fig}: {name}"] = path
+    res = sweep(robot, gait, {"duty_cycle": np.array(FIGURE_SWEEPS[-1][2])}, "physical",
+                samples_per_cycle=2000)
+    path = out / "fig17_duty_cycle_physical.png"
+    plot_sweep_1d(res, path, "Fig. 17 with the physical support model")
+    written["Fig. 17 with the physical support model"] = path
+    return written
+
+
 def run(args) -> int:
     """Compute, print, and optionally write the report."""
     robot, gait, _ = load(args)
@@ -58,6 +91,11 @@ def run(args) -> int:
                     f"{summary['max_abs_error_pct']:.2f} %.\n\n")
             for table, path in figures.items():
                 f.write(f"## {table}\n\n![{table}]({path.name})\n\n")
+            studies = render_study_figures(robot, gait, out)
+            f.write("## Study figures (analogues of Figs. 8 and 13-17)\n\n")
+            for title, path in studies.items():
+                f.write(f"### {title}\n\n![{title}]({path.name})\n\n")
+            figures.update(studies)
         if not args.json:
             print(f"wrote {report} and {len(figures)} figures")
     return 0

@@ -137,13 +137,14 @@ CHUNK_SAMPLES = 8_000  # gait-samples evaluated at once: bounds memory, keeps ar
 
 def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "paper", *,
                    samples_per_cycle: int = DEFAULT_SAMPLES_PER_CYCLE,
-                   check: bool = True) -> EnergyPrediction:
+                   check: bool = True, progress=None) -> EnergyPrediction:
     """Energy per cycle of the trot (Eq. 34), its split and the energy cost (Eq. 37).
 
     One call handles a whole set of gaits: every field of ``gait`` may be an array (the set is
     evaluated in chunks of about ``CHUNK_SAMPLES`` samples, so memory stays bounded).
     With ``check=False`` infeasible gaits (unreachable, beyond the stroke) are not raised but
     come out as NaN, with ``extras["feasible"]`` and ``extras["reason"]`` saying which and why.
+    ``progress(done, total)`` is called after every chunk of gaits.
 
     Raises:
         InvalidParameterError: a gait parameter is out of range.
@@ -160,8 +161,12 @@ def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "pap
     flat = Gait(*(np.ravel(v) for v in gait.as_dict().values()))
     n = max(1, int(np.prod(shape, dtype=int)))
     step = max(1, CHUNK_SAMPLES // max(1, samples_per_cycle))
-    parts = [_integrate(robot, Gait(*(v[i:i + step] for v in flat.as_dict().values())),
-                        support_model, samples_per_cycle) for i in range(0, n, step)]
+    parts = []
+    for i in range(0, n, step):
+        parts.append(_integrate(robot, Gait(*(v[i:i + step] for v in flat.as_dict().values())),
+                                support_model, samples_per_cycle))
+        if progress is not None:
+            progress(min(n, i + step), n)
     merged = {k: np.concatenate([p[k] for p in parts], axis=0).reshape(shape + parts[0][k].shape[1:])
               for k in parts[0]}
     bad = ~feasible

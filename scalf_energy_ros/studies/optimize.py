@@ -1,0 +1,126 @@
+"""The energy-optimal gait at a given speed (Sec. 5.3), with scipy.optimize.
+
+The speed fixes the step length through the support model's distance per cycle (paper:
+v = 2S/T, Eq. 38; physical: v = S/(beta T)), so the search is over T, H, H0 and beta inside the
+bounds (config ``optimize.*``, overridable), subject to reachability and the cylinder stroke.
+Differential evolution evaluates its whole population in one vectorised model call per
+generation; infeasible gaits get a penalty above every feasible energy cost.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, Mapping, Tuple
+
+import numpy as np
+from scipy.optimize import differential_evolution
+
+from ..model.energy import predict_energy
+from ..model.errors import ConfigError, InvalidParameterError
+from ..model.params import GAIT_PARAMETER_NAMES, Gait, RobotParameters, validate_support_model
+
+SEARCHED = ("gait_cycle", "step_height", "standing_height", "duty_cycle")
+PENALTY = 1e7
+
+
+def bounds_from_params(params: Mapping[str, object]) -> Dict[str, Tuple[float, float]]:
+    """``optimize.<name>: [lo, hi]`` of the config."""
+    out = {}
+    for name in GAIT_PARAMETER_NAMES:
+        value = params.get(f"optimize.{name}")
+        if value is None:
+            raise ConfigError(f"parameter 'optimize.{name}' is missing from the configuration")
+        lo, hi = (float(v) for v in value)
+        out[name] = (lo, hi)
+    return out
+
+
+def parse_bounds(items, bounds: Dict[str, Tuple[float, float]]) -> Dict[str, Tuple[float, float]]:
+    """Apply ``NAME=lo:hi`` overrides."""
+    out = dict(bounds)
+    for item in items or []:
+        name, _, span = item.partition("=")
+        if name not in GAIT_PARAMETER_NAMES:
+            raise InvalidParameterError("--bounds", item,
+                                        f"NAME must be one of {GAIT_PARAMETER_NAMES}")
+        try:
+            lo, hi = (float(v) for v in span.split(":"))
+        except ValueError:
+            raise InvalidParameterError("--bounds", item, "must read NAME=lo:hi") from None
+        if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+            raise InvalidParameterError("--bounds", item, "needs finite lo < hi")
+        out[name] = (lo, hi)
+    return out
+
+
+def step_length_for(velocity: float, gait_cycle, duty_cycle, support_model: str):
+    """S that gives ``velocity`` (Eq. 38 for paper, S/(beta T) for physical)."""
+    if support_model == "paper":
+        return 0.5 * velocity * np.asarray(gait_cycle)
+    return velocity * np.asarray(duty_cycle) * np.asarray(gait_cycle)
+
+
+@dataclass
+class Optimum:
+    """The result: the best gait, its prediction, and the search's own figures."""
+
+    gait: Gait
+    prediction: dict
+    evaluations: int
+    generations: int
+    converged: bool
+
+
+def energy_cost_of(robot, x: np.ndarray, velocity: float, bounds, support_model: str,
+                   samples_per_cycle: int) -> np.ndarray:
+    """E_cost of candidate(s) x = (T, H, H0, beta), shape (4,) or (4, n); penalised."""
+    x = np.atleast_2d(np.asarray(x, dtype=float).T).T if np.ndim(x) == 1 else np.asarray(x)
+    x = x.reshape(4, -1)
+    period, height, h0, beta = x
+    s = step_length_for(velocity, period, beta, support_model)
+    lo, hi = bounds["step_length"]
+    gait = Gait(s, period, height, h0, beta)
+    with np.errstate(invalid="ignore"):
+        pred = predict_energy(robot, gait, support_model, samples_per_cycle=samples_per_cycle,
+                              check=False)
+    cost = np.asarray(pred.energy_cost, dtype=float)
+    out_of_box = (s < lo) | (s > hi)
+    bad = ~pred.extras["feasible"] | out_of_box | ~np.isfinite(cost)
+    # infeasible: a penalty that still points back into the feasible set
+    excess = np.maximum(lo - s, 0) + np.maximum(s - hi, 0)
+    return np.where(bad, PENALTY * (1.0 + excess), cost)
+
+
+def optimize_gait(robot: RobotParameters, velocity: float,
+                  bounds: Dict[str, Tuple[float, float]], support_model: str = "paper", *,
+                  samples_per_cycle: int = 400, seed: int = 1, maxiter: int = 300,
+                  popsize: int = 20) -> Optimum:
+    """The feasible gait of lowest energy cost at ``velocity`` inside ``bounds``.
+
+    Raises:
+        InvalidParameterError: a non-positive or non-finite velocity, or no feasible gait.
+    """
+    validate_support_model(support_model)
+    if not (np.isfinite(velocity) and velocity > 0):
+        raise InvalidParameterError("velocity", velocity, "must be a finite number > 0 m/s")
+    box = [bounds[n] for n in SEARCHED]
+    calls = {"n": 0}
+
+    def objective(x):
+        calls["n"] += np.shape(x)[-1] if np.ndim(x) > 1 else 1
+        return energy_cost_of(robot, x, velocity, bounds, support_model, samples_per_cycle)
+
+    res = differential_evolution(objective, box, vectorized=True, updating="deferred",
+                                 seed=seed, maxiter=maxiter, popsize=popsize, tol=1e-8,
+                                 atol=1e-6, polish=False, init="sobol", mutation=(0.5, 1.0),
+                                 recombination=0.9)
+    best = float(res.fun)
+    if best >= PENALTY:
+        raise InvalidParameterError("velocity", velocity,
+                                    "no feasible gait reaches this speed inside the bounds "
+                                    f"(step length {bounds['step_length']} m)")
+    period, height, h0, beta = (float(v) for v in res.x)
+    gait = Gait(float(step_length_for(velocity, period, beta, support_model)), period, height,
+                h0, beta)
+    pred = predict_energy(robot, gait, support_model).as_dict()
+    return Optimum(gait=gait, prediction=pred, evaluations=calls["n"], generations=res.nit,
+                   converged=bool(res.success))

@@ -1,0 +1,99 @@
+"""Parameter sweeps (Sec. 5.2): one vectorised model call over a 1-D or 2-D grid of gaits."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, List, Sequence
+
+import numpy as np
+
+from ..model.energy import EnergyPrediction, predict_energy
+from ..model.errors import InvalidParameterError
+from ..model.params import GAIT_PARAMETER_NAMES, Gait, RobotParameters
+
+
+@dataclass
+class Sweep:
+    """A grid of gaits and the model's energies over it (axes in ``params`` order)."""
+
+    params: List[str]
+    values: List[np.ndarray]
+    prediction: EnergyPrediction
+
+    @property
+    def feasible(self) -> np.ndarray:
+        """Bool grid: reachable and inside the cylinder stroke."""
+        return self.prediction.extras["feasible"]
+
+    @property
+    def reason(self) -> np.ndarray:
+        """Why a gait is infeasible ("" when feasible)."""
+        return self.prediction.extras["reason"]
+
+    def rows(self) -> List[dict]:
+        """One dict per grid point (infeasible ones included and marked)."""
+        p = self.prediction
+        out = []
+        for idx in np.ndindex(*self.feasible.shape):
+            row = {name: float(self.values[k][idx[k]]) for k, name in enumerate(self.params)}
+            ok = bool(self.feasible[idx])
+            row.update({
+                "feasible": ok, "reason": str(self.reason[idx]),
+                "stance_energy_j": float(p.stance_energy[idx]) if ok else None,
+                "swing_energy_j": float(p.swing_energy[idx]) if ok else None,
+                "total_energy_j": float(p.total_energy[idx]) if ok else None,
+                "energy_cost_j_per_m": float(p.energy_cost[idx]) if ok else None,
+                "mean_power_w": float(p.mean_power[idx]) if ok else None,
+                "velocity_m_s": float(np.broadcast_to(p.velocity, self.feasible.shape)[idx]),
+            })
+            out.append(row)
+        return out
+
+
+def parse_values(values: str | None, span: str | None, name: str) -> np.ndarray:
+    """``a,b,c`` or ``start:stop:step`` (stop included when it falls on the grid)."""
+    if (values is None) == (span is None):
+        raise InvalidParameterError(name, values or span, "give either --values or --range")
+    try:
+        if values is not None:
+            arr = np.array([float(v) for v in values.split(",") if v.strip()])
+        else:
+            start, stop, step = (float(v) for v in span.split(":"))
+            if not step > 0 or stop < start:
+                raise ValueError
+            arr = np.arange(start, stop + 0.5 * step, step)
+            arr = arr[arr <= stop + 1e-9 * max(1.0, abs(stop))]
+    except ValueError:
+        raise InvalidParameterError(name, values or span,
+                                    "values must be numbers 'a,b,c' or a range 'start:stop:step' "
+                                    "with step > 0") from None
+    if arr.size == 0 or not np.all(np.isfinite(arr)):
+        raise InvalidParameterError(name, values or span, "needs at least one finite value")
+    return arr
+
+
+def sweep(robot: RobotParameters, base: Gait, grid: Dict[str, Sequence[float]],
+          support_model: str = "paper", *, samples_per_cycle: int = 400,
+          progress=None) -> Sweep:
+    """Energies over the grid (one or two parameters), infeasible gaits marked, never dropped.
+
+    Raises:
+        InvalidParameterError: unknown parameter, more than two, or a value out of its range.
+    """
+    params = list(grid)
+    if not 1 <= len(params) <= 2:
+        raise InvalidParameterError("--param", params, "give one or two parameters")
+    for name in params:
+        if name not in GAIT_PARAMETER_NAMES:
+            raise InvalidParameterError("--param", name, f"must be one of {GAIT_PARAMETER_NAMES}")
+    if len(set(params)) != len(params):
+        raise InvalidParameterError("--param", params, "the two parameters must differ")
+    values = [np.asarray(grid[n], dtype=float) for n in params]
+    changes = {}
+    for k, name in enumerate(params):
+        shape = [1] * len(params)
+        shape[k] = values[k].size
+        changes[name] = values[k].reshape(shape)
+    gaits = base.replace(**changes)
+    pred = predict_energy(robot, gaits, support_model, samples_per_cycle=samples_per_cycle,
+                          check=False, progress=progress)
+    return Sweep(params, values, pred)

@@ -1,0 +1,126 @@
+"""Parameter studies: sweeps (1-D, 2-D, infeasible marked), the optimiser against a grid."""
+import json
+
+import numpy as np
+import pytest
+
+from scalf_energy_ros.cli.main import main
+from scalf_energy_ros.model.config import load_params
+from scalf_energy_ros.model.energy import predict_energy
+from scalf_energy_ros.studies.optimize import (bounds_from_params, energy_cost_of,
+                                               optimize_gait, parse_bounds)
+from scalf_energy_ros.studies.sweep import parse_values, sweep
+
+
+def test_sweep_1d_is_the_model(robot, gait):
+    res = sweep(robot, gait, {"step_height": [0.04, 0.12, 0.2]}, samples_per_cycle=500)
+    single = predict_energy(robot, gait.replace(step_height=0.12), samples_per_cycle=500)
+    assert res.rows()[1]["energy_cost_j_per_m"] == pytest.approx(float(single.energy_cost), rel=1e-12)
+
+
+def test_sweep_2d_marks_infeasible(robot, gait):
+    res = sweep(robot, gait, {"standing_height": [0.4, 0.6, 0.9], "step_length": [0.2, 0.3]},
+                samples_per_cycle=200)
+    rows = res.rows()
+    assert len(rows) == 6 and res.feasible.shape == (3, 2)
+    bad = [r for r in rows if not r["feasible"]]
+    assert {r["standing_height"] for r in bad} == {0.4, 0.9}
+    assert all(r["energy_cost_j_per_m"] is None and r["reason"] for r in bad)
+
+
+def test_parse_values_and_ranges():
+    np.testing.assert_allclose(parse_values(None, "0.1:0.3:0.1", "x"), [0.1, 0.2, 0.3])
+    np.testing.assert_allclose(parse_values("1,2.5", None, "x"), [1, 2.5])
+    with pytest.raises(ValueError, match="step > 0"):
+        parse_values(None, "0.3:0.1:0.1", "x")
+
+
+def test_sweep_cli_json_csv_and_plots(tmp_path, capsys):
+    assert main(["sweep", "--param", "duty_cycle", "--values", "0.3,0.4,0.5", "--json",
+                 "--plot", str(tmp_path / "a.png")]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [r["duty_cycle"] for r in rows] == [0.3, 0.4, 0.5]
+    assert min(rows, key=lambda r: r["energy_cost_j_per_m"])["duty_cycle"] == 0.4
+    assert main(["sweep", "--param", "step_length", "--range", "0.2:0.3:0.05", "--param",
+                 "standing_height", "--values", "0.4,0.6", "--fixed", "gait_cycle=0.6",
+                 "--csv", "--plot", str(tmp_path / "b.png")]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 1 + 3 * 2 and "False" in "".join(lines)
+    for name in ("a.png", "b.png"):
+        assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--param", "speed", "--values", "1"], "must be one of"),
+    (["--param", "duty_cycle", "--values", "0.5,1.5"], "duty_cycle=1.5 is invalid"),
+    (["--param", "duty_cycle", "--range", "a:b:c"], "start:stop:step"),
+    (["--param", "duty_cycle"], "one --values or --range per --param"),
+])
+def test_sweep_bad_input(args, message, capsys):
+    assert main(["sweep"] + args) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_100x100_sweep_in_one_call(robot, gait):
+    res = sweep(robot, gait, {"step_length": np.linspace(0.1, 0.5, 100),
+                              "gait_cycle": np.linspace(0.3, 1.2, 100)}, samples_per_cycle=200)
+    assert res.feasible.shape == (100, 100) and res.feasible.mean() > 0.9
+
+
+@pytest.fixture(scope="module")
+def bounds(config_path):
+    return bounds_from_params(load_params(config_path))
+
+
+@pytest.mark.parametrize("support", ["paper", "physical"])
+def test_optimum_beats_a_dense_grid(robot, bounds, support):
+    spc = 200
+    opt = optimize_gait(robot, 1.0, bounds, support, samples_per_cycle=spc)
+    x = np.array([opt.gait.gait_cycle, opt.gait.step_height, opt.gait.standing_height,
+                  opt.gait.duty_cycle])
+    ours = float(energy_cost_of(robot, x, 1.0, bounds, support, spc)[0])
+    axes = [np.linspace(*bounds["gait_cycle"], 25), np.linspace(*bounds["step_height"], 4),
+            np.linspace(*bounds["standing_height"], 5), np.linspace(*bounds["duty_cycle"], 25)]
+    grid = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")])
+    best = float(energy_cost_of(robot, grid, 1.0, bounds, support, spc).min())
+    assert ours <= best * 1.005
+    assert opt.prediction["velocity_m_s"] == pytest.approx(1.0)
+    for name, (lo, hi) in bounds.items():
+        assert lo - 1e-9 <= getattr(opt.gait, name) <= hi + 1e-9
+
+
+def test_optimize_cli_json_and_bounds(capsys):
+    assert main(["optimize", "--velocity", "1.0", "--bounds", "step_height=0.1:0.2",
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("step_length", "gait_cycle", "step_height", "standing_height", "duty_cycle",
+                "velocity_m_s", "energy_cost_j_per_m"):
+        assert isinstance(out[key], float)
+    assert out["step_height"] >= 0.1 - 1e-9          # the obstacle clearance holds
+    assert out["paper_recommended"]["duty_cycle"] == 0.4
+    assert out["energy_cost_j_per_m"] < out["paper_recommended"]["energy_cost_j_per_m"]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--velocity", "0"], "velocity=0.0 is invalid"),
+    (["--velocity", "nan"], "velocity=nan is invalid"),
+    (["--velocity", "1", "--bounds", "beta=0:1"], "NAME must be one of"),
+    (["--velocity", "1", "--bounds", "duty_cycle=0.6:0.4"], "lo < hi"),
+    (["--velocity", "9"], "no feasible gait"),
+])
+def test_optimize_bad_input(args, message, capsys):
+    assert main(["optimize"] + args) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_parse_bounds_override(bounds):
+    b = parse_bounds(["step_height=0.1:0.15"], bounds)
+    assert b["step_height"] == (0.1, 0.15) and b["duty_cycle"] == bounds["duty_cycle"]
+
+
+def test_reproduce_renders_study_figures(tmp_path):
+    assert main(["reproduce", "--out", str(tmp_path)]) == 0
+    names = {p.name for p in tmp_path.glob("*.png")}
+    assert {"fig08_foot_trajectory.png", "fig13_step_length.png", "fig17_duty_cycle.png",
+            "fig17_duty_cycle_physical.png"} <= names
+    assert "Fig. 8" in (tmp_path / "report.md").read_text()
