@@ -134,3 +134,26 @@ def test_invalid_change_rejected_old_gait_stays(robot, domain, probe, name, valu
         # and no new gait was announced
         probe.spin_for(1.0)
         assert len(gaits) == 1
+
+
+def test_cmd_vel_sets_the_step_length(robot, domain, probe):
+    """With enable_cmd_vel, linear.x = 2S/T sets S (clamped to what is feasible)."""
+    from geometry_msgs.msg import Twist
+    with NodeProcess("trajectory_publisher", domain,
+                     {"publish_rate": 50.0, "enable_cmd_vel": True}) as pub:
+        gaits = probe.collect(GaitParameters, "/scalf/gait_parameters", LATCHED_QOS)
+        cmd = probe.node.create_publisher(Twist, "/cmd_vel", 10)
+        probe.wait_for(lambda: gaits and cmd.get_subscription_count() > 0, 60, "the publisher",
+                       [pub])
+        msg = Twist()
+        msg.linear.x = 1.2
+        cmd.publish(msg)
+        probe.wait_for(lambda: len(gaits) >= 2, 20, "the gait change from /cmd_vel", [pub])
+        assert msg_to_segment(gaits[-1][1]).gait.step_length == pytest.approx(0.3)
+        msg.linear.x = 50.0                        # far beyond reach: clamped, never invalid
+        cmd.publish(msg)
+        probe.wait_for(lambda: len(gaits) >= 3, 20, "the clamped gait", [pub])
+        clamped = msg_to_segment(gaits[-1][1]).gait
+        assert 0.3 < clamped.step_length <= 1.0
+        from scalf_energy_ros.model.feasibility import check_feasible
+        check_feasible(robot, clamped)

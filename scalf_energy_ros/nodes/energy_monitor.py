@@ -60,8 +60,10 @@ class EnergyMonitor(Node):
         if g("joint_state_topic"):
             self.create_subscription(JointState, g("joint_state_topic"), self._on_joints,
                                      SENSOR_QOS)
-        self.create_timer(1.0 / float(g("publish_rate")), self._publish)
-        self.create_timer(1.0 / float(g("diagnostics_rate")), self._diagnose)
+        # one timer for both outputs (fewer entities: a lighter executor on the hot path)
+        self._diag_every = max(1, round(float(g("publish_rate")) / float(g("diagnostics_rate"))))
+        self._ticks = 0
+        self.create_timer(1.0 / float(g("publish_rate")), self._on_timer)
 
     # -- inputs ---------------------------------------------------------------------------------
     def _on_cylinders(self, msg: CylinderState) -> None:
@@ -88,6 +90,12 @@ class EnergyMonitor(Node):
             self.get_logger().error(f"ignoring invalid GaitParameters: {exc}")
 
     # -- outputs --------------------------------------------------------------------------------
+    def _on_timer(self) -> None:
+        self._publish()
+        self._ticks += 1
+        if self._ticks % self._diag_every == 0:
+            self._diagnose()
+
     def _publish(self) -> None:
         msg = EnergyEstimate()
         snap = self.core.snapshot()
