@@ -11,7 +11,6 @@ the ratio and the peak RSS of each process.
 from __future__ import annotations
 
 import argparse
-import os
 import pathlib
 import subprocess
 import sys

@@ -89,7 +89,7 @@ class NodeProcess:
         self.stop()
 
 
-class TestNode:
+class ProbeNode:
     """An rclpy node of the test itself, in its own context on the test's domain."""
 
     def __init__(self, domain: int, name: str = "test_probe") -> None:
@@ -146,6 +146,6 @@ def domain() -> int:
 
 @pytest.fixture
 def probe(domain):
-    node = TestNode(domain)
+    node = ProbeNode(domain)
     yield node
     node.close()

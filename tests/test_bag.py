@@ -5,12 +5,10 @@ import shutil
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
-from bag_helpers import T0, cylinder_msg, make_bag, simulated_messages
+from bag_helpers import T0, make_bag, simulated_messages
 from scalf_energy_ros.bag.analysis import analyze_bag
-from scalf_energy_ros.bag.typestore import CYLINDER_STATE
 from scalf_energy_ros.bag.writer import DurableBagWriter, write_messages
 from scalf_energy_ros.cli.main import main
 from scalf_energy_ros.live.monitor import EnergyMonitorCore
@@ -141,15 +139,13 @@ def test_corrupted_bytes(tmp_path, mcap_bag):
     shutil.copytree(mcap_bag, bad)
     mcap = next(bad.glob("*.mcap"))
     data = bytearray(mcap.read_bytes())
-    # smash the length field of a record in the middle of the second chunk
-    second = data.find(b"\x06", data.find(b"\x06", 8) + 100)
+    # smash 64 bytes in the middle of the chunk: record lengths and message bytes
     mid = len(data) // 2
     data[mid:mid + 64] = b"\xff" * 64
     mcap.write_bytes(bytes(data))
     r = run_analyze(bad, "--json")
     assert_clean_error(r, "corrupted", str(mcap))
     assert json.loads(r.stdout)["summary"]["samples_used"] > 100
-    assert second > 0
 
 
 def test_missing_metadata_yaml(tmp_path, mcap_bag):

@@ -1,13 +1,11 @@
 """Recording real DDS traffic: no message lost on SIGINT/SIGTERM, recoverable after SIGKILL,
 and the demo's bag analyses to what the live monitor published."""
 import json
-import os
 import signal
 import subprocess
 import sys
 import time
 
-import numpy as np
 import pytest
 
 pytest.importorskip("rclpy")

@@ -157,3 +157,12 @@ def test_cmd_vel_sets_the_step_length(robot, domain, probe):
         assert 0.3 < clamped.step_length <= 1.0
         from scalf_energy_ros.model.feasibility import check_feasible
         check_feasible(robot, clamped)
+
+
+def test_infeasible_start_parameters_exit_cleanly(domain):
+    """A node started with an unreachable gait says why in one line and exits 2."""
+    with NodeProcess("trajectory_publisher", domain, {"standing_height": 0.9}) as pub:
+        pub.proc.wait(timeout=60)
+        out = pub.output()
+    assert pub.proc.returncode == 2
+    assert "unreachable" in out and "Traceback" not in out

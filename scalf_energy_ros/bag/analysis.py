@@ -9,14 +9,13 @@ series are kept for the plots.
 from __future__ import annotations
 
 import math
-import pathlib
 from dataclasses import dataclass, field
 from typing import Dict, List, Optional
 
 import numpy as np
 
 from ..live.monitor import EnergyAccumulator, MonitorConfig
-from ..live.names import NameMap, REJECT_MISSING, SampleError
+from ..live.names import NameMap, SampleError
 from ..model.energy import predict_energy
 from ..model.params import RobotParameters
 from ..model.sensors import BlockSensorPath

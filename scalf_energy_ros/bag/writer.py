@@ -36,11 +36,10 @@ class DurableBagWriter:
         self._dirty = False
         self.closed = False
 
-    def add_topic(self, topic: str, msgtype: str, qos: str = "") -> None:
+    def add_topic(self, topic: str, msgtype: str) -> None:
         """Register a topic (its schema from the type store, stored in the bag)."""
         if topic in self.connections:
             return
-        from rosbags.rosbag2.metadata import Qos  # noqa: F401  (kept for the signature)
         self.connections[topic] = self.writer.add_connection(topic, msgtype,
                                                              typestore=typestore())
         self.counts[topic] = 0

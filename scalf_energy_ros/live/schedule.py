@@ -105,7 +105,6 @@ class GaitSchedule:
         """Model state of all legs at times t (N,), blending where a transition is under way."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         n_legs = len(self.robot.leg_names)
-        parts = []
         idx_all = np.arange(t.size)
         order = np.full(t.size, -1)
         for k, seg in enumerate(self.segments):

@@ -9,8 +9,6 @@ next cycle boundary and blended over one cycle (``live.schedule``).
 from __future__ import annotations
 
 import math
-from typing import Optional
-
 import numpy as np
 from geometry_msgs.msg import Point, Twist, Vector3
 from rclpy.node import Node
