@@ -113,3 +113,27 @@ def test_backwards_time_rejected_not_integrated(robot, gait):
     r = process_batch(robot, t2, length, force)
     assert not r.check.valid[40] and r.check.reason[40] == REJECT_TIME
     assert np.all(np.diff(r.estimate.t) > 0)
+
+
+@pytest.mark.parametrize("k, block", [(1, 333), (3, 50), (1, 100_000)])
+def test_block_path_equals_batch(robot, gait, k, block):
+    """The bag analyser's block form gives the rows of the batch form, whatever the blocks."""
+    from scalf_energy_ros.model.sensors import BlockSensorPath
+    rng = np.random.default_rng(3)
+    t = np.cumsum(rng.uniform(1e-3, 3e-3, 2000))
+    t[1000:] += 0.5
+    length, force, _ = simulate_sensors(robot, gait, t, noise_length=1e-5, rng=rng)
+    length[100, 0, 0] = np.nan
+    t[200] = t[199]
+    cfg = SensorPathConfig(derivative_half_window=k)
+    batch = process_batch(robot, t, length, force, cfg)
+    path = BlockSensorPath(robot, cfg)
+    out = [path.push(t[i:i + block], length[i:i + block], force[i:i + block])
+           for i in range(0, t.size, block)] + [path.finish()]
+    steps = np.concatenate([o.energy_steps for o in out])
+    np.testing.assert_allclose(steps, batch.energy_steps, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(np.concatenate([o.estimate.theta_dot for o in out]),
+                               batch.estimate.theta_dot, rtol=1e-12, atol=1e-12)
+    split = sum(o.mechanical_steps.sum() + o.friction_steps.sum() for o in out)
+    assert split == pytest.approx(batch.energy, rel=1e-12)
+    assert path.gaps == batch.gaps == 1 and path.samples_rejected == 2

@@ -121,7 +121,6 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
     cum_e: List[np.ndarray] = []
     joint_mech = np.zeros((len(robot.leg_names), 2))
     joint_fric = np.zeros((len(robot.leg_names), 2))
-    carry = {"mech": None, "fric": None, "t": None, "seg": None}
     monitor_msgs: List[dict] = []
     chosen: Dict[str, Optional[str]] = {"topic": topic}
     t_first: Dict[str, float] = {}
@@ -139,19 +138,8 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
         acc.add_rows(est.t, est.segment, block.energy_steps)
         cum_t.append(est.t)
         cum_e.append(np.cumsum(block.energy_steps.sum((1, 2))))
-        # per-joint mechanical / friction split of the same trapezoid steps
-        for key, power in (("mech", est.mechanical_power), ("fric", est.friction_power)):
-            prev = np.concatenate([[carry[key] if carry[key] is not None else power[0]],
-                                   power[:-1]])
-            prev_t = np.concatenate([[carry["t"] if carry["t"] is not None else est.t[0]],
-                                     est.t[:-1]])
-            prev_seg = np.concatenate([[carry["seg"] if carry["seg"] is not None else -1],
-                                       est.segment[:-1]])
-            same = (prev_seg == est.segment)[:, None, None]
-            step = np.where(same, 0.5 * (power + prev) * (est.t - prev_t)[:, None, None], 0.0)
-            (joint_mech if key == "mech" else joint_fric)[...] += step.sum(0)
-            carry[key] = power[-1]
-        carry["t"], carry["seg"] = est.t[-1], est.segment[-1]
+        joint_mech[...] += block.mechanical_steps.sum(0)
+        joint_fric[...] += block.friction_steps.sum(0)
         decim.add(t=est.t, theta=est.theta.reshape(len(est.t), -1),
                   torque=est.torque.reshape(len(est.t), -1),
                   power=(est.mechanical_power + est.friction_power).reshape(len(est.t), -1))

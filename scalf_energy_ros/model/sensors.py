@@ -404,7 +404,9 @@ class Block:
     """Final rows of :class:`BlockSensorPath` (accepted samples only)."""
 
     estimate: SensorEstimate
-    energy_steps: np.ndarray     # (n, n_legs, 2) J
+    energy_steps: np.ndarray      # (n, n_legs, 2) J, trapezoid of the total power
+    mechanical_steps: np.ndarray  # (n, n_legs, 2) J, the same steps of |tau theta_dot|
+    friction_steps: np.ndarray    # (n, n_legs, 2) J, the same steps of f_f x_p'
 
 
 class BlockSensorPath:
@@ -469,29 +471,31 @@ class BlockSensorPath:
         stop = n if final else max(self._n_context, n - self.k)
         est = estimate(self.robot, self._t, self._length, self._force, self._seg, self.k)
         sel = slice(self._n_context, stop)
-        power = est.power
         rows = np.arange(self._n_context, stop)
-        steps = np.zeros((rows.size,) + power.shape[1:])
+        powers = {"total": est.power, "mech": est.mechanical_power, "fric": est.friction_power}
+        shape = (rows.size,) + est.power.shape[1:]
+        steps = {k: np.zeros(shape) for k in powers}
         if rows.size:
-            prev_power = np.concatenate([[self._last_power] if self._last_power is not None
-                                         else [np.zeros(power.shape[1:])], power[rows[:-1]]])
             prev_t = np.concatenate([[self._t[rows[0] - 1] if rows[0] > 0 else -np.inf],
                                      self._t[rows[:-1]]])
             prev_seg = np.concatenate([[self._seg[rows[0] - 1] if rows[0] > 0 else -1],
                                        self._seg[rows[:-1]]])
             same = (prev_seg == self._seg[rows]) & (self._last_power is not None or
                                                     np.arange(rows.size) > 0)
-            dt = self._t[rows] - prev_t
-            steps = np.where(same[:, None, None],
-                             0.5 * (power[rows] + prev_power) * np.where(same, dt, 0.0)[:, None, None],
-                             0.0)
-            self._last_power = power[rows[-1]]
+            dt = np.where(same, self._t[rows] - prev_t, 0.0)[:, None, None]
+            for key, power in powers.items():
+                last = None if self._last_power is None else self._last_power[key]
+                prev = np.concatenate([[last if last is not None else np.zeros(shape[1:])],
+                                       power[rows[:-1]]])
+                steps[key] = np.where(same[:, None, None], 0.5 * (power[rows] + prev) * dt, 0.0)
+            self._last_power = {key: power[rows[-1]] for key, power in powers.items()}
         block = Block(estimate=SensorEstimate(
             t=est.t[sel], segment=est.segment[sel], theta=est.theta[sel],
             theta_dot=est.theta_dot[sel], torque=est.torque[sel],
             cylinder_velocity=est.cylinder_velocity[sel],
             mechanical_power=est.mechanical_power[sel], friction_power=est.friction_power[sel]),
-            energy_steps=steps)
+            energy_steps=steps["total"], mechanical_steps=steps["mech"],
+            friction_steps=steps["fric"])
         # keep the k emitted rows before the first pending one as context
         keep_from = max(0, stop - self.k)
         self._t, self._length = self._t[keep_from:], self._length[keep_from:]
