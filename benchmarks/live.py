@@ -94,7 +94,8 @@ def measure(kind: str, rate: float, seconds: float, env: dict) -> dict:
         class Instrumented(EnergyMonitor):
             def _on_cylinders(self, msg):
                 start = time.perf_counter()
-                super()._on_cylinders(msg)
+                if kind == "monitor":
+                    super()._on_cylinders(msg)
                 compute.append(time.perf_counter() - start)
                 latencies.append(time.time() - to_sec(msg.header.stamp))
                 seqs.append(int(msg.header.frame_id))
@@ -138,6 +139,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rates", default="1000,2000,4000", help="Hz, comma separated")
     parser.add_argument("--seconds", type=float, default=5.0, help="per run")
+    parser.add_argument("--idle-monitor", action="store_true",
+                        help="also run the energy_monitor node with its callback emptied "
+                             "(separates rclpy's cost from the model's)")
     args = parser.parse_args()
     env = dict(os.environ)
     env.setdefault("AMENT_PREFIX_PATH", sys.prefix)
@@ -150,7 +154,10 @@ def main() -> None:
     for rate in (float(r) for r in args.rates.split(",")):
         relay = measure("relay", rate, args.seconds, env)
         monitor = measure("monitor", rate, args.seconds, env)
-        for name, r in (("relay", relay), ("monitor", monitor)):
+        rows = [("relay", relay), ("monitor", monitor)]
+        if args.idle_monitor:
+            rows.append(("idle", measure("idle", rate, args.seconds, env)))
+        for name, r in rows:
             ratio = "" if name == "relay" else (
                 f"p50 x{r['p50_us'] / relay['p50_us']:.2f}, p99 x{r['p99_us'] / relay['p99_us']:.2f}"
                 f" ({r['callback_us']:.0f} us)")

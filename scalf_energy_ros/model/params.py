@@ -6,6 +6,7 @@ of the robot lives in module globals. All quantities are SI.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 from typing import Tuple
@@ -49,28 +50,28 @@ class ActuatorGeometry:
     stroke_min: Tuple[float, float]   # m
     stroke_max: Tuple[float, float]   # m
 
-    @property
+    @functools.cached_property
     def a(self) -> np.ndarray:
         """Mount distances a_i as an array, m."""
         return np.asarray(self.mount_a, dtype=float)
 
-    @property
+    @functools.cached_property
     def b(self) -> np.ndarray:
         """Mount distances b_i as an array, m."""
         return np.asarray(self.mount_b, dtype=float)
 
-    @property
+    @functools.cached_property
     def angle_offsets(self) -> np.ndarray:
         """The constant angle offsets of Eq. 36/42: [e1 + e2, e3 - e4], rad."""
         e1, e2, e3, e4 = self.angles
         return np.array([e1 + e2, e3 - e4])
 
-    @property
+    @functools.cached_property
     def geometric_min(self) -> np.ndarray:
         """Shortest length the triangle of Eq. 42 allows, |a - b|, m."""
         return np.abs(self.a - self.b)
 
-    @property
+    @functools.cached_property
     def geometric_max(self) -> np.ndarray:
         """Longest length the triangle of Eq. 42 allows, a + b, m."""
         return self.a + self.b
@@ -108,7 +109,7 @@ class RobotParameters:
     joint_names: Tuple[str, str] = ("hip_pitch", "knee_pitch")
     actuator_suffixes: Tuple[str, str] = ("hip_cylinder", "knee_cylinder")
 
-    @property
+    @functools.cached_property
     def hip_x(self) -> np.ndarray:
         """x of each leg's hip in the body frame {O_b}, m, in ``leg_names`` order."""
         return np.array([self.hip_offset_x if n in self.front_legs else -self.hip_offset_x
