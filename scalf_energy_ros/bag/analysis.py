@@ -16,6 +16,7 @@ import numpy as np
 
 from ..live.monitor import EnergyAccumulator, MonitorConfig
 from ..live.names import NameMap, SampleError
+from ..live.schedule import segment_from_message
 from ..model.energy import predict_energy
 from ..model.params import RobotParameters
 from ..model.sensors import BlockSensorPath
@@ -78,18 +79,6 @@ class BagResult:
     def ok(self) -> bool:
         """No problem found."""
         return not self.problems
-
-
-def _segment(msg):
-    from ..live.schedule import GaitSegment
-    from ..model.params import Gait, validate_gait, validate_support_model
-    gait = Gait(msg.step_length, msg.gait_cycle, msg.step_height, msg.standing_height,
-                msg.duty_cycle)
-    validate_gait(gait)
-    validate_support_model(msg.support_model)
-    return GaitSegment(gait, msg.support_model,
-                       msg.cycle_start.sec + 1e-9 * msg.cycle_start.nanosec,
-                       max(0.0, float(msg.blend_duration)))
 
 
 def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
@@ -180,7 +169,7 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
                     continue
                 if batch.msgtype == GAIT_PARAMETERS:
                     try:
-                        acc.set_gait(_segment(msg))
+                        acc.set_gait(segment_from_message(msg))
                         result.gait = {"step_length": msg.step_length,
                                        "gait_cycle": msg.gait_cycle,
                                        "step_height": msg.step_height,

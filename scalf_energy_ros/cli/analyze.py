@@ -45,6 +45,11 @@ def _progress_bar(name: str):
 
 def run(args) -> int:
     """Analyse every bag; exit 2 if any bag had a problem (after writing what was readable)."""
+    return analyze_and_report(args)[0]
+
+
+def analyze_and_report(args):
+    """Analyse, print and write the reports; returns ``(status, results)``."""
     from ..bag.analysis import analyze_bag
     from ..bag.errors import BagError
     from ..bag import report
@@ -73,7 +78,7 @@ def run(args) -> int:
             status = 2
         results.append(res)
     if not results:
-        return status or 2
+        return status or 2, results
     if args.json:
         print(report.to_json(results))
     elif args.csv:
@@ -96,7 +101,7 @@ def run(args) -> int:
         if not (args.json or args.csv):
             print(f"wrote {out}/report.md, report.json, summary.csv, cycles.csv and "
                   f"{sum(len(f) for f in figures.values())} figures")
-    return status
+    return status, results
 
 
 def _print(r) -> None:

@@ -142,11 +142,9 @@ def _offline(bag_dir: pathlib.Path, out: pathlib.Path, args) -> int:
     print(f"\noffline analysis of the recorded bag {bag_dir}")
     ns = argparse.Namespace(bags=[str(bag_dir)], start=None, end=None, topic=None,
                             out=str(out / "report"), json=False, csv=False, config=args.config)
-    status = analyze.run(ns)
-    from ..bag.analysis import analyze_bag
-    from ..model.config import load_params, robot_from_params
-    res = analyze_bag(bag_dir, robot_from_params(load_params(args.config)))
-    if res.monitor and res.energy_at is not None:
+    status, results = analyze.analyze_and_report(ns)
+    res = results[0] if results else None
+    if res is not None and res.monitor and res.energy_at is not None:
         offline = res.energy_at(res.monitor["stamp"])
         live = res.monitor["energy"]
         print(f"  live monitor vs offline, same data up to the last published estimate: energy "

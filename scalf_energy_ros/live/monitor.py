@@ -149,10 +149,6 @@ class EnergyAccumulator:
         return SOURCE_GAIT
 
     # -- accounting ----------------------------------------------------------------------------
-    def add_row(self, row: EmittedSample) -> None:
-        """Account one final sample of the sensor path (its step (t_prev, t])."""
-        self.add_rows(np.array([row.t]), np.array([row.segment]), row.energy_step[None])
-
     def add_rows(self, t, seg, energy_step) -> None:
         """Account a block of final samples: times (n,), segment ids (n,), step energies
         (n, n_legs, 2) J. Blocks of any size give the same result as one row at a time."""

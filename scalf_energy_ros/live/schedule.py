@@ -39,6 +39,17 @@ class GaitSegment:
         return (np.asarray(t, dtype=float) - self.begin) / self.gait.gait_cycle
 
 
+def segment_from_message(msg) -> GaitSegment:
+    """The gait segment a GaitParameters message announces: an rclpy message live, a rosbags
+    one offline (same fields). Raises ValueError on an invalid gait or support model."""
+    gait = Gait(msg.step_length, msg.gait_cycle, msg.step_height, msg.standing_height,
+                msg.duty_cycle)
+    validate_gait(gait)
+    validate_support_model(msg.support_model)
+    begin = msg.cycle_start.sec + 1e-9 * msg.cycle_start.nanosec
+    return GaitSegment(gait, msg.support_model, begin, max(0.0, float(msg.blend_duration)))
+
+
 def smootherstep(s):
     """w(s) = 6s^5 - 15s^4 + 10s^3 on [0, 1] and its first two derivatives in s."""
     s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)

@@ -205,9 +205,3 @@ def _integrate(robot: RobotParameters, gait: Gait, support_model: str, samples_p
            "joint_fric": np.sum(friction * dt[..., None], axis=-3)}
     # every leg takes the energy of its representative (LF = RF, RH = LH in a trot)
     return {k: v[:, mapping] for k, v in out.items()}
-
-
-def predicted_energy_cost(robot: RobotParameters, gait: Gait, support_model: str = "paper",
-                          **kwargs) -> float:
-    """E_cost of a single gait, J/m (convenience for the nodes)."""
-    return float(predict_energy(robot, gait, support_model, **kwargs).energy_cost)

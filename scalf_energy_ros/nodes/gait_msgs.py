@@ -3,9 +3,8 @@ from __future__ import annotations
 
 from scalf_energy_msgs.msg import GaitParameters
 
-from ..live.schedule import GaitSegment
-from ..model.params import Gait
-from .common import to_sec, to_stamp
+from ..live.schedule import GaitSegment, segment_from_message
+from .common import to_stamp
 
 
 def segment_to_msg(seg: GaitSegment, stamp_t: float) -> GaitParameters:
@@ -28,10 +27,4 @@ def segment_to_msg(seg: GaitSegment, stamp_t: float) -> GaitParameters:
 
 def msg_to_segment(msg: GaitParameters) -> GaitSegment:
     """The gait segment a message announces (raises ValueError on an invalid gait)."""
-    from ..model.params import validate_gait, validate_support_model
-    gait = Gait(msg.step_length, msg.gait_cycle, msg.step_height, msg.standing_height,
-                msg.duty_cycle)
-    validate_gait(gait)
-    validate_support_model(msg.support_model)
-    return GaitSegment(gait, msg.support_model, to_sec(msg.cycle_start),
-                       max(0.0, float(msg.blend_duration)))
+    return segment_from_message(msg)
