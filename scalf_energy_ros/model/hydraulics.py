@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import kernels
 from .errors import StrokeLimitError
 from .params import ActuatorGeometry, FrictionParameters
 
@@ -32,9 +33,13 @@ def friction_force(friction: FrictionParameters, piston_velocity) -> np.ndarray:
 
 
 def friction_power(friction: FrictionParameters, piston_velocity) -> np.ndarray:
-    """Heat rate f_f(x_p') x_p' of Eq. 34, W; never negative."""
+    """Heat rate f_f(x_p') x_p' of Eq. 34, W; never negative.
+
+    Evaluated in the sign-symmetric form of :func:`kernels.friction_power` (one exp, no
+    branch arrays); equal to ``friction_force(v) * v`` to rounding (tested).
+    """
     v = np.asarray(piston_velocity, dtype=float)
-    return friction_force(friction, v) * v
+    return kernels.friction_power(v, friction.constants)
 
 
 def mount_angle(actuator: ActuatorGeometry, theta) -> np.ndarray:
@@ -51,9 +56,22 @@ def cylinder_lengths(actuator: ActuatorGeometry, theta) -> np.ndarray:
 def length_in_range(actuator: ActuatorGeometry, length, *, stroke: bool = True) -> np.ndarray:
     """Whether each length is finite and inside the stroke (or only the geometric range)."""
     length = np.asarray(length, dtype=float)
-    lo = np.asarray(actuator.stroke_min) if stroke else actuator.geometric_min
-    hi = np.asarray(actuator.stroke_max) if stroke else actuator.geometric_max
-    return np.isfinite(length) & (length >= lo) & (length <= hi)
+    lo = actuator.stroke_min if stroke else actuator.geometric_min
+    hi = actuator.stroke_max if stroke else actuator.geometric_max
+    out = np.empty(length.shape, dtype=bool)
+    for i in range(length.shape[-1]):                 # NaN and inf fail the comparisons
+        col = length[..., i]
+        out[..., i] = (col >= float(lo[i])) & (col <= float(hi[i]))
+    return out
+
+
+def _by_joint(kernel, length, constants) -> np.ndarray:
+    """``kernel(length[..., i], constants[i])`` for each joint i, one column at a time."""
+    c = np.asarray(length, dtype=float)
+    out = np.empty(c.shape)
+    for i, k in enumerate(constants):
+        out[..., i] = kernel(c[..., i], k)
+    return out
 
 
 def check_stroke(actuator: ActuatorGeometry, length, what: str = "trajectory") -> None:
@@ -80,11 +98,10 @@ def joint_angles(actuator: ActuatorGeometry, length) -> np.ndarray:
 
 
 def joint_angles_in_range(actuator: ActuatorGeometry, length) -> np.ndarray:
-    """:func:`joint_angles` for lengths already checked to lie in the geometric range."""
-    a, b = actuator.a, actuator.b
-    c = np.asarray(length, dtype=float)
-    cos_alpha = (a ** 2 + b ** 2 - c ** 2) / (2 * a * b)
-    return _ALPHA_BASE - np.arccos(cos_alpha) - actuator.angle_offsets
+    """:func:`joint_angles` for lengths already checked to lie in the geometric range.
+
+    The same Eq. 42 as :func:`kernels.joint_angle` (the live monitor's per-sample form)."""
+    return _by_joint(kernels.joint_angle, length, actuator.joint_constants)
 
 
 def moment_arm(actuator: ActuatorGeometry, length) -> np.ndarray:
@@ -93,16 +110,15 @@ def moment_arm(actuator: ActuatorGeometry, length) -> np.ndarray:
     cos psi = (a^2 + c^2 - b^2) / (2 a c); the paper prints sqrt(1 - cos(psi)) where
     sqrt(1 - cos^2(psi)) = sin(psi) is meant (docs/errata.md). Equals |dc/dtheta|.
     """
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore"):
         return moment_arm_in_range(actuator, length)
 
 
 def moment_arm_in_range(actuator: ActuatorGeometry, length) -> np.ndarray:
-    """:func:`moment_arm` for lengths already checked to lie in the geometric range."""
-    a, b = actuator.a, actuator.b
-    c = np.asarray(length, dtype=float)
-    cos_psi = (a ** 2 + c ** 2 - b ** 2) / (2 * a * c)
-    return a * np.sqrt(1.0 - cos_psi ** 2)
+    """:func:`moment_arm` for lengths already checked to lie in the geometric range.
+
+    cos psi = (a^2 + c^2 - b^2) / (2 a c), evaluated as in :func:`kernels.moment_arm`."""
+    return _by_joint(kernels.moment_arm, length, actuator.joint_constants)
 
 
 def joint_torque_from_force(actuator: ActuatorGeometry, length, force) -> np.ndarray:

@@ -13,6 +13,7 @@ from typing import Tuple
 
 import numpy as np
 
+from . import kernels
 from .errors import InvalidParameterError
 
 SUPPORT_MODELS = ("paper", "physical")
@@ -76,6 +77,12 @@ class ActuatorGeometry:
         """Longest length the triangle of Eq. 42 allows, a + b, m."""
         return self.a + self.b
 
+    @functools.cached_property
+    def joint_constants(self) -> Tuple["kernels.JointConstants", ...]:
+        """Per joint, the constants of :func:`kernels.joint_angle`/:func:`kernels.moment_arm`."""
+        base = np.array([np.pi / 2, np.pi]) - self.angle_offsets   # alpha_i = base_i - theta_i
+        return tuple(kernels.JointConstants.of(a, b, c) for a, b, c in zip(self.a, self.b, base))
+
 
 @dataclass(frozen=True)
 class FrictionParameters:
@@ -89,6 +96,11 @@ class FrictionParameters:
     coulomb_retract: float           # Fc0-, N
     static_retract: float            # Fs0-, N
     stribeck_velocity_retract: float  # Cs-, m/s
+
+    @functools.cached_property
+    def constants(self) -> "kernels.FrictionConstants":
+        """The constants of :func:`kernels.friction_power`."""
+        return kernels.FrictionConstants.of(self)
 
 
 @dataclass(frozen=True)

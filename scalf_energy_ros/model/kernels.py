@@ -1,0 +1,104 @@
+"""Element-wise formulas of the sensor path, written once for numpy arrays and Python floats.
+
+Each formula takes one joint's constants as plain floats and its math functions from ``xp``
+(:data:`NUMPY` or :data:`MATH`). The bag analyser evaluates them on a block of samples, one
+joint column at a time (a scalar constant broadcasts over a long inner loop; a per-joint
+array of two would make numpy's inner loop two elements long); the live monitor evaluates
+them on one sample, one float at a time, without numpy's per-call overhead. Same expression,
+same IEEE double arithmetic, so both agree to rounding of the math library.
+
+The constants are rearranged once from the paper's geometry (:class:`JointConstants`,
+:class:`FrictionConstants`); :mod:`.hydraulics` keeps the equations in the paper's form and the
+tests check these against them.
+"""
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from types import SimpleNamespace
+
+import numpy as np
+
+NUMPY = SimpleNamespace(acos=np.arccos, sqrt=np.sqrt, exp=np.exp, sign=np.sign)
+# sign(0) is +-1 here and 0 in numpy: every use multiplies by |v| or v, so 0 either way
+MATH = SimpleNamespace(acos=math.acos, sqrt=math.sqrt, exp=math.exp,
+                       sign=functools.partial(math.copysign, 1.0))
+
+
+@dataclass(frozen=True)
+class JointConstants:
+    """One joint's cylinder geometry rearranged for Eq. 42 and the corrected Eq. 44.
+
+    theta = base - acos(p - q c^2), with p = (a^2 + b^2) / 2ab, q = 1 / 2ab and base the
+    triangle's angle offset (Eq. 42); the moment arm a sin(psi) with
+    cos psi = (a^2 + c^2 - b^2) / 2ac = r / c + s c, r = (a^2 - b^2) / 2a, s = 1 / 2a (Eq. 44).
+    """
+
+    angle_p: float
+    angle_q: float
+    angle_base: float
+    arm_a: float
+    arm_r: float
+    arm_s: float
+
+    @classmethod
+    def of(cls, a: float, b: float, base: float) -> "JointConstants":
+        """From the mounts a, b (m) and base = alpha_base - offset (rad)."""
+        a, b = float(a), float(b)
+        return cls(angle_p=(a * a + b * b) / (2 * a * b), angle_q=1.0 / (2 * a * b),
+                   angle_base=float(base), arm_a=a, arm_r=(a * a - b * b) / (2 * a),
+                   arm_s=1.0 / (2 * a))
+
+
+def joint_angle(c, k: JointConstants, xp=NUMPY):
+    """theta_i from the cylinder length c (Eq. 42), rad; c inside the geometric range."""
+    return k.angle_base - xp.acos(k.angle_p - k.angle_q * (c * c))
+
+
+def moment_arm(c, k: JointConstants, xp=NUMPY):
+    """a_i sin(psi_i), the moment arm of the cylinder force (corrected Eq. 44), m."""
+    cos_psi = k.arm_r / c + k.arm_s * c
+    return k.arm_a * xp.sqrt(1.0 - cos_psi * cos_psi)
+
+
+@dataclass(frozen=True)
+class FrictionConstants:
+    """Eq. 35's two branches as mean +- half difference, selected by sign(x_p').
+
+    For s = sign(v): B_s = viscous + s viscous_diff, and the same for the Coulomb and static
+    forces and for -1/Cs (``decay``). At s = 0 the power is 0 whatever the constants.
+    """
+
+    viscous: float
+    viscous_diff: float
+    coulomb: float
+    coulomb_diff: float
+    static: float
+    static_diff: float
+    decay: float
+    decay_diff: float
+
+    @classmethod
+    def of(cls, f) -> "FrictionConstants":
+        """From :class:`params.FrictionParameters`."""
+        def split(plus, minus):
+            return 0.5 * (plus + minus), 0.5 * (plus - minus)
+        v, vd = split(f.viscous_extend, f.viscous_retract)
+        c, cd = split(f.coulomb_extend, f.coulomb_retract)
+        s, sd = split(f.static_extend, f.static_retract)
+        d, dd = split(-1.0 / f.stribeck_velocity_extend, -1.0 / f.stribeck_velocity_retract)
+        return cls(v, vd, c, cd, s, sd, d, dd)
+
+
+def friction_power(v, k: FrictionConstants, xp=NUMPY):
+    """f_f(x_p') x_p' of Eq. 34/35, W, in the sign-symmetric form.
+
+    Extension: (B+ v + Fc+ + Fs+ e^(-v/Cs+)) v; retraction: (B- v - Fc- - Fs- e^(v/Cs-)) v
+    = B- v^2 + |v| (Fc- + Fs- e^(-|v|/Cs-)). Both are B_s v^2 + |v| (Fc_s + Fs_s e^(-|v|/Cs_s)).
+    """
+    s = xp.sign(v)
+    speed = abs(v)
+    decay = xp.exp(speed * (k.decay + s * k.decay_diff))
+    return (v * v * (k.viscous + s * k.viscous_diff)
+            + speed * ((k.coulomb + s * k.coulomb_diff) + (k.static + s * k.static_diff) * decay))

@@ -1,0 +1,60 @@
+"""The rearranged element-wise kernels equal the paper's form, on arrays and on floats."""
+
+import numpy as np
+import pytest
+
+from scalf_energy_ros.model import hydraulics, kernels
+
+
+def _lengths(robot, n=2000, seed=4):
+    act = robot.actuator
+    return np.random.default_rng(seed).uniform(act.geometric_min + 1e-4,
+                                               act.geometric_max - 1e-4, (n, 2))
+
+
+def test_joint_angle_equals_eq42_as_printed(robot):
+    act = robot.actuator
+    c = _lengths(robot)
+    a, b = act.a, act.b
+    paper = np.pi * np.array([0.5, 1.0]) - np.arccos((a**2 + b**2 - c**2) / (2 * a * b)) \
+        - act.angle_offsets
+    np.testing.assert_allclose(hydraulics.joint_angles_in_range(act, c), paper,
+                               rtol=0, atol=1e-9)
+
+
+def test_moment_arm_equals_corrected_eq44(robot):
+    act = robot.actuator
+    c = _lengths(robot)
+    a, b = act.a, act.b
+    cos_psi = (a**2 + c**2 - b**2) / (2 * a * c)
+    np.testing.assert_allclose(hydraulics.moment_arm_in_range(act, c),
+                               a * np.sqrt(1 - cos_psi**2), rtol=1e-9, atol=1e-12)
+
+
+def test_friction_power_sign_form_equals_eq35_times_velocity(robot):
+    v = np.concatenate([np.linspace(-0.5, 0.5, 2001), [0.0, 1e-9, -1e-9, 3.0, -3.0]])
+    np.testing.assert_allclose(hydraulics.friction_power(robot.friction, v),
+                               hydraulics.friction_force(robot.friction, v) * v,
+                               rtol=1e-12, atol=1e-15)
+    assert hydraulics.friction_power(robot.friction, np.array([0.0]))[0] == 0.0
+
+
+def test_float_form_equals_array_form(robot):
+    """What the live monitor evaluates per float equals the analyser's per-column arrays."""
+    act = robot.actuator
+    c = _lengths(robot, 300)
+    v = np.random.default_rng(5).normal(0, 0.1, 300)
+    theta = hydraulics.joint_angles_in_range(act, c)
+    arm = hydraulics.moment_arm_in_range(act, c)
+    fric = hydraulics.friction_power(robot.friction, v)
+    for n in range(300):
+        for j, k in enumerate(act.joint_constants):
+            assert kernels.joint_angle(float(c[n, j]), k, kernels.MATH) == \
+                pytest.approx(theta[n, j], rel=0, abs=1e-14)
+            assert kernels.moment_arm(float(c[n, j]), k, kernels.MATH) == \
+                pytest.approx(arm[n, j], rel=1e-14)
+        got = kernels.friction_power(float(v[n]), robot.friction.constants, kernels.MATH)
+        assert got == pytest.approx(fric[n], rel=1e-14, abs=1e-300)
+    assert kernels.MATH.sign(-2.0) == -1.0 and kernels.MATH.sign(3.0) == 1.0
+    for zero in (0.0, -0.0):                   # sign(0) differs from numpy's; the power does not
+        assert kernels.friction_power(zero, robot.friction.constants, kernels.MATH) == 0.0
