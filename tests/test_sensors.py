@@ -4,8 +4,9 @@ import pytest
 
 from scalf_energy_ros.model.energy import predict_energy
 from scalf_energy_ros.model.sensors import (REJECT_NONFINITE, REJECT_RANGE, REJECT_TIME,
-                                            SensorPathConfig, StreamingSensorPath, local_slope,
-                                            process_batch, simulate_sensors)
+                                            SensorPathConfig, local_slope, process_batch,
+                                            simulate_sensors)
+from scalf_energy_ros.model.streaming import StreamingSensorPath
 
 
 def model_energy(robot, g, cycles, support="paper"):

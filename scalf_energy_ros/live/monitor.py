@@ -16,7 +16,8 @@ from typing import Deque, Dict, List, Optional, Tuple
 import numpy as np
 
 from ..model.energy import predict_energy
-from ..model.sensors import EmittedSample, SensorPathConfig, StreamingSensorPath
+from ..model.sensors import SensorPathConfig
+from ..model.streaming import EmittedSample, StreamingSensorPath
 from ..model.params import RobotParameters
 from .names import NameMap, SampleError
 from .schedule import GaitSchedule, GaitSegment
@@ -277,7 +278,7 @@ class EnergyMonitorCore:
     def add_cylinder_state(self, t: float, names, length, force) -> Optional[str]:
         """One CylinderState; returns the rejection reason or None."""
         try:
-            (length, force), unknown = self.names.pick(names, length, force)
+            (length, force), unknown = self.names.pick_flat(names, length, force)
         except SampleError as exc:
             return self._reject(exc.reason)
         if unknown:
@@ -298,8 +299,9 @@ class EnergyMonitorCore:
             return
         self._pending = []
         self.acc.last_row = rows[-1]
+        shape = (len(rows),) + rows[0].shape
         self.acc.add_rows(np.array([r.t for r in rows]), np.array([r.segment for r in rows]),
-                          np.stack([r.energy_step for r in rows]))
+                          np.array([r.energy_step_flat for r in rows]).reshape(shape))
 
     def add_joint_state(self, t: float, names, velocity, effort) -> Optional[str]:
         """One JointState with velocity and effort (an electric robot): power |tau omega|."""
@@ -322,11 +324,12 @@ class EnergyMonitorCore:
         self._joint_prev = (t, power, self._joint_segment)
         self.path.samples_used += 1
         self.last_sample_time = t
-        self._pending.append(EmittedSample(t=t, segment=self._joint_segment,
-                                       theta=np.full_like(power, np.nan), theta_dot=velocity,
-                                       torque=effort, cylinder_velocity=np.full_like(power, np.nan),
-                                       mechanical_power=power, friction_power=np.zeros_like(power),
-                                       energy_step=step))
+        nan, zero = [np.nan] * power.size, [0.0] * power.size
+        self._pending.append(EmittedSample(
+            t, self._joint_segment, power.shape, theta=nan, theta_dot=velocity.ravel().tolist(),
+            torque=effort.ravel().tolist(), cylinder_velocity=nan,
+            mechanical_power=power.ravel().tolist(), friction_power=zero,
+            energy_step=step.ravel().tolist()))
         return None
 
     def set_gait(self, segment: GaitSegment) -> None:

@@ -54,3 +54,14 @@ class NameMap:
         idx, unknown = self.order(names)
         out = [np.asarray(a, dtype=float)[idx].reshape(self.n_legs, 2) for a in arrays]
         return out, unknown
+
+    def pick_flat(self, names: Sequence[str], *arrays):
+        """:meth:`pick` as flat lists of floats in the robot's order (the per-sample fast path:
+        no numpy call for eight numbers)."""
+        n = len(names)
+        for a in arrays:
+            if len(a) != n:
+                raise SampleError(REJECT_SIZE, "/".join(str(len(x)) for x in (names,) + arrays))
+        idx, unknown = self.order(names)
+        order = idx.tolist() if isinstance(idx, np.ndarray) else idx
+        return [[float(a[i]) for i in order] for a in arrays], unknown

@@ -16,7 +16,6 @@ the arccos domain of Eq. 42, and time stamps that do not increase are rejected a
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass
 from typing import Optional
 
@@ -143,12 +142,17 @@ def local_slope(t, y, seg, k: int) -> np.ndarray:
     if n == 0:
         return np.empty(y.shape)
     flat = y.reshape(n, -1)
-    idx = np.arange(n)[:, None] + np.arange(-k, k + 1)          # (N, 2k+1)
-    inside = (idx >= 0) & (idx < n)
-    idx_c = np.clip(idx, 0, n - 1)
-    inside &= seg[idx_c] == seg[:, None]
-    coef = slope_coefficients(t[idx_c] - t[:, None], inside)
-    slope = np.einsum("nw,nwm->nm", coef, np.where(inside[..., None], flat[idx_c], 0.0))
+    width = 2 * k + 1
+    # window sample j of row i is row i + j - k: a shifted slice of the padded arrays
+    pad_t = np.concatenate([np.zeros(k), t, np.zeros(k)])
+    pad_seg = np.concatenate([np.full(k, -1), seg, np.full(k, -1)])   # segment ids are >= 0
+    pad_y = np.concatenate([np.zeros((k, flat.shape[1])), flat, np.zeros((k, flat.shape[1]))])
+    inside = np.stack([pad_seg[j:j + n] == seg for j in range(width)], axis=1)
+    dt = np.stack([pad_t[j:j + n] for j in range(width)], axis=1) - t[:, None]
+    coef = slope_coefficients(dt, inside)       # 0 outside the window, NaN rows if < 2 inside
+    slope = coef[:, 0, None] * pad_y[0:n]
+    for j in range(1, width):
+        slope += coef[:, j, None] * pad_y[j:j + n]
     return slope.reshape(y.shape)
 
 
@@ -242,135 +246,6 @@ def process_batch(robot: RobotParameters, t, length, force,
     est = estimate(robot, tv, length[v], force[v], seg, int(config.derivative_half_window))
     gaps = int(seg[-1]) if seg.size else 0
     return BatchResult(check=check, estimate=est, energy_steps=est.interval_energy(), gaps=gaps)
-
-
-class StreamingSensorPath:
-    """Sample-by-sample form of :func:`process_batch` with the same numbers.
-
-    Feed samples with :meth:`push`; each accepted sample is emitted once its derivative window
-    is complete (k samples later, at a gap, or at :meth:`flush`). Each sample's theta and tau
-    are computed once on arrival by the same element-wise functions as the batch form, and its
-    derivative by the same :func:`slope_coefficients` on the same window, so the emitted rows
-    equal the batch form's.
-    """
-
-    def __init__(self, robot: RobotParameters, config: SensorPathConfig = SensorPathConfig()):
-        self.robot = robot
-        self.config = config
-        self.k = int(config.derivative_half_window)
-        act = robot.actuator
-        self._lo = np.asarray(act.stroke_min if config.check_stroke else act.geometric_min)
-        self._hi = np.asarray(act.stroke_max if config.check_stroke else act.geometric_max)
-        # recent accepted samples: (t, segment, seq, theta, length, torque)
-        self._buf: deque = deque()
-        self._emitted_upto = -1
-        self._seq = -1
-        self._segment = 0
-        self._last_t = -np.inf
-        self._last_power = None
-        self._last_emit_t = None
-        self._last_emit_seg = None
-        self.samples_used = 0
-        self.samples_rejected = 0
-        self.rejections: dict = {}
-        self.gaps = 0
-
-    def check(self, t: float, length: np.ndarray, force: np.ndarray) -> Optional[str]:
-        """The rejection reason of one sample, or None (the rules of :func:`validate_samples`)."""
-        if not (np.isfinite(t) and np.isfinite(length).all() and np.isfinite(force).all()):
-            return REJECT_NONFINITE
-        if not ((length >= self._lo).all() and (length <= self._hi).all()):
-            return REJECT_RANGE
-        if not t > self._last_t:
-            return REJECT_TIME
-        return None
-
-    def push(self, t: float, length, force):
-        """Offer one sample. Returns ``(rejection_reason_or_None, emitted_rows)``."""
-        length = np.asarray(length, dtype=float)
-        force = np.asarray(force, dtype=float)
-        why = self.check(t, length, force)
-        if why is not None:
-            self.samples_rejected += 1
-            self.rejections[why] = self.rejections.get(why, 0) + 1
-            return why, []
-        out = []
-        if self._buf and t - self._last_t > self.config.max_gap:
-            out += self._emit_through(self._seq)     # the window may not cross the gap
-            self._segment += 1
-            self.gaps += 1
-        self._last_t = float(t)
-        self._seq += 1
-        self.samples_used += 1
-        act = self.robot.actuator
-        theta = hydraulics.joint_angles_in_range(act, length)
-        torque = hydraulics.joint_torque_in_range(act, length, force)
-        stacked = np.stack([theta, length])        # the values whose slopes are needed
-        self._buf.append((float(t), self._segment, self._seq, theta, stacked, torque))
-        out += self._emit_through(self._seq - self.k)
-        return None, out
-
-    def flush(self):
-        """Emit every sample still waiting for future neighbours (end of data)."""
-        return self._emit_through(self._seq)
-
-    def _emit_through(self, target: int):
-        rows = []
-        k = self.k
-        buf = self._buf
-        while buf and self._emitted_upto < target:
-            seq = self._emitted_upto + 1
-            centre = seq - buf[0][2]
-            t_c, seg_c = buf[centre][0], buf[centre][1]
-            window = [buf[j] if 0 <= j < len(buf) and buf[j][1] == seg_c else None
-                      for j in range(centre - k, centre + k + 1)]
-            inside = [w is not None for w in window]
-            coef = slope_coefficients_row([w[0] - t_c if w is not None else 0.0
-                                           for w in window], inside)
-            slope = None
-            for c, w in zip(coef, window):          # sum_w c_w y_w, in window order
-                if w is not None:
-                    slope = c * w[4] if slope is None else slope + c * w[4]
-                else:
-                    slope = 0.0 * buf[centre][4] if slope is None else slope + 0.0
-            theta_dot, cyl_vel = slope
-            torque = buf[centre][5]
-            mech, fric = sample_powers(self.robot, torque, theta_dot, cyl_vel)
-            p = mech + fric
-            if self._last_power is not None and self._last_emit_seg == seg_c:
-                step = 0.5 * (p + self._last_power) * (t_c - self._last_emit_t)
-            else:
-                step = np.zeros_like(p)
-            rows.append(EmittedSample(t=t_c, segment=seg_c, theta=buf[centre][3],
-                                      theta_dot=theta_dot, torque=torque,
-                                      cylinder_velocity=cyl_vel, mechanical_power=mech,
-                                      friction_power=fric, energy_step=step))
-            self._last_power, self._last_emit_t, self._last_emit_seg = p, t_c, seg_c
-            self._emitted_upto = seq
-            # drop what no future window can need: samples more than k before the next centre
-            while buf and buf[0][2] < seq + 1 - k:
-                buf.popleft()
-        return rows
-
-
-@dataclass(frozen=True)
-class EmittedSample:
-    """One final row of the streaming sensor path (arrays of shape (n_legs, 2))."""
-
-    t: float
-    segment: int
-    theta: np.ndarray
-    theta_dot: np.ndarray
-    torque: np.ndarray
-    cylinder_velocity: np.ndarray
-    mechanical_power: np.ndarray
-    friction_power: np.ndarray
-    energy_step: np.ndarray
-
-    @property
-    def power(self) -> np.ndarray:
-        """Total power per actuator, W."""
-        return self.mechanical_power + self.friction_power
 
 
 def simulate_sensors(robot: RobotParameters, gait, t, support_model: str = "paper", *,
@@ -470,25 +345,27 @@ class BlockSensorPath:
         n = self._t.size
         stop = n if final else max(self._n_context, n - self.k)
         est = estimate(self.robot, self._t, self._length, self._force, self._seg, self.k)
-        sel = slice(self._n_context, stop)
-        rows = np.arange(self._n_context, stop)
+        first = self._n_context
+        sel = slice(first, stop)
         powers = {"total": est.power, "mech": est.mechanical_power, "fric": est.friction_power}
-        shape = (rows.size,) + est.power.shape[1:]
+        shape = (stop - first,) + est.power.shape[1:]
         steps = {k: np.zeros(shape) for k in powers}
-        if rows.size:
-            prev_t = np.concatenate([[self._t[rows[0] - 1] if rows[0] > 0 else -np.inf],
-                                     self._t[rows[:-1]]])
-            prev_seg = np.concatenate([[self._seg[rows[0] - 1] if rows[0] > 0 else -1],
-                                       self._seg[rows[:-1]]])
-            same = (prev_seg == self._seg[rows]) & (self._last_power is not None or
-                                                    np.arange(rows.size) > 0)
-            dt = np.where(same, self._t[rows] - prev_t, 0.0)[:, None, None]
+        if stop > first:
+            t, seg = self._t, self._seg
+            if first:       # the row before is the last one emitted (its power as emitted)
+                prev_t, prev_seg = t[first - 1:stop - 1], seg[first - 1:stop - 1]
+            else:           # the recording's first row: no step into it
+                prev_t = np.concatenate([t[:1], t[:stop - 1]])
+                prev_seg = np.concatenate([[-1], seg[:stop - 1]])
+            half_dt = 0.5 * np.where(seg[sel] == prev_seg, t[sel] - prev_t, 0.0)
             for key, power in powers.items():
-                last = None if self._last_power is None else self._last_power[key]
-                prev = np.concatenate([[last if last is not None else np.zeros(shape[1:])],
-                                       power[rows[:-1]]])
-                steps[key] = np.where(same[:, None, None], 0.5 * (power[rows] + prev) * dt, 0.0)
-            self._last_power = {key: power[rows[-1]] for key, power in powers.items()}
+                step = power[sel].copy()
+                step[1:] += power[first:stop - 1]
+                if first:
+                    step[0] += self._last_power[key]
+                step *= half_dt[:, None, None]   # trapezoid 0.5 (p_i + p_i-1) dt; 0 across gaps
+                steps[key] = step
+            self._last_power = {key: power[stop - 1] for key, power in powers.items()}
         block = Block(estimate=SensorEstimate(
             t=est.t[sel], segment=est.segment[sel], theta=est.theta[sel],
             theta_dot=est.theta_dot[sel], torque=est.torque[sel],

@@ -1,0 +1,206 @@
+"""The sensor path one sample at a time (the live monitor's form), in Python floats.
+
+The same rules and formulas as :func:`sensors.process_batch`: validation as
+:func:`sensors.validate_samples`, theta / tau / friction by the element-wise formulas of
+:mod:`.kernels` (the batch form evaluates the very same expressions on numpy columns), the
+derivative by :func:`sensors.slope_coefficients_row` on the same window, the trapezoid as
+``(p_i + p_i-1) * (dt / 2)``. The emitted rows equal the batch form's to rounding (tested to
+1e-12). One sample costs a few microseconds: eight numbers are cheaper as floats than as
+numpy arrays, whose per-call overhead would dominate.
+"""
+from __future__ import annotations
+
+import math
+from collections import deque
+from typing import List, Optional, Sequence
+
+import numpy as np
+
+from . import kernels
+from .params import RobotParameters
+from .sensors import (REJECT_NONFINITE, REJECT_RANGE, REJECT_TIME, SensorPathConfig,
+                      slope_coefficients_row)
+
+_M = kernels.MATH
+_isfinite = math.isfinite
+friction_power = kernels.friction_power
+
+
+class EmittedSample:
+    """One final row of the streaming sensor path.
+
+    Values are kept as flat tuples in the robot's actuator order (``*_flat``); the array
+    properties give them shaped (n_legs, 2).
+    """
+
+    __slots__ = ("t", "segment", "shape", "theta_flat", "theta_dot_flat", "torque_flat",
+                 "cylinder_velocity_flat", "mechanical_power_flat", "friction_power_flat",
+                 "energy_step_flat")
+
+    def __init__(self, t: float, segment: int, shape, theta, theta_dot, torque,
+                 cylinder_velocity, mechanical_power, friction_power, energy_step) -> None:
+        self.t, self.segment, self.shape = t, segment, tuple(shape)
+        self.theta_flat, self.theta_dot_flat, self.torque_flat = theta, theta_dot, torque
+        self.cylinder_velocity_flat = cylinder_velocity
+        self.mechanical_power_flat, self.friction_power_flat = mechanical_power, friction_power
+        self.energy_step_flat = energy_step
+
+    def _array(self, values) -> np.ndarray:
+        return np.array(values, dtype=float).reshape(self.shape)
+
+    theta = property(lambda self: self._array(self.theta_flat), doc="rad")
+    theta_dot = property(lambda self: self._array(self.theta_dot_flat), doc="rad/s")
+    torque = property(lambda self: self._array(self.torque_flat), doc="N m")
+    cylinder_velocity = property(lambda self: self._array(self.cylinder_velocity_flat),
+                                 doc="m/s")
+    mechanical_power = property(lambda self: self._array(self.mechanical_power_flat), doc="W")
+    friction_power = property(lambda self: self._array(self.friction_power_flat), doc="W")
+    energy_step = property(lambda self: self._array(self.energy_step_flat),
+                           doc="J, trapezoid step from the previous row")
+
+    @property
+    def power(self) -> np.ndarray:
+        """Total power per actuator, W."""
+        return self.mechanical_power + self.friction_power
+
+
+class StreamingSensorPath:
+    """Sample-by-sample form of :func:`sensors.process_batch` with the same numbers.
+
+    Feed samples with :meth:`push`; each accepted sample is emitted once its derivative window
+    is complete (k samples later, at a gap, or at :meth:`flush`).
+    """
+
+    def __init__(self, robot: RobotParameters, config: SensorPathConfig = SensorPathConfig()):
+        self.robot = robot
+        self.config = config
+        self.k = int(config.derivative_half_window)
+        act = robot.actuator
+        self.shape = (len(robot.leg_names), 2)
+        n = self.shape[0] * 2
+        self.size = n
+        lo = act.stroke_min if config.check_stroke else act.geometric_min
+        hi = act.stroke_max if config.check_stroke else act.geometric_max
+        self._lo = [float(lo[i % 2]) for i in range(n)]       # flat order: leg, then joint
+        self._hi = [float(hi[i % 2]) for i in range(n)]
+        self._joint = [act.joint_constants[i % 2] for i in range(n)]
+        self._friction = robot.friction.constants
+        # recent accepted samples: (t, segment, seq, theta, theta + length, torque), floats
+        self._buf: deque = deque()
+        self._emitted_upto = -1
+        self._seq = -1
+        self._segment = 0
+        self._last_t = -math.inf
+        self._last_power: Optional[List[float]] = None
+        self._last_emit_t = None
+        self._last_emit_seg = None
+        self.samples_used = 0
+        self.samples_rejected = 0
+        self.rejections: dict = {}
+        self.gaps = 0
+
+    def _flat(self, values) -> List[float]:
+        if not isinstance(values, list):
+            values = np.asarray(values, dtype=float).ravel().tolist()
+        if len(values) != self.size:
+            raise ValueError(f"expected {self.size} values per sample, got {len(values)}")
+        return values
+
+    def check(self, t: float, length: Sequence[float], force: Sequence[float]) -> Optional[str]:
+        """The rejection reason of one sample, or None (the rules of ``validate_samples``)."""
+        if not (_isfinite(t) and all(map(_isfinite, length)) and all(map(_isfinite, force))):
+            return REJECT_NONFINITE
+        for x, lo, hi in zip(length, self._lo, self._hi):
+            if not lo <= x <= hi:
+                return REJECT_RANGE
+        if not t > self._last_t:
+            return REJECT_TIME
+        return None
+
+    def push(self, t: float, length, force):
+        """Offer one sample (flat lists of floats in actuator order, or (n_legs, 2) arrays).
+
+        Returns ``(rejection_reason_or_None, emitted_rows)``.
+        """
+        length, force = self._flat(length), self._flat(force)
+        t = float(t)
+        why = self.check(t, length, force)
+        if why is not None:
+            self.samples_rejected += 1
+            self.rejections[why] = self.rejections.get(why, 0) + 1
+            return why, []
+        out = []
+        if self._buf and t - self._last_t > self.config.max_gap:
+            out += self._emit_through(self._seq)     # the window may not cross the gap
+            self._segment += 1
+            self.gaps += 1
+        self._last_t = t
+        self._seq += 1
+        self.samples_used += 1
+        theta = [kernels.joint_angle(c, k, _M) for c, k in zip(length, self._joint)]
+        torque = [f * kernels.moment_arm(c, k, _M)
+                  for c, f, k in zip(length, force, self._joint)]
+        # the values whose slopes are needed, theta then length, in one list
+        self._buf.append((t, self._segment, self._seq, theta, theta + length, torque))
+        out += self._emit_through(self._seq - self.k)
+        return None, out
+
+    def flush(self):
+        """Emit every sample still waiting for future neighbours (end of data)."""
+        return self._emit_through(self._seq)
+
+    def _emit_through(self, target: int):
+        rows = []
+        k = self.k
+        n = self.size
+        buf = self._buf
+        fr = self._friction
+        while buf and self._emitted_upto < target:
+            seq = self._emitted_upto + 1
+            centre = seq - buf[0][2]
+            t_c, seg_c, _, theta, _, torque = buf[centre]
+            window = [buf[j] if 0 <= j < len(buf) and buf[j][1] == seg_c else None
+                      for j in range(centre - k, centre + k + 1)]
+            coef = slope_coefficients_row([w[0] - t_c if w is not None else 0.0
+                                           for w in window], [w is not None for w in window])
+            if coef[0] != coef[0]:              # fewer than two samples: no derivative
+                slope = [math.nan] * (2 * n)
+            else:
+                slope = _weighted_sum(coef, window)
+            theta_dot, vel = slope[:n], slope[n:]
+            if all(map(_isfinite, theta_dot)):
+                mech = [abs(tau * w) for tau, w in zip(torque, theta_dot)]
+                fric = [friction_power(v, fr, _M) for v in vel]
+            else:                               # powers are 0 where the derivative is unknown
+                mech = [abs(tau * w) if _isfinite(w) else 0.0
+                        for tau, w in zip(torque, theta_dot)]
+                fric = [friction_power(v, fr, _M) if _isfinite(w) else 0.0
+                        for w, v in zip(theta_dot, vel)]
+            p = [a + b for a, b in zip(mech, fric)]
+            if self._last_power is not None and self._last_emit_seg == seg_c:
+                half_dt = 0.5 * (t_c - self._last_emit_t)
+                step = [(a + b) * half_dt for a, b in zip(p, self._last_power)]
+            else:
+                step = [0.0] * n
+            rows.append(EmittedSample(t_c, seg_c, self.shape, theta, theta_dot, torque, vel,
+                                      mech, fric, step))
+            self._last_power, self._last_emit_t, self._last_emit_seg = p, t_c, seg_c
+            self._emitted_upto = seq
+            # drop what no future window can need: samples more than k before the next centre
+            while buf and buf[0][2] < seq + 1 - k:
+                buf.popleft()
+        return rows
+
+
+def _weighted_sum(coef, window) -> List[float]:
+    """sum_w c_w y_w over the window samples present, in window order (as the batch form's
+    sum, where an absent sample adds an exact 0); y = theta and length of each sample."""
+    present = [(c, w[4]) for c, w in zip(coef, window) if w is not None]
+    if len(present) == 3:
+        (c0, y0), (c1, y1), (c2, y2) = present
+        return [c0 * a + c1 * b + c2 * d for a, b, d in zip(y0, y1, y2)]
+    (c0, y0), rest = present[0], present[1:]
+    out = [c0 * a for a in y0]
+    for c, y in rest:
+        out = [s + c * a for s, a in zip(out, y)]
+    return out
