@@ -4,7 +4,8 @@ Writes a bag of N CylinderState messages (default 1,000,000; a simulated SCalf a
 MCAP and in sqlite3 storage, then, each in a fresh process, times (a) the baseline: rosbags'
 Reader and ``deserialize_cdr`` over every message, and (b) ``analyze_bag`` (decoding in bulk,
 the sensor path and the live monitor's accounting, streamed chunk by chunk). Prints msg/s,
-the ratio and the peak RSS of each process.
+the ratio and the peak RSS of each process. Both children tune the allocator as the
+``scalf-energy`` command does (scalf_energy_ros/runtime.py).
 
     .venv/bin/python benchmarks/bag.py [--messages 1000000] [--storage mcap,sqlite3]
 """
@@ -63,6 +64,8 @@ def child(kind: str, path: str) -> None:
     from scalf_energy_ros.bag.analysis import analyze_bag
     from scalf_energy_ros.bag.typestore import typestore
     from scalf_energy_ros.model import load_config
+    from scalf_energy_ros.runtime import tune_allocator
+    tune_allocator()                  # as `scalf-energy` does; the same for both, to be fair
     st = typestore()
     robot, _, _ = load_config()
     start = time.perf_counter()

@@ -21,12 +21,13 @@ from ..model.energy import predict_energy
 from ..model.params import RobotParameters
 from ..model.sensors import BlockSensorPath
 from . import cdr, reader
+from .prefetch import prefetch
 from .errors import BagProblem
 from .typestore import CYLINDER_STATE, ENERGY_ESTIMATE, GAIT_PARAMETERS
 
 ODOMETRY = "nav_msgs/msg/Odometry"
 SERIES_POINTS = 20_000
-BLOCK_SAMPLES = 32_768   # cylinder samples handed to the sensor path at once
+BLOCK_SAMPLES = 4_096    # cylinder samples handed to the sensor path at once (cache-sized)
 
 
 class Decimator:
@@ -157,7 +158,8 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
             stamp, length, force = stamp[keep], length[keep], force[keep]
         account(sensor.push(stamp, length, force))
 
-    batches = reader.batches(bag, wanted, (lambda n: progress(n, bag.size)) if progress else None)
+    batches = prefetch(reader.batches(bag, wanted, (lambda n: progress(n, bag.size))
+                                      if progress else None))
     for batch in batches:
         if batch.msgtype == GAIT_PARAMETERS or batch.msgtype == ODOMETRY \
                 or batch.msgtype == ENERGY_ESTIMATE:

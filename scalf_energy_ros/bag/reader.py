@@ -154,12 +154,14 @@ def _mcap_scan_batches(bag: Bag, path, wanted, progress, state) -> Iterator[RawB
                 yield RawBatch(ch.topic, ch.schema_name, b.log_time, b.offset, b.size, b.buffer)
 
 
-SQL_BATCH = 50_000
+SQL_BATCH = 10_000          # messages of one id range at most (cache-sized pieces)
+SQL_BATCH_BYTES = 32 << 20  # and about this many bytes
 
 
 def _sqlite_batches(bag: Bag, path, wanted, progress) -> Iterator[RawBatch]:
     try:
         conn = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+        conn.text_factory = bytes            # group_concat of blobs comes back as bytes
         topics = conn.execute("SELECT id, name, type FROM topics").fetchall()
     except sqlite3.DatabaseError as exc:
         bag.problems.append(BagProblem(f"not a readable sqlite3 bag file: {exc}", path))
@@ -167,42 +169,88 @@ def _sqlite_batches(bag: Bag, path, wanted, progress) -> Iterator[RawBatch]:
     try:
         defs = {}
         try:
-            defs = dict(conn.execute(
-                "SELECT topic_type, encoded_message_definition FROM message_definitions"))
+            defs = {_text(k): _text(v) for k, v in conn.execute(
+                "SELECT topic_type, encoded_message_definition FROM message_definitions")}
         except sqlite3.DatabaseError:
             pass
         by_id = {}
         for tid, name, msgtype in topics:
+            name, msgtype = _text(name), _text(msgtype)
             bag.topics.setdefault(name, TopicInfo(name, msgtype, defs.get(msgtype, "")))
             by_id[tid] = (name, msgtype)
+        chosen = [(tid, name, msgtype) for tid, (name, msgtype) in by_id.items()
+                  if wanted is None or wanted(name, msgtype)]
+        bulk = _text(conn.execute("PRAGMA encoding").fetchone()[0]).upper() == "UTF-8"
         total = max(1, path.stat().st_size)
-        count = conn.execute("SELECT COUNT(*) FROM messages").fetchone()[0] or 1
-        seen = 0
-        for tid, (name, msgtype) in by_id.items():
-            if wanted is not None and not wanted(name, msgtype):
-                seen += conn.execute("SELECT COUNT(*) FROM messages WHERE topic_id=?",
-                                     (tid,)).fetchone()[0]
-                continue
-            cur = conn.execute("SELECT timestamp, data FROM messages WHERE topic_id=? "
-                               "ORDER BY id", (tid,))
-            while True:
+        count = conn.execute("SELECT COUNT(*) FROM messages").fetchone()[0]
+        lo, hi = conn.execute("SELECT MIN(id), MAX(id) FROM messages").fetchone()
+        if not count or not chosen:
+            return
+        # step through id ranges (recording order; the topics interleave in it) holding at
+        # most SQL_BATCH messages and about SQL_BATCH_BYTES; each topic's messages of a range
+        # come as one batch
+        span = max(1, min(SQL_BATCH, int(SQL_BATCH_BYTES * count / total)))
+        fetch = _sqlite_range_bulk if bulk else _sqlite_range_rows
+        for a in range(lo, hi + 1, span):
+            for tid, name, msgtype in chosen:
                 try:
-                    rows = cur.fetchmany(SQL_BATCH)
+                    batch = fetch(conn, name, msgtype, tid, a, a + span)
                 except sqlite3.DatabaseError as exc:
-                    bag.problems.append(BagProblem(f"corrupted sqlite3 data: {exc}", path))
-                    break
-                if not rows:
-                    break
-                stamps = np.fromiter((r[0] for r in rows), dtype=np.int64, count=len(rows))
-                datas = [r[1] for r in rows]
-                sizes = np.fromiter((len(d) for d in datas), dtype=np.int64, count=len(rows))
-                offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]])
-                bag.topics[name].count += len(rows)
-                seen += len(rows)
-                if progress:
-                    progress(int(total * seen / count))
-                yield RawBatch(name, msgtype, stamps, offsets, sizes, b"".join(datas))
+                    bag.problems.append(BagProblem(
+                        f"corrupted sqlite3 data (rows {a}..{a + span - 1} of {name} "
+                        f"skipped): {exc}", path))
+                    continue
+                if batch is None:
+                    continue
+                bag.topics[name].count += len(batch)
+                yield batch
+            if progress:
+                progress(int(total * min(1.0, (a + span - lo) / max(1, hi + 1 - lo))))
     except sqlite3.DatabaseError as exc:
         bag.problems.append(BagProblem(f"corrupted sqlite3 bag file: {exc}", path))
     finally:
         conn.close()
+
+
+def _text(value) -> str:
+    return value.decode("utf-8", "replace") if isinstance(value, bytes) else value
+
+
+def _sqlite_range_bulk(conn, name, msgtype, tid, a, b) -> Optional[RawBatch]:
+    """Messages a <= id < b of one topic in one row: the blobs concatenated by SQLite
+    (``group_concat`` keeps a blob's bytes as they are in a UTF-8 database), the stamps and,
+    unless every message has one size, the sizes as text. Python makes no object per message."""
+    (data, stamps, n, nbytes, smin, smax), = conn.execute(
+        "SELECT group_concat(data, ''), group_concat(timestamp, ','), COUNT(*), "
+        "SUM(LENGTH(data)), MIN(LENGTH(data)), MAX(LENGTH(data)) FROM "
+        "(SELECT data, timestamp FROM messages WHERE topic_id=? AND id>=? AND id<? ORDER BY id)",
+        (tid, a, b)).fetchall()
+    if not n:
+        return None
+    if smin == smax:
+        sizes = np.full(n, smin, dtype=np.int64)
+    else:
+        (text,), = conn.execute(
+            "SELECT group_concat(LENGTH(data), ',') FROM (SELECT data FROM messages "
+            "WHERE topic_id=? AND id>=? AND id<? ORDER BY id)", (tid, a, b)).fetchall()
+        sizes = np.array(text.split(b","), dtype=np.int64)
+    log_time = np.array(stamps.split(b","), dtype=np.int64)
+    if data is None:
+        data = b""
+    if len(data) != nbytes or sizes.size != n or log_time.size != n:
+        return _sqlite_range_rows(conn, name, msgtype, tid, a, b)    # never expected
+    offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+    return RawBatch(name, msgtype, log_time, offsets, sizes, data)
+
+
+def _sqlite_range_rows(conn, name, msgtype, tid, a, b) -> Optional[RawBatch]:
+    """The same batch, one row per message (a database not in UTF-8)."""
+    rows = conn.execute("SELECT timestamp, data FROM messages WHERE topic_id=? AND id>=? "
+                        "AND id<? ORDER BY id", (tid, a, b)).fetchall()
+    if not rows:
+        return None
+    stamps = np.fromiter((r[0] for r in rows), dtype=np.int64, count=len(rows))
+    datas = [bytes(r[1]) for r in rows]
+    sizes = np.fromiter((len(d) for d in datas), dtype=np.int64, count=len(rows))
+    offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+    return RawBatch(name, msgtype, stamps, offsets, sizes, b"".join(datas))

@@ -6,6 +6,7 @@ import sys
 from typing import List, Optional
 
 from ..model.errors import ModelError
+from ..runtime import tune_allocator
 from . import optimize, predict, reproduce, sweep
 from .common import fail
 
@@ -33,6 +34,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     """Entry point; returns the exit status (2 for invalid input, never a traceback)."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    tune_allocator()
     try:
         return int(args.func(args) or 0)
     except ModelError as exc:

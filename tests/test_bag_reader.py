@@ -1,0 +1,79 @@
+"""The bag reader's fast paths give exactly the messages of the plain ones; read-ahead is safe."""
+import threading
+
+import numpy as np
+import pytest
+
+from bag_helpers import make_bag
+from scalf_energy_ros.bag import reader
+from scalf_energy_ros.bag.prefetch import prefetch
+from scalf_energy_ros.bag.typestore import typestore
+
+
+def _messages(bag_path, fetch=None, monkeypatch=None):
+    if fetch is not None:
+        monkeypatch.setattr(reader, "_sqlite_range_bulk", fetch)
+    bag = reader.open_bag(bag_path)
+    out = []
+    for b in reader.batches(bag):
+        out += [(b.topic, int(b.log_time[i]), b.message(i)) for i in range(len(b))]
+    return out, bag
+
+
+def test_sqlite_bulk_equals_row_by_row(tmp_path, robot, gait, monkeypatch):
+    """group_concat in id ranges: the same messages, times and bytes as one row per message,
+    over several topics with messages of different sizes and ranges smaller than the bag."""
+    make_bag(tmp_path / "s", robot, gait, "sqlite3", seconds=1.0)
+    monkeypatch.setattr(reader, "SQL_BATCH", 97)
+    bulk, bag = _messages(tmp_path / "s")
+    assert not bag.problems
+    rows, _ = _messages(tmp_path / "s", reader._sqlite_range_rows, monkeypatch)
+    assert len(bulk) == len(rows) > 500
+    by_topic = lambda ms, t: [m for m in ms if m[0] == t]   # noqa: E731
+    for topic in {m[0] for m in rows}:
+        assert by_topic(bulk, topic) == by_topic(rows, topic)
+    sizes = {len(m[2]) for m in bulk}
+    assert len(sizes) > 1                      # the mixed-size path was exercised
+    st = typestore()
+    first = next(m for m in bulk if m[0] == "/scalf/cylinder_states")
+    assert len(st.deserialize_cdr(first[2], "scalf_energy_msgs/msg/CylinderState").length) == 8
+
+
+def test_sqlite_uniform_sizes_in_one_range(tmp_path, robot, gait):
+    t, _, _ = make_bag(tmp_path / "u", robot, gait, "sqlite3", seconds=0.4, odom=False)
+    msgs, bag = _messages(tmp_path / "u")
+    cyl = [m for m in msgs if m[0] == "/scalf/cylinder_states"]
+    assert len(cyl) == t.size and len({len(m[2]) for m in cyl}) == 1
+    assert [m[1] for m in cyl] == sorted(m[1] for m in cyl)
+
+
+def test_prefetch_keeps_order_and_raises_in_the_caller():
+    assert list(prefetch(iter(range(1000)), depth=3)) == list(range(1000))
+
+    def failing():
+        yield 1
+        yield 2
+        raise ValueError("corrupt")
+    got = []
+    with pytest.raises(ValueError, match="corrupt"):
+        for x in prefetch(failing()):
+            got.append(x)
+    assert got == [1, 2]
+
+
+def test_prefetch_stops_its_thread_when_the_caller_stops():
+    closed = threading.Event()
+
+    def endless():
+        try:
+            i = 0
+            while True:
+                yield np.full(10, i)
+                i += 1
+        finally:
+            closed.set()
+    gen = prefetch(endless(), depth=2)
+    assert int(next(gen)[0]) == 0 and int(next(gen)[0]) == 1
+    gen.close()
+    assert closed.wait(5.0)
+    assert not any(t.name == "bag-prefetch" for t in threading.enumerate())
