@@ -21,39 +21,13 @@ from ..model.energy import predict_energy
 from ..model.params import RobotParameters
 from ..model.sensors import BlockSensorPath
 from . import cdr, reader
+from .bounded import Decimator, EnergyAtStamp
 from .prefetch import prefetch
 from .errors import BagProblem
 from .typestore import CYLINDER_STATE, ENERGY_ESTIMATE, GAIT_PARAMETERS
 
 ODOMETRY = "nav_msgs/msg/Odometry"
-SERIES_POINTS = 20_000
 BLOCK_SAMPLES = 4_096    # cylinder samples handed to the sensor path at once (cache-sized)
-
-
-class Decimator:
-    """Keeps at most ``limit`` evenly spaced rows of a stream of unknown length."""
-
-    def __init__(self, limit: int = SERIES_POINTS) -> None:
-        self.limit = limit
-        self.stride = 1
-        self.seen = 0
-        self.parts: Dict[str, List[np.ndarray]] = {}
-
-    def add(self, **arrays) -> None:
-        n = len(next(iter(arrays.values())))
-        idx = np.arange(self.seen, self.seen + n)
-        keep = idx % self.stride == 0
-        self.seen += n
-        for k, v in arrays.items():
-            self.parts.setdefault(k, []).append(np.asarray(v)[keep])
-        if sum(len(p) for p in self.parts[next(iter(arrays))]) > 2 * self.limit:
-            self.stride *= 2
-            for k in self.parts:
-                whole = np.concatenate(self.parts[k])
-                self.parts[k] = [whole[::2]]
-
-    def series(self) -> Dict[str, np.ndarray]:
-        return {k: np.concatenate(v) if v else np.empty(0) for k, v in self.parts.items()}
 
 
 @dataclass
@@ -73,7 +47,6 @@ class BagResult:
     monitor: dict = field(default_factory=dict)
     gait: dict = field(default_factory=dict)
     series: Dict[str, np.ndarray] = field(default_factory=dict)
-    energy_at: Optional[object] = None      # callable t -> cumulative energy (J)
     acc: Optional[EnergyAccumulator] = None
 
     @property
@@ -107,11 +80,10 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
     rejections: Dict[str, int] = {}
     unknown_names: set = set()
     decim = Decimator()
-    cum_t: List[np.ndarray] = []
-    cum_e: List[np.ndarray] = []
+    at_monitor = EnergyAtStamp()     # offline energy at the monitor's last estimate
     joint_mech = np.zeros((len(robot.leg_names), 2))
     joint_fric = np.zeros((len(robot.leg_names), 2))
-    monitor_msgs: List[dict] = []
+    monitor: Dict[str, object] = {"count": 0}   # the latest /scalf/energy and how many
     chosen: Dict[str, Optional[str]] = {"topic": topic}
     t_first: Dict[str, float] = {}
     undecodable = 0
@@ -126,8 +98,7 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
         if est.t.size == 0:
             return
         acc.add_rows(est.t, est.segment, block.energy_steps)
-        cum_t.append(est.t)
-        cum_e.append(np.cumsum(block.energy_steps.sum((1, 2))))
+        at_monitor.add(est.t, block.energy_steps.sum((1, 2)))
         joint_mech[...] += block.mechanical_steps.sum(0)
         joint_fric[...] += block.friction_steps.sum(0)
         decim.add(t=est.t, theta=est.theta.reshape(len(est.t), -1),
@@ -185,11 +156,14 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
                     stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
                     acc.add_odometry(stamp, msg.pose.pose.position.x)
                 else:
-                    monitor_msgs.append({"stamp": msg.header.stamp.sec
-                                         + 1e-9 * msg.header.stamp.nanosec,
-                                         "energy": msg.energy, "energy_cost": msg.energy_cost,
-                                         "cycles_completed": msg.cycles_completed,
-                                         "samples_used": msg.samples_used})
+                    stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+                    monitor["count"] += 1
+                    if stamp >= monitor.get("stamp", -np.inf):
+                        monitor.update(stamp=stamp, energy=msg.energy,
+                                       energy_cost=msg.energy_cost,
+                                       cycles_completed=msg.cycles_completed,
+                                       samples_used=msg.samples_used)
+                        at_monitor.ask(stamp)
             continue
         if chosen["topic"] is None:
             chosen["topic"] = batch.topic
@@ -225,6 +199,7 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
             push_pending()
     push_pending()
     account(sensor.finish())
+    at_monitor.finish()
     acc.discard_open_cycle()
     result.acc = acc
     result.topic = chosen["topic"]
@@ -249,7 +224,7 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
             f"{rejections['time stamp not increasing']} cylinder message(s) out of time order "
             "(not integrated)", where))
     _fill(result, robot, acc, sensor, rejections, unknown_names, joint_mech, joint_fric,
-          decim, cum_t, cum_e, monitor_msgs)
+          decim, monitor, at_monitor)
     return result
 
 
@@ -259,7 +234,7 @@ def _known(info) -> bool:
 
 
 def _fill(result: BagResult, robot, acc: EnergyAccumulator, sensor, rejections, unknown_names,
-          joint_mech, joint_fric, decim, cum_t, cum_e, monitor_msgs) -> None:
+          joint_mech, joint_fric, decim, monitor, at_monitor) -> None:
     duration = acc.integrated_time
     distance, source = acc.distance()
     energy = acc.energy
@@ -333,12 +308,8 @@ def _fill(result: BagResult, robot, acc: EnergyAccumulator, sensor, rejections, 
         }
         if math.isfinite(cost_all):
             result.prediction["measured_over_predicted"] = cost_all / d["energy_cost_j_per_m"]
-    if monitor_msgs:
-        result.monitor = max(monitor_msgs, key=lambda m: m["stamp"])
-        result.monitor["count"] = len(monitor_msgs)
+    if monitor["count"]:
+        result.monitor = dict(monitor)
+        # what the analysis integrated up to the monitor's stamp (None if not found)
+        result.monitor["offline_energy"] = at_monitor.value
     result.series = decim.series()
-    if cum_t:
-        t_all = np.concatenate(cum_t)
-        offsets = np.concatenate([[0.0], np.cumsum([c[-1] for c in cum_e])[:-1]])
-        e_all = np.concatenate([c + o for c, o in zip(cum_e, offsets)])
-        result.energy_at = lambda t: float(np.interp(t, t_all, e_all, left=0.0))

@@ -144,8 +144,8 @@ def _offline(bag_dir: pathlib.Path, out: pathlib.Path, args) -> int:
                             out=str(out / "report"), json=False, csv=False, config=args.config)
     status, results = analyze.analyze_and_report(ns)
     res = results[0] if results else None
-    if res is not None and res.monitor and res.energy_at is not None:
-        offline = res.energy_at(res.monitor["stamp"])
+    if res is not None and res.monitor and res.monitor.get("offline_energy") is not None:
+        offline = res.monitor["offline_energy"]
         live = res.monitor["energy"]
         print(f"  live monitor vs offline, same data up to the last published estimate: energy "
               f"{live:.2f} J vs {offline:.2f} J ({100 * (offline / live - 1):+.3f} %)")
