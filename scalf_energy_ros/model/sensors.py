@@ -90,21 +90,30 @@ def slope_coefficients(dt, inside) -> np.ndarray:
     """Least-squares slope weights c_w with dy/dt = sum_w c_w y_w (Eq. 43's derivative).
 
     Args:
-        dt: (N, W) time of each window sample relative to the window's centre sample, s.
-        inside: (N, W) which window samples exist (same segment, inside the record).
+        dt: (W, N) time of each window sample relative to the window's centre sample, s
+            (window-major: each of the W rows is one long contiguous column of samples).
+        inside: (W, N) which window samples exist (same segment, inside the record).
 
     Returns:
-        (N, W) weights; NaN rows where fewer than two samples are inside.
+        (W, N) weights; NaN columns where fewer than two samples are inside. The sums run
+        over w in window order, as in :func:`slope_coefficients_row`.
     """
-    w = inside.astype(float)
+    inside = np.asarray(inside, dtype=bool)
     dt = np.where(inside, dt, 0.0)
-    count = w.sum(-1)
+    w = inside.astype(float)
+    count = w[0].copy()
+    mean_t = w[0] * dt[0]
+    for j in range(1, w.shape[0]):
+        count += w[j]
+        mean_t += w[j] * dt[j]
     with np.errstate(invalid="ignore", divide="ignore"):
-        mean_t = (w * dt).sum(-1) / count
-        dtc = np.where(inside, dt - mean_t[:, None], 0.0)
-        sxx = (dtc ** 2).sum(-1)
-        coef = dtc / sxx[:, None]
-    return np.where((count >= 2)[:, None], coef, np.nan)
+        mean_t /= count
+        dtc = np.where(inside, dt - mean_t, 0.0)
+        sxx = dtc[0] ** 2
+        for j in range(1, w.shape[0]):
+            sxx += dtc[j] ** 2
+        coef = dtc / sxx
+    return np.where(count >= 2, coef, np.nan)
 
 
 def slope_coefficients_row(dt, inside):
@@ -147,12 +156,12 @@ def local_slope(t, y, seg, k: int) -> np.ndarray:
     pad_t = np.concatenate([np.zeros(k), t, np.zeros(k)])
     pad_seg = np.concatenate([np.full(k, -1), seg, np.full(k, -1)])   # segment ids are >= 0
     pad_y = np.concatenate([np.zeros((k, flat.shape[1])), flat, np.zeros((k, flat.shape[1]))])
-    inside = np.stack([pad_seg[j:j + n] == seg for j in range(width)], axis=1)
-    dt = np.stack([pad_t[j:j + n] for j in range(width)], axis=1) - t[:, None]
-    coef = slope_coefficients(dt, inside)       # 0 outside the window, NaN rows if < 2 inside
-    slope = coef[:, 0, None] * pad_y[0:n]
+    inside = np.stack([pad_seg[j:j + n] == seg for j in range(width)])     # (W, N)
+    dt = np.stack([pad_t[j:j + n] for j in range(width)]) - t
+    coef = slope_coefficients(dt, inside)    # 0 outside the window, NaN where < 2 inside
+    slope = coef[0, :, None] * pad_y[0:n]
     for j in range(1, width):
-        slope += coef[:, j, None] * pad_y[j:j + n]
+        slope += coef[j, :, None] * pad_y[j:j + n]
     return slope.reshape(y.shape)
 
 
