@@ -7,7 +7,10 @@ energy_monitor node receive them with the same sensor-data QoS; for each we prin
 messages lost, the latency from the header stamp to the end of the callback (p50/p99) and the
 CPU used. Everything stays on loopback on a domain of its own.
 
-    .venv/bin/python benchmarks/live.py [--rates 1000,2000,4000] [--seconds 5]
+    .venv/bin/python benchmarks/live.py [--rates 1000,2000,4000] [--seconds 5] [--repeat 3]
+
+Each node runs ``--repeat`` times per rate, alternating with the relay; the table gives the
+medians (messages sent and lost are summed) and the range of the per-run latency ratios.
 """
 from __future__ import annotations
 
@@ -142,26 +145,39 @@ def main() -> None:
     parser.add_argument("--idle-monitor", action="store_true",
                         help="also run the energy_monitor node with its callback emptied "
                              "(separates rclpy's cost from the model's)")
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="runs of each node per rate, alternating relay and monitor so "
+                             "that the machine's drift hits both; medians are compared")
     args = parser.parse_args()
     env = dict(os.environ)
     env.setdefault("AMENT_PREFIX_PATH", sys.prefix)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env.setdefault("ROS_DOMAIN_ID", str(150 + os.getpid() % 50))
     os.environ.update(env)
-    print(f"domain {env['ROS_DOMAIN_ID']}, {args.seconds:g} s per run, 8 cylinders per message")
+    kinds = ["relay", "monitor"] + (["idle"] if args.idle_monitor else [])
+    print(f"domain {env['ROS_DOMAIN_ID']}, {args.seconds:g} s per run, {args.repeat} runs of each "
+          "node per rate (alternating), 8 cylinders per message; medians over the runs")
     print(f"{'rate Hz':>8} | {'node':<8} | {'sent':>6} | {'lost':>6} | {'p50 us':>8} | "
           f"{'p99 us':>8} | {'CPU %':>6} | latency vs relay (monitor callback median)")
     for rate in (float(r) for r in args.rates.split(",")):
-        relay = measure("relay", rate, args.seconds, env)
-        monitor = measure("monitor", rate, args.seconds, env)
-        rows = [("relay", relay), ("monitor", monitor)]
-        if args.idle_monitor:
-            rows.append(("idle", measure("idle", rate, args.seconds, env)))
-        for name, r in rows:
-            ratio = "" if name == "relay" else (
-                f"p50 x{r['p50_us'] / relay['p50_us']:.2f}, p99 x{r['p99_us'] / relay['p99_us']:.2f}"
-                f" ({r['callback_us']:.0f} us)")
-            print(f"{rate:8.0f} | {name:<8} | {r['sent']:6d} | {r['lost']:6d} | "
+        runs = {k: [] for k in kinds}
+        for _ in range(max(1, args.repeat)):
+            for kind in kinds:
+                runs[kind].append(measure(kind, rate, args.seconds, env))
+        med = {k: {f: float(np.median([r[f] for r in v])) for f in v[0]} for k, v in runs.items()}
+        for k, v in runs.items():
+            med[k]["sent"] = sum(r["sent"] for r in v)
+            med[k]["lost"] = sum(r["lost"] for r in v)
+        relay = med["relay"]
+        for name in kinds:
+            r = med[name]
+            ratio = ""
+            if name != "relay":
+                pairs = [m["p50_us"] / b["p50_us"] for m, b in zip(runs[name], runs["relay"])]
+                ratio = (f"p50 x{r['p50_us'] / relay['p50_us']:.2f} (runs "
+                         f"{min(pairs):.2f}-{max(pairs):.2f}), p99 x{r['p99_us'] / relay['p99_us']:.2f}"
+                         f" ({r['callback_us']:.0f} us)")
+            print(f"{rate:8.0f} | {name:<8} | {int(r['sent']):6d} | {int(r['lost']):6d} | "
                   f"{r['p50_us']:8.0f} | {r['p99_us']:8.0f} | {r['cpu_pct']:6.1f} | {ratio}",
                   flush=True)
 

@@ -1,7 +1,8 @@
 """Match sensor arrays to the robot's actuators by name, never by index."""
 from __future__ import annotations
 
-from typing import Dict, Sequence, Tuple
+import operator
+from typing import Callable, Dict, Sequence, Tuple
 
 import numpy as np
 
@@ -26,6 +27,7 @@ class NameMap:
         self.expected = tuple(expected)
         self.n_legs = n_legs
         self._cache: Dict[Tuple[str, ...], Tuple[np.ndarray, Tuple[str, ...]]] = {}
+        self._getters: Dict[Tuple[str, ...], Callable] = {}
 
     def order(self, names: Sequence[str]):
         """(indices into the message arrays in robot order, unknown names) or SampleError."""
@@ -56,12 +58,20 @@ class NameMap:
         return out, unknown
 
     def pick_flat(self, names: Sequence[str], *arrays):
-        """:meth:`pick` as flat lists of floats in the robot's order (the per-sample fast path:
-        no numpy call for eight numbers)."""
+        """:meth:`pick` as flat tuples in the robot's order (the per-sample fast path: no
+        numpy call for eight numbers; the elements stay as the message holds them)."""
         n = len(names)
         for a in arrays:
             if len(a) != n:
                 raise SampleError(REJECT_SIZE, "/".join(str(len(x)) for x in (names,) + arrays))
-        idx, unknown = self.order(names)
-        order = idx.tolist() if isinstance(idx, np.ndarray) else idx
-        return [[float(a[i]) for i in order] for a in arrays], unknown
+        key = tuple(names)
+        get = self._getters.get(key)
+        if get is None:
+            idx, unknown = self.order(key)
+            order = [int(i) for i in idx]
+            pick = operator.itemgetter(*order)
+            get = (lambda a: pick(a)) if len(order) > 1 else (lambda a: (pick(a),))
+            get.unknown = unknown
+            if len(self._getters) < 64:
+                self._getters[key] = get
+        return [get(a) for a in arrays], get.unknown

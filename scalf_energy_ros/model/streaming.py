@@ -85,6 +85,7 @@ class StreamingSensorPath:
         self._hi = [float(hi[i % 2]) for i in range(n)]
         self._joint = [act.joint_constants[i % 2] for i in range(n)]
         self._friction = robot.friction.constants
+        self._all_inside = [True] * (2 * self.k + 1)
         # recent accepted samples: (t, segment, seq, theta, theta + length, torque), floats
         self._buf: deque = deque()
         self._emitted_upto = -1
@@ -99,8 +100,8 @@ class StreamingSensorPath:
         self.rejections: dict = {}
         self.gaps = 0
 
-    def _flat(self, values) -> List[float]:
-        if not isinstance(values, list):
+    def _flat(self, values) -> Sequence[float]:
+        if not isinstance(values, (list, tuple)):
             values = np.asarray(values, dtype=float).ravel().tolist()
         if len(values) != self.size:
             raise ValueError(f"expected {self.size} values per sample, got {len(values)}")
@@ -118,7 +119,7 @@ class StreamingSensorPath:
         return None
 
     def push(self, t: float, length, force):
-        """Offer one sample (flat lists of floats in actuator order, or (n_legs, 2) arrays).
+        """Offer one sample (flat sequences of floats in actuator order, or (n_legs, 2) arrays).
 
         Returns ``(rejection_reason_or_None, emitted_rows)``.
         """
@@ -141,7 +142,7 @@ class StreamingSensorPath:
         torque = [f * kernels.moment_arm(c, k, _M)
                   for c, f, k in zip(length, force, self._joint)]
         # the values whose slopes are needed, theta then length, in one list
-        self._buf.append((t, self._segment, self._seq, theta, theta + length, torque))
+        self._buf.append((t, self._segment, self._seq, theta, theta + list(length), torque))
         out += self._emit_through(self._seq - self.k)
         return None, out
 
@@ -159,10 +160,16 @@ class StreamingSensorPath:
             seq = self._emitted_upto + 1
             centre = seq - buf[0][2]
             t_c, seg_c, _, theta, _, torque = buf[centre]
-            window = [buf[j] if 0 <= j < len(buf) and buf[j][1] == seg_c else None
-                      for j in range(centre - k, centre + k + 1)]
-            coef = slope_coefficients_row([w[0] - t_c if w is not None else 0.0
-                                           for w in window], [w is not None for w in window])
+            lo, hi = centre - k, centre + k
+            if lo >= 0 and hi < len(buf) and buf[lo][1] == seg_c == buf[hi][1]:
+                window = [buf[j] for j in range(lo, hi + 1)]     # whole: segments only grow
+                coef = slope_coefficients_row([w[0] - t_c for w in window], self._all_inside)
+            else:
+                window = [buf[j] if 0 <= j < len(buf) and buf[j][1] == seg_c else None
+                          for j in range(lo, hi + 1)]
+                coef = slope_coefficients_row([w[0] - t_c if w is not None else 0.0
+                                               for w in window],
+                                              [w is not None for w in window])
             if coef[0] != coef[0]:              # fewer than two samples: no derivative
                 slope = [math.nan] * (2 * n)
             else:
