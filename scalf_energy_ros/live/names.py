@@ -27,7 +27,7 @@ class NameMap:
         self.expected = tuple(expected)
         self.n_legs = n_legs
         self._cache: Dict[Tuple[str, ...], Tuple[np.ndarray, Tuple[str, ...]]] = {}
-        self._getters: Dict[Tuple[str, ...], Callable] = {}
+        self._getters: Dict[Tuple[str, ...], Tuple[Callable, Tuple[str, ...]]] = {}
 
     def order(self, names: Sequence[str]):
         """(indices into the message arrays in robot order, unknown names) or SampleError."""
@@ -69,9 +69,15 @@ class NameMap:
         if get is None:
             idx, unknown = self.order(key)
             order = [int(i) for i in idx]
-            pick = operator.itemgetter(*order)
-            get = (lambda a: pick(a)) if len(order) > 1 else (lambda a: (pick(a),))
-            get.unknown = unknown
+            if len(order) > 1:
+                pick = operator.itemgetter(*order)
+            else:
+                one = operator.itemgetter(order[0])
+
+                def pick(a):
+                    return (one(a),)
+            get = (pick, unknown)
             if len(self._getters) < 64:
                 self._getters[key] = get
-        return [get(a) for a in arrays], get.unknown
+        pick, unknown = get
+        return [pick(a) for a in arrays], unknown

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import kernels
 from .errors import StrokeLimitError
 from .params import ActuatorGeometry, FrictionParameters
 
@@ -39,7 +38,7 @@ def friction_power(friction: FrictionParameters, piston_velocity) -> np.ndarray:
     branch arrays); equal to ``friction_force(v) * v`` to rounding (tested).
     """
     v = np.asarray(piston_velocity, dtype=float)
-    return kernels.friction_power(v, friction.constants)
+    return friction.power_of_velocity(v)
 
 
 def mount_angle(actuator: ActuatorGeometry, theta) -> np.ndarray:
@@ -65,12 +64,12 @@ def length_in_range(actuator: ActuatorGeometry, length, *, stroke: bool = True) 
     return out
 
 
-def _by_joint(kernel, length, constants) -> np.ndarray:
-    """``kernel(length[..., i], constants[i])`` for each joint i, one column at a time."""
+def _by_joint(kernels_by_joint, length) -> np.ndarray:
+    """``kernels_by_joint[i](length[..., i])`` for each joint i, one column at a time."""
     c = np.asarray(length, dtype=float)
     out = np.empty(c.shape)
-    for i, k in enumerate(constants):
-        out[..., i] = kernel(c[..., i], k)
+    for i, kernel in enumerate(kernels_by_joint):
+        out[..., i] = kernel(c[..., i])
     return out
 
 
@@ -101,7 +100,7 @@ def joint_angles_in_range(actuator: ActuatorGeometry, length) -> np.ndarray:
     """:func:`joint_angles` for lengths already checked to lie in the geometric range.
 
     The same Eq. 42 as :func:`kernels.joint_angle` (the live monitor's per-sample form)."""
-    return _by_joint(kernels.joint_angle, length, actuator.joint_constants)
+    return _by_joint(actuator.angle_kernels, length)
 
 
 def moment_arm(actuator: ActuatorGeometry, length) -> np.ndarray:
@@ -118,7 +117,7 @@ def moment_arm_in_range(actuator: ActuatorGeometry, length) -> np.ndarray:
     """:func:`moment_arm` for lengths already checked to lie in the geometric range.
 
     cos psi = (a^2 + c^2 - b^2) / (2 a c), evaluated as in :func:`kernels.moment_arm`."""
-    return _by_joint(kernels.moment_arm, length, actuator.joint_constants)
+    return _by_joint(actuator.arm_kernels, length)
 
 
 def joint_torque_from_force(actuator: ActuatorGeometry, length, force) -> np.ndarray:

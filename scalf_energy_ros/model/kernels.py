@@ -51,15 +51,38 @@ class JointConstants:
                    arm_s=1.0 / (2 * a))
 
 
+def joint_angle_of(k: JointConstants, xp=NUMPY):
+    """The function c -> theta_i of Eq. 42 for one joint, rad (c inside the geometric range).
+
+    Constants and math functions are bound once: the live monitor calls it per float, the
+    analyser once per column of a block.
+    """
+    base, p, q, acos = k.angle_base, k.angle_p, k.angle_q, xp.acos
+
+    def theta(c):
+        return base - acos(p - q * (c * c))
+    return theta
+
+
+def moment_arm_of(k: JointConstants, xp=NUMPY):
+    """The function c -> a_i sin(psi_i), the moment arm of the cylinder force (corrected
+    Eq. 44), m, for one joint."""
+    a, r, s, sqrt = k.arm_a, k.arm_r, k.arm_s, xp.sqrt
+
+    def arm(c):
+        cos_psi = r / c + s * c
+        return a * sqrt(1.0 - cos_psi * cos_psi)
+    return arm
+
+
 def joint_angle(c, k: JointConstants, xp=NUMPY):
-    """theta_i from the cylinder length c (Eq. 42), rad; c inside the geometric range."""
-    return k.angle_base - xp.acos(k.angle_p - k.angle_q * (c * c))
+    """theta_i from the cylinder length c (Eq. 42), rad."""
+    return joint_angle_of(k, xp)(c)
 
 
 def moment_arm(c, k: JointConstants, xp=NUMPY):
-    """a_i sin(psi_i), the moment arm of the cylinder force (corrected Eq. 44), m."""
-    cos_psi = k.arm_r / c + k.arm_s * c
-    return k.arm_a * xp.sqrt(1.0 - cos_psi * cos_psi)
+    """The moment arm a_i sin(psi_i) at cylinder length c (corrected Eq. 44), m."""
+    return moment_arm_of(k, xp)(c)
 
 
 @dataclass(frozen=True)
@@ -91,14 +114,24 @@ class FrictionConstants:
         return cls(v, vd, c, cd, s, sd, d, dd)
 
 
-def friction_power(v, k: FrictionConstants, xp=NUMPY):
-    """f_f(x_p') x_p' of Eq. 34/35, W, in the sign-symmetric form.
+def friction_power_of(k: FrictionConstants, xp=NUMPY):
+    """The function x_p' -> f_f(x_p') x_p' of Eq. 34/35, W, in the sign-symmetric form.
 
     Extension: (B+ v + Fc+ + Fs+ e^(-v/Cs+)) v; retraction: (B- v - Fc- - Fs- e^(v/Cs-)) v
     = B- v^2 + |v| (Fc- + Fs- e^(-|v|/Cs-)). Both are B_s v^2 + |v| (Fc_s + Fs_s e^(-|v|/Cs_s)).
     """
-    s = xp.sign(v)
-    speed = abs(v)
-    decay = xp.exp(speed * (k.decay + s * k.decay_diff))
-    return (v * v * (k.viscous + s * k.viscous_diff)
-            + speed * ((k.coulomb + s * k.coulomb_diff) + (k.static + s * k.static_diff) * decay))
+    vb, vd, cb, cd = k.viscous, k.viscous_diff, k.coulomb, k.coulomb_diff
+    sb, sd, db, dd = k.static, k.static_diff, k.decay, k.decay_diff
+    sign, exp = xp.sign, xp.exp
+
+    def power(v):
+        s = sign(v)
+        speed = abs(v)
+        return (v * v * (vb + s * vd)
+                + speed * ((cb + s * cd) + (sb + s * sd) * exp(speed * (db + s * dd))))
+    return power
+
+
+def friction_power(v, k: FrictionConstants, xp=NUMPY):
+    """f_f(x_p') x_p' of Eq. 34/35, W (see :func:`friction_power_of`)."""
+    return friction_power_of(k, xp)(v)

@@ -83,6 +83,16 @@ class ActuatorGeometry:
         base = np.array([np.pi / 2, np.pi]) - self.angle_offsets   # alpha_i = base_i - theta_i
         return tuple(kernels.JointConstants.of(a, b, c) for a, b, c in zip(self.a, self.b, base))
 
+    @functools.cached_property
+    def angle_kernels(self):
+        """Per joint, c -> theta (Eq. 42) on numpy arrays."""
+        return tuple(kernels.joint_angle_of(k) for k in self.joint_constants)
+
+    @functools.cached_property
+    def arm_kernels(self):
+        """Per joint, c -> moment arm (corrected Eq. 44) on numpy arrays."""
+        return tuple(kernels.moment_arm_of(k) for k in self.joint_constants)
+
 
 @dataclass(frozen=True)
 class FrictionParameters:
@@ -101,6 +111,11 @@ class FrictionParameters:
     def constants(self) -> "kernels.FrictionConstants":
         """The constants of :func:`kernels.friction_power`."""
         return kernels.FrictionConstants.of(self)
+
+    @functools.cached_property
+    def power_of_velocity(self):
+        """x_p' -> f_f(x_p') x_p' (Eq. 34/35) on numpy arrays."""
+        return kernels.friction_power_of(self.constants)
 
 
 @dataclass(frozen=True)

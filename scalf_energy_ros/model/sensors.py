@@ -126,13 +126,19 @@ def slope_coefficients_row(dt, inside):
     if count < 2:
         return [math.nan] * len(dt)
     mean_t = 0.0
-    for d, i in zip(dt, inside):
-        mean_t += (1.0 if i else 0.0) * (d if i else 0.0)
-    mean_t /= count
-    dtc = [(d - mean_t) if i else 0.0 for d, i in zip(dt, inside)]
+    if count == len(dt):                    # the whole window (1.0 * d is d exactly)
+        for d in dt:
+            mean_t += d
+        mean_t /= count
+        dtc = [d - mean_t for d in dt]
+    else:
+        for d, i in zip(dt, inside):
+            mean_t += (1.0 if i else 0.0) * (d if i else 0.0)
+        mean_t /= count
+        dtc = [(d - mean_t) if i else 0.0 for d, i in zip(dt, inside)]
     sxx = 0.0
     for c in dtc:
-        sxx += c ** 2
+        sxx += c * c                        # as numpy's square
     return [c / sxx for c in dtc]
 
 

@@ -11,6 +11,7 @@ numpy arrays, whose per-call overhead would dominate.
 from __future__ import annotations
 
 import math
+import operator
 from collections import deque
 from typing import List, Optional, Sequence
 
@@ -23,7 +24,6 @@ from .sensors import (REJECT_NONFINITE, REJECT_RANGE, REJECT_TIME, SensorPathCon
 
 _M = kernels.MATH
 _isfinite = math.isfinite
-friction_power = kernels.friction_power
 
 
 class EmittedSample:
@@ -83,8 +83,10 @@ class StreamingSensorPath:
         hi = act.stroke_max if config.check_stroke else act.geometric_max
         self._lo = [float(lo[i % 2]) for i in range(n)]       # flat order: leg, then joint
         self._hi = [float(hi[i % 2]) for i in range(n)]
-        self._joint = [act.joint_constants[i % 2] for i in range(n)]
-        self._friction = robot.friction.constants
+        # the kernels bound to each actuator's constants, on floats
+        self._theta = [kernels.joint_angle_of(act.joint_constants[i % 2], _M) for i in range(n)]
+        self._arm = [kernels.moment_arm_of(act.joint_constants[i % 2], _M) for i in range(n)]
+        self._friction = kernels.friction_power_of(robot.friction.constants, _M)
         self._all_inside = [True] * (2 * self.k + 1)
         # recent accepted samples: (t, segment, seq, theta, theta + length, torque), floats
         self._buf: deque = deque()
@@ -111,9 +113,9 @@ class StreamingSensorPath:
         """The rejection reason of one sample, or None (the rules of ``validate_samples``)."""
         if not (_isfinite(t) and all(map(_isfinite, length)) and all(map(_isfinite, force))):
             return REJECT_NONFINITE
-        for x, lo, hi in zip(length, self._lo, self._hi):
-            if not lo <= x <= hi:
-                return REJECT_RANGE
+        if not (all(map(operator.le, self._lo, length))
+                and all(map(operator.le, length, self._hi))):
+            return REJECT_RANGE
         if not t > self._last_t:
             return REJECT_TIME
         return None
@@ -138,9 +140,8 @@ class StreamingSensorPath:
         self._last_t = t
         self._seq += 1
         self.samples_used += 1
-        theta = [kernels.joint_angle(c, k, _M) for c, k in zip(length, self._joint)]
-        torque = [f * kernels.moment_arm(c, k, _M)
-                  for c, f, k in zip(length, force, self._joint)]
+        theta = [angle(c) for angle, c in zip(self._theta, length)]
+        torque = [f * arm(c) for arm, c, f in zip(self._arm, length, force)]
         # the values whose slopes are needed, theta then length, in one list
         self._buf.append((t, self._segment, self._seq, theta, theta + list(length), torque))
         out += self._emit_through(self._seq - self.k)
@@ -155,7 +156,7 @@ class StreamingSensorPath:
         k = self.k
         n = self.size
         buf = self._buf
-        fr = self._friction
+        friction = self._friction
         while buf and self._emitted_upto < target:
             seq = self._emitted_upto + 1
             centre = seq - buf[0][2]
@@ -177,11 +178,11 @@ class StreamingSensorPath:
             theta_dot, vel = slope[:n], slope[n:]
             if all(map(_isfinite, theta_dot)):
                 mech = [abs(tau * w) for tau, w in zip(torque, theta_dot)]
-                fric = [friction_power(v, fr, _M) for v in vel]
+                fric = [friction(v) for v in vel]
             else:                               # powers are 0 where the derivative is unknown
                 mech = [abs(tau * w) if _isfinite(w) else 0.0
                         for tau, w in zip(torque, theta_dot)]
-                fric = [friction_power(v, fr, _M) if _isfinite(w) else 0.0
+                fric = [friction(v) if _isfinite(w) else 0.0
                         for w, v in zip(theta_dot, vel)]
             p = [a + b for a, b in zip(mech, fric)]
             if self._last_power is not None and self._last_emit_seg == seg_c:
@@ -202,10 +203,10 @@ class StreamingSensorPath:
 def _weighted_sum(coef, window) -> List[float]:
     """sum_w c_w y_w over the window samples present, in window order (as the batch form's
     sum, where an absent sample adds an exact 0); y = theta and length of each sample."""
-    present = [(c, w[4]) for c, w in zip(coef, window) if w is not None]
-    if len(present) == 3:
-        (c0, y0), (c1, y1), (c2, y2) = present
+    if len(window) == 3 and None not in window:
+        (c0, c1, c2), (y0, y1, y2) = coef, (w[4] for w in window)
         return [c0 * a + c1 * b + c2 * d for a, b, d in zip(y0, y1, y2)]
+    present = [(c, w[4]) for c, w in zip(coef, window) if w is not None]
     (c0, y0), rest = present[0], present[1:]
     out = [c0 * a for a in y0]
     for c, y in rest:
