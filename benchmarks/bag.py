@@ -25,7 +25,7 @@ ROLE = "--child"
 
 def write_bag(path: pathlib.Path, n: int, storage: str) -> None:
     """N CylinderState messages; serialized once, stamps and values patched in the bytes."""
-    from scalf_energy_ros.bag.cdr import layout_of
+    from scalf_energy_ros.live.wire import layout_of
     from scalf_energy_ros.bag.typestore import CYLINDER_STATE, typestore
     from scalf_energy_ros.bag.writer import DurableBagWriter
     from scalf_energy_ros.model import load_config

@@ -3,7 +3,8 @@
 A publisher process sends CylinderState messages (eight cylinders, simulated SCalf values,
 a sequence number in header.frame_id, stamped at send time) at 1 kHz and then at higher rates.
 In this process, first a bare relay node (subscribe, republish) and then the real
-energy_monitor node receive them with the same sensor-data QoS; for each we print the
+energy_monitor node (its own raw subscription, remapped) receive them with the same sensor-data
+QoS; for each we print the
 messages lost, the latency from the header stamp to the end of the callback (p50/p99) and the
 CPU used. Everything stays on loopback on a domain of its own.
 
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import struct
 import subprocess
 import sys
 import time
@@ -78,7 +80,7 @@ def measure(kind: str, rate: float, seconds: float, env: dict) -> dict:
     from rclpy.executors import SingleThreadedExecutor
     from scalf_energy_msgs.msg import CylinderState
 
-    from scalf_energy_ros.nodes.common import SENSOR_QOS, to_sec
+    from scalf_energy_ros.nodes.common import SENSOR_QOS, settle_gc, to_sec
     from scalf_energy_ros.nodes.energy_monitor import EnergyMonitor
 
     latencies, seqs, compute = [], [], []
@@ -94,22 +96,27 @@ def measure(kind: str, rate: float, seconds: float, env: dict) -> dict:
             seqs.append(int(msg.header.frame_id))
         node.create_subscription(CylinderState, "/bench/cylinder_states", callback, SENSOR_QOS)
     else:
+        from scalf_energy_ros.live.wire import CylinderStateReader
+        stamp_of = CylinderStateReader()
+
         class Instrumented(EnergyMonitor):
-            def _on_cylinders(self, msg):
+            """The real node, its cylinder callback timed (it receives the raw bytes)."""
+
+            def _on_cylinder_bytes(self, data):
                 start = time.perf_counter()
                 if kind == "monitor":
-                    super()._on_cylinders(msg)
+                    super()._on_cylinder_bytes(data)
                 compute.append(time.perf_counter() - start)
-                latencies.append(time.time() - to_sec(msg.header.stamp))
-                seqs.append(int(msg.header.frame_id))
-        node = Instrumented(context=ctx, cli_args=None,
-                            parameter_overrides=[])
-        node.destroy_subscription(next(s for s in node.subscriptions
-                                       if s.topic_name == "/scalf/cylinder_states"))
-        node.create_subscription(CylinderState, "/bench/cylinder_states", node._on_cylinders,
-                                 SENSOR_QOS)
+                stamp = stamp_of.read(data)[0]      # for the latency only, after the timing
+                latencies.append(time.time() - stamp)
+                n, = struct.unpack_from("<I", data, 12)         # header.frame_id: the sequence
+                seqs.append(int(data[16:16 + n - 1]))
+        # the node's own subscription (raw, sensor-data QoS), remapped to the bench topic
+        node = Instrumented(context=ctx, cli_args=[
+            "--ros-args", "-r", "/scalf/cylinder_states:=/bench/cylinder_states"])
     executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(node)
+    settle_gc()                 # as spin_nodes does for every node (relay and monitor alike)
     proc = subprocess.Popen([sys.executable, __file__, ROLE_PUBLISHER, str(rate), str(seconds)],
                             env=env, stdout=subprocess.PIPE, text=True)
     cpu0, wall0 = time.process_time(), time.monotonic()

@@ -1,5 +1,5 @@
-"""energy_monitor over real DDS fed bad CylinderState messages: it rejects, counts, reports,
-never crashes and never publishes NaN."""
+"""energy_monitor over real DDS fed bad CylinderState messages (and bytes that are none): it
+rejects, counts, reports, never crashes and never publishes NaN."""
 import math
 
 import numpy as np
@@ -56,6 +56,9 @@ def test_bad_inputs_over_dds(robot, gait, domain, probe):
         if i == 360:
             add(i, reason="time stamp not increasing")                 # duplicate stamp
             add(i, stamp=t[i] - 0.1, reason="time stamp not increasing")  # backwards
+        if i == 380:    # bytes that are no CylinderState (published serialized, as they are)
+            msgs.append(b"\x00\x01\x00\x00" + b"\xff" * 24)
+            expected_rejects["undecodable message"] = 1
     energy = probe.collect(EnergyEstimate, "/scalf/energy")
     diags = probe.collect(DiagnosticArray, "/diagnostics")
     pub = probe.node.create_publisher(CylinderState, "/scalf/cylinder_states", COMMAND_QOS)

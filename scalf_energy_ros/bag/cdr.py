@@ -12,59 +12,9 @@ from typing import List, Tuple
 
 import numpy as np
 
+from ..live.wire import layout_of
 from .reader import RawBatch
 from .typestore import CYLINDER_STATE, typestore
-
-_U32 = struct.Struct("<I")
-
-
-@dataclass(frozen=True)
-class Layout:
-    """Byte layout of a CylinderState (offsets from the start of the serialized message)."""
-
-    size: int
-    names: Tuple[str, ...]
-    prefix_end: int     # bytes [12, prefix_end) (frame id, names, counts) are the same
-    length_at: int
-    force_at: int
-    count: int
-
-
-def _align(pos: int, n: int) -> int:
-    """Align a serialized offset (the CDR payload starts after the 4-byte header)."""
-    rel = pos - 4
-    return pos + (-rel) % n
-
-
-def layout_of(data: bytes) -> Layout:
-    """Parse one serialized CylinderState's layout (raises on malformed data)."""
-    if len(data) < 16 or data[1] != 1:
-        raise ValueError("not little-endian CDR")
-    pos = 12                                   # encapsulation 4, stamp 8
-    n, = _U32.unpack_from(data, pos)           # frame_id
-    pos += 4 + n
-    pos = _align(pos, 4)
-    count, = _U32.unpack_from(data, pos)
-    pos += 4
-    names = []
-    for _ in range(count):
-        pos = _align(pos, 4)
-        n, = _U32.unpack_from(data, pos)
-        names.append(data[pos + 4:pos + 4 + n - 1].decode("utf-8"))
-        pos += 4 + n
-    pos = _align(pos, 4)
-    m1, = _U32.unpack_from(data, pos)
-    length_at = _align(pos + 4, 8)
-    pos = length_at + 8 * m1
-    pos = _align(pos, 4)
-    m2, = _U32.unpack_from(data, pos)
-    force_at = _align(pos + 4, 8)
-    end = force_at + 8 * m2
-    if m1 != m2 or m1 != count or end > len(data):
-        raise ValueError("arrays of different sizes")
-    return Layout(size=len(data), names=tuple(names), prefix_end=length_at, length_at=length_at,
-                  force_at=force_at, count=count)
-
 
 @dataclass
 class CylinderArrays:

@@ -63,7 +63,7 @@ def run(args) -> int:
     from rclpy.executors import SingleThreadedExecutor
     from scalf_energy_msgs.msg import EnergyEstimate, GaitParameters
 
-    from ..nodes.common import COMMAND_QOS, LATCHED_QOS
+    from ..nodes.common import COMMAND_QOS, LATCHED_QOS, settle_gc
     from ..nodes.energy_monitor import EnergyMonitor
     from ..nodes.scalf_sim import ScalfSim
     from ..nodes.trajectory_publisher import TrajectoryPublisher
@@ -108,6 +108,7 @@ def run(args) -> int:
         executor = SingleThreadedExecutor()
         for node in nodes:
             executor.add_node(node)
+        settle_gc()
         t0 = time.monotonic()
         next_print = t0 + 1.0
         print(f"{'t (s)':>6} | {'gait S/T/H/H0/beta':<26} | {'power W':>8} | {'energy J':>9} | "

@@ -275,6 +275,10 @@ class EnergyMonitorCore:
         self.rejections[reason] = self.rejections.get(reason, 0) + 1
         return reason
 
+    def reject(self, reason: str) -> str:
+        """Count a message the caller could not use at all (e.g. undecodable bytes)."""
+        return self._reject(reason)
+
     def add_cylinder_state(self, t: float, names, length, force) -> Optional[str]:
         """One CylinderState; returns the rejection reason or None."""
         try:

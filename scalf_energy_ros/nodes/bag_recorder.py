@@ -101,7 +101,7 @@ def run_recorder(make, duration: Optional[float] = None, domain_id: Optional[int
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
-    from .common import ensure_ament_prefix
+    from .common import ensure_ament_prefix, settle_gc
     ensure_ament_prefix()
     stop = {"flag": False}
 
@@ -117,6 +117,7 @@ def run_recorder(make, duration: Optional[float] = None, domain_id: Optional[int
         executor.add_node(node)
         if on_start:
             on_start(node)
+        settle_gc()
         t0 = now_sec(node)
         while not stop["flag"] and (duration is None or now_sec(node) - t0 < duration):
             executor.spin_once(timeout_sec=0.05)

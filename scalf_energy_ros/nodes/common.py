@@ -1,6 +1,7 @@
 """What every node shares: robot parameters from config/, QoS profiles, time, the main loop."""
 from __future__ import annotations
 
+import gc
 import os
 import sys
 from typing import Callable, Dict, Iterable, List, Optional
@@ -91,6 +92,18 @@ def result(ok: bool, reason: str = "") -> SetParametersResult:
     return SetParametersResult(successful=ok, reason=reason)
 
 
+def settle_gc() -> None:
+    """After start-up, move every object alive into the collector's permanent generation.
+
+    rclpy, numpy and the model leave ~10^5 long-lived objects; a full collection walks them
+    all and stalls a callback for milliseconds (the p99 of benchmarks/live.py went from x7.6
+    to x1.35 of the relay's). Objects are still freed when unreferenced; only the cycle
+    collector stops re-scanning what start-up made.
+    """
+    gc.collect()
+    gc.freeze()
+
+
 def spin_nodes(factories: Iterable[Callable[[], Node]], args=None) -> int:
     """rclpy.init, create the nodes, spin one executor, and shut down cleanly."""
     import rclpy
@@ -105,6 +118,7 @@ def spin_nodes(factories: Iterable[Callable[[], Node]], args=None) -> int:
             node = make()
             nodes.append(node)
             executor.add_node(node)
+        settle_gc()
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -10,10 +10,12 @@ from __future__ import annotations
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from scalf_energy_msgs.msg import CylinderState, EnergyEstimate, GaitParameters
 from sensor_msgs.msg import JointState
 
 from ..live.monitor import EnergyMonitorCore, MonitorConfig
+from ..live.wire import CylinderStateReader
 from ..model.sensors import SensorPathConfig
 from .common import (COMMAND_QOS, LATCHED_QOS, SENSOR_QOS, config_defaults,
                      declare_robot_parameters, describe, now_sec, spin_nodes, to_sec, to_stamp)
@@ -52,8 +54,11 @@ class EnergyMonitor(Node):
         self._reported_rejections = 0
         self.pub_energy = self.create_publisher(EnergyEstimate, "/scalf/energy", COMMAND_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", COMMAND_QOS)
-        self.create_subscription(CylinderState, "/scalf/cylinder_states", self._on_cylinders,
-                                 SENSOR_QOS)
+        # raw: the bytes are read by live.wire (no Python message per sample); anything it
+        # does not recognise is deserialized and matched by name as usual
+        self._wire = CylinderStateReader()
+        self.create_subscription(CylinderState, "/scalf/cylinder_states",
+                                 self._on_cylinder_bytes, SENSOR_QOS, raw=True)
         self.create_subscription(Odometry, "/scalf/odom", self._on_odom, SENSOR_QOS)
         self.create_subscription(GaitParameters, "/scalf/gait_parameters", self._on_gait,
                                  LATCHED_QOS)
@@ -66,13 +71,23 @@ class EnergyMonitor(Node):
         self.create_timer(1.0 / float(g("publish_rate")), self._on_timer)
 
     # -- inputs ---------------------------------------------------------------------------------
-    def _on_cylinders(self, msg: CylinderState) -> None:
-        why = self.core.add_cylinder_state(to_sec(msg.header.stamp), msg.name, msg.length,
-                                           msg.force)
+    def _on_cylinder_bytes(self, data: bytes) -> None:
+        sample = self._wire.read(data)
+        if sample is None:
+            try:
+                msg = deserialize_message(data, CylinderState)
+            except Exception as exc:  # noqa: BLE001 - undecodable bytes: count, never crash
+                self._rejected(self.core.reject("undecodable message"), exc)
+                return
+            sample = (to_sec(msg.header.stamp), msg.name, msg.length, msg.force)
+        why = self.core.add_cylinder_state(*sample)
         if why is not None:
-            self.get_logger().warn(f"rejected CylinderState: {why} "
-                                   f"({self.core.total_rejected} so far)",
-                                   throttle_duration_sec=2.0)
+            self._rejected(why)
+
+    def _rejected(self, why: str, detail: object = "") -> None:
+        self.get_logger().warn(f"rejected CylinderState: {why}{f' ({detail})' if detail else ''}"
+                               f" ({self.core.total_rejected} so far)",
+                               throttle_duration_sec=2.0)
 
     def _on_joints(self, msg: JointState) -> None:
         why = self.core.add_joint_state(to_sec(msg.header.stamp), msg.name, msg.velocity,

@@ -1,0 +1,55 @@
+"""Reading CylinderState bytes without rclpy equals rosbags' deserialization; others -> None."""
+import math
+import struct
+
+import numpy as np
+import pytest
+
+from scalf_energy_ros.bag.typestore import CYLINDER_STATE, typestore
+from scalf_energy_ros.live.wire import CylinderStateReader
+
+
+def _bytes(names, length, force, frame_id="base_link", sec=12, nanosec=345_678_901):
+    T = typestore().types
+    msg = T[CYLINDER_STATE](header=T["std_msgs/msg/Header"](
+        stamp=T["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec), frame_id=frame_id),
+        name=list(names), length=np.asarray(length, float), force=np.asarray(force, float))
+    return bytes(typestore().serialize_cdr(msg, CYLINDER_STATE))
+
+
+def test_reads_what_rosbags_wrote_and_caches_the_layout(robot):
+    names = list(robot.actuator_names)
+    reader = CylinderStateReader()
+    for i, fid in enumerate(["", "7", "base_link", "a" * 13, "base_link"]):
+        length = 0.3 + 0.001 * np.arange(8) + i
+        force = -50.0 * np.arange(8)
+        stamp, got_names, got_l, got_f = reader.read(_bytes(names, length, force, fid))
+        assert stamp == 12 + 345_678_901 * 1e-9
+        assert list(got_names) == names
+        assert list(got_l) == length.tolist() and list(got_f) == force.tolist()
+    assert len(reader._cache) == 4                  # one layout per frame id length
+
+
+def test_other_names_or_sizes_are_never_read_from_a_cached_layout(robot):
+    names = list(robot.actuator_names)
+    reader = CylinderStateReader()
+    reader.read(_bytes(names, np.full(8, 0.31), np.zeros(8)))
+    swapped = names[1:2] + names[:1] + names[2:]    # same sizes, other order
+    _, got, _, _ = reader.read(_bytes(swapped, np.full(8, 0.31), np.zeros(8)))
+    assert list(got) == swapped                     # re-parsed: matched by name downstream
+    assert reader.read(_bytes(names, np.full(8, 0.31), np.zeros(7))) is None   # sizes differ
+    nan = reader.read(_bytes(names, [math.nan] * 8, np.zeros(8)))
+    assert all(math.isnan(x) for x in nan[2])       # read as is; the sensor path rejects it
+
+
+@pytest.mark.parametrize("data", [b"", b"\x00\x00\x00\x00" + b"\x00" * 40,   # big-endian CDR
+                                  b"\x00\x01\x00\x00" + b"\xff" * 40])       # garbage
+def test_unreadable_bytes_give_none(data):
+    assert CylinderStateReader().read(data) is None
+
+
+def test_truncated_message_gives_none(robot):
+    data = _bytes(robot.actuator_names, np.full(8, 0.31), np.zeros(8))
+    for cut in (20, 100, len(data) - 8):
+        assert CylinderStateReader().read(data[:cut]) is None
+    assert struct.unpack_from("<I", data, 12)[0] == len("base_link") + 1
