@@ -77,3 +77,21 @@ def test_prefetch_stops_its_thread_when_the_caller_stops():
     gen.close()
     assert closed.wait(5.0)
     assert not any(t.name == "bag-prefetch" for t in threading.enumerate())
+
+
+def test_sqlite_corrupted_pages_give_partial_results_and_one_problem(tmp_path, robot, gait,
+                                                                     monkeypatch):
+    from scalf_energy_ros.bag.analysis import analyze_bag
+    t, _, _ = make_bag(tmp_path / "c", robot, gait, "sqlite3", seconds=3.0, odom=False)
+    monkeypatch.setattr(reader, "SQL_BATCH", 100)
+    db = next((tmp_path / "c").glob("*.db3"))
+    data = bytearray(db.read_bytes())
+    page = 4096
+    for k in range(len(data) // page // 2, len(data) // page // 2 + 4):   # four pages mid-file
+        data[k * page:(k + 1) * page] = b"\xa5" * page
+    db.write_bytes(bytes(data))
+    res = analyze_bag(tmp_path / "c", robot)
+    sqlite_problems = [p for p in res.problems if "sqlite3" in str(p)]
+    assert len(sqlite_problems) == 1, res.problems
+    assert str(db) in str(sqlite_problems[0])
+    assert 0 < res.summary["samples_used"] < t.size        # what was readable was analysed

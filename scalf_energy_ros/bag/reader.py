@@ -191,21 +191,26 @@ def _sqlite_batches(bag: Bag, path, wanted, progress) -> Iterator[RawBatch]:
         # come as one batch
         span = max(1, min(SQL_BATCH, int(SQL_BATCH_BYTES * count / total)))
         fetch = _sqlite_range_bulk if bulk else _sqlite_range_rows
-        for a in range(lo, hi + 1, span):
-            for tid, name, msgtype in chosen:
-                try:
-                    batch = fetch(conn, name, msgtype, tid, a, a + span)
-                except sqlite3.DatabaseError as exc:
-                    bag.problems.append(BagProblem(
-                        f"corrupted sqlite3 data (rows {a}..{a + span - 1} of {name} "
-                        f"skipped): {exc}", path))
-                    continue
-                if batch is None:
-                    continue
-                bag.topics[name].count += len(batch)
-                yield batch
-            if progress:
-                progress(int(total * min(1.0, (a + span - lo) / max(1, hi + 1 - lo))))
+        bad: List[str] = []         # unreadable ranges: skipped, reported once at the end
+        try:
+            for a in range(lo, hi + 1, span):
+                for tid, name, msgtype in chosen:
+                    try:
+                        batch = fetch(conn, name, msgtype, tid, a, a + span)
+                    except sqlite3.DatabaseError as exc:
+                        bad.append(f"rows {a}..{a + span - 1} of {name}: {exc}")
+                        continue
+                    if batch is None:
+                        continue
+                    bag.topics[name].count += len(batch)
+                    yield batch
+                if progress:
+                    progress(int(total * min(1.0, (a + span - lo) / max(1, hi + 1 - lo))))
+        finally:
+            if bad:
+                more = f" and {len(bad) - 1} more range(s)" if len(bad) > 1 else ""
+                bag.problems.append(BagProblem(
+                    f"corrupted sqlite3 data, skipped: {bad[0]}{more}", path))
     except sqlite3.DatabaseError as exc:
         bag.problems.append(BagProblem(f"corrupted sqlite3 bag file: {exc}", path))
     finally:
