@@ -238,14 +238,19 @@ def _sqlite_range_bulk(conn, name, msgtype, tid, a, b) -> Optional[RawBatch]:
         (text,), = conn.execute(
             "SELECT group_concat(LENGTH(data), ',') FROM (SELECT data FROM messages "
             "WHERE topic_id=? AND id>=? AND id<? ORDER BY id)", (tid, a, b)).fetchall()
-        sizes = np.array(text.split(b","), dtype=np.int64)
-    log_time = np.array(stamps.split(b","), dtype=np.int64)
+        sizes = _integers(text)
+    log_time = _integers(stamps)
     if data is None:
         data = b""
     if len(data) != nbytes or sizes.size != n or log_time.size != n:
         return _sqlite_range_rows(conn, name, msgtype, tid, a, b)    # never expected
     offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
     return RawBatch(name, msgtype, log_time, offsets, sizes, data)
+
+
+def _integers(text: bytes) -> np.ndarray:
+    """Comma-separated integers (a group_concat) as int64, parsed in C."""
+    return np.fromstring(text.decode("ascii"), dtype=np.int64, sep=",")
 
 
 def _sqlite_range_rows(conn, name, msgtype, tid, a, b) -> Optional[RawBatch]:
