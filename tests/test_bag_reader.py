@@ -95,3 +95,25 @@ def test_sqlite_corrupted_pages_give_partial_results_and_one_problem(tmp_path, r
     assert len(sqlite_problems) == 1, res.problems
     assert str(db) in str(sqlite_problems[0])
     assert 0 < res.summary["samples_used"] < t.size        # what was readable was analysed
+
+
+def test_sqlite_null_rows_are_counted_not_fatal(tmp_path, robot, gait):
+    """A damaged table (NULL data and time, which rosbag2 never writes) still analyses."""
+    import sqlite3
+    from scalf_energy_ros.bag.analysis import analyze_bag
+    t, _, _ = make_bag(tmp_path / "n", robot, gait, "sqlite3", seconds=1.0, odom=False)
+    db = next((tmp_path / "n").glob("*.db3"))
+    con = sqlite3.connect(db)
+    con.executescript("""
+        CREATE TABLE m2 (id INTEGER PRIMARY KEY, topic_id INTEGER, timestamp INTEGER, data BLOB);
+        INSERT INTO m2 SELECT * FROM messages;
+        DROP TABLE messages;
+        ALTER TABLE m2 RENAME TO messages;
+        UPDATE messages SET data = NULL WHERE id = 50;
+        UPDATE messages SET timestamp = NULL WHERE id = 60;
+    """)
+    con.commit()
+    con.close()
+    res = analyze_bag(tmp_path / "n", robot)
+    assert res.summary["samples_used"] >= t.size - 2
+    assert any("could not be decoded" in str(p) for p in res.problems), res.problems

@@ -254,13 +254,20 @@ def _integers(text: bytes) -> np.ndarray:
 
 
 def _sqlite_range_rows(conn, name, msgtype, tid, a, b) -> Optional[RawBatch]:
-    """The same batch, one row per message (a database not in UTF-8)."""
+    """The same batch, one row per message (a database not in UTF-8, or rows the bulk query
+    could not account for: in a damaged file, a NULL or non-integer time takes the row
+    before's, NULL data becomes an empty message, which the decoder counts as undecodable)."""
     rows = conn.execute("SELECT timestamp, data FROM messages WHERE topic_id=? AND id>=? "
                         "AND id<? ORDER BY id", (tid, a, b)).fetchall()
     if not rows:
         return None
-    stamps = np.fromiter((r[0] for r in rows), dtype=np.int64, count=len(rows))
-    datas = [bytes(r[1]) for r in rows]
+    times, last = [], 0
+    for r in rows:
+        last = r[0] if isinstance(r[0], int) else last
+        times.append(last)
+    stamps = np.array(times, dtype=np.int64)
+    datas = [bytes(r[1]) if isinstance(r[1], (bytes, bytearray, memoryview)) else b""
+             for r in rows]
     sizes = np.fromiter((len(d) for d in datas), dtype=np.int64, count=len(rows))
     offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
     return RawBatch(name, msgtype, stamps, offsets, sizes, b"".join(datas))
