@@ -1,7 +1,7 @@
 """Element-wise formulas of the sensor path, written once for numpy arrays and Python floats.
 
-Each formula takes one joint's constants as plain floats and its math functions from ``xp``
-(:data:`NUMPY` or :data:`MATH`). The bag analyser evaluates them on a block of samples, one
+Each ``*_of`` factory binds one joint's constants (plain floats) and the math functions of
+``xp`` (:data:`NUMPY` or :data:`MATH`) into a function of one argument. The bag analyser evaluates them on a block of samples, one
 joint column at a time (a scalar constant broadcasts over a long inner loop; a per-joint
 array of two would make numpy's inner loop two elements long); the live monitor evaluates
 them on one sample, one float at a time, without numpy's per-call overhead. Same expression,

@@ -5,8 +5,8 @@ The same rules and formulas as :func:`sensors.process_batch`: validation as
 :mod:`.kernels` (the batch form evaluates the very same expressions on numpy columns), the
 derivative by :func:`sensors.slope_coefficients_row` on the same window, the trapezoid as
 ``(p_i + p_i-1) * (dt / 2)``. The emitted rows equal the batch form's to rounding (tested to
-1e-12). One sample costs a few microseconds: eight numbers are cheaper as floats than as
-numpy arrays, whose per-call overhead would dominate.
+1e-12). One sample of eight actuators costs ~15 us: eight numbers are cheaper as floats than
+as numpy arrays, whose per-call overhead (~1 us a call) would dominate.
 """
 from __future__ import annotations
 
