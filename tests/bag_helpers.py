@@ -60,8 +60,7 @@ def simulated_messages(robot, gait, seconds=3.0, rate=500.0, support="paper", od
     msgs = [("/scalf/gait_parameters", GAIT_PARAMETERS, int(T0 * 1e9), gait_msg(gait, support))]
     odom_t = np.arange(0.0, seconds + 0.1, 0.02) if odom else np.empty(0)
     j = 0
-    v = 2 * gait.step_length / gait.gait_cycle if support == "paper" else \
-        gait.step_length / (gait.duty_cycle * gait.gait_cycle)
+    v = float(gait.paper_velocity() if support == "paper" else gait.stance_velocity())
     for i in range(t.size):
         while j < odom_t.size and odom_t[j] <= t[i]:
             msgs.append(("/scalf/odom", "nav_msgs/msg/Odometry", int((T0 + odom_t[j]) * 1e9) + 1,

@@ -29,13 +29,19 @@ def test_pinocchio_leg_has_the_papers_kinematics(robot, pin_leg):
     assert foot[2] == pytest.approx(float(z), abs=1e-12)
 
 
-def test_free_leg_torques_match_rnea(robot, pin_leg):
-    model, data, knee = pin_leg
-    rng = np.random.default_rng(7)
-    for _ in range(200):
-        q = rng.uniform([-1.5, 0.0], [1.0, 2.8])
+def random_states(seed, q_lo, q_hi, n=200):
+    """n random (q, q', q'', foot force) of one leg; a force is drawn for every state."""
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        q = rng.uniform(q_lo, q_hi)
         qd = rng.normal(0.0, 4.0, 2)
         qdd = rng.normal(0.0, 40.0, 2)
+        yield q, qd, qdd, rng.normal([0.0, 900.0], [150.0, 300.0])
+
+
+def test_free_leg_torques_match_rnea(robot, pin_leg):
+    model, data, knee = pin_leg
+    for q, qd, qdd, _ in random_states(seed=7, q_lo=[-1.5, 0.0], q_hi=[1.0, 2.8]):
         ours = dynamics.joint_torques(robot.leg, q, qd, qdd, robot.gravity)
         ref = rnea(model, data, knee, robot.leg, q, qd, qdd)
         np.testing.assert_allclose(ours, ref, atol=1e-9, rtol=0)
@@ -44,12 +50,7 @@ def test_free_leg_torques_match_rnea(robot, pin_leg):
 def test_stance_leg_torques_with_foot_force_match_rnea(robot, pin_leg):
     """Corrected Eq. 16: tau = D q'' + H q' + G - J^T F with F the ground force on the foot."""
     model, data, knee = pin_leg
-    rng = np.random.default_rng(11)
-    for _ in range(200):
-        q = rng.uniform([-1.5, 0.3], [1.0, 2.6])
-        qd = rng.normal(0.0, 4.0, 2)
-        qdd = rng.normal(0.0, 40.0, 2)
-        force = rng.normal([0.0, 900.0], [150.0, 300.0])
+    for q, qd, qdd, force in random_states(seed=11, q_lo=[-1.5, 0.3], q_hi=[1.0, 2.6]):
         jac = kinematics.jacobian(robot.leg, q[0], q[1])
         ours = dynamics.joint_torques(robot.leg, q, qd, qdd, robot.gravity, jac=jac,
                                       foot_force=force)

@@ -47,14 +47,15 @@ def test_float_form_equals_array_form(robot):
     theta = hydraulics.joint_angles_in_range(act, c)
     arm = hydraulics.moment_arm_in_range(act, c)
     fric = hydraulics.friction_power(robot.friction, v)
+    friction = kernels.friction_power_of(robot.friction.constants, kernels.MATH)
     for n in range(300):
         for j, k in enumerate(act.joint_constants):
-            assert kernels.joint_angle(float(c[n, j]), k, kernels.MATH) == \
+            assert kernels.joint_angle_of(k, kernels.MATH)(float(c[n, j])) == \
                 pytest.approx(theta[n, j], rel=0, abs=1e-14)
-            assert kernels.moment_arm(float(c[n, j]), k, kernels.MATH) == \
+            assert kernels.moment_arm_of(k, kernels.MATH)(float(c[n, j])) == \
                 pytest.approx(arm[n, j], rel=1e-14)
-        got = kernels.friction_power(float(v[n]), robot.friction.constants, kernels.MATH)
+        got = friction(float(v[n]))
         assert got == pytest.approx(fric[n], rel=1e-14, abs=1e-300)
     assert kernels.MATH.sign(-2.0) == -1.0 and kernels.MATH.sign(3.0) == 1.0
     for zero in (0.0, -0.0):                   # sign(0) differs from numpy's; the power does not
-        assert kernels.friction_power(zero, robot.friction.constants, kernels.MATH) == 0.0
+        assert friction(zero) == 0.0

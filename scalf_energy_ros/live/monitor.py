@@ -270,26 +270,23 @@ class EnergyMonitorCore:
         self._pending: List[EmittedSample] = []   # final rows not yet accounted
         self._joint_segment = 0
 
-    def _reject(self, reason: str) -> str:
+    def reject(self, reason: str) -> str:
+        """Count a sample that cannot be used (also one the caller could not decode at all)."""
         self.samples_rejected += 1
         self.rejections[reason] = self.rejections.get(reason, 0) + 1
         return reason
-
-    def reject(self, reason: str) -> str:
-        """Count a message the caller could not use at all (e.g. undecodable bytes)."""
-        return self._reject(reason)
 
     def add_cylinder_state(self, t: float, names, length, force) -> Optional[str]:
         """One CylinderState; returns the rejection reason or None."""
         try:
             (length, force), unknown = self.names.pick_flat(names, length, force)
         except SampleError as exc:
-            return self._reject(exc.reason)
+            return self.reject(exc.reason)
         if unknown:
             self.unknown_names.update(unknown)
         why, rows = self.path.push(t, length, force)
         if why is not None:
-            return self._reject(why)
+            return self.reject(why)
         self.last_sample_time = t
         self._pending.extend(rows)
         if len(self._pending) >= 256:
@@ -312,11 +309,11 @@ class EnergyMonitorCore:
         try:
             (velocity, effort), unknown = self.joint_names.pick(names, velocity, effort)
         except SampleError as exc:
-            return self._reject(exc.reason)
+            return self.reject(exc.reason)
         if not (np.isfinite(t) and np.all(np.isfinite(velocity)) and np.all(np.isfinite(effort))):
-            return self._reject("non-finite value")
+            return self.reject("non-finite value")
         if self._joint_prev is not None and t <= self._joint_prev[0]:
-            return self._reject("time stamp not increasing")
+            return self.reject("time stamp not increasing")
         power = np.abs(velocity * effort)
         if self._joint_prev is not None and t - self._joint_prev[0] > self.config.sensor.max_gap:
             self._joint_segment += 1

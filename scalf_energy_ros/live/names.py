@@ -20,6 +20,12 @@ class SampleError(ValueError):
         super().__init__(f"{reason}: {detail}" if detail else reason)
 
 
+def _check_sizes(names, arrays) -> None:
+    n = len(names)
+    if any(len(a) != n for a in arrays):
+        raise SampleError(REJECT_SIZE, "/".join(str(len(a)) for a in (names,) + tuple(arrays)))
+
+
 class NameMap:
     """Index arrays from message name order to the robot's (leg, joint) order, cached."""
 
@@ -50,9 +56,7 @@ class NameMap:
 
     def pick(self, names: Sequence[str], *arrays):
         """The arrays reordered to the robot's order, shaped (n_legs, 2) each."""
-        sizes = {len(names)} | {len(a) for a in arrays}
-        if len(sizes) != 1:
-            raise SampleError(REJECT_SIZE, "/".join(str(len(a)) for a in (names,) + arrays))
+        _check_sizes(names, arrays)
         idx, unknown = self.order(names)
         out = [np.asarray(a, dtype=float)[idx].reshape(self.n_legs, 2) for a in arrays]
         return out, unknown
@@ -60,10 +64,7 @@ class NameMap:
     def pick_flat(self, names: Sequence[str], *arrays):
         """:meth:`pick` as flat tuples in the robot's order (the per-sample fast path: no
         numpy call for eight numbers; the elements stay as the message holds them)."""
-        n = len(names)
-        for a in arrays:
-            if len(a) != n:
-                raise SampleError(REJECT_SIZE, "/".join(str(len(x)) for x in (names,) + arrays))
+        _check_sizes(names, arrays)
         key = tuple(names)
         get = self._getters.get(key)
         if get is None:

@@ -34,7 +34,7 @@ def friction_force(friction: FrictionParameters, piston_velocity) -> np.ndarray:
 def friction_power(friction: FrictionParameters, piston_velocity) -> np.ndarray:
     """Heat rate f_f(x_p') x_p' of Eq. 34, W; never negative.
 
-    Evaluated in the sign-symmetric form of :func:`kernels.friction_power` (one exp, no
+    Evaluated in the sign-symmetric form of :func:`kernels.friction_power_of` (one exp, no
     branch arrays); equal to ``friction_force(v) * v`` to rounding (tested).
     """
     v = np.asarray(piston_velocity, dtype=float)
@@ -99,7 +99,7 @@ def joint_angles(actuator: ActuatorGeometry, length) -> np.ndarray:
 def joint_angles_in_range(actuator: ActuatorGeometry, length) -> np.ndarray:
     """:func:`joint_angles` for lengths already checked to lie in the geometric range.
 
-    The same Eq. 42 as :func:`kernels.joint_angle` (the live monitor's per-sample form)."""
+    The same Eq. 42 as :func:`kernels.joint_angle_of` (the live monitor's per-sample form)."""
     return _by_joint(actuator.angle_kernels, length)
 
 
@@ -116,7 +116,7 @@ def moment_arm(actuator: ActuatorGeometry, length) -> np.ndarray:
 def moment_arm_in_range(actuator: ActuatorGeometry, length) -> np.ndarray:
     """:func:`moment_arm` for lengths already checked to lie in the geometric range.
 
-    cos psi = (a^2 + c^2 - b^2) / (2 a c), evaluated as in :func:`kernels.moment_arm`."""
+    cos psi = (a^2 + c^2 - b^2) / (2 a c), evaluated as in :func:`kernels.moment_arm_of`."""
     return _by_joint(actuator.arm_kernels, length)
 
 

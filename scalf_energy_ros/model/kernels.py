@@ -75,16 +75,6 @@ def moment_arm_of(k: JointConstants, xp=NUMPY):
     return arm
 
 
-def joint_angle(c, k: JointConstants, xp=NUMPY):
-    """theta_i from the cylinder length c (Eq. 42), rad."""
-    return joint_angle_of(k, xp)(c)
-
-
-def moment_arm(c, k: JointConstants, xp=NUMPY):
-    """The moment arm a_i sin(psi_i) at cylinder length c (corrected Eq. 44), m."""
-    return moment_arm_of(k, xp)(c)
-
-
 @dataclass(frozen=True)
 class FrictionConstants:
     """Eq. 35's two branches as mean +- half difference, selected by sign(x_p').
@@ -131,7 +121,3 @@ def friction_power_of(k: FrictionConstants, xp=NUMPY):
                 + speed * ((cb + s * cd) + (sb + s * sd) * exp(speed * (db + s * dd))))
     return power
 
-
-def friction_power(v, k: FrictionConstants, xp=NUMPY):
-    """f_f(x_p') x_p' of Eq. 34/35, W (see :func:`friction_power_of`)."""
-    return friction_power_of(k, xp)(v)

@@ -79,7 +79,7 @@ class ActuatorGeometry:
 
     @functools.cached_property
     def joint_constants(self) -> Tuple["kernels.JointConstants", ...]:
-        """Per joint, the constants of :func:`kernels.joint_angle`/:func:`kernels.moment_arm`."""
+        """Per joint, the constants of :func:`kernels.joint_angle_of`/:func:`kernels.moment_arm_of`."""
         base = np.array([np.pi / 2, np.pi]) - self.angle_offsets   # alpha_i = base_i - theta_i
         return tuple(kernels.JointConstants.of(a, b, c) for a, b, c in zip(self.a, self.b, base))
 
@@ -109,7 +109,7 @@ class FrictionParameters:
 
     @functools.cached_property
     def constants(self) -> "kernels.FrictionConstants":
-        """The constants of :func:`kernels.friction_power`."""
+        """The constants of :func:`kernels.friction_power_of`."""
         return kernels.FrictionConstants.of(self)
 
     @functools.cached_property
