@@ -51,6 +51,17 @@
         stroke_min: [0.300, 0.245]
         stroke_max: [0.345, 0.320]
         names: [hip_cylinder, knee_cylinder]   # actuator name = "<leg>_<name>"
+        # Physical limits of a cylinder (not in the paper; docs/limits.md): the largest force it
+        # can exert (21 MPa supply on a 40 mm bore is ~26 kN; every gait of Sec. 5 needs less
+        # than 19 kN) and the largest piston speed its servo valve gives. A sensor sample beyond
+        # them is rejected; a gait that needs more is infeasible.
+        max_force: [25000.0, 25000.0]    # N
+        max_velocity: [1.0, 1.0]         # m/s
+
+      limits:                        # what a real trot may ask of the leg (docs/limits.md)
+        max_joint_speed: 15.0        # |theta_dot|, rad/s (Sec. 5's gaits need at most 9)
+        min_swing_time: 0.1          # (1 - beta) T, s: the shortest swing the robot can follow
+        min_swing_setpoints: 20      # setpoints a swing must span at the publisher's rate
 
       friction:                      # Eq. 35 (Nissing), parameters of Polzer et al.
         viscous_extend: 220.0        # B+, N s/m   (x_p' > 0)

@@ -196,8 +196,14 @@ def test_messages_out_of_time_order(tmp_path, robot, gait):
     r = run_analyze(path, "--json")
     assert_clean_error(r, "out of time order", str(path))
     s = json.loads(r.stdout)["summary"]
-    # the early message with a later stamp makes the ones before that stamp out of order
-    assert s["rejections"]["time stamp not increasing"] >= 200 and s["samples_used"] > 250
+    # Message 100 carries the stamp of 300 (0.4 s ahead, inside max_future): accepted after a
+    # gap; the 9 messages after it are behind that stamp and rejected, the 10th
+    # (clock_jump_samples) re-bases the stream; message 300 (stamped as 100) is then behind:
+    # 9 + 1. Message 200 carries the stamp of 250 (0.1 s ahead): the same again, 9 + 1. The
+    # old rule (a stamp must exceed the largest seen) rejected 200 messages here.
+    assert s["rejections"]["time stamp not increasing"] == 20
+    assert s["samples_used"] == len(cyl) - 20
+    assert s["clock_jumps"] >= 2          # the two re-basings back, at least
 
 
 @pytest.mark.parametrize("make", ["empty_dir", "random_file", "missing", "text_mcap"])

@@ -89,7 +89,7 @@ def test_unknown_extra_names_are_ignored_and_reported(robot, gait, stream):
     for i in range(50):
         assert core.add_cylinder_state(t[i], names, list(length[i].ravel()) + [0.3],
                                        list(force[i].ravel()) + [1.0]) is None
-    assert core.unknown_names == {"tail_cylinder"}
+    assert core.unknown_names.sorted() == ["tail_cylinder"]
 
 
 @pytest.mark.parametrize("corrupt, reason", [

@@ -15,7 +15,7 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from ..live.monitor import EnergyAccumulator, MonitorConfig
-from ..live.names import NameMap, SampleError
+from ..live.names import NameMap, NameTally, SampleError
 from ..live.schedule import segment_from_message
 from ..model.energy import predict_energy
 from ..model.params import RobotParameters
@@ -78,7 +78,7 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
     sensor = BlockSensorPath(robot, config.sensor)
     names = NameMap(robot.actuator_names, len(robot.leg_names))
     rejections: Dict[str, int] = {}
-    unknown_names: set = set()
+    unknown_names = NameTally()
     decim = Decimator()
     at_monitor = EnergyAtStamp()     # offline energy at the monitor's last estimate
     joint_mech = np.zeros((len(robot.leg_names), 2))
@@ -115,6 +115,7 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
         stamp = np.concatenate([p[0] for p in pending])
         length = np.concatenate([p[1] for p in pending])
         force = np.concatenate([p[2] for p in pending])
+        receive = np.concatenate([p[3] for p in pending]) * 1e-9   # log time: when recorded
         pending.clear()
         pending_n[0] = 0
         if "t0" not in t_first and stamp.size:
@@ -126,8 +127,8 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
                 keep &= stamp >= t0 + start
             if end is not None:
                 keep &= stamp <= t0 + end
-            stamp, length, force = stamp[keep], length[keep], force[keep]
-        account(sensor.push(stamp, length, force))
+            stamp, length, force, receive = stamp[keep], length[keep], force[keep], receive[keep]
+        account(sensor.push(stamp, length, force, receive))
 
     batches = prefetch(reader.batches(bag, wanted, (lambda n: progress(n, bag.size))
                                       if progress else None))
@@ -193,7 +194,7 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
         srt = np.argsort(log, kind="stable")            # bag (receive) order, as live
         pending.append((np.concatenate([o[1] for o in order])[srt],
                         np.concatenate([o[2] for o in order])[srt],
-                        np.concatenate([o[3] for o in order])[srt]))
+                        np.concatenate([o[3] for o in order])[srt], log[srt]))
         pending_n[0] += srt.size
         if pending_n[0] >= BLOCK_SAMPLES:
             push_pending()
@@ -248,8 +249,10 @@ def _fill(result: BagResult, robot, acc: EnergyAccumulator, sensor, rejections, 
         "samples_used": sensor.samples_used,
         "samples_rejected": int(sum(rejections.values())),
         "rejections": dict(sorted(rejections.items())),
-        "unknown_actuator_names": sorted(unknown_names),
+        "unknown_actuator_names": unknown_names.sorted(),
+        "unknown_actuator_names_not_remembered": unknown_names.not_remembered,
         "gaps": sensor.gaps,
+        "clock_jumps": sensor.clock.jumps,
         "first_time": acc.first_time, "last_time": acc.last_time,
         "integrated_time_s": duration,
         "energy_j": energy,

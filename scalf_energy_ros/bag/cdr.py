@@ -12,7 +12,7 @@ from typing import List, Tuple
 
 import numpy as np
 
-from ..live.wire import layout_of
+from ..live.wire import MAX_MESSAGE_BYTES, REJECT_TOO_LARGE, layout_of
 from .reader import RawBatch
 from .typestore import CYLINDER_STATE, typestore
 
@@ -41,10 +41,16 @@ def decode_cylinder_states(batch: RawBatch) -> Tuple[List[CylinderArrays], int]:
     buf = np.frombuffer(batch.buffer, dtype=np.uint8)
     try:
         first = layout_of(batch.message(0))
-    except (ValueError, struct.error, UnicodeDecodeError):
+    except (ValueError, struct.error, UnicodeDecodeError):   # SampleError too
         first = None
     groups: List[CylinderArrays] = []
     fast = np.zeros(n, dtype=bool)
+    huge = batch.size > MAX_MESSAGE_BYTES              # rejected unparsed (bounded work)
+    if huge.any():
+        fast[huge] = True
+        groups.append(CylinderArrays(np.full(int(huge.sum()), np.nan), batch.log_time[huge], (),
+                                     np.zeros((int(huge.sum()), 0)),
+                                     np.zeros((int(huge.sum()), 0)), reason=REJECT_TOO_LARGE))
     if first is not None:
         cand = np.flatnonzero(batch.size == first.size)
         if cand.size:

@@ -9,6 +9,7 @@ gap is not whole and does not count in the energy cost over whole cycles.
 """
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass, field
 from typing import Deque, Dict, List, Optional, Tuple
@@ -16,10 +17,10 @@ from typing import Deque, Dict, List, Optional, Tuple
 import numpy as np
 
 from ..model.energy import predict_energy
-from ..model.sensors import SensorPathConfig
+from ..model.rules import SensorPathConfig
 from ..model.streaming import EmittedSample, StreamingSensorPath
 from ..model.params import RobotParameters
-from .names import NameMap, SampleError
+from .names import NameMap, NameTally, SampleError
 from .schedule import GaitSchedule, GaitSegment
 
 SOURCE_ODOMETRY = "odometry"
@@ -260,13 +261,14 @@ class EnergyMonitorCore:
         self.names = NameMap(robot.actuator_names, len(robot.leg_names))
         self.joint_names = NameMap(robot.joint_names_full, len(robot.leg_names))
         self.path = StreamingSensorPath(robot, config.sensor)
+        self.joint_clock = self.path.rules.clock()   # the JointState stream's time rule
         self.acc = EnergyAccumulator(robot, config)
         self.rejections: Dict[str, int] = {}
         self.samples_rejected = 0
-        self.unknown_names: set = set()
+        self.unknown_names = NameTally()
         self.last_sample_time: Optional[float] = None
         self._predicted: Dict[Tuple, float] = {}
-        self._joint_prev = None   # (t, power) of the JointState path
+        self._joint_prev = None   # (t, power, segment) of the JointState path
         self._pending: List[EmittedSample] = []   # final rows not yet accounted
         self._joint_segment = 0
 
@@ -276,15 +278,17 @@ class EnergyMonitorCore:
         self.rejections[reason] = self.rejections.get(reason, 0) + 1
         return reason
 
-    def add_cylinder_state(self, t: float, names, length, force) -> Optional[str]:
-        """One CylinderState; returns the rejection reason or None."""
+    def add_cylinder_state(self, t: float, names, length, force,
+                           receive: Optional[float] = None) -> Optional[str]:
+        """One CylinderState stamped ``t`` and received at ``receive`` (s, the node's clock;
+        None: unknown); returns the rejection reason or None."""
         try:
             (length, force), unknown = self.names.pick_flat(names, length, force)
         except SampleError as exc:
             return self.reject(exc.reason)
         if unknown:
             self.unknown_names.update(unknown)
-        why, rows = self.path.push(t, length, force)
+        why, rows = self.path.push(t, length, force, receive)
         if why is not None:
             return self.reject(why)
         self.last_sample_time = t
@@ -304,33 +308,39 @@ class EnergyMonitorCore:
         self.acc.add_rows(np.array([r.t for r in rows]), np.array([r.segment for r in rows]),
                           np.array([r.energy_step_flat for r in rows]).reshape(shape))
 
-    def add_joint_state(self, t: float, names, velocity, effort) -> Optional[str]:
-        """One JointState with velocity and effort (an electric robot): power |tau omega|."""
+    def add_joint_state(self, t: float, names, velocity, effort,
+                        receive: Optional[float] = None) -> Optional[str]:
+        """One JointState with velocity and effort (an electric robot): power |tau omega|,
+        under the same value and time rules as the cylinder samples."""
         try:
-            (velocity, effort), unknown = self.joint_names.pick(names, velocity, effort)
+            (velocity, effort), unknown = self.joint_names.pick_flat(names, velocity, effort)
         except SampleError as exc:
             return self.reject(exc.reason)
-        if not (np.isfinite(t) and np.all(np.isfinite(velocity)) and np.all(np.isfinite(effort))):
-            return self.reject("non-finite value")
-        if self._joint_prev is not None and t <= self._joint_prev[0]:
-            return self.reject("time stamp not increasing")
-        power = np.abs(velocity * effort)
-        if self._joint_prev is not None and t - self._joint_prev[0] > self.config.sensor.max_gap:
+        t = float(t)
+        why = self.path.rules.joint_reason(t, velocity, effort)
+        new_segment = False
+        if why is None:
+            why, new_segment = self.joint_clock.accept(t, receive)
+        if why is not None:
+            return self.reject(why)
+        power = [abs(w * e) for w, e in zip(velocity, effort)]
+        prev = self._joint_prev
+        if new_segment:
             self._joint_segment += 1
             self.path.gaps += 1
-        if self._joint_prev is not None and self._joint_segment == self._joint_prev[2]:
-            step = 0.5 * (power + self._joint_prev[1]) * (t - self._joint_prev[0])
+        if prev is not None and not new_segment:
+            half_dt = 0.5 * (t - prev[0])
+            step = [(a + b) * half_dt for a, b in zip(power, prev[1])]
         else:
-            step = np.zeros_like(power)
+            step = [0.0] * len(power)
         self._joint_prev = (t, power, self._joint_segment)
         self.path.samples_used += 1
         self.last_sample_time = t
-        nan, zero = [np.nan] * power.size, [0.0] * power.size
+        nan, zero = [math.nan] * len(power), [0.0] * len(power)
         self._pending.append(EmittedSample(
-            t, self._joint_segment, power.shape, theta=nan, theta_dot=velocity.ravel().tolist(),
-            torque=effort.ravel().tolist(), cylinder_velocity=nan,
-            mechanical_power=power.ravel().tolist(), friction_power=zero,
-            energy_step=step.ravel().tolist()))
+            t, self._joint_segment, self.path.shape, theta=nan, theta_dot=list(velocity),
+            torque=list(effort), cylinder_velocity=nan, mechanical_power=power,
+            friction_power=zero, energy_step=step))
         return None
 
     def set_gait(self, segment: GaitSegment) -> None:

@@ -12,7 +12,18 @@ import struct
 from dataclasses import dataclass
 from typing import Dict, Optional, Tuple
 
+from .names import MAX_NAMES, REJECT_TOO_MANY, SampleError
+
 _U32 = struct.Struct("<I")
+
+MAX_MESSAGE_BYTES = 64 * 1024   # a CylinderState of MAX_NAMES actuators needs < 8 kB
+REJECT_TOO_LARGE = "message too large"
+
+
+def check_size(size: int) -> None:
+    """Raise :class:`SampleError` for a message larger than any CylinderState can be."""
+    if size > MAX_MESSAGE_BYTES:
+        raise SampleError(REJECT_TOO_LARGE, f"{size} bytes > {MAX_MESSAGE_BYTES}")
 
 
 @dataclass(frozen=True)
@@ -34,7 +45,13 @@ def _align(pos: int, n: int) -> int:
 
 
 def layout_of(data: bytes) -> Layout:
-    """Parse one serialized CylinderState's layout (raises on malformed data)."""
+    """Parse one serialized CylinderState's layout.
+
+    Raises:
+        SampleError: larger than any CylinderState, or more than MAX_NAMES names.
+        ValueError, struct.error, UnicodeDecodeError: malformed data.
+    """
+    check_size(len(data))
     if len(data) < 16 or data[1] != 1:
         raise ValueError("not little-endian CDR")
     pos = 12                                   # encapsulation 4, stamp 8
@@ -42,6 +59,8 @@ def layout_of(data: bytes) -> Layout:
     pos += 4 + n
     pos = _align(pos, 4)
     count, = _U32.unpack_from(data, pos)
+    if count > MAX_NAMES:
+        raise SampleError(REJECT_TOO_MANY, f"{count} > {MAX_NAMES}")
     pos += 4
     names = []
     for _ in range(count):
@@ -81,7 +100,12 @@ class CylinderStateReader:
         self._limit = limit
 
     def read(self, data: bytes) -> Optional[tuple]:
-        """``(stamp, names, lengths, forces)`` or None."""
+        """``(stamp, names, lengths, forces)`` or None.
+
+        Raises:
+            SampleError: a message too large or with too many names (rejected unparsed).
+        """
+        check_size(len(data))
         if len(data) < 16 or data[1] != 1:
             return None
         sec, nanosec = _STAMP.unpack_from(data, 4)
@@ -96,6 +120,8 @@ class CylinderStateReader:
         if hit is None:
             try:
                 lay = layout_of(data)
+            except SampleError:
+                raise
             except (ValueError, struct.error, UnicodeDecodeError):
                 return None
             names_at = _align(16 + fid, 4)

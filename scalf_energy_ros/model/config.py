@@ -6,6 +6,7 @@ build the same model by construction.
 """
 from __future__ import annotations
 
+import math
 import os
 import pathlib
 import sys
@@ -15,7 +16,7 @@ import yaml
 
 from .errors import ConfigError
 from .params import (ActuatorGeometry, FrictionParameters, Gait, LegParameters,
-                     RobotParameters, degrees_or_radians, validate_gait, validate_support_model)
+                     MotionLimits, RobotParameters, degrees_or_radians, validate_gait, validate_support_model)
 
 PACKAGE = "scalf_energy_ros"
 DEFAULT_CONFIG_NAME = "scalf.yaml"
@@ -125,7 +126,16 @@ def robot_from_params(params: Mapping[str, Any]) -> RobotParameters:
         mount_b=_floats(params, "robot.actuator.mount_b", 2),
         angles=angles,
         stroke_min=_floats(params, "robot.actuator.stroke_min", 2),
-        stroke_max=_floats(params, "robot.actuator.stroke_max", 2))
+        stroke_max=_floats(params, "robot.actuator.stroke_max", 2),
+        max_force=_floats(params, "robot.actuator.max_force", 2),
+        max_velocity=_floats(params, "robot.actuator.max_velocity", 2))
+    try:
+        limits = MotionLimits(
+            max_joint_speed=float(_get(params, "robot.limits.max_joint_speed")),
+            min_swing_time=float(_get(params, "robot.limits.min_swing_time")),
+            min_swing_setpoints=int(_get(params, "robot.limits.min_swing_setpoints")))
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"robot.limits parameter is not a number: {exc}") from None
     leg_names = tuple(str(n) for n in _get(params, "robot.leg_names"))
     robot = RobotParameters(
         leg=leg, actuator=actuator, friction=friction,
@@ -138,7 +148,8 @@ def robot_from_params(params: Mapping[str, Any]) -> RobotParameters:
         front_legs=tuple(str(n) for n in _get(params, "robot.front_legs")),
         phase_offsets=_floats(params, "robot.phase_offsets", len(leg_names)),
         joint_names=tuple(str(n) for n in _get(params, "robot.joint_names")),
-        actuator_suffixes=tuple(str(n) for n in _get(params, "robot.actuator.names")))
+        actuator_suffixes=tuple(str(n) for n in _get(params, "robot.actuator.names")),
+        limits=limits)
     _check_robot(robot)
     return robot
 
@@ -157,6 +168,14 @@ def _check_robot(robot: RobotParameters) -> None:
                               f"range ({gmin:.5f}, {gmax:.5f}) m of Eq. 42")
     if robot.body_mass <= 0 or robot.gravity <= 0:
         raise ConfigError("robot.body_mass and robot.gravity must be > 0")
+    positive = {"robot.actuator.max_force": robot.actuator.max_force,
+                "robot.actuator.max_velocity": robot.actuator.max_velocity,
+                "robot.limits.max_joint_speed": (robot.limits.max_joint_speed,),
+                "robot.limits.min_swing_time": (robot.limits.min_swing_time,),
+                "robot.limits.min_swing_setpoints": (robot.limits.min_swing_setpoints,)}
+    for name, values in positive.items():
+        if not all(math.isfinite(v) and v > 0 for v in values):
+            raise ConfigError(f"{name} must be finite and > 0, not {list(values)}")
 
 
 def gait_from_params(params: Mapping[str, Any]) -> Gait:

@@ -50,6 +50,8 @@ class ActuatorGeometry:
     angles: Tuple[float, float, float, float]  # e1, e2, e3, e4, rad
     stroke_min: Tuple[float, float]   # m
     stroke_max: Tuple[float, float]   # m
+    max_force: Tuple[float, float] = (25000.0, 25000.0)   # |f_i| a cylinder can exert, N
+    max_velocity: Tuple[float, float] = (1.0, 1.0)        # |x_p'| its valve allows, m/s
 
     @functools.cached_property
     def a(self) -> np.ndarray:
@@ -119,6 +121,16 @@ class FrictionParameters:
 
 
 @dataclass(frozen=True)
+class MotionLimits:
+    """What a real trot may ask of the leg beyond the actuator's own limits (config
+    ``robot.limits``; not in the paper, see docs/limits.md)."""
+
+    max_joint_speed: float = 15.0     # |theta_dot|, rad/s
+    min_swing_time: float = 0.1       # (1 - beta) T, s
+    min_swing_setpoints: int = 20     # setpoints a swing spans at the publisher's rate
+
+
+@dataclass(frozen=True)
 class RobotParameters:
     """The whole robot: legs, actuators, friction and body (Sec. 2, 3, 5)."""
 
@@ -135,6 +147,7 @@ class RobotParameters:
     phase_offsets: Tuple[float, ...] = (0.0, 0.5, 0.5, 0.0)
     joint_names: Tuple[str, str] = ("hip_pitch", "knee_pitch")
     actuator_suffixes: Tuple[str, str] = ("hip_cylinder", "knee_cylinder")
+    limits: MotionLimits = MotionLimits()
 
     @functools.cached_property
     def hip_x(self) -> np.ndarray:

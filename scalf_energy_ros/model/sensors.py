@@ -10,8 +10,10 @@ both call the same kernels, so their numbers agree by construction.
 * mechanical power |tau theta_dot| and friction power f_f(x_p') x_p' (Eq. 34, 35) per actuator;
 * energy by the trapezoidal rule on the real time stamps, never across a gap.
 
-Samples are validated first (:func:`validate_samples`): NaN/inf, lengths outside the stroke or
-the arccos domain of Eq. 42, and time stamps that do not increase are rejected and counted.
+Samples are validated first (:func:`validate_samples`) by the one rule set of
+:mod:`.rules`: values (finite, lengths inside the stroke, forces within the cylinder's limit)
+and time (increasing, not from the future, gaps and clock jumps) - the same rules the streaming
+path applies one sample at a time.
 """
 from __future__ import annotations
 
@@ -23,25 +25,8 @@ import numpy as np
 
 from . import hydraulics
 from .params import RobotParameters
-
-REJECT_NONFINITE = "non-finite value"
-REJECT_RANGE = "cylinder length out of range"
-REJECT_TIME = "time stamp not increasing"
-
-
-@dataclass(frozen=True)
-class SensorPathConfig:
-    """Options of the sensor path."""
-
-    derivative_half_window: int = 1   # k: samples on each side of the derivative fit
-    max_gap: float = 0.1              # s: a longer step between samples is a gap
-    check_stroke: bool = True         # reject lengths outside the stroke (else only geometry)
-
-    def __post_init__(self) -> None:
-        if int(self.derivative_half_window) < 1:
-            raise ValueError("derivative_half_window must be >= 1")
-        if not self.max_gap > 0:
-            raise ValueError("max_gap must be > 0 s")
+from .rules import (REJECT_NONFINITE, REJECT_RANGE, REJECT_TIME,  # noqa: F401 (re-exported)
+                    SampleRules, SensorClock, SensorPathConfig, count_reasons)
 
 
 @dataclass(frozen=True)
@@ -50,40 +35,36 @@ class SampleCheck:
 
     valid: np.ndarray       # (N,) bool
     reason: np.ndarray      # (N,) object: "" or the reason of rejection
+    new_segment: np.ndarray  # (N,) bool: an accepted sample that begins a segment
 
 
-def validate_samples(robot: RobotParameters, t, length, force, *, last_time: float = -np.inf,
-                     check_stroke: bool = True) -> SampleCheck:
-    """Decide which samples the sensor path can use.
+def validate_samples(rules: SampleRules, clock: SensorClock, t, length, force,
+                     receive=None) -> SampleCheck:
+    """Decide which samples the sensor path can use: the value rules, then the time rule
+    over the samples whose values are usable (:mod:`.rules`).
 
     Args:
-        t: Time stamps (N,), s.
+        t: Time stamps (N,), s. receive: (N,) receive times, s, or None (no future check).
         length, force: (N, n_legs, 2) lengths (m) and forces (N).
-        last_time: Time of the last accepted sample before these (streaming).
     """
-    t = np.asarray(t, dtype=float)
-    length = np.asarray(length, dtype=float)
-    force = np.asarray(force, dtype=float)
-    n = t.shape[0]
-    reason = np.full(n, "", dtype=object)
-    finite = (np.isfinite(t) & np.isfinite(length).reshape(n, -1).all(-1)
-              & np.isfinite(force).reshape(n, -1).all(-1))
-    reason[~finite] = REJECT_NONFINITE
-    in_range = hydraulics.length_in_range(robot.actuator, length, stroke=check_stroke)
-    in_range = in_range.reshape(n, -1).all(-1)
-    reason[finite & ~in_range] = REJECT_RANGE
-    ok = finite & in_range
-    # time must strictly increase over the accepted samples (a running maximum)
-    prev = np.maximum.accumulate(np.concatenate([[last_time], np.where(ok, t, -np.inf)]))[:-1]
-    increasing = t > prev
-    reason[ok & ~increasing] = REJECT_TIME
-    return SampleCheck(valid=ok & increasing, reason=reason)
+    reason = rules.cylinder_reasons(t, length, force)
+    ok = reason == ""
+    new = np.zeros(reason.shape, dtype=bool)
+    idx = np.flatnonzero(ok)
+    if idx.size:
+        t_ok = np.asarray(t, dtype=float)[idx]
+        r_ok = None if receive is None else np.asarray(receive, dtype=float)[idx]
+        why, seg = clock.accept_block(t_ok, r_ok)
+        reason[idx] = why
+        new[idx] = seg
+    valid = reason == ""
+    return SampleCheck(valid=valid, reason=reason, new_segment=new & valid)
 
 
-def segment_ids(t, max_gap: float) -> np.ndarray:
-    """Segment number of each (valid, increasing) sample: a new one after every gap."""
-    t = np.asarray(t, dtype=float)
-    return np.concatenate([[0], np.cumsum(np.diff(t) > max_gap)]).astype(np.int64)
+def segment_ids(new_segment, first: int = 0) -> np.ndarray:
+    """Segment number of each accepted sample: ``first``, and one more at every sample that
+    begins a segment (the time rule's verdict: a gap or a clock jump)."""
+    return first + np.cumsum(np.asarray(new_segment, dtype=np.int64))
 
 
 def slope_coefficients(dt, inside) -> np.ndarray:
@@ -249,15 +230,19 @@ class BatchResult:
 
 
 def process_batch(robot: RobotParameters, t, length, force,
-                  config: SensorPathConfig = SensorPathConfig()) -> BatchResult:
-    """Run the sensor path over a whole recording (the bag analyser's form)."""
+                  config: SensorPathConfig = SensorPathConfig(), receive=None) -> BatchResult:
+    """Run the sensor path over a whole recording (the bag analyser's form).
+
+    ``receive`` (N,) are the receive times (a bag's log times), s, for the future-stamp rule.
+    """
     t = np.asarray(t, dtype=float)
     length = np.asarray(length, dtype=float)
     force = np.asarray(force, dtype=float)
-    check = validate_samples(robot, t, length, force, check_stroke=config.check_stroke)
+    rules = SampleRules(robot, config)
+    check = validate_samples(rules, rules.clock(), t, length, force, receive)
     v = check.valid
     tv = t[v]
-    seg = segment_ids(tv, config.max_gap)
+    seg = segment_ids(check.new_segment[v])
     est = estimate(robot, tv, length[v], force[v], seg, int(config.derivative_half_window))
     gaps = int(seg[-1]) if seg.size else 0
     return BatchResult(check=check, estimate=est, energy_steps=est.interval_energy(), gaps=gaps)
@@ -311,13 +296,14 @@ class BlockSensorPath:
     def __init__(self, robot: RobotParameters, config: SensorPathConfig = SensorPathConfig()):
         self.robot = robot
         self.config = config
+        self.rules = SampleRules(robot, config)
+        self.clock = self.rules.clock()
         self.k = int(config.derivative_half_window)
         self._t = np.empty(0)
         self._length = np.empty((0, len(robot.leg_names), 2))
         self._force = np.empty((0, len(robot.leg_names), 2))
         self._seg = np.empty(0, dtype=np.int64)
         self._n_context = 0          # leading rows of the buffers that were emitted already
-        self._last_t = -np.inf
         self._last_seg = 0
         self._last_power = None
         self.samples_used = 0
@@ -325,26 +311,23 @@ class BlockSensorPath:
         self.rejections: dict = {}
         self.gaps = 0
 
-    def push(self, t, length, force) -> Block:
-        """Add samples (validated here); return the rows that became final."""
+    def push(self, t, length, force, receive=None) -> Block:
+        """Add samples (validated here by the rules; ``receive`` are their receive times, s,
+        or None); return the rows that became final."""
         t = np.asarray(t, dtype=float)
         length = np.asarray(length, dtype=float)
         force = np.asarray(force, dtype=float)
-        check = validate_samples(self.robot, t, length, force, last_time=self._last_t,
-                                 check_stroke=self.config.check_stroke)
+        check = validate_samples(self.rules, self.clock, t, length, force, receive)
         bad = ~check.valid
         self.samples_rejected += int(bad.sum())
-        for why in check.reason[bad]:
-            self.rejections[why] = self.rejections.get(why, 0) + 1
+        count_reasons(self.rejections, check.reason[bad])
         v = check.valid
         tv = t[v]
         if tv.size:
-            jumps = np.diff(np.concatenate([[self._last_t], tv])) > self.config.max_gap
-            if not np.isfinite(self._last_t):
-                jumps[0] = False
-            seg = self._last_seg + np.cumsum(jumps)
-            self.gaps += int(jumps.sum())
-            self._last_t, self._last_seg = float(tv[-1]), int(seg[-1])
+            breaks = check.new_segment[v]
+            seg = segment_ids(breaks, self._last_seg)
+            self.gaps += int(breaks.sum())
+            self._last_seg = int(seg[-1])
             self.samples_used += int(tv.size)
             self._t = np.concatenate([self._t, tv])
             self._length = np.concatenate([self._length, length[v]])

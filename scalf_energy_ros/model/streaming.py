@@ -1,7 +1,7 @@
 """The sensor path one sample at a time (the live monitor's form), in Python floats.
 
-The same rules and formulas as :func:`sensors.process_batch`: validation as
-:func:`sensors.validate_samples`, theta / tau / friction by the element-wise formulas of
+The same rules and formulas as :func:`sensors.process_batch`: validation by the same
+:class:`rules.SampleRules` (its float form), theta / tau / friction by the element-wise formulas of
 :mod:`.kernels` (the batch form evaluates the very same expressions on numpy columns), the
 derivative by :func:`sensors.slope_coefficients_row` on the same window, the trapezoid as
 ``(p_i + p_i-1) * (dt / 2)``. The emitted rows equal the batch form's to rounding (tested to
@@ -11,7 +11,6 @@ as numpy arrays, whose per-call overhead (~1 us a call) would dominate.
 from __future__ import annotations
 
 import math
-import operator
 from collections import deque
 from typing import List, Optional, Sequence
 
@@ -19,8 +18,8 @@ import numpy as np
 
 from . import kernels
 from .params import RobotParameters
-from .sensors import (REJECT_NONFINITE, REJECT_RANGE, REJECT_TIME, SensorPathConfig,
-                      slope_coefficients_row)
+from .rules import SampleRules, SensorPathConfig
+from .sensors import slope_coefficients_row
 
 _M = kernels.MATH
 _isfinite = math.isfinite
@@ -74,15 +73,13 @@ class StreamingSensorPath:
     def __init__(self, robot: RobotParameters, config: SensorPathConfig = SensorPathConfig()):
         self.robot = robot
         self.config = config
+        self.rules = SampleRules(robot, config)
+        self.clock = self.rules.clock()
         self.k = int(config.derivative_half_window)
         act = robot.actuator
         self.shape = (len(robot.leg_names), 2)
         n = self.shape[0] * 2
         self.size = n
-        lo = act.stroke_min if config.check_stroke else act.geometric_min
-        hi = act.stroke_max if config.check_stroke else act.geometric_max
-        self._lo = [float(lo[i % 2]) for i in range(n)]       # flat order: leg, then joint
-        self._hi = [float(hi[i % 2]) for i in range(n)]
         # the kernels bound to each actuator's constants, on floats
         self._theta = [kernels.joint_angle_of(act.joint_constants[i % 2], _M) for i in range(n)]
         self._arm = [kernels.moment_arm_of(act.joint_constants[i % 2], _M) for i in range(n)]
@@ -93,7 +90,6 @@ class StreamingSensorPath:
         self._emitted_upto = -1
         self._seq = -1
         self._segment = 0
-        self._last_t = -math.inf
         self._last_power: Optional[List[float]] = None
         self._last_emit_t = None
         self._last_emit_seg = None
@@ -109,35 +105,28 @@ class StreamingSensorPath:
             raise ValueError(f"expected {self.size} values per sample, got {len(values)}")
         return values
 
-    def check(self, t: float, length: Sequence[float], force: Sequence[float]) -> Optional[str]:
-        """The rejection reason of one sample, or None (the rules of ``validate_samples``)."""
-        if not (_isfinite(t) and all(map(_isfinite, length)) and all(map(_isfinite, force))):
-            return REJECT_NONFINITE
-        if not (all(map(operator.le, self._lo, length))
-                and all(map(operator.le, length, self._hi))):
-            return REJECT_RANGE
-        if not t > self._last_t:
-            return REJECT_TIME
-        return None
-
-    def push(self, t: float, length, force):
-        """Offer one sample (flat sequences of floats in actuator order, or (n_legs, 2) arrays).
+    def push(self, t: float, length, force, receive: Optional[float] = None):
+        """Offer one sample (flat sequences of floats in actuator order, or (n_legs, 2) arrays)
+        received at ``receive`` (s; None: unknown).
 
         Returns ``(rejection_reason_or_None, emitted_rows)``.
         """
         length, force = self._flat(length), self._flat(force)
         t = float(t)
-        why = self.check(t, length, force)
+        why = self.rules.cylinder_reason(t, length, force)
+        new_segment = False
+        if why is None:
+            why, new_segment = self.clock.accept(t, receive)
         if why is not None:
             self.samples_rejected += 1
             self.rejections[why] = self.rejections.get(why, 0) + 1
             return why, []
         out = []
-        if self._buf and t - self._last_t > self.config.max_gap:
-            out += self._emit_through(self._seq)     # the window may not cross the gap
+        if new_segment:
+            if self._buf:
+                out += self._emit_through(self._seq)     # the window may not cross the gap
             self._segment += 1
             self.gaps += 1
-        self._last_t = t
         self._seq += 1
         self.samples_used += 1
         theta = [angle(c) for angle, c in zip(self._theta, length)]

@@ -7,6 +7,8 @@ core (``live.monitor`` over ``model.sensors``); this node only converts messages
 """
 from __future__ import annotations
 
+import time
+
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -15,8 +17,9 @@ from scalf_energy_msgs.msg import CylinderState, EnergyEstimate, GaitParameters
 from sensor_msgs.msg import JointState
 
 from ..live.monitor import EnergyMonitorCore, MonitorConfig
+from ..live.names import SampleError
 from ..live.wire import CylinderStateReader
-from ..model.sensors import SensorPathConfig
+from ..model.rules import SensorPathConfig
 from .common import (COMMAND_QOS, LATCHED_QOS, SENSOR_QOS, config_defaults,
                      declare_robot_parameters, describe, now_sec, spin_nodes, to_sec, to_stamp)
 from .gait_msgs import msg_to_segment
@@ -33,6 +36,10 @@ class EnergyMonitor(Node):
         p("diagnostics_rate", 1.0, describe("/diagnostics rate, Hz", 0.1, 100.0))
         p("max_gap", 0.1, describe("longest step between samples that is integrated, s",
                                    1e-4, 10.0))
+        p("max_future", 0.5, describe("a sample stamped further ahead of its receive time is "
+                                      "rejected, s", 1e-3, 60.0))
+        p("clock_jump_samples", 10, describe("consistent samples behind the time base after "
+                                             "which the sensor clock is taken to have jumped"))
         p("derivative_half_window", 1, describe("samples each side of the derivative fit"))
         p("cost_window_cycles", 4, describe("whole cycles in energy_cost"))
         p("use_odometry", True, describe("distance from /scalf/odom when it is received"))
@@ -47,11 +54,18 @@ class EnergyMonitor(Node):
         if k < 1:
             raise ValueError("derivative_half_window must be >= 1")
         config = MonitorConfig(
-            sensor=SensorPathConfig(derivative_half_window=k, max_gap=float(g("max_gap"))),
+            sensor=SensorPathConfig(derivative_half_window=k, max_gap=float(g("max_gap")),
+                                    max_future=float(g("max_future")),
+                                    clock_jump_samples=int(g("clock_jump_samples"))),
             cost_window_cycles=max(1, int(g("cost_window_cycles"))),
             use_odometry=bool(g("use_odometry")))
         self.core = EnergyMonitorCore(self.robot, config)
+        # receive times for the future-stamp rule: the node's clock (the system clock unless
+        # use_sim_time, read directly then: ~0.05 us instead of ~2 us through rclpy)
+        self._receive_time = (time.time if not self.get_parameter("use_sim_time").value
+                              else lambda: now_sec(self))
         self._reported_rejections = 0
+        self._reported_jumps = 0
         self.pub_energy = self.create_publisher(EnergyEstimate, "/scalf/energy", COMMAND_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", COMMAND_QOS)
         # raw: the bytes are read by live.wire (no Python message per sample); anything it
@@ -72,7 +86,12 @@ class EnergyMonitor(Node):
 
     # -- inputs ---------------------------------------------------------------------------------
     def _on_cylinder_bytes(self, data: bytes) -> None:
-        sample = self._wire.read(data)
+        receive = self._receive_time()
+        try:
+            sample = self._wire.read(data)
+        except SampleError as exc:       # too large or too many names: rejected unparsed
+            self._rejected(self.core.reject(exc.reason))
+            return
         if sample is None:
             try:
                 msg = deserialize_message(data, CylinderState)
@@ -80,7 +99,7 @@ class EnergyMonitor(Node):
                 self._rejected(self.core.reject("undecodable message"), exc)
                 return
             sample = (to_sec(msg.header.stamp), msg.name, msg.length, msg.force)
-        why = self.core.add_cylinder_state(*sample)
+        why = self.core.add_cylinder_state(*sample, receive)
         if why is not None:
             self._rejected(why)
 
@@ -91,7 +110,7 @@ class EnergyMonitor(Node):
 
     def _on_joints(self, msg: JointState) -> None:
         why = self.core.add_joint_state(to_sec(msg.header.stamp), msg.name, msg.velocity,
-                                        msg.effort)
+                                        msg.effort, self._receive_time())
         if why is not None:
             self.get_logger().warn(f"rejected JointState: {why}", throttle_duration_sec=2.0)
 
@@ -138,6 +157,22 @@ class EnergyMonitor(Node):
                         KeyValue(key="gaps", value=str(core.path.gaps))]
         statuses.append(stale)
 
+        clock = core.path.clock
+        jumps = clock.jumps - self._reported_jumps
+        self._reported_jumps = clock.jumps
+        jump = DiagnosticStatus(name="energy_monitor: sensor clock", level=DiagnosticStatus.OK,
+                                message="no clock jump")
+        if clock.last_jump is not None:
+            j = clock.last_jump
+            jump.values = [KeyValue(key="clock_jumps", value=str(clock.jumps)),
+                           KeyValue(key="last_jump_s", value=f"{j.jump:+.6f}"),
+                           KeyValue(key="last_jump_at", value=f"{j.t:.6f}")]
+            jump.message = (f"sensor clock jumped by {j.jump:+.3f} s; integration resumed on "
+                            f"the new time base" if jumps else
+                            f"{clock.jumps} clock jump(s) so far, last {j.jump:+.3f} s")
+            jump.level = DiagnosticStatus.WARN if jumps else DiagnosticStatus.OK
+        statuses.append(jump)
+
         new_rej = core.total_rejected - self._reported_rejections
         self._reported_rejections = core.total_rejected
         rej = DiagnosticStatus(name="energy_monitor: rejected samples",
@@ -146,9 +181,9 @@ class EnergyMonitor(Node):
                                         else "none rejected since last report"))
         rej.values = [KeyValue(key=k, value=str(v)) for k, v in sorted(core.rejections.items())]
         rej.values.append(KeyValue(key="total", value=str(core.total_rejected)))
-        if core.unknown_names:
+        if core.unknown_names:       # bounded: NameTally keeps 32 names of <= 64 characters
             rej.values.append(KeyValue(key="unknown actuator names (ignored)",
-                                       value=", ".join(sorted(core.unknown_names))))
+                                       value=core.unknown_names.describe()))
         statuses.append(rej)
 
         snap = core.snapshot()

@@ -1,0 +1,281 @@
+"""What a sensor sample must be and what a time step may be: the one rule set of the sensor path.
+
+Every path that turns samples into energy asks :class:`SampleRules` (the live monitor's
+streaming path, one float at a time; the bag analyser's block and batch paths, on numpy
+arrays; the JointState path of electric robots), so a sample is accepted or rejected for the
+same reason everywhere. Two kinds of rules:
+
+* **Values** (:meth:`SampleRules.cylinder_reason`, :meth:`SampleRules.cylinder_reasons`,
+  :meth:`SampleRules.joint_reason`): finite numbers; cylinder lengths inside the stroke (or
+  the triangle of Eq. 42); forces within the cylinder's maximum force; for JointState, joint
+  speeds and torques within what the cylinders can give. With bounded inputs and a bounded
+  time step every power and energy step is finite by construction.
+* **Time** (:class:`SensorClock`, one per sample stream): a stamp more than ``max_future``
+  ahead of the receive time is rejected (``stamp in the future``); stamps must increase by at
+  least ``min_interval``; a step longer than ``max_gap`` starts a new segment (never
+  integrated across); a sensor clock that jumped back for good is recognised after
+  ``clock_jump_samples`` consistent samples and the stream resumes on the new time base, as
+  after a gap; a forward jump (a gap in the stamps that the receive times do not show) is
+  reported the same way.
+
+The float and array forms of each rule stand side by side in this module and are tested
+equal (``tests/test_rules.py``); the array form of the time rule is a shortcut for blocks in
+which the per-sample rule would accept every sample, and falls back to it otherwise.
+"""
+from __future__ import annotations
+
+import math
+import operator
+from dataclasses import dataclass
+from typing import List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from .params import RobotParameters
+
+REJECT_NONFINITE = "non-finite value"
+REJECT_RANGE = "cylinder length out of range"
+REJECT_FORCE = "cylinder force out of range"
+REJECT_JOINT = "joint velocity or effort out of range"
+REJECT_TIME = "time stamp not increasing"
+REJECT_FUTURE = "stamp in the future"
+REJECT_TOO_SOON = "time step too short"
+
+_isfinite = math.isfinite
+_le = operator.le
+
+
+@dataclass(frozen=True)
+class SensorPathConfig:
+    """Options of the sensor path (the energy_monitor's parameters of the same names)."""
+
+    derivative_half_window: int = 1   # k: samples on each side of the derivative fit
+    max_gap: float = 0.1              # s: a longer step between samples is a gap
+    check_stroke: bool = True         # reject lengths outside the stroke (else only geometry)
+    max_future: float = 0.5           # s: a stamp further ahead of the receive time is rejected
+    min_interval: float = 1e-5        # s: stamps closer than this to the last one are rejected
+    clock_jump_samples: int = 10      # consistent samples behind the time base that re-base it
+
+    def __post_init__(self) -> None:
+        checks = (
+            (int(self.derivative_half_window) >= 1, "derivative_half_window must be >= 1"),
+            (_positive(self.max_gap), "max_gap must be a finite number > 0 s"),
+            (_positive(self.max_future), "max_future must be a finite number > 0 s"),
+            (_positive(self.min_interval) and self.min_interval < self.max_gap,
+             "min_interval must be > 0 s and below max_gap"),
+            (int(self.clock_jump_samples) >= 2, "clock_jump_samples must be >= 2"),
+        )
+        for ok, message in checks:
+            if not ok:
+                raise ValueError(message)
+
+
+def _positive(value) -> bool:
+    try:
+        return math.isfinite(float(value)) and float(value) > 0
+    except (TypeError, ValueError):
+        return False
+
+
+@dataclass(frozen=True)
+class ClockJump:
+    """A sensor clock that jumped for good: at stamp ``t`` (new time base) by ``jump`` s."""
+
+    t: float
+    jump: float
+
+
+class SensorClock:
+    """The time rule of one sample stream (its state: the time base of accepted samples).
+
+    :meth:`accept` is the rule, one sample at a time; :meth:`accept_block` gives the same
+    answers for a block of stamps.
+    """
+
+    __slots__ = ("max_gap", "max_future", "min_interval", "jump_samples", "last_t", "last_r",
+                 "_run_t", "_run_n", "jumps", "last_jump")
+
+    def __init__(self, config: SensorPathConfig) -> None:
+        self.max_gap = float(config.max_gap)
+        self.max_future = float(config.max_future)
+        self.min_interval = float(config.min_interval)
+        self.jump_samples = int(config.clock_jump_samples)
+        self.last_t = -math.inf          # stamp of the last accepted sample
+        self.last_r = math.nan           # its receive time (NaN: unknown)
+        self._run_t = -math.inf          # the run of samples behind the time base
+        self._run_n = 0
+        self.jumps = 0                   # clock jumps seen (forward and back)
+        self.last_jump: Optional[ClockJump] = None
+
+    def accept(self, t: float, r: Optional[float] = None) -> Tuple[Optional[str], bool]:
+        """One sample stamped ``t`` received at ``r`` (None: unknown; no future check).
+
+        Returns:
+            ``(reason, new_segment)``: the rejection reason or None, and whether the accepted
+            sample begins a new segment (after a gap or a clock jump).
+        """
+        if r is not None and t > r + self.max_future:
+            return REJECT_FUTURE, False
+        last = self.last_t
+        if t <= last:
+            # behind the time base: a repeat, a stray old stamp, or a clock that jumped back
+            if self._run_n and self._run_t < t <= self._run_t + self.max_gap \
+                    and t - self._run_t >= self.min_interval:
+                self._run_n += 1
+            else:
+                self._run_n = 1
+            self._run_t = t
+            if self._run_n < self.jump_samples:
+                return REJECT_TIME, False
+            self._jumped(t, t - last)
+            self._run_n = 0
+            self.last_t, self.last_r = t, (math.nan if r is None else r)
+            return None, True
+        if t - last < self.min_interval:
+            return REJECT_TOO_SOON, False
+        self._run_n = 0
+        gap = t - last > self.max_gap and last != -math.inf
+        if gap and r is not None and (t - last) - (r - self.last_r) > self.max_gap:
+            self._jumped(t, (t - last) - (r - self.last_r))   # a gap the receive times lack
+        self.last_t, self.last_r = t, (math.nan if r is None else r)
+        return None, gap
+
+    def _jumped(self, t: float, jump: float) -> None:
+        self.jumps += 1
+        self.last_jump = ClockJump(float(t), float(jump))
+
+    def accept_block(self, t, r=None) -> Tuple[np.ndarray, np.ndarray]:
+        """:meth:`accept` for every stamp of a block, in order.
+
+        Args:
+            t: (N,) stamps, s (finite). r: (N,) receive times, s, or None.
+
+        Returns:
+            ``(reason, new_segment)``: (N,) object array ("" where accepted) and (N,) bool.
+        """
+        t = np.asarray(t, dtype=float)
+        n = t.size
+        reason = np.full(n, "", dtype=object)
+        new = np.zeros(n, dtype=bool)
+        if n == 0:
+            return reason, new
+        steps = np.diff(np.concatenate([[self.last_t], t]))
+        regular = bool(np.all(steps >= self.min_interval))          # increasing, never too soon
+        if regular and r is not None:
+            r = np.asarray(r, dtype=float)
+            regular = bool(np.all(t <= r + self.max_future))
+        if not regular:                                             # the rule, sample by sample
+            rr = r.tolist() if r is not None else [None] * n
+            for i, (ti, ri) in enumerate(zip(t.tolist(), rr)):
+                why, seg = self.accept(ti, ri)
+                if why is not None:
+                    reason[i] = why
+                new[i] = seg
+            return reason, new
+        # every sample is accepted: only gaps (and forward clock jumps at them) remain
+        new[:] = steps > self.max_gap
+        if self.last_t == -math.inf:
+            new[0] = False
+        if r is not None and new.any():
+            dr = np.diff(np.concatenate([[self.last_r], r]))
+            with np.errstate(invalid="ignore"):
+                jump = steps - dr
+            for i in np.flatnonzero(new & (jump > self.max_gap)):  # NaN (unknown r) is False
+                self._jumped(float(t[i]), float(jump[i]))
+        self._run_n = 0
+        self.last_t = float(t[-1])
+        self.last_r = float(r[-1]) if r is not None else math.nan
+        return reason, new
+
+
+class SampleRules:
+    """The value rules of samples for one robot, and a :class:`SensorClock` per stream."""
+
+    def __init__(self, robot: RobotParameters, config: SensorPathConfig = SensorPathConfig()
+                 ) -> None:
+        self.robot = robot
+        self.config = config
+        act = robot.actuator
+        n_legs = len(robot.leg_names)
+        lo = act.stroke_min if config.check_stroke else act.geometric_min
+        hi = act.stroke_max if config.check_stroke else act.geometric_max
+        self.shape = (n_legs, 2)
+        self.length_lo = np.asarray(lo, dtype=float)        # per joint (2,)
+        self.length_hi = np.asarray(hi, dtype=float)
+        self.force_max = np.asarray(act.max_force, dtype=float)
+        # flat (leg-major) bounds for the float form
+        self._lo = [float(self.length_lo[i % 2]) for i in range(2 * n_legs)]
+        self._hi = [float(self.length_hi[i % 2]) for i in range(2 * n_legs)]
+        self._fmax = [float(self.force_max[i % 2]) for i in range(2 * n_legs)]
+        self._fmin = [-f for f in self._fmax]
+        # JointState: what the cylinders can give at the joint (the largest moment arm over
+        # the stroke times the largest force), and the joint speed limit
+        from . import hydraulics
+        c = np.linspace(act.stroke_min, act.stroke_max, 257)
+        self.torque_max = hydraulics.moment_arm(act, c).max(0) * self.force_max
+        self.speed_max = float(robot.limits.max_joint_speed)
+        self._tmax = [float(self.torque_max[i % 2]) for i in range(2 * n_legs)]
+
+    def clock(self) -> SensorClock:
+        """A fresh time rule for one sample stream."""
+        return SensorClock(self.config)
+
+    # -- cylinder samples ----------------------------------------------------------------------
+    def cylinder_reason(self, t: float, length: Sequence[float], force: Sequence[float]
+                        ) -> Optional[str]:
+        """Why one sample's values cannot be used (None if they can); flat sequences in the
+        robot's actuator order, floats."""
+        if (all(map(_le, self._lo, length)) and all(map(_le, length, self._hi))
+                and all(map(_le, self._fmin, force)) and all(map(_le, force, self._fmax))
+                and _isfinite(t)):
+            return None              # (NaN fails every comparison, inf the bounds)
+        if not (_isfinite(t) and all(map(_isfinite, length)) and all(map(_isfinite, force))):
+            return REJECT_NONFINITE
+        if not (all(map(_le, self._lo, length)) and all(map(_le, length, self._hi))):
+            return REJECT_RANGE
+        return REJECT_FORCE
+
+    def cylinder_reasons(self, t, length, force) -> np.ndarray:
+        """:meth:`cylinder_reason` of every sample: (N,) object array, "" where usable.
+
+        Args:
+            t: (N,) s; length, force: (N, n_legs, 2) m and N.
+        """
+        t = np.asarray(t, dtype=float)
+        length = np.asarray(length, dtype=float)
+        force = np.asarray(force, dtype=float)
+        n = t.shape[0]
+        reason = np.full(n, "", dtype=object)
+        finite = (np.isfinite(t) & np.isfinite(length).reshape(n, -1).all(-1)
+                  & np.isfinite(force).reshape(n, -1).all(-1))
+        in_range = ((length >= self.length_lo) & (length <= self.length_hi)).reshape(n, -1).all(-1)
+        in_force = (np.abs(force) <= self.force_max).reshape(n, -1).all(-1)
+        reason[finite & ~in_force] = REJECT_FORCE
+        reason[finite & ~in_range] = REJECT_RANGE
+        reason[~finite] = REJECT_NONFINITE
+        return reason
+
+    # -- JointState samples --------------------------------------------------------------------
+    def joint_reason(self, t: float, velocity: Sequence[float], effort: Sequence[float]
+                     ) -> Optional[str]:
+        """Why one JointState's velocities (rad/s) and efforts (N m) cannot be used."""
+        if not (_isfinite(t) and all(map(_isfinite, velocity)) and all(map(_isfinite, effort))):
+            return REJECT_NONFINITE
+        speed = self.speed_max
+        if not (all(abs(w) <= speed for w in velocity)
+                and all(map(_le, map(abs, effort), self._tmax))):
+            return REJECT_JOINT
+        return None
+
+
+def count_reasons(counts: dict, reasons) -> None:
+    """Add the non-empty reasons of an array to a {reason: count} dict."""
+    values, n = np.unique(np.asarray(reasons, dtype=object)[np.asarray(reasons) != ""],
+                          return_counts=True)
+    for why, k in zip(values.tolist(), n.tolist()):
+        counts[why] = counts.get(why, 0) + int(k)
+
+
+def reasons_list(counts: dict) -> List[Tuple[str, int]]:
+    """The counts sorted by reason (for reports)."""
+    return sorted(counts.items())
