@@ -61,7 +61,7 @@
       limits:                        # what a real trot may ask of the leg (docs/limits.md)
         max_joint_speed: 15.0        # |theta_dot|, rad/s (Sec. 5's gaits need at most 9)
         min_swing_time: 0.1          # (1 - beta) T, s: the shortest swing the robot can follow
-        min_swing_setpoints: 20      # setpoints a swing must span at the publisher's rate
+        min_swing_setpoints: 10      # setpoints a swing must span at the publisher's rate
 
       friction:                      # Eq. 35 (Nissing), parameters of Polzer et al.
         viscous_extend: 220.0        # B+, N s/m   (x_p' > 0)

@@ -156,7 +156,7 @@ def test_cmd_vel_sets_the_step_length(robot, domain, probe):
         clamped = msg_to_segment(gaits[-1][1]).gait
         assert 0.3 < clamped.step_length <= 1.0
         from scalf_energy_ros.model.feasibility import check_feasible
-        check_feasible(robot, clamped)
+        check_feasible(robot, clamped, "paper", rate=50.0)
 
 
 def test_infeasible_start_parameters_exit_cleanly(domain):

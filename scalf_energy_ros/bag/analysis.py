@@ -143,7 +143,7 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
                     continue
                 if batch.msgtype == GAIT_PARAMETERS:
                     try:
-                        acc.set_gait(segment_from_message(msg))
+                        acc.set_gait(segment_from_message(msg, robot))
                         result.gait = {"step_length": msg.step_length,
                                        "gait_cycle": msg.gait_cycle,
                                        "step_height": msg.step_height,

@@ -27,6 +27,33 @@ def number(text: str) -> float:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
 
 
+def integer(lo: int, hi: int):
+    """argparse type: a whole number in [lo, hi] (one error line naming the range otherwise)."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text, 10)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"{value} is outside [{lo}, {hi}]")
+        return value
+    parse.__name__ = "integer"
+    return parse
+
+
+def seconds(lo: float, hi: float, *, open_low: bool = False):
+    """argparse type: a finite number of seconds in [lo, hi] (or (lo, hi] with open_low)."""
+    def parse(text: str) -> float:
+        value = number(text)
+        if not (math.isfinite(value) and (value > lo if open_low else value >= lo)
+                and value <= hi):
+            raise argparse.ArgumentTypeError(
+                f"{text} is outside {'(' if open_low else '['}{lo:g}, {hi:g}] s")
+        return value
+    parse.__name__ = "seconds"
+    return parse
+
+
 def add_config_option(parser: argparse.ArgumentParser) -> None:
     """--config FILE."""
     parser.add_argument("--config", metavar="FILE",

@@ -5,7 +5,7 @@ import argparse
 
 from ..model.energy import predict_energy
 from ..model.feasibility import check_feasible
-from .common import add_config_option, add_gait_options, dump_json, load
+from .common import add_config_option, add_gait_options, dump_json, integer, load
 
 
 def register(sub) -> None:
@@ -15,14 +15,15 @@ def register(sub) -> None:
     add_gait_options(p)
     add_config_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--samples", type=int, default=2000, help=argparse.SUPPRESS)
+    p.add_argument("--samples", type=integer(100, 100_000), default=2000,
+                   help=argparse.SUPPRESS)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     """Predict and print."""
     robot, gait, support = load(args)
-    check_feasible(robot, gait)
+    check_feasible(robot, gait, support)
     pred = predict_energy(robot, gait, support, samples_per_cycle=args.samples)
     out = pred.as_dict()
     if args.json:

@@ -14,6 +14,7 @@ from typing import List, Optional
 
 import numpy as np
 
+from ..model.feasibility import check_feasible
 from ..model.params import Gait, RobotParameters, validate_gait, validate_support_model
 from ..model.robot_model import RobotState, leg_state, support_state
 from ..model.support import distance_per_cycle
@@ -39,13 +40,22 @@ class GaitSegment:
         return (np.asarray(t, dtype=float) - self.begin) / self.gait.gait_cycle
 
 
-def segment_from_message(msg) -> GaitSegment:
+def segment_from_message(msg, robot: Optional[RobotParameters] = None) -> GaitSegment:
     """The gait segment a GaitParameters message announces: an rclpy message live, a rosbags
-    one offline (same fields). Raises ValueError on an invalid gait or support model."""
-    gait = Gait(msg.step_length, msg.gait_cycle, msg.step_height, msg.standing_height,
-                msg.duty_cycle)
+    one offline (same fields).
+
+    With ``robot``, the gait must also be feasible for it (the one rule of
+    :mod:`model.feasibility`: a published gait of T = 1e-9 s is refused, not integrated).
+
+    Raises:
+        ValueError (a ModelError): an invalid or infeasible gait, an unknown support model.
+    """
+    gait = Gait(float(msg.step_length), float(msg.gait_cycle), float(msg.step_height),
+                float(msg.standing_height), float(msg.duty_cycle))
     validate_gait(gait)
     validate_support_model(msg.support_model)
+    if robot is not None:
+        check_feasible(robot, gait, msg.support_model)
     begin = msg.cycle_start.sec + 1e-9 * msg.cycle_start.nanosec
     return GaitSegment(gait, msg.support_model, begin, max(0.0, float(msg.blend_duration)))
 

@@ -19,7 +19,7 @@ import numpy as np
 from . import hydraulics
 from .params import Gait, RobotParameters, validate_gait, validate_support_model
 from .robot_model import RobotState, robot_state
-from .feasibility import check_feasible, feasibility
+from .feasibility import FORCE, check_feasible, feasibility, force_within_limits
 from .support import distance_per_cycle, equivalent_legs
 
 DEFAULT_SAMPLES_PER_CYCLE = 2000
@@ -137,14 +137,17 @@ CHUNK_SAMPLES = 8_000  # gait-samples evaluated at once: bounds memory, keeps ar
 
 def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "paper", *,
                    samples_per_cycle: int = DEFAULT_SAMPLES_PER_CYCLE,
-                   check: bool = True, progress=None) -> EnergyPrediction:
+                   check: bool = True, progress=None, rate=None) -> EnergyPrediction:
     """Energy per cycle of the trot (Eq. 34), its split and the energy cost (Eq. 37).
 
     One call handles a whole set of gaits: every field of ``gait`` may be an array (the set is
     evaluated in chunks of about ``CHUNK_SAMPLES`` samples, so memory stays bounded).
-    With ``check=False`` infeasible gaits (unreachable, beyond the stroke) are not raised but
-    come out as NaN, with ``extras["feasible"]`` and ``extras["reason"]`` saying which and why.
-    ``progress(done, total)`` is called after every chunk of gaits.
+    With ``check=False`` infeasible gaits (any limit of :mod:`.feasibility`, the cylinder force
+    judged on this integration's own states) are not raised but come out as NaN, with
+    ``extras["feasible"]`` and ``extras["reason"]`` saying which and why, and
+    ``extras["peak_force"]`` the largest |cylinder force| per joint (..., 2), N.
+    ``progress(done, total)`` is called after every chunk of gaits; ``rate`` is the setpoint
+    rate the swing must span (see :func:`.feasibility.feasibility`).
 
     Raises:
         InvalidParameterError: a gait parameter is out of range.
@@ -153,10 +156,13 @@ def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "pap
     """
     validate_gait(gait)
     validate_support_model(support_model)
+    if samples_per_cycle < 8:
+        from .errors import InvalidParameterError
+        raise InvalidParameterError("samples_per_cycle", samples_per_cycle, "must be >= 8")
     gait = gait.arrays()
-    feasible, reason = feasibility(robot, gait)
+    feasible, reason = feasibility(robot, gait, rate=rate)
     if check and not np.all(feasible):
-        check_feasible(robot, gait)
+        check_feasible(robot, gait, support_model, rate=rate)   # raises with the reason
     shape = gait.shape
     flat = Gait(*(np.ravel(v) for v in gait.as_dict().values()))
     n = max(1, int(np.prod(shape, dtype=int)))
@@ -169,6 +175,12 @@ def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "pap
             progress(min(n, i + step), n)
     merged = {k: np.concatenate([p[k] for p in parts], axis=0).reshape(shape + parts[0][k].shape[1:])
               for k in parts[0]}
+    peak_force = merged.pop("peak_force")
+    strong = force_within_limits(robot, peak_force)
+    reason = np.where(feasible & ~strong, FORCE, reason).astype(object)
+    feasible = feasible & strong
+    if check and not np.all(feasible):
+        check_feasible(robot, gait, support_model, rate=rate)   # the force limit
     bad = ~feasible
     for key in merged:
         merged[key] = np.where(bad.reshape(bad.shape + (1,) * (merged[key].ndim - bad.ndim)),
@@ -186,7 +198,7 @@ def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "pap
         leg_stance_energy=leg_stance, leg_swing_energy=leg_swing,
         stance_energy=stance_e, swing_energy=swing_e,
         distance=distance_per_cycle(support_model, gait), body_weight=robot.weight,
-        extras={"feasible": feasible, "reason": reason})
+        extras={"feasible": feasible, "reason": reason, "peak_force": peak_force})
 
 
 def _integrate(robot: RobotParameters, gait: Gait, support_model: str, samples_per_cycle: int):
@@ -204,4 +216,7 @@ def _integrate(robot: RobotParameters, gait: Gait, support_model: str, samples_p
            "joint_mech": np.sum(mechanical * dt[..., None], axis=-3),
            "joint_fric": np.sum(friction * dt[..., None], axis=-3)}
     # every leg takes the energy of its representative (LF = RF, RH = LH in a trot)
-    return {k: v[:, mapping] for k, v in out.items()}
+    out = {k: v[:, mapping] for k, v in out.items()}
+    force = np.abs(state.cylinder_force)               # a NaN force counts as beyond the limit
+    out["peak_force"] = np.where(np.isnan(force), np.inf, force).max(axis=(-3, -2))  # (G, 2)
+    return out

@@ -37,5 +37,14 @@ class StrokeLimitError(ModelError):
         super().__init__(message)
 
 
+class GaitLimitError(ModelError):
+    """A gait asks more of the robot than its limits allow (swing time, joint speed, piston
+    speed, cylinder force: config ``robot.limits`` and ``robot.actuator``)."""
+
+    def __init__(self, message: str, parameter: str = "gait") -> None:
+        self.parameter = parameter
+        super().__init__(message)
+
+
 class ConfigError(ModelError):
     """The configuration file is missing, malformed or lacks a parameter."""

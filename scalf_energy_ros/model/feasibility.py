@@ -1,35 +1,57 @@
-"""Is a gait feasible for the robot? Reachability (Eq. 2-3) and cylinder stroke (Eq. 36).
+"""Is a gait a trot the robot can walk? The one feasibility rule of every tool and node.
 
-Vectorised over gait sets (:func:`feasibility`) for sweeps and optimisation, and a checking
-form (:func:`check_feasible`) that raises with a message naming the parameter and its limit.
+A gait is feasible when, over a whole cycle, the foot stays in the leg's workspace (Eq. 2-3),
+the cylinders inside their stroke (Eq. 36), the swing lasts at least ``min_swing_time`` (and,
+at a publisher's rate, spans ``min_swing_setpoints`` setpoints), the joints turn no faster
+than ``max_joint_speed``, the pistons move no faster than the valve's ``max_velocity`` and the
+cylinders need no more than their ``max_force`` (config ``robot.limits``, ``robot.actuator``).
+
+The kinematic part is vectorised over gait sets here (:func:`feasibility`); the force limit
+needs the dynamics and is judged on the energy integration's own states
+(:func:`force_within_limits`, called by :func:`energy.predict_energy`, which combines both).
+:func:`check_feasible` raises with the first limit a single gait breaks; every caller (the
+trajectory publisher, the simulator, the energy monitor, ``predict``, the optimiser and the
+sweeps) ends in these functions.
 """
 from __future__ import annotations
+
+import functools
+from typing import Optional
 
 import numpy as np
 
 from . import hydraulics, kinematics
-from .errors import StrokeLimitError, UnreachableError
-from .params import Gait, RobotParameters, validate_gait
+from .errors import GaitLimitError, StrokeLimitError, UnreachableError
+from .params import Gait, RobotParameters, validate_gait, validate_support_model
 from .trajectory import foot_motion
 
 FEASIBILITY_SAMPLES = 400
 OK = ""
 UNREACHABLE = "unreachable"
 STROKE = "cylinder stroke"
+SWING = "swing too short"
+SPEED = "joint speed"
+VELOCITY = "cylinder velocity"
+FORCE = "cylinder force"
 
 
 CHUNK_GAITS = 64  # gaits checked at once: small arrays stay in cache and in reused memory
 
 
-def feasibility(robot: RobotParameters, gait: Gait, samples: int = FEASIBILITY_SAMPLES):
-    """Feasibility of every gait of a set.
+def feasibility(robot: RobotParameters, gait: Gait, samples: int = FEASIBILITY_SAMPLES, *,
+                rate: Optional[float] = None):
+    """The kinematic limits of every gait of a set (all but the force limit).
 
     The trajectory of one leg over a cycle is checked (all legs follow the same trajectory in
     their own hip frames): ``samples`` phases plus mid-stance, lift-off and mid-swing.
 
+    Args:
+        rate: The setpoint rate, Hz, the swing must span ``min_swing_setpoints`` of (None:
+            only ``min_swing_time`` applies).
+
     Returns:
-        ``(ok, reason)``: bool array of shape ``gait.shape`` and an object array of "" /
-        "unreachable" / "cylinder stroke".
+        ``(ok, reason)``: bool array of shape ``gait.shape`` and an object array of reasons
+        ("" where feasible; the first limit broken in the order of the module docstring).
     """
     g = gait.arrays()
     flat = [np.ravel(v) for v in g.as_dict().values()]
@@ -38,11 +60,21 @@ def feasibility(robot: RobotParameters, gait: Gait, samples: int = FEASIBILITY_S
     reason = np.empty(n, dtype=object)
     for i in range(0, n, CHUNK_GAITS):
         chunk = Gait(*(v[i:i + CHUNK_GAITS] for v in flat))
-        ok[i:i + CHUNK_GAITS], reason[i:i + CHUNK_GAITS] = _feasibility(robot, chunk, samples)
+        ok[i:i + CHUNK_GAITS], reason[i:i + CHUNK_GAITS] = _feasibility(robot, chunk, samples,
+                                                                        rate)
     return ok.reshape(g.shape), reason.reshape(g.shape)
 
 
-def _feasibility(robot: RobotParameters, g: Gait, samples: int):
+def swing_time_ok(robot: RobotParameters, gait: Gait, rate: Optional[float] = None) -> np.ndarray:
+    """(1 - beta) T >= min_swing_time, and >= min_swing_setpoints / rate at a given rate."""
+    swing = (1.0 - np.asarray(gait.duty_cycle, dtype=float)) * np.asarray(gait.gait_cycle, float)
+    need = robot.limits.min_swing_time
+    if rate is not None:
+        need = max(need, robot.limits.min_swing_setpoints / float(rate))
+    return swing >= need
+
+
+def _feasibility(robot: RobotParameters, g: Gait, samples: int, rate: Optional[float]):
     beta = np.asarray(g.duty_cycle)[..., None]
     phase = np.concatenate([np.broadcast_to(np.linspace(0.0, 1.0, samples, endpoint=False),
                                             beta.shape[:-1] + (samples,)),
@@ -50,41 +82,116 @@ def _feasibility(robot: RobotParameters, g: Gait, samples: int):
     expanded = Gait(*(np.asarray(v)[..., None] for v in g.as_dict().values()))
     motion = foot_motion(expanded, phase)
     reach = kinematics.reachable(robot.leg, motion.x, motion.z).all(-1)
-    theta1, theta2 = kinematics.inverse_kinematics(robot.leg, motion.x, motion.z, check=False)
-    length = hydraulics.cylinder_lengths(robot.actuator, np.stack([theta1, theta2], -1))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        theta, theta_dot, _, _ = kinematics.joint_motion(
+            robot.leg, motion.position, motion.velocity, motion.acceleration, check=False)
+        length = hydraulics.cylinder_lengths(robot.actuator, theta)
+        piston = hydraulics.moment_arm(robot.actuator, length) * np.abs(theta_dot)
     stroke = hydraulics.length_in_range(robot.actuator, length).all(-1).all(-1)
-    ok = reach & stroke
-    reason = np.where(~reach, UNREACHABLE, np.where(~stroke, STROKE, OK)).astype(object)
+    speed = (np.abs(theta_dot) <= robot.limits.max_joint_speed).all(-1).all(-1)
+    velocity = (piston <= np.asarray(robot.actuator.max_velocity)).all(-1).all(-1)
+    swing = swing_time_ok(robot, g, rate)
+    ok = reach & stroke & swing & speed & velocity
+    reason = np.select([~reach, ~stroke, ~swing, ~speed, ~velocity],
+                       [UNREACHABLE, STROKE, SWING, SPEED, VELOCITY], OK).astype(object)
     return ok, reason
 
 
-def check_feasible(robot: RobotParameters, gait: Gait) -> None:
-    """Raise if any gait of the set is out of range, unreachable or beyond the stroke.
+def force_within_limits(robot: RobotParameters, peak_force) -> np.ndarray:
+    """Whether the largest |cylinder force| per joint, (..., 2) N, is within ``max_force``."""
+    return (np.asarray(peak_force) <= np.asarray(robot.actuator.max_force)).all(-1)
+
+
+def check_feasible(robot: RobotParameters, gait: Gait, support_model: str = "paper", *,
+                   rate: Optional[float] = None) -> None:
+    """Raise if any gait of the set is out of range or breaks a limit of the robot.
+
+    Single gaits are remembered (a parameter service or a topic that repeats a gait costs a
+    dictionary look-up).
 
     Raises:
-        InvalidParameterError, UnreachableError, StrokeLimitError.
+        InvalidParameterError, UnreachableError, StrokeLimitError, GaitLimitError.
     """
     validate_gait(gait)
-    ok, reason = feasibility(robot, gait)
+    validate_support_model(support_model)
+    if gait.shape == ():
+        key = tuple(float(v) for v in gait.as_dict().values())
+        error = _check_one(robot, key, support_model, None if rate is None else float(rate))
+        if error is not None:
+            raise error
+        return
+    from .energy import predict_energy            # the force limit needs the dynamics
+    pred = predict_energy(robot, gait, support_model, check=False, rate=rate)
+    ok = pred.extras["feasible"]
     if np.all(ok):
         return
-    idx = np.argwhere(~np.atleast_1d(ok))[0]
+    idx = tuple(np.argwhere(~np.atleast_1d(ok))[0])
     g = gait.arrays()
-    one = Gait(*(float(np.atleast_1d(v)[tuple(idx)]) for v in g.as_dict().values()))
+    one = tuple(float(np.atleast_1d(v)[idx]) for v in g.as_dict().values())
+    error = _check_one(robot, one, support_model, None if rate is None else float(rate))
+    raise error if error is not None else GaitLimitError("gait set has an infeasible gait")
+
+
+@functools.lru_cache(maxsize=256)
+def _check_one(robot: RobotParameters, values: tuple, support_model: str,
+               rate: Optional[float]) -> Optional[Exception]:
+    """The error one gait raises (None when feasible), remembered."""
+    one = Gait(*values)
     desc = (f"S={one.step_length:g} m, T={one.gait_cycle:g} s, H={one.step_height:g} m, "
             f"H0={one.standing_height:g} m, beta={one.duty_cycle:g}")
+    ok, reason = feasibility(robot, one, rate=rate)
+    reason = str(reason)
+    if reason == OK:
+        from .energy import predict_energy
+        pred = predict_energy(robot, one, support_model, check=False)
+        peak = np.asarray(pred.extras["peak_force"])
+        if bool(force_within_limits(robot, peak)):
+            return None
+        j = int(np.argmax(peak / np.asarray(robot.actuator.max_force)))
+        return GaitLimitError(
+            f"gait ({desc}, {support_model} support) needs {peak[j]:.0f} N of the "
+            f"{('hip', 'knee')[j]} cylinder, beyond its max_force {robot.actuator.max_force[j]:g} N "
+            "(robot.actuator.max_force)", parameter="step_length")
     samples = np.linspace(0.0, 1.0, FEASIBILITY_SAMPLES, endpoint=False)
     motion = foot_motion(one, samples)
-    if np.atleast_1d(reason)[tuple(idx)] == UNREACHABLE:
+    if reason == UNREACHABLE:
         bad = ~kinematics.reachable(robot.leg, motion.x, motion.z)
         i = int(np.flatnonzero(bad)[0]) if bad.any() else 0
         reach = robot.leg.thigh_length + robot.leg.shank_length
-        raise UnreachableError(
+        return UnreachableError(
             f"gait ({desc}) is unreachable: the foot at x={motion.x[i]:.3f} m, "
-            f"z={motion.z[i]:.3f} m is {np.hypot(motion.x[i], motion.z[i] + robot.leg.hip_length):.3f} m "
+            f"z={motion.z[i]:.3f} m is "
+            f"{np.hypot(motion.x[i], motion.z[i] + robot.leg.hip_length):.3f} m "
             f"from the hip, beyond the leg's reach of {reach:.3f} m "
             f"(standing_height + step geometry too large)", parameter="standing_height")
-    theta1, theta2 = kinematics.inverse_kinematics(robot.leg, motion.x, motion.z, check=False)
-    length = hydraulics.cylinder_lengths(robot.actuator, np.stack([theta1, theta2], -1))
-    hydraulics.check_stroke(robot.actuator, length, what=f"gait ({desc})")
-    raise StrokeLimitError(f"gait ({desc}) leaves the cylinder stroke")  # mid-swing only
+    if reason == SWING:
+        swing = (1.0 - one.duty_cycle) * one.gait_cycle
+        need = robot.limits.min_swing_time
+        text = f"min_swing_time {need:g} s (robot.limits.min_swing_time)"
+        if rate is not None and robot.limits.min_swing_setpoints / rate > need:
+            need = robot.limits.min_swing_setpoints / rate
+            text = (f"{robot.limits.min_swing_setpoints} setpoints at {rate:g} Hz "
+                    f"(robot.limits.min_swing_setpoints)")
+        return GaitLimitError(f"gait ({desc}) has a swing of {swing:.4f} s, shorter than "
+                              f"{need:.4f} s: {text}", parameter="duty_cycle")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        theta, theta_dot, _, _ = kinematics.joint_motion(
+            robot.leg, motion.position, motion.velocity, motion.acceleration, check=False)
+    length = hydraulics.cylinder_lengths(robot.actuator, theta)
+    if reason == STROKE:
+        try:
+            hydraulics.check_stroke(robot.actuator, length, what=f"gait ({desc})")
+        except StrokeLimitError as exc:
+            return exc
+        return StrokeLimitError(f"gait ({desc}) leaves the cylinder stroke")  # at a key phase
+    if reason == SPEED:
+        w = float(np.nanmax(np.abs(theta_dot)))
+        return GaitLimitError(f"gait ({desc}) turns a joint at {w:.2f} rad/s, faster than "
+                              f"max_joint_speed {robot.limits.max_joint_speed:g} rad/s "
+                              "(robot.limits.max_joint_speed)", parameter="gait_cycle")
+    piston = np.abs(hydraulics.moment_arm(robot.actuator, length) * theta_dot)
+    j = int(np.nanargmax(np.nanmax(piston.reshape(-1, 2), 0) / np.asarray(robot.actuator.max_velocity)))
+    return GaitLimitError(f"gait ({desc}) moves the {('hip', 'knee')[j]} piston at "
+                          f"{np.nanmax(piston[..., j]):.3f} m/s, faster than its max_velocity "
+                          f"{robot.actuator.max_velocity[j]:g} m/s (robot.actuator.max_velocity)",
+                          parameter="gait_cycle")

@@ -127,7 +127,7 @@ class MotionLimits:
 
     max_joint_speed: float = 15.0     # |theta_dot|, rad/s
     min_swing_time: float = 0.1       # (1 - beta) T, s
-    min_swing_setpoints: int = 20     # setpoints a swing spans at the publisher's rate
+    min_swing_setpoints: int = 10     # setpoints a swing spans at the publisher's rate
 
 
 @dataclass(frozen=True)

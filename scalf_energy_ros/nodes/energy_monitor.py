@@ -119,7 +119,7 @@ class EnergyMonitor(Node):
 
     def _on_gait(self, msg: GaitParameters) -> None:
         try:
-            self.core.set_gait(msg_to_segment(msg))
+            self.core.set_gait(msg_to_segment(msg, self.robot))
         except ValueError as exc:
             self.get_logger().error(f"ignoring invalid GaitParameters: {exc}")
 

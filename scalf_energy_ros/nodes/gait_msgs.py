@@ -25,6 +25,7 @@ def segment_to_msg(seg: GaitSegment, stamp_t: float) -> GaitParameters:
     return msg
 
 
-def msg_to_segment(msg: GaitParameters) -> GaitSegment:
-    """The gait segment a message announces (raises ValueError on an invalid gait)."""
-    return segment_from_message(msg)
+def msg_to_segment(msg: GaitParameters, robot=None) -> GaitSegment:
+    """The gait segment a message announces; with ``robot`` it must be feasible for it
+    (raises ValueError, with the reason, on an invalid or infeasible gait)."""
+    return segment_from_message(msg, robot)

@@ -55,7 +55,7 @@ class ScalfSim(Node):
 
     def _on_gait(self, msg: GaitParameters) -> None:
         try:
-            seg = msg_to_segment(msg)
+            seg = msg_to_segment(msg, self.robot)
         except ValueError as exc:
             self.get_logger().error(f"ignoring invalid gait: {exc}")
             return

@@ -18,6 +18,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from ..live.schedule import GaitSchedule
+from ..live.speed import StepLengthForSpeed
 from ..model.errors import ModelError
 from ..model.feasibility import check_feasible
 from ..model.params import GAIT_PARAMETER_NAMES, SUPPORT_MODELS, Gait
@@ -50,9 +51,14 @@ class TrajectoryPublisher(Node):
         self.declare_parameter("blend_cycles", 1.0,
                                describe("cycles over which a gait change blends", 0.0, 10.0))
         self.declare_parameter("enable_cmd_vel", False,
-                               describe("follow /cmd_vel linear.x by the step length (v = 2S/T)"))
+                               describe("follow /cmd_vel linear.x by the step length (the "
+                                        "support model's velocity: 2S/T paper, S/(beta T) "
+                                        "physical)"))
         gait = self._gait_from_parameters({})
-        check_feasible(self.robot, gait)
+        check_feasible(self.robot, gait, self.get_parameter("support_model").value,
+                       rate=float(self.get_parameter("publish_rate").value))
+        lo, hi, _ = GAIT_RANGES["step_length"]
+        self._speed = StepLengthForSpeed(self.robot, lo, hi)
         start = now_sec(self)
         self.schedule = GaitSchedule(self.robot, gait, self.get_parameter("support_model").value,
                                      start)
@@ -91,10 +97,13 @@ class TrajectoryPublisher(Node):
                 value = changes[name]
                 if not isinstance(value, (int, float)) or not math.isfinite(value):
                     return result(False, f"{name} must be a finite number")
-        if any(n in changes for n in GAIT_PARAMETER_NAMES):
+        if any(n in changes for n in GAIT_PARAMETER_NAMES + ("support_model", "publish_rate")):
+            support = changes.get("support_model", self.get_parameter("support_model").value)
+            rate = changes.get("publish_rate", self.get_parameter("publish_rate").value)
             try:
-                check_feasible(self.robot, self._gait_from_parameters(changes))
-            except ModelError as exc:
+                check_feasible(self.robot, self._gait_from_parameters(changes), support,
+                               rate=float(rate))
+            except (ModelError, TypeError) as exc:
                 return result(False, str(exc))
         return result(True)
 
@@ -129,32 +138,18 @@ class TrajectoryPublisher(Node):
             self.get_logger().warn("ignoring /cmd_vel with a non-finite linear.x",
                                    throttle_duration_sec=2.0)
             return
-        period = float(self.get_parameter("gait_cycle").value)
-        lo, hi, _ = GAIT_RANGES["step_length"]
-        target = min(max(v * period / 2.0, lo), self._max_feasible_step(hi))
-        if abs(target - float(self.get_parameter("step_length").value)) < 1e-3:
+        target = self._speed.step_length(v, self._gait_from_parameters({}),
+                                         self.get_parameter("support_model").value,
+                                         float(self.get_parameter("publish_rate").value))
+        if target is None:
+            self.get_logger().warn("/cmd_vel: no feasible step length for this gait",
+                                   throttle_duration_sec=2.0)
+            return
+        if abs(target - float(self.get_parameter("step_length").value)) < 1e-9:
             return
         res = self.set_parameters([Parameter("step_length", value=float(target))])[0]
         if not res.successful:
             self.get_logger().warn(f"/cmd_vel: {res.reason}", throttle_duration_sec=2.0)
-
-    def _max_feasible_step(self, hi: float) -> float:
-        """Largest feasible step length of the current gait (bisection on feasibility)."""
-        base = self._gait_from_parameters({})
-        lo_s, hi_s = 0.0, hi
-        try:
-            check_feasible(self.robot, base.replace(step_length=hi_s))
-            return hi_s
-        except ModelError:
-            pass
-        for _ in range(30):
-            mid = 0.5 * (lo_s + hi_s)
-            try:
-                check_feasible(self.robot, base.replace(step_length=mid))
-                lo_s = mid
-            except ModelError:
-                hi_s = mid
-        return lo_s
 
     # -- publishing -----------------------------------------------------------------------------
     def _tick(self) -> None:
