@@ -20,6 +20,11 @@ MAGIC = b"\x89MCAP0\r\n"
 OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK, OP_FOOTER, OP_DATA_END = 0x03, 0x04, 0x05, 0x06, 0x02, 0x0F
 _U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
 
+# Largest chunk or record read into memory (rosbag2 writes chunks of about 1 MiB): a chunk that
+# says it decompresses to more is reported and skipped before anything is decompressed, so a
+# 32 kB "decompression bomb" costs 32 kB.
+MAX_CHUNK_BYTES = 64 << 20
+
 
 @dataclass
 class Channel:
@@ -63,15 +68,21 @@ def _string(buf, pos):
 
 
 def _decompress(data, compression: str, size: int) -> bytes:
+    """Decompress a chunk's records to exactly ``size`` bytes (the chunk's own claim, checked
+    against :data:`MAX_CHUNK_BYTES` by the caller); never more."""
     if compression == "":
         return data
     if compression == "zstd":
         import zstandard
-        return zstandard.ZstdDecompressor().decompress(bytes(data), max_output_size=size)
-    if compression == "lz4":
+        out = zstandard.ZstdDecompressor().decompress(bytes(data), max_output_size=size)
+    elif compression == "lz4":
         import lz4.frame
-        return lz4.frame.decompress(bytes(data))
-    raise ValueError(f"unsupported chunk compression {compression!r}")
+        out = lz4.frame.LZ4FrameDecompressor().decompress(bytes(data), max_length=size)
+    else:
+        raise ValueError(f"unsupported chunk compression {compression!r}")
+    if len(out) != size:
+        raise ValueError(f"decompressed to {len(out)} bytes, the chunk says {size}")
+    return out
 
 
 def scan(path, progress=None, state: Optional[McapScan] = None) -> Iterator[tuple]:
@@ -116,7 +127,11 @@ def _records(f, size: int, state: McapScan, progress) -> Iterator[tuple]:
             state.problems.append(BagProblem(
                 f"truncated in the middle of {what} at byte {pos} (the recording did not "
                 f"finish; the complete messages before byte {size} are used)", state.path))
-        if op in (OP_CHUNK, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE):
+        if op in (OP_CHUNK, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE) and length > MAX_CHUNK_BYTES:
+            state.problems.append(BagProblem(f"record 0x{op:02x} at byte {pos} is {length} bytes, "
+                                             f"more than {MAX_CHUNK_BYTES >> 20} MiB: skipped",
+                                             state.path))
+        elif op in (OP_CHUNK, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE):
             body = memoryview(f.read(min(end, size) - pos - 9))
             if op == OP_CHUNK:
                 batches = _chunk(body, 0, len(body), pos, state, partial=truncated)
@@ -180,6 +195,11 @@ def _chunk(buf, pos, end, start, state: McapScan, partial: bool = False
             n = min(n, end - (p + 8))
         raw = buf[p + 8:p + 8 + n]
         usize, = _U64.unpack_from(buf, pos + 16)
+        if compression and usize > MAX_CHUNK_BYTES:
+            state.problems.append(BagProblem(
+                f"chunk at byte {start} says it decompresses to {usize} bytes, more than "
+                f"{MAX_CHUNK_BYTES >> 20} MiB (a decompression bomb?): skipped", state.path))
+            return None
         data = _decompress(raw, compression, usize)
     except (struct.error, ValueError, Exception) as exc:  # noqa: BLE001 - report and go on
         state.problems.append(BagProblem(f"unreadable chunk at byte {start}: {exc}", state.path))

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import pathlib
 import sqlite3
+import stat
 from dataclasses import dataclass, field
 from typing import Callable, Dict, Iterator, List, Optional
 
@@ -19,6 +20,7 @@ from . import mcap_scan
 from .errors import BagError, BagProblem
 
 STORAGE_SUFFIXES = {".mcap": "mcap", ".db3": "sqlite3"}
+MAX_METADATA_BYTES = 16 << 20   # a metadata.yaml larger than this is not read
 
 
 @dataclass
@@ -66,13 +68,24 @@ class Bag:
 def open_bag(path) -> Bag:
     """Resolve ``path`` to its storage files.
 
+    The storage files named in ``metadata.yaml`` must lie inside the bag directory (no
+    absolute paths, no ``..``, no links out of it) and are taken once each; anything else in
+    the file is reported, and the storage files are then found by name.
+
     Raises:
-        BagError: the path does not exist or holds no rosbag2 storage file.
+        BagError: the path does not exist, is no regular file or directory (a FIFO, a
+            device), or holds no rosbag2 storage file.
     """
     path = pathlib.Path(path)
-    if not path.exists():
-        raise BagError("no such file or directory", path)
-    if path.is_file():
+    try:
+        mode = path.stat().st_mode
+    except FileNotFoundError:
+        raise BagError("no such file or directory", path) from None
+    except OSError as exc:
+        raise BagError(f"cannot read: {exc.strerror}", path) from None
+    if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
+        raise BagError("not a regular file or directory (a FIFO, socket or device?)", path)
+    if stat.S_ISREG(mode):
         kind = STORAGE_SUFFIXES.get(path.suffix)
         if kind is None:
             raise BagError("not a rosbag2 bag (expected a directory, an .mcap or a .db3 file)",
@@ -84,27 +97,68 @@ def open_bag(path) -> Bag:
     kind: Optional[str] = None
     if meta.is_file():
         try:
-            info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
-            kind = {"mcap": "mcap", "sqlite3": "sqlite3"}.get(info.get("storage_identifier"))
-            files = [path / f for f in info.get("relative_file_paths", [])]
-        except (yaml.YAMLError, KeyError, TypeError):
-            problems.append(BagProblem("metadata.yaml is unreadable: storage files found by "
-                                       "name instead", meta))
+            kind, files = _from_metadata(path, meta, problems)
+        except (OSError, yaml.YAMLError, ValueError) as exc:
+            problems.append(BagProblem(f"metadata.yaml is unreadable ({_why(exc)}): storage "
+                                       "files found by name instead", meta))
+            kind, files = None, []
         missing = [f for f in files if not f.is_file()]
         if missing:
             problems.append(BagProblem(f"storage file {missing[0].name} listed in "
-                                       "metadata.yaml is missing", path))
+                                       "metadata.yaml is missing"
+                                       + (f" (and {len(missing) - 1} more)"
+                                          if len(missing) > 1 else ""), path))
             files = [f for f in files if f.is_file()]
     else:
         problems.append(BagProblem("metadata.yaml is missing (the recording did not finish?): "
                                    "reading the storage files directly", path))
-    if not files:
-        files = sorted(p for p in path.iterdir() if p.suffix in STORAGE_SUFFIXES)
+    try:
+        if not files:
+            files = sorted(p for p in path.iterdir()
+                           if p.suffix in STORAGE_SUFFIXES and p.is_file())
+    except OSError as exc:
+        raise BagError(f"cannot list the directory: {exc.strerror}", path) from None
     if not files:
         raise BagError("not a rosbag2 bag (no metadata.yaml and no .mcap or .db3 file)", path)
     kinds = {STORAGE_SUFFIXES.get(f.suffix) for f in files}
     kind = kind or kinds.pop()
     return _sized(Bag(path=path, storage=kind, files=files, problems=problems))
+
+
+def _why(exc: Exception) -> str:
+    text = getattr(exc, "strerror", None) or (str(exc).splitlines() or [type(exc).__name__])[0]
+    return text[:200]
+
+
+def _from_metadata(path: pathlib.Path, meta: pathlib.Path, problems: List[BagProblem]):
+    """Storage kind and files from metadata.yaml, confined to the bag directory."""
+    if meta.stat().st_size > MAX_METADATA_BYTES:
+        raise ValueError(f"larger than {MAX_METADATA_BYTES >> 20} MiB")
+    doc = yaml.safe_load(meta.read_text(errors="replace"))
+    info = doc.get("rosbag2_bagfile_information") if isinstance(doc, dict) else None
+    if not isinstance(info, dict):
+        raise ValueError("no rosbag2_bagfile_information mapping")
+    kind = {"mcap": "mcap", "sqlite3": "sqlite3"}.get(info.get("storage_identifier"))
+    listed = info.get("relative_file_paths", [])
+    if not isinstance(listed, list) or not all(isinstance(f, str) for f in listed):
+        raise ValueError("relative_file_paths is not a list of file names")
+    root = path.resolve()
+    files, seen, outside = [], set(), []
+    for name in listed:
+        candidate = pathlib.Path(name)
+        inside = (root / candidate).resolve()
+        if candidate.is_absolute() or not inside.is_relative_to(root):
+            outside.append(name)
+            continue
+        if inside in seen:
+            continue                    # listed twice: read once
+        seen.add(inside)
+        files.append(inside)
+    if outside:
+        shown = outside[0] if len(outside[0]) <= 80 else outside[0][:80] + "..."
+        problems.append(BagProblem(f"metadata.yaml names {len(outside)} file(s) outside the bag "
+                                   f"directory (e.g. {shown!r}): ignored", meta))
+    return kind, files
 
 
 def _sized(bag: Bag) -> Bag:
@@ -186,26 +240,33 @@ def _sqlite_batches(bag: Bag, path, wanted, progress) -> Iterator[RawBatch]:
         lo, hi = conn.execute("SELECT MIN(id), MAX(id) FROM messages").fetchone()
         if not count or not chosen:
             return
-        # step through id ranges (recording order; the topics interleave in it) holding at
-        # most SQL_BATCH messages and about SQL_BATCH_BYTES; each topic's messages of a range
-        # come as one batch
+        # step through id ranges (recording order; the topics interleave in it) of at most
+        # `span` rows each, found by the ids themselves (holes in the ids cost nothing: ids 1
+        # and 2^62 are two rows, not 2^62 / span ranges); each topic's messages of a range come
+        # as one batch
         span = max(1, min(SQL_BATCH, int(SQL_BATCH_BYTES * count / total)))
         fetch = _sqlite_range_bulk if bulk else _sqlite_range_rows
         bad: List[str] = []         # unreadable ranges: skipped, reported once at the end
+        done = 0
         try:
-            for a in range(lo, hi + 1, span):
+            a = lo
+            while a is not None:
+                b = _next_range_start(conn, a, span)
+                last = b - 1 if b is not None else hi          # ids a..last, inclusive
                 for tid, name, msgtype in chosen:
                     try:
-                        batch = fetch(conn, name, msgtype, tid, a, a + span)
+                        batch = fetch(conn, name, msgtype, tid, a, last)
                     except sqlite3.DatabaseError as exc:
-                        bad.append(f"rows {a}..{a + span - 1} of {name}: {exc}")
+                        bad.append(f"rows {a}..{last} of {name}: {exc}")
                         continue
                     if batch is None:
                         continue
                     bag.topics[name].count += len(batch)
                     yield batch
+                done += span
                 if progress:
-                    progress(int(total * min(1.0, (a + span - lo) / max(1, hi + 1 - lo))))
+                    progress(int(total * min(1.0, done / count)))
+                a = b
         finally:
             if bad:
                 more = f" and {len(bad) - 1} more range(s)" if len(bad) > 1 else ""
@@ -217,18 +278,30 @@ def _sqlite_batches(bag: Bag, path, wanted, progress) -> Iterator[RawBatch]:
         conn.close()
 
 
+def _next_range_start(conn, a: int, span: int) -> Optional[int]:
+    """The id `span` rows after id ``a`` (None past the last row); on a damaged index, the id
+    `span` past ``a`` (the damaged part is then skipped range by range)."""
+    try:
+        row = conn.execute("SELECT id FROM messages WHERE id >= ? ORDER BY id LIMIT 1 OFFSET ?",
+                           (a, span)).fetchone()
+    except sqlite3.DatabaseError:
+        row = conn.execute("SELECT MIN(id) FROM messages WHERE id >= ?", (a + span,)).fetchone()
+        return row[0] if row and row[0] is not None else None
+    return row[0] if row else None
+
+
 def _text(value) -> str:
     return value.decode("utf-8", "replace") if isinstance(value, bytes) else value
 
 
 def _sqlite_range_bulk(conn, name, msgtype, tid, a, b) -> Optional[RawBatch]:
-    """Messages a <= id < b of one topic in one row: the blobs concatenated by SQLite
+    """Messages a <= id <= b of one topic in one row: the blobs concatenated by SQLite
     (``group_concat`` keeps a blob's bytes as they are in a UTF-8 database), the stamps and,
     unless every message has one size, the sizes as text. Python makes no object per message."""
     (data, stamps, n, nbytes, smin, smax), = conn.execute(
         "SELECT group_concat(data, ''), group_concat(timestamp, ','), COUNT(*), "
         "SUM(LENGTH(data)), MIN(LENGTH(data)), MAX(LENGTH(data)) FROM "
-        "(SELECT data, timestamp FROM messages WHERE topic_id=? AND id>=? AND id<? ORDER BY id)",
+        "(SELECT data, timestamp FROM messages WHERE topic_id=? AND id>=? AND id<=? ORDER BY id)",
         (tid, a, b)).fetchall()
     if not n:
         return None
@@ -237,7 +310,7 @@ def _sqlite_range_bulk(conn, name, msgtype, tid, a, b) -> Optional[RawBatch]:
     else:
         (text,), = conn.execute(
             "SELECT group_concat(LENGTH(data), ',') FROM (SELECT data FROM messages "
-            "WHERE topic_id=? AND id>=? AND id<? ORDER BY id)", (tid, a, b)).fetchall()
+            "WHERE topic_id=? AND id>=? AND id<=? ORDER BY id)", (tid, a, b)).fetchall()
         sizes = _integers(text)
     log_time = _integers(stamps)
     if data is None:
@@ -258,7 +331,7 @@ def _sqlite_range_rows(conn, name, msgtype, tid, a, b) -> Optional[RawBatch]:
     could not account for: in a damaged file, a NULL or non-integer time takes the row
     before's, NULL data becomes an empty message, which the decoder counts as undecodable)."""
     rows = conn.execute("SELECT timestamp, data FROM messages WHERE topic_id=? AND id>=? "
-                        "AND id<? ORDER BY id", (tid, a, b)).fetchall()
+                        "AND id<=? ORDER BY id", (tid, a, b)).fetchall()
     if not rows:
         return None
     times, last = [], 0
