@@ -1,8 +1,10 @@
 """Bag problems: a one-line description naming the problem and the file."""
 from __future__ import annotations
 
+from ..errors import ScalfError
 
-class BagError(Exception):
+
+class BagError(ScalfError):
     """A bag that cannot be read at all (nothing to analyse)."""
 
     def __init__(self, problem: str, path) -> None:

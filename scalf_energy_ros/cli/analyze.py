@@ -4,7 +4,7 @@ from __future__ import annotations
 import pathlib
 import sys
 
-from .common import add_config_option, fail
+from .common import add_config_option, fail, finite
 
 
 def register(sub) -> None:
@@ -13,9 +13,9 @@ def register(sub) -> None:
                        description="Analyse bags with the live monitor's model code; several "
                                    "bags give one comparison table.")
     p.add_argument("bags", nargs="+", metavar="BAG", help="bag directory, .mcap or .db3 file")
-    p.add_argument("--start", type=float, default=None, metavar="T",
+    p.add_argument("--start", type=finite, default=None, metavar="T",
                    help="seconds after the first cylinder sample")
-    p.add_argument("--end", type=float, default=None, metavar="T",
+    p.add_argument("--end", type=finite, default=None, metavar="T",
                    help="seconds after the first cylinder sample")
     p.add_argument("--topic", default=None, metavar="NAME", help="the CylinderState topic")
     p.add_argument("--out", default=None, metavar="DIR",

@@ -41,6 +41,14 @@ def integer(lo: int, hi: int):
     return parse
 
 
+def finite(text: str) -> float:
+    """argparse type: a finite number."""
+    value = number(text)
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
+    return value
+
+
 def seconds(lo: float, hi: float, *, open_low: bool = False):
     """argparse type: a finite number of seconds in [lo, hi] (or (lo, hi] with open_low)."""
     def parse(text: str) -> float:

@@ -13,7 +13,7 @@ import random
 import time
 from typing import List
 
-from .common import add_config_option, maybe
+from .common import add_config_option, integer, maybe, seconds
 
 
 def register(sub) -> None:
@@ -21,12 +21,13 @@ def register(sub) -> None:
     p = sub.add_parser("demo", help="run the simulated SCalf with the live energy monitor",
                        description=__doc__.splitlines()[0])
     add_config_option(p)
-    p.add_argument("--duration", type=float, default=20.0, help="seconds to run (default 20)")
+    p.add_argument("--duration", type=seconds(0.0, 86400.0, open_low=True), default=20.0,
+                   help="seconds to run (default 20)")
     p.add_argument("--out", metavar="DIR",
                    help="output directory: the bag, demo_summary.json, demo_power.png and the "
                         "offline report (default: a new temporary directory)")
     p.add_argument("--no-record", action="store_true", help="do not record a bag")
-    p.add_argument("--domain-id", type=int, default=None,
+    p.add_argument("--domain-id", type=integer(0, 232), default=None,
                    help="ROS domain (default: $ROS_DOMAIN_ID, else a free one)")
     p.set_defaults(func=run)
 

@@ -5,15 +5,26 @@ import argparse
 import sys
 from typing import List, Optional
 
-from ..model.errors import ModelError
+from ..errors import ScalfError
 from ..runtime import tune_allocator
 from . import optimize, predict, reproduce, sweep
-from .common import fail
+from .common import EXIT_USAGE, fail
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line (``scalf-energy: error: ...``, exit
+    2), not a usage block; ``--help`` still prints the usage. Sub-parsers are of this class."""
+
+    def error(self, message: str):
+        name = self.prog.split()[-1] if " " in self.prog else ""
+        print(f"scalf-energy: error: {name + ': ' if name else ''}{message} (see --help)",
+              file=sys.stderr)
+        raise SystemExit(EXIT_USAGE)
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every sub-command."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="scalf-energy",
         description="Energy model of the hydraulic quadruped SCalf (Yang et al., 2019).")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -37,12 +48,21 @@ def main(argv: Optional[List[str]] = None) -> int:
     tune_allocator()
     try:
         return int(args.func(args) or 0)
-    except ModelError as exc:
+    except ScalfError as exc:
         return fail(str(exc))
     except KeyboardInterrupt:
         return 130
     except BrokenPipeError:
         return 0
+    except OSError as exc:               # unwritable path, full disk, a directory as a file
+        return fail(os_error(exc))
+
+
+def os_error(exc: OSError) -> str:
+    """One line for an operating-system error: the file and what went wrong."""
+    what = exc.strerror or str(exc) or type(exc).__name__
+    where = exc.filename if exc.filename is not None else ""
+    return f"{where}: {what}" if where else what
 
 
 if __name__ == "__main__":

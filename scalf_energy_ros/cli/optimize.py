@@ -1,7 +1,7 @@
 """``scalf-energy optimize``: the gait of lowest energy cost at a given speed."""
 from __future__ import annotations
 
-from .common import add_config_option, dump_json, number
+from .common import add_config_option, dump_json, integer, number
 
 
 def register(sub) -> None:
@@ -15,7 +15,8 @@ def register(sub) -> None:
                    help="override a bound of config optimize.* (e.g. step_height=0.1:0.2)")
     p.add_argument("--support", choices=("paper", "physical"), default=None)
     p.add_argument("--json", action="store_true")
-    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--seed", type=integer(0, 2 ** 32 - 1), default=1,
+                   help="random seed of the optimiser (default 1)")
     add_config_option(p)
     p.set_defaults(func=run)
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 import os
 import pathlib
 
+from .common import seconds
+
 
 def register(sub) -> None:
     """Add the sub-command."""
@@ -13,9 +15,11 @@ def register(sub) -> None:
     p.add_argument("--out", required=True, metavar="DIR", help="bag directory to create")
     p.add_argument("--topics", nargs="*", default=None, metavar="TOPIC",
                    help="topics (default: the package's; give none for every known type)")
-    p.add_argument("--duration", type=float, default=None, metavar="S", help="seconds")
+    p.add_argument("--duration", type=seconds(0.0, 1e7, open_low=True), default=None,
+                   metavar="S", help="seconds (> 0)")
     p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
-    p.add_argument("--flush-interval", type=float, default=0.5, metavar="S",
+    p.add_argument("--flush-interval", type=seconds(0.0, 3600.0, open_low=True), default=0.5,
+                   metavar="S",
                    help="seconds between durability points")
     p.set_defaults(func=run)
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import csv
 import sys
 
-from .common import GAIT_OPTIONS, add_config_option, dump_json, fail, load
+from .common import GAIT_OPTIONS, add_config_option, dump_json, fail, integer, load
 
 
 def register(sub) -> None:
@@ -25,7 +25,8 @@ def register(sub) -> None:
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true")
     out.add_argument("--csv", action="store_true")
-    p.add_argument("--samples", type=int, default=400, help="samples per cycle (default 400)")
+    p.add_argument("--samples", type=integer(100, 100_000), default=400,
+                   help="samples per cycle (default 400)")
     add_config_option(p)
     p.set_defaults(func=run)
 

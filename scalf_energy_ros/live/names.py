@@ -12,6 +12,8 @@ from typing import Callable, Dict, Iterable, List, Sequence, Tuple
 
 import numpy as np
 
+from ..errors import ScalfError
+
 REJECT_SIZE = "arrays of different sizes"
 REJECT_DUPLICATE = "duplicate actuator name"
 REJECT_MISSING = "missing actuator"
@@ -21,7 +23,7 @@ MAX_NAMES = 64          # names one message may carry
 MAX_NAME_SHOWN = 64     # characters of a name kept for reports
 
 
-class SampleError(ValueError):
+class SampleError(ScalfError, ValueError):
     """A message that cannot be used; ``reason`` is a short category for counting."""
 
     def __init__(self, reason: str, detail: str = "") -> None:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import os
 import pathlib
+import stat
 import sys
 from typing import Any, Dict, Mapping
 
@@ -21,6 +22,7 @@ from .params import (ActuatorGeometry, FrictionParameters, Gait, LegParameters,
 PACKAGE = "scalf_energy_ros"
 DEFAULT_CONFIG_NAME = "scalf.yaml"
 CONFIG_ENV = "SCALF_ENERGY_CONFIG"
+MAX_CONFIG_BYTES = 4 << 20
 
 _LEG_FIELDS = [f.name for f in LegParameters.__dataclass_fields__.values()]
 _FRICTION_FIELDS = [f.name for f in FrictionParameters.__dataclass_fields__.values()]
@@ -70,11 +72,19 @@ def load_params(path: str | os.PathLike | None = None, node_name: str | None = N
     """
     path = pathlib.Path(path) if path is not None else default_config_path()
     try:
-        doc = yaml.safe_load(path.read_text())
+        info = path.stat()
+        if not stat.S_ISREG(info.st_mode):
+            raise ConfigError(f"config {path} is not a regular file")
+        if info.st_size > MAX_CONFIG_BYTES:
+            raise ConfigError(f"config {path} is larger than {MAX_CONFIG_BYTES >> 20} MiB")
+        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
     except OSError as exc:
-        raise ConfigError(f"cannot read config {path}: {exc.strerror}") from exc
+        raise ConfigError(f"cannot read config {path}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"config {path} is not a text (UTF-8) file") from None
     except yaml.YAMLError as exc:
-        raise ConfigError(f"config {path} is not valid YAML: {exc}") from exc
+        first = str(exc).splitlines()[0] if str(exc) else "syntax error"
+        raise ConfigError(f"config {path} is not valid YAML: {first}") from None
     if not isinstance(doc, Mapping):
         raise ConfigError(f"config {path} must map node names to 'ros__parameters'")
     flat: Dict[str, Any] = {}
@@ -112,7 +122,20 @@ def _floats(params: Mapping[str, Any], name: str, count: int) -> tuple:
 
 
 def robot_from_params(params: Mapping[str, Any]) -> RobotParameters:
-    """Build the robot description from flat ``robot.*`` parameters (config file or node)."""
+    """Build the robot description from flat ``robot.*`` parameters (config file or node).
+
+    Raises:
+        ConfigError: a parameter is missing, of the wrong type or out of range.
+    """
+    try:
+        return _robot_from_params(params)
+    except (TypeError, ValueError, AttributeError) as exc:
+        if isinstance(exc, ConfigError):
+            raise
+        raise ConfigError(f"robot parameters are malformed: {exc}") from None
+
+
+def _robot_from_params(params: Mapping[str, Any]) -> RobotParameters:
     try:
         leg = LegParameters(**{f: float(_get(params, f"robot.leg.{f}")) for f in _LEG_FIELDS})
         friction = FrictionParameters(

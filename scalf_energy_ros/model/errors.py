@@ -1,8 +1,10 @@
 """Exceptions of the model core: every invalid input names the parameter and its limit."""
 from __future__ import annotations
 
+from ..errors import ScalfError
 
-class ModelError(ValueError):
+
+class ModelError(ScalfError, ValueError):
     """Base class of the model core's errors."""
 
 
