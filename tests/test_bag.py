@@ -134,16 +134,40 @@ def test_truncated_mcap_mid_chunk(tmp_path, mcap_bag, robot):
     assert 0.2 * full["samples_used"] < part["samples_used"] < full["samples_used"]
 
 
-def test_corrupted_bytes(tmp_path, mcap_bag):
+def test_corrupted_bytes_found_by_the_chunk_crc(tmp_path, mcap_bag):
+    """The package's MCAP writer stores chunk CRCs: a smashed chunk is reported and skipped
+    (rosbags' writer leaves them 0, and smashed bytes there changed results with exit 0)."""
     bad = tmp_path / "corrupt"
     shutil.copytree(mcap_bag, bad)
     mcap = next(bad.glob("*.mcap"))
     data = bytearray(mcap.read_bytes())
-    # smash 64 bytes in the middle of the chunk: record lengths and message bytes
+    mid = len(data) // 2
+    data[mid] ^= 0x01                             # one flipped bit in the chunk
+    mcap.write_bytes(bytes(data))
+    r = run_analyze(bad, "--json")
+    assert_clean_error(r, "checksum mismatch", str(mcap))
+
+
+def test_corrupted_bytes_without_crc(tmp_path, robot, gait):
+    """A bag whose chunks have no CRC (rosbags' writer): smashed bytes inside a chunk are
+    found by the record structure; the rest is analysed."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from scalf_energy_ros.bag.typestore import typestore
+    msgs, *_ = simulated_messages(robot, gait, seconds=3.0)
+    path = tmp_path / "nocrc"
+    store = typestore()
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        conns = {}
+        for topic, msgtype, stamp, msg in msgs:
+            if topic not in conns:
+                conns[topic] = w.add_connection(topic, msgtype, typestore=store)
+            w.write(conns[topic], stamp, bytes(store.serialize_cdr(msg, msgtype)))
+    mcap = next(path.glob("*.mcap"))
+    data = bytearray(mcap.read_bytes())
     mid = len(data) // 2
     data[mid:mid + 64] = b"\xff" * 64
     mcap.write_bytes(bytes(data))
-    r = run_analyze(bad, "--json")
+    r = run_analyze(path, "--json")
     assert_clean_error(r, "corrupted", str(mcap))
     assert json.loads(r.stdout)["summary"]["samples_used"] > 100
 
@@ -161,10 +185,8 @@ def test_unknown_message_type(tmp_path, robot, gait):
     msgs, *_ = simulated_messages(robot, gait, seconds=1.0, odom=False)
     path = tmp_path / "unknown"
     w = DurableBagWriter(path, "mcap")
-    w.writer.add_connection("/mystery", "mystery_msgs/msg/Thing", msgdef="not a msg {{{",
-                            rihs01="RIHS01_" + "0" * 64)
-    w.connections["/mystery"] = w.writer.connections[-1]
-    w.counts["/mystery"] = 0
+    w.add_topic("/mystery", "mystery_msgs/msg/Thing", msgdef="not a msg {{{",
+                rihs01="RIHS01_" + "0" * 64)
     w.write("/mystery", int(T0 * 1e9), b"\x00\x01\x00\x00garbage")
     from scalf_energy_ros.bag.typestore import typestore
     for topic, msgtype, stamp, msg in msgs:

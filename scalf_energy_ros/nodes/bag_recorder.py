@@ -1,8 +1,11 @@
 """bag_recorder: record the package's topics (and any other known type) into a rosbag2 bag.
 
-Serialized messages are written as received (rclpy raw subscriptions) with rosbags' writer,
-MCAP by default, with every schema stored. The subscription QoS follows the publishers (a
-transient-local publisher, such as /scalf/gait_parameters, is recorded with transient local).
+Serialized messages are written as received (rclpy raw subscriptions) by ``bag.writer``, MCAP
+(with chunk CRCs) by default, with every schema stored. The subscription QoS follows the
+publishers (a transient-local publisher, such as /scalf/gait_parameters, is recorded with
+transient local), and the QoS they offered is stored with the topic so that a player can offer it
+again. A write that fails (a full disk, a removed directory) is one error line; the recording
+stops, closes what it can and exits 2.
 The writer is made durable every ``flush_interval`` s, so a hard kill loses at most that much
 (``scalf-energy recover``); SIGINT and SIGTERM drain the subscriptions and close the bag.
 """
@@ -16,8 +19,10 @@ from typing import Dict, List, Optional
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+from ..bag import qos as bag_qos
 from ..bag.typestore import typestore
 from ..bag.writer import DurableBagWriter
+from ..errors import ScalfError
 from .common import describe, now_sec
 
 DEFAULT_TOPICS = ["/scalf/cylinder_states", "/scalf/joint_setpoints", "/scalf/foot_trajectory",
@@ -51,12 +56,16 @@ class BagRecorder(Node):
                                describe("s between looks for new topics", 0.05, 60.0))
         g = lambda n: self.get_parameter(n).value  # noqa: E731
         self.topics = [t for t in (g("topics") or []) if t]
-        self.writer = DurableBagWriter(g("out"), g("storage"), float(g("flush_interval")))
+        self.error: Optional[OSError] = None
+        try:
+            self.writer = DurableBagWriter(g("out"), g("storage"), float(g("flush_interval")))
+        except OSError as exc:
+            raise RecordingError(f"{g('out')}: cannot create the bag: {exc.strerror}") from None
         self.subs: Dict[str, object] = {}
         self.store = typestore()
         self._discover()
         self.timer = self.create_timer(float(g("discovery_period")), self._discover)
-        self.flush_timer = self.create_timer(float(g("flush_interval")), self.writer.flush)
+        self.flush_timer = self.create_timer(float(g("flush_interval")), self._flush)
         self.get_logger().info(f"recording to {self.writer.path} ({self.writer.storage})")
 
     def _discover(self) -> None:
@@ -77,21 +86,47 @@ class BagRecorder(Node):
                              else ReliabilityPolicy.BEST_EFFORT,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
                              else DurabilityPolicy.VOLATILE)
-            self.writer.add_topic(topic, msgtype)
+            offered = [bag_qos.of_rclpy(p.qos_profile) for p in pubs]
+            if not self._guard(self.writer.add_topic, topic, msgtype, offered):
+                return
             self.subs[topic] = self.create_subscription(
                 ros_type(msgtype), topic,
-                lambda data, t=topic: self.writer.write(t, self.get_clock().now().nanoseconds,
-                                                        data), qos, raw=True)
+                lambda data, t=topic: self._guard(self.writer.write, t,
+                                                  self.get_clock().now().nanoseconds, data),
+                qos, raw=True)
+
+    def _guard(self, write, *args) -> bool:
+        """Run a write; an OSError (full disk, ...) is logged once and stops the recording."""
+        if self.error is not None:
+            return False
+        try:
+            write(*args)
+            return True
+        except OSError as exc:
+            self.error = exc
+            self.get_logger().error(f"cannot write {self.writer.path}: "
+                                    f"{exc.strerror or exc}; stopping the recording")
+            return False
+
+    def _flush(self) -> None:
+        self._guard(self.writer.flush)
 
     def set_flush_interval(self, seconds: float) -> None:
         """Change the time between durability points."""
         self.writer.flush_interval = float(seconds)
         self.destroy_timer(self.flush_timer)
-        self.flush_timer = self.create_timer(float(seconds), self.writer.flush)
+        self.flush_timer = self.create_timer(float(seconds), self._flush)
 
     def close(self) -> None:
-        """Finish the bag (metadata.yaml, MCAP summary)."""
-        self.writer.close()
+        """Finish the bag (metadata.yaml, MCAP summary); a failure is kept in ``error``."""
+        try:
+            self.writer.close()
+        except OSError as exc:
+            self.error = self.error or exc
+
+
+class RecordingError(ScalfError):
+    """The bag could not be created or written."""
 
 
 def run_recorder(make, duration: Optional[float] = None, domain_id: Optional[int] = None,
@@ -119,25 +154,35 @@ def run_recorder(make, duration: Optional[float] = None, domain_id: Optional[int
             on_start(node)
         settle_gc()
         t0 = now_sec(node)
-        while not stop["flag"] and (duration is None or now_sec(node) - t0 < duration):
+        while not stop["flag"] and node.error is None and \
+                (duration is None or now_sec(node) - t0 < duration):
             executor.spin_once(timeout_sec=0.05)
         drain_end = time.monotonic() + 0.5           # what DDS already delivered is written
-        while time.monotonic() < drain_end:
+        while node.error is None and time.monotonic() < drain_end:
             executor.spin_once(timeout_sec=0.01)
-        return node.writer
     finally:
         if node is not None:
             node.close()
-            node.get_logger().info(f"closed {node.writer.path}: {node.writer.total} messages")
+            if node.error is None:
+                node.get_logger().info(f"closed {node.writer.path}: {node.writer.total} messages")
             node.destroy_node()
         rclpy.try_shutdown()
         for s, h in old.items():
             signal.signal(s, h)
+    if node.error is not None:
+        raise RecordingError(f"{node.writer.path}: {node.error.strerror or node.error} "
+                             f"({node.writer.total} messages were written before)")
+    return node.writer
 
 
 def main(args=None) -> int:
     """``ros2 run scalf_energy_ros bag_recorder --ros-args -p out:=DIR``."""
-    run_recorder(BagRecorder, args=args)
+    import sys
+    try:
+        run_recorder(BagRecorder, args=args)
+    except ScalfError as exc:
+        print(f"bag_recorder: error: {exc}", file=sys.stderr)
+        return 2
     return 0
 
 

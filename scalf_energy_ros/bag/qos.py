@@ -1,0 +1,115 @@
+"""QoS profiles as rosbag2 stores them (metadata.yaml version 9 and MCAP channel metadata).
+
+A replayed topic must be offered with the QoS it was recorded with: ``ros2 bag play`` falls back
+to reliable/volatile when a topic has no ``offered_qos_profiles``, and a transient-local
+subscriber (the energy monitor's gait subscription) then never matches. The recorder stores
+what each publisher offered; bags written by the tools without a live publisher
+(``write_messages``, ``recover`` of a bag that lost its metadata) get the package's own QoS of
+that topic (:func:`default_profile`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, List, Sequence
+
+import yaml
+
+# rosbag2's encoding of "infinite" durations (rmw's RMW_DURATION_INFINITE as sec/nsec)
+INFINITE = {"sec": 9223372036, "nsec": 854775807}
+ZERO = {"sec": 0, "nsec": 0}
+
+
+@dataclass(frozen=True)
+class Profile:
+    """The QoS of one publisher, in rosbag2's words (lower case names)."""
+
+    reliability: str = "reliable"        # reliable | best_effort
+    durability: str = "volatile"         # volatile | transient_local
+    history: str = "keep_last"           # keep_last | keep_all
+    depth: int = 10
+    liveliness: str = "automatic"
+
+    def as_dict(self) -> dict:
+        """The rosbag2 (version 9) form of this profile."""
+        return {"history": self.history, "depth": int(self.depth),
+                "reliability": self.reliability, "durability": self.durability,
+                "deadline": dict(INFINITE), "lifespan": dict(INFINITE),
+                "liveliness": self.liveliness, "liveliness_lease_duration": dict(INFINITE),
+                "avoid_ros_namespace_conventions": False}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Profile":
+        """From a rosbag2 profile (any version's names; unknown fields ignored)."""
+        def name(key, default):
+            value = str(d.get(key, default)).lower()
+            return {"system_default": default, "unknown": default}.get(value, value)
+        return cls(reliability=name("reliability", "reliable"),
+                   durability=name("durability", "volatile"),
+                   history=name("history", "keep_last"), depth=int(d.get("depth", 10) or 10),
+                   liveliness=name("liveliness", "automatic"))
+
+
+SENSOR = Profile(reliability="best_effort", depth=200)
+COMMAND = Profile(depth=20)
+LATCHED = Profile(durability="transient_local", depth=1)
+
+_BY_SUFFIX = {"cylinder_states": SENSOR, "odom": SENSOR, "gait_parameters": LATCHED}
+
+
+def default_profile(topic: str) -> Profile:
+    """The QoS the package's nodes offer on ``topic`` (by its last name part)."""
+    return _BY_SUFFIX.get(topic.rstrip("/").rsplit("/", 1)[-1], COMMAND)
+
+
+def dump(profiles: Sequence[Profile]) -> List[dict]:
+    """metadata.yaml's ``offered_qos_profiles`` list."""
+    return [p.as_dict() for p in profiles]
+
+
+def dump_text(profiles: Sequence[Profile]) -> str:
+    """The MCAP channel metadata value ``offered_qos_profiles`` (the same list as YAML text)."""
+    return yaml.safe_dump(dump(profiles), default_flow_style=False, sort_keys=False)
+
+
+def parse(value) -> List[Profile]:
+    """Profiles from metadata.yaml's list or an MCAP channel's YAML text ([] if unreadable)."""
+    if isinstance(value, str):
+        try:
+            value = yaml.safe_load(value)
+        except yaml.YAMLError:
+            return []
+    if not isinstance(value, list):
+        return []
+    return [Profile.from_dict(d) for d in value if isinstance(d, dict)]
+
+
+def of_rclpy(qos) -> Profile:
+    """From an rclpy ``QoSProfile`` (what ``get_publishers_info_by_topic`` reports)."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
+    return Profile(
+        reliability="best_effort" if qos.reliability == ReliabilityPolicy.BEST_EFFORT
+        else "reliable",
+        durability="transient_local" if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+        else "volatile",
+        history="keep_all" if qos.history == HistoryPolicy.KEEP_ALL else "keep_last",
+        depth=int(qos.depth) if qos.depth else 10)
+
+
+def to_rclpy(profile: Profile):
+    """An rclpy ``QoSProfile`` that offers what ``profile`` recorded (for a player)."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_ALL if profile.history == "keep_all" else HistoryPolicy.KEEP_LAST,
+        depth=max(1, profile.depth),
+        reliability=ReliabilityPolicy.BEST_EFFORT if profile.reliability == "best_effort"
+        else ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if profile.durability == "transient_local"
+        else DurabilityPolicy.VOLATILE)
+
+
+def merged(profiles: Sequence[Profile]) -> Dict[str, str]:
+    """What a subscriber must request to hear every one of these publishers."""
+    return {"reliability": "reliable" if profiles and all(p.reliability == "reliable"
+                                                          for p in profiles) else "best_effort",
+            "durability": "transient_local" if any(p.durability == "transient_local"
+                                                   for p in profiles) else "volatile"}
