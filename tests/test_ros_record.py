@@ -116,3 +116,35 @@ def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain
     assert offline_cost == pytest.approx(live["energy_cost"], rel=1e-3)
     report = json.loads((tmp_path / "report" / "report.json").read_text())
     assert report["summary"]["samples_used"] > 3000
+
+
+def test_full_disk_while_recording_is_one_error_line(tmp_path, robot, domain, probe):
+    """The disk fills up mid-recording (RLIMIT_FSIZE of 64 kB: writes fail with EFBIG): the
+    recorder says so in one line, keeps what was written and exits 2, no traceback."""
+    import resource
+
+    def small_disk():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (64_000, 64_000))
+    out = tmp_path / "full"
+    cmd = [sys.executable, "-m", "scalf_energy_ros.cli", "record", "--out", str(out),
+           "--topics", "/scalf/cylinder_states", "--flush-interval", "0.05"]
+    rec = subprocess.Popen(cmd, env=ros_env(domain), stdout=subprocess.PIPE,
+                           stderr=subprocess.PIPE, text=True, preexec_fn=small_disk)
+    try:
+        pub = probe.node.create_publisher(CylinderState, "/scalf/cylinder_states", COMMAND_QOS)
+        probe.wait_for(lambda: pub.get_subscription_count() > 0, 60, "the recorder to subscribe")
+        first = 0
+        while rec.poll() is None and first < 4000:     # ~600 bytes a message: 64 kB is ~100
+            publish(probe, robot, pub, 100, rate=2000.0, first=first)
+            first += 100
+        stdout, stderr = rec.communicate(timeout=30)
+    finally:
+        if rec.poll() is None:
+            rec.kill()
+            rec.wait()
+    errors = [line for line in stderr.splitlines() if line.startswith("scalf-energy: error:")]
+    assert rec.returncode == 2, stdout + stderr
+    assert "Traceback" not in stderr and len(errors) == 1, stderr
+    assert "File too large" in errors[0] and str(out) in errors[0]
+    res = analyze_bag(out, robot)                      # what reached the disk is readable
+    assert res.summary["samples_used"] > 20
