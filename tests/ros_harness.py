@@ -53,8 +53,11 @@ def executable(name: str) -> List[str]:
 class NodeProcess:
     """A node in its own process; ended by PID (SIGINT, then SIGKILL) on exit."""
 
-    def __init__(self, name: str, domain: int, params: Optional[dict] = None) -> None:
+    def __init__(self, name: str, domain: int, params: Optional[dict] = None,
+                 namespace: Optional[str] = None) -> None:
         args = executable(name) + ["--ros-args"]
+        if namespace:
+            args += ["-r", f"__ns:={namespace}"]
         for key, value in (params or {}).items():
             if isinstance(value, bool):
                 value = "true" if value else "false"
@@ -63,7 +66,7 @@ class NodeProcess:
         _LOGS.append(self.log.name)
         self.proc = subprocess.Popen(args, env=ros_env(domain), stdout=self.log,
                                      stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
-        self.name = name
+        self.name = f"{namespace}/{name}" if namespace else name
 
     def output(self) -> str:
         """What the process printed so far."""

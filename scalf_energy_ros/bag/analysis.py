@@ -14,6 +14,7 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
+from .. import topics
 from ..live.monitor import EnergyAccumulator, MonitorConfig
 from ..live.names import NameMap, NameTally, SampleError
 from ..live.schedule import segment_from_message
@@ -25,9 +26,13 @@ from .bounded import Decimator, EnergyAtStamp
 from .prefetch import prefetch
 from .errors import BagProblem
 from .typestore import CYLINDER_STATE, ENERGY_ESTIMATE, GAIT_PARAMETERS
+from ..topics import in_namespace, namespace_of
 
 ODOMETRY = "nav_msgs/msg/Odometry"
 BLOCK_SAMPLES = 4_096    # cylinder samples handed to the sensor path at once (cache-sized)
+ANCILLARY = {GAIT_PARAMETERS: topics.GAIT_PARAMETERS, ODOMETRY: topics.ODOM,
+             ENERGY_ESTIMATE: topics.ENERGY}     # type: its name relative to the robot
+MAX_HELD = 64            # ancillary batches held back until the cylinder topic is known
 
 
 @dataclass
@@ -132,42 +137,71 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
 
     batches = prefetch(reader.batches(bag, wanted, (lambda n: progress(n, bag.size))
                                       if progress else None))
-    for batch in batches:
-        if batch.msgtype == GAIT_PARAMETERS or batch.msgtype == ODOMETRY \
-                or batch.msgtype == ENERGY_ESTIMATE:
-            for i in range(len(batch)):
+    # gait, odometry and monitor messages count only from the cylinder topic's namespace (a
+    # bag may hold several robots); until that topic is known they wait (a bounded number)
+    scope: Dict[str, object] = {"known": topic is not None,
+                                "ns": namespace_of(topic) if topic else None}
+    held: List[object] = []
+
+    def ours(batch) -> bool:
+        ns = scope["ns"]
+        rel = ANCILLARY[batch.msgtype]
+        return ns is None or batch.topic == in_namespace(rel, ns)
+
+    def ancillary(batch) -> None:
+        nonlocal undecodable
+        for i in range(len(batch)):
+            try:
+                msg = cdr.deserialize(batch, i)
+            except Exception:  # noqa: BLE001 - corrupted message: count it
+                undecodable += 1
+                continue
+            if batch.msgtype == GAIT_PARAMETERS:
                 try:
-                    msg = cdr.deserialize(batch, i)
-                except Exception:  # noqa: BLE001 - corrupted message: count it
-                    undecodable += 1
-                    continue
-                if batch.msgtype == GAIT_PARAMETERS:
-                    try:
-                        acc.set_gait(segment_from_message(msg, robot))
-                        result.gait = {"step_length": msg.step_length,
-                                       "gait_cycle": msg.gait_cycle,
-                                       "step_height": msg.step_height,
-                                       "standing_height": msg.standing_height,
-                                       "duty_cycle": msg.duty_cycle,
-                                       "support_model": msg.support_model}
-                    except ValueError as exc:
-                        result.problems.append(BagProblem(f"invalid gait in {batch.topic}: "
-                                                          f"{exc}", path))
-                elif batch.msgtype == ODOMETRY:
-                    stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-                    acc.add_odometry(stamp, msg.pose.pose.position.x)
-                else:
-                    stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-                    monitor["count"] += 1
-                    if stamp >= monitor.get("stamp", -np.inf):
-                        monitor.update(stamp=stamp, energy=msg.energy,
-                                       energy_cost=msg.energy_cost,
-                                       cycles_completed=msg.cycles_completed,
-                                       samples_used=msg.samples_used)
-                        at_monitor.ask(stamp)
+                    acc.set_gait(segment_from_message(msg, robot))
+                    result.gait = {"step_length": msg.step_length,
+                                   "gait_cycle": msg.gait_cycle,
+                                   "step_height": msg.step_height,
+                                   "standing_height": msg.standing_height,
+                                   "duty_cycle": msg.duty_cycle,
+                                   "support_model": msg.support_model}
+                except ValueError as exc:
+                    result.problems.append(BagProblem(f"invalid gait in {batch.topic}: "
+                                                      f"{exc}", path))
+            elif batch.msgtype == ODOMETRY:
+                stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+                acc.add_odometry(stamp, msg.pose.pose.position.x)
+            else:
+                stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+                monitor["count"] += 1
+                if stamp >= monitor.get("stamp", -np.inf):
+                    monitor.update(stamp=stamp, energy=msg.energy,
+                                   energy_cost=msg.energy_cost,
+                                   cycles_completed=msg.cycles_completed,
+                                   samples_used=msg.samples_used)
+                    at_monitor.ask(stamp)
+
+    def decide(cylinder_topic: Optional[str]) -> None:
+        scope["known"] = True
+        scope["ns"] = namespace_of(cylinder_topic) if cylinder_topic else None
+        for b in held:
+            if ours(b):
+                ancillary(b)
+        held.clear()
+
+    for batch in batches:
+        if batch.msgtype in ANCILLARY:
+            if not scope["known"]:
+                held.append(batch)
+                if len(held) > MAX_HELD:        # no cylinder topic so far: take them all
+                    decide(None)
+            elif ours(batch):
+                ancillary(batch)
             continue
         if chosen["topic"] is None:
             chosen["topic"] = batch.topic
+            if not scope["known"]:
+                decide(batch.topic)
         elif batch.topic != chosen["topic"]:
             continue
         groups, bad = cdr.decode_cylinder_states(batch)
@@ -198,6 +232,8 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
         pending_n[0] += srt.size
         if pending_n[0] >= BLOCK_SAMPLES:
             push_pending()
+    if not scope["known"]:
+        decide(None)
     push_pending()
     account(sensor.finish())
     at_monitor.finish()

@@ -13,6 +13,7 @@ import random
 import time
 from typing import List
 
+from .. import topics
 from .common import add_config_option, integer, maybe, seconds
 
 
@@ -103,8 +104,8 @@ def run(args) -> int:
                           list(m.leg_total_power), m.energy_cost if m.cycles_completed else None,
                           m.predicted_energy_cost))
 
-        viewer.create_subscription(EnergyEstimate, "/scalf/energy", on_energy, COMMAND_QOS)
-        viewer.create_subscription(GaitParameters, "/scalf/gait_parameters",
+        viewer.create_subscription(EnergyEstimate, topics.ENERGY, on_energy, COMMAND_QOS)
+        viewer.create_subscription(GaitParameters, topics.GAIT_PARAMETERS,
                                    lambda m: latest.__setitem__("gait", m), LATCHED_QOS)
         executor = SingleThreadedExecutor()
         for node in nodes:
@@ -158,7 +159,7 @@ def _line(elapsed: float, latest: dict):
     m = latest.get("energy")
     g = latest.get("gait")
     if m is None or g is None:
-        print(f"{elapsed:6.1f} | waiting for /scalf/energy ...", flush=True)
+        print(f"{elapsed:6.1f} | waiting for scalf/energy ...", flush=True)
         return None
     gait = (f"{g.step_length:g}/{g.gait_cycle:g}/{g.step_height:g}/{g.standing_height:g}/"
             f"{g.duty_cycle:g}")

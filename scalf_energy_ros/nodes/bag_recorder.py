@@ -19,15 +19,14 @@ from typing import Dict, List, Optional
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+from ..topics import RECORDED, in_namespace
 from ..bag import qos as bag_qos
 from ..bag.typestore import typestore
 from ..bag.writer import DurableBagWriter
 from ..errors import ScalfError
 from .common import describe, now_sec
 
-DEFAULT_TOPICS = ["/scalf/cylinder_states", "/scalf/joint_setpoints", "/scalf/foot_trajectory",
-                  "/scalf/joint_commands", "/scalf/gait_parameters", "/scalf/odom",
-                  "/scalf/energy", "/diagnostics"]
+DEFAULT_TOPICS = list(RECORDED)   # relative: resolved in the recorder's namespace
 
 
 def ros_type(msgtype: str):
@@ -54,8 +53,12 @@ class BagRecorder(Node):
                                describe("s between durability points", 0.01, 60.0))
         self.declare_parameter("discovery_period", 0.5,
                                describe("s between looks for new topics", 0.05, 60.0))
+        self.declare_parameter("report_missing_after", 3.0,
+                               describe("s after start to report requested topics not seen",
+                                        0.1, 600.0))
         g = lambda n: self.get_parameter(n).value  # noqa: E731
-        self.topics = [t for t in (g("topics") or []) if t]
+        ns = self.get_namespace()
+        self.topics = [in_namespace(t, ns) for t in (g("topics") or []) if t]
         self.error: Optional[OSError] = None
         try:
             self.writer = DurableBagWriter(g("out"), g("storage"), float(g("flush_interval")))
@@ -66,6 +69,9 @@ class BagRecorder(Node):
         self._discover()
         self.timer = self.create_timer(float(g("discovery_period")), self._discover)
         self.flush_timer = self.create_timer(float(g("flush_interval")), self._flush)
+        self._missing_timer = self.create_timer(float(g("report_missing_after")),
+                                                self._report_missing)
+        self.missing_reported: List[str] = []
         self.get_logger().info(f"recording to {self.writer.path} ({self.writer.storage})")
 
     def _discover(self) -> None:
@@ -110,6 +116,16 @@ class BagRecorder(Node):
 
     def _flush(self) -> None:
         self._guard(self.writer.flush)
+
+    def _report_missing(self) -> None:
+        """Once, after the discovery period: the requested topics no publisher offers yet."""
+        self.destroy_timer(self._missing_timer)
+        self._discover()
+        self.missing_reported = [t for t in self.topics if t not in self.subs]
+        if self.missing_reported:
+            self.get_logger().warn("not recording yet (no publisher seen): "
+                                   + ", ".join(self.missing_reported)
+                                   + "; they are added as soon as they appear")
 
     def set_flush_interval(self, seconds: float) -> None:
         """Change the time between durability points."""

@@ -1,8 +1,8 @@
 """energy_monitor: live joint power and energy cost from the hydraulic cylinder sensors.
 
-Subscribes to /scalf/cylinder_states (sensor-data QoS) and, optionally, /scalf/odom,
-/scalf/gait_parameters and a sensor_msgs/JointState topic with velocity and effort (any electric
-robot); publishes /scalf/energy (EnergyEstimate) and /diagnostics. All physics is in the model
+Subscribes to scalf/cylinder_states (sensor-data QoS) and, optionally, scalf/odom,
+scalf/gait_parameters and a sensor_msgs/JointState topic with velocity and effort (any electric
+robot); publishes scalf/energy (EnergyEstimate) and /diagnostics. All physics is in the model
 core (``live.monitor`` over ``model.sensors``); this node only converts messages.
 """
 from __future__ import annotations
@@ -16,6 +16,7 @@ from rclpy.serialization import deserialize_message
 from scalf_energy_msgs.msg import CylinderState, EnergyEstimate, GaitParameters
 from sensor_msgs.msg import JointState
 
+from .. import topics
 from ..live.monitor import EnergyMonitorCore, MonitorConfig
 from ..live.names import SampleError
 from ..live.wire import CylinderStateReader
@@ -42,7 +43,7 @@ class EnergyMonitor(Node):
                                              "which the sensor clock is taken to have jumped"))
         p("derivative_half_window", 1, describe("samples each side of the derivative fit"))
         p("cost_window_cycles", 4, describe("whole cycles in energy_cost"))
-        p("use_odometry", True, describe("distance from /scalf/odom when it is received"))
+        p("use_odometry", True, describe("distance from scalf/odom when it is received"))
         p("stale_timeout", 0.5, describe("no sample for this long is a stale sensor, s",
                                          0.01, 60.0))
         p("cost_tolerance", 0.1, describe("|measured/predicted - 1| above this is a warning",
@@ -66,15 +67,17 @@ class EnergyMonitor(Node):
                               else lambda: now_sec(self))
         self._reported_rejections = 0
         self._reported_jumps = 0
-        self.pub_energy = self.create_publisher(EnergyEstimate, "/scalf/energy", COMMAND_QOS)
-        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", COMMAND_QOS)
+        # /diagnostics is global: statuses carry the node's full name ("robot1/energy_monitor")
+        self._diag_prefix = self.get_fully_qualified_name().lstrip("/")
+        self.pub_energy = self.create_publisher(EnergyEstimate, topics.ENERGY, COMMAND_QOS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, COMMAND_QOS)
         # raw: the bytes are read by live.wire (no Python message per sample); anything it
         # does not recognise is deserialized and matched by name as usual
         self._wire = CylinderStateReader()
-        self.create_subscription(CylinderState, "/scalf/cylinder_states",
+        self.create_subscription(CylinderState, topics.CYLINDER_STATES,
                                  self._on_cylinder_bytes, SENSOR_QOS, raw=True)
-        self.create_subscription(Odometry, "/scalf/odom", self._on_odom, SENSOR_QOS)
-        self.create_subscription(GaitParameters, "/scalf/gait_parameters", self._on_gait,
+        self.create_subscription(Odometry, topics.ODOM, self._on_odom, SENSOR_QOS)
+        self.create_subscription(GaitParameters, topics.GAIT_PARAMETERS, self._on_gait,
                                  LATCHED_QOS)
         if g("joint_state_topic"):
             self.create_subscription(JointState, g("joint_state_topic"), self._on_joints,
@@ -152,7 +155,7 @@ class EnergyMonitor(Node):
                                      message=f"stale sensor: last sample {now - last:.2f} s ago")
         else:
             stale = DiagnosticStatus(level=DiagnosticStatus.OK, message="receiving")
-        stale.name = "energy_monitor: cylinder sensors"
+        stale.name = f"{self._diag_prefix}: cylinder sensors"
         stale.values = [KeyValue(key="samples_used", value=str(core.samples_used)),
                         KeyValue(key="gaps", value=str(core.path.gaps))]
         statuses.append(stale)
@@ -160,7 +163,7 @@ class EnergyMonitor(Node):
         clock = core.path.clock
         jumps = clock.jumps - self._reported_jumps
         self._reported_jumps = clock.jumps
-        jump = DiagnosticStatus(name="energy_monitor: sensor clock", level=DiagnosticStatus.OK,
+        jump = DiagnosticStatus(name=f"{self._diag_prefix}: sensor clock", level=DiagnosticStatus.OK,
                                 message="no clock jump")
         if clock.last_jump is not None:
             j = clock.last_jump
@@ -175,7 +178,7 @@ class EnergyMonitor(Node):
 
         new_rej = core.total_rejected - self._reported_rejections
         self._reported_rejections = core.total_rejected
-        rej = DiagnosticStatus(name="energy_monitor: rejected samples",
+        rej = DiagnosticStatus(name=f"{self._diag_prefix}: rejected samples",
                                level=DiagnosticStatus.WARN if new_rej else DiagnosticStatus.OK,
                                message=(f"{new_rej} rejected since last report" if new_rej
                                         else "none rejected since last report"))
@@ -200,7 +203,7 @@ class EnergyMonitor(Node):
         else:
             cost = DiagnosticStatus(level=DiagnosticStatus.OK,
                                     message=f"energy cost within {100 * tol:.0f} % of the model")
-        cost.name = "energy_monitor: energy cost"
+        cost.name = f"{self._diag_prefix}: energy cost"
         cost.values = [KeyValue(key="energy_cost", value=f"{snap['energy_cost']:.3f}"),
                        KeyValue(key="predicted_energy_cost",
                                 value=f"{snap['predicted_energy_cost']:.3f}")]

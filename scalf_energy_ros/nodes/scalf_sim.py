@@ -1,9 +1,9 @@
 """scalf_sim: a simulated SCalf whose sensors report what the model says (the demo's robot).
 
-Follows the active gait on /scalf/gait_parameters (the same schedule, blends included, as the
+Follows the active gait on scalf/gait_parameters (the same schedule, blends included, as the
 trajectory publisher) and publishes at ``rate`` what SCalf's cylinder sensors would read:
 lengths by Eq. 36 from the joint angles and forces = model torque / moment arm (Eq. 44), with
-optional Gaussian noise and dropped samples; and the body's forward travel on /scalf/odom.
+optional Gaussian noise and dropped samples; and the body's forward travel on scalf/odom.
 """
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from scalf_energy_msgs.msg import CylinderState, GaitParameters
 
+from .. import topics
 from ..live.schedule import GaitSchedule
 from .common import (COMMAND_QOS, LATCHED_QOS, SENSOR_QOS, config_defaults,
                      declare_robot_parameters, describe, now_sec, spin_nodes, to_stamp)
@@ -45,9 +46,9 @@ class ScalfSim(Node):
         self._origin = now_sec(self)
         self._next_tick = None
         self._block = None
-        self.pub_cyl = self.create_publisher(CylinderState, "/scalf/cylinder_states", SENSOR_QOS)
-        self.pub_odom = self.create_publisher(Odometry, "/scalf/odom", COMMAND_QOS)
-        self.create_subscription(GaitParameters, "/scalf/gait_parameters", self._on_gait,
+        self.pub_cyl = self.create_publisher(CylinderState, topics.CYLINDER_STATES, SENSOR_QOS)
+        self.pub_odom = self.create_publisher(Odometry, topics.ODOM, COMMAND_QOS)
+        self.create_subscription(GaitParameters, topics.GAIT_PARAMETERS, self._on_gait,
                                  LATCHED_QOS)
         self.create_timer(1.0 / self.rate, self._tick)
         self.create_timer(1.0 / float(self.get_parameter("odom_rate").value), self._odom)

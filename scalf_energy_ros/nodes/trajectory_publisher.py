@@ -1,8 +1,8 @@
 """trajectory_publisher: the trot foot trajectory and joint setpoints of all four legs.
 
-Publishes at ``publish_rate`` the foot targets (Eq. 38-41) on /scalf/foot_trajectory, the joint
-setpoints (IK Eq. 1-4, feed-forward torque Eq. 5-33) on /scalf/joint_setpoints and the positions
-on /scalf/joint_commands; the active gait on /scalf/gait_parameters (transient local). Gait
+Publishes at ``publish_rate`` the foot targets (Eq. 38-41) on scalf/foot_trajectory, the joint
+setpoints (IK Eq. 1-4, feed-forward torque Eq. 5-33) on scalf/joint_setpoints and the positions
+on scalf/joint_commands; the active gait on scalf/gait_parameters (transient local). Gait
 parameters change live through the parameter services: validated as a whole, applied at the
 next cycle boundary and blended over one cycle (``live.schedule``).
 """
@@ -17,6 +17,7 @@ from scalf_energy_msgs.msg import FootTrajectory, GaitParameters
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
+from .. import topics
 from ..live.schedule import GaitSchedule
 from ..live.speed import StepLengthForSpeed
 from ..model.errors import ModelError
@@ -68,12 +69,13 @@ class TrajectoryPublisher(Node):
         self._cache_ticks = np.empty(0, dtype=np.int64)
         self._cache = None
 
-        self.pub_feet = self.create_publisher(FootTrajectory, "/scalf/foot_trajectory", COMMAND_QOS)
-        self.pub_joints = self.create_publisher(JointState, "/scalf/joint_setpoints", COMMAND_QOS)
-        self.pub_commands = self.create_publisher(Float64MultiArray, "/scalf/joint_commands",
+        self.pub_feet = self.create_publisher(FootTrajectory, topics.FOOT_TRAJECTORY,
+                                              COMMAND_QOS)
+        self.pub_joints = self.create_publisher(JointState, topics.JOINT_SETPOINTS, COMMAND_QOS)
+        self.pub_commands = self.create_publisher(Float64MultiArray, topics.JOINT_COMMANDS,
                                                   COMMAND_QOS)
-        self.pub_gait = self.create_publisher(GaitParameters, "/scalf/gait_parameters", LATCHED_QOS)
-        self.create_subscription(Twist, "/cmd_vel", self._on_cmd_vel, 10)
+        self.pub_gait = self.create_publisher(GaitParameters, topics.GAIT_PARAMETERS, LATCHED_QOS)
+        self.create_subscription(Twist, topics.CMD_VEL, self._on_cmd_vel, 10)
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
         self.timer = self.create_timer(1.0 / self._rate, self._tick)

@@ -1,0 +1,38 @@
+"""The package's topic names, relative (REP-135 style: a namespace moves a whole robot).
+
+``-r __ns:=/robot1`` (or a launch namespace) turns ``scalf/energy`` into
+``/robot1/scalf/energy``; ``/diagnostics`` stays global, where the diagnostics aggregator and
+rqt_robot_monitor look (each status is named after its node's fully qualified name instead).
+"""
+from __future__ import annotations
+
+from typing import Optional
+
+CYLINDER_STATES = "scalf/cylinder_states"
+ODOM = "scalf/odom"
+GAIT_PARAMETERS = "scalf/gait_parameters"
+ENERGY = "scalf/energy"
+FOOT_TRAJECTORY = "scalf/foot_trajectory"
+JOINT_SETPOINTS = "scalf/joint_setpoints"
+JOINT_COMMANDS = "scalf/joint_commands"
+CMD_VEL = "cmd_vel"
+DIAGNOSTICS = "/diagnostics"
+
+RECORDED = (CYLINDER_STATES, JOINT_SETPOINTS, FOOT_TRAJECTORY, JOINT_COMMANDS, GAIT_PARAMETERS,
+            ODOM, ENERGY, DIAGNOSTICS)
+
+
+def in_namespace(name: str, namespace: str) -> str:
+    """``name`` resolved in ``namespace`` (absolute names stay as they are)."""
+    if name.startswith("/"):
+        return name
+    return "/" + "/".join(p for p in (namespace.strip("/"), name) if p)
+
+
+def namespace_of(topic: str, relative: str = CYLINDER_STATES) -> Optional[str]:
+    """The namespace in which ``relative`` resolves to ``topic`` ("/" for the root), or None
+    when ``topic`` is not that name in any namespace."""
+    suffix = "/" + relative
+    if not topic.endswith(suffix):
+        return None
+    return topic[:-len(suffix)] or "/"
