@@ -1,7 +1,6 @@
 """The package's rosbag2 writer checked by readers it did not write: the ``mcap`` package with
 CRC validation, mcap-ros2-support's decoder and rosbags' reader; QoS and distro as Jazzy has
 them."""
-import pathlib
 
 import pytest
 import yaml

@@ -65,7 +65,9 @@ def run(args) -> int:
     from rclpy.executors import SingleThreadedExecutor
     from scalf_energy_msgs.msg import EnergyEstimate, GaitParameters
 
-    from ..nodes.common import COMMAND_QOS, LATCHED_QOS, settle_gc
+    from rclpy.signals import SignalHandlerOptions
+
+    from ..nodes.common import COMMAND_QOS, LATCHED_QOS, StopSignals, settle_gc
     from ..nodes.energy_monitor import EnergyMonitor
     from ..nodes.scalf_sim import ScalfSim
     from ..nodes.trajectory_publisher import TrajectoryPublisher
@@ -84,7 +86,9 @@ def run(args) -> int:
         domain = free_domain([start, start + 1, start + 2])
     print(f"scalf-energy demo: simulated SCalf on ROS domain {domain} (loopback only), "
           f"{args.duration:g} s")
-    rclpy.init(domain_id=domain)
+    stop = StopSignals().__enter__()     # SIGINT/SIGTERM end the run; the summary follows
+    t0 = time.monotonic()
+    rclpy.init(domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
     nodes = []
     history = []
     latest = {}
@@ -115,16 +119,17 @@ def run(args) -> int:
         next_print = t0 + 1.0
         print(f"{'t (s)':>6} | {'gait S/T/H/H0/beta':<26} | {'power W':>8} | {'energy J':>9} | "
               f"{'E_cost J/m':>10} | {'predicted':>9}", flush=True)
-        while time.monotonic() - t0 < args.duration:
+        while time.monotonic() - t0 < args.duration and not stop.stopped:
             executor.spin_once(timeout_sec=0.01)
             if time.monotonic() >= next_print:
                 next_print += 1.0
                 row = _line(time.monotonic() - t0, latest)
                 if row:
                     history.append(row)
-    except KeyboardInterrupt:
-        print("interrupted")
     finally:
+        stop.__exit__()
+        if stop.stopped:
+            print(f"stopped by signal {stop.signal} after {time.monotonic() - t0:.1f} s")
         monitor = next((n for n in nodes if isinstance(n, EnergyMonitor)), None)
         summary = monitor.core.snapshot() if monitor is not None else {}
         for node in nodes:

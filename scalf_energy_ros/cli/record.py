@@ -35,7 +35,7 @@ def run(args) -> int:
     topics = args.topics
 
     def make():
-        node = BagRecorder(out=str(out), topics=topics if topics is not None else None,
+        node = BagRecorder(out=str(out), topics=[""] if topics == [] else topics,
                            storage=args.storage)
         node.set_flush_interval(args.flush_interval)
         return node

@@ -9,6 +9,7 @@ gap is not whole and does not count in the energy cost over whole cycles.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import deque
 from dataclasses import dataclass, field
@@ -343,8 +344,13 @@ class EnergyMonitorCore:
             friction_power=zero, energy_step=step))
         return None
 
+    def set_use_odometry(self, use: bool) -> None:
+        """Take distances from odometry (when it covers the interval) or from the gait."""
+        self.config = dataclasses.replace(self.config, use_odometry=bool(use))
+        self.acc.config = self.config
+
     def set_gait(self, segment: GaitSegment) -> None:
-        """The active gait (from /scalf/gait_parameters)."""
+        """The active gait (from scalf/gait_parameters)."""
         self.acc.set_gait(segment)
 
     def add_odometry(self, t: float, x: float) -> None:

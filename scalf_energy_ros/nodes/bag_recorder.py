@@ -24,7 +24,8 @@ from ..bag import qos as bag_qos
 from ..bag.typestore import typestore
 from ..bag.writer import DurableBagWriter
 from ..errors import ScalfError
-from .common import describe, now_sec
+from ..live.parameters import BAG_RECORDER
+from .common import declare_schema, now_sec, schema_validator
 
 DEFAULT_TOPICS = list(RECORDED)   # relative: resolved in the recorder's namespace
 
@@ -39,35 +40,31 @@ def ros_type(msgtype: str):
 
 
 class BagRecorder(Node):
-    """Records topics into a bag; ``topics`` empty means every topic of a known type."""
+    """Records topics into a bag; ``topics`` [''] means every topic of a known type."""
+
+    NODE_NAME = "bag_recorder"
+    SCHEMA = BAG_RECORDER
 
     def __init__(self, out: Optional[str] = None, topics: Optional[List[str]] = None,
                  storage: Optional[str] = None, **kwargs) -> None:
-        super().__init__("bag_recorder", **kwargs)
-        self.declare_parameter("out", out or f"scalf_{time.strftime('%Y%m%d_%H%M%S')}",
-                               describe("bag directory to create"))
-        self.declare_parameter("topics", topics if topics is not None else DEFAULT_TOPICS,
-                               describe("topics to record ([''] or []: every known type)"))
-        self.declare_parameter("storage", storage or "mcap", describe("mcap or sqlite3"))
-        self.declare_parameter("flush_interval", 0.5,
-                               describe("s between durability points", 0.01, 60.0))
-        self.declare_parameter("discovery_period", 0.5,
-                               describe("s between looks for new topics", 0.05, 60.0))
-        self.declare_parameter("report_missing_after", 3.0,
-                               describe("s after start to report requested topics not seen",
-                                        0.1, 600.0))
-        g = lambda n: self.get_parameter(n).value  # noqa: E731
+        super().__init__(self.NODE_NAME, **kwargs)
+        v = declare_schema(self, self.SCHEMA, config={}, overrides={
+            "out": out, "topics": topics, "storage": storage})
+        g = v.__getitem__
+        out = g("out") or f"scalf_{time.strftime('%Y%m%d_%H%M%S')}"
         ns = self.get_namespace()
-        self.topics = [in_namespace(t, ns) for t in (g("topics") or []) if t]
+        self.topics = [in_namespace(t, ns) for t in (g("topics") or DEFAULT_TOPICS) if t]
         self.error: Optional[OSError] = None
         try:
-            self.writer = DurableBagWriter(g("out"), g("storage"), float(g("flush_interval")))
+            self.writer = DurableBagWriter(out, g("storage"), float(g("flush_interval")))
         except OSError as exc:
-            raise RecordingError(f"{g('out')}: cannot create the bag: {exc.strerror}") from None
+            raise RecordingError(f"{out}: cannot create the bag: {exc.strerror}") from None
         self.subs: Dict[str, object] = {}
         self.store = typestore()
         self._discover()
         self.timer = self.create_timer(float(g("discovery_period")), self._discover)
+        self.add_on_set_parameters_callback(schema_validator(self.SCHEMA))
+        self.add_post_set_parameters_callback(self._apply)
         self.flush_timer = self.create_timer(float(g("flush_interval")), self._flush)
         self._missing_timer = self.create_timer(float(g("report_missing_after")),
                                                 self._report_missing)
@@ -126,6 +123,14 @@ class BagRecorder(Node):
             self.get_logger().warn("not recording yet (no publisher seen): "
                                    + ", ".join(self.missing_reported)
                                    + "; they are added as soon as they appear")
+
+    def _apply(self, params) -> None:
+        for p in params:
+            if p.name == "flush_interval":
+                self.set_flush_interval(float(p.value))
+            elif p.name == "discovery_period":
+                self.destroy_timer(self.timer)
+                self.timer = self.create_timer(float(p.value), self._discover)
 
     def set_flush_interval(self, seconds: float) -> None:
         """Change the time between durability points."""

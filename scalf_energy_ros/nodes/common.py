@@ -3,14 +3,19 @@ from __future__ import annotations
 
 import gc
 import os
+import signal
 import sys
-from typing import Callable, Dict, Iterable, List, Optional
+from typing import Callable, Dict, Iterable, List, Optional, Sequence
 
 from builtin_interfaces.msg import Time
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
 
+from ..errors import ScalfError
+from ..live.parameters import Param, ParameterError, by_name
 from ..model.config import load_params, robot_from_params
 from ..model.params import RobotParameters
 
@@ -47,6 +52,81 @@ def describe(description: str, lo: Optional[float] = None, hi: Optional[float] =
     if lo is not None and hi is not None:
         d.floating_point_range = float_range(lo, hi)
     return d
+
+
+def descriptor(p: Param) -> ParameterDescriptor:
+    """The ROS descriptor of a schema entry: description, range, choices, read-only."""
+    d = ParameterDescriptor(description=p.description, read_only=not p.live)
+    if p.type is float and p.lo is not None and p.hi is not None:
+        d.floating_point_range = float_range(p.lo, p.hi)
+    elif p.type is int and p.lo is not None and p.hi is not None:
+        d.integer_range = [IntegerRange(from_value=int(p.lo), to_value=int(p.hi), step=1)]
+    if p.choices:
+        d.additional_constraints = "one of: " + ", ".join(p.choices)
+    if not p.live:
+        d.additional_constraints = (d.additional_constraints + "; " if p.choices else "") + \
+            "read-only: restart the node to change it"
+    return d
+
+
+def declare_schema(node: Node, schema: Sequence[Param],
+                   config: Optional[Dict[str, object]] = None,
+                   overrides: Optional[Dict[str, object]] = None) -> Dict[str, object]:
+    """Declare a node's parameters from its schema (``live.parameters``) and check the values
+    it starts with (defaults, ``-p``, ``--params-file``) by the same table. ``overrides``
+    replaces defaults (a node made in code, e.g. the recorder of ``scalf-energy record``).
+
+    Returns:
+        {name: value} as the node starts.
+
+    Raises:
+        ParameterError: a start-up value of the wrong type or out of range (one line).
+    """
+    from rclpy.exceptions import (InvalidParameterTypeException,
+                                  InvalidParameterValueException,
+                                  ParameterUninitializedException)
+    config = config if config is not None else config_defaults()
+    values = {}
+    for p in schema:
+        default = (overrides or {}).get(p.name)
+        if default is None:
+            default = p.default_from(config)
+        if p.type is list and not default:
+            default = Parameter.Type.STRING_ARRAY
+        try:
+            node.declare_parameter(p.name, default, descriptor(p))
+        except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
+            text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise ParameterError(f"parameter {p.name}: {text}") from None
+        try:
+            value = node.get_parameter(p.name).value
+        except ParameterUninitializedException:      # an empty list declared by its type
+            value = []
+        why = p.check(value)
+        if why is not None:
+            raise ParameterError(why)
+        values[p.name] = value
+    return values
+
+
+def schema_check(schema: Sequence[Param], params) -> Optional[str]:
+    """Why a set of ``rclpy.Parameter`` changes breaks the schema (None if it does not)."""
+    table = by_name(schema)
+    for param in params:
+        entry = table.get(param.name)
+        if entry is not None:
+            why = entry.check(param.value)
+            if why is not None:
+                return why
+    return None
+
+
+def schema_validator(schema: Sequence[Param]):
+    """An on-set-parameters callback that refuses what breaks the schema, with the reason."""
+    def check(params) -> SetParametersResult:
+        why = schema_check(schema, params)
+        return result(why is None, why or "")
+    return check
 
 
 def config_defaults() -> Dict[str, object]:
@@ -104,29 +184,66 @@ def settle_gc() -> None:
     gc.freeze()
 
 
+def _name(factories) -> str:
+    return ", ".join(getattr(f, "NODE_NAME", getattr(f, "__name__", "node")) for f in factories)
+
+
+class StopSignals:
+    """SIGINT and SIGTERM set a flag instead of tearing rclpy down under running callbacks.
+
+    rclpy's own handler shuts the context down at once: a timer that fires in between then
+    publishes on an invalid context, or the executor fails to build its wait set, and the node
+    dies with a traceback. Here the loop sees the flag, leaves, and the nodes are destroyed
+    before the context is shut down: exit 0, no traceback.
+    """
+
+    def __init__(self) -> None:
+        self.stopped = False
+        self.signal: Optional[int] = None
+        self._old = {}
+
+    def __enter__(self) -> "StopSignals":
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            self._old[sig] = signal.signal(sig, self._handler)
+        return self
+
+    def _handler(self, signum, frame) -> None:  # noqa: ARG002
+        self.stopped = True
+        self.signal = signum
+
+    def __exit__(self, *exc) -> None:
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+
+
 def spin_nodes(factories: Iterable[Callable[[], Node]], args=None) -> int:
-    """rclpy.init, create the nodes, spin one executor, and shut down cleanly."""
+    """rclpy.init, create the nodes, spin one executor until SIGINT/SIGTERM, and shut down
+    cleanly (exit 0); an invalid configuration or parameter is one line and exit 2."""
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
     ensure_ament_prefix()
-    rclpy.init(args=args)
     nodes: List[Node] = []
-    executor = SingleThreadedExecutor()
     status = 0
-    try:
-        for make in factories:
-            node = make()
-            nodes.append(node)
-            executor.add_node(node)
-        settle_gc()
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ValueError as exc:  # invalid configuration or parameters: one line, exit 2
-        print(f"error: {exc}", file=sys.stderr)
-        status = 2
-    finally:
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    with StopSignals() as stop:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        executor = SingleThreadedExecutor()
+        try:
+            for make in factories:
+                node = make()
+                nodes.append(node)
+                executor.add_node(node)
+            settle_gc()
+            while not stop.stopped and rclpy.ok():
+                executor.spin_once(timeout_sec=0.1)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        except (ValueError, ScalfError) as exc:  # invalid configuration or parameters
+            print(f"{_name(factories)}: error: {exc}", file=sys.stderr)
+            status = 2
+        finally:
+            executor.shutdown(timeout_sec=1.0)
+            for node in nodes:
+                node.destroy_node()
+            rclpy.try_shutdown()
     return status

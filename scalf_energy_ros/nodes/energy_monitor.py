@@ -21,45 +21,31 @@ from ..live.monitor import EnergyMonitorCore, MonitorConfig
 from ..live.names import SampleError
 from ..live.wire import CylinderStateReader
 from ..model.rules import SensorPathConfig
+from ..live.parameters import ENERGY_MONITOR
 from .common import (COMMAND_QOS, LATCHED_QOS, SENSOR_QOS, config_defaults,
-                     declare_robot_parameters, describe, now_sec, spin_nodes, to_sec, to_stamp)
+                     declare_robot_parameters, declare_schema, now_sec, schema_validator,
+                     spin_nodes, to_sec, to_stamp)
 from .gait_msgs import msg_to_segment
 
 
 class EnergyMonitor(Node):
     """A thin adapter over :class:`EnergyMonitorCore`."""
 
+    NODE_NAME = "energy_monitor"
+    SCHEMA = ENERGY_MONITOR
+
     def __init__(self, **kwargs) -> None:
-        super().__init__("energy_monitor", **kwargs)
-        self.robot = declare_robot_parameters(self, config_defaults())
-        p = self.declare_parameter
-        p("publish_rate", 50.0, describe("EnergyEstimate rate, Hz", 0.1, 1000.0))
-        p("diagnostics_rate", 1.0, describe("/diagnostics rate, Hz", 0.1, 100.0))
-        p("max_gap", 0.1, describe("longest step between samples that is integrated, s",
-                                   1e-4, 10.0))
-        p("max_future", 0.5, describe("a sample stamped further ahead of its receive time is "
-                                      "rejected, s", 1e-3, 60.0))
-        p("clock_jump_samples", 10, describe("consistent samples behind the time base after "
-                                             "which the sensor clock is taken to have jumped"))
-        p("derivative_half_window", 1, describe("samples each side of the derivative fit"))
-        p("cost_window_cycles", 4, describe("whole cycles in energy_cost"))
-        p("use_odometry", True, describe("distance from scalf/odom when it is received"))
-        p("stale_timeout", 0.5, describe("no sample for this long is a stale sensor, s",
-                                         0.01, 60.0))
-        p("cost_tolerance", 0.1, describe("|measured/predicted - 1| above this is a warning",
-                                          0.0, 10.0))
-        p("joint_state_topic", "", describe("also accept this sensor_msgs/JointState topic "
-                                            "(velocity and effort; '' to disable)"))
-        g = lambda n: self.get_parameter(n).value  # noqa: E731
-        k = int(g("derivative_half_window"))
-        if k < 1:
-            raise ValueError("derivative_half_window must be >= 1")
+        super().__init__(self.NODE_NAME, **kwargs)
+        defaults = config_defaults()
+        self.robot = declare_robot_parameters(self, defaults)
+        v = declare_schema(self, self.SCHEMA, defaults)
         config = MonitorConfig(
-            sensor=SensorPathConfig(derivative_half_window=k, max_gap=float(g("max_gap")),
-                                    max_future=float(g("max_future")),
-                                    clock_jump_samples=int(g("clock_jump_samples"))),
-            cost_window_cycles=max(1, int(g("cost_window_cycles"))),
-            use_odometry=bool(g("use_odometry")))
+            sensor=SensorPathConfig(derivative_half_window=int(v["derivative_half_window"]),
+                                    max_gap=float(v["max_gap"]),
+                                    max_future=float(v["max_future"]),
+                                    clock_jump_samples=int(v["clock_jump_samples"])),
+            cost_window_cycles=int(v["cost_window_cycles"]),
+            use_odometry=bool(v["use_odometry"]))
         self.core = EnergyMonitorCore(self.robot, config)
         # receive times for the future-stamp rule: the node's clock (the system clock unless
         # use_sim_time, read directly then: ~0.05 us instead of ~2 us through rclpy)
@@ -69,6 +55,7 @@ class EnergyMonitor(Node):
         self._reported_jumps = 0
         # /diagnostics is global: statuses carry the node's full name ("robot1/energy_monitor")
         self._diag_prefix = self.get_fully_qualified_name().lstrip("/")
+        self._base_frame = v["base_frame"]
         self.pub_energy = self.create_publisher(EnergyEstimate, topics.ENERGY, COMMAND_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, COMMAND_QOS)
         # raw: the bytes are read by live.wire (no Python message per sample); anything it
@@ -79,13 +66,39 @@ class EnergyMonitor(Node):
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, SENSOR_QOS)
         self.create_subscription(GaitParameters, topics.GAIT_PARAMETERS, self._on_gait,
                                  LATCHED_QOS)
-        if g("joint_state_topic"):
-            self.create_subscription(JointState, g("joint_state_topic"), self._on_joints,
-                                     SENSOR_QOS)
-        # one timer for both outputs (fewer entities: a lighter executor on the hot path)
-        self._diag_every = max(1, round(float(g("publish_rate")) / float(g("diagnostics_rate"))))
+        self._joint_sub = None
+        self._subscribe_joints(v["joint_state_topic"])
+        self._timer = None
+        self._start_timer(float(v["publish_rate"]), float(v["diagnostics_rate"]))
+        self.add_on_set_parameters_callback(schema_validator(self.SCHEMA))
+        self.add_post_set_parameters_callback(self._apply)
+
+    # -- live parameters ------------------------------------------------------------------------
+    def _start_timer(self, publish_rate: float, diagnostics_rate: float) -> None:
+        """One timer for both outputs (fewer entities: a lighter executor on the hot path)."""
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+        self._diag_every = max(1, round(publish_rate / diagnostics_rate))
         self._ticks = 0
-        self.create_timer(1.0 / float(g("publish_rate")), self._on_timer)
+        self._timer = self.create_timer(1.0 / publish_rate, self._on_timer)
+
+    def _subscribe_joints(self, topic: str) -> None:
+        if self._joint_sub is not None:
+            self.destroy_subscription(self._joint_sub)
+            self._joint_sub = None
+        if topic:
+            self._joint_sub = self.create_subscription(JointState, topic, self._on_joints,
+                                                       SENSOR_QOS)
+
+    def _apply(self, params) -> None:
+        names = {p.name for p in params}
+        g = lambda n: self.get_parameter(n).value  # noqa: E731
+        if names & {"publish_rate", "diagnostics_rate"}:
+            self._start_timer(float(g("publish_rate")), float(g("diagnostics_rate")))
+        if "joint_state_topic" in names:
+            self._subscribe_joints(g("joint_state_topic"))
+        if "use_odometry" in names:
+            self.core.set_use_odometry(bool(g("use_odometry")))
 
     # -- inputs ---------------------------------------------------------------------------------
     def _on_cylinder_bytes(self, data: bytes) -> None:
@@ -138,7 +151,7 @@ class EnergyMonitor(Node):
         snap = self.core.snapshot()
         t = self.core.acc.last_time    # the estimate holds up to the last integrated sample
         msg.header.stamp = to_stamp(t) if t is not None else self.get_clock().now().to_msg()
-        msg.header.frame_id = "base_link"
+        msg.header.frame_id = self._base_frame
         for key, value in snap.items():
             setattr(msg, key, value)
         self.pub_energy.publish(msg)

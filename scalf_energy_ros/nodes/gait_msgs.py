@@ -7,11 +7,12 @@ from ..live.schedule import GaitSegment, segment_from_message
 from .common import to_stamp
 
 
-def segment_to_msg(seg: GaitSegment, stamp_t: float) -> GaitParameters:
+def segment_to_msg(seg: GaitSegment, stamp_t: float, frame_id: str = "base_link"
+                   ) -> GaitParameters:
     """The message announcing a gait segment (cycle_start = its begin)."""
     msg = GaitParameters()
     msg.header.stamp = to_stamp(stamp_t)
-    msg.header.frame_id = "base_link"
+    msg.header.frame_id = frame_id
     g = seg.gait
     msg.step_length = float(g.step_length)
     msg.gait_cycle = float(g.gait_cycle)

@@ -16,8 +16,10 @@ from scalf_energy_msgs.msg import CylinderState, GaitParameters
 
 from .. import topics
 from ..live.schedule import GaitSchedule
+from ..live.parameters import SCALF_SIM
 from .common import (COMMAND_QOS, LATCHED_QOS, SENSOR_QOS, config_defaults,
-                     declare_robot_parameters, describe, now_sec, spin_nodes, to_stamp)
+                     declare_robot_parameters, declare_schema, now_sec, schema_validator,
+                     spin_nodes, to_stamp)
 from .gait_msgs import msg_to_segment
 
 MAX_BURST = 100  # samples published at most per timer call when the timer runs late (0.2 s at 500 Hz)
@@ -26,33 +28,51 @@ MAX_BURST = 100  # samples published at most per timer call when the timer runs 
 class ScalfSim(Node):
     """Simulated cylinder sensors and odometry."""
 
+    NODE_NAME = "scalf_sim"
+    SCHEMA = SCALF_SIM
+
     def __init__(self, **kwargs) -> None:
-        super().__init__("scalf_sim", **kwargs)
-        self.robot = declare_robot_parameters(self, config_defaults())
-        self.declare_parameter("rate", 500.0, describe("sensor rate, Hz (the paper's rig: 80)",
-                                                       1.0, 5000.0))
-        self.declare_parameter("odom_rate", 50.0, describe("odometry rate, Hz", 1.0, 1000.0))
-        self.declare_parameter("length_noise", 0.0,
-                               describe("std of Gaussian noise on lengths, m", 0.0, 0.01))
-        self.declare_parameter("force_noise", 0.0,
-                               describe("std of Gaussian noise on forces, N", 0.0, 1000.0))
-        self.declare_parameter("drop_rate", 0.0,
-                               describe("probability of dropping a sample", 0.0, 1.0))
-        self.declare_parameter("seed", 0, describe("random seed (0: from the clock)"))
-        seed = int(self.get_parameter("seed").value)
+        super().__init__(self.NODE_NAME, **kwargs)
+        defaults = config_defaults()
+        self.robot = declare_robot_parameters(self, defaults)
+        values = declare_schema(self, self.SCHEMA, defaults)
+        seed = int(values["seed"])
         self.rng = np.random.default_rng(seed if seed else None)
         self.schedule: GaitSchedule | None = None
-        self.rate = float(self.get_parameter("rate").value)
-        self._origin = now_sec(self)
-        self._next_tick = None
-        self._block = None
+        self._base_frame, self._odom_frame = values["base_frame"], values["odom_frame"]
         self.pub_cyl = self.create_publisher(CylinderState, topics.CYLINDER_STATES, SENSOR_QOS)
         self.pub_odom = self.create_publisher(Odometry, topics.ODOM, COMMAND_QOS)
         self.create_subscription(GaitParameters, topics.GAIT_PARAMETERS, self._on_gait,
                                  LATCHED_QOS)
-        self.create_timer(1.0 / self.rate, self._tick)
-        self.create_timer(1.0 / float(self.get_parameter("odom_rate").value), self._odom)
+        self._tick_timer = None
+        self._odom_timer = None
+        self._start_sensor(float(values["rate"]))
+        self._start_odometry(float(values["odom_rate"]))
         self.names = list(self.robot.actuator_names)
+        self.add_on_set_parameters_callback(schema_validator(self.SCHEMA))
+        self.add_post_set_parameters_callback(self._apply)
+
+    def _start_sensor(self, rate: float) -> None:
+        """(Re)start the sensor timer at ``rate``; sample times restart on a new grid."""
+        if self._tick_timer is not None:
+            self.destroy_timer(self._tick_timer)
+        self.rate = rate
+        self._origin = now_sec(self)
+        self._next_tick = None
+        self._block = None
+        self._tick_timer = self.create_timer(1.0 / rate, self._tick)
+
+    def _start_odometry(self, rate: float) -> None:
+        if self._odom_timer is not None:
+            self.destroy_timer(self._odom_timer)
+        self._odom_timer = self.create_timer(1.0 / rate, self._odom)
+
+    def _apply(self, params) -> None:
+        for p in params:
+            if p.name == "rate":
+                self._start_sensor(float(p.value))
+            elif p.name == "odom_rate":
+                self._start_odometry(float(p.value))
 
     def _on_gait(self, msg: GaitParameters) -> None:
         try:
@@ -97,7 +117,7 @@ class ScalfSim(Node):
             force = force + self.rng.normal(0.0, sf, force.shape)
         msg = CylinderState()
         msg.header.stamp = to_stamp(self._origin + k / self.rate)
-        msg.header.frame_id = "base_link"
+        msg.header.frame_id = self._base_frame
         msg.name = self.names
         msg.length = length.tolist()
         msg.force = force.tolist()
@@ -109,8 +129,8 @@ class ScalfSim(Node):
         t = now_sec(self)
         msg = Odometry()
         msg.header.stamp = to_stamp(t)
-        msg.header.frame_id = "odom"
-        msg.child_frame_id = "base_link"
+        msg.header.frame_id = self._odom_frame
+        msg.child_frame_id = self._base_frame
         msg.pose.pose.position.x = float(self.schedule.travel(t))
         msg.pose.pose.orientation.w = 1.0
         msg.twist.twist.linear.x = float(self.schedule.segment_at(t).velocity)

@@ -22,44 +22,31 @@ from ..live.schedule import GaitSchedule
 from ..live.speed import StepLengthForSpeed
 from ..model.errors import ModelError
 from ..model.feasibility import check_feasible
-from ..model.params import GAIT_PARAMETER_NAMES, SUPPORT_MODELS, Gait
+from ..model.params import GAIT_PARAMETER_NAMES, Gait
+from ..live.parameters import TRAJECTORY_PUBLISHER, by_name
 from .common import (COMMAND_QOS, LATCHED_QOS, config_defaults, declare_robot_parameters,
-                     describe, now_sec, result, spin_nodes, to_stamp)
+                     declare_schema, now_sec, result, schema_check, spin_nodes, to_stamp)
 from .gait_msgs import segment_to_msg
-
-GAIT_RANGES = {  # name: (lo, hi, description) - the descriptor ranges; feasibility is checked too
-    "step_length": (0.01, 1.0, "S, step length, m (Fig. 6)"),
-    "gait_cycle": (0.1, 5.0, "T, gait cycle, s"),
-    "step_height": (0.0, 0.4, "H, step height, m"),
-    "standing_height": (0.2, 0.95, "H0, standing height, m"),
-    "duty_cycle": (0.01, 0.99, "beta, duty cycle, in (0, 1)"),
-}
-
 
 class TrajectoryPublisher(Node):
     """The trajectory and setpoint source (a thin adapter over ``live.schedule``)."""
 
+    NODE_NAME = "trajectory_publisher"
+    SCHEMA = TRAJECTORY_PUBLISHER
+
     def __init__(self, **kwargs) -> None:
-        super().__init__("trajectory_publisher", **kwargs)
+        super().__init__(self.NODE_NAME, **kwargs)
         defaults = config_defaults()
         self.robot = declare_robot_parameters(self, defaults)
-        for name in GAIT_PARAMETER_NAMES:
-            lo, hi, text = GAIT_RANGES[name]
-            self.declare_parameter(name, float(defaults[name]), describe(text, lo, hi))
-        self.declare_parameter("support_model", str(defaults.get("support_model", "paper")),
-                               describe(f"support model, one of {SUPPORT_MODELS}"))
-        self.declare_parameter("publish_rate", 500.0, describe("setpoint rate, Hz", 1.0, 2000.0))
-        self.declare_parameter("blend_cycles", 1.0,
-                               describe("cycles over which a gait change blends", 0.0, 10.0))
-        self.declare_parameter("enable_cmd_vel", False,
-                               describe("follow /cmd_vel linear.x by the step length (the "
-                                        "support model's velocity: 2S/T paper, S/(beta T) "
-                                        "physical)"))
+        values = declare_schema(self, self.SCHEMA, defaults)
         gait = self._gait_from_parameters({})
-        check_feasible(self.robot, gait, self.get_parameter("support_model").value,
-                       rate=float(self.get_parameter("publish_rate").value))
-        lo, hi, _ = GAIT_RANGES["step_length"]
-        self._speed = StepLengthForSpeed(self.robot, lo, hi)
+        check_feasible(self.robot, gait, values["support_model"],
+                       rate=float(values["publish_rate"]))
+        step = by_name(self.SCHEMA)["step_length"]
+        self._speed = StepLengthForSpeed(self.robot, step.lo, step.hi)
+        self._base_frame = values["base_frame"]
+        self._hip_frames = [values["hip_frame_format"].format(leg=leg)
+                            for leg in self.robot.leg_names]
         start = now_sec(self)
         self.schedule = GaitSchedule(self.robot, gait, self.get_parameter("support_model").value,
                                      start)
@@ -79,7 +66,7 @@ class TrajectoryPublisher(Node):
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
         self.timer = self.create_timer(1.0 / self._rate, self._tick)
-        self.pub_gait.publish(segment_to_msg(self.schedule.current, start))
+        self.pub_gait.publish(segment_to_msg(self.schedule.current, start, self._base_frame))
         self.get_logger().info(
             f"trot S={gait.step_length} T={gait.gait_cycle} H={gait.step_height} "
             f"H0={gait.standing_height} beta={gait.duty_cycle} at {self._rate:g} Hz")
@@ -91,14 +78,10 @@ class TrajectoryPublisher(Node):
         return Gait(**values)
 
     def _validate(self, params):
+        why = schema_check(self.SCHEMA, params)
+        if why is not None:
+            return result(False, why)
         changes = {p.name: p.value for p in params}
-        if "support_model" in changes and changes["support_model"] not in SUPPORT_MODELS:
-            return result(False, f"support_model must be one of {SUPPORT_MODELS}")
-        for name in GAIT_PARAMETER_NAMES:
-            if name in changes:
-                value = changes[name]
-                if not isinstance(value, (int, float)) or not math.isfinite(value):
-                    return result(False, f"{name} must be a finite number")
         if any(n in changes for n in GAIT_PARAMETER_NAMES + ("support_model", "publish_rate")):
             support = changes.get("support_model", self.get_parameter("support_model").value)
             rate = changes.get("publish_rate", self.get_parameter("publish_rate").value)
@@ -125,7 +108,7 @@ class TrajectoryPublisher(Node):
                                         self.get_parameter("support_model").value,
                                         float(self.get_parameter("blend_cycles").value))
             self._cache = None   # ticks after the change begins must be recomputed
-            self.pub_gait.publish(segment_to_msg(seg, now))
+            self.pub_gait.publish(segment_to_msg(seg, now, self._base_frame))
             g = seg.gait
             self.get_logger().info(
                 f"gait change at t={seg.begin:.3f} (in {seg.begin - now:.3f} s): "
@@ -177,8 +160,9 @@ class TrajectoryPublisher(Node):
         m = state.motion
         feet = FootTrajectory()
         feet.header.stamp = stamp
-        feet.header.frame_id = "base_link"
+        feet.header.frame_id = self._base_frame
         feet.leg_name = list(self.robot.leg_names)
+        feet.frame_id = self._hip_frames
         feet.position = [Point(x=float(m.x[i, j]), y=0.0, z=float(m.z[i, j]))
                          for j in range(len(feet.leg_name))]
         feet.velocity = [Vector3(x=float(m.x_dot[i, j]), y=0.0, z=float(m.z_dot[i, j]))

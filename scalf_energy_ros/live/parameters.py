@@ -1,0 +1,230 @@
+"""Every node's parameters, stated once: name, type, default, range or choices, meaning, and
+whether a change takes effect at run time.
+
+The same table declares the ROS parameters (with descriptors: ranges, read-only), validates
+them at start-up and on every set, and generates the parameter tables of docs/nodes.md (a test
+keeps the two equal: ``python -m scalf_energy_ros.live.parameters --write docs/nodes.md``).
+A parameter is either *live* (it takes effect when set: rates, topics, limits of warnings) or
+read-only (a set is refused with the reason "read-only: restart the node to change it").
+Defaults that the model core also uses come from the core's own dataclasses or from
+config/scalf.yaml, never from a copy.
+"""
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
+
+from ..errors import ScalfError
+from ..model.params import SUPPORT_MODELS
+from ..model.rules import SensorPathConfig
+
+
+class ParameterError(ScalfError):
+    """A parameter value outside its type, range or choices."""
+
+
+@dataclass(frozen=True)
+class Param:
+    """One ROS parameter of a node."""
+
+    name: str
+    type: type                    # float, int, bool, str or list (of str)
+    default: Any                  # a value, or "config:<name>" for config/scalf.yaml's value
+    description: str
+    lo: Optional[float] = None
+    hi: Optional[float] = None
+    choices: Optional[Tuple[str, ...]] = None
+    live: bool = False            # takes effect when set (else read-only)
+
+    def default_from(self, config: Mapping[str, Any]) -> Any:
+        """The default, with ``config:`` defaults read from the configuration."""
+        if isinstance(self.default, str) and self.default.startswith("config:"):
+            return self.type(config[self.default[len("config:"):]])
+        return self.default
+
+    def check(self, value: Any) -> Optional[str]:
+        """Why ``value`` is not valid for this parameter (None if it is)."""
+        kind = self.type
+        if kind is float and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        if kind is list:
+            ok_type = isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value)
+        else:
+            ok_type = isinstance(value, kind) and not (kind is int and isinstance(value, bool))
+        if not ok_type:
+            return f"{self.name} must be {_TYPE_WORDS[kind]}, not {value!r}"
+        if kind is float and not math.isfinite(value):
+            return f"{self.name} must be a finite number, not {value!r}"
+        if self.lo is not None and value < self.lo or self.hi is not None and value > self.hi:
+            return f"{self.name}={value!r} is outside [{_num(self.lo)}, {_num(self.hi)}]"
+        if self.choices is not None and value not in self.choices:
+            return f"{self.name} must be one of {', '.join(self.choices)}, not {value!r}"
+        return None
+
+    def range_text(self) -> str:
+        """The range column of the docs table."""
+        if self.choices:
+            return ", ".join(self.choices)
+        if self.lo is not None and self.hi is not None:
+            return f"{_num(self.lo)}–{_num(self.hi)}"
+        if self.lo is not None:
+            return f"≥ {_num(self.lo)}"
+        return ""
+
+
+_TYPE_WORDS = {float: "a number", int: "a whole number", bool: "true or false",
+               str: "a string", list: "a list of strings"}
+_TYPE_NAMES = {float: "double", int: "int", bool: "bool", str: "string", list: "string[]"}
+
+
+def _num(v) -> str:
+    if v is None:
+        return ""
+    return f"{v:g}" if isinstance(v, float) else str(v)
+
+
+_S = SensorPathConfig()
+FRAMES = (
+    Param("base_frame", str, "base_link", "frame of the body (REP-105)"),
+)
+
+TRAJECTORY_PUBLISHER = (
+    Param("step_length", float, "config:step_length", "S, step length, m (Fig. 6)", 0.01, 1.0,
+          live=True),
+    Param("gait_cycle", float, "config:gait_cycle", "T, gait cycle, s", 0.1, 5.0, live=True),
+    Param("step_height", float, "config:step_height", "H, step height, m", 0.0, 0.4, live=True),
+    Param("standing_height", float, "config:standing_height", "H0, standing height, m",
+          0.2, 0.95, live=True),
+    Param("duty_cycle", float, "config:duty_cycle", "β, duty cycle", 0.01, 0.99, live=True),
+    Param("support_model", str, "config:support_model",
+          "foot-force model of the feed-forward torque", choices=SUPPORT_MODELS, live=True),
+    Param("publish_rate", float, 500.0, "setpoint rate, Hz", 1.0, 2000.0, live=True),
+    Param("blend_cycles", float, 1.0, "cycles over which a gait change blends", 0.0, 10.0,
+          live=True),
+    Param("enable_cmd_vel", bool, False, "follow `cmd_vel` linear.x by the step length",
+          live=True),
+    Param("hip_frame_format", str, "{leg}_hip",
+          "frame id of each leg's hip frame {O_h} in FootTrajectory (`{leg}`: the leg name)"),
+) + FRAMES
+
+SCALF_SIM = (
+    Param("rate", float, 500.0, "sensor rate, Hz (the paper's rig: 80)", 1.0, 5000.0,
+          live=True),
+    Param("odom_rate", float, 50.0, "odometry rate, Hz", 1.0, 1000.0, live=True),
+    Param("length_noise", float, 0.0, "std of Gaussian noise on lengths, m", 0.0, 0.01,
+          live=True),
+    Param("force_noise", float, 0.0, "std of Gaussian noise on forces, N", 0.0, 1000.0,
+          live=True),
+    Param("drop_rate", float, 0.0, "probability of dropping a sample", 0.0, 1.0, live=True),
+    Param("seed", int, 0, "random seed (0: from the clock)", 0, 2 ** 31 - 1),
+    Param("odom_frame", str, "odom", "frame of the odometry (REP-105)"),
+) + FRAMES
+
+ENERGY_MONITOR = (
+    Param("publish_rate", float, 50.0, "rate of `scalf/energy`, Hz", 0.1, 1000.0, live=True),
+    Param("diagnostics_rate", float, 1.0,
+          "rate of `/diagnostics`, Hz (a whole number of `scalf/energy` periods)",
+          0.1, 100.0, live=True),
+    Param("max_gap", float, _S.max_gap, "a longer step between samples is a gap, never "
+          "integrated, s", 1e-4, 10.0),
+    Param("max_future", float, _S.max_future, "a sample stamped further ahead of its receive "
+          "time is rejected, s", 1e-3, 60.0),
+    Param("clock_jump_samples", int, _S.clock_jump_samples, "consistent samples behind the time "
+          "base after which the sensor clock is taken to have jumped", 2, 10_000),
+    Param("derivative_half_window", int, _S.derivative_half_window,
+          "k: samples each side of the least-squares derivative (Eq. 43)", 1, 50),
+    Param("cost_window_cycles", int, 4, "whole cycles in `energy_cost`", 1, 1000),
+    Param("use_odometry", bool, True, "distance from `scalf/odom` when it covers the interval",
+          live=True),
+    Param("stale_timeout", float, 0.5, "no sample for this long is a stale sensor, s",
+          0.01, 60.0, live=True),
+    Param("cost_tolerance", float, 0.1,
+          "\\|measured/predicted − 1\\| above which a warning is raised", 0.0, 10.0, live=True),
+    Param("joint_state_topic", str, "",
+          "also monitor this sensor_msgs/JointState topic (velocity and effort; '' off)",
+          live=True),
+) + FRAMES
+
+BAG_RECORDER = (
+    Param("out", str, "", "bag directory to create (must not exist; '': `scalf_<date>_<time>`)"),
+    Param("topics", list, [], "topics to record, relative ones in the node's namespace "
+          "([]: the package's eight; ['']: every topic of a known type)"),
+    Param("storage", str, "mcap", "storage plugin", choices=("mcap", "sqlite3")),
+    Param("flush_interval", float, 0.5, "s between durability points (what a hard kill can "
+          "lose)", 0.01, 60.0, live=True),
+    Param("discovery_period", float, 0.5, "s between looks for new topics", 0.05, 60.0,
+          live=True),
+    Param("report_missing_after", float, 3.0,
+          "s after start to report requested topics not seen", 0.1, 600.0),
+)
+
+SCHEMAS: Dict[str, Sequence[Param]] = {
+    "trajectory_publisher": TRAJECTORY_PUBLISHER, "scalf_sim": SCALF_SIM,
+    "energy_monitor": ENERGY_MONITOR, "bag_recorder": BAG_RECORDER,
+}
+
+
+def by_name(schema: Sequence[Param]) -> Dict[str, Param]:
+    """The schema as a dict."""
+    return {p.name: p for p in schema}
+
+
+def validate(schema: Sequence[Param], values: Mapping[str, Any]) -> None:
+    """Raise :class:`ParameterError` for the first invalid value of ``values``."""
+    table = by_name(schema)
+    for name, value in values.items():
+        param = table.get(name)
+        if param is None:
+            continue
+        why = param.check(value)
+        if why is not None:
+            raise ParameterError(why)
+
+
+# -- the docs tables ---------------------------------------------------------------------------
+
+BEGIN, END = "<!-- parameters:{} -->", "<!-- /parameters -->"
+
+
+def table(node: str) -> str:
+    """The markdown parameter table of a node (defaults as config/scalf.yaml ships them)."""
+    rows = ["| parameter | type | default | range | live | meaning |",
+            "|---|---|---|---|---|---|"]
+    for p in SCHEMAS[node]:
+        default = p.default
+        if isinstance(default, str) and default.startswith("config:"):
+            default = f"config (`{default[7:]}`)"
+        elif isinstance(default, bool):
+            default = str(default).lower()
+        elif isinstance(default, str):
+            default = f'"{default}"'
+        else:
+            default = _num(default) if not isinstance(default, list) else "[]"
+        rows.append(f"| `{p.name}` | {_TYPE_NAMES[p.type]} | {default} | {p.range_text()} | "
+                    f"{'yes' if p.live else 'read-only'} | {p.description} |")
+    rows.append("| `robot.*` | (config) | config/scalf.yaml | | read-only | robot constants "
+                "(trajectory_publisher, scalf_sim, energy_monitor) |"
+                if node != "bag_recorder" else "")
+    return "\n".join(r for r in rows if r)
+
+
+def render(text: str) -> str:
+    """``text`` (docs/nodes.md) with every generated table replaced by the current one."""
+    for node in SCHEMAS:
+        begin = BEGIN.format(node)
+        a = text.index(begin) + len(begin)
+        b = text.index(END, a)
+        text = text[:a] + "\n" + table(node) + "\n" + text[b:]
+    return text
+
+
+if __name__ == "__main__":      # regenerate the tables: --write docs/nodes.md
+    if len(sys.argv) == 3 and sys.argv[1] == "--write":
+        import pathlib
+        path = pathlib.Path(sys.argv[2])
+        path.write_text(render(path.read_text()))
+    else:
+        for node in SCHEMAS:
+            print(f"## {node}\n\n{table(node)}\n")

@@ -1,0 +1,139 @@
+"""Parameters over DDS mean what they say: live ones take effect when set, read-only ones are
+refused with a reason, invalid start-up values are one line and exit 2; SIGINT and SIGTERM stop
+every node and the demo cleanly."""
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+pytest.importorskip("rclpy")
+
+from rcl_interfaces.msg import Parameter as ParameterMsg  # noqa: E402
+from rcl_interfaces.msg import ParameterType, ParameterValue  # noqa: E402
+from rcl_interfaces.srv import SetParameters  # noqa: E402
+from scalf_energy_msgs.msg import CylinderState, EnergyEstimate, GaitParameters  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+
+from ros_harness import NodeProcess, ros_env  # noqa: E402
+from scalf_energy_ros.nodes.common import LATCHED_QOS, SENSOR_QOS  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+
+def set_param(probe, node, name, value):
+    cli = probe.node.create_client(SetParameters, f"/{node}/set_parameters")
+    assert cli.wait_for_service(timeout_sec=30), f"/{node}/set_parameters"
+    pv = ParameterValue()
+    if isinstance(value, bool):
+        pv.type, pv.bool_value = ParameterType.PARAMETER_BOOL, value
+    elif isinstance(value, int):
+        pv.type, pv.integer_value = ParameterType.PARAMETER_INTEGER, value
+    elif isinstance(value, float):
+        pv.type, pv.double_value = ParameterType.PARAMETER_DOUBLE, value
+    else:
+        pv.type, pv.string_value = ParameterType.PARAMETER_STRING, value
+    req = SetParameters.Request(parameters=[ParameterMsg(name=name, value=pv)])
+    fut = cli.call_async(req)
+    probe.wait_for(fut.done, 30, f"set {node} {name}")
+    return fut.result().results[0]
+
+
+def rate_of(probe, got, seconds=2.0):
+    """Messages per second received over an observation window."""
+    n0, t0 = len(got), time.monotonic()
+    probe.spin_for(seconds)
+    return (len(got) - n0) / (time.monotonic() - t0)
+
+
+def test_live_parameters_take_effect(domain, probe):
+    energy = probe.collect(EnergyEstimate, "scalf/energy")
+    cyl = probe.collect(CylinderState, "scalf/cylinder_states", SENSOR_QOS)
+    with NodeProcess("trajectory_publisher", domain) as pub, \
+            NodeProcess("scalf_sim", domain, {"rate": 200.0}) as sim, \
+            NodeProcess("energy_monitor", domain) as mon:
+        probe.wait_for(lambda: len(energy) > 20 and len(cyl) > 100, 60, "the three nodes",
+                       [pub, sim, mon])
+        assert rate_of(probe, energy) == pytest.approx(50.0, rel=0.3)
+        assert set_param(probe, "energy_monitor", "publish_rate", 5.0).successful
+        probe.spin_for(0.5)
+        assert rate_of(probe, energy, 3.0) == pytest.approx(5.0, rel=0.3)
+        assert rate_of(probe, cyl) == pytest.approx(200.0, rel=0.3)
+        assert set_param(probe, "scalf_sim", "rate", 80.0).successful     # the paper's rig
+        probe.spin_for(0.5)
+        assert rate_of(probe, cyl) == pytest.approx(80.0, rel=0.3)
+        # a JointState topic set at run time is subscribed to
+        joints = probe.node.create_publisher(JointState, "robot_joint_states", SENSOR_QOS)
+        assert joints.get_subscription_count() == 0
+        assert set_param(probe, "energy_monitor", "joint_state_topic",
+                         "robot_joint_states").successful
+        probe.wait_for(lambda: joints.get_subscription_count() > 0, 20,
+                       "the monitor to subscribe to the new JointState topic", [mon])
+        # read-only: refused with its reason, the value stays
+        res = set_param(probe, "energy_monitor", "derivative_half_window", 3)
+        assert not res.successful and "read-only" in res.reason
+        res = set_param(probe, "energy_monitor", "publish_rate", 1e6)
+        assert not res.successful and "1000" in res.reason
+        res = set_param(probe, "trajectory_publisher", "support_model", "moon")
+        assert not res.successful and "paper, physical" in res.reason
+
+
+@pytest.mark.parametrize("node, params, words", [
+    ("trajectory_publisher", {"step_length": 5.0}, "step_length"),
+    ("energy_monitor", {"derivative_half_window": 0}, "derivative_half_window"),
+    ("energy_monitor", {"cost_window_cycles": 0}, "cost_window_cycles"),
+    ("scalf_sim", {"rate": "fast"}, "rate"),
+    ("bag_recorder", {"storage": "tape"}, "storage"),
+])
+def test_invalid_start_up_parameter_is_one_line(domain, node, params, words):
+    with NodeProcess(node, domain, params) as p:
+        p.proc.wait(timeout=60)
+        out = p.output()
+    assert p.proc.returncode == 2, out
+    errors = [line for line in out.splitlines() if ": error: " in line]
+    assert len(errors) == 1 and words in errors[0] and "Traceback" not in out, out
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_every_node_stops_cleanly(tmp_path, domain, probe, sig):
+    gaits = probe.collect(GaitParameters, "scalf/gait_parameters", LATCHED_QOS)
+    energy = probe.collect(EnergyEstimate, "scalf/energy")
+    nodes = [NodeProcess("trajectory_publisher", domain), NodeProcess("scalf_sim", domain),
+             NodeProcess("energy_monitor", domain, {"publish_rate": 200.0}),
+             NodeProcess("bag_recorder", domain, {"out": str(tmp_path / "bag")})]
+    try:
+        probe.wait_for(lambda: gaits and len(energy) > 50, 60, "the nodes to run", nodes)
+        for n in nodes:                           # mid-flight: timers and callbacks running
+            n.proc.send_signal(sig)
+        for n in nodes:
+            n.proc.wait(timeout=30)
+    finally:
+        for n in nodes:
+            n.stop()
+    for n in nodes:
+        out = n.output()
+        assert n.proc.returncode == 0 and "Traceback" not in out, (n.name, out[-2000:])
+
+
+def test_demo_stops_cleanly_on_sigterm(tmp_path, domain):
+    cmd = [sys.executable, "-m", "scalf_energy_ros.cli", "demo", "--duration", "60",
+           "--out", str(tmp_path), "--domain-id", str(domain)]
+    proc = subprocess.Popen(cmd, env=ros_env(domain), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    try:
+        lines = []
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:       # until the demo prints a measured line
+            line = proc.stdout.readline()
+            lines.append(line)
+            if "|" in line and line.strip()[:1].isdigit() and "waiting" not in line:
+                break                            # "   1.0 | 0.25/0.5/... |  646.3 | ..."
+        proc.send_signal(signal.SIGTERM)
+        out = "".join(lines) + proc.communicate(timeout=60)[0]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert "Traceback" not in out and "stopped by signal" in out, out[-3000:]
+    assert proc.returncode == 0, out[-3000:]
