@@ -116,6 +116,15 @@ def run_analyze(*args):
     return subprocess.run(exe, capture_output=True, text=True, timeout=120, cwd=REPO)
 
 
+def assert_note(r, *needles):
+    """A complete analysis with something to say: exit 0, the notes listed, no error line."""
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "Traceback" not in r.stderr and "scalf-energy: error:" not in r.stderr, r.stderr
+    notes = [line for line in r.stderr.splitlines() if line.startswith("scalf-energy: note:")]
+    for needle in needles:
+        assert any(needle in line for line in notes), (needle, notes)
+
+
 def assert_clean_error(r, *needles):
     assert r.returncode == 2, r.stdout + r.stderr
     assert "Traceback" not in r.stderr
@@ -177,7 +186,7 @@ def test_missing_metadata_yaml(tmp_path, mcap_bag):
     shutil.copytree(mcap_bag, bad)
     (bad / "metadata.yaml").unlink()
     r = run_analyze(bad, "--json")
-    assert_clean_error(r, "metadata.yaml is missing", str(bad))
+    assert_note(r, "metadata.yaml is missing", str(bad))
     assert json.loads(r.stdout)["summary"]["samples_used"] > 1000
 
 
@@ -194,7 +203,7 @@ def test_unknown_message_type(tmp_path, robot, gait):
         w.write(topic, stamp, bytes(typestore().serialize_cdr(msg, msgtype)))
     w.close()
     r = run_analyze(path, "--json")
-    assert_clean_error(r, "unknown message type", "/mystery")
+    assert_note(r, "unknown message type", "/mystery")
     assert json.loads(r.stdout)["summary"]["samples_used"] > 100
 
 
@@ -216,7 +225,7 @@ def test_messages_out_of_time_order(tmp_path, robot, gait):
     path = tmp_path / "order"
     write_messages(path, msgs, "sqlite3")
     r = run_analyze(path, "--json")
-    assert_clean_error(r, "out of time order", str(path))
+    assert_note(r, "out of time order", str(path))
     s = json.loads(r.stdout)["summary"]
     # Message 100 carries the stamp of 300 (0.4 s ahead, inside max_future): accepted after a
     # gap; the 9 messages after it are behind that stamp and rejected, the 10th

@@ -35,6 +35,10 @@ def run_limited(*args):
     return r
 
 
+def notes_of(r):
+    return [line for line in r.stderr.splitlines() if line.startswith("scalf-energy: note:")]
+
+
 def errors_of(r):
     assert "Traceback" not in r.stderr and "MemoryError" not in r.stderr, r.stderr[-2000:]
     return [line for line in r.stderr.splitlines() if line.startswith("scalf-energy: error:")]
@@ -110,8 +114,8 @@ def test_metadata_paths_outside_the_bag_are_ignored(tmp_path, mcap_bag, entry):
     doc["rosbag2_bagfile_information"]["relative_file_paths"].insert(0, entry)
     meta.write_text(yaml.safe_dump(doc))
     r = run_limited("analyze", bag, "--json")
-    errs = errors_of(r)
-    assert any("outside the bag directory" in e for e in errs), errs
+    assert r.returncode == 0 and not errors_of(r), r.stderr
+    assert any("outside the bag directory" in e for e in notes_of(r)), r.stderr
     import json
     s = json.loads(r.stdout)["summary"]
     assert s["samples_used"] == 495  # 1 s at 500 Hz from 10.7 ms: ceil(989.3 / 2)                # the bag's own file, read once
@@ -143,8 +147,8 @@ def test_malformed_metadata_reported_and_storage_found_by_name(tmp_path, mcap_ba
     shutil.copytree(mcap_bag, bag)
     (bag / "metadata.yaml").write_text(text)
     r = run_limited("analyze", bag, "--json")
-    errs = errors_of(r)
-    assert r.returncode == 2 and any("metadata.yaml is unreadable" in e for e in errs), errs
+    assert r.returncode == 0 and not errors_of(r), r.stderr       # read by name: complete
+    assert any("metadata.yaml is unreadable" in e for e in notes_of(r)), r.stderr
 
 
 def test_fifo_is_not_opened(tmp_path):

@@ -15,7 +15,7 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from .. import topics
-from ..live.monitor import EnergyAccumulator, MonitorConfig
+from ..live.monitor import EnergyAccumulator, EnergyMonitorCore, MonitorConfig
 from ..live.names import NameMap, NameTally, SampleError
 from ..live.schedule import segment_from_message
 from ..model.energy import predict_energy
@@ -29,6 +29,7 @@ from .typestore import CYLINDER_STATE, ENERGY_ESTIMATE, GAIT_PARAMETERS
 from ..topics import in_namespace, namespace_of
 
 ODOMETRY = "nav_msgs/msg/Odometry"
+JOINT_STATE = "sensor_msgs/msg/JointState"
 BLOCK_SAMPLES = 4_096    # cylinder samples handed to the sensor path at once (cache-sized)
 ANCILLARY = {GAIT_PARAMETERS: topics.GAIT_PARAMETERS, ODOMETRY: topics.ODOM,
              ENERGY_ESTIMATE: topics.ENERGY}     # type: its name relative to the robot
@@ -56,8 +57,18 @@ class BagResult:
 
     @property
     def ok(self) -> bool:
-        """No problem found."""
+        """No problem found (not even a note)."""
         return not self.problems
+
+    @property
+    def complete(self) -> bool:
+        """Everything requested was read (notes aside): ``analyze`` exits 0."""
+        return not any(p.fatal for p in self.problems)
+
+    @property
+    def analysed(self) -> bool:
+        """Some samples were analysed (else there is no report to give)."""
+        return bool(self.summary.get("samples_used"))
 
 
 def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
@@ -67,7 +78,11 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
     """Analyse one bag; problems are collected, partial results always returned.
 
     Args:
-        topic: The CylinderState topic (default: every topic of that type; the first one).
+        topic: The CylinderState topic (default: the first topic of that type), or a
+            sensor_msgs/JointState topic (velocity and effort: power |effort * velocity|, as
+            the live monitor's JointState path). Without ``topic``, a bag whose metadata lists
+            no CylinderState topic is analysed on its measured JointState topic
+            (``joint_states`` first; never the package's setpoints).
         start, end: Window in seconds from the first cylinder sample.
         progress: ``callable(bytes_done, bytes_total)`` for a progress bar.
 
@@ -88,14 +103,19 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
     at_monitor = EnergyAtStamp()     # offline energy at the monitor's last estimate
     joint_mech = np.zeros((len(robot.leg_names), 2))
     joint_fric = np.zeros((len(robot.leg_names), 2))
-    monitor: Dict[str, object] = {"count": 0}   # the latest /scalf/energy and how many
+    monitor: Dict[str, object] = {"count": 0}   # the latest scalf/energy and how many
     chosen: Dict[str, Optional[str]] = {"topic": topic}
     t_first: Dict[str, float] = {}
     undecodable = 0
+    joints = _joint_state_topic(bag, topic)
+    jcore = EnergyMonitorCore(robot, config)    # the live JointState path, on this accountant
+    jcore.acc = acc
 
     def wanted(name: str, msgtype: str) -> bool:
         if msgtype == CYLINDER_STATE:
             return topic is None or name == topic
+        if msgtype == JOINT_STATE:
+            return name == joints or name == topic
         return msgtype in (GAIT_PARAMETERS, ODOMETRY, ENERGY_ESTIMATE)
 
     def account(block) -> None:
@@ -167,7 +187,7 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
                                    "support_model": msg.support_model}
                 except ValueError as exc:
                     result.problems.append(BagProblem(f"invalid gait in {batch.topic}: "
-                                                      f"{exc}", path))
+                                                      f"{exc}", path, fatal=False))
             elif batch.msgtype == ODOMETRY:
                 stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
                 acc.add_odometry(stamp, msg.pose.pose.position.x)
@@ -204,6 +224,9 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
                 decide(batch.topic)
         elif batch.topic != chosen["topic"]:
             continue
+        if batch.msgtype == JOINT_STATE:
+            undecodable += _joint_states(jcore, batch, start, end, t_first)
+            continue
         groups, bad = cdr.decode_cylinder_states(batch)
         undecodable += bad
         order = []
@@ -236,6 +259,7 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
         decide(None)
     push_pending()
     account(sensor.finish())
+    jcore.flush()
     at_monitor.finish()
     acc.discard_open_cycle()
     result.acc = acc
@@ -244,25 +268,71 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
     if undecodable:
         result.problems.append(BagProblem(f"{undecodable} message(s) could not be decoded "
                                           "(corrupted bytes)", where))
+    if bag.undecompressed:
+        result.problems.append(BagProblem(f"{bag.undecompressed} compressed message(s) could "
+                                          "not be decompressed", where))
     cyl_topics = [t for t, info in bag.topics.items() if info.msgtype == CYLINDER_STATE]
     unknown_types = [f"{t} ({info.msgtype or 'no schema'})" for t, info in bag.topics.items()
                      if not _known(info)]
     if unknown_types:
         result.problems.append(BagProblem("unknown message type(s), skipped: "
-                                          + ", ".join(sorted(unknown_types)), where))
-    if not cyl_topics or result.topic is None:
+                                          + ", ".join(sorted(unknown_types)), where, fatal=False))
+    if topic is not None and topic not in bag.topics:
+        result.problems.append(BagProblem(f"the requested topic {topic} is not in the bag "
+                                          f"(topics: {_topic_list(bag)})", where))
+    elif result.topic is None:
         result.problems.append(BagProblem(
-            "no CylinderState topic (scalf_energy_msgs/msg/CylinderState) in the bag"
-            + (f" named {topic}" if topic else ""), where))
-    for why, n in sensor.rejections.items():
-        rejections[why] = rejections.get(why, 0) + n
+            "nothing to analyse: no CylinderState topic (scalf_energy_msgs/msg/CylinderState) "
+            "and no measured sensor_msgs/JointState topic in the bag", where))
+    for counts in (sensor.rejections, jcore.rejections):
+        for why, n in counts.items():
+            rejections[why] = rejections.get(why, 0) + n
     if rejections.get("time stamp not increasing"):
         result.problems.append(BagProblem(
-            f"{rejections['time stamp not increasing']} cylinder message(s) out of time order "
-            "(not integrated)", where))
-    _fill(result, robot, acc, sensor, rejections, unknown_names, joint_mech, joint_fric,
+            f"{rejections['time stamp not increasing']} sensor message(s) out of time order "
+            "(not integrated)", where, fatal=False))
+    if jcore.samples_used:
+        joint_mech[...] = acc.energy_actuator     # JointState power is all mechanical
+    counts = {"samples_used": sensor.samples_used + jcore.samples_used,
+              "gaps": sensor.gaps + jcore.path.gaps,
+              "clock_jumps": sensor.clock.jumps + jcore.joint_clock.jumps}
+    _fill(result, robot, acc, counts, rejections, unknown_names, joint_mech, joint_fric,
           decim, monitor, at_monitor)
     return result
+
+
+def _topic_list(bag) -> str:
+    names = sorted(bag.topics)
+    return ", ".join(names[:10]) + (f" and {len(names) - 10} more" if len(names) > 10 else "")
+
+
+def _joint_state_topic(bag, topic: Optional[str]) -> Optional[str]:
+    """The measured JointState topic to analyse when the bag has no CylinderState topic."""
+    listed = bag.listed
+    if topic is not None or not listed or CYLINDER_STATE in listed.values():
+        return None
+    measured = [n for n, t in listed.items() if t == JOINT_STATE
+                and namespace_of(n, topics.JOINT_SETPOINTS) is None]
+    measured.sort(key=lambda n: (not n.endswith("joint_states"), n))
+    return measured[0] if measured else None
+
+
+def _joint_states(core: EnergyMonitorCore, batch, start, end, t_first) -> int:
+    """Feed a batch of JointState messages to the live JointState path; the undecodable count."""
+    bad = 0
+    for i in range(len(batch)):
+        try:
+            msg = cdr.deserialize(batch, i)
+        except Exception:  # noqa: BLE001 - corrupted message: count it
+            bad += 1
+            continue
+        stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        t0 = t_first.setdefault("t0", stamp)
+        if (start is not None and stamp < t0 + start) or (end is not None and stamp > t0 + end):
+            continue
+        core.add_joint_state(stamp, list(msg.name), msg.velocity.tolist(),
+                             msg.effort.tolist(), int(batch.log_time[i]) * 1e-9)
+    return bad
 
 
 def _known(info) -> bool:
@@ -270,7 +340,7 @@ def _known(info) -> bool:
     return bool(info.msgtype) and is_known(info.msgtype)
 
 
-def _fill(result: BagResult, robot, acc: EnergyAccumulator, sensor, rejections, unknown_names,
+def _fill(result: BagResult, robot, acc: EnergyAccumulator, counts, rejections, unknown_names,
           joint_mech, joint_fric, decim, monitor, at_monitor) -> None:
     duration = acc.integrated_time
     distance, source = acc.distance()
@@ -282,13 +352,13 @@ def _fill(result: BagResult, robot, acc: EnergyAccumulator, sensor, rejections, 
     cost_since = energy / distance if distance > 0 else float("nan")
     weight = robot.weight
     result.summary = {
-        "samples_used": sensor.samples_used,
+        "samples_used": counts["samples_used"],
         "samples_rejected": int(sum(rejections.values())),
         "rejections": dict(sorted(rejections.items())),
         "unknown_actuator_names": unknown_names.sorted(),
         "unknown_actuator_names_not_remembered": unknown_names.not_remembered,
-        "gaps": sensor.gaps,
-        "clock_jumps": sensor.clock.jumps,
+        "gaps": counts["gaps"],
+        "clock_jumps": counts["clock_jumps"],
         "first_time": acc.first_time, "last_time": acc.last_time,
         "integrated_time_s": duration,
         "energy_j": energy,

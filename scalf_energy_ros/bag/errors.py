@@ -14,11 +14,18 @@ class BagError(ScalfError):
 
 
 class BagProblem:
-    """A recoverable problem found while reading (partial results remain valid)."""
+    """Something found while reading; the results of what was read remain valid.
 
-    def __init__(self, problem: str, path) -> None:
+    ``fatal``: a part of the bag could not be read (a corrupt or truncated chunk, unreadable
+    rows, a requested topic that is not there): ``analyze`` exits 2. Otherwise it is a *note*:
+    counted and listed (rejected samples, reordered messages, topics of unknown types, a missing
+    metadata.yaml), and the analysis is complete.
+    """
+
+    def __init__(self, problem: str, path, *, fatal: bool = True) -> None:
         self.problem = problem
         self.path = str(path)
+        self.fatal = fatal
 
     def __str__(self) -> str:
         return f"{self.path}: {self.problem}"

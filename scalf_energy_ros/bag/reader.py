@@ -16,10 +16,15 @@ from typing import Callable, Dict, Iterator, List, Optional
 import numpy as np
 import yaml
 
-from . import mcap_scan
+from . import compression, mcap_scan
 from .errors import BagError, BagProblem
 
 STORAGE_SUFFIXES = {".mcap": "mcap", ".db3": "sqlite3"}
+
+
+def _storage_suffix(path: pathlib.Path) -> Optional[str]:
+    """The storage kind of a file name: ``x.mcap``, ``x.db3``, or zstd-compressed ``x.mcap.zstd``."""
+    return STORAGE_SUFFIXES.get(compression.inner_suffix(path))
 MAX_METADATA_BYTES = 16 << 20   # a metadata.yaml larger than this is not read
 
 
@@ -63,6 +68,9 @@ class Bag:
     problems: List[BagProblem] = field(default_factory=list)
     topics: Dict[str, TopicInfo] = field(default_factory=dict)
     size: int = 0
+    compression_mode: str = ""        # "", "file" or "message" (metadata.yaml, or the names)
+    listed: Dict[str, str] = field(default_factory=dict)   # topic: type, from metadata.yaml
+    undecompressed: int = 0           # message-compressed messages that did not decompress
 
 
 def open_bag(path) -> Bag:
@@ -86,21 +94,23 @@ def open_bag(path) -> Bag:
     if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
         raise BagError("not a regular file or directory (a FIFO, socket or device?)", path)
     if stat.S_ISREG(mode):
-        kind = STORAGE_SUFFIXES.get(path.suffix)
+        kind = _storage_suffix(path)
         if kind is None:
-            raise BagError("not a rosbag2 bag (expected a directory, an .mcap or a .db3 file)",
-                           path)
-        return _sized(Bag(path=path, storage=kind, files=[path]))
+            raise BagError("not a rosbag2 bag (expected a directory, an .mcap or a .db3 file, "
+                           "or one compressed with zstd)", path)
+        return _sized(Bag(path=path, storage=kind, files=[path],
+                          compression_mode="file" if path.suffix == ".zstd" else ""))
     meta = path / "metadata.yaml"
     problems: List[BagProblem] = []
     files: List[pathlib.Path] = []
     kind: Optional[str] = None
+    info: dict = {}
     if meta.is_file():
         try:
-            kind, files = _from_metadata(path, meta, problems)
+            kind, files, info = _from_metadata(path, meta, problems)
         except (OSError, yaml.YAMLError, ValueError) as exc:
             problems.append(BagProblem(f"metadata.yaml is unreadable ({_why(exc)}): storage "
-                                       "files found by name instead", meta))
+                                       "files found by name instead", meta, fatal=False))
             kind, files = None, []
         missing = [f for f in files if not f.is_file()]
         if missing:
@@ -111,18 +121,37 @@ def open_bag(path) -> Bag:
             files = [f for f in files if f.is_file()]
     else:
         problems.append(BagProblem("metadata.yaml is missing (the recording did not finish?): "
-                                   "reading the storage files directly", path))
+                                   "reading the storage files directly", path, fatal=False))
     try:
         if not files:
             files = sorted(p for p in path.iterdir()
-                           if p.suffix in STORAGE_SUFFIXES and p.is_file())
+                           if _storage_suffix(p) is not None and p.is_file())
     except OSError as exc:
         raise BagError(f"cannot list the directory: {exc.strerror}", path) from None
     if not files:
         raise BagError("not a rosbag2 bag (no metadata.yaml and no .mcap or .db3 file)", path)
-    kinds = {STORAGE_SUFFIXES.get(f.suffix) for f in files}
+    kinds = {_storage_suffix(f) for f in files}
     kind = kind or kinds.pop()
-    return _sized(Bag(path=path, storage=kind, files=files, problems=problems))
+    mode = str(info.get("compression_mode") or "").lower()
+    if any(f.suffix == ".zstd" for f in files):
+        mode = "file"
+    fmt = str(info.get("compression_format") or "zstd").lower()
+    if mode and fmt not in compression.FORMATS:
+        raise BagError(f"compressed with {fmt!r}, which rosbag2 Jazzy does not write (zstd "
+                       "only)", path)
+    bag = Bag(path=path, storage=kind, files=files, problems=problems, compression_mode=mode,
+              listed=_listed_topics(info))
+    return _sized(bag)
+
+
+def _listed_topics(info: dict) -> Dict[str, str]:
+    """{topic: type} of metadata.yaml's topics_with_message_count (ignoring what is malformed)."""
+    out: Dict[str, str] = {}
+    for entry in info.get("topics_with_message_count") or []:
+        meta = entry.get("topic_metadata") if isinstance(entry, dict) else None
+        if isinstance(meta, dict) and isinstance(meta.get("name"), str):
+            out[meta["name"]] = str(meta.get("type", ""))
+    return out
 
 
 def _why(exc: Exception) -> str:
@@ -157,8 +186,8 @@ def _from_metadata(path: pathlib.Path, meta: pathlib.Path, problems: List[BagPro
     if outside:
         shown = outside[0] if len(outside[0]) <= 80 else outside[0][:80] + "..."
         problems.append(BagProblem(f"metadata.yaml names {len(outside)} file(s) outside the bag "
-                                   f"directory (e.g. {shown!r}): ignored", meta))
-    return kind, files
+                                   f"directory (e.g. {shown!r}): ignored", meta, fatal=False))
+    return kind, files, info
 
 
 def _sized(bag: Bag) -> Bag:
@@ -175,14 +204,40 @@ def batches(bag: Bag, wanted: Optional[Callable[[str, str], bool]] = None,
     """
     done = 0
     for f in bag.files:
-        reader = _mcap_batches if f.suffix == ".mcap" else _sqlite_batches
         base = done
-        for batch in reader(bag, f, wanted,
-                            (lambda n, b=base: progress(b + n)) if progress else None):
-            yield batch
+        tell = (lambda n, b=base: progress(b + n)) if progress else None
+        if f.suffix == ".zstd":
+            yield from _file_compressed(bag, f, wanted, tell)
+        else:
+            yield from _uncompressed(bag, f, f, wanted, tell)
         done += f.stat().st_size
         if progress:
             progress(done)
+
+
+def _file_compressed(bag: Bag, f: pathlib.Path, wanted, tell) -> Iterator[RawBatch]:
+    """A zstd-compressed storage file: read from a bounded temporary copy, reported as ``f``."""
+    try:
+        with compression.decompressed_file(f) as plain:
+            yield from _uncompressed(bag, plain, f, wanted, None)
+    except compression.CompressionError as exc:
+        bag.problems.append(BagProblem(str(exc), f))
+    except OSError as exc:
+        bag.problems.append(BagProblem(f"cannot decompress: {exc.strerror or exc}", f))
+
+
+def _uncompressed(bag: Bag, f: pathlib.Path, shown: pathlib.Path, wanted, tell
+                  ) -> Iterator[RawBatch]:
+    reader = _mcap_batches if f.suffix == ".mcap" else _sqlite_batches
+    before = len(bag.problems)
+    for batch in reader(bag, f, wanted, tell):
+        if compression.is_message_compressed(batch):
+            batch, bad = compression.decompress_messages(batch)
+            bag.undecompressed += bad
+        yield batch
+    if shown != f:                  # problems name the file the user has, not the copy
+        for p in bag.problems[before:]:
+            p.path = str(shown)
 
 
 def _mcap_batches(bag: Bag, path, wanted, progress) -> Iterator[RawBatch]:

@@ -31,7 +31,9 @@ def _clean(obj):
 def as_dict(r: BagResult) -> dict:
     """One bag's report (JSON-ready: NaN becomes null)."""
     return _clean({"bag": r.path, "storage": r.storage, "topic": r.topic,
-                   "problems": [p.problem for p in r.problems], "gait": r.gait,
+                   "problems": [p.problem for p in r.problems],
+                   "errors": [p.problem for p in r.problems if p.fatal],
+                   "complete": r.complete, "gait": r.gait,
                    "summary": r.summary, "legs": r.legs, "joints": r.joints,
                    "phases": r.phases, "cycles": r.cycles, "prediction": r.prediction,
                    "monitor_published": r.monitor})

@@ -44,7 +44,9 @@ def _progress_bar(name: str):
 
 
 def run(args) -> int:
-    """Analyse every bag; exit 2 if any bag had a problem (after writing what was readable)."""
+    """Analyse every bag. Exit 0 when every analysis ran (notes - rejected samples, reordered
+    messages, topics of unknown types - are listed, not failures); 2 when a bag or a part of
+    one could not be read, or nothing was analysed (after reporting what was readable)."""
     return analyze_and_report(args)[0]
 
 
@@ -73,12 +75,21 @@ def analyze_and_report(args):
         finally:
             close()
         for problem in res.problems:
-            fail(str(problem))
-        if res.problems:
+            if problem.fatal:
+                fail(str(problem))
+            else:
+                print(f"scalf-energy: note: {problem}", file=sys.stderr)
+        if not res.complete:
             status = 2
+        if not res.analysed:
+            if res.complete:
+                fail(f"{bag}: no sample could be analysed ({res.summary['samples_rejected']} "
+                     "rejected)")
+            status = 2
+            continue                    # no all-zero report
         results.append(res)
     if not results:
-        return status or 2, results
+        return 2, results
     if args.json:
         print(report.to_json(results))
     elif args.csv:

@@ -1,0 +1,100 @@
+"""rosbag2's compressed bags (zstd, the one compressor Jazzy ships), read with bounded memory.
+
+* ``file`` mode: each storage file is one zstd stream (``walk_0.mcap.zstd``). It is
+  decompressed, streaming, into a temporary file (``$TMPDIR``) that is read like any bag file
+  and removed afterwards; the output may be at most :data:`MAX_RATIO` times the compressed size
+  (plus 64 MiB), so a small hostile file cannot fill the disk.
+* ``message`` mode: each message's bytes are one zstd frame. A batch whose messages start with
+  the zstd magic is decompressed message by message, each to at most
+  :data:`MAX_MESSAGE_BYTES`, into one new buffer; the rest of the analysis never knows.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import pathlib
+import tempfile
+from typing import Iterator, Tuple
+
+import numpy as np
+
+ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
+FORMATS = ("zstd",)
+MAX_RATIO = 200                    # decompressed / compressed size allowed in file mode
+MAX_MESSAGE_BYTES = 16 << 20       # one decompressed message
+_READ = 1 << 20
+
+
+class CompressionError(ValueError):
+    """A compressed file or message that cannot be decompressed within its bounds."""
+
+
+def inner_suffix(path: pathlib.Path) -> str:
+    """The storage suffix of a file-compressed storage file (``.mcap`` of ``x.mcap.zstd``)."""
+    return pathlib.Path(path.stem).suffix if path.suffix == ".zstd" else path.suffix
+
+
+@contextlib.contextmanager
+def decompressed_file(path: pathlib.Path) -> Iterator[pathlib.Path]:
+    """A temporary, decompressed copy of a file-compressed storage file (removed on exit).
+
+    Raises:
+        CompressionError: not zstd, corrupt, or larger than the bound when decompressed (what
+            was decompressed before the fault is still given).
+    """
+    import zstandard
+    limit = MAX_RATIO * max(1, path.stat().st_size) + (64 << 20)
+    fd, name = tempfile.mkstemp(prefix="scalf_bag_", suffix=inner_suffix(path))
+    out_path = pathlib.Path(name)
+    error = None
+    try:
+        with os.fdopen(fd, "wb") as out, path.open("rb") as src:
+            reader = zstandard.ZstdDecompressor().stream_reader(src)
+            written = 0
+            try:
+                while True:
+                    block = reader.read(_READ)
+                    if not block:
+                        break
+                    written += len(block)
+                    if written > limit:
+                        error = CompressionError(
+                            f"decompresses to more than {limit >> 20} MiB ({MAX_RATIO}x its "
+                            "size): the rest is not read")
+                        break
+                    out.write(block)
+            except zstandard.ZstdError as exc:
+                error = CompressionError(f"corrupted zstd data after {written} bytes "
+                                         f"decompressed: {exc}")
+        yield out_path
+    finally:
+        out_path.unlink(missing_ok=True)
+    if error is not None:
+        raise error
+
+
+def is_message_compressed(batch) -> bool:
+    """Whether a batch's first message is a zstd frame (message-mode compression)."""
+    if len(batch) == 0:
+        return False
+    o = int(batch.offset[0])
+    return bytes(batch.buffer[o:o + 4]) == ZSTD_MAGIC
+
+
+def decompress_messages(batch) -> Tuple[object, int]:
+    """The batch with every message decompressed; and how many could not be (dropped)."""
+    import zstandard
+    dctx = zstandard.ZstdDecompressor()
+    parts, keep, bad = [], [], 0
+    for i in range(len(batch)):
+        try:
+            parts.append(dctx.decompress(batch.message(i), max_output_size=MAX_MESSAGE_BYTES))
+            keep.append(i)
+        except zstandard.ZstdError:
+            bad += 1
+    sizes = np.fromiter((len(p) for p in parts), dtype=np.int64, count=len(parts))
+    offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+    keep = np.asarray(keep, dtype=np.int64)
+    out = type(batch)(batch.topic, batch.msgtype, batch.log_time[keep], offsets, sizes,
+                      b"".join(parts))
+    return out, bad
