@@ -14,7 +14,7 @@ export AMENT_PREFIX_PATH := $(VENV)
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 
 PKG_SOURCES := setup.py setup.cfg package.xml resource/scalf_energy_ros \
-               $(shell find scalf_energy_ros config -type f \( -name '*.py' -o -name '*.yaml' \) 2>/dev/null) \
+               $(shell find scalf_energy_ros config -type f \( -name '*.py' -o -name '*.yaml' -o -name '*.xml' \) 2>/dev/null) \
                $(wildcard msg_defs/msg/*.msg)
 MSG_SOURCES := msg_defs/CMakeLists.txt msg_defs/package.xml $(wildcard msg_defs/msg/*.msg)
 

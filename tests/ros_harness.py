@@ -1,7 +1,8 @@
 """Real rclpy over real DDS on loopback: node processes, a test-side node, waiting on conditions.
 
-Every test gets its own ROS_DOMAIN_ID (from a per-run base) with
-ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST; every process started here is ended by its PID when
+Every test gets its own ROS_DOMAIN_ID (from a per-run base) and DDS bound to 127.0.0.1 by the
+Fast DDS profile of config/ (scalf_energy_ros/loopback.py); every process started here is ended
+by its PID when
 the test ends, even when it fails. No fixed sleeps: everything waits for a condition with a
 timeout.
 """
@@ -20,6 +21,8 @@ from typing import Callable, List, Optional
 
 import pytest
 
+from scalf_energy_ros import loopback
+
 BIN = pathlib.Path(sys.executable).parent
 _BASE = int(os.environ.get("SCALF_TEST_DOMAIN_BASE", str(20 + (os.getpid() % 40) * 5)))
 _COUNTER = itertools.count()
@@ -33,10 +36,10 @@ def next_domain() -> int:
 
 
 def ros_env(domain: int) -> dict:
-    """The environment of a node process on ``domain``, loopback only."""
-    env = dict(os.environ)
+    """The environment of a node process on ``domain``, loopback only (the Fast DDS profile
+    of config/, see scalf_energy_ros/loopback.py)."""
+    env = loopback.environment()
     env["ROS_DOMAIN_ID"] = str(domain)
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env.setdefault("AMENT_PREFIX_PATH", sys.prefix)
     env["PYTHONUNBUFFERED"] = "1"
     return env
@@ -99,7 +102,7 @@ class ProbeNode:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
-        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        loopback.apply()
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain)
         self.node = rclpy.create_node(name, context=self.context)

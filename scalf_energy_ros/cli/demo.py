@@ -58,7 +58,8 @@ def run(args) -> int:
     """Run the demo; returns 0 when energy was measured and it is close to the model."""
     from ..nodes.common import ensure_ament_prefix
     ensure_ament_prefix()
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    from .. import loopback
+    loopback.apply()                     # DDS on 127.0.0.1 only (config/fastdds_loopback.xml)
     if args.config:
         os.environ["SCALF_ENERGY_CONFIG"] = str(pathlib.Path(args.config).resolve())
     import rclpy
