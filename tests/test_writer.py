@@ -73,3 +73,33 @@ def test_rosbags_reads_the_qos_back(bag):
         assert conns["/scalf/odom"].ext.offered_qos_profiles[0].reliability == \
             QosReliability.BEST_EFFORT
         assert sum(1 for _ in reader.messages()) == len(msgs)
+
+
+def test_recover_writes_in_log_time_order(tmp_path, robot, gait):
+    """A killed multi-topic recording (chunks hold several topics) recovered with `recover`:
+    the new file's messages are in log-time order across all channels, as
+    `mcap doctor --strict-message-order` requires (read back with the mcap package)."""
+    import subprocess
+    import sys
+    from mcap.reader import make_reader
+    msgs, *_ = simulated_messages(robot, gait, seconds=6.0)      # cylinder, odom, gait
+    src = tmp_path / "killed"
+    write_messages(src, msgs, "mcap")
+    (src / "metadata.yaml").unlink()                  # as after SIGKILL
+    mcap_file = next(src.glob("*.mcap"))
+    data = mcap_file.read_bytes()
+    mcap_file.write_bytes(data[:int(len(data) * 0.8)])  # cut mid-file: no summary
+    # the reader gives channel by channel within a chunk: out of order before recovery
+    from scalf_energy_ros.bag import reader
+    stamps = [int(t) for b in reader.batches(reader.open_bag(src)) for t in b.log_time]
+    assert any(b < a for a, b in zip(stamps, stamps[1:]))
+    fixed = tmp_path / "fixed"
+    r = subprocess.run([sys.executable, "-m", "scalf_energy_ros.cli", "recover", str(src),
+                        "--out", str(fixed)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    with next(fixed.glob("*.mcap")).open("rb") as f:
+        got = [m.log_time for _, _, m in make_reader(f, validate_crcs=True)
+               .iter_messages(log_time_order=False)]
+    assert len(got) > 1000 and got == sorted(got)
+    assert {ch.topic for ch in make_reader(next(fixed.glob("*.mcap")).open("rb"))
+            .get_summary().channels.values()} >= {"/scalf/cylinder_states", "/scalf/odom"}

@@ -19,35 +19,15 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    """Copy every readable message into a new bag."""
-    from ..bag import reader
-    from ..bag.errors import BagError
-    from ..bag.typestore import register_embedded, typestore
-    from ..bag.writer import DurableBagWriter
+    """Copy every readable message into a new bag, in log-time order."""
+    from ..bag.recovery import recover
     out = pathlib.Path(args.out)
     if out.exists():
         return fail(f"{out} exists already: choose a new bag directory")
-    try:
-        bag = reader.open_bag(args.bag)
-    except BagError as exc:
-        return fail(str(exc))
-    store = typestore()
-    writer = DurableBagWriter(out, args.storage, flush_interval=1e9)
-    skipped = set()
-    try:
-        for batch in reader.batches(bag):
-            info = bag.topics[batch.topic]
-            if not register_embedded(store, info.msgtype, info.msgdef):
-                skipped.add(f"{batch.topic} ({info.msgtype})")
-                continue
-            writer.add_topic(batch.topic, info.msgtype)
-            for i in range(len(batch)):
-                writer.write(batch.topic, int(batch.log_time[i]), batch.message(i))
-    finally:
-        writer.close()
-    for p in bag.problems:
+    done = recover(args.bag, out, args.storage)       # BagError/OSError: one line in main
+    for p in done.problems:
         print(f"found: {p}")
-    if skipped:
-        print("skipped topics of unknown type: " + ", ".join(sorted(skipped)))
-    print(f"recovered {writer.total} messages into {out}")
+    if done.skipped_topics:
+        print("skipped topics of unknown type: " + ", ".join(sorted(done.skipped_topics)))
+    print(f"recovered {done.written} messages into {out} (in log-time order)")
     return 0
