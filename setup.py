@@ -15,13 +15,16 @@ setup(
         (f"share/{PACKAGE}/config", glob("config/*.yaml") + glob("config/*.xml")),
         (f"share/{PACKAGE}/msg_defs/msg", glob("msg_defs/msg/*.msg")),
     ],
-    install_requires=["setuptools", "numpy", "pyyaml"],
+    # the package's Python dependencies: package.xml names them by rosdep key,
+    # requirements.lock pins them (tests/test_dependencies.py keeps the three equal)
+    install_requires=["setuptools", "numpy", "PyYAML", "scipy", "matplotlib", "tqdm",
+                      "rosbags", "mcap", "zstandard", "lz4"],
     zip_safe=True,
     maintainer="scalf_energy_ros developers",
     maintainer_email="scalf-energy@example.org",
     description="Energy model of the hydraulic quadruped SCalf: trajectories, live monitoring, bags, studies.",
     license="Apache-2.0",
-    tests_require=["pytest"],
+    tests_require=["pytest", "hypothesis", "mcap-ros2-support", "pin"],
     entry_points={
         "console_scripts": [
             "scalf-energy = scalf_energy_ros.cli.main:main",

@@ -12,6 +12,7 @@ import atexit
 import itertools
 import os
 import pathlib
+import shutil
 import signal
 import subprocess
 import sys
@@ -24,15 +25,22 @@ import pytest
 from scalf_energy_ros import loopback
 
 BIN = pathlib.Path(sys.executable).parent
-_BASE = int(os.environ.get("SCALF_TEST_DOMAIN_BASE", str(20 + (os.getpid() % 40) * 5)))
+PACKAGE = "scalf_energy_ros"
+# ROS documents domain ids 0-101 as safe on every platform; 0 is everyone's default
+DOMAINS = range(1, 102)
+_FIXED = os.environ.get("ROS_DOMAIN_ID")
+_BASE = int(os.environ.get("SCALF_TEST_DOMAIN_BASE", str((os.getpid() % 20) * 5)))
 _COUNTER = itertools.count()
 _LOGS: List[str] = []
 atexit.register(lambda: [os.unlink(p) for p in _LOGS if os.path.exists(p)])
 
 
 def next_domain() -> int:
-    """A domain id for one test (base + counter, within 0..232)."""
-    return (_BASE + next(_COUNTER)) % 230 + 1
+    """A domain id for one test: ROS_DOMAIN_ID when it is set (every test on it, one after the
+    other), else the next of 1..101 from a per-run base."""
+    if _FIXED:
+        return int(_FIXED)
+    return DOMAINS[(_BASE + next(_COUNTER)) % len(DOMAINS)]
 
 
 def ros_env(domain: int) -> dict:
@@ -46,11 +54,24 @@ def ros_env(domain: int) -> dict:
 
 
 def executable(name: str) -> List[str]:
-    """The console script of a node (installed into this venv by ``make setup``)."""
-    path = BIN / name
-    if not path.exists():
-        pytest.fail(f"{path} is missing: run 'make setup' first")
-    return [str(path)]
+    """The console script of a node, where ``ros2 run`` finds it (``lib/<package>/`` of the
+    package's prefix in the ament index: a colcon install), else next to this Python (the
+    venv of ``make setup``), else on PATH."""
+    candidates = []
+    try:
+        from ament_index_python.packages import get_package_prefix
+        candidates.append(pathlib.Path(get_package_prefix(PACKAGE), "lib", PACKAGE, name))
+    except Exception:  # noqa: BLE001 - not in the ament index: the other places
+        pass
+    candidates.append(BIN / name)
+    found = shutil.which(name)
+    if found:
+        candidates.append(pathlib.Path(found))
+    for path in candidates:
+        if path.is_file() and os.access(path, os.X_OK):
+            return [str(path)]
+    pytest.fail(f"node {name} not found (looked in {', '.join(map(str, candidates))}): run "
+                "'make setup', or source a colcon install")
 
 
 class NodeProcess:
