@@ -148,3 +148,37 @@ def test_full_disk_while_recording_is_one_error_line(tmp_path, robot, domain, pr
     assert "File too large" in errors[0] and str(out) in errors[0]
     res = analyze_bag(out, robot)                      # what reached the disk is readable
     assert res.summary["samples_used"] > 20
+
+
+def test_recorder_reports_requested_topics_it_has_not_seen(tmp_path, robot, domain, probe):
+    """After its discovery period the recorder says which requested topics no one publishes
+    (it used to miss them silently), and records them once they appear."""
+    out = tmp_path / "late"
+    cmd = [sys.executable, "-m", "scalf_energy_ros.cli", "record", "--out", str(out),
+           "--topics", "scalf/cylinder_states", "scalf/odom", "--duration", "30"]
+    rec = subprocess.Popen(cmd, env=ros_env(domain), stdout=subprocess.PIPE,
+                           stderr=subprocess.STDOUT, text=True)
+    try:
+        lines = []
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            line = rec.stdout.readline()
+            lines.append(line)
+            if "not recording yet" in line:
+                break
+        report = [line for line in lines if "not recording yet" in line]
+        assert report, "".join(lines)
+        assert "/scalf/cylinder_states" in report[0] and "/scalf/odom" in report[0]
+        pub = probe.node.create_publisher(CylinderState, "/scalf/cylinder_states", COMMAND_QOS)
+        probe.wait_for(lambda: pub.get_subscription_count() > 0, 30,
+                       "the recorder to pick up the late topic")
+        publish(probe, robot, pub, 50)
+        probe.spin_for(0.5)
+        rec.send_signal(signal.SIGINT)
+        rec.communicate(timeout=60)
+    finally:
+        if rec.poll() is None:
+            rec.kill()
+            rec.wait()
+    assert rec.returncode == 0
+    assert count(out) == 50

@@ -50,6 +50,9 @@ def test_trajectory_topics_equal_the_model(robot, domain, probe):
     t = np.array([to_sec(m.header.stamp) for _, m in feet])
     state = sched.state_at(t)
     legs = list(robot.leg_names)
+    first = feet[0][1]
+    assert first.header.frame_id == "base_link"          # REP-105 body frame
+    assert dict(zip(first.leg_name, first.frame_id)) == {n: f"{n}_hip" for n in legs}
     for i, (_, m) in enumerate(feet):
         order = [m.leg_name.index(n) for n in legs]     # matched by name
         np.testing.assert_allclose([m.position[j].x for j in order], state.motion.x[i], atol=1e-12)
@@ -166,3 +169,13 @@ def test_infeasible_start_parameters_exit_cleanly(domain):
         out = pub.output()
     assert pub.proc.returncode == 2
     assert "unreachable" in out and "Traceback" not in out
+
+
+def test_frame_ids_come_from_parameters(domain, probe):
+    with NodeProcess("trajectory_publisher", domain,
+                     {"base_frame": "scalf/base_link", "hip_frame_format": "scalf/{leg}_hip"}) as pub:
+        feet = probe.collect(FootTrajectory, "/scalf/foot_trajectory")
+        probe.wait_for(lambda: feet, 60, "a FootTrajectory", [pub])
+    m = feet[0][1]
+    assert m.header.frame_id == "scalf/base_link"
+    assert m.frame_id[m.leg_name.index("lh")] == "scalf/lh_hip"
