@@ -170,12 +170,9 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
 
     def ancillary(batch) -> None:
         nonlocal undecodable
-        for i in range(len(batch)):
-            try:
-                msg = cdr.deserialize(batch, i)
-            except Exception:  # noqa: BLE001 - corrupted message: count it
-                undecodable += 1
-                continue
+        decoded, bad = cdr.decode_all(batch)
+        undecodable += bad
+        for _, msg in decoded:
             if batch.msgtype == GAIT_PARAMETERS:
                 try:
                     acc.set_gait(segment_from_message(msg, robot))
@@ -271,7 +268,6 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
     if bag.undecompressed:
         result.problems.append(BagProblem(f"{bag.undecompressed} compressed message(s) could "
                                           "not be decompressed", where))
-    cyl_topics = [t for t, info in bag.topics.items() if info.msgtype == CYLINDER_STATE]
     unknown_types = [f"{t} ({info.msgtype or 'no schema'})" for t, info in bag.topics.items()
                      if not _known(info)]
     if unknown_types:
@@ -319,13 +315,8 @@ def _joint_state_topic(bag, topic: Optional[str]) -> Optional[str]:
 
 def _joint_states(core: EnergyMonitorCore, batch, start, end, t_first) -> int:
     """Feed a batch of JointState messages to the live JointState path; the undecodable count."""
-    bad = 0
-    for i in range(len(batch)):
-        try:
-            msg = cdr.deserialize(batch, i)
-        except Exception:  # noqa: BLE001 - corrupted message: count it
-            bad += 1
-            continue
+    decoded, bad = cdr.decode_all(batch)
+    for i, msg in decoded:
         stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
         t0 = t_first.setdefault("t0", stamp)
         if (start is not None and stamp < t0 + start) or (end is not None and stamp > t0 + end):

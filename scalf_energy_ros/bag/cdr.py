@@ -109,3 +109,15 @@ def _rows(buf: np.ndarray, offsets: np.ndarray, size: int) -> np.ndarray:
 def deserialize(batch: RawBatch, i: int):
     """One message of any type known to the type store."""
     return typestore().deserialize_cdr(batch.message(i), batch.msgtype)
+
+
+def decode_all(batch: RawBatch) -> Tuple[List[Tuple[int, object]], int]:
+    """Every message of a batch decoded one by one: ``([(index, message)], undecodable)``
+    (corrupted bytes are counted, never raised)."""
+    good, bad = [], 0
+    for i in range(len(batch)):
+        try:
+            good.append((i, deserialize(batch, i)))
+        except Exception:  # noqa: BLE001 - corrupted message: count it
+            bad += 1
+    return good, bad

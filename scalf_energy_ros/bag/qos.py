@@ -10,7 +10,7 @@ that topic (:func:`default_profile`).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, List, Sequence
+from typing import List, Sequence
 
 import yaml
 
@@ -93,23 +93,3 @@ def of_rclpy(qos) -> Profile:
         else "volatile",
         history="keep_all" if qos.history == HistoryPolicy.KEEP_ALL else "keep_last",
         depth=int(qos.depth) if qos.depth else 10)
-
-
-def to_rclpy(profile: Profile):
-    """An rclpy ``QoSProfile`` that offers what ``profile`` recorded (for a player)."""
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_ALL if profile.history == "keep_all" else HistoryPolicy.KEEP_LAST,
-        depth=max(1, profile.depth),
-        reliability=ReliabilityPolicy.BEST_EFFORT if profile.reliability == "best_effort"
-        else ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if profile.durability == "transient_local"
-        else DurabilityPolicy.VOLATILE)
-
-
-def merged(profiles: Sequence[Profile]) -> Dict[str, str]:
-    """What a subscriber must request to hear every one of these publishers."""
-    return {"reliability": "reliable" if profiles and all(p.reliability == "reliable"
-                                                          for p in profiles) else "best_effort",
-            "durability": "transient_local" if any(p.durability == "transient_local"
-                                                   for p in profiles) else "volatile"}

@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 import operator
 from dataclasses import dataclass
-from typing import List, Optional, Sequence, Tuple
+from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -274,8 +274,3 @@ def count_reasons(counts: dict, reasons) -> None:
                           return_counts=True)
     for why, k in zip(values.tolist(), n.tolist()):
         counts[why] = counts.get(why, 0) + int(k)
-
-
-def reasons_list(counts: dict) -> List[Tuple[str, int]]:
-    """The counts sorted by reason (for reports)."""
-    return sorted(counts.items())
