@@ -1,4 +1,4 @@
-"""Every correction of PAPER_ERRATA.md has a test: the printed form is wrong, ours is right."""
+"""Every correction of docs/errata.md has a test: the printed form is wrong, ours is right."""
 import numpy as np
 import pytest
 

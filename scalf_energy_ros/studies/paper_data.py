@@ -1,4 +1,4 @@
-"""The numbers the paper publishes (Sec. 5; ../shared/PAPER_ERRATA.md), robot E_cost in J/m."""
+"""The numbers the paper publishes (Sec. 5; listed in docs/errata.md), robot E_cost in J/m."""
 from __future__ import annotations
 
 # table -> (gait parameter varied, values, published E_cost J/m); other parameters at Table 4.

@@ -1,0 +1,24 @@
+"""The repository stands alone: no file refers to material outside it (a user's clone has only
+the repository)."""
+import pathlib
+import subprocess
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+OUTSIDE = ("../shared", "shared/PAPER_ERRATA", "PAPER_ERRATA.md", "ROS_TOOLCHAIN.md",
+           "ros-jazzy-pins.txt", "STYLE.md")
+
+
+def test_no_file_points_outside_the_repository():
+    files = subprocess.run(["git", "ls-files"], cwd=REPO, capture_output=True, text=True,
+                           check=True).stdout.split()
+    me = pathlib.Path(__file__).relative_to(REPO).as_posix()
+    hits = []
+    for name in files:
+        if name == me:
+            continue
+        try:
+            text = (REPO / name).read_text(errors="ignore")
+        except (IsADirectoryError, FileNotFoundError):
+            continue
+        hits += [f"{name}: {needle}" for needle in OUTSIDE if needle in text]
+    assert not hits, hits
