@@ -3,6 +3,8 @@ import pathlib
 import subprocess
 import sys
 
+import pytest
+
 MODEL = pathlib.Path(__file__).resolve().parents[1] / "scalf_energy_ros" / "model"
 
 BLOCK_ROS = """
@@ -32,4 +34,6 @@ raise SystemExit(main(['predict', '--json']))
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
                        cwd=MODEL.parents[1])
     assert r.returncode == 0, r.stderr
-    assert r.stdout.splitlines()[0].startswith("660.")
+    # Table 4's gait: the paper publishes 656.17 J/m (Tables 5-7); our corrected model is
+    # within 1 % of it (docs/errata.md: about 1 % on average over Tables 5-7)
+    assert float(r.stdout.splitlines()[0]) == pytest.approx(656.17, rel=0.01)

@@ -22,7 +22,8 @@ def test_si_units_and_table_values(robot, gait):
 
 
 def test_robot_is_frozen(robot):
-    with pytest.raises(Exception):
+    import dataclasses
+    with pytest.raises(dataclasses.FrozenInstanceError):
         robot.body_mass = 1.0
 
 

@@ -46,7 +46,8 @@ def test_energy_cost_and_cycles_match_the_model(robot, gait, stream):
     pred = predict_energy(robot, gait)
     per_cycle = float(pred.leg_energy.sum())
     assert snap["cycle_total_energy"] == pytest.approx(per_cycle, rel=5e-3)
-    assert snap["energy_cost"] == pytest.approx(per_cycle / 0.5, rel=5e-3)
+    # the paper's distance per cycle: 2S (Eq. 38, the `paper` support model)
+    assert snap["energy_cost"] == pytest.approx(per_cycle / (2 * gait.step_length), rel=5e-3)
     assert snap["predicted_energy_cost"] == pytest.approx(float(pred.energy_cost))
     # [0, 0.5) began before monitoring, [4.5, 5) is not finished: 8 whole cycles
     assert snap["cycles_completed"] == 8 and snap["distance_source"] == "gait_velocity"

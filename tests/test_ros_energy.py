@@ -42,13 +42,19 @@ def test_monitored_energy_cost_equals_predict(domain, probe, gait):
     expected = predict(support=support, **{k: v for k, v in gait.items() if k != "support_model"})
     assert m.predicted_energy_cost == pytest.approx(expected["energy_cost_j_per_m"], rel=1e-6)
     assert m.energy_cost == pytest.approx(expected["energy_cost_j_per_m"], rel=0.02)
-    assert m.energy_cost_ratio == pytest.approx(m.energy_cost / m.predicted_energy_cost)
-    assert m.distance_source in ("odometry", "gait_velocity")
-    assert m.cycle_total_energy == pytest.approx(m.cycle_stance_energy + m.cycle_swing_energy)
-    # the last whole cycle against the model's robot energy per cycle (sum of the legs); one
-    # cycle is 250 samples, so a few samples lost on a loaded machine move it by a per cent
-    per_cycle = sum(leg["total_energy_j"] for leg in expected["legs"].values())
-    assert m.cycle_total_energy == pytest.approx(per_cycle, rel=0.03)
+    # the ratio against `predict` (another process, the command line), not against the node
+    assert m.energy_cost_ratio == pytest.approx(
+        m.energy_cost / expected["energy_cost_j_per_m"], rel=1e-6)
+    assert m.distance_source == "odometry"          # scalf_sim publishes scalf/odom
+    # the last whole cycle against the model's robot energy per cycle (sum of the legs), and its
+    # stance/swing split against the model's; one cycle is 250 samples, so a few samples lost on
+    # a loaded machine move it by a per cent
+    legs = expected["legs"].values()
+    assert m.cycle_total_energy == pytest.approx(sum(v["total_energy_j"] for v in legs), rel=0.03)
+    assert m.cycle_stance_energy == pytest.approx(sum(v["stance_energy_j"] for v in legs),
+                                                  rel=0.03)
+    assert m.cycle_swing_energy == pytest.approx(sum(v["swing_energy_j"] for v in legs),
+                                                 rel=0.05)
     assert m.samples_used > 1000 and m.samples_rejected == 0
     assert list(m.leg_name) == ["rf", "lf", "rh", "lh"]
     for msg in (x for _, x in energy):

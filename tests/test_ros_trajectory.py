@@ -69,8 +69,14 @@ def test_trajectory_topics_equal_the_model(robot, domain, probe):
         np.testing.assert_allclose(np.array(m.position)[order], js.theta[i].ravel(), atol=1e-12)
         np.testing.assert_allclose(np.array(m.velocity)[order], js.theta_dot[i].ravel(), atol=1e-9)
         np.testing.assert_allclose(np.array(m.effort)[order], js.torque[i].ravel(), rtol=1e-9, atol=1e-6)
-    # stance legs carry the body: hip torque large in stance, feet forces balance M g
-    assert np.abs(js.torque).max() > 100.0
+    # the feed-forward comes from foot forces that carry the body: at every setpoint the
+    # vertical forces on the stance feet add up to M g (Eq. 20-22, a = 0), and the stance
+    # legs' knees hold a large share of it (|tau| above 100 N m, swing legs far below)
+    fz = js.foot_force[..., 1].sum(-1)
+    np.testing.assert_allclose(fz, robot.body_mass * robot.gravity, rtol=1e-9)
+    stance = js.motion.stance
+    assert np.abs(js.torque[..., 1][stance]).max() > 100.0
+    assert np.abs(js.torque[..., 1][~stance]).max() < 100.0
     assert len(commands[0][1].data) == 8
 
 

@@ -17,17 +17,21 @@ def _bytes(names, length, force, frame_id="base_link", sec=12, nanosec=345_678_9
     return bytes(typestore().serialize_cdr(msg, CYLINDER_STATE))
 
 
-def test_reads_what_rosbags_wrote_and_caches_the_layout(robot):
+def test_reads_what_rosbags_wrote_with_and_without_its_cache(robot):
+    """Every frame id length, layouts seen again and again: the cached reader reads what an
+    uncached one (limit 0) and rosbags' own deserializer read."""
     names = list(robot.actuator_names)
-    reader = CylinderStateReader()
-    for i, fid in enumerate(["", "7", "base_link", "a" * 13, "base_link"]):
+    cached, uncached = CylinderStateReader(), CylinderStateReader(limit=0)
+    for i, fid in enumerate(["", "7", "base_link", "a" * 13, "base_link", "7", ""] * 3):
         length = 0.3 + 0.001 * np.arange(8) + i
-        force = -50.0 * np.arange(8)
-        stamp, got_names, got_l, got_f = reader.read(_bytes(names, length, force, fid))
+        force = -50.0 * np.arange(8) + i
+        data = _bytes(names, length, force, fid)
+        stamp, got_names, got_l, got_f = cached.read(data)
+        assert (stamp, got_names, got_l, got_f) == uncached.read(data)
         assert stamp == 12 + 345_678_901 * 1e-9
-        assert list(got_names) == names
-        assert list(got_l) == length.tolist() and list(got_f) == force.tolist()
-    assert len(reader._cache) == 4                  # one layout per frame id length
+        ref = typestore().deserialize_cdr(data, CYLINDER_STATE)
+        assert list(got_names) == list(ref.name) == names
+        assert list(got_l) == ref.length.tolist() and list(got_f) == ref.force.tolist()
 
 
 def test_other_names_or_sizes_are_never_read_from_a_cached_layout(robot):
