@@ -108,6 +108,9 @@ def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain
     assert res.ok, res.problems
     live = res.monitor
     assert live and live["count"] > 100
+    # the monitor and the recorder must have heard the same samples: a burst one of them drops
+    # (a best-effort queue overflowing while the shared executor is busy) is a gap in it only
+    assert live["gaps"] == 0 and res.summary["gaps"] == 0, (live, res.summary["gaps"])
     offline_energy = live["offline_energy"]
     assert offline_energy == pytest.approx(live["energy"], rel=1e-3)
     # energy cost over the same last whole cycles the monitor used

@@ -195,7 +195,7 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
                     monitor.update(stamp=stamp, energy=msg.energy,
                                    energy_cost=msg.energy_cost,
                                    cycles_completed=msg.cycles_completed,
-                                   samples_used=msg.samples_used)
+                                   samples_used=msg.samples_used, gaps=msg.gaps)
                     at_monitor.ask(stamp)
 
     def decide(cylinder_topic: Optional[str]) -> None:

@@ -136,6 +136,9 @@ ENERGY_MONITOR = (
     Param("derivative_half_window", int, _S.derivative_half_window,
           "k: samples each side of the least-squares derivative (Eq. 43)", 1, 50),
     Param("cost_window_cycles", int, 4, "whole cycles in `energy_cost`", 1, 1000),
+    Param("sensor_queue_depth", int, 2000, "samples the cylinder subscription queues while "
+          "the executor is busy (2000: 4 s at 500 Hz; a shallower queue drops a burst as a gap)",
+          10, 100_000),
     Param("use_odometry", bool, True, "distance from `scalf/odom` when it covers the interval",
           live=True),
     Param("stale_timeout", float, 0.5, "no sample for this long is a stale sensor, s",

@@ -12,6 +12,7 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
+from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
 from scalf_energy_msgs.msg import CylinderState, EnergyEstimate, GaitParameters
 from sensor_msgs.msg import JointState
@@ -61,8 +62,11 @@ class EnergyMonitor(Node):
         # raw: the bytes are read by live.wire (no Python message per sample); anything it
         # does not recognise is deserialized and matched by name as usual
         self._wire = CylinderStateReader()
+        sensor_qos = QoSProfile(history=SENSOR_QOS.history, depth=int(v["sensor_queue_depth"]),
+                                reliability=SENSOR_QOS.reliability,
+                                durability=SENSOR_QOS.durability)
         self.create_subscription(CylinderState, topics.CYLINDER_STATES,
-                                 self._on_cylinder_bytes, SENSOR_QOS, raw=True)
+                                 self._on_cylinder_bytes, sensor_qos, raw=True)
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, SENSOR_QOS)
         self.create_subscription(GaitParameters, topics.GAIT_PARAMETERS, self._on_gait,
                                  LATCHED_QOS)
