@@ -24,12 +24,12 @@ def test_sensor_path_energy_at_1khz_within_half_percent(robot, gait, beta):
 
 
 @pytest.mark.parametrize("beta", [0.5, 0.4])
-def test_sensor_path_energy_at_80hz_within_3_percent(robot, gait, beta):
+def test_sensor_path_energy_at_80hz_within_one_and_a_half_percent(robot, gait, beta):
     g = gait.replace(duty_cycle=beta)
     t = np.arange(0, 5 * g.gait_cycle + 1e-9, 1 / 80)
     length, force, _ = simulate_sensors(robot, g, t)
     result = process_batch(robot, t, length, force)
-    assert result.energy == pytest.approx(model_energy(robot, g, 5), rel=3e-2)
+    assert result.energy == pytest.approx(model_energy(robot, g, 5), rel=1.5e-2)
 
 
 def test_sensor_path_recovers_model_angles_rates_torques(robot, gait):

@@ -55,7 +55,9 @@ def free_domain(candidates: List[int], listen: float = 0.6) -> int:
 
 
 def run(args) -> int:
-    """Run the demo; returns 0 when energy was measured and it is close to the model."""
+    """Run the demo; returns 0 when energy was measured (and the offline analysis of its bag
+    ran), 1 when no cylinder sample arrived, 2 when the bag could not be analysed. Closeness to
+    the model is reported (measured/model), not a condition: the model is what is checked."""
     from ..nodes.common import ensure_ament_prefix
     ensure_ament_prefix()
     from .. import loopback
