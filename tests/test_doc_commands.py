@@ -1,0 +1,98 @@
+"""The command lines shown in README.md and docs/*.md cannot rot: every sub-command and option
+they name exists, and each complete command (optional parts dropped, placeholders given real
+values) runs with exit 0 and the output it promises. `demo` and `record` need a bus and are run
+by the DDS tests (test_ros_energy.py, test_ros_record.py); `optimize` is run on a small budget."""
+import pathlib
+import re
+import shlex
+
+import pytest
+
+from bag_helpers import make_bag
+from scalf_energy_ros.cli.main import build_parser, main
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+DOCS = [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]
+
+
+def shown_commands():
+    """(file, command text) of every `scalf-energy ...` in a bash block or inline code."""
+    found = []
+    for path in DOCS:
+        text = path.read_text()
+        for block in re.findall(r"```bash\n(.*?)```", text, re.S):
+            for line in block.replace("\\\n", " ").splitlines():
+                if "scalf-energy " in line:
+                    found.append((path.name, line.split("scalf-energy ", 1)[1].split("#")[0]))
+        for inline in re.findall(r"`(?:\.venv/bin/)?scalf-energy ([^`]+)`", text):
+            found.append((path.name, inline.replace("\\|", "|")))
+    return found
+
+
+COMMANDS = shown_commands()
+
+
+def options_of(parser):
+    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
+    return {name: {s for a in p._actions for s in a.option_strings}
+            for name, p in sub.choices.items()}
+
+
+def test_docs_show_commands():
+    assert len(COMMANDS) > 15 and {c.split()[0] for _, c in COMMANDS} >= {
+        "predict", "reproduce", "sweep", "optimize", "demo", "record", "analyze", "recover"}
+
+
+@pytest.mark.parametrize("where, command", COMMANDS, ids=[f"{w}:{c[:40]}" for w, c in COMMANDS])
+def test_every_option_shown_exists(where, command):
+    table = options_of(build_parser())
+    sub = command.split()[0]
+    assert sub in table, f"{where}: no sub-command {sub!r}"
+    for flag in re.findall(r"(?<![\w-])(--[a-z][a-z-]*)", command):
+        assert flag in table[sub], f"{where}: `{sub}` has no option {flag}"
+
+
+PLACEHOLDERS = {"BAG...": "{bag}", "BAG": "{bag}", "walk_bag_fixed": "{tmp}/fixed",
+                "walk_bag": "{bag}", "DIR": "{tmp}/out", "a,b": "0.2,0.3", "NAME": "step_length",
+                "beta.png": "{tmp}/beta.png", "heat.png": "{tmp}/heat.png"}
+EXPECT = {"predict": "energy cost", "reproduce": "Tables 5-8", "sweep": "",
+          "analyze": "energy", "recover": "recovered", "optimize": "E_cost"}
+
+
+def concrete(command: str) -> str:
+    """The command with its optional [...] parts dropped, the first of `a | b` alternatives
+    taken, and placeholders replaced."""
+    while re.search(r"\[[^\[\]]*\]", command):
+        command = re.sub(r"\s*\[[^\[\]]*\]", "", command)
+    command = command.split(">")[0]
+    command = re.sub(r"\s*\|\s*--\S+\s+\S+", "", command)      # `--values a,b | --range a:b:s`
+    words = [PLACEHOLDERS.get(w, w) for w in command.split()]
+    return " ".join(words)
+
+
+RUNNABLE = sorted({concrete(c) for _, c in COMMANDS
+                   if c.split()[0] in EXPECT and "..." not in concrete(c)})
+
+
+@pytest.fixture(scope="module")
+def doc_bag(tmp_path_factory, robot, gait):
+    path = tmp_path_factory.mktemp("docbag") / "walk_bag"
+    make_bag(path, robot, gait, "mcap", seconds=2.0)
+    return path
+
+
+@pytest.mark.parametrize("command", RUNNABLE)
+def test_documented_command_runs(command, doc_bag, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    argv = shlex.split(command.format(bag=doc_bag, tmp=tmp_path))
+    if argv[0] == "optimize":                      # the documented command on a small budget
+        import functools
+        from scalf_energy_ros.studies import optimize
+        monkeypatch.setattr(optimize, "optimize_gait",
+                            functools.partial(optimize.optimize_gait, maxiter=5))
+    status = main(argv)
+    out = capsys.readouterr()
+    assert status == 0, out.err
+    assert EXPECT[argv[0]] in out.out, out.out[-2000:]
+    if "--plot" in argv:
+        assert pathlib.Path(argv[argv.index("--plot") + 1]).read_bytes()[:4] == b"\x89PNG"
