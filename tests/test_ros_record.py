@@ -44,6 +44,14 @@ def publish(probe, robot, pub, n, rate=400.0, first=0):
             time.sleep(delay)   # pacing the publisher, not waiting for a result
 
 
+def _on_disk(bag) -> int:
+    """Cylinder messages readable from what the recorder has flushed so far."""
+    if not any(bag.glob("*.mcap")):
+        return 0
+    from scalf_energy_ros.bag import reader
+    return sum(len(b) for b in reader.batches(reader.open_bag(bag)))
+
+
 def count(bag):
     with Reader(bag) as r:
         return sum(c.msgcount for c in r.connections)
@@ -78,7 +86,8 @@ def test_hard_kill_is_recoverable(tmp_path, robot, domain, probe):
         pub = probe.node.create_publisher(CylinderState, "/scalf/cylinder_states", COMMAND_QOS)
         probe.wait_for(lambda: pub.get_subscription_count() > 0, 60, "the recorder to subscribe")
         publish(probe, robot, pub, 800)           # 2 s
-        probe.spin_for(0.5)                       # past two durability points
+        # kill once all 800 are durable on disk (a flush every 0.2 s), as read from the file
+        probe.wait_for(lambda: _on_disk(out) >= 800, 20, "800 messages durable on disk")
         rec.send_signal(signal.SIGKILL)
         rec.wait(timeout=30)
     finally:
@@ -176,8 +185,7 @@ def test_recorder_reports_requested_topics_it_has_not_seen(tmp_path, robot, doma
         probe.wait_for(lambda: pub.get_subscription_count() > 0, 30,
                        "the recorder to pick up the late topic")
         publish(probe, robot, pub, 50)
-        probe.spin_for(0.5)
-        rec.send_signal(signal.SIGINT)
+        rec.send_signal(signal.SIGINT)                # the recorder drains what DDS delivered
         rec.communicate(timeout=60)
     finally:
         if rec.poll() is None:

@@ -234,9 +234,9 @@ def test_fuzz_monitor_never_nan_inf_or_falling(robot, walk, events, seed):
         assert snap["energy"] >= last_energy
         last_energy = snap["energy"]
         assert snap["samples_used"] + snap["samples_rejected"] == offered
-        assert len(core.path._buf) <= 2 * core.path.k + 2
+        assert core.path.buffered <= 2 * core.path.k + 2
         assert len(core.unknown_names) <= 32
-        assert len(core.names._cache) <= 64 and len(core.names._getters) <= 64
+        assert core.names.cached_layouts <= 64
     core.flush()
     assert np.isfinite(core.acc.energy_actuator).all() and core.acc.energy >= last_energy
 

@@ -47,6 +47,11 @@ class NameMap:
         self._cache: Dict[Tuple[str, ...], Tuple[np.ndarray, Tuple[str, ...]]] = {}
         self._getters: Dict[Tuple[str, ...], Tuple[Callable, Tuple[str, ...]]] = {}
 
+    @property
+    def cached_layouts(self) -> int:
+        """Name orders remembered (at most 64 of each kind: bounded memory)."""
+        return max(len(self._cache), len(self._getters))
+
     def order(self, names: Sequence[str]):
         """(indices into the message arrays in robot order, unknown names) or SampleError."""
         if len(names) > MAX_NAMES:

@@ -98,6 +98,11 @@ class StreamingSensorPath:
         self.rejections: dict = {}
         self.gaps = 0
 
+    @property
+    def buffered(self) -> int:
+        """Samples held for derivative windows (at most 2k + 2: bounded memory)."""
+        return len(self._buf)
+
     def _flat(self, values) -> Sequence[float]:
         if not isinstance(values, (list, tuple)):
             values = np.asarray(values, dtype=float).ravel().tolist()
