@@ -72,9 +72,15 @@ def test_trajectory_topics_equal_the_model(robot, domain, probe):
     # the feed-forward comes from foot forces that carry the body: at every setpoint the
     # vertical forces on the stance feet add up to M g (Eq. 20-22, a = 0), and the stance
     # legs' knees hold a large share of it (|tau| above 100 N m, swing legs far below)
-    fz = js.foot_force[..., 1].sum(-1)
-    np.testing.assert_allclose(fz, robot.body_mass * robot.gravity, rtol=1e-9)
+    # (`paper` support: each diagonal pair in stance carries the whole M g, Eq. 20-22; at a tick
+    # exactly on the switch both pairs are in stance and each carries it)
     stance = js.motion.stance
+    from scalf_energy_ros.model.support import trot_pairs
+    for a, b in trot_pairs(robot):
+        on = stance[:, a] & stance[:, b]
+        assert on.any()
+        pair = js.foot_force[on][:, [a, b], 1].sum(-1)
+        np.testing.assert_allclose(pair, robot.body_mass * robot.gravity, rtol=1e-9)
     assert np.abs(js.torque[..., 1][stance]).max() > 100.0
     assert np.abs(js.torque[..., 1][~stance]).max() < 100.0
     assert len(commands[0][1].data) == 8
