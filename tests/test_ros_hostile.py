@@ -135,8 +135,9 @@ def test_infeasible_published_gait_refused(robot, gait, domain, probe):
     gait_pub.publish(segment_to_msg(GaitSegment(gait, "paper", now, 0.0), now))
     with NodeProcess("scalf_sim", domain) as sim, \
             NodeProcess("energy_monitor", domain, {"publish_rate": 20.0}) as mon:
-        probe.wait_for(lambda: energy and energy[-1][1].samples_used > 500, 60,
-                       "the monitor to integrate the sim", [sim, mon])
+        probe.wait_for(lambda: energy and energy[-1][1].samples_used > 500
+                       and energy[-1][1].predicted_energy_cost > 0, 60,
+                       "the monitor to integrate the sim with the feasible gait", [sim, mon])
         bad = segment_to_msg(GaitSegment(gait, "paper", time.time() + 0.1, 0.0), time.time())
         bad.gait_cycle = 1e-9
         gait_pub.publish(bad)
