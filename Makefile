@@ -18,7 +18,7 @@ PKG_SOURCES := setup.py setup.cfg package.xml resource/scalf_energy_ros \
                $(wildcard msg_defs/msg/*.msg)
 MSG_SOURCES := msg_defs/CMakeLists.txt msg_defs/package.xml $(wildcard msg_defs/msg/*.msg)
 
-.PHONY: setup demo test bench clean distclean
+.PHONY: setup demo test coverage bench clean distclean
 
 setup: $(STAMPS)/package
 
@@ -50,8 +50,17 @@ $(STAMPS)/package: $(STAMPS)/msgs $(PKG_SOURCES)
 demo: setup
 	$(VENV)/bin/scalf-energy demo --out out/demo
 
+# the suite runs under coverage (branches of scalf_energy_ros in this process; nodes and CLI
+# runs in child processes are not traced); the report (build/coverage.txt, 'make coverage') is
+# information, not a gate, and pytest's summary stays the last line of the output
 test: setup
-	$(PY) -m pytest $(PYTEST_ARGS)
+	$(PY) -m coverage run --branch --source=scalf_energy_ros --data-file=$(BUILD)/.coverage \
+	    -m pytest $(PYTEST_ARGS)
+	-@$(PY) -m coverage report --data-file=$(BUILD)/.coverage --sort=cover \
+	    > $(BUILD)/coverage.txt 2>&1
+
+coverage:                     # the report of the last 'make test'
+	@cat $(BUILD)/coverage.txt
 
 bench: setup
 	$(PY) benchmarks/model.py
