@@ -85,10 +85,8 @@ class NameMap:
         """:meth:`pick` as flat tuples in the robot's order (the per-sample fast path: no
         numpy call for eight numbers; the elements stay as the message holds them)."""
         _check_sizes(names, arrays)
-        if len(names) > MAX_NAMES:
-            raise SampleError(REJECT_TOO_MANY, f"{len(names)} > {MAX_NAMES}")
         key = tuple(names)
-        get = self._getters.get(key)
+        get = self._getters.get(key)            # a key that breaks a rule is never cached
         if get is None:
             idx, unknown = self.order(key)
             order = [int(i) for i in idx]
