@@ -18,7 +18,7 @@ setup(
     # the package's Python dependencies: package.xml names them by rosdep key,
     # requirements.lock pins them (tests/test_dependencies.py keeps the three equal)
     install_requires=["setuptools", "numpy", "PyYAML", "scipy", "matplotlib", "tqdm",
-                      "rosbags", "mcap", "zstandard", "lz4"],
+                      "rosbags", "mcap", "zstandard", "lz4", "mujoco"],
     zip_safe=True,
     maintainer="scalf_energy_ros developers",
     maintainer_email="scalf-energy@example.org",

@@ -73,6 +73,25 @@
         static_retract: 20.0         # Fs0-, N
         stribeck_velocity_retract: 0.007  # Cs-, m/s
 
+    # The MuJoCo physics twin (scalf_physics_sim, scalf-energy simulate; docs/physics.md). None
+    # of these are in the paper: each is a documented choice.
+    physics:
+      base: rig                      # "rig": x slide, z slide, pitch hinge (a planarizer); "free": 6 DoF
+      timestep: 0.0005               # MuJoCo step, s
+      control_rate: 1000.0           # controller and sensor rate, Hz (a multiple of 1/timestep)
+      body_size: [1.50, 0.40, 0.20]  # trunk box (x, y, z), m: its inertia is a uniform box of body_mass
+      hip_offset_y: 0.20             # |y| of each hip (left legs +y, REP-103), m
+      left_legs: [lf, lh]            # legs on the +y side
+      foot_radius: 0.02              # sphere at the foot point, m
+      foot_friction: 0.8             # Coulomb coefficient foot-ground
+      contact_time_constant: 0.004   # contact softness (MuJoCo solref), s
+      contact_damping_ratio: 1.0     # (MuJoCo solref)
+      kp: [3000.0, 3000.0]           # joint PD stiffness (hip, knee), N m/rad
+      kd: [100.0, 100.0]             # joint PD damping (hip, knee), N m s/rad: ~critical for the leg
+      setpoint_hold: 0.05            # a setpoint is extrapolated this long, then held, s
+      fall_height: 0.35              # trunk below this height (m) ...
+      fall_pitch: 0.6                # ... or pitched/rolled more than this (rad) is a fall
+
     # Parameter studies (scalf-energy optimize): the search box of the gait. step_height's lower
     # bound is the obstacle clearance the robot must keep.
     optimize:

@@ -12,6 +12,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/GaitParameters.msg"
   "msg/FootTrajectory.msg"
   "msg/EnergyEstimate.msg"
+  "msg/FootContacts.msg"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )
 

@@ -15,11 +15,13 @@ ENERGY = "scalf/energy"
 FOOT_TRAJECTORY = "scalf/foot_trajectory"
 JOINT_SETPOINTS = "scalf/joint_setpoints"
 JOINT_COMMANDS = "scalf/joint_commands"
+FOOT_CONTACTS = "scalf/foot_contacts"
+JOINT_STATES = "joint_states"
 CMD_VEL = "cmd_vel"
 DIAGNOSTICS = "/diagnostics"
 
 RECORDED = (CYLINDER_STATES, JOINT_SETPOINTS, FOOT_TRAJECTORY, JOINT_COMMANDS, GAIT_PARAMETERS,
-            ODOM, ENERGY, DIAGNOSTICS)
+            ODOM, ENERGY, DIAGNOSTICS, JOINT_STATES, FOOT_CONTACTS)
 
 
 def in_namespace(name: str, namespace: str) -> str:

@@ -53,7 +53,8 @@ SENSOR = Profile(reliability="best_effort", depth=200)
 COMMAND = Profile(depth=20)
 LATCHED = Profile(durability="transient_local", depth=1)
 
-_BY_SUFFIX = {"cylinder_states": SENSOR, "odom": SENSOR, "gait_parameters": LATCHED}
+_BY_SUFFIX = {"cylinder_states": SENSOR, "odom": SENSOR, "gait_parameters": LATCHED,
+              "joint_states": SENSOR, "foot_contacts": SENSOR}
 
 
 def default_profile(topic: str) -> Profile:

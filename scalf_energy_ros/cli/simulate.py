@@ -1,0 +1,120 @@
+"""``scalf-energy simulate``: the trajectory and the MuJoCo twin in one process, faster than real
+time, into a rosbag2 bag and a report of measured against predicted energy."""
+from __future__ import annotations
+
+import json
+import pathlib
+import sys
+import time
+
+from .common import (add_config_option, add_gait_options, dump_json, fail, integer, load,
+                     maybe, number, seconds)
+
+
+def register(sub) -> None:
+    """Add the sub-command."""
+    p = sub.add_parser("simulate", help="walk a gait on the MuJoCo physics twin (no DDS), "
+                                        "record its bag, compare with the model",
+                       description=__doc__.splitlines()[0].strip("`") if __doc__ else None)
+    add_gait_options(p)
+    add_config_option(p)
+    p.add_argument("--duration", type=seconds(0.0, 3600.0, open_low=True), default=20.0,
+                   metavar="S", help="simulated seconds (default 20)")
+    p.add_argument("--free-base", action="store_true",
+                   help="a free (6 DoF) trunk instead of the sagittal rig")
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="new directory for the bag, simulate.json and simulate_power.png")
+    p.add_argument("--seed", type=integer(0, 2 ** 31 - 1), default=1,
+                   help="seed of the sensor noise (default 1)")
+    p.add_argument("--length-noise", type=number, default=1e-5, metavar="M",
+                   help="std of the length sensors' noise, m (default 1e-5)")
+    p.add_argument("--force-noise", type=number, default=20.0, metavar="N",
+                   help="std of the force sensors' noise, N (default 20)")
+    p.add_argument("--start-time", type=number, default=None, metavar="SEC",
+                   help="stamp of the first sample, s since the epoch (default: now)")
+    p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    """Simulate, record, analyse; 0 when the robot walked the whole duration, 1 when it fell
+    (the report says when), 2 for invalid input."""
+    from ..model.config import load_params
+    from ..model.feasibility import check_feasible
+    from ..physics.params import physics_from_params
+    robot, gait, support = load(args)
+    check_feasible(robot, gait, support)
+    physics = physics_from_params(load_params(args.config))
+    if args.free_base:
+        physics = physics.replace(base="free")
+    for name in ("length_noise", "force_noise"):
+        value = getattr(args, name)
+        if not (value == value and 0.0 <= value <= (0.01 if name == "length_noise" else 1000.0)):
+            return fail(f"--{name.replace('_', '-')} must lie in "
+                        f"[0, {0.01 if name == 'length_noise' else 1000:g}], not {value}")
+    out = pathlib.Path(args.out)
+    if out.exists() and any(out.iterdir()):
+        return fail(f"{out} exists and is not empty: choose a new output directory")
+    start = float(int(time.time())) if args.start_time is None else float(args.start_time)
+    if not 0.0 <= start <= 4e9:
+        return fail(f"--start-time must lie in [0, 4e9] s, not {start}")
+    out.mkdir(parents=True, exist_ok=True)
+    from ..physics.offline import run_twin
+    from ..physics.recording import write_run_bag
+    from ..physics.report import plot_leg_power, summarize
+    progress, close = _progress(args.duration)
+    try:
+        result = run_twin(robot, physics, gait, support, args.duration,
+                          length_noise=args.length_noise, force_noise=args.force_noise,
+                          seed=args.seed, progress=progress)
+    finally:
+        close()
+    bag = out / "bag"
+    write_run_bag(bag, robot, result, start, storage=args.storage)
+    summary = summarize(robot, result, bag)
+    summary["bag"] = str(bag)
+    (out / "simulate.json").write_text(json.dumps(_clean(summary), indent=2) + "\n")
+    if result.duration >= 5 * gait.gait_cycle:
+        plot_leg_power(robot, result, out / "simulate_power.png", summary=summary)
+    if args.json:
+        dump_json(summary)
+    else:
+        _print(summary)
+    return 0 if result.fell is None else 1
+
+
+def _clean(obj):
+    from .common import _clean as clean
+    return clean(obj)
+
+
+def _progress(total: float):
+    try:
+        from tqdm import tqdm
+    except ImportError:  # pragma: no cover - tqdm is a dependency
+        return None, lambda: None
+    bar = tqdm(total=round(total, 1), unit="sim s", desc="twin", disable=None, leave=False,
+               file=sys.stderr, bar_format="{desc}: {n:.1f}/{total:.1f} sim s {rate_fmt}")
+
+    def update(t: float) -> None:
+        bar.n = round(t, 1)
+        bar.refresh()
+
+    return update, bar.close
+
+
+def _print(s: dict) -> None:
+    g = s["gait"]
+    print(f"physics twin ({s['twin']['base']}): S={g['step_length']:g} m  T={g['gait_cycle']:g} s  "
+          f"H={g['step_height']:g} m  H0={g['standing_height']:g} m  beta={g['duty_cycle']:g}  "
+          f"support={s['support_model']}")
+    walked = "walked" if s["fell"] is None else f"fell at {s['fall_time_s']:.2f} s ({s['fell']})"
+    print(f"  {walked}: {s['simulated_s']:.1f} s simulated in {s['wall_s']:.1f} s "
+          f"({maybe(s['real_time_factor'], '{:.1f}')}x real time)")
+    print(f"  distance {s['distance_m']:.2f} m, velocity {s['velocity_m_s']:.3f} m/s "
+          f"(2S/T {s['velocity_paper_m_s']:.3f}, S/(beta T) {s['velocity_physical_m_s']:.3f})")
+    print(f"  energy cost measured {maybe(s['measured_energy_cost_j_per_m'])} J/m, "
+          f"predicted {maybe(s['predicted_energy_cost_j_per_m'])} J/m, "
+          f"measured/predicted {maybe(s['measured_over_predicted'], '{:.3f}')}")
+    print(f"  bag: {s['bag']}")

@@ -1,0 +1,155 @@
+"""The MJCF model of SCalf, generated from the robot config (one source of the constants).
+
+Frames follow the model core: each leg's hip frame {O_h} sits at (±hip_offset_x, ±hip_offset_y,
+hip_offset_z) in the trunk frame {O_b}; the hip pitch axis is l0 below it; both pitch joints
+turn about +y, so a positive angle swings the foot backwards (-x), as in Eq. 1. Each link's COM
+is l_m from its joint along the link turned by epsilon; its inertia is about the COM (Table 1,
+errata reading), the same diagonal value on all three axes (only I_yy acts while the leg stays in
+its plane). The trunk carries ``body_mass``; the hip links l0 are part of it (the model gives
+them no mass).
+
+Each cylinder is a spatial tendon between a mount on the parent body at distance a_i from the
+joint and one on the child at b_i, placed so that the angle between them at the joint is Eq. 36's
+alpha_i (alpha_1 = pi/2 - theta1 - (e1 + e2), alpha_2 = pi - theta2 - (e3 - e4)). A ``general``
+actuator on each tendon with unit gain applies the commanded force along it: MuJoCo's
+``actuator_length`` is then the cylinder length c, its velocity c', its force f (MuJoCo's sign:
+positive pushes, i.e. lengthens; the package's sign is the opposite, see ``twin``), and the
+joint torque comes from MuJoCo's own tendon geometry. The stroke is a tendon limit; the force
+limit the actuator's force range.
+"""
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from typing import Dict, Tuple
+
+import numpy as np
+
+from ..model.params import RobotParameters
+from .params import PhysicsParameters
+
+# Direction of angle phi in the sagittal plane: R_y(phi) (0, 0, -1) = (-sin phi, 0, -cos phi).
+
+
+def direction(phi: float) -> np.ndarray:
+    """Unit vector at angle ``phi`` from straight down, turned about +y (as the joints turn)."""
+    return np.array([-math.sin(phi), 0.0, -math.cos(phi)])
+
+
+def _fmt(values) -> str:
+    return " ".join(repr(float(v)) for v in np.ravel(values))
+
+
+def mount_directions(robot: RobotParameters) -> Tuple[Tuple[float, float], Tuple[float, float]]:
+    """(parent, child) mount angles of the hip and knee cylinders, rad.
+
+    The angle between the two mounts seen from the joint is parent - child - theta, which is
+    Eq. 36's alpha when parent - child = pi/2 - (e1 + e2) (hip) and pi - (e3 - e4) (knee). The
+    hip cylinder's rod end is on the thigh along the link (child 0); the knee cylinder's base is
+    on the thigh along the link towards the hip (parent pi).
+    """
+    k_hip, k_knee = (float(v) for v in robot.actuator.angle_offsets)
+    return (math.pi / 2 - k_hip, 0.0), (math.pi, k_knee)
+
+
+def leg_side(physics: PhysicsParameters, leg: str) -> float:
+    """+1 for a left leg (+y, REP-103), -1 for a right one."""
+    return 1.0 if leg in physics.left_legs else -1.0
+
+
+def trunk_inertia(robot: RobotParameters, physics: PhysicsParameters) -> np.ndarray:
+    """Principal inertia of a uniform box of ``body_mass`` with ``body_size``, kg m^2."""
+    x, y, z = physics.body_size
+    m = robot.body_mass
+    return m / 12.0 * np.array([y * y + z * z, x * x + z * z, x * x + y * y])
+
+
+def com_offset(distance: float, angle: float) -> np.ndarray:
+    """A link's COM in its joint frame: ``distance`` along the link turned by ``angle``."""
+    return distance * direction(angle)
+
+
+def standing_height(robot: RobotParameters, physics: PhysicsParameters, h0: float) -> float:
+    """Trunk-centre height when the stance feet stand at z = -H0 in the hip frames, m."""
+    return h0 - robot.hip_offset_z + physics.foot_radius
+
+
+def build_mjcf(robot: RobotParameters, physics: PhysicsParameters, *,
+               standing: float = 0.6) -> str:
+    """The MJCF text of SCalf on its rig (or free), trunk at the height of ``standing`` = H0."""
+    leg, act = robot.leg, robot.actuator
+    root = ET.Element("mujoco", model="scalf")
+    ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
+    ET.SubElement(root, "option", timestep=repr(physics.timestep), gravity=f"0 0 {-robot.gravity!r}",
+                  integrator="implicitfast")
+    default = ET.SubElement(root, "default")
+    ET.SubElement(default, "geom", contype="0", conaffinity="0", density="0")
+    world = ET.SubElement(root, "worldbody")
+    solref = f"{physics.contact_time_constant!r} {physics.contact_damping_ratio!r}"
+    ET.SubElement(world, "geom", name="ground", type="plane", size="0 0 1", contype="1",
+                  conaffinity="1", friction=f"{physics.foot_friction!r} 0.005 0.0001",
+                  solref=solref)
+    z0 = standing_height(robot, physics, standing)
+    trunk = ET.SubElement(world, "body", name="trunk", pos=f"0 0 {z0!r}")
+    if physics.base == "free":
+        ET.SubElement(trunk, "freejoint", name="base")
+    else:
+        ET.SubElement(trunk, "joint", name="rig_x", type="slide", axis="1 0 0")
+        ET.SubElement(trunk, "joint", name="rig_z", type="slide", axis="0 0 1")
+        ET.SubElement(trunk, "joint", name="rig_pitch", type="hinge", axis="0 1 0")
+    ET.SubElement(trunk, "inertial", pos="0 0 0", mass=repr(robot.body_mass),
+                  diaginertia=_fmt(trunk_inertia(robot, physics)))
+    ET.SubElement(trunk, "geom", name="trunk", type="box",
+                  size=_fmt(np.asarray(physics.body_size) / 2), contype="1", conaffinity="0",
+                  solref=solref)
+    ET.SubElement(trunk, "site", name="imu", pos="0 0 0")
+    (hip_parent, hip_child), (knee_parent, knee_child) = mount_directions(robot)
+    tendon = ET.SubElement(root, "tendon")
+    actuator = ET.SubElement(root, "actuator")
+    for name, hip_x in zip(robot.leg_names, robot.hip_x):
+        y = leg_side(physics, name) * physics.hip_offset_y
+        hip_axis = np.array([hip_x, y, robot.hip_offset_z - leg.hip_length])
+        hip_cyl, knee_cyl = (f"{name}_{s}" for s in robot.actuator_suffixes)
+        hip_joint, knee_joint = (f"{name}_{j}" for j in robot.joint_names)
+        ET.SubElement(trunk, "site", name=f"{name}_hip", pos=_fmt(hip_axis + [0, 0, leg.hip_length]))
+        ET.SubElement(trunk, "site", name=f"{hip_cyl}_base",
+                      pos=_fmt(hip_axis + act.a[0] * direction(hip_parent)))
+        thigh = ET.SubElement(trunk, "body", name=f"{name}_thigh", pos=_fmt(hip_axis))
+        ET.SubElement(thigh, "joint", name=hip_joint, type="hinge", axis="0 1 0")
+        ET.SubElement(thigh, "inertial", mass=repr(leg.thigh_mass),
+                      pos=_fmt(com_offset(leg.thigh_com_distance, leg.thigh_com_angle)),
+                      diaginertia=_fmt([leg.thigh_inertia] * 3))
+        ET.SubElement(thigh, "geom", type="capsule", size="0.025",
+                      fromto=_fmt([0, 0, 0, 0, 0, -leg.thigh_length]))
+        ET.SubElement(thigh, "site", name=f"{hip_cyl}_rod", pos=_fmt(act.b[0] * direction(hip_child)))
+        knee_axis = np.array([0.0, 0.0, -leg.thigh_length])
+        ET.SubElement(thigh, "site", name=f"{knee_cyl}_base",
+                      pos=_fmt(knee_axis + act.a[1] * direction(knee_parent)))
+        shank = ET.SubElement(thigh, "body", name=f"{name}_shank", pos=_fmt(knee_axis))
+        ET.SubElement(shank, "joint", name=knee_joint, type="hinge", axis="0 1 0")
+        ET.SubElement(shank, "inertial", mass=repr(leg.shank_mass),
+                      pos=_fmt(com_offset(leg.shank_com_distance, leg.shank_com_angle)),
+                      diaginertia=_fmt([leg.shank_inertia] * 3))
+        ET.SubElement(shank, "geom", type="capsule", size="0.02",
+                      fromto=_fmt([0, 0, 0, 0, 0, -leg.shank_length]))
+        ET.SubElement(shank, "site", name=f"{knee_cyl}_rod",
+                      pos=_fmt(act.b[1] * direction(knee_child)))
+        foot = _fmt([0, 0, -leg.shank_length])
+        ET.SubElement(shank, "geom", name=f"{name}_foot", type="sphere", pos=foot,
+                      size=repr(physics.foot_radius), contype="1", conaffinity="0",
+                      friction=f"{physics.foot_friction!r} 0.005 0.0001", solref=solref,
+                      condim="3")
+        ET.SubElement(shank, "site", name=f"{name}_foot", pos=foot,
+                      size=repr(physics.foot_radius))
+        for i, cyl in enumerate((hip_cyl, knee_cyl)):
+            spatial = ET.SubElement(tendon, "spatial", name=cyl,
+                                    range=_fmt([act.stroke_min[i], act.stroke_max[i]]))
+            ET.SubElement(spatial, "site", site=f"{cyl}_base")
+            ET.SubElement(spatial, "site", site=f"{cyl}_rod")
+            limit = act.max_force[i]
+            ET.SubElement(actuator, "general", name=cyl, tendon=cyl, gainprm="1",
+                          biasprm="0 0 0", ctrlrange=_fmt([-limit, limit]),
+                          forcerange=_fmt([-limit, limit]))
+    ET.indent(root)
+    return ET.tostring(root, encoding="unicode")
+

@@ -1,0 +1,153 @@
+"""Trajectory and twin in one process, as fast as the machine allows (no DDS graph).
+
+The setpoints are what ``trajectory_publisher`` sends (the same ``GaitSchedule``, at its
+``publish_rate``, stamped on its grid); the twin takes each one as it would off the bus and runs
+its controller and sensors at ``control_rate``. The result holds every sensor sample, the body's
+motion and the foot forces, ready to be written as a rosbag2 bag (``recording``).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Optional
+
+import numpy as np
+
+from ..live.schedule import GaitSchedule
+from ..model.errors import InvalidParameterError
+from ..model.params import Gait, RobotParameters
+from .controller import JointCommand
+from .params import PhysicsParameters
+from .twin import Twin
+
+BLOCK_SECONDS = 1.0      # setpoints are computed a second at a time (one vectorised call)
+
+
+@dataclass
+class TwinRun:
+    """What the twin's sensors read over a run (times from the simulation clock, s)."""
+
+    gait: Gait
+    support_model: str
+    t: np.ndarray                 # (N,) sample times
+    length: np.ndarray            # (N, n_legs, 2) m, as the sensors report them (noise added)
+    force: np.ndarray             # (N, n_legs, 2) N, package sign, as reported
+    theta: np.ndarray             # (N, n_legs, 2) rad, measured
+    theta_dot: np.ndarray         # (N, n_legs, 2) rad/s
+    effort: np.ndarray            # (N, n_legs, 2) N m, MuJoCo's joint torque of the cylinders
+    setpoint_t: np.ndarray        # (P,) setpoint stamps
+    setpoint: dict                # theta, theta_dot, torque: (P, n_legs, 2)
+    body_t: np.ndarray            # (M,) body samples (every ``state_every`` control ticks)
+    body_position: np.ndarray     # (M, 3) m
+    body_quaternion: np.ndarray   # (M, 4) w x y z
+    body_velocity: np.ndarray     # (M, 3) m/s
+    body_rate: np.ndarray         # (M, 3) rad/s
+    foot_force: np.ndarray        # (M, n_legs, 3) N
+    fell: Optional[str] = None    # why the run ended early, if it did
+    fall_time: Optional[float] = None
+    saturated_ticks: int = 0
+    wall_seconds: float = 0.0
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def duration(self) -> float:
+        """Simulated seconds."""
+        return float(self.t[-1] - self.t[0]) if self.t.size else 0.0
+
+
+def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
+             support_model: str, duration: float, *, publish_rate: float = 500.0,
+             state_rate: float = 100.0, length_noise: float = 0.0, force_noise: float = 0.0,
+             seed: int = 1, stop_on_fall: bool = True,
+             progress: Optional[Callable[[float], None]] = None) -> TwinRun:
+    """Walk ``gait`` for ``duration`` s on the twin; see :class:`TwinRun`.
+
+    Raises:
+        InvalidParameterError: rates that do not divide the control rate.
+    """
+    rate = physics.control_rate
+    every = _ratio(rate, publish_rate, "publish_rate")
+    state_every = _ratio(rate, state_rate, "state_rate")
+    n = int(round(duration * rate))
+    n_legs = len(robot.leg_names)
+    schedule = GaitSchedule(robot, gait, support_model, 0.0)
+    twin = Twin(robot, physics, standing=gait.standing_height)
+    twin.reset(schedule.state_at(np.array([0.0])).theta[0])
+    rng = np.random.default_rng(seed)
+    shape = (n, n_legs, 2)
+    out = {k: np.empty(shape) for k in ("length", "force", "theta", "theta_dot", "effort")}
+    n_sp = (n + every - 1) // every
+    sp_t = np.arange(n_sp) * (every / rate)
+    sp = {k: np.empty((n_sp, n_legs, 2)) for k in ("theta", "theta_dot", "torque")}
+    n_body = (n + state_every - 1) // state_every
+    body = {"t": np.empty(n_body), "p": np.empty((n_body, 3)), "q": np.empty((n_body, 4)),
+            "v": np.empty((n_body, 3)), "w": np.empty((n_body, 3)),
+            "f": np.empty((n_body, n_legs, 3))}
+    d = twin.data
+    act, qi, di = twin.actuator_index, twin.qpos_index, twin.dof_index
+    block = max(1, int(BLOCK_SECONDS * publish_rate))
+    fell, fall_time, stop = None, None, n
+    wall = time.perf_counter()
+    for k in range(n):
+        t = k / rate
+        if k % every == 0:
+            j = k // every
+            if j % block == 0:
+                state = schedule.state_at(sp_t[j:j + block])
+                for key, arr in (("theta", state.theta), ("theta_dot", state.theta_dot),
+                                 ("torque", state.torque)):
+                    sp[key][j:j + arr.shape[0]] = arr
+            twin.command = JointCommand(float(sp_t[j]), sp["theta"][j], sp["theta_dot"][j],
+                                        sp["torque"][j])
+        out["length"][k] = d.actuator_length[act]
+        out["theta"][k] = d.qpos[qi]
+        out["theta_dot"][k] = d.qvel[di]
+        twin.control(t)
+        twin.step()
+        out["force"][k] = -d.actuator_force[act]
+        out["effort"][k] = d.qfrc_actuator[di]
+        if k % state_every == 0:
+            i = k // state_every
+            b = twin.body()
+            body["t"][i] = t
+            body["p"][i], body["q"][i] = b.position, b.quaternion
+            body["v"][i], body["w"][i] = b.linear_velocity, b.angular_velocity
+            body["f"][i] = twin.foot_forces()
+            why = twin.fallen()
+            if why and fell is None:
+                fell, fall_time = why, t
+                if stop_on_fall:
+                    stop = k + 1
+                    break
+            if progress is not None and i % 100 == 0:
+                progress(t)
+    wall = time.perf_counter() - wall
+    n_body_used = (stop + state_every - 1) // state_every
+    length = out["length"][:stop]
+    force = out["force"][:stop]
+    if length_noise > 0:
+        length = length + rng.normal(0.0, length_noise, length.shape)
+    if force_noise > 0:
+        force = force + rng.normal(0.0, force_noise, force.shape)
+    n_sp_used = (stop + every - 1) // every
+    return TwinRun(
+        gait=gait, support_model=support_model, t=np.arange(stop) / rate, length=length,
+        force=force, theta=out["theta"][:stop], theta_dot=out["theta_dot"][:stop],
+        effort=out["effort"][:stop], setpoint_t=sp_t[:n_sp_used],
+        setpoint={k: v[:n_sp_used] for k, v in sp.items()},
+        body_t=body["t"][:n_body_used], body_position=body["p"][:n_body_used],
+        body_quaternion=body["q"][:n_body_used], body_velocity=body["v"][:n_body_used],
+        body_rate=body["w"][:n_body_used], foot_force=body["f"][:n_body_used],
+        fell=fell, fall_time=fall_time, saturated_ticks=twin.controller.saturated,
+        wall_seconds=wall,
+        meta={"control_rate": rate, "publish_rate": publish_rate, "state_rate": state_rate,
+              "base": physics.base, "kp": list(physics.kp), "kd": list(physics.kd),
+              "length_noise": length_noise, "force_noise": force_noise, "seed": seed})
+
+
+def _ratio(rate: float, other: float, name: str) -> int:
+    every = rate / other
+    if not (other > 0 and every >= 1 and abs(every - round(every)) < 1e-9):
+        raise InvalidParameterError(name, other, f"must divide the twin's control rate "
+                                                 f"({rate:g} Hz) into whole ticks")
+    return int(round(every))

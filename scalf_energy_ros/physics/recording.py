@@ -1,0 +1,154 @@
+"""A twin run as a rosbag2 bag with the topics and types the live system records.
+
+``scalf/cylinder_states`` (every sample), ``scalf/joint_setpoints`` (what the publisher sent),
+``scalf/gait_parameters`` (latched, once), ``scalf/odom`` (the body's measured motion),
+``joint_states`` (measured position, velocity, effort) and ``scalf/foot_contacts``, all stamped
+``start + simulation time``; log times equal the stamps (a bag recorded off a perfect bus). The
+bag is written through :class:`~scalf_energy_ros.bag.writer.DurableBagWriter` (MCAP with CRCs),
+so ``scalf-energy analyze`` reads it like any recording.
+"""
+from __future__ import annotations
+
+import heapq
+import pathlib
+from typing import Iterator, Tuple
+
+import numpy as np
+
+from .. import topics
+from ..bag.typestore import CYLINDER_STATE, GAIT_PARAMETERS, typestore
+from ..bag.writer import DurableBagWriter
+from ..live.schedule import GaitSegment
+from ..model.params import RobotParameters
+from .offline import TwinRun
+
+FOOT_CONTACTS = "scalf_energy_msgs/msg/FootContacts"
+JOINT_STATE = "sensor_msgs/msg/JointState"
+ODOMETRY = "nav_msgs/msg/Odometry"
+CONTACT_THRESHOLD = 1.0     # N: a foot with a smaller normal force counts as in the air
+
+
+def _topic(name: str, namespace: str) -> str:
+    return topics.in_namespace(name, namespace)
+
+
+class _Builder:
+    """rosbags message objects of the package's types (all fields given, as rosbags wants)."""
+
+    def __init__(self, start: float, base_frame: str = "base_link", odom_frame: str = "odom"):
+        self.T = typestore().types
+        self.start = start
+        self.base, self.odom_frame = base_frame, odom_frame
+
+    def stamp(self, t: float):
+        ns = int(round((self.start + t) * 1e9))
+        return self.T["builtin_interfaces/msg/Time"](sec=ns // 1_000_000_000,
+                                                     nanosec=ns % 1_000_000_000)
+
+    def header(self, t: float, frame: str):
+        return self.T["std_msgs/msg/Header"](stamp=self.stamp(t), frame_id=frame)
+
+    def vector(self, v):
+        return self.T["geometry_msgs/msg/Vector3"](x=float(v[0]), y=float(v[1]), z=float(v[2]))
+
+    def cylinders(self, t, names, length, force):
+        return self.T[CYLINDER_STATE](header=self.header(t, self.base), name=names,
+                                      length=np.ascontiguousarray(length, float).ravel(),
+                                      force=np.ascontiguousarray(force, float).ravel())
+
+    def joints(self, t, names, position, velocity, effort):
+        return self.T[JOINT_STATE](header=self.header(t, ""), name=names,
+                                   position=np.ascontiguousarray(position, float).ravel(),
+                                   velocity=np.ascontiguousarray(velocity, float).ravel(),
+                                   effort=np.ascontiguousarray(effort, float).ravel())
+
+    def gait(self, seg: GaitSegment):
+        g = seg.gait
+        return self.T[GAIT_PARAMETERS](
+            header=self.header(seg.begin, self.base), step_length=float(g.step_length),
+            gait_cycle=float(g.gait_cycle), step_height=float(g.step_height),
+            standing_height=float(g.standing_height), duty_cycle=float(g.duty_cycle),
+            velocity=float(seg.velocity), support_model=seg.support_model,
+            cycle_start=self.stamp(seg.begin), blend_duration=float(seg.blend_duration))
+
+    def odometry(self, t, position, quaternion, velocity, rate):
+        T = self.T
+        w, x, y, z = (float(v) for v in quaternion)
+        pose = T["geometry_msgs/msg/PoseWithCovariance"](
+            pose=T["geometry_msgs/msg/Pose"](
+                position=T["geometry_msgs/msg/Point"](x=float(position[0]), y=float(position[1]),
+                                                      z=float(position[2])),
+                orientation=T["geometry_msgs/msg/Quaternion"](x=x, y=y, z=z, w=w)),
+            covariance=np.zeros(36))
+        twist = T["geometry_msgs/msg/TwistWithCovariance"](
+            twist=T["geometry_msgs/msg/Twist"](linear=self.vector(velocity),
+                                               angular=self.vector(rate)),
+            covariance=np.zeros(36))
+        return T[ODOMETRY](header=self.header(t, self.odom_frame), child_frame_id=self.base,
+                           pose=pose, twist=twist)
+
+    def contacts(self, t, legs, forces):
+        return self.T[FOOT_CONTACTS](
+            header=self.header(t, self.odom_frame), leg_name=legs,
+            force=[self.vector(f) for f in forces],
+            contact=np.asarray([f[2] > CONTACT_THRESHOLD for f in forces], dtype=bool))
+
+
+def run_messages(robot: RobotParameters, run: TwinRun, start: float, namespace: str = "/"
+                 ) -> Iterator[Tuple[str, str, int, object]]:
+    """``(topic, type, log time ns, message)`` of a run, in time order."""
+    b = _Builder(start)
+    actuators, joints = list(robot.actuator_names), list(robot.joint_names_full)
+    legs = list(robot.leg_names)
+    seg = GaitSegment(run.gait, run.support_model, 0.0, 0.0)
+
+    def ns(t: float) -> int:
+        return int(round((start + t) * 1e9))
+
+    def gait():
+        yield 0.0, 0, (_topic(topics.GAIT_PARAMETERS, namespace), GAIT_PARAMETERS, b.gait(seg))
+
+    def cylinders():
+        topic = _topic(topics.CYLINDER_STATES, namespace)
+        for k, t in enumerate(run.t):
+            yield t, 3, (topic, CYLINDER_STATE, b.cylinders(t, actuators, run.length[k],
+                                                          run.force[k]))
+
+    def setpoints():
+        topic = _topic(topics.JOINT_SETPOINTS, namespace)
+        sp = run.setpoint
+        for k, t in enumerate(run.setpoint_t):
+            yield t, 1, (topic, JOINT_STATE, b.joints(t, joints, sp["theta"][k],
+                                                      sp["theta_dot"][k], sp["torque"][k]))
+
+    def states():
+        odom = _topic(topics.ODOM, namespace)
+        js = _topic(topics.JOINT_STATES, namespace)
+        feet = _topic(topics.FOOT_CONTACTS, namespace)
+        k_of = np.searchsorted(run.t, run.body_t)
+        for i, t in enumerate(run.body_t):
+            k = min(int(k_of[i]), run.t.size - 1)
+            yield t, 2, (odom, ODOMETRY, b.odometry(t, run.body_position[i],
+                                                    run.body_quaternion[i],
+                                                    run.body_velocity[i], run.body_rate[i]))
+            yield t, 4, (js, JOINT_STATE, b.joints(t, joints, run.theta[k], run.theta_dot[k],
+                                                   run.effort[k]))
+            yield t, 5, (feet, FOOT_CONTACTS, b.contacts(t, legs, run.foot_force[i]))
+
+    merged = heapq.merge(gait(), setpoints(), states(), cylinders(), key=lambda e: (e[0], e[1]))
+    for t, _, (topic, msgtype, msg) in merged:
+        yield topic, msgtype, ns(t), msg
+
+
+def write_run_bag(path, robot: RobotParameters, run: TwinRun, start: float, *,
+                  storage: str = "mcap", namespace: str = "/") -> DurableBagWriter:
+    """Write the run's bag to the new directory ``path``."""
+    store = typestore()
+    out = DurableBagWriter(pathlib.Path(path), storage, flush_interval=1e9)
+    try:
+        for topic, msgtype, stamp, msg in run_messages(robot, run, start, namespace):
+            out.add_topic(topic, msgtype)
+            out.write(topic, stamp, bytes(store.serialize_cdr(msg, msgtype)))
+    finally:
+        out.close()
+    return out

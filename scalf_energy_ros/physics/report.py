@@ -1,0 +1,99 @@
+"""What a twin run measured against what the model predicts, from its recorded bag.
+
+The measured side is ``analyze_bag`` of the run's bag (the same code as ``scalf-energy analyze``
+and, by construction, the live monitor); the predicted side is ``predict_energy`` of the gait.
+"""
+from __future__ import annotations
+
+import math
+import pathlib
+from typing import Optional
+
+import numpy as np
+
+from ..bag.analysis import analyze_bag
+from ..model.energy import joint_power
+from ..model.params import RobotParameters
+from ..model.sensors import process_batch
+from ..live.schedule import GaitSchedule
+from .offline import TwinRun
+
+
+def summarize(robot: RobotParameters, run: TwinRun, bag: pathlib.Path) -> dict:
+    """The run's figures: motion, measured vs predicted energy, speed of the simulation."""
+    result = analyze_bag(bag, robot)
+    s, pred = result.summary, result.prediction
+    g = run.gait
+    travelled = float(run.body_position[-1, 0] - run.body_position[0, 0]) if run.body_t.size else 0.0
+    duration = run.duration
+    measured = s.get("energy_cost_j_per_m", float("nan"))
+    predicted = pred.get("energy_cost_j_per_m", float("nan"))
+    z = run.body_position[:, 2]
+    pitch = np.array([_pitch(q) for q in run.body_quaternion])
+    return {
+        "gait": g.as_dict(), "support_model": run.support_model, "twin": dict(run.meta),
+        "simulated_s": duration, "wall_s": run.wall_seconds,
+        "real_time_factor": duration / run.wall_seconds if run.wall_seconds > 0 else None,
+        "fell": run.fell, "fall_time_s": run.fall_time,
+        "distance_m": travelled,
+        "velocity_m_s": travelled / duration if duration > 0 else float("nan"),
+        "velocity_paper_m_s": float(g.paper_velocity()),
+        "velocity_physical_m_s": float(g.stance_velocity()),
+        "body_height_m": [float(z.min()), float(z.max())] if z.size else None,
+        "body_pitch_rad": [float(pitch.min()), float(pitch.max())] if pitch.size else None,
+        "saturated_ticks": run.saturated_ticks,
+        "measured_energy_j": s.get("energy_j"),
+        "measured_energy_cost_j_per_m": measured,
+        "measured_whole_cycles": s.get("whole_cycles"),
+        "distance_source": s.get("distance_source"),
+        "predicted_energy_cost_j_per_m": predicted,
+        "predicted_energy_per_cycle_j": pred.get("robot_energy_per_cycle_j"),
+        "measured_over_predicted": measured / predicted
+        if math.isfinite(measured) and predicted else float("nan"),
+        "samples_used": s.get("samples_used"), "samples_rejected": s.get("samples_rejected"),
+    }
+
+
+def _pitch(q) -> float:
+    w, x, y, z = (float(v) for v in q)
+    return math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+
+
+def leg_power(robot: RobotParameters, run: TwinRun, leg: str = "rf", cycles: int = 5):
+    """(t, measured power, model power) of one leg over the last ``cycles`` cycles, W.
+
+    Measured: the sensor path (Eq. 42-44, 34, 35) on the twin's cylinder samples; model: the
+    model's joint power along the same gait at the same times."""
+    i = list(robot.leg_names).index(leg)
+    span = cycles * run.gait.gait_cycle
+    sel = run.t >= max(run.t[-1] - span, 0.0)
+    batch = process_batch(robot, run.t[sel], run.length[sel], run.force[sel])
+    est = batch.estimate
+    measured = est.power[:, i, :].sum(-1)
+    state = GaitSchedule(robot, run.gait, run.support_model, 0.0).state_at(est.t)
+    mech, fric = joint_power(robot, state)
+    return est.t, measured, (mech + fric)[:, i, :].sum(-1)
+
+
+def plot_leg_power(robot: RobotParameters, run: TwinRun, path: pathlib.Path,
+                   leg: str = "rf", summary: Optional[dict] = None) -> None:
+    """A figure like the paper's Fig. 12: measured and model power of one leg over 5 cycles."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    t, measured, model = leg_power(robot, run, leg)
+    fig, ax = plt.subplots(figsize=(8, 3.8), dpi=110)
+    ax.plot(t - t[0], measured, "-", lw=1.0, label=f"{leg.upper()} measured (physics twin)")
+    ax.plot(t - t[0], model, "--", lw=1.2, label=f"{leg.upper()} model (Eq. 34)")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("power (W)")
+    title = f"{leg.upper()} leg power over 5 cycles"
+    if summary:
+        title += (f": measured {summary['measured_energy_cost_j_per_m']:.0f} J/m, "
+                  f"model {summary['predicted_energy_cost_j_per_m']:.0f} J/m")
+    ax.set_title(title, fontsize=10)
+    ax.legend(loc="upper right", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

@@ -1,0 +1,215 @@
+"""The simulated SCalf: joint commands in, what its sensors read out (MuJoCo; no ROS).
+
+Everything a reading holds is MuJoCo's: the cylinder lengths and velocities are the tendons'
+``actuator_length`` and ``actuator_velocity``, the forces ``actuator_force`` (negated: the
+package's sign is positive for tension, docs/errata.md), the joint effort is the torque MuJoCo's
+tendon geometry makes of those forces, the body's motion and the foot contact forces come from
+the integration and the contact solver. Arrays are (n_legs, 2) in the config's leg and joint
+order, matched to MuJoCo's objects by name once, at start.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from ..model import hydraulics
+from ..model.params import RobotParameters
+from .controller import JointCommand, JointController, finite_command
+from .mjcf import build_mjcf, standing_height
+from .params import PhysicsParameters
+
+
+@dataclass(frozen=True)
+class TwinReading:
+    """One sample of the twin's sensors at simulation time ``t``."""
+
+    t: float
+    cylinder_length: np.ndarray     # (n_legs, 2) m
+    cylinder_velocity: np.ndarray   # (n_legs, 2) m/s
+    cylinder_force: np.ndarray      # (n_legs, 2) N, the package's sign (tension positive)
+    theta: np.ndarray               # (n_legs, 2) rad
+    theta_dot: np.ndarray           # (n_legs, 2) rad/s
+    effort: np.ndarray              # (n_legs, 2) N m, joint torque of the cylinder forces
+
+
+@dataclass(frozen=True)
+class BodyState:
+    """The trunk's measured motion in the world (odom) frame."""
+
+    position: np.ndarray            # (3,) m
+    quaternion: np.ndarray          # (4,) w, x, y, z
+    linear_velocity: np.ndarray     # (3,) m/s, world frame
+    angular_velocity: np.ndarray    # (3,) rad/s, world frame
+
+    @property
+    def roll_pitch(self):
+        """Roll and pitch of the trunk, rad."""
+        w, x, y, z = (float(v) for v in self.quaternion)
+        roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+        pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+        return roll, pitch
+
+
+def joint_limits(robot: RobotParameters) -> np.ndarray:
+    """(2, 2) [[hip min, hip max], [knee min, knee max]] joint angles the strokes allow (Eq. 42)."""
+    act = robot.actuator
+    ends = hydraulics.joint_angles(act, np.array([act.stroke_min, act.stroke_max]))
+    return np.sort(ends, axis=0).T
+
+
+def command_problem(robot: RobotParameters, cmd: JointCommand) -> Optional[str]:
+    """Why the twin refuses a joint command (None if it takes it): the rule of its inputs."""
+    if not finite_command(cmd):
+        return "non-finite setpoint"
+    lim = joint_limits(robot)
+    if np.any(cmd.position < lim[:, 0]) or np.any(cmd.position > lim[:, 1]):
+        return "setpoint outside the joint range of the strokes"
+    if np.any(np.abs(cmd.velocity) > robot.limits.max_joint_speed):
+        return "setpoint joint speed above max_joint_speed"
+    if np.any(np.abs(cmd.effort) > np.max(robot.actuator.max_force) * np.max(robot.actuator.b)
+              + np.max(robot.actuator.max_force) * np.max(robot.actuator.a)):
+        return "feed-forward torque beyond what the cylinders can give"
+    return None
+
+
+class Twin:
+    """SCalf in MuJoCo with its joint controller."""
+
+    def __init__(self, robot: RobotParameters, physics: PhysicsParameters, *,
+                 standing: float = 0.6) -> None:
+        import mujoco
+        self._mj = mujoco
+        self.robot, self.physics = robot, physics
+        self.xml = build_mjcf(robot, physics, standing=standing)
+        self.model = mujoco.MjModel.from_xml_string(self.xml)
+        self.data = mujoco.MjData(self.model)
+        self.controller = JointController(robot, physics)
+        self.substeps = physics.substeps
+        self.dt = 1.0 / physics.control_rate
+        n = len(robot.leg_names)
+        name = lambda kind, s: mujoco.mj_name2id(self.model, kind, s)  # noqa: E731
+        joints = [name(mujoco.mjtObj.mjOBJ_JOINT, j) for j in robot.joint_names_full]
+        self.qpos_index = self.model.jnt_qposadr[joints].reshape(n, 2)
+        self.dof_index = self.model.jnt_dofadr[joints].reshape(n, 2)
+        self.actuator_index = np.array([name(mujoco.mjtObj.mjOBJ_ACTUATOR, a)
+                                        for a in robot.actuator_names]).reshape(n, 2)
+        self.foot_geoms = np.array([name(mujoco.mjtObj.mjOBJ_GEOM, f"{leg}_foot")
+                                    for leg in robot.leg_names])
+        self.trunk = name(mujoco.mjtObj.mjOBJ_BODY, "trunk")
+        self.start_height = standing_height(robot, physics, standing)
+        mujoco.mj_forward(self.model, self.data)
+        self._moment_index = self._moment_positions()
+        self.command: Optional[JointCommand] = None
+        self._force = np.zeros((n, 2))
+
+    def _moment_positions(self) -> np.ndarray:
+        """Where each actuator's moment about its own joint sits in the sparse moment array."""
+        d = self.data
+        out = np.empty(self.actuator_index.shape, dtype=np.int64)
+        for (i, j), act in np.ndenumerate(self.actuator_index):
+            adr, nnz = int(d.moment_rowadr[act]), int(d.moment_rownnz[act])
+            cols = np.asarray(d.moment_colind[adr:adr + nnz])
+            hit = np.flatnonzero(cols == self.dof_index[i, j])
+            if hit.size != 1:
+                raise RuntimeError(f"actuator {act} has no moment about its joint")
+            out[i, j] = adr + hit[0]
+        return out
+
+    # -- state ---------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        """Simulation time, s."""
+        return float(self.data.time)
+
+    def reset(self, theta, *, height: Optional[float] = None) -> None:
+        """Joints at ``theta`` (n_legs, 2), at rest, trunk at ``height`` (default: standing)."""
+        d = self.data
+        self._mj.mj_resetData(self.model, d)
+        d.qpos[self.qpos_index] = np.asarray(theta, dtype=float)
+        if height is not None:
+            z = height - self.start_height
+            if self.physics.base == "free":
+                d.qpos[2] = height
+            else:
+                d.qpos[1] = z
+        self._mj.mj_forward(self.model, d)
+        self._force[:] = 0.0
+
+    def set_joint_angles(self, theta) -> None:
+        """Place the joints (kinematics only: lengths, moments, sites) without stepping."""
+        self.data.qpos[self.qpos_index] = np.asarray(theta, dtype=float)
+        self._mj.mj_forward(self.model, self.data)
+
+    def moment(self) -> np.ndarray:
+        """dc/dtheta of each cylinder about its joint (MuJoCo's tendon Jacobian), m/rad."""
+        return np.asarray(self.data.actuator_moment)[self._moment_index]
+
+    def read(self) -> TwinReading:
+        """The sensors now."""
+        d = self.data
+        act = self.actuator_index
+        return TwinReading(
+            t=float(d.time),
+            cylinder_length=np.asarray(d.actuator_length)[act].copy(),
+            cylinder_velocity=np.asarray(d.actuator_velocity)[act].copy(),
+            cylinder_force=-np.asarray(d.actuator_force)[act],
+            theta=np.asarray(d.qpos)[self.qpos_index].copy(),
+            theta_dot=np.asarray(d.qvel)[self.dof_index].copy(),
+            effort=np.asarray(d.qfrc_actuator)[self.dof_index].copy())
+
+    def body(self) -> BodyState:
+        """The trunk's pose and velocity in the world frame."""
+        d = self.data
+        vel = np.zeros(6)
+        self._mj.mj_objectVelocity(self.model, d, self._mj.mjtObj.mjOBJ_BODY, self.trunk, vel, 0)
+        return BodyState(position=np.asarray(d.xpos[self.trunk]).copy(),
+                         quaternion=np.asarray(d.xquat[self.trunk]).copy(),
+                         linear_velocity=vel[3:].copy(), angular_velocity=vel[:3].copy())
+
+    def fallen(self) -> Optional[str]:
+        """Why the robot counts as fallen (None while it stands): trunk low or tilted."""
+        body = self.body()
+        if body.position[2] < self.physics.fall_height:
+            return f"trunk at {body.position[2]:.3f} m, below fall_height"
+        roll, pitch = body.roll_pitch
+        if max(abs(roll), abs(pitch)) > self.physics.fall_pitch:
+            return f"trunk tilted (roll {roll:.2f}, pitch {pitch:.2f} rad) beyond fall_pitch"
+        return None
+
+    def foot_forces(self) -> np.ndarray:
+        """Ground force on each foot in the world frame, (n_legs, 3) N (zero in the air)."""
+        m, d = self.model, self.data
+        out = np.zeros((len(self.foot_geoms), 3))
+        f6 = np.zeros(6)
+        for k in range(d.ncon):
+            c = d.contact[k]
+            for leg, geom in enumerate(self.foot_geoms):
+                if geom in (c.geom1, c.geom2):
+                    self._mj.mj_contactForce(m, d, k, f6)
+                    world = np.asarray(c.frame).reshape(3, 3).T @ f6[:3]
+                    # the force is geom1's on geom2 along the normal from geom1 to geom2
+                    out[leg] += world if geom == c.geom2 else -world
+        return out
+
+    # -- control -------------------------------------------------------------------------
+    def actuate(self, force_mujoco) -> None:
+        """Hold these cylinder forces (MuJoCo's sign) until the next control tick."""
+        self._force = np.asarray(force_mujoco, dtype=float)
+        self.data.ctrl[self.actuator_index] = self._force
+
+    def control(self, t: float) -> None:
+        """One control tick at time ``t`` (the command's clock): PD + feed-forward to forces."""
+        if self.command is None:
+            return
+        reading_theta = np.asarray(self.data.qpos)[self.qpos_index]
+        reading_rate = np.asarray(self.data.qvel)[self.dof_index]
+        tau = self.controller.torque(self.command, t, reading_theta, reading_rate)
+        self.actuate(self.controller.cylinder_force(tau, self.moment()))
+
+    def step(self) -> None:
+        """Advance one control period (``substeps`` MuJoCo steps under the held forces)."""
+        for _ in range(self.substeps):
+            self._mj.mj_step(self.model, self.data)

@@ -1,0 +1,233 @@
+"""The MuJoCo twin: its geometry against Eq. 36/42/44, its masses against the config, and what
+it does when it walks (no DDS here; tests/test_ros_physics.py puts it on the bus)."""
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+mujoco = pytest.importorskip("mujoco")
+
+from scalf_energy_ros.model import hydraulics  # noqa: E402
+from scalf_energy_ros.model.config import load_params  # noqa: E402
+from scalf_energy_ros.physics.controller import JointCommand  # noqa: E402
+from scalf_energy_ros.physics.mjcf import trunk_inertia  # noqa: E402
+from scalf_energy_ros.physics.offline import run_twin  # noqa: E402
+from scalf_energy_ros.physics.params import physics_from_params  # noqa: E402
+from scalf_energy_ros.physics.twin import Twin, command_problem, joint_limits  # noqa: E402
+from scalf_energy_ros.model.errors import ConfigError  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def physics():
+    return physics_from_params(load_params())
+
+
+@pytest.fixture(scope="module")
+def twin(robot, physics):
+    return Twin(robot, physics)
+
+
+def random_configurations(robot, n, seed=0):
+    lim = joint_limits(robot)
+    rng = np.random.default_rng(seed)
+    return rng.uniform(lim[:, 0], lim[:, 1], size=(n, len(robot.leg_names), 2))
+
+
+def test_joint_angle_from_mujoco_length_is_eq42(robot, twin):
+    """1,000 configurations inside the strokes: Eq. 42 of MuJoCo's actuator_length = qpos."""
+    worst = 0.0
+    for theta in random_configurations(robot, 1000):
+        twin.set_joint_angles(theta)
+        length = np.asarray(twin.data.actuator_length)[twin.actuator_index]
+        assert hydraulics.length_in_range(robot.actuator, length).all()
+        worst = max(worst, float(np.abs(hydraulics.joint_angles(robot.actuator, length)
+                                        - theta).max()))
+    print(f"max |Eq. 42(actuator_length) - qpos| = {worst:.2e} rad")
+    assert worst < 1e-9
+
+
+def test_joint_torque_from_mujoco_tendon_is_eq44(robot, twin):
+    """MuJoCo's torque of a cylinder force (its tendon Jacobian) = corrected Eq. 44, with the
+    package's sign (positive f is tension: MuJoCo's actuator force is -f)."""
+    rng = np.random.default_rng(1)
+    worst = 0.0
+    for theta in random_configurations(robot, 1000, seed=2):
+        twin.set_joint_angles(theta)
+        f = rng.uniform(-20000.0, 20000.0, size=theta.shape)
+        f[np.abs(f) < 100.0] = 100.0                 # relative error of a near-zero torque
+        twin.data.ctrl[twin.actuator_index] = -f
+        mujoco.mj_forward(twin.model, twin.data)
+        tau_mj = np.asarray(twin.data.qfrc_actuator)[twin.dof_index]
+        length = np.asarray(twin.data.actuator_length)[twin.actuator_index]
+        tau = hydraulics.joint_torque_from_force(robot.actuator, length, f)
+        worst = max(worst, float(np.abs(tau_mj / tau - 1.0).max()))
+    twin.data.ctrl[:] = 0.0
+    print(f"max relative |tau_MuJoCo / Eq. 44 - 1| = {worst:.2e}")
+    assert worst < 1e-9
+
+
+def test_the_printed_eq44_is_not_what_mujoco_computes(robot, twin):
+    """The paper's printed sqrt(1 - cos psi) (docs/errata.md) misses MuJoCo's torque by more
+    than 10 % somewhere in the stroke; the corrected sin psi does not (above)."""
+    act = robot.actuator
+    worst = 0.0
+    for theta in random_configurations(robot, 200, seed=3):
+        twin.set_joint_angles(theta)
+        c = np.asarray(twin.data.actuator_length)[twin.actuator_index]
+        a, b = act.a, act.b
+        cos_psi = (a ** 2 + c ** 2 - b ** 2) / (2 * a * c)
+        printed = a * np.sqrt(1 - cos_psi)
+        moment = np.abs(twin.moment())
+        worst = max(worst, float(np.abs(printed / moment - 1).max()))
+    assert worst > 0.1
+
+
+def test_masses_coms_and_inertias_are_the_config(robot, physics, twin):
+    m, leg = twin.model, robot.leg
+    body = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, i): i for i in range(m.nbody)}
+    assert m.body_mass[body["trunk"]] == robot.body_mass
+    np.testing.assert_allclose(m.body_inertia[body["trunk"]],
+                               np.sort(trunk_inertia(robot, physics)), rtol=1e-12)
+    for name in robot.leg_names:
+        for link, mass, dist, angle, inertia in (
+                ("thigh", leg.thigh_mass, leg.thigh_com_distance, leg.thigh_com_angle,
+                 leg.thigh_inertia),
+                ("shank", leg.shank_mass, leg.shank_com_distance, leg.shank_com_angle,
+                 leg.shank_inertia)):
+            i = body[f"{name}_{link}"]
+            assert m.body_mass[i] == mass
+            # COM at l_m along the link (straight down from the joint) turned by epsilon
+            expected = dist * np.array([-math.sin(angle), 0.0, -math.cos(angle)])
+            np.testing.assert_allclose(m.body_ipos[i], expected, atol=1e-12)
+            np.testing.assert_allclose(m.body_inertia[i], [inertia] * 3, rtol=1e-12)
+    legs = 4 * (leg.thigh_mass + leg.shank_mass)
+    assert math.isclose(float(m.body_mass.sum()), robot.body_mass + legs, rel_tol=1e-12)
+    assert math.isclose(float(m.body_mass.sum()), 225.36, rel_tol=1e-12)   # 200 + 4 (4.10 + 2.24)
+
+
+def test_cylinder_is_between_its_mounts_at_distances_a_and_b(robot, twin):
+    """Each tendon's sites are a_i and b_i from its joint axis (Table 2)."""
+    m, d = twin.model, twin.data
+    twin.set_joint_angles(random_configurations(robot, 1)[0])
+    for leg in robot.leg_names:
+        for i, (cyl, joint) in enumerate(zip(robot.actuator_suffixes, robot.joint_names)):
+            j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{leg}_{joint}")
+            axis = d.xanchor[j]
+            base = d.site_xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{leg}_{cyl}_base")]
+            rod = d.site_xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{leg}_{cyl}_rod")]
+            assert math.isclose(np.linalg.norm(base - axis), robot.actuator.a[i], rel_tol=1e-12)
+            assert math.isclose(np.linalg.norm(rod - axis), robot.actuator.b[i], rel_tol=1e-12)
+
+
+@pytest.mark.parametrize("beta", [0.5, 0.4])
+def test_rig_walks_60_s_without_falling(robot, gait, physics, beta):
+    g = gait.replace(duty_cycle=beta)
+    run = run_twin(robot, physics, g, "paper", 60.0)
+    assert run.fell is None, run.fell
+    z = run.body_position[:, 2]
+    stand = g.standing_height - robot.hip_offset_z + physics.foot_radius
+    assert np.all(np.abs(z - stand) < 0.10), (z.min(), z.max())      # docs/physics.md bounds
+    pitch = [2 * (q[0] * q[2] - q[3] * q[1]) for q in run.body_quaternion]
+    assert np.max(np.abs(pitch)) < 0.15
+    v = (run.body_position[-1, 0] - run.body_position[0, 0]) / run.duration
+    paper, physical = float(g.paper_velocity()), float(g.stance_velocity())
+    print(f"beta {beta}: {v * run.duration:.2f} m in {run.duration:.0f} s = {v:.3f} m/s; "
+          f"2S/T {paper:.3f}, S/(beta T) {physical:.3f}; {run.duration / run.wall_seconds:.1f}x "
+          f"real time")
+    # the feet push the body at the stance speed S/(beta T) (at beta 0.4: 1.25 m/s, not 2S/T)
+    assert abs(v / physical - 1.0) < 0.10
+
+
+def test_free_base_falls_sideways_in_open_loop(robot, gait, physics):
+    """An open-loop trot has nothing against roll: the free base goes over within seconds
+    (how long is reported; docs/physics.md)."""
+    run = run_twin(robot, physics.replace(base="free"), gait, "paper", 10.0)
+    print(f"free base: fell at {run.fall_time} s: {run.fell}")
+    assert run.fell is not None and "roll" in run.fell
+    assert 0.2 < run.fall_time < 10.0
+
+
+def test_same_seed_same_energy(robot, gait, physics, tmp_path):
+    from scalf_energy_ros.physics.recording import write_run_bag
+    from scalf_energy_ros.physics.report import summarize
+    energies = []
+    for k in range(2):
+        run = run_twin(robot, physics, gait, "paper", 3.0, length_noise=1e-5, force_noise=20.0,
+                       seed=7)
+        write_run_bag(tmp_path / f"b{k}", robot, run, 1.7e9)
+        energies.append(summarize(robot, run, tmp_path / f"b{k}")["measured_energy_j"])
+    other = run_twin(robot, physics, gait, "paper", 3.0, length_noise=1e-5, force_noise=20.0,
+                     seed=8)
+    write_run_bag(tmp_path / "b2", robot, other, 1.7e9)
+    assert abs(energies[0] - energies[1]) <= 1e-9 * energies[0]
+    assert summarize(robot, other, tmp_path / "b2")["measured_energy_j"] != energies[0]
+
+
+def test_forces_saturate_at_max_force(robot, gait, physics):
+    """A weak cylinder (max_force 1.5 kN) is clipped there, in the controller and in MuJoCo."""
+    import dataclasses
+    weak = dataclasses.replace(robot, actuator=dataclasses.replace(
+        robot.actuator, max_force=(1500.0, 1500.0)))
+    run = run_twin(weak, physics, gait, "paper", 1.0, stop_on_fall=False)
+    assert run.saturated_ticks > 0
+    assert np.abs(run.force).max() <= 1500.0 + 1e-9
+
+
+def test_command_rules(robot, gait):
+    theta = np.tile([-0.8, 1.6], (4, 1))
+    zero = np.zeros((4, 2))
+    assert command_problem(robot, JointCommand(0.0, theta, zero, zero)) is None
+    bad = theta.copy()
+    bad[0, 0] = np.nan
+    assert command_problem(robot, JointCommand(0.0, bad, zero, zero)) == "non-finite setpoint"
+    bad = theta.copy()
+    bad[2, 1] = 3.0
+    assert "joint range" in command_problem(robot, JointCommand(0.0, bad, zero, zero))
+    fast = zero.copy()
+    fast[1, 0] = robot.limits.max_joint_speed * 1.01
+    assert "speed" in command_problem(robot, JointCommand(0.0, theta, fast, zero))
+
+
+def test_physics_config_is_checked():
+    params = dict(load_params())
+    params["physics.control_rate"] = 1500.0          # not a whole number of 0.5 ms steps
+    with pytest.raises(ConfigError, match="control_rate"):
+        physics_from_params(params)
+    params = dict(load_params())
+    params["physics.kp"] = [1.0]
+    with pytest.raises(ConfigError, match="physics.kp"):
+        physics_from_params(params)
+    params = dict(load_params())
+    params["physics.base"] = "ceiling"
+    with pytest.raises(ConfigError, match="physics.base"):
+        physics_from_params(params)
+
+
+def cli(*args, timeout=300):
+    return subprocess.run([sys.executable, "-m", "scalf_energy_ros.cli", *args],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def test_simulate_bag_analyses_unchanged_and_energy_is_within_40_percent(tmp_path, robot, gait):
+    out = tmp_path / "sim"
+    r = cli("simulate", "--duration", "20", "--out", str(out), "--start-time", "1700000000",
+            "--json")
+    assert r.returncode == 0, r.stderr
+    report = json.loads(r.stdout)
+    assert report == json.loads((out / "simulate.json").read_text())
+    assert (out / "simulate_power.png").stat().st_size > 10_000
+    ratio = report["measured_over_predicted"]
+    print(f"default gait on the twin: measured {report['measured_energy_cost_j_per_m']:.1f} J/m,"
+          f" predicted {report['predicted_energy_cost_j_per_m']:.1f} J/m, ratio {ratio:.3f}")
+    assert abs(ratio - 1.0) < 0.40
+    a = cli("analyze", str(out / "bag"), "--json")
+    assert a.returncode == 0, a.stderr
+    analysed = json.loads(a.stdout)
+    assert analysed["summary"]["energy_j"] == report["measured_energy_j"]
+    assert analysed["summary"]["distance_source"] == "odometry"
+    assert set(analysed.get("topics", {}) or {}) >= set() and analysed["errors"] == []
