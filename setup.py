@@ -30,6 +30,7 @@ setup(
             "scalf-energy = scalf_energy_ros.cli.main:main",
             "trajectory_publisher = scalf_energy_ros.nodes.trajectory_publisher:main",
             "scalf_sim = scalf_energy_ros.nodes.scalf_sim:main",
+            "scalf_physics_sim = scalf_energy_ros.nodes.physics_sim:main",
             "energy_monitor = scalf_energy_ros.nodes.energy_monitor:main",
             "bag_recorder = scalf_energy_ros.nodes.bag_recorder:main",
         ],

@@ -89,6 +89,7 @@
       kp: [3000.0, 3000.0]           # joint PD stiffness (hip, knee), N m/rad
       kd: [100.0, 100.0]             # joint PD damping (hip, knee), N m s/rad: ~critical for the leg
       setpoint_hold: 0.05            # a setpoint is extrapolated this long, then held, s
+      setpoint_delay: 0.01           # setpoints are played back this late (a jitter buffer), s
       fall_height: 0.35              # trunk below this height (m) ...
       fall_pitch: 0.6                # ... or pitched/rolled more than this (rad) is a fall
 

@@ -64,10 +64,11 @@ def test_monitored_energy_cost_equals_predict(domain, probe, gait):
 
 
 def test_demo_command_runs_and_reports(tmp_path, domain):
-    """`scalf-energy demo` (what `make demo` runs) on a test-chosen domain."""
+    """`scalf-energy demo --robot kinematic` (the model's own replay) on a test-chosen domain:
+    measured equals the model."""
     from ros_harness import ros_env
     exe = [sys.executable, "-m", "scalf_energy_ros.cli", "demo", "--duration", "5",
-           "--out", str(tmp_path)]
+           "--robot", "kinematic", "--out", str(tmp_path)]
     r = subprocess.run(exe, capture_output=True, text=True, timeout=120, env=ros_env(domain))
     assert r.returncode == 0, r.stdout + r.stderr
     assert f"ROS domain {domain}" in r.stdout and "summary" in r.stdout

@@ -106,12 +106,28 @@ def test_hard_kill_is_recoverable(tmp_path, robot, domain, probe):
     assert analyze_bag(fixed, robot).ok
 
 
+def monitor_estimates(bag):
+    """(stamp s, energy J) of every scalf/energy message in the bag."""
+    from rosbags.highlevel import AnyReader
+    from scalf_energy_ros.bag.typestore import typestore
+    out = []
+    with AnyReader([bag], default_typestore=typestore()) as reader:
+        conns = [c for c in reader.connections if c.topic == "/scalf/energy"]
+        for conn, _, raw in reader.messages(connections=conns):
+            m = reader.deserialize(raw, conn.msgtype)
+            out.append((m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec, m.energy))
+    return out
+
+
 def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain):
+    """The demo (on the physics twin, its default robot) records a bag whose offline analysis
+    equals what the live monitor published."""
     exe = [sys.executable, "-m", "scalf_energy_ros.cli", "demo", "--duration", "8",
            "--out", str(tmp_path)]
     r = subprocess.run(exe, capture_output=True, text=True, timeout=180, env=ros_env(domain))
     assert r.returncode == 0, r.stdout + r.stderr
     assert "offline analysis of the recorded bag" in r.stdout
+    assert "physics twin" in r.stdout
     bag = next(tmp_path.glob("bag_*"))
     res = analyze_bag(bag, robot)
     assert res.ok, res.problems
@@ -120,8 +136,18 @@ def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain
     # the monitor and the recorder must have heard the same samples: a burst one of them drops
     # (a best-effort queue overflowing while the shared executor is busy) is a gap in it only
     assert live["gaps"] == 0 and res.summary["gaps"] == 0, (live, res.summary["gaps"])
-    offline_energy = live["offline_energy"]
-    assert offline_energy == pytest.approx(live["energy"], rel=1e-3)
+    # The recorder subscribes when discovery shows it the topic, up to a discovery period after
+    # the monitor: the bag may lack the first samples the monitor integrated (two runs under load
+    # lost 13 and 21 J of ~2550 that way). So compare the energy both integrated between two of
+    # the monitor's own estimates that lie inside the bag: the same samples on both sides.
+    estimates = monitor_estimates(bag)
+    t_first = res.summary["first_time"]
+    start_stamp, start_energy = next((t, e) for t, e in estimates if t > t_first + 0.5)
+    before = analyze_bag(bag, robot, end=start_stamp - t_first).summary["energy_j"]
+    live_delta = live["energy"] - start_energy
+    offline_delta = live["offline_energy"] - before
+    assert live_delta > 0.5 * live["energy"]
+    assert offline_delta == pytest.approx(live_delta, rel=1e-3)
     # energy cost over the same last whole cycles the monitor used
     done = [c for c in res.cycles if c["end"] <= live["stamp"]][-4:]
     offline_cost = sum(c["total_energy_j"] for c in done) / sum(c["distance_m"] for c in done)

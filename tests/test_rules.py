@@ -247,3 +247,10 @@ def _floats(snap):
             yield v
         elif isinstance(v, list):
             yield from (x for x in v if isinstance(x, float))
+
+
+def test_no_samples_is_no_reasons(robot):
+    """An empty block (a window that ends before a block's first sample) has no reasons."""
+    rules = SampleRules(robot, SensorPathConfig())
+    out = rules.cylinder_reasons(np.empty(0), np.empty((0, 4, 2)), np.empty((0, 4, 2)))
+    assert out.shape == (0,)

@@ -1,6 +1,8 @@
 """``scalf-energy demo``: the simulated SCalf on the local bus, monitored live.
 
-Brings up trajectory_publisher, scalf_sim and energy_monitor in one process (one executor) on
+Brings up trajectory_publisher, the robot (``--robot physics``: the MuJoCo twin
+scalf_physics_sim, the default; ``--robot kinematic``: scalf_sim, the model's own replay) and
+energy_monitor in one process (one executor) on
 loopback discovery, with ROS_DOMAIN_ID if set, else a free domain; prints a line per second and
 a summary; with ``--out`` writes the summary as JSON and a plot of power and energy cost.
 """
@@ -28,6 +30,9 @@ def register(sub) -> None:
                    help="output directory: the bag, demo_summary.json, demo_power.png and the "
                         "offline report (default: a new temporary directory)")
     p.add_argument("--no-record", action="store_true", help="do not record a bag")
+    p.add_argument("--robot", choices=("physics", "kinematic"), default="physics",
+                   help="the robot on the bus: the MuJoCo physics twin (default) or the "
+                        "kinematic replay of the model (scalf_sim)")
     p.add_argument("--domain-id", type=integer(0, 232), default=None,
                    help="ROS domain (default: $ROS_DOMAIN_ID, else a free one)")
     p.set_defaults(func=run)
@@ -87,7 +92,9 @@ def run(args) -> int:
     else:
         start = random.Random(os.getpid()).randrange(100, 200)
         domain = free_domain([start, start + 1, start + 2])
-    print(f"scalf-energy demo: simulated SCalf on ROS domain {domain} (loopback only), "
+    robot_name = ("physics twin (MuJoCo, scalf_physics_sim)" if args.robot == "physics"
+                  else "kinematic replay of the model (scalf_sim)")
+    print(f"scalf-energy demo: SCalf as a {robot_name} on ROS domain {domain} (loopback only), "
           f"{args.duration:g} s")
     stop = StopSignals().__enter__()     # SIGINT/SIGTERM end the run; the summary follows
     t0 = time.monotonic()
@@ -97,7 +104,11 @@ def run(args) -> int:
     latest = {}
     trace = []
     try:
-        nodes = [EnergyMonitor(), ScalfSim(), TrajectoryPublisher()]
+        if args.robot == "physics":
+            from ..nodes.physics_sim import PhysicsSim as Robot
+        else:
+            Robot = ScalfSim
+        nodes = [EnergyMonitor(), Robot(), TrajectoryPublisher()]
         if not args.no_record:
             from ..nodes.bag_recorder import BagRecorder
             nodes.append(BagRecorder(out=str(bag_dir)))

@@ -122,6 +122,21 @@ SCALF_SIM = (
     Param("odom_frame", str, "odom", "frame of the odometry (REP-105)"),
 ) + FRAMES
 
+SCALF_PHYSICS_SIM = (
+    Param("state_rate", float, 100.0, "rate of `scalf/odom`, `joint_states` and "
+          "`scalf/foot_contacts`, Hz (a divisor of `physics.control_rate`)", 1.0, 1000.0),
+    Param("real_time_factor", float, 1.0, "simulated seconds per wall second", 0.01, 100.0,
+          live=True),
+    Param("standing_height", float, "config:standing_height",
+          "H0 the twin starts standing at, m", 0.2, 0.95),
+    Param("length_noise", float, 0.0, "std of Gaussian noise on lengths, m", 0.0, 0.01,
+          live=True),
+    Param("force_noise", float, 0.0, "std of Gaussian noise on forces, N", 0.0, 1000.0,
+          live=True),
+    Param("seed", int, 0, "random seed (0: from the clock)", 0, 2 ** 31 - 1),
+    Param("odom_frame", str, "odom", "frame of the odometry (REP-105)"),
+) + FRAMES
+
 ENERGY_MONITOR = (
     Param("publish_rate", float, 50.0, "rate of `scalf/energy`, Hz", 0.1, 1000.0, live=True),
     Param("diagnostics_rate", float, 1.0,
@@ -165,6 +180,7 @@ BAG_RECORDER = (
 
 SCHEMAS: Dict[str, Sequence[Param]] = {
     "trajectory_publisher": TRAJECTORY_PUBLISHER, "scalf_sim": SCALF_SIM,
+    "scalf_physics_sim": SCALF_PHYSICS_SIM,
     "energy_monitor": ENERGY_MONITOR, "bag_recorder": BAG_RECORDER,
 }
 
@@ -208,7 +224,8 @@ def table(node: str) -> str:
         rows.append(f"| `{p.name}` | {_TYPE_NAMES[p.type]} | {default} | {p.range_text()} | "
                     f"{'yes' if p.live else 'read-only'} | {p.description} |")
     rows.append("| `robot.*` | (config) | config/scalf.yaml | | read-only | robot constants "
-                "(trajectory_publisher, scalf_sim, energy_monitor) |"
+                "(trajectory_publisher, scalf_sim, scalf_physics_sim, energy_monitor; the physics "
+                "node also `physics.*`) |"
                 if node != "bag_recorder" else "")
     return "\n".join(r for r in rows if r)
 

@@ -246,10 +246,11 @@ class SampleRules:
         force = np.asarray(force, dtype=float)
         n = t.shape[0]
         reason = np.full(n, "", dtype=object)
-        finite = (np.isfinite(t) & np.isfinite(length).reshape(n, -1).all(-1)
-                  & np.isfinite(force).reshape(n, -1).all(-1))
-        in_range = ((length >= self.length_lo) & (length <= self.length_hi)).reshape(n, -1).all(-1)
-        in_force = (np.abs(force) <= self.force_max).reshape(n, -1).all(-1)
+        per_sample = tuple(range(1, length.ndim))         # all values of a sample (N may be 0)
+        finite = (np.isfinite(t) & np.isfinite(length).all(per_sample)
+                  & np.isfinite(force).all(per_sample))
+        in_range = ((length >= self.length_lo) & (length <= self.length_hi)).all(per_sample)
+        in_force = (np.abs(force) <= self.force_max).all(per_sample)
         reason[finite & ~in_force] = REJECT_FORCE
         reason[finite & ~in_range] = REJECT_RANGE
         reason[~finite] = REJECT_NONFINITE

@@ -140,12 +140,18 @@ def declare_robot_parameters(node: Node, defaults: Dict[str, object]) -> RobotPa
     The values come from ``--params-file config/scalf.yaml`` when given, else from the
     installed config; either way :func:`robot_from_params` builds the model, as the tools do.
     """
-    names = sorted(k for k in defaults if k.startswith("robot."))
+    return robot_from_params(declare_constants(node, defaults, "robot."))
+
+
+def declare_constants(node: Node, defaults: Dict[str, object], prefix: str) -> Dict[str, object]:
+    """Declare every config parameter under ``prefix`` read-only; their values as the node has
+    them (``--params-file`` overrides the installed config)."""
+    names = sorted(k for k in defaults if k.startswith(prefix))
     for name in names:
         node.declare_parameter(name, defaults[name],
-                               describe(f"robot constant (config/scalf.yaml): {name}",
+                               describe(f"constant (config/scalf.yaml): {name}",
                                         read_only=True, dynamic=True))
-    return robot_from_params({n: node.get_parameter(n).value for n in names})
+    return {n: node.get_parameter(n).value for n in names}
 
 
 def to_sec(stamp: Time) -> float:
@@ -160,6 +166,11 @@ def to_stamp(t: float) -> Time:
     if nanosec >= 1_000_000_000:
         sec, nanosec = sec + 1, nanosec - 1_000_000_000
     return Time(sec=sec, nanosec=nanosec)
+
+
+def ns_to_stamp(ns: int) -> Time:
+    """Integer nanoseconds to builtin_interfaces/Time (exact: a sample grid stays a grid)."""
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
 def now_sec(node: Node) -> float:

@@ -2,7 +2,8 @@
 turned into a cylinder force through the actuator's moment arm and saturated.
 
 tau = tau_ff + kp (theta_d - theta) + kd (theta_dot_d - theta_dot), with the setpoint extrapolated
-by its velocity for at most ``setpoint_hold`` after its stamp and held after that; the cylinder
+by its velocity for at most ``setpoint_hold`` after its stamp and held after that (position
+frozen, velocity zero, feed-forward kept: a robot whose commands stop stands still); the cylinder
 force is tau / (dc/dtheta) (MuJoCo's moment of the tendon about its joint), clipped to
 ``max_force``. Pure numpy: the moment arm comes in as an argument.
 """
@@ -10,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
@@ -47,17 +49,60 @@ class JointController:
     def torque(self, cmd: JointCommand, t: float, theta, theta_dot) -> np.ndarray:
         """The commanded joint torque, N m."""
         q_d, qd_d = self.target(cmd, t)
-        effort = cmd.effort if t - cmd.t < self.hold else np.zeros_like(cmd.effort)
-        return effort + self.kp * (q_d - theta) + self.kd * (qd_d - theta_dot)
+        return cmd.effort + self.kp * (q_d - theta) + self.kd * (qd_d - theta_dot)
 
     def cylinder_force(self, tau, moment) -> np.ndarray:
         """Cylinder force for joint torque ``tau`` through ``moment`` = dc/dtheta, saturated."""
-        with np.errstate(divide="ignore", invalid="ignore"):
-            force = np.where(np.abs(moment) > 1e-9, tau / moment, 0.0)
-        clipped = np.clip(force, -self.limit, self.limit)
-        if not np.array_equal(clipped, force):
+        # inside the strokes the moment arm never vanishes (Eq. 44: a sin psi > 0); a degenerate
+        # one (a tendon through its joint) would give inf, which the clip turns into the limit
+        force = tau / moment if np.all(np.abs(moment) > 1e-9) else np.zeros_like(tau)
+        if np.any(np.abs(force) > self.limit):
             self.saturated += 1
-        return clipped
+            return np.clip(force, -self.limit, self.limit)
+        return force
+
+
+class SetpointBuffer:
+    """The setpoints received, played back ``delay`` s late and interpolated between stamps.
+
+    A real bus delivers setpoints with jitter and in bursts; a controller that took each one as
+    it came would follow a staircase. Like a jitter buffer, this one answers "what was the
+    setpoint at t - delay" from the stamps: linear between the two setpoints around that time,
+    the newest one (extrapolated and held by :class:`JointController`) when none is later.
+    """
+
+    def __init__(self, delay: float, size: int = 1000) -> None:
+        self.delay = float(delay)
+        self.size = int(size)
+        self._items: list = []
+
+    def add(self, cmd: JointCommand) -> bool:
+        """Keep a setpoint; False (not kept) when its stamp is not after the newest one."""
+        if self._items and cmd.t <= self._items[-1].t:
+            return False
+        self._items.append(cmd)
+        if len(self._items) > self.size:
+            del self._items[:len(self._items) - self.size]
+        return True
+
+    def at(self, t: float) -> Optional[JointCommand]:
+        """The setpoint for control time ``t`` (None before the first one)."""
+        items = self._items
+        if not items:
+            return None
+        when = t - self.delay
+        while len(items) > 2 and items[1].t <= when:       # drop what is behind for good
+            items.pop(0)
+        a = items[0]
+        if when <= a.t or len(items) == 1:
+            return a
+        b = items[1]
+        if when >= b.t:
+            return b
+        w = (when - a.t) / (b.t - a.t)
+        return JointCommand(when, a.position + w * (b.position - a.position),
+                            a.velocity + w * (b.velocity - a.velocity),
+                            a.effort + w * (b.effort - a.effort))
 
 
 def finite_command(cmd: JointCommand) -> bool:

@@ -97,8 +97,11 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
                 for key, arr in (("theta", state.theta), ("theta_dot", state.theta_dot),
                                  ("torque", state.torque)):
                     sp[key][j:j + arr.shape[0]] = arr
-            twin.command = JointCommand(float(sp_t[j]), sp["theta"][j], sp["theta_dot"][j],
-                                        sp["torque"][j])
+            cmd = JointCommand(float(sp_t[j]), sp["theta"][j], sp["theta_dot"][j],
+                               sp["torque"][j])
+            if j == 0:
+                twin.command = cmd          # stands on the first setpoint until it plays
+            twin.setpoints.add(cmd)         # received on the publisher's grid, no jitter
         out["length"][k] = d.actuator_length[act]
         out["theta"][k] = d.qpos[qi]
         out["theta_dot"][k] = d.qvel[di]

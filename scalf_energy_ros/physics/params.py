@@ -31,6 +31,7 @@ class PhysicsParameters:
     kp: Tuple[float, float] = (3000.0, 3000.0)   # N m/rad
     kd: Tuple[float, float] = (100.0, 100.0)     # N m s/rad
     setpoint_hold: float = 0.05             # s
+    setpoint_delay: float = 0.01            # s
     fall_height: float = 0.35               # m
     fall_pitch: float = 0.6                 # rad
 
@@ -48,7 +49,8 @@ class PhysicsParameters:
 
 
 _FLOATS = ("timestep", "control_rate", "hip_offset_y", "foot_radius", "foot_friction",
-           "contact_time_constant", "contact_damping_ratio", "setpoint_hold", "fall_height",
+           "contact_time_constant", "contact_damping_ratio", "setpoint_hold", "setpoint_delay",
+           "fall_height",
            "fall_pitch")
 
 
@@ -94,6 +96,8 @@ def check_physics(p: PhysicsParameters) -> None:
     for name, value in positive.items():
         if not (math.isfinite(value) and value > 0):
             raise ConfigError(f"physics.{name} must be finite and > 0, not {value!r}")
+    if not (math.isfinite(p.setpoint_delay) and 0.0 <= p.setpoint_delay <= 1.0):
+        raise ConfigError(f"physics.setpoint_delay must lie in [0, 1] s, not {p.setpoint_delay}")
     if not all(math.isfinite(v) and v > 0 for v in p.body_size):
         raise ConfigError(f"physics.body_size must be three lengths > 0, not {list(p.body_size)}")
     if not all(math.isfinite(v) and v >= 0 for v in p.kp + p.kd):

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..model import hydraulics
 from ..model.params import RobotParameters
-from .controller import JointCommand, JointController, finite_command
+from .controller import JointCommand, JointController, SetpointBuffer, finite_command
 from .mjcf import build_mjcf, standing_height
 from .params import PhysicsParameters
 
@@ -102,7 +102,8 @@ class Twin:
         self.start_height = standing_height(robot, physics, standing)
         mujoco.mj_forward(self.model, self.data)
         self._moment_index = self._moment_positions()
-        self.command: Optional[JointCommand] = None
+        self.command: Optional[JointCommand] = None     # used until a setpoint is buffered
+        self.setpoints = SetpointBuffer(physics.setpoint_delay)
         self._force = np.zeros((n, 2))
 
     def _moment_positions(self) -> np.ndarray:
@@ -201,12 +202,17 @@ class Twin:
         self.data.ctrl[self.actuator_index] = self._force
 
     def control(self, t: float) -> None:
-        """One control tick at time ``t`` (the command's clock): PD + feed-forward to forces."""
-        if self.command is None:
+        """One control tick at time ``t`` (the setpoints' clock): the buffered setpoint of
+        t - setpoint_delay (else the standing command), PD + feed-forward to forces."""
+        cmd = self.setpoints.at(t)
+        when = t - self.setpoints.delay
+        if cmd is None:
+            cmd, when = self.command, t
+        if cmd is None:
             return
         reading_theta = np.asarray(self.data.qpos)[self.qpos_index]
         reading_rate = np.asarray(self.data.qvel)[self.dof_index]
-        tau = self.controller.torque(self.command, t, reading_theta, reading_rate)
+        tau = self.controller.torque(cmd, when, reading_theta, reading_rate)
         self.actuate(self.controller.cylinder_force(tau, self.moment()))
 
     def step(self) -> None:

@@ -1,0 +1,63 @@
+"""Speed of the MuJoCo physics twin: MuJoCo alone, the twin with its controller, `simulate`.
+
+    .venv/bin/python benchmarks/physics.py [--seconds 20]
+
+Prints simulated seconds per wall second (real-time factor) of
+  * MuJoCo's own step on the SCalf model, no controller (the baseline, same run),
+  * the twin: controller + MuJoCo + sensor recording at 1 kHz (``run_twin``),
+  * the whole ``scalf-energy simulate`` path: twin, bag writing and the offline analysis,
+and the twin's cost as a ratio of the baseline. The goal of the twin alone is >= 20x real time.
+The on-the-bus figure (>= 1x, no lost samples) comes from tests/test_ros_physics.py and
+``scalf-energy demo``: the monitor's gaps and the node's ``lag_skipped_s``.
+"""
+from __future__ import annotations
+
+import argparse
+import pathlib
+import sys
+import tempfile
+import time
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+
+from scalf_energy_ros.model.config import gait_from_params, load_params, robot_from_params  # noqa: E402
+from scalf_energy_ros.physics.offline import run_twin  # noqa: E402
+from scalf_energy_ros.physics.params import physics_from_params  # noqa: E402
+from scalf_energy_ros.physics.recording import write_run_bag  # noqa: E402
+from scalf_energy_ros.physics.report import summarize  # noqa: E402
+from scalf_energy_ros.physics.twin import Twin  # noqa: E402
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per figure")
+    args = ap.parse_args()
+    params = load_params()
+    robot, gait = robot_from_params(params), gait_from_params(params)
+    physics = physics_from_params(params)
+    twin = Twin(robot, physics)
+    n = int(args.seconds * physics.control_rate)
+    t0 = time.perf_counter()
+    for _ in range(n):
+        twin.step()
+    base = args.seconds / (time.perf_counter() - t0)
+    print(f"MuJoCo step alone ({physics.substeps} x {physics.timestep * 1e3:g} ms per tick): "
+          f"{base:7.1f}x real time")
+    run = run_twin(robot, physics, gait, "paper", args.seconds)
+    twin_rtf = run.duration / run.wall_seconds
+    print(f"twin (controller + MuJoCo + sensors, 1 kHz):          {twin_rtf:7.1f}x real time "
+          f"({twin_rtf / base:.2f} of the baseline); goal >= 20x")
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        run = run_twin(robot, physics, gait, "paper", args.seconds)
+        write_run_bag(pathlib.Path(tmp) / "bag", robot, run, 1.7e9)
+        s = summarize(robot, run, pathlib.Path(tmp) / "bag")
+        whole = args.seconds / (time.perf_counter() - t0)
+    print(f"simulate (twin + bag + offline analysis):             {whole:7.1f}x real time")
+    print(f"measured/predicted energy cost at the default gait: {s['measured_over_predicted']:.3f} "
+          f"({s['measured_energy_cost_j_per_m']:.1f} vs {s['predicted_energy_cost_j_per_m']:.1f} J/m)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,264 @@
+"""scalf_physics_sim: SCalf in MuJoCo on the bus, a robot whose signals the model did not compute.
+
+Takes ``scalf/joint_setpoints`` (sensor_msgs/JointState: position, velocity, feed-forward
+effort, matched by name) and tracks them with the twin's joint PD + feed-forward through
+MuJoCo's cylinder moment arms (``physics.controller``). Publishes at the control rate
+``scalf/cylinder_states`` (MuJoCo's actuator lengths and forces, stamped with the simulation
+clock), and at ``state_rate`` ``scalf/odom`` (the trunk's measured motion), ``joint_states``
+(measured position, velocity, effort) and ``scalf/foot_contacts``. Runs at ``real_time_factor``
+of the wall clock. It stands in the gait's first pose until the first setpoint comes, and is put
+into that setpoint's pose, at rest, when it does (once: the trajectory starts wherever the
+publisher is in its cycle). A setpoint that is not finite, names unknown joints, misses one, or lies
+outside the joints' stroke range is rejected and counted (``/diagnostics``); the twin keeps
+its last good command.
+"""
+from __future__ import annotations
+
+import math
+import time
+from typing import Dict
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Vector3
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from scalf_energy_msgs.msg import CylinderState, FootContacts
+from sensor_msgs.msg import JointState
+
+from .. import topics
+from ..live.names import MAX_NAMES
+from ..live.parameters import SCALF_PHYSICS_SIM
+from ..physics.controller import JointCommand
+from ..physics.params import physics_from_params
+from ..physics.recording import CONTACT_THRESHOLD
+from ..physics.twin import Twin, command_problem
+from .common import (COMMAND_QOS, SENSOR_QOS, config_defaults, declare_constants,
+                     declare_robot_parameters,
+                     declare_schema, now_sec, ns_to_stamp, schema_validator, spin_nodes,
+                     to_sec, to_stamp)
+
+SETPOINT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=500,
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
+TIMER_PERIOD = 0.005     # s between catch-up calls of the simulation loop
+MAX_LAG = 0.2            # s of simulation the loop catches up at most; more is skipped
+
+
+class PhysicsSim(Node):
+    """The MuJoCo twin as a ROS node."""
+
+    NODE_NAME = "scalf_physics_sim"
+    SCHEMA = SCALF_PHYSICS_SIM
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(self.NODE_NAME, **kwargs)
+        defaults = config_defaults()
+        self.robot = declare_robot_parameters(self, defaults)
+        values = declare_schema(self, self.SCHEMA, defaults)
+        self.physics = physics_from_params(declare_constants(self, defaults, "physics."))
+        self.twin = Twin(self.robot, self.physics, standing=float(values["standing_height"]))
+        self._reset_pose(float(values["standing_height"]))
+        seed = int(values["seed"])
+        self.rng = np.random.default_rng(seed if seed else None)
+        rate = self.physics.control_rate
+        every = rate / float(values["state_rate"])
+        if abs(every - round(every)) > 1e-9:
+            raise ValueError(f"state_rate must divide physics.control_rate ({rate:g} Hz)")
+        self._state_every = int(round(every))
+        self._base, self._odom_frame = values["base_frame"], values["odom_frame"]
+        self._joint_index: Dict[str, int] = {n: i for i, n in
+                                             enumerate(self.robot.joint_names_full)}
+        self.rejected: Dict[str, int] = {}
+        self._started = False
+        self._latency: list = []              # arrival - stamp of the setpoints since the last report
+        self.accepted = 0
+        self.lag_skipped = 0.0
+        self.fell = None
+        self.pub_cyl = self.create_publisher(CylinderState, topics.CYLINDER_STATES, SENSOR_QOS)
+        self.pub_odom = self.create_publisher(Odometry, topics.ODOM, SENSOR_QOS)
+        self.pub_joints = self.create_publisher(JointState, topics.JOINT_STATES, SENSOR_QOS)
+        self.pub_feet = self.create_publisher(FootContacts, topics.FOOT_CONTACTS, SENSOR_QOS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, COMMAND_QOS)
+        # reliable, like the publisher, and deep enough that a busy simulation loop does not
+        # let the reader's history overwrite setpoints (1 s at 500 Hz)
+        self.create_subscription(JointState, topics.JOINT_SETPOINTS, self._on_setpoint,
+                                 SETPOINT_QOS)
+        self._origin_ns = self.get_clock().now().nanoseconds   # ROS time of simulation time 0
+        self._origin = self._origin_ns * 1e-9
+        self._dt_ns = int(round(self.twin.dt * 1e9))
+        self._wall0 = time.monotonic()
+        self._k = 0
+        self.create_timer(TIMER_PERIOD, self._run)
+        self.create_timer(1.0, self._diagnose)
+        self.add_on_set_parameters_callback(schema_validator(self.SCHEMA))
+        self._diag_name = f"{self.get_fully_qualified_name()}: setpoints"
+
+    def _reset_pose(self, h0: float) -> None:
+        """Stand on the gait's first pose: the default gait at t = 0 (as the publisher starts)."""
+        from ..live.schedule import GaitSchedule
+        from ..model.config import gait_from_params, support_from_params
+        params = config_defaults()
+        gait = gait_from_params(params).replace(standing_height=h0)
+        state = GaitSchedule(self.robot, gait, support_from_params(params), 0.0).state_at(
+            np.array([0.0]))
+        self.twin.reset(state.theta[0])
+        # stand on that pose (its feed-forward, no motion) until the first setpoint arrives
+        self.twin.command = JointCommand(-math.inf, state.theta[0], np.zeros_like(state.theta[0]),
+                                         state.torque[0])
+
+    # -- commands --------------------------------------------------------------------------
+    def _reject(self, reason: str) -> None:
+        self.rejected[reason] = self.rejected.get(reason, 0) + 1
+
+    def _on_setpoint(self, msg: JointState) -> None:
+        n = len(self._joint_index)
+        names = list(msg.name)
+        if len(names) > MAX_NAMES or len(set(names)) != len(names):
+            return self._reject("duplicate or too many joint names")
+        if not (len(msg.position) == len(names) and len(msg.velocity) in (0, len(names))
+                and len(msg.effort) in (0, len(names))):
+            return self._reject("arrays of different sizes")
+        index = [self._joint_index.get(name, -1) for name in names]
+        if -1 in index:
+            return self._reject("unknown joint name")
+        if len(set(index)) != n:
+            return self._reject("missing joints")
+        shape = self.twin.qpos_index.shape
+        pos = np.empty(n)
+        vel = np.zeros(n)
+        eff = np.zeros(n)
+        pos[index] = msg.position
+        if len(msg.velocity):
+            vel[index] = msg.velocity
+        if len(msg.effort):
+            eff[index] = msg.effort
+        cmd = JointCommand(to_sec(msg.header.stamp), pos.reshape(shape), vel.reshape(shape),
+                           eff.reshape(shape))
+        why = command_problem(self.robot, cmd)
+        if why is not None:
+            return self._reject(why)
+        if not self.twin.setpoints.add(cmd):
+            return self._reject("setpoint stamp not after the previous one")
+        self.accepted += 1
+        self._latency.append(now_sec(self) - cmd.t)
+        if not self._started:      # stand in the first setpoint's pose, at rest (once)
+            self.twin.reset(cmd.position)
+            self.twin.command = cmd
+            self._started = True
+
+    # -- simulation loop ---------------------------------------------------------------------
+    def _run(self) -> None:
+        rtf = float(self.get_parameter("real_time_factor").value)
+        dt = self.twin.dt
+        target = (time.monotonic() - self._wall0) * rtf
+        behind = target - self._k * dt
+        if behind > MAX_LAG:            # the machine could not keep up: skip, do not burst
+            skip = behind - MAX_LAG     # the physics goes on; its clock jumps (a gap in the
+            self.lag_skipped += skip    # samples, as a real sensor bus would show it)
+            self._wall0 += skip / rtf
+            self._origin_ns += int(round(skip * 1e9))
+            self._origin = self._origin_ns * 1e-9
+            target -= skip
+        while (self._k + 1) * dt <= target:
+            self._tick()
+
+    def _tick(self) -> None:
+        d, twin = self.twin.data, self.twin
+        t_sim = self._k * twin.dt
+        t = self._origin + t_sim
+        length = np.asarray(d.actuator_length)[twin.actuator_index]
+        twin.control(t)
+        twin.step()
+        force = -np.asarray(d.actuator_force)[twin.actuator_index]
+        sl = float(self.get_parameter("length_noise").value)
+        sf = float(self.get_parameter("force_noise").value)
+        if sl > 0:
+            length = length + self.rng.normal(0.0, sl, length.shape)
+        if sf > 0:
+            force = force + self.rng.normal(0.0, sf, force.shape)
+        msg = CylinderState()
+        stamp = ns_to_stamp(self._origin_ns + self._k * self._dt_ns)
+        msg.header.stamp = stamp
+        msg.header.frame_id = self._base
+        msg.name = list(self.robot.actuator_names)
+        msg.length = length.ravel().tolist()
+        msg.force = force.ravel().tolist()
+        self.pub_cyl.publish(msg)
+        if self._k % self._state_every == 0:
+            self._publish_state(t, stamp)
+        self._k += 1
+
+    def _publish_state(self, t: float, stamp) -> None:
+        twin, d = self.twin, self.twin.data
+        body = twin.body()
+        odom = Odometry()
+        odom.header.stamp = stamp
+        odom.header.frame_id = self._odom_frame
+        odom.child_frame_id = self._base
+        p, q = body.position, body.quaternion
+        odom.pose.pose.position.x, odom.pose.pose.position.y, odom.pose.pose.position.z = (
+            float(p[0]), float(p[1]), float(p[2]))
+        o = odom.pose.pose.orientation
+        o.w, o.x, o.y, o.z = (float(v) for v in q)
+        odom.twist.twist.linear = _vector(body.linear_velocity)
+        odom.twist.twist.angular = _vector(body.angular_velocity)
+        self.pub_odom.publish(odom)
+        joints = JointState()
+        joints.header.stamp = stamp
+        joints.name = list(self.robot.joint_names_full)
+        joints.position = np.asarray(d.qpos)[twin.qpos_index].ravel().tolist()
+        joints.velocity = np.asarray(d.qvel)[twin.dof_index].ravel().tolist()
+        joints.effort = np.asarray(d.qfrc_actuator)[twin.dof_index].ravel().tolist()
+        self.pub_joints.publish(joints)
+        forces = twin.foot_forces()
+        feet = FootContacts()
+        feet.header.stamp = stamp
+        feet.header.frame_id = self._odom_frame
+        feet.leg_name = list(self.robot.leg_names)
+        feet.force = [_vector(f) for f in forces]
+        feet.contact = [bool(f[2] > CONTACT_THRESHOLD) for f in forces]
+        self.pub_feet.publish(feet)
+        if self.fell is None:
+            why = twin.fallen()
+            if why:
+                self.fell = why
+                self.get_logger().error(f"the twin fell at {t - self._origin:.2f} s: {why}")
+
+    def _diagnose(self) -> None:
+        status = DiagnosticStatus(name=self._diag_name, hardware_id="mujoco")
+        total = sum(self.rejected.values())
+        status.level = DiagnosticStatus.WARN if total or self.fell else DiagnosticStatus.OK
+        status.message = (self.fell or (f"{total} setpoints rejected" if total else "tracking"))
+        status.values = [KeyValue(key="accepted", value=str(self.accepted)),
+                         KeyValue(key="rejected", value=str(total)),
+                         KeyValue(key="simulated_s", value=f"{self._k * self.twin.dt:.3f}"),
+                         KeyValue(key="lag_skipped_s", value=f"{self.lag_skipped:.3f}")]
+        if self._latency:
+            lat = np.asarray(self._latency)
+            status.values += [KeyValue(key="setpoint_latency_median_s", value=f"{np.median(lat):.4f}"),
+                              KeyValue(key="setpoint_latency_max_s", value=f"{lat.max():.4f}")]
+            if np.median(lat) > self.physics.setpoint_delay:
+                status.level = DiagnosticStatus.WARN
+                status.message = (f"setpoints arrive {np.median(lat) * 1e3:.0f} ms late, more "
+                                  f"than physics.setpoint_delay: the twin extrapolates them")
+            self._latency.clear()
+        status.values += [KeyValue(key=k, value=str(v)) for k, v in sorted(self.rejected.items())]
+        msg = DiagnosticArray()
+        msg.header.stamp = to_stamp(now_sec(self))
+        msg.status = [status]
+        self.pub_diag.publish(msg)
+
+
+def _vector(v) -> Vector3:
+    return Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+
+
+def main(args=None) -> int:
+    """``ros2 run scalf_energy_ros scalf_physics_sim``."""
+    return spin_nodes([PhysicsSim], args=args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

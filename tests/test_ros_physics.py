@@ -1,0 +1,114 @@
+"""scalf_physics_sim over real DDS: the twin walks on the publisher's setpoints, the monitor
+measures it, and bad setpoints are rejected and counted while it keeps walking."""
+import math
+
+import pytest
+
+pytest.importorskip("rclpy")
+pytest.importorskip("mujoco")
+
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
+from scalf_energy_msgs.msg import CylinderState, EnergyEstimate, FootContacts  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+
+from ros_harness import NodeProcess  # noqa: E402
+from scalf_energy_ros.nodes.common import COMMAND_QOS, SENSOR_QOS  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+
+def twin_status(diags):
+    """The latest scalf_physics_sim status as a dict of its values (None before one came)."""
+    for _, msg in reversed(diags):
+        for s in msg.status:
+            if s.name.endswith("scalf_physics_sim: setpoints"):
+                return {"message": s.message, **{kv.key: kv.value for kv in s.values}}
+    return None
+
+
+def test_twin_walks_on_the_bus_and_the_monitor_measures_it(domain, probe):
+    odom = probe.collect(Odometry, "/scalf/odom", SENSOR_QOS)
+    cyl = probe.collect(CylinderState, "/scalf/cylinder_states", SENSOR_QOS)
+    feet = probe.collect(FootContacts, "/scalf/foot_contacts", SENSOR_QOS)
+    joints = probe.collect(JointState, "/joint_states", SENSOR_QOS)
+    energy = probe.collect(EnergyEstimate, "/scalf/energy")
+    with NodeProcess("energy_monitor", domain) as mon, \
+            NodeProcess("scalf_physics_sim", domain) as sim, \
+            NodeProcess("trajectory_publisher", domain) as pub:
+        procs = [mon, sim, pub]
+        probe.wait_for(lambda: odom and odom[-1][1].pose.pose.position.x > 2.0, 120,
+                       "the twin to walk 2 m (scalf/odom)", procs)
+        # the monitor's cost is over the last 4 whole cycles: past the start, walking
+        probe.wait_for(lambda: energy and energy[-1][1].cycles_completed >= 8, 60,
+                       "eight whole cycles in scalf/energy", procs)
+    last = odom[-1][1]
+    # measured motion, not 2S/T: the trunk stands at about H0 + 0.15 m + the foot radius
+    assert 0.65 < last.pose.pose.position.z < 0.85
+    assert last.twist.twist.linear.x > 0.3
+    stamps = [m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec for _, m in cyl]
+    assert all(b > a for a, b in zip(stamps, stamps[1:]))            # the simulation clock
+    steps = sorted(b - a for a, b in zip(stamps, stamps[1:]))
+    assert abs(steps[len(steps) // 2] - 1_000_000) <= 1                # 1 kHz sensing, in ns
+    assert list(cyl[-1][1].name) == [f"{leg}_{c}" for leg in ("rf", "lf", "rh", "lh")
+                                     for c in ("hip_cylinder", "knee_cylinder")]
+    # the feet touch the ground in turns (a trot): some in contact, not all, in most samples
+    touching = [sum(m.contact) for _, m in feet[len(feet) // 2:]]
+    assert 1 <= sorted(touching)[len(touching) // 2] <= 3
+    assert any(m.force[0].z > 100.0 for _, m in feet)
+    j = joints[-1][1]
+    assert len(j.position) == len(j.velocity) == len(j.effort) == 8
+    m = energy[-1][1]
+    assert m.distance_source == "odometry" and m.samples_used > 1000
+    ratio = m.energy_cost / m.predicted_energy_cost
+    print(f"twin on the bus: measured {m.energy_cost:.1f} J/m, predicted "
+          f"{m.predicted_energy_cost:.1f} J/m, ratio {ratio:.3f}")
+    assert math.isfinite(ratio) and 0.6 < ratio < 1.8
+
+
+def test_bad_setpoints_are_rejected_counted_and_the_twin_keeps_walking(domain, probe):
+    odom = probe.collect(Odometry, "/scalf/odom", SENSOR_QOS)
+    diags = probe.collect(DiagnosticArray, "/diagnostics")
+    bad = probe.node.create_publisher(JointState, "/scalf/joint_setpoints", COMMAND_QOS)
+    names = [f"{leg}_{j}" for leg in ("rf", "lf", "rh", "lh") for j in ("hip_pitch",
+                                                                        "knee_pitch")]
+
+    def setpoint(position, name=names):
+        msg = JointState()
+        msg.header.stamp = probe.node.get_clock().now().to_msg()
+        msg.name = list(name)
+        msg.position = [float(v) for v in position]
+        msg.velocity = [0.0] * len(position)
+        msg.effort = [0.0] * len(position)
+        return msg
+
+    good = [-0.8, 1.6] * 4
+    hostile = [setpoint([math.nan] + good[1:]),                      # not finite
+               setpoint(good, names[:-1] + ["rf_ankle"]),            # unknown name
+               setpoint([-0.8, 3.1] * 4),                            # outside the stroke
+               setpoint(good[:-1], names[:-1])]                      # a joint missing
+    with NodeProcess("scalf_physics_sim", domain) as sim, \
+            NodeProcess("trajectory_publisher", domain) as pub:
+        procs = [sim, pub]
+        probe.wait_for(lambda: bad.get_subscription_count() > 0 and odom
+                       and odom[-1][1].pose.pose.position.x > 0.5, 120,
+                       "the twin to subscribe and walk", procs)
+        x0 = odom[-1][1].pose.pose.position.x
+        for _ in range(25):
+            for msg in hostile:
+                bad.publish(msg)
+            probe.spin_for(0.02)
+
+        def counted():
+            s = twin_status(diags)
+            return s is not None and int(s["rejected"]) >= 100
+        probe.wait_for(counted, 60, "100 rejected setpoints in /diagnostics", procs)
+        probe.wait_for(lambda: odom[-1][1].pose.pose.position.x > x0 + 1.0, 60,
+                       "the twin to walk on for 1 m", procs)
+    status = twin_status(diags)
+    assert int(status["non-finite setpoint"]) == 25
+    assert int(status["unknown joint name"]) == 25
+    assert int(status["setpoint outside the joint range of the strokes"]) == 25
+    assert int(status["missing joints"]) == 25
+    assert int(status["accepted"]) > 100
+    assert 0.65 < odom[-1][1].pose.pose.position.z < 0.85              # still standing
