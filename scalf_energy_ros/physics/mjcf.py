@@ -74,6 +74,18 @@ def standing_height(robot: RobotParameters, physics: PhysicsParameters, h0: floa
     return h0 - robot.hip_offset_z + physics.foot_radius
 
 
+def _link(parent, name: str, pos, joint: str, mass: float, com_distance: float,
+          com_angle: float, inertia: float, length: float, radius: float):
+    """A leg link: a body hinged about +y at ``pos`` with its COM, inertia and a capsule."""
+    body = ET.SubElement(parent, "body", name=name, pos=_fmt(pos))
+    ET.SubElement(body, "joint", name=joint, type="hinge", axis="0 1 0")
+    ET.SubElement(body, "inertial", mass=repr(mass), pos=_fmt(com_offset(com_distance, com_angle)),
+                  diaginertia=_fmt([inertia] * 3))
+    ET.SubElement(body, "geom", type="capsule", size=repr(radius),
+                  fromto=_fmt([0, 0, 0, 0, 0, -length]))
+    return body
+
+
 def build_mjcf(robot: RobotParameters, physics: PhysicsParameters, *,
                standing: float = 0.6) -> str:
     """The MJCF text of SCalf on its rig (or free), trunk at the height of ``standing`` = H0."""
@@ -114,24 +126,16 @@ def build_mjcf(robot: RobotParameters, physics: PhysicsParameters, *,
         ET.SubElement(trunk, "site", name=f"{name}_hip", pos=_fmt(hip_axis + [0, 0, leg.hip_length]))
         ET.SubElement(trunk, "site", name=f"{hip_cyl}_base",
                       pos=_fmt(hip_axis + act.a[0] * direction(hip_parent)))
-        thigh = ET.SubElement(trunk, "body", name=f"{name}_thigh", pos=_fmt(hip_axis))
-        ET.SubElement(thigh, "joint", name=hip_joint, type="hinge", axis="0 1 0")
-        ET.SubElement(thigh, "inertial", mass=repr(leg.thigh_mass),
-                      pos=_fmt(com_offset(leg.thigh_com_distance, leg.thigh_com_angle)),
-                      diaginertia=_fmt([leg.thigh_inertia] * 3))
-        ET.SubElement(thigh, "geom", type="capsule", size="0.025",
-                      fromto=_fmt([0, 0, 0, 0, 0, -leg.thigh_length]))
+        thigh = _link(trunk, f"{name}_thigh", hip_axis, hip_joint, leg.thigh_mass,
+                      leg.thigh_com_distance, leg.thigh_com_angle, leg.thigh_inertia,
+                      leg.thigh_length, 0.025)
         ET.SubElement(thigh, "site", name=f"{hip_cyl}_rod", pos=_fmt(act.b[0] * direction(hip_child)))
         knee_axis = np.array([0.0, 0.0, -leg.thigh_length])
         ET.SubElement(thigh, "site", name=f"{knee_cyl}_base",
                       pos=_fmt(knee_axis + act.a[1] * direction(knee_parent)))
-        shank = ET.SubElement(thigh, "body", name=f"{name}_shank", pos=_fmt(knee_axis))
-        ET.SubElement(shank, "joint", name=knee_joint, type="hinge", axis="0 1 0")
-        ET.SubElement(shank, "inertial", mass=repr(leg.shank_mass),
-                      pos=_fmt(com_offset(leg.shank_com_distance, leg.shank_com_angle)),
-                      diaginertia=_fmt([leg.shank_inertia] * 3))
-        ET.SubElement(shank, "geom", type="capsule", size="0.02",
-                      fromto=_fmt([0, 0, 0, 0, 0, -leg.shank_length]))
+        shank = _link(thigh, f"{name}_shank", knee_axis, knee_joint, leg.shank_mass,
+                      leg.shank_com_distance, leg.shank_com_angle, leg.shank_inertia,
+                      leg.shank_length, 0.02)
         ET.SubElement(shank, "site", name=f"{knee_cyl}_rod",
                       pos=_fmt(act.b[1] * direction(knee_child)))
         foot = _fmt([0, 0, -leg.shank_length])
