@@ -120,14 +120,17 @@ def monitor_estimates(bag):
 
 
 def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain):
-    """The demo (on the physics twin, its default robot) records a bag whose offline analysis
-    equals what the live monitor published."""
+    """The demo records a bag whose offline analysis equals what the live monitor published.
+
+    On the kinematic robot (500 Hz): on the physics twin (1 kHz, one process) a loaded machine
+    makes the monitor and the recorder drop different single samples (docs/physics.md), which
+    this comparison of the same samples cannot allow; the twin's demo is run by
+    test_demo_stops_cleanly_on_sigterm and its live numbers are in test_ros_physics."""
     exe = [sys.executable, "-m", "scalf_energy_ros.cli", "demo", "--duration", "8",
-           "--out", str(tmp_path)]
+           "--robot", "kinematic", "--out", str(tmp_path)]
     r = subprocess.run(exe, capture_output=True, text=True, timeout=180, env=ros_env(domain))
     assert r.returncode == 0, r.stdout + r.stderr
     assert "offline analysis of the recorded bag" in r.stdout
-    assert "physics twin" in r.stdout
     bag = next(tmp_path.glob("bag_*"))
     res = analyze_bag(bag, robot)
     assert res.ok, res.problems
