@@ -230,4 +230,4 @@ def test_simulate_bag_analyses_unchanged_and_energy_is_within_40_percent(tmp_pat
     analysed = json.loads(a.stdout)
     assert analysed["summary"]["energy_j"] == report["measured_energy_j"]
     assert analysed["summary"]["distance_source"] == "odometry"
-    assert set(analysed.get("topics", {}) or {}) >= set() and analysed["errors"] == []
+    assert analysed["errors"] == []

@@ -104,6 +104,11 @@ def dump_json(obj, stream=None) -> None:
     stream.write("\n")
 
 
+def json_text(obj) -> str:
+    """Strict JSON text (NaN as null), as :func:`dump_json` prints it."""
+    return json.dumps(_clean(obj), indent=2, allow_nan=False) + "\n"
+
+
 def _clean(obj):
     if isinstance(obj, float):
         return None if not math.isfinite(obj) else obj

@@ -2,13 +2,12 @@
 time, into a rosbag2 bag and a report of measured against predicted energy."""
 from __future__ import annotations
 
-import json
 import pathlib
 import sys
 import time
 
-from .common import (add_config_option, add_gait_options, dump_json, fail, integer, load,
-                     maybe, number, seconds)
+from .common import (add_config_option, add_gait_options, dump_json, fail, integer,
+                     json_text, load, maybe, number, seconds)
 
 
 def register(sub) -> None:
@@ -48,11 +47,11 @@ def run(args) -> int:
     physics = physics_from_params(load_params(args.config))
     if args.free_base:
         physics = physics.replace(base="free")
-    for name in ("length_noise", "force_noise"):
-        value = getattr(args, name)
-        if not (value == value and 0.0 <= value <= (0.01 if name == "length_noise" else 1000.0)):
-            return fail(f"--{name.replace('_', '-')} must lie in "
-                        f"[0, {0.01 if name == 'length_noise' else 1000:g}], not {value}")
+    from ..live.parameters import SCALF_PHYSICS_SIM, by_name
+    for name in ("length_noise", "force_noise"):     # the node's ranges, stated once
+        why = by_name(SCALF_PHYSICS_SIM)[name].check(getattr(args, name))
+        if why is not None:
+            return fail(f"--{name.replace('_', '-')}: {why}")
     out = pathlib.Path(args.out)
     if out.exists() and any(out.iterdir()):
         return fail(f"{out} exists and is not empty: choose a new output directory")
@@ -74,7 +73,7 @@ def run(args) -> int:
     write_run_bag(bag, robot, result, start, storage=args.storage)
     summary = summarize(robot, result, bag)
     summary["bag"] = str(bag)
-    (out / "simulate.json").write_text(json.dumps(_clean(summary), indent=2) + "\n")
+    (out / "simulate.json").write_text(json_text(summary))
     if result.duration >= 5 * gait.gait_cycle:
         plot_leg_power(robot, result, out / "simulate_power.png", summary=summary)
     if args.json:
@@ -82,11 +81,6 @@ def run(args) -> int:
     else:
         _print(summary)
     return 0 if result.fell is None else 1
-
-
-def _clean(obj):
-    from .common import _clean as clean
-    return clean(obj)
 
 
 def _progress(total: float):

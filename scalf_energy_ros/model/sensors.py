@@ -269,9 +269,19 @@ def simulate_sensors(robot: RobotParameters, gait, t, support_model: str = "pape
     force = state.cylinder_force.copy()
     if noise_length or noise_force:
         rng = rng if rng is not None else np.random.default_rng()
-        length = length + rng.normal(0.0, noise_length, length.shape) if noise_length else length
-        force = force + rng.normal(0.0, noise_force, force.shape) if noise_force else force
+        length, force = add_sensor_noise(rng, length, force, noise_length, noise_force)
     return length, force, state
+
+
+def add_sensor_noise(rng: np.random.Generator, length, force, length_noise: float,
+                     force_noise: float):
+    """Lengths and forces with Gaussian noise of these standard deviations (m, N) added
+    (lengths drawn first; a zero deviation draws nothing)."""
+    if length_noise > 0:
+        length = length + rng.normal(0.0, length_noise, np.shape(length))
+    if force_noise > 0:
+        force = force + rng.normal(0.0, force_noise, np.shape(force))
+    return length, force
 
 
 @dataclass(frozen=True)

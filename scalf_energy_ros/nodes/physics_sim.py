@@ -28,12 +28,14 @@ from scalf_energy_msgs.msg import CylinderState, FootContacts
 from sensor_msgs.msg import JointState
 
 from .. import topics
-from ..live.names import MAX_NAMES
+from ..live.names import (MAX_NAMES, REJECT_DUPLICATE, REJECT_MISSING, REJECT_TOO_MANY,
+                          NameMap, SampleError)
 from ..live.parameters import SCALF_PHYSICS_SIM
 from ..physics.controller import JointCommand
 from ..physics.params import physics_from_params
-from ..physics.recording import CONTACT_THRESHOLD
-from ..physics.twin import Twin, command_problem
+from ..physics.params import ticks_per
+from ..model.sensors import add_sensor_noise
+from ..physics.twin import Twin, command_problem, in_contact
 from .common import (COMMAND_QOS, SENSOR_QOS, config_defaults, declare_constants,
                      declare_robot_parameters,
                      declare_schema, now_sec, ns_to_stamp, schema_validator, spin_nodes,
@@ -43,6 +45,10 @@ SETPOINT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=500,
                           reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.VOLATILE)
 TIMER_PERIOD = 0.005     # s between catch-up calls of the simulation loop
+# NameMap's reasons in the words of joints (the same rules as for sensor messages)
+_JOINT_WORDS = {REJECT_MISSING: "missing joints",
+                REJECT_DUPLICATE: "duplicate or too many joint names",
+                REJECT_TOO_MANY: "duplicate or too many joint names"}
 MAX_LAG = 0.2            # s of simulation the loop catches up at most; more is skipped
 
 
@@ -58,18 +64,15 @@ class PhysicsSim(Node):
         self.robot = declare_robot_parameters(self, defaults)
         values = declare_schema(self, self.SCHEMA, defaults)
         self.physics = physics_from_params(declare_constants(self, defaults, "physics."))
+        self._state_every = ticks_per(self.physics.control_rate, float(values["state_rate"]),
+                                      "state_rate")
         self.twin = Twin(self.robot, self.physics, standing=float(values["standing_height"]))
-        self._reset_pose(float(values["standing_height"]))
+        self._stand(defaults, float(values["standing_height"]))
         seed = int(values["seed"])
         self.rng = np.random.default_rng(seed if seed else None)
-        rate = self.physics.control_rate
-        every = rate / float(values["state_rate"])
-        if abs(every - round(every)) > 1e-9:
-            raise ValueError(f"state_rate must divide physics.control_rate ({rate:g} Hz)")
-        self._state_every = int(round(every))
         self._base, self._odom_frame = values["base_frame"], values["odom_frame"]
-        self._joint_index: Dict[str, int] = {n: i for i, n in
-                                             enumerate(self.robot.joint_names_full)}
+        self._names = NameMap(self.robot.joint_names_full, len(self.robot.leg_names))
+        self._known = frozenset(self.robot.joint_names_full)
         self.rejected: Dict[str, int] = {}
         self._started = False
         self._latency: list = []              # arrival - stamp of the setpoints since the last report
@@ -86,7 +89,6 @@ class PhysicsSim(Node):
         self.create_subscription(JointState, topics.JOINT_SETPOINTS, self._on_setpoint,
                                  SETPOINT_QOS)
         self._origin_ns = self.get_clock().now().nanoseconds   # ROS time of simulation time 0
-        self._origin = self._origin_ns * 1e-9
         self._dt_ns = int(round(self.twin.dt * 1e9))
         self._wall0 = time.monotonic()
         self._k = 0
@@ -95,11 +97,10 @@ class PhysicsSim(Node):
         self.add_on_set_parameters_callback(schema_validator(self.SCHEMA))
         self._diag_name = f"{self.get_fully_qualified_name()}: setpoints"
 
-    def _reset_pose(self, h0: float) -> None:
+    def _stand(self, params, h0: float) -> None:
         """Stand on the gait's first pose: the default gait at t = 0 (as the publisher starts)."""
         from ..live.schedule import GaitSchedule
         from ..model.config import gait_from_params, support_from_params
-        params = config_defaults()
         gait = gait_from_params(params).replace(standing_height=h0)
         state = GaitSchedule(self.robot, gait, support_from_params(params), 0.0).state_at(
             np.array([0.0]))
@@ -113,29 +114,18 @@ class PhysicsSim(Node):
         self.rejected[reason] = self.rejected.get(reason, 0) + 1
 
     def _on_setpoint(self, msg: JointState) -> None:
-        n = len(self._joint_index)
         names = list(msg.name)
-        if len(names) > MAX_NAMES or len(set(names)) != len(names):
-            return self._reject("duplicate or too many joint names")
-        if not (len(msg.position) == len(names) and len(msg.velocity) in (0, len(names))
-                and len(msg.effort) in (0, len(names))):
-            return self._reject("arrays of different sizes")
-        index = [self._joint_index.get(name, -1) for name in names]
-        if -1 in index:
+        # a command naming a joint the robot lacks is refused (a sensor message's extra names
+        # are only counted): a controller set up for another robot must not drive this one
+        if len(names) <= MAX_NAMES and not self._known.issuperset(names):
             return self._reject("unknown joint name")
-        if len(set(index)) != n:
-            return self._reject("missing joints")
-        shape = self.twin.qpos_index.shape
-        pos = np.empty(n)
-        vel = np.zeros(n)
-        eff = np.zeros(n)
-        pos[index] = msg.position
-        if len(msg.velocity):
-            vel[index] = msg.velocity
-        if len(msg.effort):
-            eff[index] = msg.effort
-        cmd = JointCommand(to_sec(msg.header.stamp), pos.reshape(shape), vel.reshape(shape),
-                           eff.reshape(shape))
+        zeros = [0.0] * len(names)       # JointState may leave velocity and effort empty
+        try:
+            (pos, vel, eff), _ = self._names.pick(names, msg.position, msg.velocity or zeros,
+                                                  msg.effort or zeros)
+        except SampleError as exc:       # the package's one rule of names and sizes
+            return self._reject(_JOINT_WORDS.get(exc.reason, exc.reason))
+        cmd = JointCommand(to_sec(msg.header.stamp), pos, vel, eff)
         why = command_problem(self.robot, cmd)
         if why is not None:
             return self._reject(why)
@@ -159,27 +149,18 @@ class PhysicsSim(Node):
             self.lag_skipped += skip    # samples, as a real sensor bus would show it)
             self._wall0 += skip / rtf
             self._origin_ns += int(round(skip * 1e9))
-            self._origin = self._origin_ns * 1e-9
             target -= skip
         while (self._k + 1) * dt <= target:
             self._tick()
 
     def _tick(self) -> None:
-        d, twin = self.twin.data, self.twin
-        t_sim = self._k * twin.dt
-        t = self._origin + t_sim
-        length = np.asarray(d.actuator_length)[twin.actuator_index]
-        twin.control(t)
-        twin.step()
-        force = -np.asarray(d.actuator_force)[twin.actuator_index]
-        sl = float(self.get_parameter("length_noise").value)
-        sf = float(self.get_parameter("force_noise").value)
-        if sl > 0:
-            length = length + self.rng.normal(0.0, sl, length.shape)
-        if sf > 0:
-            force = force + self.rng.normal(0.0, sf, force.shape)
+        ns = self._origin_ns + self._k * self._dt_ns
+        sample = self.twin.tick(ns * 1e-9)
+        length, force = add_sensor_noise(self.rng, sample.length, sample.force,
+                                         float(self.get_parameter("length_noise").value),
+                                         float(self.get_parameter("force_noise").value))
         msg = CylinderState()
-        stamp = ns_to_stamp(self._origin_ns + self._k * self._dt_ns)
+        stamp = ns_to_stamp(ns)
         msg.header.stamp = stamp
         msg.header.frame_id = self._base
         msg.name = list(self.robot.actuator_names)
@@ -187,11 +168,11 @@ class PhysicsSim(Node):
         msg.force = force.ravel().tolist()
         self.pub_cyl.publish(msg)
         if self._k % self._state_every == 0:
-            self._publish_state(t, stamp)
+            self._publish_state(sample, stamp)
         self._k += 1
 
-    def _publish_state(self, t: float, stamp) -> None:
-        twin, d = self.twin, self.twin.data
+    def _publish_state(self, sample, stamp) -> None:
+        twin = self.twin
         body = twin.body()
         odom = Odometry()
         odom.header.stamp = stamp
@@ -208,9 +189,9 @@ class PhysicsSim(Node):
         joints = JointState()
         joints.header.stamp = stamp
         joints.name = list(self.robot.joint_names_full)
-        joints.position = np.asarray(d.qpos)[twin.qpos_index].ravel().tolist()
-        joints.velocity = np.asarray(d.qvel)[twin.dof_index].ravel().tolist()
-        joints.effort = np.asarray(d.qfrc_actuator)[twin.dof_index].ravel().tolist()
+        joints.position = sample.theta.ravel().tolist()
+        joints.velocity = sample.theta_dot.ravel().tolist()
+        joints.effort = sample.effort.ravel().tolist()
         self.pub_joints.publish(joints)
         forces = twin.foot_forces()
         feet = FootContacts()
@@ -218,13 +199,13 @@ class PhysicsSim(Node):
         feet.header.frame_id = self._odom_frame
         feet.leg_name = list(self.robot.leg_names)
         feet.force = [_vector(f) for f in forces]
-        feet.contact = [bool(f[2] > CONTACT_THRESHOLD) for f in forces]
+        feet.contact = in_contact(forces).tolist()
         self.pub_feet.publish(feet)
         if self.fell is None:
             why = twin.fallen()
             if why:
                 self.fell = why
-                self.get_logger().error(f"the twin fell at {t - self._origin:.2f} s: {why}")
+                self.get_logger().error(f"the twin fell at {self._k * twin.dt:.2f} s: {why}")
 
     def _diagnose(self) -> None:
         status = DiagnosticStatus(name=self._diag_name, hardware_id="mujoco")

@@ -17,6 +17,7 @@ from scalf_energy_msgs.msg import CylinderState, GaitParameters
 from .. import topics
 from ..live.schedule import GaitSchedule
 from ..live.parameters import SCALF_SIM
+from ..model.sensors import add_sensor_noise
 from .common import (COMMAND_QOS, LATCHED_QOS, SENSOR_QOS, config_defaults,
                      declare_robot_parameters, declare_schema, now_sec, schema_validator,
                      spin_nodes, to_stamp)
@@ -109,12 +110,9 @@ class ScalfSim(Node):
             return
         length = lengths[k - start].ravel()
         force = forces[k - start].ravel()
-        sl = float(self.get_parameter("length_noise").value)
-        sf = float(self.get_parameter("force_noise").value)
-        if sl > 0:
-            length = length + self.rng.normal(0.0, sl, length.shape)
-        if sf > 0:
-            force = force + self.rng.normal(0.0, sf, force.shape)
+        length, force = add_sensor_noise(self.rng, length, force,
+                                         float(self.get_parameter("length_noise").value),
+                                         float(self.get_parameter("force_noise").value))
         msg = CylinderState()
         msg.header.stamp = to_stamp(self._origin + k / self.rate)
         msg.header.frame_id = self._base_frame

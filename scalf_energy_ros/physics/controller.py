@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional
+from collections import deque
+from typing import Deque, Optional
 
 import numpy as np
 
@@ -73,16 +74,13 @@ class SetpointBuffer:
 
     def __init__(self, delay: float, size: int = 1000) -> None:
         self.delay = float(delay)
-        self.size = int(size)
-        self._items: list = []
+        self._items: Deque[JointCommand] = deque(maxlen=int(size))
 
     def add(self, cmd: JointCommand) -> bool:
         """Keep a setpoint; False (not kept) when its stamp is not after the newest one."""
         if self._items and cmd.t <= self._items[-1].t:
             return False
         self._items.append(cmd)
-        if len(self._items) > self.size:
-            del self._items[:len(self._items) - self.size]
         return True
 
     def at(self, t: float) -> Optional[JointCommand]:
@@ -92,7 +90,7 @@ class SetpointBuffer:
             return None
         when = t - self.delay
         while len(items) > 2 and items[1].t <= when:       # drop what is behind for good
-            items.pop(0)
+            items.popleft()
         a = items[0]
         if when <= a.t or len(items) == 1:
             return a

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from typing import Dict, Tuple
+from typing import Tuple
 
 import numpy as np
 

@@ -14,10 +14,10 @@ from typing import Callable, Optional
 import numpy as np
 
 from ..live.schedule import GaitSchedule
-from ..model.errors import InvalidParameterError
 from ..model.params import Gait, RobotParameters
 from .controller import JointCommand
-from .params import PhysicsParameters
+from ..model.sensors import add_sensor_noise
+from .params import PhysicsParameters, ticks_per
 from .twin import Twin
 
 BLOCK_SECONDS = 1.0      # setpoints are computed a second at a time (one vectorised call)
@@ -63,11 +63,11 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
     """Walk ``gait`` for ``duration`` s on the twin; see :class:`TwinRun`.
 
     Raises:
-        InvalidParameterError: rates that do not divide the control rate.
+        InvalidParameterError: rates that do not divide the control rate (``ticks_per``).
     """
     rate = physics.control_rate
-    every = _ratio(rate, publish_rate, "publish_rate")
-    state_every = _ratio(rate, state_rate, "state_rate")
+    every = ticks_per(rate, publish_rate, "publish_rate")
+    state_every = ticks_per(rate, state_rate, "state_rate")
     n = int(round(duration * rate))
     n_legs = len(robot.leg_names)
     schedule = GaitSchedule(robot, gait, support_model, 0.0)
@@ -83,8 +83,6 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
     body = {"t": np.empty(n_body), "p": np.empty((n_body, 3)), "q": np.empty((n_body, 4)),
             "v": np.empty((n_body, 3)), "w": np.empty((n_body, 3)),
             "f": np.empty((n_body, n_legs, 3))}
-    d = twin.data
-    act, qi, di = twin.actuator_index, twin.qpos_index, twin.dof_index
     block = max(1, int(BLOCK_SECONDS * publish_rate))
     fell, fall_time, stop = None, None, n
     wall = time.perf_counter()
@@ -102,13 +100,9 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
             if j == 0:
                 twin.command = cmd          # stands on the first setpoint until it plays
             twin.setpoints.add(cmd)         # received on the publisher's grid, no jitter
-        out["length"][k] = d.actuator_length[act]
-        out["theta"][k] = d.qpos[qi]
-        out["theta_dot"][k] = d.qvel[di]
-        twin.control(t)
-        twin.step()
-        out["force"][k] = -d.actuator_force[act]
-        out["effort"][k] = d.qfrc_actuator[di]
+        sample = twin.tick(t)
+        for key in out:
+            out[key][k] = getattr(sample, key)
         if k % state_every == 0:
             i = k // state_every
             b = twin.body()
@@ -126,12 +120,8 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
                 progress(t)
     wall = time.perf_counter() - wall
     n_body_used = (stop + state_every - 1) // state_every
-    length = out["length"][:stop]
-    force = out["force"][:stop]
-    if length_noise > 0:
-        length = length + rng.normal(0.0, length_noise, length.shape)
-    if force_noise > 0:
-        force = force + rng.normal(0.0, force_noise, force.shape)
+    length, force = add_sensor_noise(rng, out["length"][:stop], out["force"][:stop],
+                                     length_noise, force_noise)
     n_sp_used = (stop + every - 1) // every
     return TwinRun(
         gait=gait, support_model=support_model, t=np.arange(stop) / rate, length=length,
@@ -147,10 +137,3 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
               "base": physics.base, "kp": list(physics.kp), "kd": list(physics.kd),
               "length_noise": length_noise, "force_noise": force_noise, "seed": seed})
 
-
-def _ratio(rate: float, other: float, name: str) -> int:
-    every = rate / other
-    if not (other > 0 and every >= 1 and abs(every - round(every)) < 1e-9):
-        raise InvalidParameterError(name, other, f"must divide the twin's control rate "
-                                                 f"({rate:g} Hz) into whole ticks")
-    return int(round(every))

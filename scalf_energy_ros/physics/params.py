@@ -9,7 +9,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping, Tuple
 
-from ..model.errors import ConfigError
+from ..model.errors import ConfigError, InvalidParameterError
 
 BASES = ("rig", "free")
 
@@ -111,3 +111,17 @@ def check_physics(p: PhysicsParameters) -> None:
     if p.contact_time_constant < 2 * p.timestep:
         raise ConfigError("physics.contact_time_constant must be at least two timesteps "
                           "(MuJoCo's stability rule for solref)")
+
+
+def ticks_per(control_rate: float, rate: float, name: str) -> int:
+    """Control ticks per period of ``rate`` (a publisher's, a sensor's), which must divide
+    ``control_rate`` into whole ticks.
+
+    Raises:
+        InvalidParameterError: naming ``name``.
+    """
+    every = control_rate / rate if rate > 0 else math.inf
+    if not (every >= 1 and abs(every - round(every)) < 1e-9):
+        raise InvalidParameterError(name, rate, f"must divide the twin's control rate "
+                                                f"({control_rate:g} Hz) into whole ticks")
+    return int(round(every))

@@ -21,11 +21,11 @@ from ..bag.writer import DurableBagWriter
 from ..live.schedule import GaitSegment
 from ..model.params import RobotParameters
 from .offline import TwinRun
+from .twin import in_contact
 
 FOOT_CONTACTS = "scalf_energy_msgs/msg/FootContacts"
 JOINT_STATE = "sensor_msgs/msg/JointState"
 ODOMETRY = "nav_msgs/msg/Odometry"
-CONTACT_THRESHOLD = 1.0     # N: a foot with a smaller normal force counts as in the air
 
 
 def _topic(name: str, namespace: str) -> str:
@@ -91,7 +91,7 @@ class _Builder:
         return self.T[FOOT_CONTACTS](
             header=self.header(t, self.odom_frame), leg_name=legs,
             force=[self.vector(f) for f in forces],
-            contact=np.asarray([f[2] > CONTACT_THRESHOLD for f in forces], dtype=bool))
+            contact=in_contact(forces))
 
 
 def run_messages(robot: RobotParameters, run: TwinRun, start: float, namespace: str = "/"

@@ -17,6 +17,7 @@ from ..model.params import RobotParameters
 from ..model.sensors import process_batch
 from ..live.schedule import GaitSchedule
 from .offline import TwinRun
+from .twin import roll_pitch
 
 
 def summarize(robot: RobotParameters, run: TwinRun, bag: pathlib.Path) -> dict:
@@ -29,7 +30,7 @@ def summarize(robot: RobotParameters, run: TwinRun, bag: pathlib.Path) -> dict:
     measured = s.get("energy_cost_j_per_m", float("nan"))
     predicted = pred.get("energy_cost_j_per_m", float("nan"))
     z = run.body_position[:, 2]
-    pitch = np.array([_pitch(q) for q in run.body_quaternion])
+    pitch = np.array([roll_pitch(q)[1] for q in run.body_quaternion])
     return {
         "gait": g.as_dict(), "support_model": run.support_model, "twin": dict(run.meta),
         "simulated_s": duration, "wall_s": run.wall_seconds,
@@ -52,11 +53,6 @@ def summarize(robot: RobotParameters, run: TwinRun, bag: pathlib.Path) -> dict:
         if math.isfinite(measured) and predicted else float("nan"),
         "samples_used": s.get("samples_used"), "samples_rejected": s.get("samples_rejected"),
     }
-
-
-def _pitch(q) -> float:
-    w, x, y, z = (float(v) for v in q)
-    return math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
 
 
 def leg_power(robot: RobotParameters, run: TwinRun, leg: str = "rf", cycles: int = 5):

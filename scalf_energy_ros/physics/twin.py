@@ -18,21 +18,35 @@ import numpy as np
 from ..model import hydraulics
 from ..model.params import RobotParameters
 from .controller import JointCommand, JointController, SetpointBuffer, finite_command
-from .mjcf import build_mjcf, standing_height
+from .mjcf import build_mjcf
 from .params import PhysicsParameters
 
 
-@dataclass(frozen=True)
-class TwinReading:
-    """One sample of the twin's sensors at simulation time ``t``."""
+CONTACT_THRESHOLD = 1.0     # N: a foot with a smaller normal force counts as in the air
 
-    t: float
-    cylinder_length: np.ndarray     # (n_legs, 2) m
-    cylinder_velocity: np.ndarray   # (n_legs, 2) m/s
-    cylinder_force: np.ndarray      # (n_legs, 2) N, the package's sign (tension positive)
-    theta: np.ndarray               # (n_legs, 2) rad
-    theta_dot: np.ndarray           # (n_legs, 2) rad/s
-    effort: np.ndarray              # (n_legs, 2) N m, joint torque of the cylinder forces
+
+@dataclass(frozen=True)
+class TwinSample:
+    """What the sensors read over one control period starting at time t."""
+
+    length: np.ndarray       # (n_legs, 2) cylinder lengths at t, m
+    theta: np.ndarray        # (n_legs, 2) joint angles at t, rad
+    theta_dot: np.ndarray    # (n_legs, 2) rad/s
+    force: np.ndarray        # (n_legs, 2) cylinder forces over the period, N (package sign)
+    effort: np.ndarray       # (n_legs, 2) their joint torques (MuJoCo's tendon geometry), N m
+
+
+def roll_pitch(quaternion):
+    """Roll and pitch (rad) of a (w, x, y, z) quaternion."""
+    w, x, y, z = (float(v) for v in quaternion)
+    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+    return roll, pitch
+
+
+def in_contact(foot_forces) -> np.ndarray:
+    """Which feet touch the ground: normal (z) force above CONTACT_THRESHOLD."""
+    return np.asarray(foot_forces)[..., 2] > CONTACT_THRESHOLD
 
 
 @dataclass(frozen=True)
@@ -47,10 +61,7 @@ class BodyState:
     @property
     def roll_pitch(self):
         """Roll and pitch of the trunk, rad."""
-        w, x, y, z = (float(v) for v in self.quaternion)
-        roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-        pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
-        return roll, pitch
+        return roll_pitch(self.quaternion)
 
 
 def joint_limits(robot: RobotParameters) -> np.ndarray:
@@ -69,8 +80,9 @@ def command_problem(robot: RobotParameters, cmd: JointCommand) -> Optional[str]:
         return "setpoint outside the joint range of the strokes"
     if np.any(np.abs(cmd.velocity) > robot.limits.max_joint_speed):
         return "setpoint joint speed above max_joint_speed"
-    if np.any(np.abs(cmd.effort) > np.max(robot.actuator.max_force) * np.max(robot.actuator.b)
-              + np.max(robot.actuator.max_force) * np.max(robot.actuator.a)):
+    # a cylinder's moment arm (its line's distance from the joint) is at most min(a_i, b_i)
+    act = robot.actuator
+    if np.any(np.abs(cmd.effort) > np.asarray(act.max_force) * np.minimum(act.a, act.b)):
         return "feed-forward torque beyond what the cylinders can give"
     return None
 
@@ -96,15 +108,13 @@ class Twin:
         self.dof_index = self.model.jnt_dofadr[joints].reshape(n, 2)
         self.actuator_index = np.array([name(mujoco.mjtObj.mjOBJ_ACTUATOR, a)
                                         for a in robot.actuator_names]).reshape(n, 2)
-        self.foot_geoms = np.array([name(mujoco.mjtObj.mjOBJ_GEOM, f"{leg}_foot")
-                                    for leg in robot.leg_names])
+        self._leg_of_geom = {name(mujoco.mjtObj.mjOBJ_GEOM, f"{leg}_foot"): i
+                             for i, leg in enumerate(robot.leg_names)}
         self.trunk = name(mujoco.mjtObj.mjOBJ_BODY, "trunk")
-        self.start_height = standing_height(robot, physics, standing)
         mujoco.mj_forward(self.model, self.data)
         self._moment_index = self._moment_positions()
         self.command: Optional[JointCommand] = None     # used until a setpoint is buffered
         self.setpoints = SetpointBuffer(physics.setpoint_delay)
-        self._force = np.zeros((n, 2))
 
     def _moment_positions(self) -> np.ndarray:
         """Where each actuator's moment about its own joint sits in the sparse moment array."""
@@ -120,24 +130,12 @@ class Twin:
         return out
 
     # -- state ---------------------------------------------------------------------------
-    @property
-    def time(self) -> float:
-        """Simulation time, s."""
-        return float(self.data.time)
-
-    def reset(self, theta, *, height: Optional[float] = None) -> None:
-        """Joints at ``theta`` (n_legs, 2), at rest, trunk at ``height`` (default: standing)."""
+    def reset(self, theta) -> None:
+        """Joints at ``theta`` (n_legs, 2), everything at rest, the trunk at standing height."""
         d = self.data
         self._mj.mj_resetData(self.model, d)
         d.qpos[self.qpos_index] = np.asarray(theta, dtype=float)
-        if height is not None:
-            z = height - self.start_height
-            if self.physics.base == "free":
-                d.qpos[2] = height
-            else:
-                d.qpos[1] = z
         self._mj.mj_forward(self.model, d)
-        self._force[:] = 0.0
 
     def set_joint_angles(self, theta) -> None:
         """Place the joints (kinematics only: lengths, moments, sites) without stepping."""
@@ -147,19 +145,6 @@ class Twin:
     def moment(self) -> np.ndarray:
         """dc/dtheta of each cylinder about its joint (MuJoCo's tendon Jacobian), m/rad."""
         return np.asarray(self.data.actuator_moment)[self._moment_index]
-
-    def read(self) -> TwinReading:
-        """The sensors now."""
-        d = self.data
-        act = self.actuator_index
-        return TwinReading(
-            t=float(d.time),
-            cylinder_length=np.asarray(d.actuator_length)[act].copy(),
-            cylinder_velocity=np.asarray(d.actuator_velocity)[act].copy(),
-            cylinder_force=-np.asarray(d.actuator_force)[act],
-            theta=np.asarray(d.qpos)[self.qpos_index].copy(),
-            theta_dot=np.asarray(d.qvel)[self.dof_index].copy(),
-            effort=np.asarray(d.qfrc_actuator)[self.dof_index].copy())
 
     def body(self) -> BodyState:
         """The trunk's pose and velocity in the world frame."""
@@ -183,24 +168,19 @@ class Twin:
     def foot_forces(self) -> np.ndarray:
         """Ground force on each foot in the world frame, (n_legs, 3) N (zero in the air)."""
         m, d = self.model, self.data
-        out = np.zeros((len(self.foot_geoms), 3))
+        out = np.zeros((len(self._leg_of_geom), 3))
         f6 = np.zeros(6)
         for k in range(d.ncon):
             c = d.contact[k]
-            for leg, geom in enumerate(self.foot_geoms):
-                if geom in (c.geom1, c.geom2):
+            for geom, sign in ((c.geom2, 1.0), (c.geom1, -1.0)):
+                leg = self._leg_of_geom.get(int(geom))
+                if leg is not None:
                     self._mj.mj_contactForce(m, d, k, f6)
-                    world = np.asarray(c.frame).reshape(3, 3).T @ f6[:3]
-                    # the force is geom1's on geom2 along the normal from geom1 to geom2
-                    out[leg] += world if geom == c.geom2 else -world
+                    # geom1's force on geom2, along the normal from geom1 to geom2
+                    out[leg] += sign * (np.asarray(c.frame).reshape(3, 3).T @ f6[:3])
         return out
 
     # -- control -------------------------------------------------------------------------
-    def actuate(self, force_mujoco) -> None:
-        """Hold these cylinder forces (MuJoCo's sign) until the next control tick."""
-        self._force = np.asarray(force_mujoco, dtype=float)
-        self.data.ctrl[self.actuator_index] = self._force
-
     def control(self, t: float) -> None:
         """One control tick at time ``t`` (the setpoints' clock): the buffered setpoint of
         t - setpoint_delay (else the standing command), PD + feed-forward to forces."""
@@ -213,9 +193,21 @@ class Twin:
         reading_theta = np.asarray(self.data.qpos)[self.qpos_index]
         reading_rate = np.asarray(self.data.qvel)[self.dof_index]
         tau = self.controller.torque(cmd, when, reading_theta, reading_rate)
-        self.actuate(self.controller.cylinder_force(tau, self.moment()))
+        self.data.ctrl[self.actuator_index] = self.controller.cylinder_force(tau, self.moment())
 
     def step(self) -> None:
         """Advance one control period (``substeps`` MuJoCo steps under the held forces)."""
         for _ in range(self.substeps):
             self._mj.mj_step(self.model, self.data)
+
+    def tick(self, t: float) -> TwinSample:
+        """One control period from time ``t``: read the sensors, control, step. The lengths and
+        joint states are those at t, the forces and joint torques what MuJoCo applied after."""
+        d = self.data
+        length = d.actuator_length[self.actuator_index]
+        theta = d.qpos[self.qpos_index]
+        theta_dot = d.qvel[self.dof_index]
+        self.control(t)
+        self.step()
+        return TwinSample(length, theta, theta_dot, -d.actuator_force[self.actuator_index],
+                          d.qfrc_actuator[self.dof_index])
