@@ -231,3 +231,49 @@ def test_simulate_bag_analyses_unchanged_and_energy_is_within_40_percent(tmp_pat
     assert analysed["summary"]["energy_j"] == report["measured_energy_j"]
     assert analysed["summary"]["distance_source"] == "odometry"
     assert analysed["errors"] == []
+
+
+def test_setpoint_buffer_plays_back_late_and_interpolates():
+    from scalf_energy_ros.physics.controller import SetpointBuffer
+    buf = SetpointBuffer(delay=0.01)
+    one = np.ones((4, 2))
+    assert buf.at(0.0) is None
+    assert buf.add(JointCommand(1.000, 0 * one, one, 10 * one))
+    assert buf.add(JointCommand(1.002, 2 * one, 3 * one, 30 * one))
+    assert not buf.add(JointCommand(1.002, one, one, one))          # not after the newest
+    mid = buf.at(1.011)                                              # plays t - 10 ms = 1.001
+    np.testing.assert_allclose(mid.position, one)
+    np.testing.assert_allclose(mid.velocity, 2 * one)
+    np.testing.assert_allclose(mid.effort, 20 * one)
+    assert buf.at(1.005).t == 1.000                                  # before both: the first
+    assert buf.at(1.5).t == 1.002                                    # after both: the newest
+
+
+def test_controller_extrapolates_then_holds(robot, physics):
+    from scalf_energy_ros.physics.controller import JointController
+    ctl = JointController(robot, physics)
+    one = np.ones((4, 2))
+    cmd = JointCommand(0.0, 0 * one, one, 0 * one)
+    q, qd = ctl.target(cmd, 0.02)
+    np.testing.assert_allclose(q, 0.02 * one)
+    np.testing.assert_allclose(qd, one)
+    q, qd = ctl.target(cmd, 10.0)                                    # held after setpoint_hold
+    np.testing.assert_allclose(q, physics.setpoint_hold * one)
+    np.testing.assert_allclose(qd, 0 * one)
+
+
+def test_feed_forward_beyond_the_cylinders_is_refused(robot):
+    act = robot.actuator
+    theta = np.tile([-0.8, 1.6], (4, 1))
+    zero = np.zeros((4, 2))
+    most = np.asarray(act.max_force) * np.minimum(act.a, act.b)      # the largest moment arm
+    assert command_problem(robot, JointCommand(0.0, theta, zero, zero + 0.99 * most)) is None
+    over = zero.copy()
+    over[3, 1] = 1.01 * most[1]
+    assert "feed-forward" in command_problem(robot, JointCommand(0.0, theta, zero, over))
+
+
+def test_rates_must_divide_the_control_rate(robot, gait, physics):
+    from scalf_energy_ros.model.errors import InvalidParameterError
+    with pytest.raises(InvalidParameterError, match="publish_rate"):
+        run_twin(robot, physics, gait, "paper", 0.1, publish_rate=300.0)
