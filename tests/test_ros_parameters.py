@@ -1,6 +1,7 @@
 """Parameters over DDS mean what they say: live ones take effect when set, read-only ones are
 refused with a reason, invalid start-up values are one line and exit 2; SIGINT and SIGTERM stop
 every node and the demo cleanly."""
+import os
 import signal
 import subprocess
 import sys
@@ -137,3 +138,50 @@ def test_demo_stops_cleanly_on_sigterm(tmp_path, domain):
             proc.wait()
     assert "Traceback" not in out and "stopped by signal" in out, out[-3000:]
     assert proc.returncode == 0, out[-3000:]
+    assert not alive(twin_pid(out)), "the demo left its physics twin running"
+
+
+def twin_pid(out: str) -> int:
+    """The PID of the twin the demo started ("scalf_physics_sim: PID n, log ...")."""
+    import re
+    return int(re.search(r"scalf_physics_sim: PID (\d+)", out).group(1))
+
+
+def alive(pid: int, wait: float = 0.0) -> bool:
+    """Whether ``pid`` still runs after up to ``wait`` s (a zombie counts as ended)."""
+    deadline = time.monotonic() + wait
+    while True:
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                if f.read().split(")")[-1].split()[0] == "Z":
+                    return False
+        except FileNotFoundError:
+            return False
+        if time.monotonic() >= deadline:
+            return True
+        time.sleep(0.1)
+
+
+def test_killed_demo_takes_its_twin_with_it(tmp_path, domain):
+    """SIGKILL gives the demo no chance to stop the twin: the kernel's parent-death signal does."""
+    cmd = [sys.executable, "-m", "scalf_energy_ros.cli", "demo", "--duration", "60",
+           "--out", str(tmp_path), "--domain-id", str(domain)]
+    proc = subprocess.Popen(cmd, env=ros_env(domain), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    pid = None
+    try:
+        deadline = time.monotonic() + 60
+        while pid is None and time.monotonic() < deadline:
+            line = proc.stdout.readline()
+            if "scalf_physics_sim: PID" in line:
+                pid = twin_pid(line)
+        assert pid is not None and alive(pid)
+        proc.kill()
+        proc.wait()
+        assert not alive(pid, wait=20.0), "the twin outlived the killed demo"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        if pid is not None and alive(pid):
+            os.kill(pid, signal.SIGKILL)

@@ -122,10 +122,11 @@ def monitor_estimates(bag):
 def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain):
     """The demo records a bag whose offline analysis equals what the live monitor published.
 
-    On the kinematic robot (500 Hz): on the physics twin (1 kHz, one process) a loaded machine
-    makes the monitor and the recorder drop different single samples (docs/physics.md), which
-    this comparison of the same samples cannot allow; the twin's demo is run by
-    test_demo_stops_cleanly_on_sigterm and its live numbers are in test_ros_physics."""
+    On the kinematic robot (500 Hz). The physics twin's demo (1 kHz) agrees as closely on an
+    idle machine (docs/bags.md), but with two busy loops beside it the demo process falls behind
+    1 kHz and the monitor's and the recorder's queues overflow at different moments (5 of 5 such
+    runs differed by 0.1-2.6 %), which a comparison of the same samples cannot allow; the twin's
+    demo is run by test_demo_stops_cleanly_on_sigterm, its live numbers are in test_ros_physics."""
     exe = [sys.executable, "-m", "scalf_energy_ros.cli", "demo", "--duration", "8",
            "--robot", "kinematic", "--out", str(tmp_path)]
     r = subprocess.run(exe, capture_output=True, text=True, timeout=180, env=ros_env(domain))
@@ -151,6 +152,11 @@ def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain
     offline_delta = live["offline_energy"] - before
     assert live_delta > 0.5 * live["energy"]
     assert offline_delta == pytest.approx(live_delta, rel=1e-3)
+    # the analysis makes the same comparison itself (its base: the first estimate in the bag)
+    base = live["base"]
+    assert base["offline_energy"] is not None and base["stamp"] <= start_stamp
+    assert live["offline_energy"] - base["offline_energy"] == pytest.approx(
+        live["energy"] - base["energy"], rel=1e-3)
     # energy cost over the same last whole cycles the monitor used
     done = [c for c in res.cycles if c["end"] <= live["stamp"]][-4:]
     offline_cost = sum(c["total_energy_j"] for c in done) / sum(c["distance_m"] for c in done)

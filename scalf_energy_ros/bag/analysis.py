@@ -101,6 +101,9 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
     unknown_names = NameTally()
     decim = Decimator()
     at_monitor = EnergyAtStamp()     # offline energy at the monitor's last estimate
+    # ... and at its first estimate inside the bag's samples: a recorder that subscribed after
+    # the monitor lacks the samples before, so the two compare over [base, last]
+    at_base = EnergyAtStamp()
     joint_mech = np.zeros((len(robot.leg_names), 2))
     joint_fric = np.zeros((len(robot.leg_names), 2))
     monitor: Dict[str, object] = {"count": 0}   # the latest scalf/energy and how many
@@ -123,7 +126,9 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
         if est.t.size == 0:
             return
         acc.add_rows(est.t, est.segment, block.energy_steps)
-        at_monitor.add(est.t, block.energy_steps.sum((1, 2)))
+        steps = block.energy_steps.sum((1, 2))
+        at_monitor.add(est.t, steps)
+        at_base.add(est.t, steps)
         joint_mech[...] += block.mechanical_steps.sum(0)
         joint_fric[...] += block.friction_steps.sum(0)
         decim.add(t=est.t, theta=est.theta.reshape(len(est.t), -1),
@@ -143,8 +148,6 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
         receive = np.concatenate([p[3] for p in pending]) * 1e-9   # log time: when recorded
         pending.clear()
         pending_n[0] = 0
-        if "t0" not in t_first and stamp.size:
-            t_first["t0"] = float(stamp[0])
         if start is not None or end is not None:
             t0 = t_first["t0"]
             keep = np.ones(stamp.size, dtype=bool)
@@ -197,6 +200,9 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
                                    cycles_completed=msg.cycles_completed,
                                    samples_used=msg.samples_used, gaps=msg.gaps)
                     at_monitor.ask(stamp)
+                if "base" not in monitor and "t0" in t_first and stamp > t_first["t0"]:
+                    monitor["base"] = {"stamp": stamp, "energy": msg.energy}
+                    at_base.ask(stamp)
 
     def decide(cylinder_topic: Optional[str]) -> None:
         scope["known"] = True
@@ -246,7 +252,9 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
             continue
         log = np.concatenate([o[0] for o in order])
         srt = np.argsort(log, kind="stable")            # bag (receive) order, as live
-        pending.append((np.concatenate([o[1] for o in order])[srt],
+        stamps = np.concatenate([o[1] for o in order])[srt]
+        t_first.setdefault("t0", float(stamps[0]))     # the first sample, in receive order
+        pending.append((stamps,
                         np.concatenate([o[2] for o in order])[srt],
                         np.concatenate([o[3] for o in order])[srt], log[srt]))
         pending_n[0] += srt.size
@@ -258,6 +266,7 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
     account(sensor.finish())
     jcore.flush()
     at_monitor.finish()
+    at_base.finish()
     acc.discard_open_cycle()
     result.acc = acc
     result.topic = chosen["topic"]
@@ -294,6 +303,8 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
               "clock_jumps": sensor.clock.jumps + jcore.joint_clock.jumps}
     _fill(result, robot, acc, counts, rejections, unknown_names, joint_mech, joint_fric,
           decim, monitor, at_monitor)
+    if "base" in result.monitor:
+        result.monitor["base"]["offline_energy"] = at_base.value
     return result
 
 

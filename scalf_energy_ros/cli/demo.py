@@ -1,8 +1,9 @@
 """``scalf-energy demo``: the simulated SCalf on the local bus, monitored live.
 
 Brings up trajectory_publisher, the robot (``--robot physics``: the MuJoCo twin
-scalf_physics_sim, the default; ``--robot kinematic``: scalf_sim, the model's own replay) and
-energy_monitor in one process (one executor) on
+scalf_physics_sim, the default, in a process of its own so that its 1 kHz loop never waits for the
+other nodes; ``--robot kinematic``: scalf_sim, the model's own replay) and energy_monitor (in
+this process, one executor) on
 loopback discovery, with ROS_DOMAIN_ID if set, else a free domain; prints a line per second and
 a summary; with ``--out`` writes the summary as JSON and a plot of power and energy cost.
 """
@@ -12,6 +13,9 @@ import json
 import os
 import pathlib
 import random
+import signal
+import subprocess
+import sys
 import time
 from typing import List
 
@@ -59,6 +63,49 @@ def free_domain(candidates: List[int], listen: float = 0.6) -> int:
     return candidates[-1]
 
 
+def _end_with_parent() -> None:
+    """In the child: SIGTERM when the demo dies, even by SIGKILL (Linux prctl PR_SET_PDEATHSIG)."""
+    try:
+        import ctypes
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)
+    except (OSError, AttributeError):   # not Linux: the demo's stop() still ends it by PID
+        pass
+
+
+class TwinProcess:
+    """scalf_physics_sim as a child process on the demo's domain, its output in ``log``; ended
+    by its PID (SIGINT, then SIGKILL after 10 s)."""
+
+    def __init__(self, domain: int, log: pathlib.Path) -> None:
+        self.log = log
+        self._file = open(log, "w")
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+        self.proc = subprocess.Popen([sys.executable, "-m", "scalf_energy_ros.nodes.physics_sim"],
+                                     env=env, stdout=self._file, stderr=subprocess.STDOUT,
+                                     preexec_fn=_end_with_parent)
+        print(f"scalf_physics_sim: PID {self.proc.pid}, log {log}")
+
+    def exited(self) -> bool:
+        """Whether the twin has stopped on its own."""
+        return self.proc.poll() is not None
+
+    def stop(self) -> str:
+        """End the twin; its last output line if it had ended on its own with an error."""
+        early = self.proc.poll()
+        if early is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self._file.close()
+        if early:
+            lines = self.log.read_text(errors="replace").strip().splitlines()
+            return lines[-1] if lines else f"exit status {early}"
+        return ""
+
+
 def run(args) -> int:
     """Run the demo; returns 0 when energy was measured (and the offline analysis of its bag
     ran), 1 when no cylinder sample arrived, 2 when the bag could not be analysed. Closeness to
@@ -103,12 +150,13 @@ def run(args) -> int:
     history = []
     latest = {}
     trace = []
+    twin = None
     try:
+        nodes = [EnergyMonitor(), TrajectoryPublisher()]
         if args.robot == "physics":
-            from ..nodes.physics_sim import PhysicsSim as Robot
+            twin = TwinProcess(domain, out / "scalf_physics_sim.log")
         else:
-            Robot = ScalfSim
-        nodes = [EnergyMonitor(), Robot(), TrajectoryPublisher()]
+            nodes.append(ScalfSim())
         if not args.no_record:
             from ..nodes.bag_recorder import BagRecorder
             nodes.append(BagRecorder(out=str(bag_dir)))
@@ -135,12 +183,18 @@ def run(args) -> int:
               f"{'E_cost J/m':>10} | {'predicted':>9}", flush=True)
         while time.monotonic() - t0 < args.duration and not stop.stopped:
             executor.spin_once(timeout_sec=0.01)
+            if twin is not None and twin.exited():
+                break
             if time.monotonic() >= next_print:
                 next_print += 1.0
                 row = _line(time.monotonic() - t0, latest)
                 if row:
                     history.append(row)
     finally:
+        if twin is not None:
+            failed = twin.stop()
+            if failed:
+                print(f"scalf_physics_sim ended early: {failed}")
         stop.__exit__()
         if stop.stopped:
             print(f"stopped by signal {stop.signal} after {time.monotonic() - t0:.1f} s")
@@ -166,11 +220,16 @@ def _offline(bag_dir: pathlib.Path, out: pathlib.Path, args) -> int:
                             out=str(out / "report"), json=False, csv=False, config=args.config)
     status, results = analyze.analyze_and_report(ns)
     res = results[0] if results else None
-    if res is not None and res.monitor and res.monitor.get("offline_energy") is not None:
-        offline = res.monitor["offline_energy"]
-        live = res.monitor["energy"]
-        print(f"  live monitor vs offline, same data up to the last published estimate: energy "
-              f"{live:.2f} J vs {offline:.2f} J ({100 * (offline / live - 1):+.3f} %)")
+    m = res.monitor if res is not None else {}
+    base = m.get("base") or {}
+    if m.get("offline_energy") is not None and base.get("offline_energy") is not None:
+        # the recorder subscribes up to a discovery period after the monitor: compare the
+        # energy both integrated between the monitor's first estimate inside the bag and its last
+        live = m["energy"] - base["energy"]
+        offline = m["offline_energy"] - base["offline_energy"]
+        print(f"  live monitor vs offline, the same samples ({m['stamp'] - base['stamp']:.1f} s "
+              f"between two of its estimates): energy {live:.2f} J vs {offline:.2f} J "
+              f"({100 * (offline / live - 1):+.3f} %)")
     return status
 
 
