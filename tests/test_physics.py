@@ -277,3 +277,51 @@ def test_rates_must_divide_the_control_rate(robot, gait, physics):
     from scalf_energy_ros.model.errors import InvalidParameterError
     with pytest.raises(InvalidParameterError, match="publish_rate"):
         run_twin(robot, physics, gait, "paper", 0.1, publish_rate=300.0)
+
+
+def test_physics_sweep_measures_each_feasible_gait_as_simulate_does(tmp_path):
+    """``sweep --measure physics``: each feasible gait walked on the twin; a row's measured
+    E_cost is what ``simulate`` measures for that gait (same seed, same duration), the
+    infeasible gait is marked and not simulated, kept bags analyse unchanged."""
+    bags = tmp_path / "bags"
+    r = cli("sweep", "--param", "standing_height", "--values", "0.6,0.9", "--fixed",
+            "gait_cycle=0.6", "--measure", "physics", "--duration", "3", "--start-time",
+            "1700000000", "--bags", str(bags), "--json", "--plot", str(tmp_path / "s.png"))
+    assert r.returncode == 0, r.stderr
+    ok, bad = json.loads(r.stdout)
+    assert bad["feasible"] is False and bad["measured_energy_cost_j_per_m"] is None
+    assert bad["bag"] is None and "unreachable" in bad["reason"]
+    assert ok["feasible"] and ok["fell"] is None and ok["simulated_s"] == pytest.approx(3, abs=0.01)
+    assert (tmp_path / "s.png").stat().st_size > 10_000
+    assert sorted(p.name for p in bags.iterdir()) == ["standing_height=0.6"]
+    s = cli("simulate", "--gait-cycle", "0.6", "--duration", "3", "--start-time", "1700000000",
+            "--out", str(tmp_path / "one"), "--json")
+    assert s.returncode == 0, s.stderr
+    one = json.loads(s.stdout)
+    assert ok["measured_energy_cost_j_per_m"] == pytest.approx(
+        one["measured_energy_cost_j_per_m"], rel=1e-9)
+    assert ok["measured_over_predicted"] == pytest.approx(
+        ok["measured_energy_cost_j_per_m"] / ok["energy_cost_j_per_m"], rel=1e-12)
+    assert ok["energy_cost_j_per_m"] == pytest.approx(one["predicted_energy_cost_j_per_m"],
+                                                      rel=1e-3)
+    a = cli("analyze", ok["bag"], "--json")
+    assert a.returncode == 0, a.stderr
+    assert json.loads(a.stdout)["summary"]["energy_cost_j_per_m"] == pytest.approx(
+        ok["measured_energy_cost_j_per_m"], rel=1e-12)
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--range", "0.3:0.7:0.001"], "at most 100 gaits"),
+    (["--values", "0.5", "--plot", "/proc/x.png"], "--plot /proc/x.png"),
+    (["--values", "0.5", "--force-noise", "-1"], "--force-noise"),
+    (["--values", "0.5", "--duration", "0"], "--duration"),
+])
+def test_physics_sweep_refuses_before_simulating(args, words):
+    r = cli("sweep", "--param", "duty_cycle", "--measure", "physics", *args, timeout=60)
+    assert r.returncode == 2
+    assert words in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_twin_options_need_measure_physics():
+    r = cli("sweep", "--param", "duty_cycle", "--values", "0.5", "--duration", "5", timeout=60)
+    assert r.returncode == 2 and "--duration is for --measure physics" in r.stderr

@@ -19,18 +19,9 @@ def register(sub) -> None:
     add_config_option(p)
     p.add_argument("--duration", type=seconds(0.0, 3600.0, open_low=True), default=20.0,
                    metavar="S", help="simulated seconds (default 20)")
-    p.add_argument("--free-base", action="store_true",
-                   help="a free (6 DoF) trunk instead of the sagittal rig")
     p.add_argument("--out", required=True, metavar="DIR",
                    help="new directory for the bag, simulate.json and simulate_power.png")
-    p.add_argument("--seed", type=integer(0, 2 ** 31 - 1), default=1,
-                   help="seed of the sensor noise (default 1)")
-    p.add_argument("--length-noise", type=number, default=1e-5, metavar="M",
-                   help="std of the length sensors' noise, m (default 1e-5)")
-    p.add_argument("--force-noise", type=number, default=20.0, metavar="N",
-                   help="std of the force sensors' noise, N (default 20)")
-    p.add_argument("--start-time", type=number, default=None, metavar="SEC",
-                   help="stamp of the first sample, s since the epoch (default: now)")
+    add_twin_options(p)
     p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=run)
@@ -39,40 +30,26 @@ def register(sub) -> None:
 def run(args) -> int:
     """Simulate, record, analyse; 0 when the robot walked the whole duration, 1 when it fell
     (the report says when), 2 for invalid input."""
-    from ..model.config import load_params
     from ..model.feasibility import check_feasible
-    from ..physics.params import physics_from_params
     robot, gait, support = load(args)
     check_feasible(robot, gait, support)
-    physics = physics_from_params(load_params(args.config))
-    if args.free_base:
-        physics = physics.replace(base="free")
-    from ..live.parameters import SCALF_PHYSICS_SIM, by_name
-    for name in ("length_noise", "force_noise"):     # the node's ranges, stated once
-        why = by_name(SCALF_PHYSICS_SIM)[name].check(getattr(args, name))
-        if why is not None:
-            return fail(f"--{name.replace('_', '-')}: {why}")
+    physics, start, why = twin_setup(args)
+    if why:
+        return fail(why)
     out = pathlib.Path(args.out)
     if out.exists() and any(out.iterdir()):
         return fail(f"{out} exists and is not empty: choose a new output directory")
-    start = float(int(time.time())) if args.start_time is None else float(args.start_time)
-    if not 0.0 <= start <= 4e9:
-        return fail(f"--start-time must lie in [0, 4e9] s, not {start}")
     out.mkdir(parents=True, exist_ok=True)
-    from ..physics.offline import run_twin
-    from ..physics.recording import write_run_bag
-    from ..physics.report import plot_leg_power, summarize
+    from ..physics.measure import measure_gait
+    from ..physics.report import plot_leg_power
     progress, close = _progress(args.duration)
     try:
-        result = run_twin(robot, physics, gait, support, args.duration,
-                          length_noise=args.length_noise, force_noise=args.force_noise,
-                          seed=args.seed, progress=progress)
+        result, summary = measure_gait(robot, physics, gait, support, args.duration, out / "bag",
+                                       start=start, length_noise=args.length_noise,
+                                       force_noise=args.force_noise, seed=args.seed,
+                                       storage=args.storage, progress=progress)
     finally:
         close()
-    bag = out / "bag"
-    write_run_bag(bag, robot, result, start, storage=args.storage)
-    summary = summarize(robot, result, bag)
-    summary["bag"] = str(bag)
     (out / "simulate.json").write_text(json_text(summary))
     if result.duration >= 5 * gait.gait_cycle:
         plot_leg_power(robot, result, out / "simulate_power.png", summary=summary)
@@ -81,6 +58,38 @@ def run(args) -> int:
     else:
         _print(summary)
     return 0 if result.fell is None else 1
+
+
+def add_twin_options(p) -> None:
+    """The twin's options, shared by ``simulate`` and ``sweep --measure physics``."""
+    p.add_argument("--free-base", action="store_true",
+                   help="a free (6 DoF) trunk instead of the sagittal rig")
+    p.add_argument("--seed", type=integer(0, 2 ** 31 - 1), default=1,
+                   help="seed of the sensor noise (default 1)")
+    p.add_argument("--length-noise", type=number, default=1e-5, metavar="M",
+                   help="std of the length sensors' noise, m (default 1e-5)")
+    p.add_argument("--force-noise", type=number, default=20.0, metavar="N",
+                   help="std of the force sensors' noise, N (default 20)")
+    p.add_argument("--start-time", type=number, default=None, metavar="SEC",
+                   help="stamp of the first sample, s since the epoch (default: now)")
+
+
+def twin_setup(args):
+    """(physics parameters, start stamp, None) from the options, or (None, None, why)."""
+    from ..live.parameters import SCALF_PHYSICS_SIM, by_name
+    from ..model.config import load_params
+    from ..physics.params import physics_from_params
+    physics = physics_from_params(load_params(args.config))
+    if args.free_base:
+        physics = physics.replace(base="free")
+    for name in ("length_noise", "force_noise"):     # the node's ranges, stated once
+        why = by_name(SCALF_PHYSICS_SIM)[name].check(getattr(args, name))
+        if why is not None:
+            return None, None, f"--{name.replace('_', '-')}: {why}"
+    start = float(int(time.time())) if args.start_time is None else float(args.start_time)
+    if not 0.0 <= start <= 4e9:
+        return None, None, f"--start-time must lie in [0, 4e9] s, not {start}"
+    return physics, start, None
 
 
 def _progress(total: float):

@@ -4,7 +4,11 @@ from __future__ import annotations
 import csv
 import sys
 
-from .common import GAIT_OPTIONS, add_config_option, dump_json, fail, integer, load
+from .common import (GAIT_OPTIONS, add_config_option, dump_json, fail, integer, load, maybe,
+                     seconds)
+from .simulate import add_twin_options, twin_setup
+
+TWIN_SECONDS = 10.0      # default simulated time a gait with --measure physics
 
 
 def register(sub) -> None:
@@ -28,6 +32,15 @@ def register(sub) -> None:
     p.add_argument("--samples", type=integer(100, 100_000), default=400,
                    help="samples per cycle (default 400)")
     add_config_option(p)
+    twin = p.add_argument_group("measured on the physics twin (--measure physics)")
+    twin.add_argument("--measure", choices=("model", "physics"), default="model",
+                      help="physics: walk every feasible gait on the MuJoCo twin and put its "
+                           "measured E_cost beside the model's (default: model only)")
+    twin.add_argument("--duration", type=seconds(0.0, 600.0, open_low=True), default=None,
+                      metavar="S", help=f"simulated seconds a gait (default {TWIN_SECONDS:g})")
+    twin.add_argument("--bags", metavar="DIR",
+                      help="keep each gait's bag under DIR (a new directory); default: discarded")
+    add_twin_options(twin)
     p.set_defaults(func=run)
 
 
@@ -61,24 +74,22 @@ def run(args) -> int:
         grid = _grid(args)
     except ValueError as exc:
         return fail(str(exc))
+    if args.measure == "physics":
+        return _run_physics(args, robot, base, support, grid)
+    for flag in ("duration", "bags", "free_base", "start_time"):
+        if getattr(args, flag) not in (None, False):
+            return fail(f"--{flag.replace('_', '-')} is for --measure physics")
     bar, close = _bar(int(__import__("numpy").prod([v.size for v in grid.values()])))
     try:
         result = sweep(robot, base, grid, support, samples_per_cycle=args.samples, progress=bar)
     finally:
         close()
     rows = result.rows()
-    if args.json:
-        dump_json(rows)
-    elif args.csv:
-        w = csv.DictWriter(sys.stdout, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    else:
-        names = result.params
-        print(" | ".join(f"{n:>15}" for n in names) + " | stance J | swing J | total J | "
-              "E_cost J/m | feasible")
+    if _print_rows(args, rows):
+        print(" | ".join(f"{n:>15}" for n in result.params) + " | stance J | swing J | "
+              "total J | E_cost J/m | feasible")
         for r in rows:
-            vals = " | ".join(f"{r[n]:>15g}" for n in names)
+            vals = " | ".join(f"{r[n]:>15g}" for n in result.params)
             if r["feasible"]:
                 print(f"{vals} | {r['stance_energy_j']:8.2f} | {r['swing_energy_j']:7.2f} | "
                       f"{r['total_energy_j']:7.2f} | {r['energy_cost_j_per_m']:10.2f} | yes")
@@ -90,6 +101,91 @@ def run(args) -> int:
         if not (args.json or args.csv):
             print(f"wrote {args.plot}")
     return 0
+
+
+def _print_rows(args, rows) -> bool:
+    """JSON or CSV when asked (True: print the table instead)."""
+    if args.json:
+        dump_json(rows)
+    elif args.csv:
+        w = csv.DictWriter(sys.stdout, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    return not (args.json or args.csv)
+
+
+def _run_physics(args, robot, base, support, grid) -> int:
+    """Each feasible gait walked on the twin; measured and predicted E_cost side by side."""
+    import pathlib
+    from ..studies.physics_sweep import physics_sweep
+    physics, start, why = twin_setup(args)
+    if why:
+        return fail(why)
+    if args.plot:
+        why = _writable(pathlib.Path(args.plot))   # before minutes of simulation, not after
+        if why:
+            return fail(f"--plot {args.plot}: {why}")
+    duration = TWIN_SECONDS if args.duration is None else args.duration
+    keep = None
+    if args.bags:
+        keep = pathlib.Path(args.bags)
+        if keep.exists() and (not keep.is_dir() or any(keep.iterdir())):
+            return fail(f"--bags {keep}: exists and is not an empty directory")
+        try:
+            keep.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            return fail(f"--bags {keep}: {exc.strerror or exc}")
+    from tqdm import tqdm
+    bar = tqdm(total=1, unit="gait", disable=None, leave=False, file=sys.stderr)
+
+    def progress(done, total, label):
+        bar.total = total
+        bar.set_description_str(label or "done")
+        bar.update(done - bar.n)
+
+    try:
+        result = physics_sweep(robot, physics, base, grid, support, duration, start=start,
+                               keep_bags=keep, length_noise=args.length_noise,
+                               force_noise=args.force_noise, seed=args.seed,
+                               samples_per_cycle=args.samples, progress=progress)
+    finally:
+        bar.close()
+    rows = result.rows()
+    if _print_rows(args, rows):
+        print(f"measured on the MuJoCo twin ({result.base}, {result.duration:g} s a gait) and "
+              f"predicted ({support} support model)")
+        print(" | ".join(f"{n:>15}" for n in result.params) + " | predicted J/m | measured J/m "
+              "| measured/predicted | velocity m/s | walked")
+        for r in rows:
+            vals = " | ".join(f"{r[n]:>15g}" for n in result.params)
+            if not r["feasible"]:
+                print(f"{vals} | {'-':>13} | {'-':>12} | {'-':>18} | {'-':>12} | "
+                      f"infeasible: {r['reason']}")
+                continue
+            walked = "yes" if r["fell"] is None else f"fell at {r['fall_time_s']:.2f} s"
+            print(f"{vals} | {r['energy_cost_j_per_m']:13.2f} | "
+                  f"{maybe(r['measured_energy_cost_j_per_m']):>12} | "
+                  f"{maybe(r['measured_over_predicted'], '{:.3f}'):>18} | "
+                  f"{maybe(r['measured_velocity_m_s'], '{:.3f}'):>12} | {walked}")
+    if args.plot:
+        from ..plots.studies import plot_physics_sweep
+        plot_physics_sweep(result, args.plot)
+        if not (args.json or args.csv):
+            print(f"wrote {args.plot}")
+    return 0
+
+
+def _writable(path) -> str:
+    """Why ``path`` cannot be written ("" when it can); leaves no new file behind."""
+    existed = path.exists()
+    try:
+        with open(path, "ab"):
+            pass
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    if not existed:
+        path.unlink()
+    return ""
 
 
 def _bar(total: int):

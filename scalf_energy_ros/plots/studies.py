@@ -94,3 +94,36 @@ def plot_foot_trajectory(robot, gait, path: pathlib.Path) -> None:
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def plot_physics_sweep(ps, path: pathlib.Path, title: str = "") -> None:
+    """Measured (twin) and predicted E_cost over the first parameter, one colour per value of
+    the second; gaits where the twin fell are marked x at their prediction."""
+    name = ps.params[0]
+    x = ps.values[0]
+    predicted, measured = ps.grid("energy_cost_j_per_m"), ps.grid("measured_energy_cost_j_per_m")
+    fell = np.array([r["fell"] is not None for r in ps.rows()]).reshape(predicted.shape)
+    if len(ps.params) == 1:
+        predicted, measured, fell = predicted[:, None], measured[:, None], fell[:, None]
+        series = [""]
+    else:
+        series = [f"{ps.params[1]}={v:g}" for v in ps.values[1]]
+    fig, ax = plt.subplots(figsize=(7.5, 4.4), dpi=110)
+    for j, label in enumerate(series):
+        colour = f"C{j % 10}"
+        sep = ", " if label else ""
+        ax.plot(x, measured[:, j], "o-", color=colour, label=f"measured (twin){sep}{label}")
+        ax.plot(x, predicted[:, j], "s--", color=colour, mfc="none",
+                label=f"predicted (model){sep}{label}")
+        if fell[:, j].any():
+            ax.plot(x[fell[:, j]], predicted[fell[:, j], j], "x", color="red", ms=10,
+                    label="twin fell" if j == 0 else None)
+    ax.set_xlabel(LABELS.get(name, name))
+    ax.set_ylabel("energy cost E_cost (J/m)")
+    ax.set_title(title or f"Measured on the MuJoCo twin ({ps.base}, {ps.duration:g} s a gait) "
+                          f"and predicted ({ps.model.prediction.support_model})", fontsize=10)
+    ax.legend(fontsize=7, ncol=2 if len(series) > 1 else 1, framealpha=0.9)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
