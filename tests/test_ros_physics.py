@@ -42,6 +42,11 @@ def test_twin_walks_on_the_bus_and_the_monitor_measures_it(domain, probe):
         # the monitor's cost is over the last 4 whole cycles: past the start, walking
         probe.wait_for(lambda: energy and energy[-1][1].cycles_completed >= 8, 60,
                        "eight whole cycles in scalf/energy", procs)
+    # stopped by SIGINT, the twin says how its run went (what benchmarks/physics.py reads)
+    closing = [ln for ln in sim.output().splitlines() if ln.startswith("scalf_physics_sim: simulated")]
+    assert closing, sim.output()[-2000:]
+    simulated, wall = (float(w) for w in closing[-1].split()[2:6:3])
+    assert 2.0 < simulated <= wall + 0.01 and "setpoints accepted" in closing[-1]
     last = odom[-1][1]
     # measured motion, not 2S/T: the trunk stands at about H0 + 0.15 m + the foot radius
     assert 0.65 < last.pose.pose.position.z < 0.85

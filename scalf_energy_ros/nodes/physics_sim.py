@@ -90,7 +90,8 @@ class PhysicsSim(Node):
                                  SETPOINT_QOS)
         self._origin_ns = self.get_clock().now().nanoseconds   # ROS time of simulation time 0
         self._dt_ns = int(round(self.twin.dt * 1e9))
-        self._wall0 = time.monotonic()
+        self._wall0 = time.monotonic()       # moves on when lag is skipped
+        self._wall_start = self._wall0
         self._k = 0
         self.create_timer(TIMER_PERIOD, self._run)
         self.create_timer(1.0, self._diagnose)
@@ -230,6 +231,25 @@ class PhysicsSim(Node):
         msg.header.stamp = to_stamp(now_sec(self))
         msg.status = [status]
         self.pub_diag.publish(msg)
+
+
+    def run_figures(self) -> dict:
+        """How the run went: simulated against wall seconds, setpoints, lag skipped."""
+        wall = time.monotonic() - self._wall_start
+        simulated = self._k * self.twin.dt
+        return {"simulated_s": simulated, "wall_s": wall,
+                "real_time_factor": simulated / wall if wall > 0 else 0.0,
+                "lag_skipped_s": self.lag_skipped, "accepted": self.accepted,
+                "rejected": sum(self.rejected.values()), "fell": self.fell}
+
+    def destroy_node(self) -> None:
+        """One closing line on stdout (what a log or a benchmark reads), then destroy."""
+        f = self.run_figures()
+        print(f"{self.NODE_NAME}: simulated {f['simulated_s']:.3f} s in {f['wall_s']:.3f} s "
+              f"({f['real_time_factor']:.3f}x real time), lag skipped {f['lag_skipped_s']:.3f} s, "
+              f"setpoints accepted {f['accepted']}, rejected {f['rejected']}"
+              + (f", fell: {f['fell']}" if f["fell"] else ""), flush=True)
+        super().destroy_node()
 
 
 def _vector(v) -> Vector3:

@@ -10,9 +10,8 @@ force is tau / (dc/dtheta) (MuJoCo's moment of the tendon about its joint), clip
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from collections import deque
-from typing import Deque, Optional
+from typing import Deque, NamedTuple, Optional
 
 import numpy as np
 
@@ -20,9 +19,9 @@ from ..model.params import RobotParameters
 from .params import PhysicsParameters
 
 
-@dataclass(frozen=True)
-class JointCommand:
-    """One joint setpoint of all legs: time, theta_d, theta_dot_d, tau_ff, shape (n_legs, 2)."""
+class JointCommand(NamedTuple):
+    """One joint setpoint of all legs: time, theta_d, theta_dot_d, tau_ff, shape (n_legs, 2).
+    (A named tuple: one is made every control tick, and it is the cheapest immutable record.)"""
 
     t: float
     position: np.ndarray
@@ -38,6 +37,7 @@ class JointController:
         self.kd = np.asarray(physics.kd, dtype=float)
         self.hold = float(physics.setpoint_hold)
         self.limit = np.asarray(robot.actuator.max_force, dtype=float)
+        self._low = -self.limit
         self.saturated = 0          # control ticks in which some cylinder hit its force limit
 
     def target(self, cmd: JointCommand, t: float):
@@ -55,12 +55,14 @@ class JointController:
     def cylinder_force(self, tau, moment) -> np.ndarray:
         """Cylinder force for joint torque ``tau`` through ``moment`` = dc/dtheta, saturated."""
         # inside the strokes the moment arm never vanishes (Eq. 44: a sin psi > 0); a degenerate
-        # one (a tendon through its joint) would give inf, which the clip turns into the limit
-        force = tau / moment if np.all(np.abs(moment) > 1e-9) else np.zeros_like(tau)
-        if np.any(np.abs(force) > self.limit):
+        # one (a tendon through its joint) gives no force rather than an infinite one
+        if np.abs(moment).min() <= 1e-9:
+            return np.zeros_like(tau)
+        force = tau / moment
+        clipped = np.minimum(np.maximum(force, self._low), self.limit)   # np.clip, 2x faster
+        if (clipped != force).any():
             self.saturated += 1
-            return np.clip(force, -self.limit, self.limit)
-        return force
+        return clipped
 
 
 class SetpointBuffer:

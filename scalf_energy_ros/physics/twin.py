@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional
+from typing import NamedTuple, Optional
 
 import numpy as np
 
@@ -25,9 +25,9 @@ from .params import PhysicsParameters
 CONTACT_THRESHOLD = 1.0     # N: a foot with a smaller normal force counts as in the air
 
 
-@dataclass(frozen=True)
-class TwinSample:
-    """What the sensors read over one control period starting at time t."""
+class TwinSample(NamedTuple):
+    """What the sensors read over one control period starting at time t (a named tuple: one
+    is made every control tick)."""
 
     length: np.ndarray       # (n_legs, 2) cylinder lengths at t, m
     theta: np.ndarray        # (n_legs, 2) joint angles at t, rad
@@ -197,8 +197,7 @@ class Twin:
 
     def step(self) -> None:
         """Advance one control period (``substeps`` MuJoCo steps under the held forces)."""
-        for _ in range(self.substeps):
-            self._mj.mj_step(self.model, self.data)
+        self._mj.mj_step(self.model, self.data, self.substeps)
 
     def tick(self, t: float) -> TwinSample:
         """One control period from time ``t``: read the sensors, control, step. The lengths and
