@@ -24,6 +24,9 @@ setup(
     maintainer_email="scalf-energy@example.org",
     description="Energy model of the hydraulic quadruped SCalf: trajectories, live monitoring, bags, studies.",
     license="Apache-2.0",
+    # fleet analysis (analyze --workers/--scheduler, fleet.parquet): no rosdep keys exist for
+    # these (rosdistro's python.yaml, Aug 2026), so they are an extra, pinned in requirements.lock
+    extras_require={"fleet": ["dask[distributed]", "pandas", "pyarrow"]},
     tests_require=["pytest", "hypothesis", "mcap-ros2-support", "pin"],
     entry_points={
         "console_scripts": [

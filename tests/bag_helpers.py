@@ -75,3 +75,41 @@ def make_bag(path, robot, gait, storage="mcap", **kw):
     msgs, t, length, force = simulated_messages(robot, gait, **kw)
     write_messages(path, msgs, storage)
     return t, length, force
+
+
+def make_long_bag(path, robot, gait, messages, storage="mcap", *, rate=1000.0, start=T0,
+                  namespace="", support="paper"):
+    """A bag of ``messages`` CylinderState messages (a simulated walk at ``rate``, one gait
+    cycle serialized once and repeated with patched stamps) and the gait, written fast enough
+    for fleets of long bags (~0.5 M messages/s). Returns the stamps of the first and last
+    sample."""
+    from scalf_energy_ros.bag.writer import DurableBagWriter
+    from scalf_energy_ros.live.wire import layout_of
+    st = typestore()
+    ns = namespace.rstrip("/")
+    period = max(1, int(round(gait.gait_cycle * rate)))
+    t = np.arange(period) / rate
+    length, force, _ = simulate_sensors(robot, gait, t, support)
+    template = np.frombuffer(bytes(st.serialize_cdr(
+        cylinder_msg(robot, 0.0, length[0], force[0]), CYLINDER_STATE)), dtype=np.uint8)
+    lay = layout_of(template.tobytes())
+    w = DurableBagWriter(path, storage, flush_interval=1e9)
+    w.add_topic(f"{ns}/scalf/gait_parameters", GAIT_PARAMETERS)
+    w.add_topic(f"{ns}/scalf/cylinder_states", CYLINDER_STATE)
+    w.write(f"{ns}/scalf/gait_parameters", int(start * 1e9),
+            bytes(st.serialize_cdr(gait_msg(gait, support, start), GAIT_PARAMETERS)))
+    step = int(round(1e9 / rate))
+    base = int(round(start * 1e9)) + 1_000_000          # the first sample 1 ms after the gait
+    for first in range(0, messages, 20_000):
+        idx = np.arange(first, min(messages, first + 20_000))
+        rows = np.tile(template, (idx.size, 1))
+        ns_ = base + idx * step
+        rows[:, 4:8] = (ns_ // 1_000_000_000).astype("<i4").view(np.uint8).reshape(-1, 4)
+        rows[:, 8:12] = (ns_ % 1_000_000_000).astype("<u4").view(np.uint8).reshape(-1, 4)
+        k = (idx + 1) % period        # the sample's phase: (stamp - start) * rate
+        rows[:, lay.length_at:lay.length_at + 64] = length[k].reshape(-1, 8).view(np.uint8)
+        rows[:, lay.force_at:lay.force_at + 64] = force[k].reshape(-1, 8).view(np.uint8)
+        for stamp_ns, row in zip(ns_, rows):
+            w.write(f"{ns}/scalf/cylinder_states", int(stamp_ns), row.tobytes())
+    w.close()
+    return base * 1e-9, (base + (messages - 1) * step) * 1e-9

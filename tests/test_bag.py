@@ -99,8 +99,9 @@ def test_cli_reports_and_plots(tmp_path, mcap_bag, capsys):
     md = (out / "report.md").read_text()
     assert md.count("| bag |") == 1 and str(other) in md
     pngs = sorted(p.name for p in out.glob("*.png"))
-    assert pngs == sorted(f"{stem}_{kind}.png" for stem in (mcap_bag.name, other.name)
-                          for kind in ("rf_leg", "cycles"))
+    assert pngs == sorted([f"{stem}_{kind}.png" for stem in (mcap_bag.name, other.name)
+                           for kind in ("rf_leg", "cycles")]
+                          + ["fleet_cost_velocity.png", "fleet_ratio.png"])
     for png in pngs:
         assert (out / png).read_bytes()[:4] == b"\x89PNG" and f"]({png})" in md
     assert (out / "cycles.csv").read_text().count("\n") > 5

@@ -38,3 +38,23 @@ def test_package_xml_setup_py_and_lock_agree():
               (REPO / "requirements.lock").read_text().splitlines()
               if line and not line.startswith("#")}
     assert {p.lower() for p in install_requires()} <= pinned
+    assert {"dask", "distributed", "pandas", "pyarrow"} <= pinned       # the fleet extra
+
+
+def test_the_fleet_extra_is_pinned_and_optional():
+    tree = ast.parse((REPO / "setup.py").read_text())
+    extras = next(ast.literal_eval(n.value) for n in ast.walk(tree)
+                  if isinstance(n, ast.keyword) and n.arg == "extras_require")
+    names = {re.split(r"[\[=<>]", e)[0].lower() for e in extras["fleet"]}
+    pinned = {re.split(r"[=<>\[ ]", line)[0].lower() for line in
+              (REPO / "requirements.lock").read_text().splitlines()
+              if line and not line.startswith("#")}
+    assert names <= pinned
+    # the serial analysis never imports Dask (it works without the extra)
+    import subprocess
+    import sys
+    code = ("import sys, scalf_energy_ros.cli.analyze, scalf_energy_ros.fleet.task, "
+            "scalf_energy_ros.fleet.inputs, scalf_energy_ros.fleet.table; "
+            "print(any(m.split('.')[0] in ('dask', 'distributed') for m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO)
+    assert r.stdout.strip() == "False", r.stderr

@@ -4,7 +4,7 @@ from __future__ import annotations
 import pathlib
 import sys
 
-from .common import add_config_option, fail, finite
+from .common import add_config_option, fail, finite, integer
 
 
 def register(sub) -> None:
@@ -12,7 +12,9 @@ def register(sub) -> None:
     p = sub.add_parser("analyze", help="energy, power and energy cost from rosbag2 bags",
                        description="Analyse bags with the live monitor's model code; several "
                                    "bags give one comparison table.")
-    p.add_argument("bags", nargs="+", metavar="BAG", help="bag directory, .mcap or .db3 file")
+    p.add_argument("bags", nargs="+", metavar="BAG",
+                   help="bag directory, .mcap or .db3 file, a directory of bags, a glob, or "
+                        "@FILE (one BAG per line)")
     p.add_argument("--start", type=finite, default=None, metavar="T",
                    help="seconds after the first cylinder sample")
     p.add_argument("--end", type=finite, default=None, metavar="T",
@@ -23,6 +25,19 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print the JSON report")
     p.add_argument("--csv", action="store_true", help="print the comparison table as CSV")
     add_config_option(p)
+    fleet = p.add_argument_group("fleet (many bags)")
+    where = fleet.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=integer(1, 512), default=None, metavar="N",
+                       help="analyse the bags on a local Dask cluster of N worker processes "
+                            "(127.0.0.1)")
+    where.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="analyse on an existing Dask cluster (tcp://host:8786); the bag "
+                            "paths must be readable by its workers, and --out writable")
+    fleet.add_argument("--group-by", default="robot,date", metavar="KEYS",
+                       help="the fleet report's tables: robot, date, gait (default robot,date)")
+    fleet.add_argument("--path-pattern", default=None, metavar="PATTERN",
+                       help="robot and date from the bags' paths, e.g. '{robot}/{date}/*' "
+                            "(default: the topic's namespace and the first sample's UTC day)")
     p.set_defaults(func=run)
 
 
@@ -52,42 +67,42 @@ def run(args) -> int:
 
 def analyze_and_report(args):
     """Analyse, print and write the reports; returns ``(status, results)``."""
-    from ..bag.analysis import analyze_bag
-    from ..bag.errors import BagError
     from ..bag import report
+    from ..fleet.inputs import InputError, expand
+    from ..fleet.table import GROUP_KEYS, PathPattern
+    from ..fleet.task import Window
     from ..model.config import load_params, robot_from_params
-    from ..model.errors import ModelError
     robot = robot_from_params(load_params(args.config))
-    results, status = [], 0
-    for bag in args.bags:
-        update, close = _progress_bar(pathlib.Path(bag).name)
-        try:
-            res = analyze_bag(bag, robot, topic=args.topic, start=args.start, end=args.end,
-                              progress=update)
-        except BagError as exc:
-            fail(str(exc))
-            status = 2
-            continue
-        except (ModelError, ValueError) as exc:
-            fail(f"{bag}: {exc}")
-            status = 2
-            continue
-        finally:
-            close()
-        for problem in res.problems:
-            if problem.fatal:
-                fail(str(problem))
+    group_by = [k.strip() for k in (getattr(args, "group_by", None) or "robot,date").split(",")
+                if k.strip()]
+    if not group_by or set(group_by) - set(GROUP_KEYS):
+        return fail(f"--group-by {args.group_by}: keys are {', '.join(GROUP_KEYS)}"), []
+    try:
+        pattern = PathPattern(args.path_pattern) if getattr(args, "path_pattern", None) else None
+        inputs = expand(args.bags)
+    except (InputError, ValueError) as exc:
+        return fail(str(exc)), []
+    for note in inputs.notes:
+        print(f"scalf-energy: note: {note}", file=sys.stderr)
+    out = None
+    if args.out:
+        out = pathlib.Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)     # before the tasks: they draw into it
+    window = Window(args.topic, args.start, args.end)
+    outcomes = _run_tasks(args, inputs.bags, robot, window, str(out) if out else None)
+    if outcomes is None:
+        return 2, []
+    results, status, figures = [], 0, {}
+    for o in outcomes:                  # in the order given, whatever ran them
+        for kind, text in o.lines:
+            if kind == "error":
+                fail(text)
             else:
-                print(f"scalf-energy: note: {problem}", file=sys.stderr)
-        if not res.complete:
-            status = 2
-        if not res.analysed:
-            if res.complete:
-                fail(f"{bag}: no sample could be analysed ({res.summary['samples_rejected']} "
-                     "rejected)")
-            status = 2
-            continue                    # no all-zero report
-        results.append(res)
+                print(f"scalf-energy: note: {text}", file=sys.stderr)
+        status = 2 if o.failed else status
+        if o.result is not None:
+            results.append(o.result)
+            figures[o.result.path] = o.figures
     if not results:
         return 2, results
     if args.json:
@@ -97,22 +112,66 @@ def analyze_and_report(args):
     else:
         for r in results:
             _print(r)
-    if args.out:
-        from ..plots.bag import plot_bag
-        out = pathlib.Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        figures = {}
-        for i, r in enumerate(results):
-            stem = pathlib.Path(r.path).name or f"bag{i}"
-            figures[r.path] = plot_bag(r, robot, out, stem)
+    if out is not None:
+        from ..fleet import report as fleet_report
+        from ..fleet.table import fleet_rows, write_parquet
+        rows = fleet_rows(outcomes, pattern)
+        write_parquet(rows, out / "fleet.parquet")
+        fleet_figures = fleet_report.plot_fleet(rows, out)
         (out / "report.json").write_text(report.to_json(results))
         (out / "summary.csv").write_text(report.summary_csv(results))
         (out / "cycles.csv").write_text(report.cycles_csv(results))
-        (out / "report.md").write_text(report.markdown(results, figures))
+        (out / "report.md").write_text(report.markdown(results, figures) + "\n".join(
+            fleet_report.markdown(rows, group_by, fleet_figures)) + "\n")
         if not (args.json or args.csv):
-            print(f"wrote {out}/report.md, report.json, summary.csv, cycles.csv and "
-                  f"{sum(len(f) for f in figures.values())} figures")
+            n = sum(len(f) for f in figures.values()) + len(fleet_figures)
+            print(f"wrote {out}/report.md, report.json, summary.csv, cycles.csv, fleet.parquet "
+                  f"and {n} figures")
     return status, results
+
+
+def _run_tasks(args, bags, robot, window, figures_to):
+    """Every bag's outcome, in order: in this process, or on Dask with --workers/--scheduler
+    (None when the cluster could not be used: its error line is printed)."""
+    from ..fleet.task import analyze_one, figure_stems
+    stems = figure_stems(bags)
+    if getattr(args, "workers", None) or getattr(args, "scheduler", None):
+        from ..fleet.cluster import ClusterError, run_on_dask
+        update, close = _fleet_bar(len(bags))
+        try:
+            return run_on_dask(bags, robot, window, workers=args.workers,
+                               scheduler=args.scheduler, figures_to=figures_to, stems=stems,
+                               progress=update)
+        except ClusterError as exc:
+            fail(str(exc))
+            return None
+        finally:
+            close()
+    outcomes = []
+    for bag, stem in zip(bags, stems):
+        update, close = _progress_bar(pathlib.Path(bag.name).name)
+        try:
+            outcomes.append(analyze_one(bag, robot, window, figures_to=figures_to, stem=stem,
+                                        progress=update))
+        finally:
+            close()
+    return outcomes
+
+
+def _fleet_bar(total: int):
+    """Bags done / total and messages per second across the cluster."""
+    import time
+    from tqdm import tqdm
+    bar = tqdm(total=total, unit="bag", desc="fleet", disable=None, leave=False,
+               file=sys.stderr)
+    t0 = time.monotonic()
+
+    def update(done, _total, messages):
+        rate = messages / max(time.monotonic() - t0, 1e-9)
+        bar.set_postfix_str(f"{rate:,.0f} msg/s", refresh=False)
+        bar.update(done - bar.n)
+
+    return update, bar.close
 
 
 def _print(r) -> None:

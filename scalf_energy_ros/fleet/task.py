@@ -1,0 +1,108 @@
+"""One bag analysed: the unit of work of ``scalf-energy analyze``, run in the command's process
+or on a Dask worker. Its outcome holds everything the reports need and the lines the command
+prints for the bag, so the output is the same whichever ran it and in whatever order tasks end.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable, List, Optional, Tuple
+
+from ..bag.analysis import BagResult
+from ..model.params import RobotParameters
+from .inputs import BagRef
+
+
+@dataclass(frozen=True)
+class Window:
+    """What to analyse of each bag (the options of ``analyze``)."""
+
+    topic: Optional[str] = None
+    start: Optional[float] = None
+    end: Optional[float] = None
+
+
+@dataclass
+class Outcome:
+    """A bag's analysis: the result (None when nothing could be analysed), the lines to print
+    (("error" | "note", text)), whether the bag counts as failed (exit 2), and its figures."""
+
+    bag: BagRef
+    result: Optional[BagResult] = None
+    lines: List[Tuple[str, str]] = field(default_factory=list)
+    failed: bool = False
+    messages: int = 0                 # messages read (the progress bar's rate)
+    seconds: float = 0.0              # wall time of the task
+    figures: dict = field(default_factory=dict)
+
+    @property
+    def error(self) -> str:
+        """The bag's error lines, joined ("" when it was analysed completely)."""
+        return "; ".join(text for kind, text in self.lines if kind == "error")
+
+
+def analyze_one(bag: BagRef, robot: RobotParameters, window: Window = Window(), *,
+                figures_to: Optional[str] = None, stem: str = "bag",
+                progress: Optional[Callable[[int, int], None]] = None) -> Outcome:
+    """Analyse one bag (every expected failure becomes an error line, never an exception);
+    with ``figures_to`` also draw its figures there, named ``stem_*.png`` (on the worker,
+    beside the analysis: the directory must be the same path there)."""
+    from ..bag.analysis import analyze_bag
+    from ..bag.errors import BagError
+    from ..model.errors import ModelError
+    out = Outcome(bag)
+    t0 = time.perf_counter()
+    try:
+        res = analyze_bag(bag.path, robot, topic=window.topic, start=window.start,
+                          end=window.end, progress=progress)
+    except BagError as exc:
+        out.lines.append(("error", _named(str(exc), bag)))
+        out.failed = True
+        return _timed(out, t0)
+    except (ModelError, ValueError) as exc:
+        out.lines.append(("error", f"{bag.name}: {exc}"))
+        out.failed = True
+        return _timed(out, t0)
+    res.path = bag.name
+    for problem in res.problems:
+        out.lines.append(("error" if problem.fatal else "note", _named(str(problem), bag)))
+    out.failed = not res.complete
+    s = res.summary
+    out.messages = int(s.get("samples_used", 0) + s.get("samples_rejected", 0))
+    if not res.analysed:
+        if res.complete:
+            out.lines.append(("error", f"{bag.name}: no sample could be analysed "
+                                       f"({s.get('samples_rejected', 0)} rejected)"))
+        out.failed = True
+        return _timed(out, t0)          # no all-zero report
+    if figures_to is not None:
+        import pathlib
+        from ..plots.bag import plot_bag
+        out.figures = plot_bag(res, robot, pathlib.Path(figures_to), stem)
+    res.acc = None                      # the live bookkeeping: not needed past the figures
+    out.result = res
+    return _timed(out, t0)
+
+
+def _named(text: str, bag: BagRef) -> str:
+    """A message that names the bag by the absolute path as the user named it."""
+    return text.replace(bag.path, bag.name) if bag.path != bag.name else text
+
+
+def _timed(out: Outcome, t0: float) -> Outcome:
+    out.seconds = time.perf_counter() - t0
+    return out
+
+
+def figure_stems(bags: List[BagRef]) -> List[str]:
+    """A file-name stem per bag for its figures: the bag's own name, numbered when two bags of
+    a fleet share it (robot1/day1/bag and robot2/day1/bag)."""
+    import pathlib
+    stems, seen = [], set()
+    for i, bag in enumerate(bags):
+        stem = pathlib.Path(bag.name).name or f"bag{i}"
+        if stem in seen:
+            stem = f"{i:05d}_{stem}"
+        seen.add(stem)
+        stems.append(stem)
+    return stems
