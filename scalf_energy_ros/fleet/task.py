@@ -50,6 +50,8 @@ def analyze_one(bag: BagRef, robot: RobotParameters, window: Window = Window(), 
     from ..bag.analysis import analyze_bag
     from ..bag.errors import BagError
     from ..model.errors import ModelError
+    from ..runtime import tune_allocator
+    tune_allocator()                    # a Dask worker is a process of its own: as the CLI does
     out = Outcome(bag)
     t0 = time.perf_counter()
     try:
