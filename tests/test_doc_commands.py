@@ -53,7 +53,7 @@ def test_every_option_shown_exists(where, command):
 
 
 PLACEHOLDERS = {"BAG...": "{bag}", "BAG": "{bag}", "walk_bag_fixed": "{tmp}/fixed",
-                "walk_bag": "{bag}", "out/sim/bag": "{bag}", "DIR": "{tmp}/out", "a,b": "0.2,0.3", "NAME": "step_length",
+                "walk_bag": "{bag}", "fleet/": "{bag}", "FLEET": "{bag}", "out/sim/bag": "{bag}", "DIR": "{tmp}/out", "a,b": "0.2,0.3", "NAME": "step_length",
                 "beta.png": "{tmp}/beta.png", "heat.png": "{tmp}/heat.png"}
 EXPECT = {"predict": "energy cost", "reproduce": "Tables 5-8", "sweep": "",
           "analyze": "energy", "recover": "recovered", "optimize": "E_cost"}

@@ -128,8 +128,9 @@ def test_demo_stops_cleanly_on_sigterm(tmp_path, domain):
         while time.monotonic() < deadline:       # until the demo prints a measured line
             line = proc.stdout.readline()
             lines.append(line)
-            if "|" in line and line.strip()[:1].isdigit() and "waiting" not in line:
-                break                            # "   1.0 | 0.25/0.5/... |  646.3 | ..."
+            cols = [c.strip() for c in line.split("|")]
+            if len(cols) == 6 and cols[0][:1].isdigit() and _positive(cols[3]):
+                break             # "   1.0 | 0.25/0.5/... |  646.3 |  646.3 | ..." energy > 0
         proc.send_signal(signal.SIGTERM)
         out = "".join(lines) + proc.communicate(timeout=60)[0]
     finally:
@@ -139,6 +140,15 @@ def test_demo_stops_cleanly_on_sigterm(tmp_path, domain):
     assert "Traceback" not in out and "stopped by signal" in out, out[-3000:]
     assert proc.returncode == 0, out[-3000:]
     assert not alive(twin_pid(out)), "the demo left its physics twin running"
+
+
+def _positive(text: str) -> bool:
+    """A number above zero (the demo's energy column once samples have arrived: a loaded
+    machine can start the twin a second after the monitor, whose first lines read 0.0)."""
+    try:
+        return float(text) > 0.0
+    except ValueError:
+        return False
 
 
 def twin_pid(out: str) -> int:
