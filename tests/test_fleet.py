@@ -239,7 +239,13 @@ def test_ctrl_c_stops_the_cluster_it_started(fleet, long_bag):
             children = [c for c in me.children(recursive=True) if c.is_running()]
             time.sleep(0.05)
         assert len(children) >= 2, "the local cluster's workers never started"
-        time.sleep(0.5)                      # let the workers take their first bags
+        def busy():                          # past their imports: analysing bags
+            try:
+                return sum(sum(c.cpu_times()[:2]) for c in children) > 1.5
+            except psutil.NoSuchProcess:
+                return True
+        while not busy() and time.monotonic() < deadline and run.poll() is None:
+            time.sleep(0.05)
         os.killpg(run.pid, signal.SIGINT)
         out, err = run.communicate(timeout=60)
     finally:
