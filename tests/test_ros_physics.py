@@ -33,6 +33,7 @@ def test_twin_walks_on_the_bus_and_the_monitor_measures_it(domain, probe):
     feet = probe.collect(FootContacts, "/scalf/foot_contacts", SENSOR_QOS)
     joints = probe.collect(JointState, "/joint_states", SENSOR_QOS)
     energy = probe.collect(EnergyEstimate, "/scalf/energy")
+    diags = probe.collect(DiagnosticArray, "/diagnostics")
     with NodeProcess("energy_monitor", domain) as mon, \
             NodeProcess("scalf_physics_sim", domain) as sim, \
             NodeProcess("trajectory_publisher", domain) as pub:
@@ -67,7 +68,8 @@ def test_twin_walks_on_the_bus_and_the_monitor_measures_it(domain, probe):
     assert m.distance_source == "odometry" and m.samples_used > 1000
     ratio = m.energy_cost / m.predicted_energy_cost
     print(f"twin on the bus: measured {m.energy_cost:.1f} J/m, predicted "
-          f"{m.predicted_energy_cost:.1f} J/m, ratio {ratio:.3f}")
+          f"{m.predicted_energy_cost:.1f} J/m, ratio {ratio:.3f}; {closing[-1]}; "
+          f"last status {twin_status(diags)}; monitor gaps {m.gaps}")
     assert math.isfinite(ratio) and 0.6 < ratio < 1.8
 
 

@@ -81,7 +81,8 @@ def analyze_one(bag: BagRef, robot: RobotParameters, window: Window = Window(), 
         import pathlib
         from ..plots.bag import plot_bag
         out.figures = plot_bag(res, robot, pathlib.Path(figures_to), stem)
-    res.acc = None                      # the live bookkeeping: not needed past the figures
+    res.acc = None                      # the live bookkeeping and the decimated series (up to
+    res.series = {}                     # ~8 MB a bag): only the figures need them, drawn above
     out.result = res
     return _timed(out, t0)
 

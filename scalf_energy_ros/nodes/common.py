@@ -227,9 +227,18 @@ class StopSignals:
             signal.signal(sig, old)
 
 
-def spin_nodes(factories: Iterable[Callable[[], Node]], args=None) -> int:
+def _events_executor():
+    from rclpy.experimental import EventsExecutor
+    return EventsExecutor()
+
+
+def spin_nodes(factories: Iterable[Callable[[], Node]], args=None, events: bool = False) -> int:
     """rclpy.init, create the nodes, spin one executor until SIGINT/SIGTERM, and shut down
-    cleanly (exit 0); an invalid configuration or parameter is one line and exit 2."""
+    cleanly (exit 0); an invalid configuration or parameter is one line and exit 2.
+
+    ``events``: rclpy's EventsExecutor (Jazzy's ``rclpy.experimental``), which dispatches
+    every queued message without rebuilding a wait set per callback: for a node whose timer
+    work must not make its subscriptions queue up on a busy machine."""
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
@@ -238,7 +247,7 @@ def spin_nodes(factories: Iterable[Callable[[], Node]], args=None) -> int:
     status = 0
     with StopSignals() as stop:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-        executor = SingleThreadedExecutor()
+        executor = _events_executor() if events else SingleThreadedExecutor()
         try:
             for make in factories:
                 node = make()

@@ -258,7 +258,7 @@ def _vector(v) -> Vector3:
 
 def main(args=None) -> int:
     """``ros2 run scalf_energy_ros scalf_physics_sim``."""
-    return spin_nodes([PhysicsSim], args=args)
+    return spin_nodes([PhysicsSim], args=args, events=True)
 
 
 if __name__ == "__main__":
