@@ -119,16 +119,17 @@ def monitor_estimates(bag):
     return out
 
 
-def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain):
-    """The demo records a bag whose offline analysis equals what the live monitor published.
+@pytest.mark.parametrize("kind", ["kinematic", "physics"])
+def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain, kind):
+    """The demo records a bag whose offline analysis equals what the live monitor published,
+    on the kinematic robot (500 Hz) and on the physics twin (1 kHz, a process of its own).
 
-    On the kinematic robot (500 Hz). The physics twin's demo (1 kHz) agrees as closely on an
-    idle machine (docs/bags.md), but with two busy loops beside it the demo process falls behind
-    1 kHz and the monitor's and the recorder's queues overflow at different moments (5 of 5 such
-    runs differed by 0.1-2.6 %), which a comparison of the same samples cannot allow; the twin's
-    demo is run by test_demo_stops_cleanly_on_sigterm, its live numbers are in test_ros_physics."""
+    The demo spins rclpy's EventsExecutor: with the wait-set executor a busy machine (two busy
+    loops beside it) made the demo process fall behind the twin's 1 kHz, and the monitor's and
+    the recorder's queues overflowed at different moments (5 of 5 such runs differed by
+    0.1-2.6 %); the same samples on both sides is what this test compares."""
     exe = [sys.executable, "-m", "scalf_energy_ros.cli", "demo", "--duration", "8",
-           "--robot", "kinematic", "--out", str(tmp_path)]
+           "--robot", kind, "--out", str(tmp_path)]
     r = subprocess.run(exe, capture_output=True, text=True, timeout=180, env=ros_env(domain))
     assert r.returncode == 0, r.stdout + r.stderr
     assert "offline analysis of the recorded bag" in r.stdout

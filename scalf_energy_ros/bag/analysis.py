@@ -33,6 +33,7 @@ JOINT_STATE = "sensor_msgs/msg/JointState"
 BLOCK_SAMPLES = 4_096    # cylinder samples handed to the sensor path at once (cache-sized)
 ANCILLARY = {GAIT_PARAMETERS: topics.GAIT_PARAMETERS, ODOMETRY: topics.ODOM,
              ENERGY_ESTIMATE: topics.ENERGY}     # type: its name relative to the robot
+BASE_AFTER = 0.5         # s into the bag: the monitor's estimate compared with the offline one
 MAX_HELD = 64            # ancillary batches held back until the cylinder topic is known
 
 
@@ -200,7 +201,12 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
                                    cycles_completed=msg.cycles_completed,
                                    samples_used=msg.samples_used, gaps=msg.gaps)
                     at_monitor.ask(stamp)
-                if "base" not in monitor and "t0" in t_first and stamp > t_first["t0"]:
+                # the base: the first estimate BASE_AFTER s into the bag that integrated a
+                # sample (one with none is stamped with the monitor's clock, not a sample's;
+                # the monitor and the recorder start their subscriptions at different moments,
+                # and a loaded machine delivers the first samples in bursts)
+                if ("base" not in monitor and "t0" in t_first
+                        and stamp > t_first["t0"] + BASE_AFTER and msg.samples_used > 0):
                     monitor["base"] = {"stamp": stamp, "energy": msg.energy}
                     at_base.ask(stamp)
 

@@ -117,7 +117,6 @@ def run(args) -> int:
     if args.config:
         os.environ["SCALF_ENERGY_CONFIG"] = str(pathlib.Path(args.config).resolve())
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from scalf_energy_msgs.msg import EnergyEstimate, GaitParameters
 
     from rclpy.signals import SignalHandlerOptions
@@ -173,7 +172,8 @@ def run(args) -> int:
         viewer.create_subscription(EnergyEstimate, topics.ENERGY, on_energy, COMMAND_QOS)
         viewer.create_subscription(GaitParameters, topics.GAIT_PARAMETERS,
                                    lambda m: latest.__setitem__("gait", m), LATCHED_QOS)
-        executor = SingleThreadedExecutor()
+        from rclpy.experimental import EventsExecutor
+        executor = EventsExecutor()    # dispatches every queued message: 1 kHz on a busy machine
         for node in nodes:
             executor.add_node(node)
         settle_gc()
