@@ -227,9 +227,14 @@ def _offline(bag_dir: pathlib.Path, out: pathlib.Path, args) -> int:
         # energy both integrated between the monitor's first estimate inside the bag and its last
         live = m["energy"] - base["energy"]
         offline = m["offline_energy"] - base["offline_energy"]
-        print(f"  live monitor vs offline, the same samples ({m['stamp'] - base['stamp']:.1f} s "
-              f"between two of its estimates): energy {live:.2f} J vs {offline:.2f} J "
-              f"({100 * (offline / live - 1):+.3f} %)")
+        if m["stamp"] > base["stamp"] and live > 0:
+            print(f"  live monitor vs offline, the same samples ({m['stamp'] - base['stamp']:.1f} "
+                  f"s between two of its estimates): energy {live:.2f} J vs {offline:.2f} J "
+                  f"({100 * (offline / live - 1):+.3f} %)")
+        else:
+            print("  live monitor vs offline: the bag is too short to compare the same samples")
+    elif m:                               # estimates, but none far enough into the bag
+        print("  live monitor vs offline: the bag is too short to compare the same samples")
     return status
 
 
