@@ -274,3 +274,30 @@ def test_an_unreachable_scheduler_is_one_line(fleet):
     r = cli("analyze", str(fleet), "--scheduler", f"tcp://127.0.0.1:{free_port()}", timeout=120)
     assert r.returncode == 2 and "cannot reach the Dask scheduler" in r.stderr, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_ctrl_c_while_the_cluster_starts_leaves_no_traceback(fleet):
+    """SIGINT to the process group the moment the workers are spawned (still importing): the
+    workers ignore it, the command finishes or stops (a Ctrl-C during the start is ignored),
+    and nothing prints a traceback or stays behind."""
+    import psutil
+    run = subprocess.Popen([sys.executable, "-m", "scalf_energy_ros.cli", "analyze", str(fleet),
+                            "--workers", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                           text=True, start_new_session=True)
+    me = psutil.Process(run.pid)
+    children = []
+    try:
+        deadline = time.monotonic() + 60
+        while len(children) < 2 and time.monotonic() < deadline and run.poll() is None:
+            children = [c for c in me.children(recursive=True) if c.is_running()]
+            time.sleep(0.01)
+        assert children, "the local cluster's workers never started"
+        os.killpg(run.pid, signal.SIGINT)
+        out, err = run.communicate(timeout=120)
+    finally:
+        if run.poll() is None:
+            run.kill()
+            run.wait()
+    assert run.returncode in (0, 130) and "Traceback" not in err, err
+    gone, alive = psutil.wait_procs(children, timeout=20)
+    assert not alive, f"left behind: {[p.pid for p in alive]}"

@@ -6,7 +6,9 @@ row says so); a bag that makes a worker fail is reported in its row like any bad
 """
 from __future__ import annotations
 
+import contextlib
 import logging
+import signal
 import time
 from typing import Callable, List, Optional
 
@@ -33,44 +35,71 @@ def run_on_dask(bags: List[BagRef], robot: RobotParameters, window: Window, *,
             unreachable.
     """
     try:
-        from dask.distributed import Client, LocalCluster, as_completed
+        from dask.distributed import Client, LocalCluster
     except ImportError:
         raise ClusterError("--workers/--scheduler need Dask: pip install 'dask[distributed]' "
                            "(requirements.lock pins it)") from None
     stems = stems or ["bag"] * len(bags)
-    cluster = None
+    cluster = client = None
     try:
-        if scheduler is None:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   host="127.0.0.1", dashboard_address=None,
-                                   silence_logs=logging.CRITICAL)
-            client = Client(cluster, set_as_default=False)
-        else:
-            client = Client(scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False)
-    except (OSError, TimeoutError, ValueError) as exc:
-        if cluster is not None:
-            cluster.close()
-        where = f"the Dask scheduler at {scheduler}" if scheduler else "a local Dask cluster"
-        raise ClusterError(f"cannot reach {where}: {exc}") from None
-    try:
-        futures = [client.submit(analyze_one, bag, robot, window, figures_to=figures_to,
-                                 stem=stem, key=f"scalf-analyze-{i}-{time.monotonic_ns()}",
-                                 pure=False)
-                   for i, (bag, stem) in enumerate(zip(bags, stems))]
-        index = {f.key: i for i, f in enumerate(futures)}
-        outcomes: List[Optional[Outcome]] = [None] * len(bags)
-        messages = 0
-        for done, future in enumerate(as_completed(futures, loop=client.loop), 1):
-            i = index[future.key]
-            outcomes[i] = _collect(future, bags[i])
-            messages += outcomes[i].messages
-            if progress is not None:
-                progress(done, len(bags), messages)
-        return outcomes
+        try:
+            if scheduler is None:
+                with _sigint_ignored():
+                    # no dashboard; its HTTP server (health, metrics) on a free loopback port
+                    # rather than a fixed 8787 another cluster may hold
+                    cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
+                                           processes=True, host="127.0.0.1",
+                                           dashboard_address="127.0.0.1:0",
+                                           silence_logs=logging.CRITICAL)
+                    client = Client(cluster, set_as_default=False)
+            else:
+                client = Client(scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as exc:
+            where = f"the Dask scheduler at {scheduler}" if scheduler else "a local Dask cluster"
+            raise ClusterError(f"cannot reach {where}: {exc}") from None
+        return _gather(client, bags, robot, window, figures_to, stems, progress)
     finally:
-        client.close()
+        if client is not None:
+            client.close()
         if cluster is not None:
             cluster.close()
+
+
+@contextlib.contextmanager
+def _sigint_ignored():
+    """SIGINT ignored while the local cluster starts its worker processes, which inherit the
+    ignored disposition through exec (POSIX; a blocked mask does not survive Python's spawn):
+    a terminal's Ctrl-C reaches the whole process group, and the workers must not die mid-task
+    with tracebacks of their own; the command closes them. A Ctrl-C in that second is lost
+    (press it again); after it the command stops the cluster cleanly."""
+    try:
+        old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:              # not the main thread: leave signals alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+def _gather(client, bags, robot, window, figures_to, stems, progress) -> List[Outcome]:
+    """Submit a task per bag; the outcomes in the order of ``bags``."""
+    from dask.distributed import as_completed
+    futures = [client.submit(analyze_one, bag, robot, window, figures_to=figures_to,
+                             stem=stem, key=f"scalf-analyze-{i}-{time.monotonic_ns()}",
+                             pure=False)
+               for i, (bag, stem) in enumerate(zip(bags, stems))]
+    index = {f.key: i for i, f in enumerate(futures)}
+    outcomes: List[Optional[Outcome]] = [None] * len(bags)
+    messages = 0
+    for done, future in enumerate(as_completed(futures, loop=client.loop), 1):
+        i = index[future.key]
+        outcomes[i] = _collect(future, bags[i])
+        messages += outcomes[i].messages
+        if progress is not None:
+            progress(done, len(bags), messages)
+    return outcomes
 
 
 def _collect(future, bag: BagRef) -> Outcome:
