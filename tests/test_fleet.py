@@ -223,39 +223,59 @@ def test_a_worker_killed_mid_bag_is_retried_elsewhere(long_bag, cluster):
     pytest.fail("the worker could not be killed while it analysed the bag (3 attempts)")
 
 
-def test_ctrl_c_stops_the_cluster_it_started(fleet, long_bag):
-    """SIGINT to the command's process group (what a terminal's Ctrl-C sends) while its local
-    cluster works: exit 130, no traceback, none of its processes left."""
+def interrupted(bags, ready) -> tuple:
+    """Run ``analyze BAGS --workers 2`` in a session of its own, wait until ``ready(workers)``,
+    send SIGINT to its process group (a terminal's Ctrl-C); (exit status, stderr, workers)."""
     import psutil
     run = subprocess.Popen([sys.executable, "-m", "scalf_energy_ros.cli", "analyze",
-                            str(long_bag), str(fleet), "--workers", "2"],
-                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                           start_new_session=True)
+                            *map(str, bags), "--workers", "2"], stdout=subprocess.PIPE,
+                           stderr=subprocess.PIPE, text=True, start_new_session=True)
     me = psutil.Process(run.pid)
     children = []
     try:
         deadline = time.monotonic() + 60
-        while len(children) < 2 and time.monotonic() < deadline and run.poll() is None:
+        while not (children and ready(children)) and time.monotonic() < deadline \
+                and run.poll() is None:
             children = [c for c in me.children(recursive=True) if c.is_running()]
-            time.sleep(0.05)
-        assert len(children) >= 2, "the local cluster's workers never started"
-        def busy():                          # past their imports: analysing bags
-            try:
-                return sum(sum(c.cpu_times()[:2]) for c in children) > 1.5
-            except psutil.NoSuchProcess:
-                return True
-        while not busy() and time.monotonic() < deadline and run.poll() is None:
-            time.sleep(0.05)
+            time.sleep(0.01)
+        assert children, "the local cluster's workers never started"
         os.killpg(run.pid, signal.SIGINT)
-        out, err = run.communicate(timeout=60)
+        _, err = run.communicate(timeout=120)
     finally:
         if run.poll() is None:
             run.kill()
             run.wait()
-    assert run.returncode == 130, err
-    assert "Traceback" not in err, err
-    gone, alive = psutil.wait_procs(children, timeout=20)
+    return run.returncode, err, children
+
+
+def no_process_left(children) -> None:
+    import psutil
+    _, alive = psutil.wait_procs(children, timeout=20)
     assert not alive, f"left behind: {[p.pid for p in alive]}"
+
+
+def test_ctrl_c_stops_the_cluster_it_started(long_bag, tmp_path):
+    """SIGINT to the command's process group (what a terminal's Ctrl-C sends) while its local
+    cluster works: exit 130, no traceback, none of its processes left."""
+    import psutil
+
+    def busy(children):                      # two workers past their imports: analysing
+        try:
+            return len(children) >= 2 and sum(sum(c.cpu_times()[:2]) for c in children) > 1.5
+        except psutil.NoSuchProcess:
+            return True
+
+    copies = []                              # four bags of the long one (hard links: no
+    for k in range(4):                       # disk), several seconds of work for two workers
+        d = tmp_path / f"long_{k}"
+        d.mkdir()
+        for f in long_bag.iterdir():
+            os.link(f, d / f.name)
+        copies.append(d)
+    status, err, children = interrupted(copies, busy)
+    assert status == 130, err
+    assert "Traceback" not in err, err
+    no_process_left(children)
 
 
 @pytest.mark.parametrize("args, words", [
@@ -280,24 +300,6 @@ def test_ctrl_c_while_the_cluster_starts_leaves_no_traceback(fleet):
     """SIGINT to the process group the moment the workers are spawned (still importing): the
     workers ignore it, the command finishes or stops (a Ctrl-C during the start is ignored),
     and nothing prints a traceback or stays behind."""
-    import psutil
-    run = subprocess.Popen([sys.executable, "-m", "scalf_energy_ros.cli", "analyze", str(fleet),
-                            "--workers", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                           text=True, start_new_session=True)
-    me = psutil.Process(run.pid)
-    children = []
-    try:
-        deadline = time.monotonic() + 60
-        while len(children) < 2 and time.monotonic() < deadline and run.poll() is None:
-            children = [c for c in me.children(recursive=True) if c.is_running()]
-            time.sleep(0.01)
-        assert children, "the local cluster's workers never started"
-        os.killpg(run.pid, signal.SIGINT)
-        out, err = run.communicate(timeout=120)
-    finally:
-        if run.poll() is None:
-            run.kill()
-            run.wait()
-    assert run.returncode in (0, 130) and "Traceback" not in err, err
-    gone, alive = psutil.wait_procs(children, timeout=20)
-    assert not alive, f"left behind: {[p.pid for p in alive]}"
+    status, err, children = interrupted([fleet], lambda children: True)
+    assert status in (0, 130) and "Traceback" not in err, err
+    no_process_left(children)
