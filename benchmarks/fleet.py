@@ -96,17 +96,16 @@ def overhead(root: pathlib.Path, robot, gait, client) -> None:
     for bag in bags:
         analyze_one(bag, robot)
     in_process = (time.perf_counter() - t0) / len(bags)
-    if True:
-        client.submit(noop, 0).result()
-        futures = client.map(analyze_one, bags, robot=robot, pure=False)   # warm the workers
-        wait(futures)
-        del futures
-        t0 = time.perf_counter()
-        wait(client.map(noop, range(1000), pure=False))
-        per_noop = (time.perf_counter() - t0) / 1000
-        t0 = time.perf_counter()
-        wait(client.map(analyze_one, bags, robot=robot, pure=False))
-        on_cluster = (time.perf_counter() - t0) / len(bags)
+    client.submit(noop, 0).result()
+    futures = client.map(analyze_one, bags, robot=robot, pure=False)   # warm the workers
+    wait(futures)
+    del futures
+    t0 = time.perf_counter()
+    wait(client.map(noop, range(1000), pure=False))
+    per_noop = (time.perf_counter() - t0) / 1000
+    t0 = time.perf_counter()
+    wait(client.map(analyze_one, bags, robot=robot, pure=False))
+    on_cluster = (time.perf_counter() - t0) / len(bags)
     print(f"per task: a no-op task {per_noop * 1e3:.2f} ms through the scheduler; a 10-message "
           f"bag {in_process * 1e3:.1f} ms in one process, {on_cluster * 1e3:.1f} ms a bag on "
           f"{workers} workers (wall time / bags)")

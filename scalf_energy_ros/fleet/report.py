@@ -7,6 +7,8 @@ import pathlib
 from collections import OrderedDict
 from typing import Dict, List, Sequence
 
+from ..bag.report import _f
+
 
 def groups(rows: List[dict], key: str) -> "OrderedDict[str, List[dict]]":
     """The analysed rows by ``key``'s value (``-`` when unknown), in first-seen order."""
@@ -29,10 +31,6 @@ def group_figures(members: List[dict]) -> Dict[str, float]:
             "mean_ratio": sum(ratios) / len(ratios) if ratios else math.nan,
             "max_ratio": max(ratios) if ratios else math.nan,
             "hours": sum(r["integrated_time_s"] or 0.0 for r in members) / 3600.0}
-
-
-def _f(v, fmt="{:.2f}") -> str:
-    return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else fmt.format(v)
 
 
 def markdown(rows: List[dict], group_by: Sequence[str], figures: Dict[str, str]) -> List[str]:
