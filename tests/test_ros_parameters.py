@@ -117,6 +117,44 @@ def test_every_node_stops_cleanly(tmp_path, domain, probe, sig):
         assert n.proc.returncode == 0 and "Traceback" not in out, (n.name, out[-2000:])
 
 
+STUCK_NODE = """
+import sys, time
+from rclpy.node import Node
+from scalf_energy_ros.nodes import common
+
+class Stuck(Node):
+    NODE_NAME = "stuck"
+    def __init__(self):
+        super().__init__("stuck")
+        self.create_timer(0.05, lambda: print("running", flush=True))
+    def destroy_node(self):
+        time.sleep(120)                   # a teardown that never returns
+
+common.STOP_DEADLINE = 2.0
+sys.exit(common.spin_nodes([Stuck]))
+"""
+
+
+def test_a_stuck_teardown_is_ended_with_its_stacks(domain):
+    """A node whose teardown hangs after SIGTERM is ended by the stop watchdog (STOP_DEADLINE
+    after the signal): exit status 1 and the stack of every thread, not a hang."""
+    proc = subprocess.Popen([sys.executable, "-c", STUCK_NODE], env=ros_env(domain),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "running", proc.stderr.read()
+        proc.send_signal(signal.SIGTERM)
+        t0 = time.monotonic()
+        _, err = proc.communicate(timeout=60)
+        took = time.monotonic() - t0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 1, err
+    assert took < 60 and "Timeout (0:00:02)!" in err, err
+    assert "in destroy_node" in err and "in spin_nodes" in err, err      # where it was stuck
+
+
 def test_demo_stops_cleanly_on_sigterm(tmp_path, domain):
     cmd = [sys.executable, "-m", "scalf_energy_ros.cli", "demo", "--duration", "60",
            "--out", str(tmp_path), "--domain-id", str(domain)]

@@ -1,6 +1,7 @@
 """What every node shares: robot parameters from config/, QoS profiles, time, the main loop."""
 from __future__ import annotations
 
+import faulthandler
 import gc
 import os
 import signal
@@ -206,11 +207,18 @@ class StopSignals:
     publishes on an invalid context, or the executor fails to build its wait set, and the node
     dies with a traceback. Here the loop sees the flag, leaves, and the nodes are destroyed
     before the context is shut down: exit 0, no traceback.
+
+    ``deadline`` (s, None: none): how long stopping may take. The first stop signal arms
+    Python's ``faulthandler`` watchdog, a thread of its own that needs neither the GIL nor the
+    main thread: if the process still runs ``deadline`` s later (stuck in the middleware's
+    teardown, say), it prints ``Timeout (0:00:15)!`` and every thread's stack to stderr and
+    exits with status 1, instead of hanging until somebody kills it.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, deadline: Optional[float] = None) -> None:
         self.stopped = False
         self.signal: Optional[int] = None
+        self.deadline = deadline
         self._old = {}
 
     def __enter__(self) -> "StopSignals":
@@ -219,12 +227,19 @@ class StopSignals:
         return self
 
     def _handler(self, signum, frame) -> None:  # noqa: ARG002
+        if not self.stopped and self.deadline is not None:
+            faulthandler.dump_traceback_later(self.deadline, exit=True)
         self.stopped = True
         self.signal = signum
 
     def __exit__(self, *exc) -> None:
         for sig, old in self._old.items():
             signal.signal(sig, old)
+
+
+# How long a node may take to stop after SIGINT/SIGTERM (destroying its entities, closing a
+# bag, the middleware's teardown) before the watchdog ends it (see StopSignals).
+STOP_DEADLINE = 15.0
 
 
 def _events_executor():
@@ -245,7 +260,7 @@ def spin_nodes(factories: Iterable[Callable[[], Node]], args=None, events: bool 
     ensure_ament_prefix()
     nodes: List[Node] = []
     status = 0
-    with StopSignals() as stop:
+    with StopSignals(STOP_DEADLINE) as stop:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
         executor = _events_executor() if events else SingleThreadedExecutor()
         try:
