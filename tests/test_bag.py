@@ -241,8 +241,12 @@ def test_messages_out_of_time_order(tmp_path, robot, gait):
     assert s["clock_jumps"] >= 2          # the two re-basings back, at least
 
 
-@pytest.mark.parametrize("make", ["empty_dir", "random_file", "missing", "text_mcap"])
-def test_not_a_bag(tmp_path, make):
+@pytest.mark.parametrize("make, words", [
+    ("empty_dir", "not a rosbag2 bag, nor a directory of bags"),
+    ("random_file", "not a rosbag2 bag, nor a directory of bags"),
+    ("missing", "no such file or directory"),
+    ("text_mcap", "not an MCAP file (bad magic)")])
+def test_not_a_bag(tmp_path, make, words):
     path = tmp_path / "x"
     if make == "empty_dir":
         path.mkdir()
@@ -254,7 +258,7 @@ def test_not_a_bag(tmp_path, make):
         path.write_text("definitely not mcap")
     r = run_analyze(path)
     assert_clean_error(r, str(path))
-    assert any(w in r.stderr for w in ("not a rosbag2 bag", "no such file", "not an MCAP file"))
+    assert words in r.stderr, r.stderr
 
 
 def test_corrupted_sqlite(tmp_path, robot, gait):

@@ -9,7 +9,7 @@ import shlex
 import pytest
 
 from bag_helpers import make_bag
-from scalf_energy_ros.cli.main import build_parser, main
+from scalf_energy_ros.cli.main import main
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 DOCS = [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]
@@ -32,10 +32,16 @@ def shown_commands():
 COMMANDS = shown_commands()
 
 
-def options_of(parser):
-    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
-    return {name: {s for a in p._actions for s in a.option_strings}
-            for name, p in sub.choices.items()}
+def options_of(sub: str, capsys) -> set:
+    """The options `scalf-energy SUB --help` shows in its usage paragraph (what a user sees;
+    argparse lists every option there); None if SUB is no sub-command (argparse exits 2)."""
+    with pytest.raises(SystemExit) as stop:
+        main([sub, "--help"])
+    text = capsys.readouterr().out
+    if stop.value.code != 0:
+        return None
+    usage = text.split("\n\n", 1)[0]
+    return set(re.findall(r"(?<![\w-])(--[a-z][a-z-]*)", usage))
 
 
 def test_docs_show_commands():
@@ -44,12 +50,12 @@ def test_docs_show_commands():
 
 
 @pytest.mark.parametrize("where, command", COMMANDS, ids=[f"{w}:{c[:40]}" for w, c in COMMANDS])
-def test_every_option_shown_exists(where, command):
-    table = options_of(build_parser())
+def test_every_option_shown_exists(where, command, capsys):
     sub = command.split()[0]
-    assert sub in table, f"{where}: no sub-command {sub!r}"
+    shown = options_of(sub, capsys)
+    assert shown is not None, f"{where}: no sub-command {sub!r}"
     for flag in re.findall(r"(?<![\w-])(--[a-z][a-z-]*)", command):
-        assert flag in table[sub], f"{where}: `{sub}` has no option {flag}"
+        assert flag in shown, f"{where}: `{sub}` has no option {flag}"
 
 
 PLACEHOLDERS = {"BAG...": "{bag}", "BAG": "{bag}", "walk_bag_fixed": "{tmp}/fixed",

@@ -225,7 +225,8 @@ def test_a_worker_killed_mid_bag_is_retried_elsewhere(long_bag, cluster):
 
 def interrupted(bags, ready) -> tuple:
     """Run ``analyze BAGS --workers 2`` in a session of its own, wait until ``ready(workers)``,
-    send SIGINT to its process group (a terminal's Ctrl-C); (exit status, stderr, workers)."""
+    send SIGINT to its process group (a terminal's Ctrl-C); (exit status, stdout, stderr,
+    workers)."""
     import psutil
     run = subprocess.Popen([sys.executable, "-m", "scalf_energy_ros.cli", "analyze",
                             *map(str, bags), "--workers", "2"], stdout=subprocess.PIPE,
@@ -240,12 +241,12 @@ def interrupted(bags, ready) -> tuple:
             time.sleep(0.01)
         assert children, "the local cluster's workers never started"
         os.killpg(run.pid, signal.SIGINT)
-        _, err = run.communicate(timeout=120)
+        out, err = run.communicate(timeout=120)
     finally:
         if run.poll() is None:
             run.kill()
             run.wait()
-    return run.returncode, err, children
+    return run.returncode, out, err, children
 
 
 def no_process_left(children) -> None:
@@ -259,11 +260,17 @@ def test_ctrl_c_stops_the_cluster_it_started(long_bag, tmp_path):
     cluster works: exit 130, no traceback, none of its processes left."""
     import psutil
 
-    def busy(children):                      # two workers past their imports: analysing
-        try:
-            return len(children) >= 2 and sum(sum(c.cpu_times()[:2]) for c in children) > 1.5
-        except psutil.NoSuchProcess:
-            return True
+    def busy(children):
+        """A worker has one of the bags open: a task runs, so the cluster has started (a
+        Ctrl-C while it starts is ignored, and CPU time alone cannot tell the workers'
+        imports from their work)."""
+        for c in children:
+            try:
+                if any(f.path.startswith(str(tmp_path)) for f in c.open_files()):
+                    return True
+            except (psutil.NoSuchProcess, psutil.AccessDenied):
+                continue
+        return False
 
     copies = []                              # four bags of the long one (hard links: no
     for k in range(4):                       # disk), several seconds of work for two workers
@@ -272,7 +279,7 @@ def test_ctrl_c_stops_the_cluster_it_started(long_bag, tmp_path):
         for f in long_bag.iterdir():
             os.link(f, d / f.name)
         copies.append(d)
-    status, err, children = interrupted(copies, busy)
+    status, _, err, children = interrupted(copies, busy)
     assert status == 130, err
     assert "Traceback" not in err, err
     no_process_left(children)
@@ -300,6 +307,12 @@ def test_ctrl_c_while_the_cluster_starts_leaves_no_traceback(fleet):
     """SIGINT to the process group the moment the workers are spawned (still importing): the
     workers ignore it, the command finishes or stops (a Ctrl-C during the start is ignored),
     and nothing prints a traceback or stays behind."""
-    status, err, children = interrupted([fleet], lambda children: True)
-    assert status in (0, 130) and "Traceback" not in err, err
+    status, out, err, children = interrupted([fleet], lambda children: True)
+    assert "Traceback" not in err, err
+    # which of the two happens is a race between the signal and the cluster's start; each
+    # outcome has its own complete form
+    if status == 0:          # the Ctrl-C fell in the start and was ignored: every bag analysed
+        assert out.count("energy cost") == len(FLEET), out
+    else:                    # it came after the start: stopped as a Ctrl-C, silently
+        assert status == 130 and not out.strip(), (status, out, err)
     no_process_left(children)
