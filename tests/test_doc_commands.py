@@ -58,6 +58,25 @@ def test_every_option_shown_exists(where, command, capsys):
         assert flag in shown, f"{where}: `{sub}` has no option {flag}"
 
 
+# options the docs name that belong to other programs: ROS 2's, argparse's own, a benchmark's
+NOT_OURS = {"--ros-args": "ros2 run", "--params-file": "ros2 run", "--help": "argparse",
+            "--rates": "benchmarks/live.py"}
+SUBCOMMANDS = ("predict", "reproduce", "sweep", "optimize", "demo", "record", "analyze",
+               "recover", "simulate")
+
+
+def test_every_option_named_in_prose_exists(capsys):
+    """An option in inline code anywhere in the docs (`--path-pattern '{robot}/{date}/*'`,
+    `--workers`) is an option of some sub-command: renaming one fails here too."""
+    ours = set().union(*(options_of(sub, capsys) for sub in SUBCOMMANDS))
+    named = {(path.name, flag) for path in DOCS
+             for flag in re.findall(r"`(--[a-z][a-z-]*)", path.read_text())}
+    assert len(named) > 30
+    missing = sorted((where, flag) for where, flag in named
+                     if flag not in ours and flag not in NOT_OURS)
+    assert not missing, missing
+
+
 PLACEHOLDERS = {"BAG...": "{bag}", "BAG": "{bag}", "walk_bag_fixed": "{tmp}/fixed",
                 "walk_bag": "{bag}", "fleet/": "{bag}", "FLEET": "{bag}", "out/sim/bag": "{bag}", "DIR": "{tmp}/out", "a,b": "0.2,0.3", "NAME": "step_length",
                 "beta.png": "{tmp}/beta.png", "heat.png": "{tmp}/heat.png"}
