@@ -1,0 +1,76 @@
+"""The gait schedule behind the trajectory publisher and the monitor: a change begins at the
+next cycle boundary, blends over a cycle with a smootherstep, and the blended trajectory is
+continuous and differentiable (checked against numerical derivatives, not against itself)."""
+import numpy as np
+import pytest
+
+from scalf_energy_ros.live.schedule import GaitSchedule, smootherstep
+
+NEW = dict(step_length=0.3, duty_cycle=0.42, gait_cycle=0.6)
+
+
+def test_smootherstep_ends_and_derivatives():
+    s = np.linspace(0.0, 1.0, 20001)
+    w, dw, ddw = smootherstep(s)
+    assert (w[0], w[-1], dw[0], dw[-1], ddw[0], ddw[-1]) == (0.0, 1.0, 0.0, 0.0, 0.0, 0.0)
+    inner = slice(1, -1)                               # central differences
+    np.testing.assert_allclose(np.gradient(w, s)[inner], dw[inner], atol=1e-6)
+    np.testing.assert_allclose(np.gradient(dw, s)[inner], ddw[inner], atol=1e-3)
+    assert np.all(np.diff(w) >= 0)                     # monotone: no overshoot
+
+
+def test_a_change_begins_at_the_next_boundary_and_replaces_a_waiting_one(robot, gait):
+    sched = GaitSchedule(robot, gait, "paper", 0.0)
+    seg = sched.request(gait.replace(**NEW), 0.73)
+    assert seg.begin == pytest.approx(1.0)             # T = 0.5 s: boundaries 0.5, 1.0, ...
+    assert seg.blend_duration == pytest.approx(0.6)    # one cycle of the new gait
+    # later boundaries are on the new gait's grid, after its blend: 1.0 + k 0.6 >= 1.6
+    assert sched.next_boundary(1.2) == pytest.approx(1.6)
+    assert sched.next_boundary(1.7) == pytest.approx(2.2)
+    again = sched.request(gait.replace(step_length=0.25), 0.8)
+    assert len(sched.segments) == 2 and sched.current is again and again.begin == seg.begin
+
+
+def test_before_and_after_the_blend_each_gait_alone(robot, gait):
+    sched = GaitSchedule(robot, gait, "paper", 0.0)
+    seg = sched.request(gait.replace(**NEW), 0.73)
+    before = np.linspace(0.0, seg.begin - 1e-6, 300)
+    after = np.linspace(seg.begin + seg.blend_duration, seg.begin + 3.0, 300)
+    old_alone = GaitSchedule(robot, gait, "paper", 0.0).state_at(before)
+    new_alone = GaitSchedule(robot, seg.gait, "paper", seg.begin).state_at(after)
+    for got, want in ((sched.state_at(before), old_alone), (sched.state_at(after), new_alone)):
+        np.testing.assert_allclose(got.motion.x, want.motion.x, atol=1e-12)
+        np.testing.assert_allclose(got.theta, want.theta, atol=1e-12)
+        np.testing.assert_allclose(got.torque, want.torque, rtol=1e-12, atol=1e-9)
+
+
+def test_the_blend_is_continuous_and_its_derivatives_are_true(robot, gait):
+    sched = GaitSchedule(robot, gait, "paper", 0.0)
+    seg = sched.request(gait.replace(**NEW), 0.73)
+    dt = 1e-5
+    t = np.arange(seg.begin - 0.05, seg.begin + seg.blend_duration + 0.05, dt)
+    m = sched.state_at(t).motion
+    for pos, vel, acc in ((m.x, m.x_dot, m.x_ddot), (m.z, m.z_dot, m.z_ddot)):
+        # no jump: the largest step between samples 10 us apart is that of a speed < 5 m/s
+        assert np.abs(np.diff(pos, axis=0)).max() < 5.0 * dt
+        # the published velocity and acceleration are the derivatives of the position,
+        # also where the blend's weight changes (the chain rule of the blend)
+        inner = slice(2, -2)
+        np.testing.assert_allclose(np.gradient(pos, dt, axis=0)[inner], vel[inner], atol=2e-4)
+        # accelerations jump where Eq. 41 switches stance/swing: leave out the samples
+        # beside a jump, where a central difference averages the two sides
+        jump = np.abs(np.diff(acc, axis=0)).max(axis=1) >= 0.05
+        ok = np.ones(len(acc), dtype=bool)
+        ok[:-1] &= ~jump
+        ok[1:] &= ~jump
+        ok[[0, -1]] = False
+        assert ok.mean() > 0.99
+        np.testing.assert_allclose(np.gradient(vel, dt, axis=0)[ok], acc[ok], atol=2e-2)
+
+
+def test_travel_over_segments_is_each_at_its_velocity(robot, gait):
+    sched = GaitSchedule(robot, gait, "paper", 10.0)
+    seg = sched.request(gait.replace(**NEW), 10.73)
+    v0, v1 = 2 * gait.step_length / gait.gait_cycle, 2 * NEW["step_length"] / NEW["gait_cycle"]
+    assert sched.travel(10.5) == pytest.approx(0.5 * v0)
+    assert sched.travel(13.0) == pytest.approx((seg.begin - 10.0) * v0 + (13.0 - seg.begin) * v1)
