@@ -117,3 +117,23 @@ def test_sqlite_null_rows_are_counted_not_fatal(tmp_path, robot, gait):
     res = analyze_bag(tmp_path / "n", robot)
     assert res.summary["samples_used"] >= t.size - 2
     assert any("could not be decoded" in str(p) for p in res.problems), res.problems
+
+
+def test_a_vendor_type_is_registered_from_the_bag_schema():
+    """rosbag2's ros2msg schema: the type's fields, then a section per nested type; a nested
+    `pkg/Type` name is the `pkg/msg/Type` one. Garbage is an unknown type, never an error."""
+    from rosbags.typesys import Stores, get_typestore
+    from scalf_energy_ros.bag.typestore import register_embedded
+    store = get_typestore(Stores.ROS2_JAZZY)
+    schema = ("std_msgs/Header header\nvendor_msgs/Pump[] pumps\nfloat64 supply_pressure\n"
+              + "=" * 80 + "\nMSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\n"
+              "string frame_id\n"
+              + "=" * 80 + "\nMSG: vendor_msgs/Pump\nstring name\nfloat64 flow  # m^3/s\n")
+    assert register_embedded(store, "vendor_msgs/msg/HydraulicState", schema)
+    assert "vendor_msgs/msg/Pump" in store.types
+    _, fields = store.fielddefs["vendor_msgs/msg/HydraulicState"]
+    assert [name for name, _ in fields] == ["header", "pumps", "supply_pressure"]
+    assert register_embedded(store, "vendor_msgs/msg/HydraulicState", "not parsed again")
+    before = set(store.types)
+    assert not register_embedded(store, "vendor_msgs/msg/Broken", "float64[ oops\n%%%")
+    assert set(store.types) == before

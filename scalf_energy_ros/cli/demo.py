@@ -108,7 +108,8 @@ class TwinProcess:
 
 def run(args) -> int:
     """Run the demo; returns 0 when energy was measured (and the offline analysis of its bag
-    ran), 1 when no cylinder sample arrived, 2 when the bag could not be analysed. Closeness to
+    ran, or the run was stopped by a signal before the recorder wrote a cylinder sample), 1
+    when no cylinder sample arrived, 2 when the bag could not be analysed. Closeness to
     the model is reported (measured/model), not a condition: the model is what is checked."""
     from ..nodes.common import ensure_ament_prefix
     ensure_ament_prefix()
@@ -200,13 +201,21 @@ def run(args) -> int:
             print(f"stopped by signal {stop.signal} after {time.monotonic() - t0:.1f} s")
         monitor = next((n for n in nodes if isinstance(n, EnergyMonitor)), None)
         summary = monitor.core.snapshot() if monitor is not None else {}
+        recorded = None                  # cylinder samples in the bag (None: no recorder)
         for node in nodes:
             if hasattr(node, "close"):
                 node.close()       # the recorder: finish the bag
+                recorded = sum(n for t, n in node.writer.counts.items()
+                               if t.endswith("/" + topics.CYLINDER_STATES))
             node.destroy_node()
         rclpy.try_shutdown()
     status = _summary(summary, history, trace, args)
-    if status == 0 and not args.no_record and bag_dir.exists():
+    if status == 0 and recorded == 0 and stop.stopped:
+        # stopped before the recorder had subscribed (it finds topics by discovery, up to a
+        # second or two after the monitor on a busy machine): nothing to analyse, not a fault
+        print("\nno offline analysis: stopped before the recorder wrote a cylinder sample "
+              f"(the bag {bag_dir} has the other topics)")
+    elif status == 0 and not args.no_record and bag_dir.exists():
         status = _offline(bag_dir, out, args)
     return status
 
