@@ -61,14 +61,22 @@ def test_every_option_shown_exists(where, command, capsys):
 # options the docs name that belong to other programs: ROS 2's, argparse's own, a benchmark's
 NOT_OURS = {"--ros-args": "ros2 run", "--params-file": "ros2 run", "--help": "argparse",
             "--rates": "benchmarks/live.py"}
-SUBCOMMANDS = ("predict", "reproduce", "sweep", "optimize", "demo", "record", "analyze",
-               "recover", "simulate")
+
+
+def subcommands(capsys) -> list:
+    """The sub-commands `scalf-energy --help` lists (its COMMAND section)."""
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    listing = capsys.readouterr().out.split("COMMAND\n", 1)[1].split("\n\n", 1)[0]
+    return re.findall(r"^    ([a-z]+)", listing, re.M)
 
 
 def test_every_option_named_in_prose_exists(capsys):
     """An option in inline code anywhere in the docs (`--path-pattern '{robot}/{date}/*'`,
     `--workers`) is an option of some sub-command: renaming one fails here too."""
-    ours = set().union(*(options_of(sub, capsys) for sub in SUBCOMMANDS))
+    subs = subcommands(capsys)
+    assert "analyze" in subs and "simulate" in subs
+    ours = set().union(*(options_of(sub, capsys) for sub in subs))
     named = {(path.name, flag) for path in DOCS
              for flag in re.findall(r"`(--[a-z][a-z-]*)", path.read_text())}
     assert len(named) > 30
