@@ -113,3 +113,85 @@ def make_long_bag(path, robot, gait, messages, storage="mcap", *, rate=1000.0, s
             w.write(f"{ns}/scalf/cylinder_states", int(stamp_ns), row.tobytes())
     w.close()
     return base * 1e-9, (base + (messages - 1) * step) * 1e-9
+
+
+# -- the same recording in other writers' layouts ------------------------------------------------
+def rewrite_mcap(src_file, dst_dir, *, chunk_size, compression="none", message_zstd=False):
+    """``src_file``'s messages, in their order, rewritten by the ``mcap`` package's writer into
+    a new bag directory (chunk size and chunk compression as given; with ``message_zstd``
+    every message zstd-compressed, rosbag2's message mode). Returns the directory."""
+    import pathlib
+    import zstandard
+    from mcap.reader import make_reader
+    from mcap.writer import CompressionType, Writer
+    dst_dir = pathlib.Path(dst_dir)
+    dst_dir.mkdir(parents=True)
+    name = f"{dst_dir.name}_0.mcap"
+    zc = zstandard.ZstdCompressor()
+    with open(src_file, "rb") as fi, open(dst_dir / name, "wb") as fo:
+        w = Writer(fo, chunk_size=chunk_size,
+                   compression={"none": CompressionType.NONE, "zstd": CompressionType.ZSTD,
+                                "lz4": CompressionType.LZ4}[compression])
+        w.start(profile="ros2", library="tests")
+        schemas, channels = {}, {}
+        for schema, channel, msg in make_reader(fi).iter_messages(log_time_order=False):
+            if schema.id not in schemas:
+                schemas[schema.id] = w.register_schema(schema.name, schema.encoding, schema.data)
+            if channel.id not in channels:
+                channels[channel.id] = w.register_channel(channel.topic, channel.message_encoding,
+                                                          schemas[schema.id], channel.metadata)
+            data = zc.compress(msg.data) if message_zstd else msg.data
+            w.add_message(channels[channel.id], msg.log_time, data, msg.publish_time,
+                          msg.sequence)
+        w.finish()
+    if message_zstd:
+        _metadata(dst_dir, [name], "mcap", "message")
+    return dst_dir
+
+
+def compress_file_mode(src_dir, dst_dir):
+    """rosbag2's file compression: each storage file one zstd stream, metadata.yaml saying so."""
+    import pathlib
+    import zstandard
+    src_dir, dst_dir = pathlib.Path(src_dir), pathlib.Path(dst_dir)
+    dst_dir.mkdir(parents=True)
+    names = []
+    for f in sorted(src_dir.glob("*.mcap")) + sorted(src_dir.glob("*.db3")):
+        with open(f, "rb") as fi, open(dst_dir / (f.name + ".zstd"), "wb") as fo:
+            zstandard.ZstdCompressor().copy_stream(fi, fo)
+        names.append(f.name + ".zstd")
+    kind = "mcap" if names[0].endswith(".mcap.zstd") else "sqlite3"
+    _metadata(dst_dir, names, kind, "file")
+    return dst_dir
+
+
+def _metadata(dst_dir, names, storage, mode):
+    import yaml
+    info = {"version": 9, "storage_identifier": storage, "relative_file_paths": names,
+            "compression_format": "zstd", "compression_mode": mode.upper(),
+            "topics_with_message_count": []}
+    (dst_dir / "metadata.yaml").write_text(yaml.safe_dump(
+        {"rosbag2_bagfile_information": info}))
+
+
+def convert_sqlite3(src_dir, dst_dir):
+    """The bag converted to sqlite3 by rosbags' own command-line tool."""
+    import pathlib
+    import subprocess
+    import sys
+    exe = pathlib.Path(sys.executable).parent / "rosbags-convert"
+    subprocess.run([str(exe), "--src", str(src_dir), "--dst", str(dst_dir),
+                    "--dst-storage", "sqlite3"], check=True, capture_output=True, timeout=120)
+    return pathlib.Path(dst_dir)
+
+
+def out_of_log_time_order(mcap_file) -> int:
+    """Messages whose log time is before an earlier message's, in file order (what ``mcap
+    doctor --strict-message-order`` counts), read by the ``mcap`` package with CRCs checked."""
+    from mcap.reader import make_reader
+    bad, last = 0, -1
+    with open(mcap_file, "rb") as f:
+        for _, _, m in make_reader(f, validate_crcs=True).iter_messages(log_time_order=False):
+            bad += m.log_time < last
+            last = max(last, m.log_time)
+    return bad

@@ -28,6 +28,8 @@ float64 mean_power                  # W, since start
 float64 cost_of_transport           # energy_cost / (M g), dimensionless
 
 uint32 cycles_completed             # whole gait cycles integrated
+uint32 cycles_without_odometry      # of them, cycles whose odometry never came (distance from
+                                    # the gait's velocity instead)
 float64 cycle_stance_energy         # last whole cycle, robot, J
 float64 cycle_swing_energy          # last whole cycle, robot, J
 float64 cycle_total_energy          # last whole cycle, robot, J

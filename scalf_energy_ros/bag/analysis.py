@@ -3,8 +3,9 @@
 Cylinder samples stream through :class:`model.sensors.BlockSensorPath` (the batch form of the
 live sensor path, equal to it row for row) into :class:`live.monitor.EnergyAccumulator` (the
 live monitor's bookkeeping, fed in blocks); gait and odometry messages from the bag feed the
-same accumulator. Memory stays bounded: the bag is read chunk by chunk and only decimated
-series are kept for the plots.
+same accumulator. Every topic is consumed in log-time order (:mod:`.merge`), so the result is
+the same whatever the chunk size, storage or compression. Memory stays bounded: the bag is read
+chunk by chunk and only decimated series are kept for the plots.
 """
 from __future__ import annotations
 
@@ -23,6 +24,7 @@ from ..model.params import RobotParameters
 from ..model.sensors import BlockSensorPath
 from . import cdr, reader
 from .bounded import Decimator, EnergyAtStamp
+from .merge import LogTimeMerge, join
 from .prefetch import prefetch
 from .errors import BagProblem
 from .typestore import CYLINDER_STATE, ENERGY_ESTIMATE, GAIT_PARAMETERS
@@ -34,7 +36,7 @@ BLOCK_SAMPLES = 4_096    # cylinder samples handed to the sensor path at once (c
 ANCILLARY = {GAIT_PARAMETERS: topics.GAIT_PARAMETERS, ODOMETRY: topics.ODOM,
              ENERGY_ESTIMATE: topics.ENERGY}     # type: its name relative to the robot
 BASE_AFTER = 0.5         # s into the bag: the monitor's estimate compared with the offline one
-MAX_HELD = 64            # ancillary batches held back until the cylinder topic is known
+MAX_HELD = 20_000        # ancillary messages held back until the cylinder topic is known
 
 
 @dataclass
@@ -93,230 +95,313 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
     bag = reader.open_bag(path)
     from .typestore import base_types
     base_types()                   # fix the known types before any bag schema is registered
-    result = BagResult(path=str(path), storage=bag.storage, topic=topic)
-    where = bag.files[0] if len(bag.files) == 1 else bag.path   # name the file in problems
-    acc = EnergyAccumulator(robot, config)
-    sensor = BlockSensorPath(robot, config.sensor)
-    names = NameMap(robot.actuator_names, len(robot.leg_names))
-    rejections: Dict[str, int] = {}
-    unknown_names = NameTally()
-    decim = Decimator()
-    at_monitor = EnergyAtStamp()     # offline energy at the monitor's last estimate
-    # ... and at its first estimate inside the bag's samples: a recorder that subscribed after
-    # the monitor lacks the samples before, so the two compare over [base, last]
-    at_base = EnergyAtStamp()
-    joint_mech = np.zeros((len(robot.leg_names), 2))
-    joint_fric = np.zeros((len(robot.leg_names), 2))
-    monitor: Dict[str, object] = {"count": 0}   # the latest scalf/energy and how many
-    chosen: Dict[str, Optional[str]] = {"topic": topic}
-    t_first: Dict[str, float] = {}
-    undecodable = 0
-    joints = _joint_state_topic(bag, topic)
-    jcore = EnergyMonitorCore(robot, config)    # the live JointState path, on this accountant
-    jcore.acc = acc
+    return _Pass(bag, robot, topic, start, end, config).run(path, progress)
 
-    def wanted(name: str, msgtype: str) -> bool:
+
+class _Pass:
+    """One pass over a bag's messages in log-time order: the state of :func:`analyze_bag`."""
+
+    def __init__(self, bag, robot: RobotParameters, topic, start, end,
+                 config: MonitorConfig) -> None:
+        self.bag, self.robot, self.topic, self.start, self.end = bag, robot, topic, start, end
+        self.where = bag.files[0] if len(bag.files) == 1 else bag.path   # named in problems
+        self.acc = EnergyAccumulator(robot, config)
+        self.sensor = BlockSensorPath(robot, config.sensor)
+        self.names = NameMap(robot.actuator_names, len(robot.leg_names))
+        self.rejections: Dict[str, int] = {}
+        self.unknown_names = NameTally()
+        self.decim = Decimator()
+        self.at_monitor = EnergyAtStamp()   # offline energy at the monitor's last estimate
+        # ... and at its first estimate inside the bag's samples: a recorder that subscribed
+        # after the monitor lacks the samples before, so the two compare over [base, last]
+        self.at_base = EnergyAtStamp()
+        n_legs = len(robot.leg_names)
+        self.joint_mech = np.zeros((n_legs, 2))
+        self.joint_fric = np.zeros((n_legs, 2))
+        self.monitor: Dict[str, object] = {"count": 0}   # the latest scalf/energy, how many
+        self.chosen: Optional[str] = topic
+        self.t0: Optional[float] = None     # the first sample's stamp, in receive order
+        self.undecodable = 0
+        self.gait: dict = {}
+        self.problems: List[BagProblem] = []
+        self.joints = _joint_state_topic(bag, topic)
+        self.jcore = EnergyMonitorCore(robot, config)   # the live JointState path ...
+        self.jcore.acc = self.acc                       # ... on this accountant
+        self.pending: List[tuple] = []      # decoded samples not yet handed to the sensor path
+        self.pending_n = 0
+        # the sensor topic's runs wait here, undecoded, until BLOCK_SAMPLES of them or the next
+        # gait or estimate message (which must see every sample logged before it); odometry
+        # does not wait for them: a cycle's distance waits for odometry instead
+        self.raw: List[reader.RawBatch] = []
+        self.raw_n = 0
+        # gait, odometry and monitor messages count only from the sensor topic's namespace (a
+        # bag may hold several robots); until that topic is known they wait (a bounded number)
+        self.known = topic is not None
+        self.ns = namespace_of(topic) if topic else None
+        self.held: List[reader.RawBatch] = []
+        self.held_n = 0
+
+    # -- the pass ------------------------------------------------------------------------------
+    def run(self, path, progress) -> BagResult:
+        bag = self.bag
+        merge = LogTimeMerge()
+        tell = (lambda n: progress(n, bag.size)) if progress else None
+        for batch in merge.merge(prefetch(reader.batches(bag, self.wanted, tell))):
+            if batch.msgtype in ANCILLARY:
+                self.take_ancillary(batch)
+                continue
+            if self.chosen is None:
+                self.chosen = batch.topic
+                if not self.known:
+                    self.decide(batch.topic)
+            elif batch.topic != self.chosen:
+                continue
+            self.raw.append(batch)
+            self.raw_n += len(batch)
+            if self.raw_n >= BLOCK_SAMPLES:
+                self.drain()
+        if not self.known:
+            self.decide(None)
+        self.drain()
+        self.push_pending()
+        self.account(self.sensor.finish())
+        self.jcore.flush()
+        self.at_monitor.finish()
+        self.at_base.finish()
+        self.acc.discard_open_cycle()
+        if merge.late:
+            top = ", ".join(f"{t}: {n}" for t, n in merge.late_topics.most_common(3))
+            self.problems.append(BagProblem(
+                f"{merge.late} message(s) stored more than {merge.window_ns * 1e-9:g} s of log "
+                f"time out of place ({top}): consumed after later ones", self.where,
+                fatal=False))
+        return self.result(path)
+
+    def wanted(self, name: str, msgtype: str) -> bool:
         if msgtype == CYLINDER_STATE:
-            return topic is None or name == topic
+            return self.topic is None or name == self.topic
         if msgtype == JOINT_STATE:
-            return name == joints or name == topic
+            return name == self.joints or name == self.topic
         return msgtype in (GAIT_PARAMETERS, ODOMETRY, ENERGY_ESTIMATE)
 
-    def account(block) -> None:
-        est = block.estimate
-        if est.t.size == 0:
-            return
-        acc.add_rows(est.t, est.segment, block.energy_steps)
-        steps = block.energy_steps.sum((1, 2))
-        at_monitor.add(est.t, steps)
-        at_base.add(est.t, steps)
-        joint_mech[...] += block.mechanical_steps.sum(0)
-        joint_fric[...] += block.friction_steps.sum(0)
-        decim.add(t=est.t, theta=est.theta.reshape(len(est.t), -1),
-                  torque=est.torque.reshape(len(est.t), -1),
-                  power=(est.mechanical_power + est.friction_power).reshape(len(est.t), -1))
+    # -- gait, odometry and the monitor's estimates -----------------------------------------------
+    def take_ancillary(self, batch) -> None:
+        if not self.known:
+            self.held.append(batch)
+            self.held_n += len(batch)
+            if self.held_n > MAX_HELD:          # no sensor topic so far: take them all
+                self.decide(None)
+        elif self.ours(batch):
+            if batch.msgtype != ODOMETRY:
+                self.drain()
+            self.ancillary(batch)
 
-    pending: List[tuple] = []
-    pending_n = [0]
+    def ours(self, batch) -> bool:
+        return self.ns is None or batch.topic == in_namespace(ANCILLARY[batch.msgtype], self.ns)
 
-    def push_pending() -> None:
-        """Hand the buffered samples to the sensor path as one block."""
-        if not pending:
-            return
-        stamp = np.concatenate([p[0] for p in pending])
-        length = np.concatenate([p[1] for p in pending])
-        force = np.concatenate([p[2] for p in pending])
-        receive = np.concatenate([p[3] for p in pending]) * 1e-9   # log time: when recorded
-        pending.clear()
-        pending_n[0] = 0
-        if start is not None or end is not None:
-            t0 = t_first["t0"]
-            keep = np.ones(stamp.size, dtype=bool)
-            if start is not None:
-                keep &= stamp >= t0 + start
-            if end is not None:
-                keep &= stamp <= t0 + end
-            stamp, length, force, receive = stamp[keep], length[keep], force[keep], receive[keep]
-        account(sensor.push(stamp, length, force, receive))
+    def decide(self, sensor_topic: Optional[str]) -> None:
+        """The sensor topic is known: its namespace's held messages are taken."""
+        self.known = True
+        self.ns = namespace_of(sensor_topic) if sensor_topic else None
+        held, self.held, self.held_n = self.held, [], 0
+        for b in held:
+            if self.ours(b):
+                self.ancillary(b)
 
-    batches = prefetch(reader.batches(bag, wanted, (lambda n: progress(n, bag.size))
-                                      if progress else None))
-    # gait, odometry and monitor messages count only from the cylinder topic's namespace (a
-    # bag may hold several robots); until that topic is known they wait (a bounded number)
-    scope: Dict[str, object] = {"known": topic is not None,
-                                "ns": namespace_of(topic) if topic else None}
-    held: List[object] = []
-
-    def ours(batch) -> bool:
-        ns = scope["ns"]
-        rel = ANCILLARY[batch.msgtype]
-        return ns is None or batch.topic == in_namespace(rel, ns)
-
-    def ancillary(batch) -> None:
-        nonlocal undecodable
+    def ancillary(self, batch) -> None:
         decoded, bad = cdr.decode_all(batch)
-        undecodable += bad
+        self.undecodable += bad
         for _, msg in decoded:
             if batch.msgtype == GAIT_PARAMETERS:
-                try:
-                    acc.set_gait(segment_from_message(msg, robot))
-                    result.gait = {"step_length": msg.step_length,
-                                   "gait_cycle": msg.gait_cycle,
-                                   "step_height": msg.step_height,
-                                   "standing_height": msg.standing_height,
-                                   "duty_cycle": msg.duty_cycle,
-                                   "support_model": msg.support_model}
-                except ValueError as exc:
-                    result.problems.append(BagProblem(f"invalid gait in {batch.topic}: "
-                                                      f"{exc}", path, fatal=False))
+                self.gait_message(batch.topic, msg)
             elif batch.msgtype == ODOMETRY:
-                stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-                acc.add_odometry(stamp, msg.pose.pose.position.x)
+                self.acc.add_odometry(_stamp(msg), msg.pose.pose.position.x)
             else:
-                stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-                monitor["count"] += 1
-                if stamp >= monitor.get("stamp", -np.inf):
-                    monitor.update(stamp=stamp, energy=msg.energy,
-                                   energy_cost=msg.energy_cost,
-                                   cycles_completed=msg.cycles_completed,
-                                   samples_used=msg.samples_used, gaps=msg.gaps)
-                    at_monitor.ask(stamp)
-                # the base: the first estimate BASE_AFTER s into the bag that integrated a
-                # sample (one with none is stamped with the monitor's clock, not a sample's;
-                # the monitor and the recorder start their subscriptions at different moments,
-                # and a loaded machine delivers the first samples in bursts)
-                if ("base" not in monitor and "t0" in t_first
-                        and stamp > t_first["t0"] + BASE_AFTER and msg.samples_used > 0):
-                    monitor["base"] = {"stamp": stamp, "energy": msg.energy}
-                    at_base.ask(stamp)
+                self.estimate(msg)
 
-    def decide(cylinder_topic: Optional[str]) -> None:
-        scope["known"] = True
-        scope["ns"] = namespace_of(cylinder_topic) if cylinder_topic else None
-        for b in held:
-            if ours(b):
-                ancillary(b)
-        held.clear()
+    def gait_message(self, topic: str, msg) -> None:
+        try:
+            self.acc.set_gait(segment_from_message(msg, self.robot))
+        except ValueError as exc:
+            self.problems.append(BagProblem(f"invalid gait in {topic}: {exc}",
+                                            self.bag.path, fatal=False))
+            return
+        self.gait = {"step_length": msg.step_length, "gait_cycle": msg.gait_cycle,
+                     "step_height": msg.step_height, "standing_height": msg.standing_height,
+                     "duty_cycle": msg.duty_cycle, "support_model": msg.support_model}
 
-    for batch in batches:
-        if batch.msgtype in ANCILLARY:
-            if not scope["known"]:
-                held.append(batch)
-                if len(held) > MAX_HELD:        # no cylinder topic so far: take them all
-                    decide(None)
-            elif ours(batch):
-                ancillary(batch)
-            continue
-        if chosen["topic"] is None:
-            chosen["topic"] = batch.topic
-            if not scope["known"]:
-                decide(batch.topic)
-        elif batch.topic != chosen["topic"]:
-            continue
+    def estimate(self, msg) -> None:
+        """A live monitor's EnergyEstimate: the latest, and the base to compare from."""
+        stamp, monitor = _stamp(msg), self.monitor
+        monitor["count"] += 1
+        if stamp >= monitor.get("stamp", -np.inf):
+            monitor.update(stamp=stamp, energy=msg.energy, energy_cost=msg.energy_cost,
+                           cycles_completed=msg.cycles_completed,
+                           samples_used=msg.samples_used, gaps=msg.gaps)
+            self.at_monitor.ask(stamp)
+        # the base: the first estimate BASE_AFTER s into the bag that integrated a sample (one
+        # with none is stamped with the monitor's clock, not a sample's; the monitor and the
+        # recorder start their subscriptions at different moments, and a loaded machine
+        # delivers the first samples in bursts)
+        if ("base" not in monitor and self.t0 is not None
+                and stamp > self.t0 + BASE_AFTER and msg.samples_used > 0):
+            monitor["base"] = {"stamp": stamp, "energy": msg.energy}
+            self.at_base.ask(stamp)
+
+    # -- the sensor topic ------------------------------------------------------------------------
+    def drain(self) -> None:
+        """Decode the sensor runs that wait, as one batch."""
+        if not self.raw:
+            return
+        batch = join(self.raw)
+        self.raw, self.raw_n = [], 0
         if batch.msgtype == JOINT_STATE:
-            undecodable += _joint_states(jcore, batch, start, end, t_first)
-            continue
+            self.joint_states(batch)
+        else:
+            self.cylinders(batch)
+
+    def cylinders(self, batch) -> None:
         groups, bad = cdr.decode_cylinder_states(batch)
-        undecodable += bad
+        self.undecodable += bad
+        n_legs = len(self.robot.leg_names)
         order = []
         for g in groups:
             if len(g.stamp) == 0:
                 continue
             if g.reason:
-                rejections[g.reason] = rejections.get(g.reason, 0) + len(g.stamp)
+                self.reject(g.reason, len(g.stamp))
                 continue
             try:
-                idx, unknown = names.order(g.names)
+                idx, unknown = self.names.order(g.names)
             except SampleError as exc:
-                rejections[exc.reason] = rejections.get(exc.reason, 0) + len(g.stamp)
+                self.reject(exc.reason, len(g.stamp))
                 continue
-            unknown_names.update(unknown)
-            n_legs = len(robot.leg_names)
+            self.unknown_names.update(unknown)
             order.append((g.log_time, g.stamp, g.length[:, idx].reshape(-1, n_legs, 2),
                           g.force[:, idx].reshape(-1, n_legs, 2)))
         if not order:
-            continue
+            return
         log = np.concatenate([o[0] for o in order])
         srt = np.argsort(log, kind="stable")            # bag (receive) order, as live
         stamps = np.concatenate([o[1] for o in order])[srt]
-        t_first.setdefault("t0", float(stamps[0]))     # the first sample, in receive order
-        pending.append((stamps,
-                        np.concatenate([o[2] for o in order])[srt],
-                        np.concatenate([o[3] for o in order])[srt], log[srt]))
-        pending_n[0] += srt.size
-        if pending_n[0] >= BLOCK_SAMPLES:
-            push_pending()
-    if not scope["known"]:
-        decide(None)
-    push_pending()
-    account(sensor.finish())
-    jcore.flush()
-    at_monitor.finish()
-    at_base.finish()
-    acc.discard_open_cycle()
-    result.acc = acc
-    result.topic = chosen["topic"]
-    result.problems = list(bag.problems) + result.problems
-    if undecodable:
-        result.problems.append(BagProblem(f"{undecodable} message(s) could not be decoded "
-                                          "(corrupted bytes)", where))
-    if bag.undecompressed:
-        result.problems.append(BagProblem(f"{bag.undecompressed} compressed message(s) could "
-                                          "not be decompressed", where))
-    unknown_types = [f"{t} ({info.msgtype or 'no schema'})" for t, info in bag.topics.items()
-                     if not _known(info)]
-    if unknown_types:
-        result.problems.append(BagProblem("unknown message type(s), skipped: "
-                                          + ", ".join(sorted(unknown_types)), where, fatal=False))
-    if topic is not None and topic not in bag.topics:
-        result.problems.append(BagProblem(f"the requested topic {topic} is not in the bag "
-                                          f"(topics: {_topic_list(bag)})", where))
-    elif result.topic is None:
-        result.problems.append(BagProblem(
-            "nothing to analyse: no CylinderState topic (scalf_energy_msgs/msg/CylinderState) "
-            "and no measured sensor_msgs/JointState topic in the bag", where))
-    for counts in (sensor.rejections, jcore.rejections):
-        for why, n in counts.items():
-            rejections[why] = rejections.get(why, 0) + n
-    if rejections.get("time stamp not increasing"):
-        result.problems.append(BagProblem(
-            f"{rejections['time stamp not increasing']} sensor message(s) out of time order "
-            "(not integrated)", where, fatal=False))
-    if jcore.samples_used:
-        joint_mech[...] = acc.energy_actuator     # JointState power is all mechanical
-    counts = {"samples_used": sensor.samples_used + jcore.samples_used,
-              "gaps": sensor.gaps + jcore.path.gaps,
-              "clock_jumps": sensor.clock.jumps + jcore.joint_clock.jumps}
-    _fill(result, robot, acc, counts, rejections, unknown_names, joint_mech, joint_fric,
-          decim, monitor, at_monitor)
-    if "base" in result.monitor:
-        result.monitor["base"]["offline_energy"] = at_base.value
-    return result
+        if self.t0 is None:
+            self.t0 = float(stamps[0])
+        self.pending.append((stamps, np.concatenate([o[2] for o in order])[srt],
+                             np.concatenate([o[3] for o in order])[srt], log[srt]))
+        self.pending_n += srt.size
+        if self.pending_n >= BLOCK_SAMPLES:
+            self.push_pending()
+
+    def joint_states(self, batch) -> None:
+        """A batch of JointState messages through the live JointState path."""
+        decoded, bad = cdr.decode_all(batch)
+        self.undecodable += bad
+        for i, msg in decoded:
+            stamp = _stamp(msg)
+            if self.t0 is None:
+                self.t0 = stamp
+            if not self.in_window(np.array([stamp]))[0]:
+                continue
+            self.jcore.add_joint_state(stamp, list(msg.name), msg.velocity.tolist(),
+                                       msg.effort.tolist(), int(batch.log_time[i]) * 1e-9)
+
+    def in_window(self, stamp: np.ndarray) -> np.ndarray:
+        """Which stamps lie in the requested window [t0 + start, t0 + end]."""
+        keep = np.ones(stamp.size, dtype=bool)
+        if self.start is not None:
+            keep &= stamp >= self.t0 + self.start
+        if self.end is not None:
+            keep &= stamp <= self.t0 + self.end
+        return keep
+
+    def reject(self, reason: str, n: int) -> None:
+        self.rejections[reason] = self.rejections.get(reason, 0) + n
+
+    def push_pending(self) -> None:
+        """Hand the buffered samples to the sensor path as one block."""
+        if not self.pending:
+            return
+        parts, self.pending, self.pending_n = self.pending, [], 0
+        stamp, length, force, log = (np.concatenate([p[k] for p in parts]) for k in range(4))
+        keep = self.in_window(stamp)
+        receive = log[keep] * 1e-9                          # log time: when recorded
+        self.account(self.sensor.push(stamp[keep], length[keep], force[keep], receive))
+
+    def account(self, block) -> None:
+        est = block.estimate
+        if est.t.size == 0:
+            return
+        self.acc.add_rows(est.t, est.segment, block.energy_steps)
+        steps = block.energy_steps.sum((1, 2))
+        self.at_monitor.add(est.t, steps)
+        self.at_base.add(est.t, steps)
+        self.joint_mech += block.mechanical_steps.sum(0)
+        self.joint_fric += block.friction_steps.sum(0)
+        n = len(est.t)
+        self.decim.add(t=est.t, theta=est.theta.reshape(n, -1), torque=est.torque.reshape(n, -1),
+                       power=(est.mechanical_power + est.friction_power).reshape(n, -1))
+
+    # -- the result ------------------------------------------------------------------------------
+    def result(self, path) -> BagResult:
+        bag, acc, where, sensor, jcore = self.bag, self.acc, self.where, self.sensor, self.jcore
+        result = BagResult(path=str(path), storage=bag.storage, topic=self.chosen, acc=acc,
+                           gait=self.gait)
+        problems = list(bag.problems) + self.problems
+        if self.undecodable:
+            problems.append(BagProblem(f"{self.undecodable} message(s) could not be decoded "
+                                       "(corrupted bytes)", where))
+        if bag.undecompressed:
+            problems.append(BagProblem(f"{bag.undecompressed} compressed message(s) could not "
+                                       "be decompressed", where))
+        unknown_types = [f"{t} ({info.msgtype or 'no schema'})" for t, info in bag.topics.items()
+                         if not _known(info)]
+        if unknown_types:
+            problems.append(BagProblem("unknown message type(s), skipped: "
+                                       + ", ".join(sorted(unknown_types)), where, fatal=False))
+        if self.topic is not None and self.topic not in bag.topics:
+            problems.append(BagProblem(f"the requested topic {self.topic} is not in the bag "
+                                       f"(topics: {_topic_list(bag)})", where))
+        elif self.chosen is None:
+            problems.append(BagProblem(
+                "nothing to analyse: no CylinderState topic (scalf_energy_msgs/msg/CylinderState)"
+                f" and no measured sensor_msgs/JointState topic in the bag (it has: "
+                f"{_topic_list(bag, types=True)})", where))
+        for counts in (sensor.rejections, jcore.rejections):
+            for why, n in counts.items():
+                self.reject(why, n)
+        if self.rejections.get("time stamp not increasing"):
+            problems.append(BagProblem(
+                f"{self.rejections['time stamp not increasing']} sensor message(s) out of time "
+                "order (not integrated)", where, fatal=False))
+        if acc.cycles_without_odometry and acc.odometry_seen:    # else: no odometry at all
+            problems.append(BagProblem(
+                f"{acc.cycles_without_odometry} of {acc.cycles_completed} whole cycle(s) had no "
+                "odometry over their span: their distance is the gait's velocity", where,
+                fatal=False))
+        result.problems = problems
+        if jcore.samples_used:
+            self.joint_mech[...] = acc.energy_actuator     # JointState power is all mechanical
+        counts = {"samples_used": sensor.samples_used + jcore.samples_used,
+                  "gaps": sensor.gaps + jcore.path.gaps,
+                  "clock_jumps": sensor.clock.jumps + jcore.joint_clock.jumps}
+        _fill(result, self.robot, acc, counts, self.rejections, self.unknown_names,
+              self.joint_mech, self.joint_fric, self.decim, self.monitor, self.at_monitor)
+        if "base" in result.monitor:
+            result.monitor["base"]["offline_energy"] = self.at_base.value
+        return result
 
 
-def _topic_list(bag) -> str:
+def _stamp(msg) -> float:
+    """A message's header stamp, s."""
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+def _topic_list(bag, types: bool = False) -> str:
     names = sorted(bag.topics)
-    return ", ".join(names[:10]) + (f" and {len(names) - 10} more" if len(names) > 10 else "")
+    if not names:
+        return "no topic"
+    shown = [f"{n} ({bag.topics[n].msgtype or 'no type'})" if types else n for n in names[:10]]
+    return ", ".join(shown) + (f" and {len(names) - 10} more" if len(names) > 10 else "")
 
 
 def _joint_state_topic(bag, topic: Optional[str]) -> Optional[str]:
@@ -328,19 +413,6 @@ def _joint_state_topic(bag, topic: Optional[str]) -> Optional[str]:
                 and namespace_of(n, topics.JOINT_SETPOINTS) is None]
     measured.sort(key=lambda n: (not n.endswith("joint_states"), n))
     return measured[0] if measured else None
-
-
-def _joint_states(core: EnergyMonitorCore, batch, start, end, t_first) -> int:
-    """Feed a batch of JointState messages to the live JointState path; the undecodable count."""
-    decoded, bad = cdr.decode_all(batch)
-    for i, msg in decoded:
-        stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        t0 = t_first.setdefault("t0", stamp)
-        if (start is not None and stamp < t0 + start) or (end is not None and stamp > t0 + end):
-            continue
-        core.add_joint_state(stamp, list(msg.name), msg.velocity.tolist(),
-                             msg.effort.tolist(), int(batch.log_time[i]) * 1e-9)
-    return bad
 
 
 def _known(info) -> bool:
@@ -373,6 +445,7 @@ def _fill(result: BagResult, robot, acc: EnergyAccumulator, counts, rejections, 
         "distance_m": distance, "distance_source": source,
         "mean_power_w": energy / duration if duration > 0 else float("nan"),
         "whole_cycles": len(cycles),
+        "cycles_without_odometry": acc.cycles_without_odometry,
         "energy_cost_j_per_m": cost_all,
         "energy_cost_last_cycles_j_per_m": acc.energy_cost_recent() or float("nan"),
         "energy_cost_since_start_j_per_m": cost_since,
@@ -403,7 +476,7 @@ def _fill(result: BagResult, robot, acc: EnergyAccumulator, counts, rejections, 
                               if c.distance > 0 else float("nan"),
                               "cost_of_transport": c.total_energy / c.distance / weight
                               if c.distance > 0 else float("nan"),
-                              "samples": c.samples,
+                              "samples": c.samples, "distance_source": c.distance_source,
                               "legs": {leg: float(c.leg_energy[i])
                                        for i, leg in enumerate(robot.leg_names)}})
     sched = acc.schedule

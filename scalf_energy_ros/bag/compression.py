@@ -7,10 +7,16 @@
 * ``message`` mode: each message's bytes are one zstd frame. A batch whose messages start with
   the zstd magic is decompressed message by message, each to at most
   :data:`MAX_MESSAGE_BYTES`, into one new buffer; the rest of the analysis never knows.
+
+Every in-memory decompression (an MCAP chunk, zstd or lz4; a message) goes through
+:func:`decompress_bounded`, which stops at its bound whatever the frame's header declares
+(zstandard's own ``max_output_size`` is ignored for a frame that states its content size: a
+32 kB chunk declaring 1 GiB allocated 1 GiB).
 """
 from __future__ import annotations
 
 import contextlib
+import io
 import os
 import pathlib
 import tempfile
@@ -73,6 +79,48 @@ def decompressed_file(path: pathlib.Path) -> Iterator[pathlib.Path]:
         raise error
 
 
+def decompress_bounded(data, fmt: str, limit: int, exact: bool = False) -> bytes:
+    """``data`` (one zstd or lz4 frame) decompressed to at most ``limit`` bytes; with
+    ``exact``, to exactly ``limit`` bytes (an MCAP chunk's declared size).
+
+    Raises:
+        CompressionError: corrupt or truncated, or more than ``limit`` bytes (nothing larger
+            is allocated), or with ``exact`` fewer.
+    """
+    try:
+        if fmt == "zstd":
+            import zstandard
+            with zstandard.ZstdDecompressor().stream_reader(io.BytesIO(data)) as reader:
+                out = reader.read(limit + 1)
+            # the reader ends quietly at garbage or a cut: check that the frame was complete
+            # (its output is bounded now: at most ``limit`` bytes, as just read)
+            complete = exact or len(out) > limit or _zstd_complete(data)
+        elif fmt == "lz4":
+            import lz4.frame
+            dec = lz4.frame.LZ4FrameDecompressor()
+            out = dec.decompress(bytes(data), max_length=limit + 1)
+            complete = exact or len(out) > limit or dec.eof
+        else:
+            raise CompressionError(f"unsupported compression {fmt!r}")
+    except CompressionError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - zstandard.ZstdError, lz4's RuntimeError
+        raise CompressionError(f"corrupted {fmt} data: {exc}") from None
+    if len(out) > limit:
+        raise CompressionError(f"decompresses to more than {limit} bytes")
+    if not complete or (exact and len(out) != limit):
+        raise CompressionError(f"corrupted or truncated {fmt} data ({len(out)} bytes "
+                               "decompressed)")
+    return out
+
+
+def _zstd_complete(data) -> bool:
+    import zstandard
+    dec = zstandard.ZstdDecompressor().decompressobj()
+    dec.decompress(bytes(data))
+    return dec.eof
+
+
 def is_message_compressed(batch) -> bool:
     """Whether a batch's first message is a zstd frame (message-mode compression)."""
     if len(batch) == 0:
@@ -83,18 +131,16 @@ def is_message_compressed(batch) -> bool:
 
 def decompress_messages(batch) -> Tuple[object, int]:
     """The batch with every message decompressed; and how many could not be (dropped)."""
-    import zstandard
-    dctx = zstandard.ZstdDecompressor()
     parts, keep, bad = [], [], 0
     for i in range(len(batch)):
         try:
-            parts.append(dctx.decompress(batch.message(i), max_output_size=MAX_MESSAGE_BYTES))
+            parts.append(decompress_bounded(batch.message(i), "zstd", MAX_MESSAGE_BYTES))
             keep.append(i)
-        except zstandard.ZstdError:
+        except CompressionError:
             bad += 1
     sizes = np.fromiter((len(p) for p in parts), dtype=np.int64, count=len(parts))
     offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
     keep = np.asarray(keep, dtype=np.int64)
     out = type(batch)(batch.topic, batch.msgtype, batch.log_time[keep], offsets, sizes,
-                      b"".join(parts))
+                      b"".join(parts), batch.group)
     return out, bad

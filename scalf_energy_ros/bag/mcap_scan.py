@@ -14,6 +14,7 @@ from typing import Dict, Iterator, List, Optional
 
 import numpy as np
 
+from .compression import CompressionError, decompress_bounded
 from .errors import BagError, BagProblem
 
 MAGIC = b"\x89MCAP0\r\n"
@@ -69,20 +70,15 @@ def _string(buf, pos):
 
 def _decompress(data, compression: str, size: int) -> bytes:
     """Decompress a chunk's records to exactly ``size`` bytes (the chunk's own claim, checked
-    against :data:`MAX_CHUNK_BYTES` by the caller); never more."""
+    against :data:`MAX_CHUNK_BYTES` by the caller); never more, whatever the frame declares."""
     if compression == "":
         return data
-    if compression == "zstd":
-        import zstandard
-        out = zstandard.ZstdDecompressor().decompress(bytes(data), max_output_size=size)
-    elif compression == "lz4":
-        import lz4.frame
-        out = lz4.frame.LZ4FrameDecompressor().decompress(bytes(data), max_length=size)
-    else:
+    if compression not in ("zstd", "lz4"):
         raise ValueError(f"unsupported chunk compression {compression!r}")
-    if len(out) != size:
-        raise ValueError(f"decompressed to {len(out)} bytes, the chunk says {size}")
-    return out
+    try:
+        return decompress_bounded(data, compression, size, exact=True)
+    except CompressionError as exc:
+        raise ValueError(f"{exc}; the chunk says {size}") from None
 
 
 def scan(path, progress=None, state: Optional[McapScan] = None) -> Iterator[tuple]:

@@ -16,7 +16,7 @@ from typing import Callable, Dict, Iterator, List, Optional
 import numpy as np
 import yaml
 
-from . import compression, mcap_scan
+from . import compression, layout, mcap_scan, sqlite_file
 from .errors import BagError, BagProblem
 
 STORAGE_SUFFIXES = {".mcap": "mcap", ".db3": "sqlite3"}
@@ -25,7 +25,6 @@ STORAGE_SUFFIXES = {".mcap": "mcap", ".db3": "sqlite3"}
 def _storage_suffix(path: pathlib.Path) -> Optional[str]:
     """The storage kind of a file name: ``x.mcap``, ``x.db3``, or zstd-compressed ``x.mcap.zstd``."""
     return STORAGE_SUFFIXES.get(compression.inner_suffix(path))
-MAX_METADATA_BYTES = 16 << 20   # a metadata.yaml larger than this is not read
 
 
 @dataclass
@@ -38,6 +37,7 @@ class RawBatch:
     offset: np.ndarray
     size: np.ndarray
     buffer: object         # bytes or memoryview
+    group: int = 0         # the piece of the file it came from (chunk, id range; see merge.py)
 
     def __len__(self) -> int:
         return int(self.log_time.size)
@@ -76,13 +76,15 @@ class Bag:
 def open_bag(path) -> Bag:
     """Resolve ``path`` to its storage files.
 
-    The storage files named in ``metadata.yaml`` must lie inside the bag directory (no
-    absolute paths, no ``..``, no links out of it) and are taken once each; anything else in
-    the file is reported, and the storage files are then found by name.
+    The storage files named in ``metadata.yaml`` are resolved as rosbag2 does and must lie
+    inside the bag directory (no absolute paths, no ``..``, no links out of it); they are taken
+    once each (see :mod:`.layout`). Without a usable ``metadata.yaml`` the storage files are
+    found by name, and must be the parts of one recording.
 
     Raises:
         BagError: the path does not exist, is no regular file or directory (a FIFO, a
-            device), or holds no rosbag2 storage file.
+            device), holds no rosbag2 storage file (or none of those it lists), or holds
+            several separate bags.
     """
     path = pathlib.Path(path)
     try:
@@ -100,38 +102,51 @@ def open_bag(path) -> Bag:
                            "or one compressed with zstd)", path)
         return _sized(Bag(path=path, storage=kind, files=[path],
                           compression_mode="file" if path.suffix == ".zstd" else ""))
-    meta = path / "metadata.yaml"
+    return _open_directory(path)
+
+
+def _open_directory(path: pathlib.Path) -> Bag:
+    """A bag directory: the files metadata.yaml lists (see :mod:`.layout`), else the parts of
+    one interrupted recording."""
+    meta_path = path / "metadata.yaml"
     problems: List[BagProblem] = []
-    files: List[pathlib.Path] = []
-    kind: Optional[str] = None
-    info: dict = {}
-    if meta.is_file():
+    meta = layout.Metadata()
+    if meta_path.is_file():
         try:
-            kind, files, info = _from_metadata(path, meta, problems)
+            meta = layout.read_metadata(path, meta_path, problems)
         except (OSError, yaml.YAMLError, ValueError) as exc:
             problems.append(BagProblem(f"metadata.yaml is unreadable ({_why(exc)}): storage "
-                                       "files found by name instead", meta, fatal=False))
-            kind, files = None, []
-        missing = [f for f in files if not f.is_file()]
-        if missing:
-            problems.append(BagProblem(f"storage file {missing[0].name} listed in "
-                                       "metadata.yaml is missing"
-                                       + (f" (and {len(missing) - 1} more)"
-                                          if len(missing) > 1 else ""), path))
-            files = [f for f in files if f.is_file()]
-    else:
-        problems.append(BagProblem("metadata.yaml is missing (the recording did not finish?): "
-                                   "reading the storage files directly", path, fatal=False))
-    try:
-        if not files:
-            files = sorted(p for p in path.iterdir()
-                           if _storage_suffix(p) is not None and p.is_file())
-    except OSError as exc:
-        raise BagError(f"cannot list the directory: {exc.strerror}", path) from None
+                                       "files found by name instead", meta_path, fatal=False))
+        if meta.missing and not meta.files:
+            raise BagError(f"metadata.yaml lists {_count(meta.missing, 'storage file')}, and "
+                           f"none is there: {_missing(meta.missing)}", path)
+        if meta.missing:
+            problems.append(BagProblem(f"{_count(meta.missing, 'storage file')} listed in "
+                                       f"metadata.yaml missing: {_missing(meta.missing)} (the "
+                                       "other files are analysed)", path))
+    files = meta.files
     if not files:
-        raise BagError("not a rosbag2 bag (no metadata.yaml and no .mcap or .db3 file)", path)
-    kinds = {_storage_suffix(f) for f in files}
-    kind = kind or kinds.pop()
+        try:
+            files = sorted((p for p in path.iterdir()
+                            if _storage_suffix(p) is not None and p.is_file()),
+                           key=layout.part_order)
+        except OSError as exc:
+            raise BagError(f"cannot list the directory: {exc.strerror}", path) from None
+        if not files:
+            raise BagError("not a rosbag2 bag (no metadata.yaml and no .mcap or .db3 file)"
+                           if not meta_path.is_file() else "not a rosbag2 bag (metadata.yaml "
+                           "is unusable and there is no .mcap or .db3 file)", path)
+        if not layout.one_recording(files):
+            raise BagError(f"holds {len(files)} separate bags, not the parts of one recording "
+                           f"({', '.join(f.name for f in files[:3])}"
+                           f"{', ...' if len(files) > 3 else ''}): analyse them one by one, or "
+                           "name the directory to 'analyze' as a directory of bags", path)
+        if not meta_path.is_file():
+            problems.append(BagProblem("metadata.yaml is missing (the recording did not "
+                                       "finish?): reading the storage files directly", path,
+                                       fatal=False))
+    kind = meta.storage or _storage_suffix(files[0])
+    info = meta.info
     mode = str(info.get("compression_mode") or "").lower()
     if any(f.suffix == ".zstd" for f in files):
         mode = "file"
@@ -140,54 +155,22 @@ def open_bag(path) -> Bag:
         raise BagError(f"compressed with {fmt!r}, which rosbag2 Jazzy does not write (zstd "
                        "only)", path)
     bag = Bag(path=path, storage=kind, files=files, problems=problems, compression_mode=mode,
-              listed=_listed_topics(info))
+              listed=meta.listed_topics)
     return _sized(bag)
 
 
-def _listed_topics(info: dict) -> Dict[str, str]:
-    """{topic: type} of metadata.yaml's topics_with_message_count (ignoring what is malformed)."""
-    out: Dict[str, str] = {}
-    for entry in info.get("topics_with_message_count") or []:
-        meta = entry.get("topic_metadata") if isinstance(entry, dict) else None
-        if isinstance(meta, dict) and isinstance(meta.get("name"), str):
-            out[meta["name"]] = str(meta.get("type", ""))
-    return out
+def _count(items, what: str) -> str:
+    return f"{len(items)} {what}{'s' if len(items) != 1 else ''}"
+
+
+def _missing(paths) -> str:
+    shown = ", ".join(str(p) for p in paths[:2])
+    return shown + (f" and {len(paths) - 2} more" if len(paths) > 2 else "")
 
 
 def _why(exc: Exception) -> str:
     text = getattr(exc, "strerror", None) or (str(exc).splitlines() or [type(exc).__name__])[0]
     return text[:200]
-
-
-def _from_metadata(path: pathlib.Path, meta: pathlib.Path, problems: List[BagProblem]):
-    """Storage kind and files from metadata.yaml, confined to the bag directory."""
-    if meta.stat().st_size > MAX_METADATA_BYTES:
-        raise ValueError(f"larger than {MAX_METADATA_BYTES >> 20} MiB")
-    doc = yaml.safe_load(meta.read_text(errors="replace"))
-    info = doc.get("rosbag2_bagfile_information") if isinstance(doc, dict) else None
-    if not isinstance(info, dict):
-        raise ValueError("no rosbag2_bagfile_information mapping")
-    kind = {"mcap": "mcap", "sqlite3": "sqlite3"}.get(info.get("storage_identifier"))
-    listed = info.get("relative_file_paths", [])
-    if not isinstance(listed, list) or not all(isinstance(f, str) for f in listed):
-        raise ValueError("relative_file_paths is not a list of file names")
-    root = path.resolve()
-    files, seen, outside = [], set(), []
-    for name in listed:
-        candidate = pathlib.Path(name)
-        inside = (root / candidate).resolve()
-        if candidate.is_absolute() or not inside.is_relative_to(root):
-            outside.append(name)
-            continue
-        if inside in seen:
-            continue                    # listed twice: read once
-        seen.add(inside)
-        files.append(inside)
-    if outside:
-        shown = outside[0] if len(outside[0]) <= 80 else outside[0][:80] + "..."
-        problems.append(BagProblem(f"metadata.yaml names {len(outside)} file(s) outside the bag "
-                                   f"directory (e.g. {shown!r}): ignored", meta, fatal=False))
-    return kind, files, info
 
 
 def _sized(bag: Bag) -> Bag:
@@ -203,13 +186,14 @@ def batches(bag: Bag, wanted: Optional[Callable[[str, str], bool]] = None,
     Fills ``bag.topics`` and ``bag.problems`` as it goes.
     """
     done = 0
-    for f in bag.files:
+    for number, f in enumerate(bag.files):
         base = done
         tell = (lambda n, b=base: progress(b + n)) if progress else None
-        if f.suffix == ".zstd":
-            yield from _file_compressed(bag, f, wanted, tell)
-        else:
-            yield from _uncompressed(bag, f, f, wanted, tell)
+        pieces = (_file_compressed(bag, f, wanted, tell) if f.suffix == ".zstd"
+                  else _uncompressed(bag, f, f, wanted, tell))
+        for batch in pieces:
+            batch.group = (number << 40) | batch.group      # pieces of the next file come later
+            yield batch
         done += f.stat().st_size
         if progress:
             progress(done)
@@ -249,7 +233,7 @@ def _mcap_batches(bag: Bag, path, wanted, progress) -> Iterator[RawBatch]:
 
 
 def _mcap_scan_batches(bag: Bag, path, wanted, progress, state) -> Iterator[RawBatch]:
-    for state, raw in mcap_scan.scan(path, progress, state):
+    for group, (state, raw) in enumerate(mcap_scan.scan(path, progress, state)):
         for b in raw:
             ch = state.channels.get(b.channel)
             if ch is None:
@@ -260,7 +244,8 @@ def _mcap_scan_batches(bag: Bag, path, wanted, progress, state) -> Iterator[RawB
                 info = bag.topics[ch.topic] = TopicInfo(ch.topic, ch.schema_name, ch.schema_data)
             info.count += len(b.log_time)
             if wanted is None or wanted(ch.topic, ch.schema_name):
-                yield RawBatch(ch.topic, ch.schema_name, b.log_time, b.offset, b.size, b.buffer)
+                yield RawBatch(ch.topic, ch.schema_name, b.log_time, b.offset, b.size, b.buffer,
+                               group)
 
 
 SQL_BATCH = 10_000          # messages of one id range at most (cache-sized pieces)
@@ -268,8 +253,17 @@ SQL_BATCH_BYTES = 32 << 20  # and about this many bytes
 
 
 def _sqlite_batches(bag: Bag, path, wanted, progress) -> Iterator[RawBatch]:
+    notes: List[str] = []
     try:
-        conn = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+        with sqlite_file.connect(path, notes) as conn:
+            bag.problems.extend(BagProblem(n, path, fatal=False) for n in notes)
+            yield from _sqlite_rows(bag, conn, path, wanted, progress)
+    except OSError as exc:
+        bag.problems.append(BagProblem(f"cannot read: {exc.strerror or exc}", path))
+
+
+def _sqlite_rows(bag: Bag, conn, path, wanted, progress) -> Iterator[RawBatch]:
+    try:
         conn.text_factory = bytes            # group_concat of blobs comes back as bytes
         topics = conn.execute("SELECT id, name, type FROM topics").fetchall()
     except sqlite3.DatabaseError as exc:
@@ -303,6 +297,7 @@ def _sqlite_batches(bag: Bag, path, wanted, progress) -> Iterator[RawBatch]:
         fetch = _sqlite_range_bulk if bulk else _sqlite_range_rows
         bad: List[str] = []         # unreadable ranges: skipped, reported once at the end
         done = 0
+        group = 0
         try:
             a = lo
             while a is not None:
@@ -316,9 +311,11 @@ def _sqlite_batches(bag: Bag, path, wanted, progress) -> Iterator[RawBatch]:
                         continue
                     if batch is None:
                         continue
+                    batch.group = group
                     bag.topics[name].count += len(batch)
                     yield batch
                 done += span
+                group += 1
                 if progress:
                     progress(int(total * min(1.0, done / count)))
                 a = b
@@ -329,8 +326,6 @@ def _sqlite_batches(bag: Bag, path, wanted, progress) -> Iterator[RawBatch]:
                     f"corrupted sqlite3 data, skipped: {bad[0]}{more}", path))
     except sqlite3.DatabaseError as exc:
         bag.problems.append(BagProblem(f"corrupted sqlite3 bag file: {exc}", path))
-    finally:
-        conn.close()
 
 
 def _next_range_start(conn, a: int, span: int) -> Optional[int]:

@@ -1,26 +1,22 @@
 """Rebuild a complete bag from an interrupted or damaged one, in log-time order.
 
 The reader yields messages chunk by chunk and, inside a chunk, channel by channel; a bag written
-in that order has its topics interleaved out of time order (``mcap doctor
---strict-message-order`` counted thousands of errors in such a file). Messages are therefore
-merged by log time through a bounded buffer: a message is written once every topic has been
-seen past its time (a watermark), or when the buffer holds :data:`WINDOW` messages (then the
-oldest go first; only a bag whose topics are more than a window apart can stay out of order).
+in that order has its topics interleaved out of time order. Messages are therefore written
+through the same bounded merge as every analysis (:class:`.merge.LogTimeMerge`): in log-time
+order, whatever the source's layout; a message stored more than the merge's window out of
+place is written after later ones, and counted.
 """
 from __future__ import annotations
 
-import heapq
-import itertools
 import pathlib
 from dataclasses import dataclass, field
 from typing import Dict, List, Set
 
 from . import reader
 from .errors import BagProblem
+from .merge import LogTimeMerge
 from .typestore import register_embedded, typestore
 from .writer import DurableBagWriter
-
-WINDOW = 20_000      # messages held at most for the merge (a 1 MiB chunk holds ~2,500)
 
 
 @dataclass
@@ -30,7 +26,7 @@ class Recovery:
     written: int = 0
     skipped_topics: Set[str] = field(default_factory=set)
     problems: List[BagProblem] = field(default_factory=list)
-    reordered: int = 0         # messages written earlier than the reader gave them
+    late: int = 0              # messages written after later ones (stored too far out of place)
 
 
 def recover(src, out, storage: str = "mcap") -> Recovery:
@@ -43,35 +39,25 @@ def recover(src, out, storage: str = "mcap") -> Recovery:
     store = typestore()
     result = Recovery()
     writer = DurableBagWriter(pathlib.Path(out), storage, flush_interval=1e9)
-    heap: List[tuple] = []
-    latest: Dict[str, int] = {}
-    order = itertools.count()
-    last_written = -1
-
-    def write_upto(limit) -> None:
-        nonlocal last_written
-        while heap and (heap[0][0] <= limit or len(heap) > WINDOW):
-            stamp, _, topic, data = heapq.heappop(heap)
-            writer.write(topic, stamp, data)
-            result.written += 1
-            last_written = max(last_written, stamp)
-
+    merge = LogTimeMerge()
+    usable: Dict[str, bool] = {}
     try:
-        for batch in reader.batches(bag):
-            info = bag.topics[batch.topic]
-            if not register_embedded(store, info.msgtype, info.msgdef):
-                result.skipped_topics.add(f"{batch.topic} ({info.msgtype})")
+        for batch in merge.merge(reader.batches(bag)):
+            ok = usable.get(batch.topic)
+            if ok is None:
+                info = bag.topics[batch.topic]
+                ok = usable[batch.topic] = register_embedded(store, info.msgtype, info.msgdef)
+                if ok:
+                    writer.add_topic(batch.topic, info.msgtype)
+                else:
+                    result.skipped_topics.add(f"{batch.topic} ({info.msgtype})")
+            if not ok:
                 continue
-            writer.add_topic(batch.topic, info.msgtype)
             for i in range(len(batch)):
-                stamp = int(batch.log_time[i])
-                if stamp < latest.get(batch.topic, stamp):
-                    result.reordered += 1
-                latest[batch.topic] = max(stamp, latest.get(batch.topic, stamp))
-                heapq.heappush(heap, (stamp, next(order), batch.topic, batch.message(i)))
-            write_upto(min(latest.values()))
-        write_upto(float("inf"))
+                writer.write(batch.topic, int(batch.log_time[i]), batch.message(i))
+            result.written += len(batch)
     finally:
         writer.close()
+        result.late = merge.late
         result.problems = list(bag.problems)
     return result

@@ -67,7 +67,6 @@ def run(args) -> int:
 
 def analyze_and_report(args):
     """Analyse, print and write the reports; returns ``(status, results)``."""
-    from ..bag import report
     from ..fleet.inputs import InputError, expand
     from ..fleet.table import GROUP_KEYS, PathPattern
     from ..fleet.task import Window
@@ -92,19 +91,27 @@ def analyze_and_report(args):
     outcomes = _run_tasks(args, inputs.bags, robot, window, str(out) if out else None)
     if outcomes is None:
         return 2, []
-    results, status, figures = [], 0, {}
+    results, status, figures, errors = [], 0, {}, []
     for o in outcomes:                  # in the order given, whatever ran them
         for kind, text in o.lines:
             if kind == "error":
-                fail(text)
+                errors.append(text)     # printed last: on exit 2 the error is the last line
             else:
                 print(f"scalf-energy: note: {text}", file=sys.stderr)
         status = 2 if o.failed else status
         if o.result is not None:
             results.append(o.result)
             figures[o.result.path] = o.figures
-    if not results:
-        return 2, results
+    if results:
+        _report(args, results, outcomes, figures, out, pattern, group_by)
+    for text in errors:
+        fail(text)
+    return (status if results else 2), results
+
+
+def _report(args, results, outcomes, figures, out, pattern, group_by) -> None:
+    """Print the bags' results and write the report files."""
+    from ..bag import report
     if args.json:
         print(report.to_json(results))
     elif args.csv:
@@ -127,7 +134,6 @@ def analyze_and_report(args):
             n = sum(len(f) for f in figures.values()) + len(fleet_figures)
             print(f"wrote {out}/report.md, report.json, summary.csv, cycles.csv, fleet.parquet "
                   f"and {n} figures")
-    return status, results
 
 
 def _run_tasks(args, bags, robot, window, figures_to):

@@ -20,14 +20,18 @@ def register(sub) -> None:
 
 def run(args) -> int:
     """Copy every readable message into a new bag, in log-time order."""
+    from ..bag.merge import WINDOW_NS
     from ..bag.recovery import recover
     out = pathlib.Path(args.out)
     if out.exists():
         return fail(f"{out} exists already: choose a new bag directory")
     done = recover(args.bag, out, args.storage)       # BagError/OSError: one line in main
     for p in done.problems:
-        print(f"found: {p}")
+        print(f"note: {p}")
     if done.skipped_topics:
-        print("skipped topics of unknown type: " + ", ".join(sorted(done.skipped_topics)))
+        print("note: skipped topics of unknown type: " + ", ".join(sorted(done.skipped_topics)))
+    if done.late:
+        print(f"note: {done.late} message(s) were stored more than {WINDOW_NS * 1e-9:g} s of "
+              "log time out of place: written after later ones")
     print(f"recovered {done.written} messages into {out} (in log-time order)")
     return 0

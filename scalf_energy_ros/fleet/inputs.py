@@ -1,10 +1,11 @@
 """What the BAG arguments of ``scalf-energy analyze`` name, in the order given.
 
-A BAG is a bag (a directory with ``metadata.yaml`` or storage files, or an ``.mcap``/``.db3``
-file), a directory of bags (searched below, depth-first in name order, not into a bag and not
-through symbolic links to directories), a glob (``fleet/*/2026-12-*``, ``**`` recursive) or
-``@FILE``, a list of BAGs one per line (blank lines and ``#`` comments skipped; relative paths
-are relative to the list file's directory). A bag named twice is analysed once. Every rule is
+A BAG is a bag (a directory with ``metadata.yaml`` or the storage files of one recording, or
+an ``.mcap``/``.db3`` file), a directory of bags (searched below, depth-first in name order,
+not into a bag and not through symbolic links to directories; loose storage files of several
+recordings are a bag each), a glob (``fleet/*/2026-12-*``, ``**`` recursive) or ``@FILE``,
+a list of BAGs one per line (blank lines and ``#`` comments skipped; relative paths are
+relative to the list file's directory). A bag named twice is analysed once. Every rule is
 bounded: a tired operator's ``@`` list of the whole disk ends with a clear message, not a hang.
 """
 from __future__ import annotations
@@ -50,12 +51,16 @@ def is_storage_file(path: pathlib.Path) -> bool:
 
 
 def is_bag_dir(path: pathlib.Path) -> bool:
-    """A rosbag2 bag directory: ``metadata.yaml`` or a storage file directly in it."""
+    """A rosbag2 bag directory: ``metadata.yaml``, or storage files directly in it that are
+    the parts of one recording (other loose storage files are bags each, see bag/layout.py)."""
+    from ..bag.layout import one_recording
     try:
-        return (path / "metadata.yaml").is_file() or any(
-            is_storage_file(p) for p in path.iterdir() if p.is_file())
+        if (path / "metadata.yaml").is_file():
+            return True
+        files = [p for p in path.iterdir() if p.is_file() and is_storage_file(p)]
     except OSError:
         return False
+    return bool(files) and one_recording(files)
 
 
 def expand(args: List[str], cwd: pathlib.Path | None = None) -> Inputs:

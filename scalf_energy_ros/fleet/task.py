@@ -93,7 +93,15 @@ def _named(text: str, bag: BagRef) -> str:
 
 
 def _timed(out: Outcome, t0: float) -> Outcome:
+    """The outcome as it is printed: its notes, then one error line (the first error, with
+    the others after it)."""
     out.seconds = time.perf_counter() - t0
+    notes = [line for line in out.lines if line[0] != "error"]
+    errors = [text for kind, text in out.lines if kind == "error"]
+    if len(errors) > 1:
+        rest = "; ".join(errors[1:4]) + ("; ..." if len(errors) > 4 else "")
+        errors = [f"{errors[0]} (and {len(errors) - 1} more: {rest})"]
+    out.lines = notes + [("error", text) for text in errors]
     return out
 
 

@@ -6,6 +6,12 @@ them by stance/swing (the gait schedule's flags at the end of each step) and by 
 (steps ending inside a cycle), and divides by the distance (odometry, else the gait's velocity)
 for the energy cost (Eq. 37). A gap longer than ``max_gap`` is never integrated; a cycle with a
 gap is not whole and does not count in the energy cost over whole cycles.
+
+A cycle's distance is odometry interpolated at the cycle's two boundaries, whatever the order in
+which odometry and cylinder samples arrive: once odometry has been seen, a cycle that ends waits
+until odometry reaches its end, or until the samples are ``odometry_wait`` seconds past it. Only then does the cycle count
+(``cycles_completed``); one whose odometry never came takes the gait's velocity and is counted
+in ``cycles_without_odometry``, never silently.
 """
 from __future__ import annotations
 
@@ -37,6 +43,7 @@ class MonitorConfig:
     keep_cycles: int = 64              # whole cycles kept for reports
     odometry_history: float = 30.0     # s of odometry kept for interpolation
     use_odometry: bool = True
+    odometry_wait: float = 1.0         # s of samples past a cycle's end it waits for odometry
 
 
 @dataclass
@@ -51,6 +58,7 @@ class CycleRecord:
     samples: int = 0
     whole: bool = True
     distance: float = 0.0
+    distance_source: str = ""
 
     @property
     def total_energy(self) -> float:
@@ -74,6 +82,11 @@ class EnergyAccumulator:
         self.cycles: Deque[CycleRecord] = deque(
             maxlen=max(config.keep_cycles, config.cost_window_cycles))
         self.cycles_completed = 0
+        self.cycles_without_odometry = 0             # whole cycles whose odometry never came
+        self.odometry_seen = False                   # any odometry sample ever
+        # closed cycles and gap-free runs whose distance waits for odometry: (t0, t1, cycle or
+        # None for a run), in time order
+        self._waiting: Deque[Tuple[float, float, Optional[CycleRecord]]] = deque()
         self._cycle: Optional[CycleRecord] = None
         self._cycle_key = None
         self._odom_t: Deque[float] = deque()
@@ -100,11 +113,13 @@ class EnergyAccumulator:
             return
         if self._odom_t and t <= self._odom_t[-1]:
             return
+        self.odometry_seen = True
         self._odom_t.append(float(t))
         self._odom_x.append(float(x))
         while self._odom_t and self._odom_t[0] < t - self.config.odometry_history:
             self._odom_t.popleft()
             self._odom_x.popleft()
+        self._settle()
 
     # -- distance ------------------------------------------------------------------------------
     def odometry_covers(self, t0: float, t1: float) -> bool:
@@ -139,11 +154,36 @@ class EnergyAccumulator:
         return self.schedule.travel(t1) - self.schedule.travel(t0)
 
     def distance(self) -> Tuple[float, str]:
-        """Distance over all integrated time since start, m, and the source of the last part."""
+        """Distance over all integrated time since start, m, and the source of the last part
+        (runs still waiting for their odometry count with what is known now)."""
+        done = self.distance_done + sum(self.travel(t0, t1)[0]
+                                        for t0, t1, c in self._waiting if c is None)
         if self._run_start is None or self._last_t is None:
-            return self.distance_done, self.distance_source()
+            return done, self.distance_source()
         d, src = self.travel(self._run_start, self._last_t)
-        return self.distance_done + d, src
+        return done + d, src
+
+    def _settle(self, final: bool = False) -> None:
+        """Give the waiting cycles and runs their distance, oldest first: once odometry
+        reaches their end, once the samples are ``odometry_wait`` past it, or at the end of
+        the data (``final``)."""
+        odom_end = self._odom_t[-1] if self._odom_t else -math.inf
+        now = self._last_t if self._last_t is not None else -math.inf
+        while self._waiting:
+            t0, t1, cycle = self._waiting[0]
+            if not (final or not self.config.use_odometry or not self.odometry_seen
+                    or odom_end >= t1 or now > t1 + self.config.odometry_wait):
+                break
+            self._waiting.popleft()
+            d, src = self.travel(t0, t1)
+            if cycle is None:
+                self.distance_done += d
+                continue
+            cycle.distance, cycle.distance_source = d, src
+            if self.config.use_odometry and src != SOURCE_ODOMETRY:
+                self.cycles_without_odometry += 1
+            self.cycles.append(cycle)
+            self.cycles_completed += 1
 
     def distance_source(self) -> str:
         """Where distances currently come from."""
@@ -168,7 +208,7 @@ class EnergyAccumulator:
         self.integrated_time += float((t - prev_t)[~new_run].sum())
         for i in np.flatnonzero(new_run):        # close the gap-free runs (one per gap)
             if self._run_start is not None:
-                self.distance_done += self.travel(self._run_start, float(prev_t[i]))[0]
+                self._waiting.append((self._run_start, float(prev_t[i]), None))
             self._run_start = float(t[i])
         if self.first_time is None:
             self.first_time = float(t[0])
@@ -178,6 +218,7 @@ class EnergyAccumulator:
         leg_step = step.sum(-1)                                  # (n, n_legs)
         if self.schedule is None:
             self.unknown_phase_energy += float(leg_step.sum())
+            self._settle()
             return
         stance = self.schedule.stance_flags(t)
         st_e = (leg_step * stance).sum(-1)
@@ -206,19 +247,20 @@ class EnergyAccumulator:
             c.swing_energy += float(sw_e[a:b].sum())
             c.leg_energy = c.leg_energy + leg_step[a:b].sum(0)
             c.samples += int(b - a)
+        self._settle()
 
     def discard_open_cycle(self) -> None:
-        """End of data: the cycle under way is not whole (its end was never seen)."""
+        """End of data: the cycle under way is not whole (its end was never seen); the
+        waiting ones get their distance from what odometry there is."""
         self._cycle = None
+        self._settle(final=True)
 
     def _close_cycle(self) -> None:
         c = self._cycle
         if c is None:
             return
         if c.whole:
-            c.distance = self.travel(c.start, c.end)[0]
-            self.cycles.append(c)
-            self.cycles_completed += 1
+            self._waiting.append((c.start, c.end, c))
         self._cycle = None
 
     @property
@@ -425,6 +467,7 @@ class EnergyMonitorCore:
             "mean_power": clean(acc.mean_power()),
             "cost_of_transport": clean(cost / self.robot.weight),
             "cycles_completed": int(acc.cycles_completed),
+            "cycles_without_odometry": int(acc.cycles_without_odometry),
             "cycle_stance_energy": clean(last.stance_energy if last else 0.0),
             "cycle_swing_energy": clean(last.swing_energy if last else 0.0),
             "cycle_total_energy": clean(last.total_energy if last else 0.0),

@@ -156,6 +156,8 @@ ENERGY_MONITOR = (
           10, 100_000),
     Param("use_odometry", bool, True, "distance from `scalf/odom` when it covers the interval",
           live=True),
+    Param("odometry_wait", float, 1.0, "s of samples past a cycle's end that the cycle waits "
+          "for odometry to reach it (then it takes the gait's velocity, counted)", 0.0, 30.0),
     Param("stale_timeout", float, 0.5, "no sample for this long is a stale sensor, s",
           0.01, 60.0, live=True),
     Param("cost_tolerance", float, 0.1,

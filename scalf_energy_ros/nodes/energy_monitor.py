@@ -46,7 +46,8 @@ class EnergyMonitor(Node):
                                     max_future=float(v["max_future"]),
                                     clock_jump_samples=int(v["clock_jump_samples"])),
             cost_window_cycles=int(v["cost_window_cycles"]),
-            use_odometry=bool(v["use_odometry"]))
+            use_odometry=bool(v["use_odometry"]),
+            odometry_wait=float(v["odometry_wait"]))
         self.core = EnergyMonitorCore(self.robot, config)
         # receive times for the future-stamp rule: the node's clock (the system clock unless
         # use_sim_time, read directly then: ~0.05 us instead of ~2 us through rclpy)
