@@ -211,3 +211,65 @@ def test_blocks_equal_rows(robot, gait, stream):
         assert acc.stance_energy == pytest.approx(accs[0].stance_energy, rel=1e-12)
         assert acc.distance()[0] == pytest.approx(accs[0].distance()[0], rel=1e-12)
         assert acc.integrated_time == pytest.approx(accs[0].integrated_time, rel=1e-12)
+
+
+def _odometry_walk(t):
+    """A body that does not walk at the gait's velocity: x = 0.9 t + 0.05 sin(3 t)."""
+    return 0.9 * t + 0.05 * np.sin(3.0 * t)
+
+
+@pytest.mark.parametrize("lag", [0.0, 0.004, 0.013, 0.3])
+def test_cycle_distance_does_not_depend_on_when_odometry_arrives(robot, gait, stream, lag):
+    """Odometry at 100 Hz delivered ``lag`` s after the cylinder samples of its moment (on the
+    bus the two of one tick reach the monitor in either order): every whole cycle's distance
+    is the odometry at its boundaries, the same for every lag (before, a cycle that closed
+    before its odometry arrived extrapolated or took the gait's nominal 2S)."""
+    t, length, force = stream
+    odom_t = np.arange(0.0, 5.01, 0.01)
+    results = []
+    for order in ("odometry first", "samples first"):
+        core = make_core(robot, gait)
+        names = list(robot.actuator_names)
+        j = 0
+        for i in range(t.size):
+            # odometry of time s is delivered once the samples reach s + lag
+            while j < odom_t.size and odom_t[j] + lag <= t[i] + (1e-9 if order ==
+                                                                  "odometry first" else -1e-9):
+                core.add_odometry(odom_t[j], _odometry_walk(odom_t[j]))
+                j += 1
+            core.add_cylinder_state(t[i], names, length[i].ravel(), force[i].ravel())
+            if i % 10 == 0:
+                core.snapshot()                   # the node publishes at 50 Hz
+        core.flush()
+        cycles = core.acc.whole_cycles(100)
+        assert len(cycles) == 8 and core.acc.cycles_without_odometry == 0
+        for c in cycles:
+            assert c.distance_source == "odometry"
+            x = _odometry_walk(odom_t)           # the odometry interpolated at the boundaries
+            assert c.distance == pytest.approx(np.interp(c.end, odom_t, x)
+                                               - np.interp(c.start, odom_t, x), rel=1e-12)
+        results.append([c.distance for c in cycles])
+    assert results[0] == results[1]
+
+
+def test_a_cycle_waits_a_bounded_time_then_says_it_had_no_odometry(robot, gait, stream):
+    """Odometry stops at 2.2 s: the cycles after it wait odometry_wait (1 s of samples), then
+    take the gait's velocity and are counted, never silently."""
+    t, length, force = stream
+    core = make_core(robot, gait)
+    for s in np.arange(0.0, 2.21, 0.01):
+        core.add_odometry(s, _odometry_walk(s))
+    names = list(robot.actuator_names)
+    completed = []
+    for i in range(t.size):
+        core.add_cylinder_state(t[i], names, length[i].ravel(), force[i].ravel())
+        if i % 50 == 0:
+            completed.append((t[i], core.snapshot()["cycles_completed"]))
+    # the cycle [2.0, 2.5) (its end after the odometry) is not counted before 3.5 s of samples
+    assert all(n <= 3 for s, n in completed if s < 3.5 - 1e-3)
+    core.flush()
+    snap = core.snapshot()
+    cycles = core.acc.whole_cycles(100)
+    assert [c.distance_source for c in cycles[:3]] == ["odometry"] * 3
+    assert all(c.distance_source == "gait_velocity" for c in cycles[3:])
+    assert snap["cycles_without_odometry"] == len(cycles) - 3 > 0
