@@ -130,8 +130,10 @@ class _Pass:
         self.pending: List[tuple] = []      # decoded samples not yet handed to the sensor path
         self.pending_n = 0
         # the sensor topic's runs wait here, undecoded, until BLOCK_SAMPLES of them or the next
-        # gait or estimate message (which must see every sample logged before it); odometry
-        # does not wait for them: a cycle's distance waits for odometry instead
+        # gait message (the schedule must hold every sample logged before it); odometry and
+        # estimates do not wait for them (a cycle's distance waits for odometry instead, and
+        # EnergyAtStamp answers a stamp asked before or after its samples), except until the
+        # first sample's stamp is known (the estimates' base is counted from it)
         self.raw: List[reader.RawBatch] = []
         self.raw_n = 0
         # gait, odometry and monitor messages count only from the sensor topic's namespace (a
@@ -192,7 +194,7 @@ class _Pass:
             if self.held_n > MAX_HELD:          # no sensor topic so far: take them all
                 self.decide(None)
         elif self.ours(batch):
-            if batch.msgtype != ODOMETRY:
+            if batch.msgtype == GAIT_PARAMETERS or self.t0 is None:
                 self.drain()
             self.ancillary(batch)
 
