@@ -26,7 +26,8 @@ setup(
     license="Apache-2.0",
     # fleet analysis (analyze --workers/--scheduler, fleet.parquet): no rosdep keys exist for
     # these (rosdistro's python.yaml, Aug 2026), so they are an extra, pinned in requirements.lock
-    extras_require={"fleet": ["dask[distributed]", "pandas", "pyarrow"]},
+    # the energy seeker's search (tune, energy_optimizer): optuna, likewise without a rosdep key
+    extras_require={"fleet": ["dask[distributed]", "pandas", "pyarrow"], "seek": ["optuna"]},
     tests_require=["pytest", "hypothesis", "mcap-ros2-support", "pin"],
     entry_points={
         "console_scripts": [

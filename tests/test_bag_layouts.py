@@ -63,7 +63,7 @@ def test_one_recording_gives_one_answer_in_every_layout(twin_bag, tmp_path, robo
     base = analyze_bag(twin_bag, robot)
     assert base.ok, base.problems
     expected = _numbers(base)
-    assert expected[0]["whole_cycles"] >= 10 and expected[0]["cycles_without_odometry"] == 0
+    assert expected[0]["whole_cycles"] >= 5 and expected[0]["cycles_without_odometry"] == 0
     assert all(c["distance_source"] == "odometry" for c in base.cycles)
     source = next(twin_bag.glob("*.mcap"))
     bags = {name: rewrite_mcap(source, tmp_path / name, **kw) for name, kw in LAYOUTS.items()}

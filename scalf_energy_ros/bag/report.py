@@ -3,10 +3,10 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 from typing import List
 
+from ..jsontext import clean, dumps
 from .analysis import BagResult
 
 SUMMARY_COLUMNS = ["bag", "storage", "topic", "samples_used", "samples_rejected", "gaps",
@@ -18,19 +18,9 @@ CYCLE_COLUMNS = ["bag", "cycle", "start", "end", "stance_energy_j", "swing_energ
                  "total_energy_j", "distance_m", "energy_cost_j_per_m", "cost_of_transport"]
 
 
-def _clean(obj):
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    return obj
-
-
 def as_dict(r: BagResult) -> dict:
     """One bag's report (JSON-ready: NaN becomes null)."""
-    return _clean({"bag": r.path, "storage": r.storage, "topic": r.topic,
+    return clean({"bag": r.path, "storage": r.storage, "topic": r.topic,
                    "problems": [p.problem for p in r.problems],
                    "errors": [p.problem for p in r.problems if p.fatal],
                    "complete": r.complete, "gait": r.gait,
@@ -52,7 +42,7 @@ def summary_row(r: BagResult) -> dict:
 def to_json(results: List[BagResult]) -> str:
     """One object for one bag, a list for several."""
     data = [as_dict(r) for r in results]
-    return json.dumps(data[0] if len(data) == 1 else data, indent=2, allow_nan=False)
+    return dumps(data[0] if len(data) == 1 else data)
 
 
 def summary_csv(results: List[BagResult]) -> str:

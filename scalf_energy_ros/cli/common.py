@@ -2,12 +2,12 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from typing import Optional, Tuple
 
 from ..model.config import load_params, robot_from_params, gait_from_params, support_from_params
+from ..jsontext import dumps
 from ..model.params import SUPPORT_MODELS, Gait, RobotParameters, validate_gait
 
 EXIT_USAGE = 2
@@ -100,23 +100,12 @@ def fail(message: str) -> int:
 def dump_json(obj, stream=None) -> None:
     """JSON with NaN written as null (strict JSON for other tools)."""
     stream = stream or sys.stdout
-    json.dump(_clean(obj), stream, indent=2, allow_nan=False)
-    stream.write("\n")
+    stream.write(dumps(obj) + "\n")
 
 
 def json_text(obj) -> str:
     """Strict JSON text (NaN as null), as :func:`dump_json` prints it."""
-    return json.dumps(_clean(obj), indent=2, allow_nan=False) + "\n"
-
-
-def _clean(obj):
-    if isinstance(obj, float):
-        return None if not math.isfinite(obj) else obj
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    return obj
+    return dumps(obj) + "\n"
 
 
 def maybe(value: Optional[float], fmt: str = "{:.2f}") -> str:

@@ -36,8 +36,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _register_optional(sub) -> None:
     """Sub-commands that need ROS or bag libraries register themselves lazily."""
-    from . import analyze, demo, record, recover, simulate
-    for module in (demo, record, analyze, recover, simulate):
+    from . import analyze, demo, record, recover, simulate, tune
+    for module in (demo, record, analyze, recover, simulate, tune):
         module.register(sub)
 
 

@@ -47,6 +47,16 @@ def distance_per_cycle(support_model: str, gait: Gait) -> np.ndarray:
     return s / np.asarray(gait.duty_cycle, dtype=float)
 
 
+def step_length_for(support_model: str, velocity, gait_cycle, duty_cycle) -> np.ndarray:
+    """S that gives ``velocity``: the inverse of :func:`distance_per_cycle` / T (Eq. 38 for
+    paper, v = 2S/T; Eq. 39 for physical, v = S/(beta T))."""
+    validate_support_model(support_model)
+    if support_model == "paper":
+        return 0.5 * np.asarray(velocity, dtype=float) * np.asarray(gait_cycle, dtype=float)
+    return (np.asarray(velocity, dtype=float) * np.asarray(duty_cycle, dtype=float)
+            * np.asarray(gait_cycle, dtype=float))
+
+
 def foot_forces(robot: RobotParameters, support_model: str, foot_x, foot_z, stance,
                 duty_cycle) -> np.ndarray:
     """Ground forces on every foot, shape (..., n_legs, 2) [f_x, f_z], N.

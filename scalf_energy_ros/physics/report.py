@@ -52,6 +52,7 @@ def summarize(robot: RobotParameters, run: TwinRun, bag: pathlib.Path) -> dict:
         "measured_over_predicted": measured / predicted
         if math.isfinite(measured) and predicted else float("nan"),
         "samples_used": s.get("samples_used"), "samples_rejected": s.get("samples_rejected"),
+        "cycles": result.cycles,
     }
 
 

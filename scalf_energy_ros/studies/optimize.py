@@ -14,6 +14,7 @@ from typing import Dict, Mapping, Tuple
 import numpy as np
 from scipy.optimize import differential_evolution
 
+from ..model import support
 from ..model.energy import predict_energy
 from ..model.errors import ConfigError, InvalidParameterError
 from ..model.params import GAIT_PARAMETER_NAMES, Gait, RobotParameters, validate_support_model
@@ -53,10 +54,8 @@ def parse_bounds(items, bounds: Dict[str, Tuple[float, float]]) -> Dict[str, Tup
 
 
 def step_length_for(velocity: float, gait_cycle, duty_cycle, support_model: str):
-    """S that gives ``velocity`` (Eq. 38 for paper, S/(beta T) for physical)."""
-    if support_model == "paper":
-        return 0.5 * velocity * np.asarray(gait_cycle)
-    return velocity * np.asarray(duty_cycle) * np.asarray(gait_cycle)
+    """S that gives ``velocity`` (:func:`model.support.step_length_for`)."""
+    return support.step_length_for(support_model, velocity, gait_cycle, duty_cycle)
 
 
 @dataclass

@@ -1,0 +1,157 @@
+"""``scalf-energy tune``: the gait that is cheapest on the twin, found by measuring it.
+
+The energy seeker (:mod:`scalf_energy_ros.seek`) against the MuJoCo twin in this process,
+faster than real time: every trial is walked, recorded and analysed like a bag of the robot.
+"""
+from __future__ import annotations
+
+import pathlib
+import sys
+import time
+
+from .common import add_config_option, dump_json, fail, integer, number
+
+
+def register(sub) -> None:
+    """Add the sub-command."""
+    p = sub.add_parser(
+        "tune", help="find the gait of lowest measured energy cost at a speed, on the twin",
+        description="Search T, beta, H and H0 at a commanded speed (S from the support model's "
+                    "velocity law, corrected by the measured speed) by walking each candidate "
+                    "on the MuJoCo twin and measuring its energy cost; the search is optuna's "
+                    "TPE sampler, started from the configured gait and the model's optimum.")
+    p.add_argument("--velocity", type=number, required=True, metavar="V",
+                   help="commanded speed, m/s")
+    p.add_argument("--objective", choices=("joint",), default="joint",
+                   help="what is minimised: 'joint', the paper's energy at the joints "
+                        "(default joint)")
+    p.add_argument("--budget", type=integer(1, 10_000), default=30, metavar="N",
+                   help="gaits measured on the twin at most (default 30)")
+    p.add_argument("--params", default="T,beta,H,H0", metavar="NAMES",
+                   help="the searched parameters, of T, beta, H, H0 (default all four; the "
+                        "others stay at the configured gait)")
+    p.add_argument("--seed", type=integer(0, 2 ** 31 - 1), default=1,
+                   help="seed of the search (default 1)")
+    p.add_argument("--support", choices=("paper", "physical"), default="physical",
+                   help="the velocity law that turns the speed into S (default physical, "
+                        "S/(beta T): the twin's stance feet move at it)")
+    p.add_argument("--settle-cycles", type=integer(0, 100), default=3, metavar="N",
+                   help="whole cycles skipped after a gait starts (default 3)")
+    p.add_argument("--eval-cycles", type=integer(1, 1000), default=6, metavar="N",
+                   help="whole cycles measured (default 6)")
+    p.add_argument("--no-model-prior", action="store_true",
+                   help="do not start from the model's optimum (only the configured gait)")
+    p.add_argument("--keep-bags", action="store_true",
+                   help="keep every trial's bag in OUT/bags (default: removed once measured)")
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="directory for trials.csv, trials.json, best_gait.yaml and the plots")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object: best_gait, measured_energy_cost_j_per_m, "
+                        "measured_velocity_m_s, evaluations")
+    add_config_option(p)
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    """Search, write the results, print the best gait."""
+    from ..model.config import gait_from_params, load_params, robot_from_params
+    from ..physics.params import physics_from_params
+    from ..seek import report
+    from ..seek.evaluation import EvaluationRule
+    from ..seek.seeker import EnergySeeker
+    from ..seek.space import SearchSpace, parse_params
+    from ..seek.twin import TwinEvaluator
+    from ..studies.optimize import bounds_from_params
+    params = load_params(args.config)
+    robot, base = robot_from_params(params), gait_from_params(params)
+    space = SearchSpace(robot, base, bounds_from_params(params), args.velocity, args.support,
+                        parse_params(args.params))
+    if not space.reachable():
+        return fail(f"no feasible gait reaches {args.velocity:g} m/s inside the config's "
+                    f"optimize box (step length {space.bounds['step_length']} m): no search")
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    priors = [("config", {n: float(getattr(base, n)) for n in space.params})]
+    if not args.no_model_prior:
+        priors.append(("model", _model_optimum(robot, space)))
+    seeker = EnergySeeker(space, args.budget, seed=args.seed, priors=priors,
+                          objective=args.objective)
+    rule = EvaluationRule(settle_cycles=args.settle_cycles, eval_cycles=args.eval_cycles)
+    twin = TwinEvaluator(robot, physics_from_params(params), space, rule, out / "bags",
+                         start=float(int(time.time())), keep_bags=args.keep_bags)
+    interrupted = False
+    bar, close = _bar(args.budget)
+    try:
+        while (trial := seeker.ask()) is not None:
+            seeker.tell(trial, twin.evaluate(trial))
+            bar(seeker)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        close()
+        if not args.keep_bags:
+            _remove_empty(out / "bags")
+    names = report.write(seeker, out)
+    result = report.summary(seeker)
+    if args.json:
+        dump_json(result)
+    else:
+        _print(result, out, names)
+    if interrupted:
+        print(f"scalf-energy: note: interrupted after {seeker.evaluations} of {seeker.budget} "
+              "evaluations: the results so far are written", file=sys.stderr)
+        return 130
+    if seeker.best is None:
+        return fail(f"no measured gait counted in {seeker.evaluations} evaluations "
+                    f"(see {out / 'trials.csv'})")
+    return 0
+
+
+def _model_optimum(robot, space) -> dict:
+    """The model's optimum at the speed (a quick differential evolution), as searched values."""
+    from ..studies.optimize import optimize_gait
+    opt = optimize_gait(robot, space.velocity, space.bounds, space.support_model, maxiter=40,
+                        popsize=10, samples_per_cycle=200)
+    values = {n: float(getattr(space.base, n)) for n in space.params}
+    values.update({n: float(getattr(opt.gait, n)) for n in space.params})
+    return values
+
+
+def _bar(total: int):
+    """Trial k/N and the best measured cost so far."""
+    from tqdm import tqdm
+    bar = tqdm(total=total, unit="trial", desc="tune", disable=None, leave=False,
+               file=sys.stderr)
+
+    def update(seeker) -> None:
+        best = seeker.best
+        if best is not None:
+            bar.set_postfix_str(f"best {best.evaluation.energy_cost:.1f} J/m", refresh=False)
+        bar.update(seeker.evaluations - bar.n)
+
+    return update, bar.close
+
+
+def _remove_empty(path: pathlib.Path) -> None:
+    try:
+        path.rmdir()
+    except OSError:
+        pass
+
+
+def _print(result: dict, out: pathlib.Path, names) -> None:
+    g = result["best_gait"]
+    print(f"energy seeking at {result['target_velocity_m_s']:g} m/s on the twin "
+          f"({result['evaluations']} of {result['budget']} evaluations, searched "
+          f"{', '.join(result['searched'])})")
+    if g is None:
+        print("  no measured gait counted")
+    else:
+        print(f"  best (trial {result['best_trial']}, {result['best_source']}): "
+              f"S={g['step_length']:.4f} m  T={g['gait_cycle']:.4f} s  "
+              f"H={g['step_height']:.4f} m  H0={g['standing_height']:.4f} m  "
+              f"beta={g['duty_cycle']:.4f}")
+        print(f"  measured {result['measured_energy_cost_j_per_m']:.1f} J/m at "
+              f"{result['measured_velocity_m_s']:.3f} m/s; the model predicts "
+              f"{result['predicted_energy_cost_j_per_m']:.1f} J/m for it")
+    print(f"wrote {out}/" + ", ".join(names))

@@ -1,0 +1,82 @@
+"""One gait's measurement, judged by one rule offline and live.
+
+After a gait change the robot settles for ``settle_cycles`` whole cycles; the next
+``eval_cycles`` whole cycles are the measurement: their energy over their odometry distance
+(J/m, the monitor's cost over whole cycles) and their distance over their duration (m/s). The
+measurement counts only if every one of them was measured on odometry, without gaps, with few
+rejected samples, and if the speed is within ``speed_band`` of the commanded speed.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import List, Optional, Sequence
+
+OK = "ok"
+
+
+@dataclass(frozen=True)
+class EvaluationRule:
+    """How a gait is measured (ROS parameters of energy_optimizer, options of ``tune``)."""
+
+    settle_cycles: int = 3
+    eval_cycles: int = 6
+    speed_band: float = 0.05           # |measured / commanded - 1| allowed
+    max_rejected_fraction: float = 0.01
+
+
+@dataclass(frozen=True)
+class Cycle:
+    """One whole cycle as the monitor (or the bag analysis) measured it."""
+
+    energy: float          # J, robot
+    distance: float        # m
+    duration: float        # s
+    on_odometry: bool = True
+    gaps: int = 0
+
+
+@dataclass
+class Evaluation:
+    """What one gait cost: the measured cost and speed, and whether it counts."""
+
+    energy_cost: float = math.nan          # J/m over the measured cycles
+    velocity: float = math.nan             # m/s
+    cycles: int = 0
+    status: str = OK                       # OK, or why it does not count
+    details: dict = field(default_factory=dict)
+
+    @property
+    def valid(self) -> bool:
+        return self.status == OK
+
+
+def judge(cycles: Sequence[Cycle], target_velocity: float, rule: EvaluationRule,
+          samples_used: int = 0, samples_rejected: int = 0,
+          failure: Optional[str] = None) -> Evaluation:
+    """The measurement of the cycles after a gait change (settling cycles included)."""
+    if failure:
+        return Evaluation(status=failure)
+    measured: List[Cycle] = list(cycles)[rule.settle_cycles:rule.settle_cycles + rule.eval_cycles]
+    if len(measured) < rule.eval_cycles:
+        return Evaluation(cycles=len(measured),
+                          status=f"only {len(measured)} of {rule.eval_cycles} cycles measured")
+    energy = sum(c.energy for c in measured)
+    distance = sum(c.distance for c in measured)
+    duration = sum(c.duration for c in measured)
+    ev = Evaluation(energy_cost=energy / distance if distance > 0 else math.nan,
+                    velocity=distance / duration if duration > 0 else math.nan,
+                    cycles=len(measured))
+    total = samples_used + samples_rejected
+    if not all(c.on_odometry for c in measured):
+        ev.status = "a measured cycle had no odometry"
+    elif any(c.gaps for c in measured):
+        ev.status = "a measured cycle had a gap"
+    elif total and samples_rejected / total > rule.max_rejected_fraction:
+        ev.status = f"{samples_rejected} of {total} samples rejected"
+    elif not (distance > 0 and math.isfinite(ev.energy_cost)):
+        ev.status = "no distance travelled"
+    elif abs(ev.velocity / target_velocity - 1.0) > rule.speed_band:
+        ev.status = (f"speed {ev.velocity:.3f} m/s outside {target_velocity:g} m/s "
+                     f"± {100 * rule.speed_band:g} %")
+    return ev

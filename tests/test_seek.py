@@ -1,0 +1,162 @@
+"""The energy seeker: on a synthetic cost with a known minimum (and noise) it converges within
+its budget; on the twin it never ends worse than where it started; every candidate it hands
+out is feasible; bad input is one error line and exit 2."""
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from scalf_energy_ros.model.feasibility import check_feasible
+from scalf_energy_ros.seek.evaluation import Cycle, Evaluation, EvaluationRule, judge
+from scalf_energy_ros.seek.seeker import EnergySeeker, SeekError
+from scalf_energy_ros.seek.space import SearchSpace, parse_params
+from scalf_energy_ros.studies.optimize import bounds_from_params
+from scalf_energy_ros.model.config import load_params
+
+pytest.importorskip("optuna")
+CLI = [sys.executable, "-m", "scalf_energy_ros.cli"]
+
+
+@pytest.fixture(scope="module")
+def bounds():
+    return bounds_from_params(load_params(None))
+
+
+def space_of(robot, gait, bounds, velocity=1.0, params=("gait_cycle", "duty_cycle")):
+    return SearchSpace(robot, gait, bounds, velocity, "physical", params)
+
+
+MINIMUM = {"gait_cycle": 0.62, "duty_cycle": 0.47}
+
+
+def synthetic(trial, rng, noise):
+    """A bowl with its minimum (700 J/m) at MINIMUM, measured with relative noise."""
+    g = trial.gait
+    d = ((g.gait_cycle - MINIMUM["gait_cycle"]) / 0.3) ** 2 \
+        + ((g.duty_cycle - MINIMUM["duty_cycle"]) / 0.2) ** 2
+    cost = 700.0 * (1.0 + d) * (1.0 + noise * rng.standard_normal())
+    return Evaluation(energy_cost=cost, velocity=1.0, cycles=6)
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.01])
+def test_converges_on_a_known_minimum_within_its_budget(robot, gait, bounds, noise):
+    rng = np.random.default_rng(7)
+    seeker = EnergySeeker(space_of(robot, gait, bounds), 40, seed=3,
+                          priors=[("config", {"gait_cycle": 0.5, "duty_cycle": 0.5})])
+    while (trial := seeker.ask()) is not None:
+        check_feasible(robot, trial.gait, "physical")          # every candidate is feasible
+        assert trial.gait.step_length == pytest.approx(1.0 * trial.gait.gait_cycle
+                                                       * trial.gait.duty_cycle / trial.speed_ratio)
+        seeker.tell(trial, synthetic(trial, rng, noise))
+    assert seeker.evaluations == 40
+    best = seeker.best.gait
+    true_cost = 700.0 * (1 + ((best.gait_cycle - 0.62) / 0.3) ** 2
+                         + ((best.duty_cycle - 0.47) / 0.2) ** 2)
+    assert true_cost < 700.0 * 1.03            # within 3 % of the minimum
+    start = 700.0 * (1 + (0.12 / 0.3) ** 2 + (0.03 / 0.2) ** 2)
+    assert true_cost < start
+
+
+def test_a_speed_miss_is_measured_again_at_the_corrected_step(robot, gait, bounds):
+    """The robot walks 8 % slower than the law: the first measurement misses the band, the
+    retry scales S by the measured ratio and counts; later candidates start corrected."""
+    seeker = EnergySeeker(space_of(robot, gait, bounds), 6, seed=1,
+                          priors=[("config", {"gait_cycle": 0.5, "duty_cycle": 0.5})])
+    speeds = []
+    while (trial := seeker.ask()) is not None:
+        v = 0.92 * seeker.space.law_velocity(trial.gait)
+        speeds.append((trial.source, v))
+        seeker.tell(trial, judge([Cycle(400.0, v * 0.5, 0.5)] * 9, 1.0, EvaluationRule(),
+                                 samples_used=1000))
+    assert speeds[0][0] == "config" and speeds[0][1] == pytest.approx(0.92)
+    assert speeds[1][0] == "speed retry" and speeds[1][1] == pytest.approx(1.0)
+    assert all(abs(v - 1.0) < 0.05 for _, v in speeds[2:])
+    assert seeker.best is not None and seeker.best.source in ("speed retry", "search")
+
+
+def test_falls_and_refusals_never_become_best_and_are_not_retried(robot, gait, bounds):
+    seeker = EnergySeeker(space_of(robot, gait, bounds), 5, seed=2)
+    first = seeker.ask()
+    seeker.tell(first, judge([], 1.0, EvaluationRule(), failure="fell: pitch"))
+    second = seeker.ask()
+    seeker.refuse(second, "the publisher refused it")
+    assert seeker.best is None
+    rest = []
+    while (trial := seeker.ask()) is not None:
+        rest.append(trial.values)
+        seeker.tell(trial, Evaluation(energy_cost=800.0, velocity=1.0, cycles=6))
+    assert first.values not in rest and second.values not in rest
+    assert seeker.best.evaluation.energy_cost == 800.0
+
+
+def test_judge_counts_only_clean_measurements_at_the_speed():
+    rule = EvaluationRule(settle_cycles=2, eval_cycles=3)
+    good = [Cycle(400.0, 0.5, 0.5)] * 5
+    assert judge(good, 1.0, rule).valid
+    assert judge(good, 1.0, rule).energy_cost == pytest.approx(800.0)
+    assert "only 2 of 3" in judge(good[:4], 1.0, rule).status
+    assert "odometry" in judge(good[:4] + [Cycle(400.0, 0.5, 0.5, on_odometry=False)],
+                               1.0, rule).status
+    assert "speed 1.200" in judge([Cycle(400.0, 0.6, 0.5)] * 5, 1.0, rule).status
+    assert "rejected" in judge(good, 1.0, rule, samples_used=900, samples_rejected=100).status
+
+
+def test_parse_params_and_the_box():
+    assert parse_params("beta,T") == ("gait_cycle", "duty_cycle")
+    assert parse_params("H0, H") == ("step_height", "standing_height")
+    for bad in ("", "T,T", "S", "T,speed"):
+        with pytest.raises(ValueError):
+            parse_params(bad)
+
+
+def test_unknown_objective_and_no_budget(robot, gait, bounds):
+    with pytest.raises(SeekError, match="budget"):
+        EnergySeeker(space_of(robot, gait, bounds), 0)
+    with pytest.raises(SeekError, match="objective"):
+        EnergySeeker(space_of(robot, gait, bounds), 3, objective="supply")
+
+
+def _cli(*args, timeout=300):
+    return subprocess.run(CLI + ["tune", *map(str, args)], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--velocity", "9", "--budget", "3"], "no feasible gait reaches 9 m/s"),
+    (["--velocity", "1", "--budget", "0"], "--budget"),
+    (["--velocity", "1", "--params", "T,speed"], "--params"),
+    (["--velocity", "-1"], "target_velocity"),
+    (["--velocity", "nan"], "target_velocity"),
+])
+def test_bad_input_is_one_error_line(tmp_path, args, message):
+    r = _cli(*args, "--out", tmp_path / "o")
+    lines = [line for line in r.stderr.splitlines() if line.strip()]
+    assert r.returncode == 2 and len(lines) == 1 and message in lines[0], r.stderr
+    assert lines[0].startswith("scalf-energy: error:")
+
+
+def test_tune_on_the_twin_is_no_worse_than_where_it_started(tmp_path):
+    """A small budget on the twin: the configured gait is measured first, so the best is never
+    worse; the files are written, and the best gait loads as the publisher's parameters."""
+    r = _cli("--velocity", "1.0", "--budget", "4", "--settle-cycles", "2", "--eval-cycles", "3",
+             "--no-model-prior", "--json", "--out", tmp_path)
+    assert r.returncode == 0, r.stderr
+    result = json.loads(r.stdout)
+    trials = json.loads((tmp_path / "trials.json").read_text())["trials"]
+    assert result["evaluations"] == 4 and len(trials) >= 4
+    start = trials[0]
+    assert start["source"] == "config" and start["counts"]
+    assert result["measured_energy_cost_j_per_m"] <= start["measured_energy_cost_j_per_m"]
+    assert abs(result["measured_velocity_m_s"] - 1.0) <= 0.05
+    assert set(result["best_gait"]) == {"step_length", "gait_cycle", "step_height",
+                                        "standing_height", "duty_cycle"}
+    for name in ("trials.csv", "convergence.png", "measured_vs_predicted.png", "best_gait.yaml"):
+        assert (tmp_path / name).stat().st_size > 0
+    from scalf_energy_ros.model.config import gait_from_params, load_params
+    loaded = gait_from_params(load_params(tmp_path / "best_gait.yaml", "trajectory_publisher"))
+    assert loaded.as_dict() == pytest.approx(result["best_gait"])
+    assert not (tmp_path / "bags").exists()
+    assert math.isfinite(start["predicted_energy_cost_j_per_m"])
