@@ -37,6 +37,7 @@ setup(
             "scalf_physics_sim = scalf_energy_ros.nodes.physics_sim:main",
             "energy_monitor = scalf_energy_ros.nodes.energy_monitor:main",
             "bag_recorder = scalf_energy_ros.nodes.bag_recorder:main",
+            "energy_optimizer = scalf_energy_ros.nodes.energy_optimizer:main",
         ],
     },
 )

@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/FootTrajectory.msg"
   "msg/EnergyEstimate.msg"
   "msg/FootContacts.msg"
+  "msg/OptimizerState.msg"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )
 

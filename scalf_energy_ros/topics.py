@@ -12,6 +12,7 @@ CYLINDER_STATES = "scalf/cylinder_states"
 ODOM = "scalf/odom"
 GAIT_PARAMETERS = "scalf/gait_parameters"
 ENERGY = "scalf/energy"
+OPTIMIZER_STATE = "scalf/optimizer_state"
 FOOT_TRAJECTORY = "scalf/foot_trajectory"
 JOINT_SETPOINTS = "scalf/joint_setpoints"
 JOINT_COMMANDS = "scalf/joint_commands"
@@ -21,7 +22,7 @@ CMD_VEL = "cmd_vel"
 DIAGNOSTICS = "/diagnostics"
 
 RECORDED = (CYLINDER_STATES, JOINT_SETPOINTS, FOOT_TRAJECTORY, JOINT_COMMANDS, GAIT_PARAMETERS,
-            ODOM, ENERGY, DIAGNOSTICS, JOINT_STATES, FOOT_CONTACTS)
+            ODOM, ENERGY, DIAGNOSTICS, JOINT_STATES, FOOT_CONTACTS, OPTIMIZER_STATE)
 
 
 def in_namespace(name: str, namespace: str) -> str:

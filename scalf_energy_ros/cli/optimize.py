@@ -1,6 +1,8 @@
 """``scalf-energy optimize``: the gait of lowest energy cost at a given speed."""
 from __future__ import annotations
 
+import sys
+
 from .common import add_config_option, dump_json, integer, number
 
 
@@ -13,10 +15,16 @@ def register(sub) -> None:
     p.add_argument("--velocity", type=number, required=True, metavar="V", help="m/s")
     p.add_argument("--bounds", action="append", default=[], metavar="NAME=lo:hi",
                    help="override a bound of config optimize.* (e.g. step_height=0.1:0.2)")
-    p.add_argument("--support", choices=("paper", "physical"), default=None)
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--support", choices=("paper", "physical"), default=None,
+                   help="support model (default from config)")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object (the optimum, the paper's gait, warnings and, "
+                        "with --measure physics, the twin's measurement)")
     p.add_argument("--seed", type=integer(0, 2 ** 32 - 1), default=1,
                    help="random seed of the optimiser (default 1)")
+    p.add_argument("--measure", choices=("model", "physics"), default="model",
+                   help="'physics': also walk the optimum on the MuJoCo twin and print its "
+                        "measured energy cost beside the predicted one (default model)")
     add_config_option(p)
     p.set_defaults(func=run)
 
@@ -32,10 +40,19 @@ def run(args) -> int:
     robot = robot_from_params(params)
     support = args.support or support_from_params(params)
     bounds = parse_bounds(args.bounds, bounds_from_params(params))
-    opt = optimize_gait(robot, args.velocity, bounds, support, seed=args.seed)
+    from ..seek.validity import model_warnings
+    update, close = _bar()
+    try:
+        opt = optimize_gait(robot, args.velocity, bounds, support, seed=args.seed,
+                            progress=update)
+    finally:
+        close()
     rec_gait = Gait(**paper_data.RECOMMENDED_GAIT)
     rec = predict_energy(robot, rec_gait, support).as_dict()
     best = opt.prediction
+    warnings = model_warnings(opt.gait)
+    measured = _measure(params, robot, opt.gait, support, args.velocity) \
+        if args.measure == "physics" else None
     if args.json:
         dump_json({**{k: best[k] for k in ("step_length", "gait_cycle", "step_height",
                                            "standing_height", "duty_cycle", "velocity_m_s",
@@ -48,7 +65,8 @@ def run(args) -> int:
                    "paper_recommended": {k: rec[k] for k in (
                        "step_length", "gait_cycle", "step_height", "standing_height",
                        "duty_cycle", "velocity_m_s", "energy_cost_j_per_m", "stance_energy_j",
-                       "swing_energy_j", "total_energy_j")}})
+                       "swing_energy_j", "total_energy_j")},
+                   "warnings": warnings, "measured": measured})
         return 0
     print(f"energy-optimal gait at {args.velocity:g} m/s ({support} support model, "
           f"{opt.evaluations} model evaluations, {opt.generations} generations)")
@@ -61,4 +79,48 @@ def run(args) -> int:
                        ("energy_cost_j_per_m", "E_cost J/m")):
         print(f"{label:24} {best[key]:10.4g} {rec[key]:15.4g}")
     print("bounds: " + ", ".join(f"{k} {lo:g}..{hi:g}" for k, (lo, hi) in bounds.items()))
+    if measured is not None:
+        print(f"walked on the twin: measured {measured['energy_cost_j_per_m']:.1f} J/m at "
+              f"{measured['velocity_m_s']:.3f} m/s against {best['energy_cost_j_per_m']:.1f} "
+              f"J/m predicted ({measured['measured_over_predicted']:.2f}x; "
+              f"{measured['status']})")
+    for w in warnings:
+        print(f"scalf-energy: warning: the model is known to be wrong here: {w}; measure it "
+              "('--measure physics') or search on the robot ('scalf-energy tune')",
+              file=sys.stderr)
     return 0
+
+
+def _bar():
+    """Generations done of the differential evolution."""
+    from tqdm import tqdm
+    bar = tqdm(unit="generation", desc="optimize", disable=None, leave=False, file=sys.stderr)
+
+    def update(generation: int, total: int) -> None:
+        bar.total = total
+        bar.update(generation - bar.n)
+
+    return update, bar.close
+
+
+def _measure(params, robot, gait, support, velocity) -> dict:
+    """The optimum walked on the twin, judged as the energy seeker judges a trial."""
+    import tempfile
+    import time
+    from ..physics.params import physics_from_params
+    from ..seek.evaluation import EvaluationRule
+    from ..seek.seeker import Trial
+    from ..seek.space import SearchSpace
+    from ..seek.twin import TwinEvaluator
+    from ..studies.optimize import bounds_from_params
+    space = SearchSpace(robot, gait, bounds_from_params(params), velocity, support)
+    with tempfile.TemporaryDirectory(prefix="scalf_optimize_") as tmp:
+        twin = TwinEvaluator(robot, physics_from_params(params), space, EvaluationRule(),
+                             tmp, start=float(int(time.time())))
+        trial = Trial(0, {}, gait, 1.0, "model")
+        ev = twin.evaluate(trial)
+    return {"energy_cost_j_per_m": ev.energy_cost, "velocity_m_s": ev.velocity,
+            "predicted_energy_cost_j_per_m": trial.predicted_energy_cost,
+            "measured_over_predicted": ev.energy_cost / trial.predicted_energy_cost
+            if trial.predicted_energy_cost else float("nan"),
+            "cycles": ev.cycles, "status": ev.status}

@@ -180,10 +180,38 @@ BAG_RECORDER = (
           "s after start to report requested topics not seen", 0.1, 600.0),
 )
 
+ENERGY_OPTIMIZER = (
+    Param("target_velocity", float, 1.0, "commanded speed the search holds, m/s (0: follow "
+          "`cmd_vel` linear.x); a change restarts the search", 0.0, 5.0, live=True),
+    Param("budget", int, 30, "gaits measured at most", 1, 10_000),
+    Param("seed", int, 1, "seed of the search", 0, 2 ** 31 - 1),
+    Param("search_params", str, "T,beta,H,H0", "searched parameters, of T, beta, H, H0 (the "
+          "others stay at the gait in force when the search began)"),
+    Param("support_model", str, "physical", "velocity law that turns the speed into S",
+          choices=SUPPORT_MODELS),
+    Param("settle_cycles", int, 3, "whole cycles skipped after a candidate's blend", 0, 100),
+    Param("eval_cycles", int, 6, "whole cycles measured per candidate", 1, 1000),
+    Param("speed_band", float, 0.05, "\\|measured/commanded speed − 1\\| a measurement may "
+          "have to count", 0.001, 0.5),
+    Param("monitor_timeout", float, 2.0, "no `scalf/energy` for this long pauses the search "
+          "on the best gait, s", 0.1, 60.0, live=True),
+    Param("model_prior", bool, True, "start from the model's optimum too (besides the gait in "
+          "force)"),
+    Param("publisher", str, "trajectory_publisher", "the trajectory publisher node whose gait "
+          "parameters are set (relative: in this node's namespace)"),
+    Param("paused", bool, False, "hold the best gait and stop searching while true",
+          live=True),
+    Param("restart", bool, False, "set true to restart the search (reads back false)",
+          live=True),
+    Param("state_rate", float, 2.0, "rate of `scalf/optimizer_state` and `/diagnostics`, Hz",
+          0.1, 50.0),
+) + FRAMES
+
 SCHEMAS: Dict[str, Sequence[Param]] = {
     "trajectory_publisher": TRAJECTORY_PUBLISHER, "scalf_sim": SCALF_SIM,
     "scalf_physics_sim": SCALF_PHYSICS_SIM,
     "energy_monitor": ENERGY_MONITOR, "bag_recorder": BAG_RECORDER,
+    "energy_optimizer": ENERGY_OPTIMIZER,
 }
 
 

@@ -247,9 +247,13 @@ def _events_executor():
     return EventsExecutor()
 
 
-def spin_nodes(factories: Iterable[Callable[[], Node]], args=None, events: bool = False) -> int:
+def spin_nodes(factories: Iterable[Callable[[], Node]], args=None, events: bool = False,
+               before_destroy: Optional[Callable[[Node], None]] = None) -> int:
     """rclpy.init, create the nodes, spin one executor until SIGINT/SIGTERM, and shut down
     cleanly (exit 0); an invalid configuration or parameter is one line and exit 2.
+
+    ``before_destroy(node)``: called for each node after spinning, before it is destroyed
+    (the context is still up: a node may still send one bounded request).
 
     ``events``: rclpy's EventsExecutor (Jazzy's ``rclpy.experimental``), which dispatches
     every queued message without rebuilding a wait set per callback: for a node whose timer
@@ -279,6 +283,11 @@ def spin_nodes(factories: Iterable[Callable[[], Node]], args=None, events: bool 
         finally:
             executor.shutdown(timeout_sec=1.0)
             for node in nodes:
+                if before_destroy is not None and rclpy.ok():
+                    try:
+                        before_destroy(node)      # a last word on the bus (bounded by the node)
+                    except Exception as exc:  # noqa: BLE001 - stopping must go on
+                        print(f"{_name(factories)}: while stopping: {exc}", file=sys.stderr)
                 node.destroy_node()
             rclpy.try_shutdown()
     return status

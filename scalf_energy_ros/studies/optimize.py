@@ -92,8 +92,9 @@ def energy_cost_of(robot, x: np.ndarray, velocity: float, bounds, support_model:
 def optimize_gait(robot: RobotParameters, velocity: float,
                   bounds: Dict[str, Tuple[float, float]], support_model: str = "paper", *,
                   samples_per_cycle: int = 400, seed: int = 1, maxiter: int = 300,
-                  popsize: int = 20) -> Optimum:
-    """The feasible gait of lowest energy cost at ``velocity`` inside ``bounds``.
+                  popsize: int = 20, progress=None) -> Optimum:
+    """The feasible gait of lowest energy cost at ``velocity`` inside ``bounds``;
+    ``progress(generation, maxiter)`` is told after each generation.
 
     Raises:
         InvalidParameterError: a non-positive or non-finite velocity, or no feasible gait.
@@ -108,10 +109,17 @@ def optimize_gait(robot: RobotParameters, velocity: float,
         calls["n"] += np.shape(x)[-1] if np.ndim(x) > 1 else 1
         return energy_cost_of(robot, x, velocity, bounds, support_model, samples_per_cycle)
 
+    generation = {"n": 0}
+
+    def tell(*_args, **_kwargs):
+        generation["n"] += 1
+        if progress is not None:
+            progress(generation["n"], maxiter)
+
     res = differential_evolution(objective, box, vectorized=True, updating="deferred",
                                  seed=seed, maxiter=maxiter, popsize=popsize, tol=1e-8,
                                  atol=1e-6, polish=False, init="sobol", mutation=(0.5, 1.0),
-                                 recombination=0.9)
+                                 recombination=0.9, callback=tell)
     best = float(res.fun)
     if best >= PENALTY:
         raise InvalidParameterError("velocity", velocity,

@@ -1,0 +1,133 @@
+"""energy_optimizer over real DDS: the publisher, the MuJoCo twin, the monitor and the optimizer
+as processes of their own. Every gait the publisher is given is feasible; a monitor killed
+mid-search leads to the pause on the best gait; a new target_velocity restarts the search;
+stopping the optimizer leaves the best gait in force."""
+import pytest
+
+pytest.importorskip("rclpy")
+pytest.importorskip("optuna")
+
+from rcl_interfaces.srv import GetParameters, SetParameters  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from scalf_energy_msgs.msg import GaitParameters, OptimizerState  # noqa: E402
+
+from ros_harness import NodeProcess  # noqa: E402
+from scalf_energy_ros.model.feasibility import check_feasible  # noqa: E402
+from scalf_energy_ros.model.params import GAIT_PARAMETER_NAMES, Gait  # noqa: E402
+from scalf_energy_ros.nodes.common import LATCHED_QOS  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+FAST = {"budget": 4, "settle_cycles": 1, "eval_cycles": 2, "model_prior": False,
+        "monitor_timeout": 1.5}
+
+
+def robot_nodes(domain):
+    return [NodeProcess("scalf_physics_sim", domain),
+            NodeProcess("trajectory_publisher", domain, {"support_model": "physical"}),
+            NodeProcess("energy_monitor", domain)]
+
+
+def _gait(msg) -> Gait:
+    return Gait(*(float(getattr(msg, n)) for n in GAIT_PARAMETER_NAMES))
+
+
+def publisher_gait(probe) -> Gait:
+    """The trajectory publisher's gait parameters, asked over its parameter service."""
+    client = probe.node.create_client(GetParameters, "/trajectory_publisher/get_parameters")
+    probe.wait_for(lambda: client.service_is_ready(), 30, "the publisher's parameter service")
+    future = client.call_async(GetParameters.Request(names=list(GAIT_PARAMETER_NAMES)))
+    probe.wait_for(future.done, 30, "the publisher's parameters")
+    return Gait(*(v.double_value for v in future.result().values))
+
+
+def set_param(probe, node: str, name: str, value) -> None:
+    client = probe.node.create_client(SetParameters, f"/{node}/set_parameters")
+    probe.wait_for(lambda: client.service_is_ready(), 30, f"{node}'s parameter service")
+    future = client.call_async(SetParameters.Request(
+        parameters=[Parameter(name, value=value).to_parameter_msg()]))
+    probe.wait_for(future.done, 30, f"setting {name}")
+    assert future.result().results[0].successful, future.result().results[0].reason
+
+
+def close(a: Gait, b: Gait) -> bool:
+    return all(abs(getattr(a, n) - getattr(b, n)) <= 1e-9 * max(1.0, abs(getattr(b, n)))
+               for n in GAIT_PARAMETER_NAMES)
+
+
+def test_the_search_runs_to_its_budget_on_feasible_gaits_and_holds_the_best(
+        domain, probe, robot):
+    gaits = probe.collect(GaitParameters, "/scalf/gait_parameters", LATCHED_QOS)
+    states = probe.collect(OptimizerState, "/scalf/optimizer_state", LATCHED_QOS)
+    procs = robot_nodes(domain)
+    opt = NodeProcess("energy_optimizer", domain, FAST)
+    try:
+        probe.wait_for(lambda: states and states[-1][1].phase == "done", 120,
+                       "the search to spend its budget", procs + [opt])
+        final = states[-1][1]
+        assert final.evaluations == 4 and final.best_energy_cost > 0
+        # every gait the publisher was given passed the one feasibility rule
+        assert len(gaits) >= 4
+        for _, msg in gaits:
+            check_feasible(robot, _gait(msg), msg.support_model)
+        assert close(publisher_gait(probe), _gait(final.best))
+        phases = {m.phase for _, m in states}
+        assert {"settling", "measuring", "done"} <= phases
+    finally:
+        for p in [opt] + procs:
+            p.stop()
+
+
+def test_a_monitor_killed_mid_search_pauses_on_the_best_gait(domain, probe):
+    states = probe.collect(OptimizerState, "/scalf/optimizer_state", LATCHED_QOS)
+    twin, pub, monitor = procs = robot_nodes(domain)
+    opt = NodeProcess("energy_optimizer", domain, {**FAST, "budget": 20})
+    try:
+        probe.wait_for(lambda: states and states[-1][1].evaluations >= 2
+                       and states[-1][1].phase in ("settling", "measuring", "commanding"), 120,
+                       "two measured gaits and a third under way", procs + [opt])
+        monitor.stop()
+        probe.wait_for(lambda: states[-1][1].phase == "paused", 30, "the pause", [opt])
+        paused = states[-1][1]
+        assert "monitor" in paused.reason and paused.best_energy_cost > 0
+        probe.wait_for(lambda: close(publisher_gait(probe), _gait(paused.best)), 30,
+                       "the publisher back on the best gait", [opt])
+    finally:
+        for p in [opt] + procs:
+            p.stop()
+
+
+def test_a_new_target_velocity_restarts_the_search(domain, probe):
+    states = probe.collect(OptimizerState, "/scalf/optimizer_state", LATCHED_QOS)
+    procs = robot_nodes(domain)
+    opt = NodeProcess("energy_optimizer", domain, {**FAST, "budget": 20})
+    try:
+        probe.wait_for(lambda: states and states[-1][1].evaluations >= 1, 120,
+                       "a first measurement", procs + [opt])
+        set_param(probe, "energy_optimizer", "target_velocity", 0.8)
+        probe.wait_for(lambda: states[-1][1].target_velocity == pytest.approx(0.8)
+                       and states[-1][1].evaluations == 0, 30, "the restart", [opt])
+        probe.wait_for(lambda: states[-1][1].evaluations >= 1, 120,
+                       "a measurement at the new speed", procs + [opt])
+        assert states[-1][1].target_velocity == pytest.approx(0.8)
+    finally:
+        for p in [opt] + procs:
+            p.stop()
+
+
+def test_stopping_the_optimizer_leaves_the_best_gait_in_force(domain, probe):
+    states = probe.collect(OptimizerState, "/scalf/optimizer_state", LATCHED_QOS)
+    procs = robot_nodes(domain)
+    opt = NodeProcess("energy_optimizer", domain, {**FAST, "budget": 20})
+    try:
+        probe.wait_for(lambda: states and states[-1][1].evaluations >= 2
+                       and states[-1][1].phase in ("settling", "measuring"), 120,
+                       "a candidate under way after two measurements", procs + [opt])
+        best = _gait(states[-1][1].best)
+        opt.stop()
+        assert opt.proc.returncode == 0, opt.output()[-2000:]
+        assert "left the robot on the best gait" in opt.output()
+        assert close(publisher_gait(probe), best)
+    finally:
+        for p in [opt] + procs:
+            p.stop()
