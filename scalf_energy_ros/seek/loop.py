@@ -69,6 +69,7 @@ class SeekLoop:
         self._cycles: List[Cycle] = []
         self._last: Optional[Estimate] = None
         self._last_seen = -math.inf                # node clock of the last estimate
+        self._last_tick = math.inf                 # node clock of the last tick
         self._paused_at = -math.inf
         self._command: Optional[Gait] = None
         self._samples0 = (0, 0)
@@ -127,6 +128,11 @@ class SeekLoop:
     def tick(self, now: float) -> Optional[Gait]:
         """Advance; the gait to command now (None: nothing new to command)."""
         self._command = None
+        # a node that was itself stalled (the model prior, a busy machine) cannot tell whether
+        # the monitor was quiet: the silence is counted from its first tick after the stall
+        if now - self._last_tick > self.monitor_timeout / 2 and self._last is not None:
+            self._last_seen = max(self._last_seen, now)
+        self._last_tick = now
         quiet = self._last is not None and now - self._last_seen > self.monitor_timeout
         if self.phase == DONE:
             return None
