@@ -37,3 +37,18 @@ raise SystemExit(main(['predict', '--json']))
     # Table 4's gait: the paper publishes 656.17 J/m (Tables 5-7); our corrected model is
     # within 1 % of it (docs/errata.md: about 1 % on average over Tables 5-7)
     assert float(r.stdout.splitlines()[0]) == pytest.approx(656.17, rel=0.01)
+
+
+def test_the_energy_seeker_has_no_ros():
+    """seek/ is the ROS-free layer the node and 'tune' share: it imports where rclpy cannot."""
+    seek = MODEL.parent / "seek"
+    for path in seek.glob("*.py"):
+        assert "rclpy" not in path.read_text(), path
+    code = BLOCK_ROS + """
+import scalf_energy_ros.seek.loop, scalf_energy_ros.seek.seeker, scalf_energy_ros.seek.twin
+import scalf_energy_ros.seek.report, scalf_energy_ros.seek.validity
+print('ok')
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                       cwd=MODEL.parents[1])
+    assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr
