@@ -34,6 +34,10 @@ def register(sub) -> None:
                    help="output directory: the bag, demo_summary.json, demo_power.png and the "
                         "offline report (default: a new temporary directory)")
     p.add_argument("--no-record", action="store_true", help="do not record a bag")
+    p.add_argument("--optimize", action="store_true",
+                   help="also run energy_optimizer: closed-loop energy seeking at 1 m/s "
+                        "(docs/seek.md; a trial takes ~6 s, so give --duration 240 for its "
+                        "30 evaluations)")
     p.add_argument("--robot", choices=("physics", "kinematic"), default="physics",
                    help="the robot on the bus: the MuJoCo physics twin (default) or the "
                         "kinematic replay of the model (scalf_sim)")
@@ -160,6 +164,9 @@ def run(args) -> int:
         if not args.no_record:
             from ..nodes.bag_recorder import BagRecorder
             nodes.append(BagRecorder(out=str(bag_dir)))
+        if args.optimize:
+            from ..nodes.energy_optimizer import EnergyOptimizer
+            nodes.append(EnergyOptimizer())
         viewer = rclpy.create_node("scalf_demo_viewer")
         nodes.append(viewer)
         trace = []
@@ -201,6 +208,7 @@ def run(args) -> int:
             print(f"stopped by signal {stop.signal} after {time.monotonic() - t0:.1f} s")
         monitor = next((n for n in nodes if isinstance(n, EnergyMonitor)), None)
         summary = monitor.core.snapshot() if monitor is not None else {}
+        seeker = next((n.loop.seeker for n in nodes if hasattr(n, "loop")), None)
         recorded = None                  # cylinder samples in the bag (None: no recorder)
         for node in nodes:
             if hasattr(node, "close"):
@@ -210,6 +218,8 @@ def run(args) -> int:
             node.destroy_node()
         rclpy.try_shutdown()
     status = _summary(summary, history, trace, args)
+    if args.optimize:
+        _search_summary(seeker)
     if status == 0 and recorded == 0 and stop.stopped:
         # stopped before the recorder had subscribed (it finds topics by discovery, up to a
         # second or two after the monitor on a busy machine): nothing to analyse, not a fault
@@ -218,6 +228,24 @@ def run(args) -> int:
     elif status == 0 and not args.no_record and bag_dir.exists():
         status = _offline(bag_dir, out, args)
     return status
+
+
+def _search_summary(seeker) -> None:
+    """What energy_optimizer found in the run."""
+    if seeker is None or seeker.evaluations == 0:
+        print("energy_optimizer: no gait measured yet (a trial takes ~6 s: give a longer "
+              "--duration)")
+        return
+    best = seeker.best
+    line = f"energy_optimizer: {seeker.evaluations} of {seeker.budget} gaits measured"
+    if best is None:
+        print(line + ", none counted")
+        return
+    g = best.gait
+    print(f"{line}; best {best.evaluation.energy_cost:.1f} J/m at "
+          f"{best.evaluation.velocity:.3f} m/s (trial {best.number}, {best.source}): "
+          f"S={g.step_length:.3f} T={g.gait_cycle:.3f} H={g.step_height:.3f} "
+          f"H0={g.standing_height:.3f} beta={g.duty_cycle:.3f}")
 
 
 def _offline(bag_dir: pathlib.Path, out: pathlib.Path, args) -> int:

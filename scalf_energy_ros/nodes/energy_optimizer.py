@@ -99,10 +99,16 @@ class EnergyOptimizer(Node):
             self._publish_state()
             self._log_change()
 
+    def _gait_parameters(self, gait: Gait) -> list:
+        """The publisher's parameters of a candidate: the gait and the search's support model
+        (its feed-forward torques: a trial on the bus is the experiment ``tune`` makes)."""
+        return [Parameter(n, value=float(getattr(gait, n))) for n in GAIT_PARAMETER_NAMES] + [
+            Parameter("support_model", value=str(self.get_parameter("support_model").value))]
+
     def _command(self, gait: Gait) -> None:
         """Set the publisher's gait parameters as one atomic change."""
-        params = [Parameter(n, value=float(getattr(gait, n))) for n in GAIT_PARAMETER_NAMES]
-        self._client.set_parameters_atomically(params).add_done_callback(self._on_set)
+        self._client.set_parameters_atomically(self._gait_parameters(gait)).add_done_callback(
+            self._on_set)
 
     def _on_set(self, future) -> None:
         try:
@@ -120,8 +126,11 @@ class EnergyOptimizer(Node):
         loop = self.loop
         if loop.phase in (PAUSED, DONE):
             best = loop.seeker.best if loop.seeker else None
-            tail = (f"; best {best.evaluation.energy_cost:.1f} J/m (trial {best.number})"
-                    if best else "")
+            g = best.gait if best else None
+            tail = (f"; best {best.evaluation.energy_cost:.1f} J/m at "
+                    f"{best.evaluation.velocity:.3f} m/s (trial {best.number}): "
+                    f"S={g.step_length:.4f} T={g.gait_cycle:.4f} H={g.step_height:.4f} "
+                    f"H0={g.standing_height:.4f} beta={g.duty_cycle:.4f}" if best else "")
             self.get_logger().info(f"{loop.phase}: {loop.reason}{tail}")
 
     # -- inputs ---------------------------------------------------------------------------------
@@ -203,8 +212,7 @@ class EnergyOptimizer(Node):
             return
         executor = executor_factory()
         executor.add_node(self)
-        future = self._client.set_parameters_atomically(
-            [Parameter(n, value=float(getattr(gait, n))) for n in GAIT_PARAMETER_NAMES])
+        future = self._client.set_parameters_atomically(self._gait_parameters(gait))
         executor.spin_until_future_complete(future, timeout_sec=SHUTDOWN_COMMAND_TIMEOUT)
         ok = future.done() and future.result() is not None and future.result().result.successful
         print(f"energy_optimizer: {'left the robot on' if ok else 'could not set'} the best "
