@@ -269,3 +269,28 @@ def test_corrupted_sqlite(tmp_path, robot, gait):
     db.write_bytes(bytes(data))
     r = run_analyze(tmp_path / "s")
     assert_clean_error(r, str(db))
+
+
+def test_a_bag_with_several_gaits_reports_each(tmp_path, robot, gait):
+    """Two gait messages (the second from 1.5 s, as energy_optimizer or an operator makes
+    them): each whole cycle counts for the gait in force at its start, and each gait's cost is
+    its cycles' energy over their distance."""
+    from bag_helpers import T0, gait_msg, simulated_messages
+    from scalf_energy_ros.bag.typestore import GAIT_PARAMETERS
+    from scalf_energy_ros.bag.writer import write_messages
+    msgs, *_ = simulated_messages(robot, gait, seconds=4.0)
+    second = gait.replace(step_length=0.2)
+    at = int((T0 + 1.5) * 1e9)
+    msgs.append(("/scalf/gait_parameters", GAIT_PARAMETERS, at, gait_msg(second, begin=T0 + 1.5)))
+    msgs.sort(key=lambda m: m[2])
+    write_messages(tmp_path / "two", msgs, "mcap")
+    res = analyze_bag(tmp_path / "two", robot)
+    assert [g["step_length"] for g in res.gaits] == [gait.step_length, 0.2]
+    assert sum(g["whole_cycles"] for g in res.gaits) == res.summary["whole_cycles"]
+    for g in res.gaits:
+        mine = [c for c in res.cycles if (c["start"] >= T0 + 1.5) == (g["step_length"] == 0.2)]
+        assert g["whole_cycles"] == len(mine)
+        assert g["energy_cost_j_per_m"] == pytest.approx(
+            sum(c["total_energy_j"] for c in mine) / sum(c["distance_m"] for c in mine))
+    from scalf_energy_ros.bag.report import as_dict
+    assert len(as_dict(res)["gaits"]) == 2

@@ -24,6 +24,7 @@ from ..model.params import RobotParameters
 from ..model.sensors import BlockSensorPath
 from . import cdr, reader
 from .bounded import Decimator, EnergyAtStamp
+from .gaits import by_gait
 from .merge import LogTimeMerge, join
 from .prefetch import prefetch
 from .errors import BagProblem
@@ -52,6 +53,7 @@ class BagResult:
     joints: dict = field(default_factory=dict)
     phases: dict = field(default_factory=dict)
     cycles: List[dict] = field(default_factory=list)
+    gaits: List[dict] = field(default_factory=list)   # per gait segment (bag/gaits.py)
     prediction: dict = field(default_factory=dict)
     monitor: dict = field(default_factory=dict)
     gait: dict = field(default_factory=dict)
@@ -481,6 +483,7 @@ def _fill(result: BagResult, robot, acc: EnergyAccumulator, counts, rejections, 
                               "samples": c.samples, "distance_source": c.distance_source,
                               "legs": {leg: float(c.leg_energy[i])
                                        for i, leg in enumerate(robot.leg_names)}})
+    result.gaits = by_gait(robot, acc)
     sched = acc.schedule
     if sched is not None and acc.last_time is not None:
         seg = sched.segment_at(acc.last_time)

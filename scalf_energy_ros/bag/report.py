@@ -25,7 +25,8 @@ def as_dict(r: BagResult) -> dict:
                    "errors": [p.problem for p in r.problems if p.fatal],
                    "complete": r.complete, "gait": r.gait,
                    "summary": r.summary, "legs": r.legs, "joints": r.joints,
-                   "phases": r.phases, "cycles": r.cycles, "prediction": r.prediction,
+                   "phases": r.phases, "cycles": r.cycles, "gaits": r.gaits,
+                   "prediction": r.prediction,
                    "monitor_published": r.monitor})
 
 
@@ -118,6 +119,19 @@ def markdown(results: List[BagResult], figures: dict) -> str:
                   f"{_f(s.get('swing_energy_j'), '{:.1f}')} J; model per cycle: stance "
                   f"{_f(r.prediction.get('stance_energy_per_cycle_j'))} J, swing "
                   f"{_f(r.prediction.get('swing_energy_per_cycle_j'))} J.", ""]
+        if len(r.gaits) > 1:
+            lines += ["Gaits in the bag (each whole cycle by the gait in force at its start):", "",
+                      "| from | S m | T s | H m | H0 m | β | cycles | E_cost J/m | speed m/s "
+                      "| model J/m |", "|---|---|---|---|---|---|---|---|---|---|"]
+            t0 = r.gaits[0]["begin"]
+            for g in r.gaits:
+                lines.append(f"| {g['begin'] - t0:.1f} s | {g['step_length']:.3f} | "
+                             f"{g['gait_cycle']:.3f} | {g['step_height']:.3f} | "
+                             f"{g['standing_height']:.3f} | {g['duty_cycle']:.3f} | "
+                             f"{g['whole_cycles']} | {_f(g['energy_cost_j_per_m'])} | "
+                             f"{_f(g['velocity_m_s'], '{:.3f}')} | "
+                             f"{_f(g['predicted_energy_cost_j_per_m'])} |")
+            lines.append("")
         if r.cycles:
             lines += ["| cycle | stance J | swing J | total J | distance m | E_cost J/m |",
                       "|---|---|---|---|---|---|"]

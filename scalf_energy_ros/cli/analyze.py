@@ -194,6 +194,14 @@ def _print(r) -> None:
     if p:
         print(f"  model ({p['support_model']}): {_f(p['energy_cost_j_per_m'])} J/m; "
               f"measured/model {_f(p.get('measured_over_predicted'), '{:.3f}')}")
+    if len(r.gaits) > 1:
+        print(f"  {len(r.gaits)} gaits in the bag (whole cycles by the gait in force):")
+        shown = r.gaits if len(r.gaits) <= 12 else r.gaits[:6] + r.gaits[-6:]
+        for g in shown:
+            print(f"    S={g['step_length']:.3f} T={g['gait_cycle']:.3f} H={g['step_height']:.3f} "
+                  f"H0={g['standing_height']:.3f} beta={g['duty_cycle']:.3f}: "
+                  f"{g['whole_cycles']} cycles, {_f(g['energy_cost_j_per_m'])} J/m at "
+                  f"{_f(g['velocity_m_s'], '{:.3f}')} m/s (model {_f(g['predicted_energy_cost_j_per_m'])})")
     if r.monitor:
         print(f"  live monitor (last of {r.monitor['count']} estimates): energy "
               f"{_f(r.monitor['energy'], '{:.1f}')} J, energy cost {_f(r.monitor['energy_cost'])} J/m")
