@@ -2,6 +2,8 @@
 as processes of their own. Every gait the publisher is given is feasible; a monitor killed
 mid-search leads to the pause on the best gait; a new target_velocity restarts the search;
 stopping the optimizer leaves the best gait in force."""
+import contextlib
+
 import pytest
 
 pytest.importorskip("rclpy")
@@ -50,6 +52,19 @@ def set_param(probe, node: str, name: str, value) -> None:
     assert future.result().results[0].successful, future.result().results[0].reason
 
 
+@contextlib.contextmanager
+def searching(domain, **params):
+    """The robot's nodes and a running optimizer (FAST, overridden by ``params``); every
+    process is stopped by its PID at the end, even when the test fails."""
+    procs = robot_nodes(domain)
+    opt = NodeProcess("energy_optimizer", domain, {**FAST, **params})
+    try:
+        yield procs, opt
+    finally:
+        for p in [opt] + procs:
+            p.stop()
+
+
 def close(a: Gait, b: Gait) -> bool:
     return all(abs(getattr(a, n) - getattr(b, n)) <= 1e-9 * max(1.0, abs(getattr(b, n)))
                for n in GAIT_PARAMETER_NAMES)
@@ -59,9 +74,7 @@ def test_the_search_runs_to_its_budget_on_feasible_gaits_and_holds_the_best(
         domain, probe, robot):
     gaits = probe.collect(GaitParameters, "/scalf/gait_parameters", LATCHED_QOS)
     states = probe.collect(OptimizerState, "/scalf/optimizer_state", LATCHED_QOS)
-    procs = robot_nodes(domain)
-    opt = NodeProcess("energy_optimizer", domain, FAST)
-    try:
+    with searching(domain) as (procs, opt):
         probe.wait_for(lambda: states and states[-1][1].phase == "done", 120,
                        "the search to spend its budget", procs + [opt])
         final = states[-1][1]
@@ -73,16 +86,12 @@ def test_the_search_runs_to_its_budget_on_feasible_gaits_and_holds_the_best(
         assert close(publisher_gait(probe), _gait(final.best))
         phases = {m.phase for _, m in states}
         assert {"settling", "measuring", "done"} <= phases
-    finally:
-        for p in [opt] + procs:
-            p.stop()
 
 
 def test_a_monitor_killed_mid_search_pauses_on_the_best_gait(domain, probe):
     states = probe.collect(OptimizerState, "/scalf/optimizer_state", LATCHED_QOS)
-    twin, pub, monitor = procs = robot_nodes(domain)
-    opt = NodeProcess("energy_optimizer", domain, {**FAST, "budget": 20})
-    try:
+    with searching(domain, budget=20) as (procs, opt):
+        monitor = procs[2]
         probe.wait_for(lambda: states and states[-1][1].evaluations >= 2
                        and states[-1][1].phase in ("settling", "measuring", "commanding"), 120,
                        "two measured gaits and a third under way", procs + [opt])
@@ -92,16 +101,11 @@ def test_a_monitor_killed_mid_search_pauses_on_the_best_gait(domain, probe):
         assert "monitor" in paused.reason and paused.best_energy_cost > 0
         probe.wait_for(lambda: close(publisher_gait(probe), _gait(paused.best)), 30,
                        "the publisher back on the best gait", [opt])
-    finally:
-        for p in [opt] + procs:
-            p.stop()
 
 
 def test_a_new_target_velocity_restarts_the_search(domain, probe):
     states = probe.collect(OptimizerState, "/scalf/optimizer_state", LATCHED_QOS)
-    procs = robot_nodes(domain)
-    opt = NodeProcess("energy_optimizer", domain, {**FAST, "budget": 20})
-    try:
+    with searching(domain, budget=20) as (procs, opt):
         probe.wait_for(lambda: states and states[-1][1].evaluations >= 1, 120,
                        "a first measurement", procs + [opt])
         set_param(probe, "energy_optimizer", "target_velocity", 0.8)
@@ -110,16 +114,11 @@ def test_a_new_target_velocity_restarts_the_search(domain, probe):
         probe.wait_for(lambda: states[-1][1].evaluations >= 1, 120,
                        "a measurement at the new speed", procs + [opt])
         assert states[-1][1].target_velocity == pytest.approx(0.8)
-    finally:
-        for p in [opt] + procs:
-            p.stop()
 
 
 def test_stopping_the_optimizer_leaves_the_best_gait_in_force(domain, probe):
     states = probe.collect(OptimizerState, "/scalf/optimizer_state", LATCHED_QOS)
-    procs = robot_nodes(domain)
-    opt = NodeProcess("energy_optimizer", domain, {**FAST, "budget": 20})
-    try:
+    with searching(domain, budget=20) as (procs, opt):
         probe.wait_for(lambda: states and states[-1][1].evaluations >= 2
                        and states[-1][1].phase in ("settling", "measuring"), 120,
                        "a candidate under way after two measurements", procs + [opt])
@@ -128,6 +127,3 @@ def test_stopping_the_optimizer_leaves_the_best_gait_in_force(domain, probe):
         assert opt.proc.returncode == 0, opt.output()[-2000:]
         assert "left the robot on the best gait" in opt.output()
         assert close(publisher_gait(probe), best)
-    finally:
-        for p in [opt] + procs:
-            p.stop()
