@@ -1,0 +1,236 @@
+"""What the pump pays: the hydraulic chain from the supply to the joint, per cylinder and sample.
+
+SCalf's cylinders are valve controlled: every cylinder that moves draws oil from the pressure line
+at the supply pressure, whether it does positive work, brakes a falling leg or moves against no
+load, and its servo valve throttles the difference into heat. The paper counts the joint side
+only (Eq. 34-37); this module adds the supply side. Pure numpy; every array broadcasts, the
+actuator axis last (index 0 the hip cylinder, 1 the knee cylinder).
+
+Conventions (the package's, see docs/errata.md for Eq. 44): a **force** ``f`` is positive in
+tension (the cylinder pulls), the **piston velocity** ``c_dot`` is positive when the cylinder
+extends. The hydraulic force that the chambers exert, positive pushing, is
+``F_h = p_A A_A - p_B A_B = -f + f_f(c_dot)``: the force on the load plus the friction the seals
+take (Eq. 35, ``f_f`` of the sign of ``c_dot``).
+
+Chamber pressures are the steady state of a critically centred, symmetric servo valve on an
+asymmetric cylinder (alpha = A_B / A_A):
+
+* extending: ``p_B - p_t = alpha^2 (p_s - p_A)``, so
+  ``p_A = (F_h + A_B (p_t + alpha^2 p_s)) / (A_A + alpha^2 A_B)``;
+* retracting: ``p_A - p_t = (p_s - p_B) / alpha^2``, so
+  ``p_B = (p_t A_A + p_s A_A / alpha^2 - F_h) / (A_A / alpha^2 + A_B)``.
+
+At rest the extending form is used (no flow: only leakage is paid). A sample whose meter-in
+chamber would need more than the supply pressure, or whose chamber would fall to 0 Pa or below
+(cavitation), is **beyond supply**: counted, its powers still finite.
+
+Flow from the supply: ``A_A c_dot`` extending, ``A_B |c_dot|`` retracting, plus each valve's
+internal leakage. Power from the supply ``p_s Q`` splits, to rounding, into
+``F_h c_dot`` (the load's power, signed: braking is negative, plus friction) + the meter-in loss
++ the meter-out loss + the return line's share ``p_t Q_out`` + the leakage ``p_s Q_leak``.
+
+Supply modes (the pump):
+
+* ``pressure_compensated`` (SCalf: a variable-displacement pump holding p_s): it delivers the flow
+  drawn at p_s;
+* ``fixed_displacement``: ``pump_flow`` at p_s always; what the cylinders do not draw goes over
+  the relief valve (its loss);
+* ``load_sensing``: p_s(t) is the highest pressure any cylinder's meter-in chamber needs plus
+  ``load_sensing_margin`` (the meter-in valve drop of that cylinder), never below
+  ``load_sensing_min_pressure`` nor above ``supply_pressure``; leakage scales with sqrt(p_s(t)).
+
+The shaft power is the pump's hydraulic power divided by ``pump_efficiency``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Tuple
+
+import numpy as np
+
+from .errors import InvalidParameterError
+
+SUPPLY_MODES = ("pressure_compensated", "fixed_displacement", "load_sensing")
+
+
+@dataclass(frozen=True)
+class SupplyParameters:
+    """The hydraulic supply and the cylinders' areas (config ``robot.hydraulics.*``, SI)."""
+
+    supply_mode: str = "pressure_compensated"
+    supply_pressure: float = 21.0e6                 # p_s, Pa
+    return_pressure: float = 0.5e6                  # p_t, Pa
+    piston_diameter: Tuple[float, float] = (0.040, 0.040)   # bore, m (hip, knee)
+    rod_diameter: Tuple[float, float] = (0.025, 0.025)      # m
+    leakage_flow: Tuple[float, float] = (5.0e-6, 5.0e-6)    # per valve at p_s, m^3/s
+    pump_flow: float = 1.0e-3                       # fixed_displacement, m^3/s
+    load_sensing_margin: float = 2.0e6              # Pa
+    load_sensing_min_pressure: float = 5.0e6        # Pa
+    pump_efficiency: float = 0.85
+
+    def __post_init__(self) -> None:
+        validate_supply(self)
+
+    @property
+    def piston_area(self) -> np.ndarray:
+        """A_A, the piston side, m^2 (per cylinder kind)."""
+        return np.pi / 4.0 * np.asarray(self.piston_diameter, dtype=float) ** 2
+
+    @property
+    def rod_side_area(self) -> np.ndarray:
+        """A_B, the annulus on the rod side, m^2."""
+        d, r = (np.asarray(v, dtype=float) for v in (self.piston_diameter, self.rod_diameter))
+        return np.pi / 4.0 * (d ** 2 - r ** 2)
+
+    @property
+    def area_ratio(self) -> np.ndarray:
+        """alpha = A_B / A_A."""
+        return self.rod_side_area / self.piston_area
+
+    def force_limits(self) -> Tuple[np.ndarray, np.ndarray]:
+        """(push, pull) the supply can give at rest, N, positive: p_s A_A - p_t A_B and
+        p_s A_B - p_t A_A (the package's compression and tension limits)."""
+        ps, pt = self.supply_pressure, self.return_pressure
+        a, b = self.piston_area, self.rod_side_area
+        return ps * a - pt * b, ps * b - pt * a
+
+
+def validate_supply(p: SupplyParameters) -> None:
+    """The rules every supply must meet.
+
+    Raises:
+        InvalidParameterError: an unknown mode, a pressure <= 0 or p_t >= p_s, a rod as wide as
+            the piston or wider, a negative leakage or pump flow, an efficiency outside (0, 1].
+    """
+    if p.supply_mode not in SUPPLY_MODES:
+        raise InvalidParameterError("hydraulics.supply_mode", p.supply_mode,
+                                    f"must be one of {', '.join(SUPPLY_MODES)}")
+    for name in ("supply_pressure", "return_pressure", "load_sensing_min_pressure"):
+        value = float(getattr(p, name))
+        if not (np.isfinite(value) and value > 0):
+            raise InvalidParameterError(f"hydraulics.{name}", value, "must be a pressure > 0 Pa")
+    if not p.return_pressure < p.supply_pressure:
+        raise InvalidParameterError("hydraulics.return_pressure", p.return_pressure,
+                                    f"must be below the supply pressure {p.supply_pressure:g} Pa")
+    if not (np.isfinite(p.load_sensing_margin) and p.load_sensing_margin >= 0):
+        raise InvalidParameterError("hydraulics.load_sensing_margin", p.load_sensing_margin,
+                                    "must be a pressure >= 0 Pa")
+    bore, rod = (np.asarray(v, dtype=float) for v in (p.piston_diameter, p.rod_diameter))
+    if bore.shape != (2,) or rod.shape != (2,) or np.shape(p.leakage_flow) != (2,):
+        raise InvalidParameterError("hydraulics", "", "piston_diameter, rod_diameter and "
+                                    "leakage_flow need one value per joint (hip, knee)")
+    if not (np.all(np.isfinite(bore)) and np.all(bore > 0)):
+        raise InvalidParameterError("hydraulics.piston_diameter", list(bore), "must be > 0 m")
+    if not (np.all(np.isfinite(rod)) and np.all(rod >= 0) and np.all(rod < bore)):
+        raise InvalidParameterError("hydraulics.rod_diameter", list(rod),
+                                    "must be >= 0 m and narrower than the piston")
+    leak = np.asarray(p.leakage_flow, dtype=float)
+    if not (np.all(np.isfinite(leak)) and np.all(leak >= 0)):
+        raise InvalidParameterError("hydraulics.leakage_flow", list(leak), "must be >= 0 m^3/s")
+    if not (np.isfinite(p.pump_flow) and p.pump_flow >= 0):
+        raise InvalidParameterError("hydraulics.pump_flow", p.pump_flow, "must be >= 0 m^3/s")
+    if not (np.isfinite(p.pump_efficiency) and 0 < p.pump_efficiency <= 1):
+        raise InvalidParameterError("hydraulics.pump_efficiency", p.pump_efficiency,
+                                    "must lie in (0, 1]")
+
+
+@dataclass
+class SupplyChain:
+    """Per cylinder and sample (shape of the inputs), W and Pa; ``*_total`` per sample (the
+    actuator axes summed) for the pump."""
+
+    pressure_a: np.ndarray
+    pressure_b: np.ndarray
+    supply_pressure: np.ndarray      # p_s at each sample (load sensing: p_s(t)), broadcastable
+    supply_flow: np.ndarray          # m^3/s drawn from the pressure line (leakage included)
+    supply_power: np.ndarray         # p_s Q
+    load_power: np.ndarray           # -f c_dot: what the load got, signed (braking < 0)
+    friction_power: np.ndarray       # f_f c_dot >= 0
+    meter_in_loss: np.ndarray
+    meter_out_loss: np.ndarray
+    return_power: np.ndarray         # p_t Q_out: what the return line carries away
+    leakage_power: np.ndarray
+    beyond_supply: np.ndarray        # bool: the force needs more than p_s, or a chamber cavitates
+    pump_power: np.ndarray           # per sample: the pump's hydraulic output, W
+    relief_loss: np.ndarray          # per sample: fixed_displacement's surplus over relief, W
+    shaft_power: np.ndarray          # per sample: pump_power / efficiency, W
+    flow_deficit: np.ndarray         # per sample: bool, the cylinders drew more than pump_flow
+
+    @property
+    def valve_loss(self) -> np.ndarray:
+        """Throttling in the valves: meter-in + meter-out, W."""
+        return self.meter_in_loss + self.meter_out_loss
+
+
+def supply_chain(p: SupplyParameters, piston_velocity, force, friction_force) -> SupplyChain:
+    """The chain for arrays of shape (..., n_legs, 2): the leading axes are samples (or gaits),
+    the last two the robot's cylinders, which one pump feeds; see the module's doc.
+
+    Raises:
+        InvalidParameterError: arrays with fewer than two axes or a last axis other than 2.
+    """
+    v = np.asarray(piston_velocity, dtype=float)
+    f = np.asarray(force, dtype=float)
+    ff = np.asarray(friction_force, dtype=float)
+    if v.ndim < 2 or v.shape[-1] != 2:
+        raise InvalidParameterError("piston_velocity", list(v.shape),
+                                    "must have the shape (..., n_legs, 2)")
+    a, b, alpha = p.piston_area, p.rod_side_area, p.area_ratio
+    pt = p.return_pressure
+    hydraulic = -f + ff                                   # F_h, pushing positive
+    if p.supply_mode == "load_sensing":
+        ps = _load_sensing_pressure(p, v, hydraulic)[..., None, None]
+        leak_flow = np.asarray(p.leakage_flow) * np.sqrt(ps / p.supply_pressure)
+    else:
+        ps = np.asarray(p.supply_pressure, dtype=float)
+        leak_flow = np.broadcast_to(np.asarray(p.leakage_flow, dtype=float), v.shape)
+    extending = v >= 0
+    a2 = alpha ** 2
+    pa_ext = (hydraulic + b * (pt + a2 * ps)) / (a + a2 * b)
+    pb_ext = pt + a2 * (ps - pa_ext)
+    pb_ret = (pt * a + ps * a / a2 - hydraulic) / (a / a2 + b)
+    pa_ret = pt + (ps - pb_ret) / a2
+    pa = np.where(extending, pa_ext, pa_ret)
+    pb = np.where(extending, pb_ext, pb_ret)
+    speed = np.abs(v)
+    q_in = np.where(extending, a * speed, b * speed)      # into the meter-in chamber
+    q_out = np.where(extending, b * speed, a * speed)     # out of the meter-out chamber
+    p_in = np.where(extending, pa, pb)
+    p_out = np.where(extending, pb, pa)
+    moving = speed > 0
+    beyond = moving & ((p_in > ps) | (np.minimum(pa, pb) <= 0.0))
+    flow = q_in + leak_flow
+    supply_power = ps * flow
+    leakage = ps * leak_flow
+    meter_in = (ps - p_in) * q_in
+    meter_out = (p_out - pt) * q_out
+    ret = pt * q_out
+    load = -f * v
+    friction = ff * v
+    total = supply_power.sum(axis=(-2, -1))
+    drawn = flow.sum(axis=(-2, -1))
+    if p.supply_mode == "fixed_displacement":
+        pump = np.broadcast_to(p.supply_pressure * p.pump_flow, total.shape).astype(float)
+        relief = np.maximum(pump - total, 0.0)
+        deficit = drawn > p.pump_flow
+    else:
+        pump, relief, deficit = total, np.zeros_like(total), np.zeros(total.shape, dtype=bool)
+    return SupplyChain(pressure_a=pa, pressure_b=pb, supply_pressure=ps, supply_flow=flow,
+                       supply_power=supply_power, load_power=load, friction_power=friction,
+                       meter_in_loss=meter_in, meter_out_loss=meter_out, return_power=ret,
+                       leakage_power=leakage, beyond_supply=beyond, pump_power=pump,
+                       relief_loss=relief, shaft_power=pump / p.pump_efficiency,
+                       flow_deficit=deficit)
+
+
+def _load_sensing_pressure(p: SupplyParameters, v, hydraulic) -> np.ndarray:
+    """p_s(t): the highest meter-in pressure any moving cylinder needs with the margin as its
+    valve drop, plus the margin, within [load_sensing_min_pressure, supply_pressure]."""
+    a, b, alpha = p.piston_area, p.rod_side_area, p.area_ratio
+    m, pt = p.load_sensing_margin, p.return_pressure
+    need_ext = (hydraulic + b * pt + alpha ** 2 * b * m) / a       # p_A with p_s = p_A + m
+    need_ret = (pt * a + m * a / alpha ** 2 - hydraulic) / b       # p_B with p_s = p_B + m
+    need = np.where(v >= 0, need_ext, need_ret) + m
+    need = np.where(np.abs(v) > 0, need, -np.inf)
+    highest = need.max(axis=(-2, -1))
+    return np.clip(highest, p.load_sensing_min_pressure, p.supply_pressure)
