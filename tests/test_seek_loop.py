@@ -146,3 +146,14 @@ def test_a_user_pause_holds_the_gait_before_the_search_until_one_is_measured(mak
     loop.pause(True)
     bus.tick()
     assert loop.phase == "paused" and same_gait(bus.gait, gait) and loop.seeker.best is None
+
+
+def test_a_speed_no_gait_reaches_starts_no_search(robot, gait):
+    from scalf_energy_ros.seek.seeker import SeekError
+
+    def unreachable(start):
+        raise SeekError("no feasible gait reaches 9 m/s inside the config's optimize box")
+    loop = SeekLoop(unreachable, RULE)
+    bus = Robot(loop, gait)
+    assert bus.tick() is None
+    assert loop.phase == "done" and "9 m/s" in loop.reason and bus.commands == []

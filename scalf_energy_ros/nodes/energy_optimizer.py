@@ -22,7 +22,7 @@ from ..live.parameters import ENERGY_OPTIMIZER
 from ..model.params import GAIT_PARAMETER_NAMES, Gait
 from ..seek.evaluation import EvaluationRule
 from ..seek.loop import DONE, PAUSED, Estimate, SeekLoop, same_gait
-from ..seek.seeker import EnergySeeker
+from ..seek.seeker import EnergySeeker, SeekError
 from ..seek.space import SearchSpace, parse_params
 from ..studies.optimize import bounds_from_params
 from .common import (COMMAND_QOS, LATCHED_QOS, config_defaults, declare_robot_parameters,
@@ -78,6 +78,9 @@ class EnergyOptimizer(Node):
         bounds = bounds_from_params(self._config)
         space = SearchSpace(self.robot, start, bounds, self._target(), g("support_model"),
                             self._params)
+        if not space.reachable():
+            raise SeekError(f"no feasible gait reaches {space.velocity:g} m/s inside the "
+                            f"config's optimize box: no search")
         priors = [("in force", {n: float(getattr(start, n)) for n in self._params})]
         if g("model_prior"):
             from ..studies.optimize import optimize_gait
@@ -124,6 +127,9 @@ class EnergyOptimizer(Node):
 
     def _log_change(self) -> None:
         loop = self.loop
+        if loop.phase == DONE and loop.seeker is None:
+            self.get_logger().error(loop.reason)
+            return
         if loop.phase in (PAUSED, DONE):
             best = loop.seeker.best if loop.seeker else None
             g = best.gait if best else None

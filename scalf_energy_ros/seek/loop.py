@@ -22,7 +22,7 @@ from typing import Callable, List, Optional
 
 from ..model.params import GAIT_PARAMETER_NAMES, Gait
 from .evaluation import Cycle, EvaluationRule, judge
-from .seeker import EnergySeeker, Trial
+from .seeker import EnergySeeker, SeekError, Trial
 
 WAITING, COMMANDING, SETTLING, MEASURING, PAUSED, DONE = (
     "waiting", "commanding", "settling", "measuring", "paused", "done")
@@ -151,7 +151,11 @@ class SeekLoop:
                 return None
             if self.seeker is None:
                 self.start_gait = self.start_gait or self.gait_in_force
-                self.seeker = self.make_seeker(self.start_gait)
+                try:
+                    self.seeker = self.make_seeker(self.start_gait)
+                except SeekError as exc:          # no feasible gait reaches the speed: no search
+                    self.phase, self.reason = DONE, str(exc)
+                    return None
             self._next()
         elif self.phase == MEASURING and len(self._cycles) >= (self.rule.settle_cycles
                                                                 + self.rule.eval_cycles):
@@ -179,7 +183,11 @@ class SeekLoop:
         if self.seeker.done:
             self._hold(DONE, f"budget of {self.seeker.budget} evaluations spent", None)
             return
-        self.trial = self.seeker.ask()
+        try:
+            self.trial = self.seeker.ask()
+        except SeekError as exc:                  # the box holds no feasible gait any more
+            self._hold(DONE, str(exc), None)
+            return
         self.phase, self._cycles = COMMANDING, []
         self._command = self.trial.gait
 
