@@ -254,3 +254,14 @@ def test_no_samples_is_no_reasons(robot):
     rules = SampleRules(robot, SensorPathConfig())
     out = rules.cylinder_reasons(np.empty(0), np.empty((0, 4, 2)), np.empty((0, 4, 2)))
     assert out.shape == (0,)
+
+
+def test_a_swing_exactly_at_its_limit_is_allowed(robot, gait):
+    """beta 0.8 at T 0.5 s swings (1 - 0.8) 0.5 = 0.09999999999999998 s in floating point: it is
+    at the 0.1 s limit, not below it (it was refused with 'a swing of 0.1000 s, shorter than
+    0.1000 s'); a swing really below the limit still is not."""
+    from scalf_energy_ros.model.feasibility import check_feasible, swing_time_ok
+    at = gait.replace(duty_cycle=0.8)
+    assert (1 - 0.8) * 0.5 < 0.1 and swing_time_ok(robot, at)
+    check_feasible(robot, at, "paper")
+    assert not swing_time_ok(robot, gait.replace(duty_cycle=0.8001))

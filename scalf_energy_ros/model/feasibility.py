@@ -65,13 +65,18 @@ def feasibility(robot: RobotParameters, gait: Gait, samples: int = FEASIBILITY_S
     return ok.reshape(g.shape), reason.reshape(g.shape)
 
 
+LIMIT_ROUNDING = 1e-9     # relative: a value this close to a limit is at the limit
+
+
 def swing_time_ok(robot: RobotParameters, gait: Gait, rate: Optional[float] = None) -> np.ndarray:
-    """(1 - beta) T >= min_swing_time, and >= min_swing_setpoints / rate at a given rate."""
+    """(1 - beta) T >= min_swing_time, and >= min_swing_setpoints / rate at a given rate; a
+    swing equal to the limit up to rounding (``LIMIT_ROUNDING``) is at the limit, not below it
+    (beta 0.8 at T 0.5 s is (1 - 0.8) 0.5 = 0.09999999999999998 s in floating point)."""
     swing = (1.0 - np.asarray(gait.duty_cycle, dtype=float)) * np.asarray(gait.gait_cycle, float)
     need = robot.limits.min_swing_time
     if rate is not None:
         need = max(need, robot.limits.min_swing_setpoints / float(rate))
-    return swing >= need
+    return swing >= need * (1.0 - LIMIT_ROUNDING)
 
 
 def _feasibility(robot: RobotParameters, g: Gait, samples: int, rate: Optional[float]):
