@@ -102,3 +102,18 @@ def test_reproduce_json_and_report(tmp_path):
     for n in (5, 6, 7, 8):
         png = tmp_path / f"table_{n}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_version_is_the_packages():
+    """--version prints the version package.xml and setup.py give (issue 24)."""
+    import re
+    import subprocess
+    import sys
+    from scalf_energy_ros import __version__
+    r = subprocess.run([sys.executable, "-m", "scalf_energy_ros.cli", "--version"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and r.stdout.strip() == f"scalf-energy {__version__}"
+    root = __import__("pathlib").Path(__file__).resolve().parents[1]
+    assert re.search(rf"<version>{re.escape(__version__)}</version>",
+                     (root / "package.xml").read_text())
+    assert f'version="{__version__}"' in (root / "setup.py").read_text()

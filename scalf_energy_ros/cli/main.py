@@ -27,6 +27,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = OneLineParser(
         prog="scalf-energy",
         description="Energy model of the hydraulic quadruped SCalf (Yang et al., 2019).")
+    from .. import __version__
+    parser.add_argument("--version", action="version", version=f"scalf-energy {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for module in (predict, reproduce, sweep, optimize):
         module.register(sub)
