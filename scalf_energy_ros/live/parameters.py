@@ -169,8 +169,9 @@ ENERGY_MONITOR = (
 
 BAG_RECORDER = (
     Param("out", str, "", "bag directory to create (must not exist; '': `scalf_<date>_<time>`)"),
-    Param("topics", list, [], "topics to record, relative ones in the node's namespace "
-          "([]: the package's eight; ['']: every topic of a known type)"),
+    Param("topics", list, [], "topics to record, relative ones in the node's namespace ([]: the "
+          "package's ten, `topics.RECORDED`; ['']: every topic of a known type); requested "
+          "topics not seen after `report_missing_after` are warned about, the defaults are not"),
     Param("storage", str, "mcap", "storage plugin", choices=("mcap", "sqlite3")),
     Param("flush_interval", float, 0.5, "s between durability points (what a hard kill can "
           "lose)", 0.01, 60.0, live=True),

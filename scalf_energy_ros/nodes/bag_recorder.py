@@ -53,6 +53,7 @@ class BagRecorder(Node):
         g = v.__getitem__
         out = g("out") or f"scalf_{time.strftime('%Y%m%d_%H%M%S')}"
         ns = self.get_namespace()
+        self._requested = bool(g("topics"))      # the user named them (else: the defaults)
         self.topics = [in_namespace(t, ns) for t in (g("topics") or DEFAULT_TOPICS) if t]
         self.error: Optional[OSError] = None
         try:
@@ -119,10 +120,14 @@ class BagRecorder(Node):
         self.destroy_timer(self._missing_timer)
         self._discover()
         self.missing_reported = [t for t in self.topics if t not in self.subs]
-        if self.missing_reported:
-            self.get_logger().warn("not recording yet (no publisher seen): "
-                                   + ", ".join(self.missing_reported)
-                                   + "; they are added as soon as they appear")
+        if not self.missing_reported:
+            return
+        text = ("not recording yet (no publisher seen): " + ", ".join(self.missing_reported)
+                + "; they are added as soon as they appear")
+        if self._requested:
+            self.get_logger().warn(text)
+        else:                     # the defaults: a robot without odometry or contacts is normal
+            self.get_logger().debug(text)
 
     def _apply(self, params) -> None:
         for p in params:
