@@ -8,6 +8,11 @@ the ratio and the peak RSS of each process. Both children tune the allocator as 
 ``scalf-energy`` command does (scalf_energy_ros/runtime.py).
 
     .venv/bin/python benchmarks/bag.py [--messages 1000000] [--storage mcap,sqlite3]
+                                       [--odometry HZ]
+
+``--odometry 100`` interleaves nav_msgs/Odometry at 100 Hz (as the twin publishes it) with the
+samples: the analysis then consumes two topics through its log-time merge (bag/merge.py), and the
+rates count every message of the bag on both sides.
 """
 from __future__ import annotations
 
@@ -23,7 +28,7 @@ import numpy as np
 ROLE = "--child"
 
 
-def write_bag(path: pathlib.Path, n: int, storage: str) -> None:
+def write_bag(path: pathlib.Path, n: int, storage: str, odometry: float = 0.0) -> int:
     """N CylinderState messages; serialized once, stamps and values patched in the bytes."""
     from scalf_energy_ros.live.wire import layout_of
     from scalf_energy_ros.bag.typestore import CYLINDER_STATE, typestore
@@ -43,6 +48,10 @@ def write_bag(path: pathlib.Path, n: int, storage: str) -> None:
     lay = layout_of(template.tobytes())
     w = DurableBagWriter(path, storage, flush_interval=1e9)
     w.add_topic("/scalf/cylinder_states", CYLINDER_STATE)
+    every = int(round(500.0 / odometry)) if odometry else 0     # samples per odometry message
+    if every:
+        w.add_topic("/scalf/odom", "nav_msgs/msg/Odometry")
+    written = 0
     block = 10_000
     for start in range(0, n, block):
         idx = np.arange(start, min(n, start + block))
@@ -53,9 +62,31 @@ def write_bag(path: pathlib.Path, n: int, storage: str) -> None:
         k = idx % period
         rows[:, lay.length_at:lay.length_at + 64] = length[k].reshape(-1, 8).view(np.uint8)
         rows[:, lay.force_at:lay.force_at + 64] = force[k].reshape(-1, 8).view(np.uint8)
-        for i, row in zip(stamp_ns, rows):
+        for j, (i, row) in zip(idx, zip(stamp_ns, rows)):
             w.write("/scalf/cylinder_states", int(i), row.tobytes())
+            written += 1
+            if every and j % every == 0:
+                w.write("/scalf/odom", int(i) + 1, _odometry(st, int(i), float(j) * 0.002))
+                written += 1
     w.close()
+    return written
+
+
+def _odometry(st, stamp_ns: int, x: float) -> bytes:
+    T = st.types
+    msg = T["nav_msgs/msg/Odometry"](
+        header=T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](
+            sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000), frame_id="odom"),
+        child_frame_id="base_link",
+        pose=T["geometry_msgs/msg/PoseWithCovariance"](pose=T["geometry_msgs/msg/Pose"](
+            position=T["geometry_msgs/msg/Point"](x=x, y=0.0, z=0.0),
+            orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0)),
+            covariance=np.zeros(36)),
+        twist=T["geometry_msgs/msg/TwistWithCovariance"](twist=T["geometry_msgs/msg/Twist"](
+            linear=T["geometry_msgs/msg/Vector3"](x=1.0, y=0.0, z=0.0),
+            angular=T["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.0)),
+            covariance=np.zeros(36)))
+    return bytes(st.serialize_cdr(msg, "nav_msgs/msg/Odometry"))
 
 
 def child(kind: str, path: str) -> None:
@@ -76,8 +107,11 @@ def child(kind: str, path: str) -> None:
                 st.deserialize_cdr(raw, conn.msgtype)
                 n += 1
     else:
-        n = analyze_bag(path, robot).summary["samples_used"]
+        s = analyze_bag(path, robot).summary
     seconds = time.perf_counter() - start
+    if kind != "baseline":
+        with Reader(path) as r:        # every message of the bag, as the baseline counts them
+            n = sum(c.msgcount for c in r.connections) if s["samples_used"] else 0
     # peak RSS of this process since exec (ru_maxrss of a child would include the parent's
     # memory at fork time)
     hwm = next(int(line.split()[1]) for line in open("/proc/self/status")
@@ -102,15 +136,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--messages", type=int, default=1_000_000)
     parser.add_argument("--storage", default="mcap,sqlite3")
+    parser.add_argument("--odometry", type=float, default=0.0, metavar="HZ",
+                        help="interleave odometry at this rate (default 0: none)")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="scalf_bag_bench_") as tmp:
         for storage in args.storage.split(","):
             bag = pathlib.Path(tmp) / f"bench_{storage}"
             t0 = time.perf_counter()
-            write_bag(bag, args.messages, storage)
+            total = write_bag(bag, args.messages, storage, args.odometry)
             size = sum(f.stat().st_size for f in bag.iterdir()) / 2 ** 20
             print(f"{storage}: wrote {args.messages:,} CylinderState messages "
-                  f"({size:.0f} MiB) in {time.perf_counter() - t0:.1f} s")
+                  f"({total - args.messages:,} odometry) ({size:.0f} MiB) in "
+                  f"{time.perf_counter() - t0:.1f} s")
             base = run_child("baseline", bag)
             ours = run_child("analyze", bag)
             for name, (n, s, rss) in (("rosbags read + deserialize_cdr", base),

@@ -118,7 +118,8 @@ def make_long_bag(path, robot, gait, messages, storage="mcap", *, rate=1000.0, s
 # -- the same recording in other writers' layouts ------------------------------------------------
 def rewrite_mcap(src_file, dst_dir, *, chunk_size, compression="none", message_zstd=False):
     """``src_file``'s messages, in their order, rewritten by the ``mcap`` package's writer into
-    a new bag directory (chunk size and chunk compression as given; with ``message_zstd``
+    a new bag directory (chunk size and chunk compression as given, ``chunk_size=None``: no
+    chunks, every message a top-level record; with ``message_zstd``
     every message zstd-compressed, rosbag2's message mode). Returns the directory."""
     import pathlib
     import zstandard
@@ -129,7 +130,7 @@ def rewrite_mcap(src_file, dst_dir, *, chunk_size, compression="none", message_z
     name = f"{dst_dir.name}_0.mcap"
     zc = zstandard.ZstdCompressor()
     with open(src_file, "rb") as fi, open(dst_dir / name, "wb") as fo:
-        w = Writer(fo, chunk_size=chunk_size,
+        w = Writer(fo, chunk_size=chunk_size or 1 << 20, use_chunking=chunk_size is not None,
                    compression={"none": CompressionType.NONE, "zstd": CompressionType.ZSTD,
                                 "lz4": CompressionType.LZ4}[compression])
         w.start(profile="ros2", library="tests")

@@ -27,6 +27,7 @@ LAYOUTS = {
     "zstd_chunks": dict(chunk_size=256 << 10, compression="zstd"),
     "lz4_chunks": dict(chunk_size=512 << 10, compression="lz4"),
     "zstd_messages": dict(chunk_size=1 << 20, message_zstd=True),
+    "unchunked": dict(chunk_size=None),        # every message a top-level record
 }
 
 

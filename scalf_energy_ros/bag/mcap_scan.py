@@ -25,6 +25,7 @@ _U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
 # says it decompresses to more is reported and skipped before anything is decompressed, so a
 # 32 kB "decompression bomb" costs 32 kB.
 MAX_CHUNK_BYTES = 64 << 20
+GROUP_MESSAGES = 4096        # top-level (unchunked) message records that form one group
 
 
 @dataclass
@@ -61,6 +62,8 @@ class McapScan:
     bytes_total: int = 0
     bytes_done: int = 0
     complete: bool = False   # a footer was reached
+    group: int = 0           # the piece of the file the last batches came from (see merge.py):
+    _loose: int = 0          # a chunk, or up to GROUP_MESSAGES top-level message records
 
 
 def _string(buf, pos):
@@ -131,6 +134,8 @@ def _records(f, size: int, state: McapScan, progress) -> Iterator[tuple]:
             body = memoryview(f.read(min(end, size) - pos - 9))
             if op == OP_CHUNK:
                 batches = _chunk(body, 0, len(body), pos, state, partial=truncated)
+                state.group += 1
+                state._loose = 0
                 if batches:
                     yield state, batches
             elif truncated:
@@ -140,6 +145,9 @@ def _records(f, size: int, state: McapScan, progress) -> Iterator[tuple]:
             else:
                 ch, = _U16.unpack_from(body, 0)
                 log, = _U64.unpack_from(body, 6)
+                if state._loose % GROUP_MESSAGES == 0:
+                    state.group += 1
+                state._loose += 1
                 yield state, [MessageBatch(ch, np.array([log], np.int64), np.array([22]),
                                            np.array([len(body) - 22]), body)]
         elif op == OP_FOOTER:

@@ -97,10 +97,21 @@ class LogTimeMerge:
         source = np.concatenate([np.full(len(b), i, np.int64) for i, b in enumerate(out)])
         index = np.concatenate([np.arange(len(b), dtype=np.int64) for b in out])
         order = np.lexsort((index, source, topic, log))   # last key first: log, topic, file
-        src, idx = source[order], index[order]
-        cut = np.flatnonzero(np.diff(src)) + 1             # a run: one source batch
-        for a, z in zip(np.r_[0, cut], np.r_[cut, src.size]):
-            yield _take(out[int(src[a])], idx[a:z])
+        src, idx, top = source[order], index[order], topic[order]
+        # pieces: one source batch each; a run (what is yielded): one topic, joined pieces
+        cut = (np.flatnonzero((np.diff(top) != 0) | (np.diff(src) != 0)) + 1).tolist()
+        starts, ends = [0] + cut, cut + [int(src.size)]
+        piece_topic, piece_src = top[starts].tolist(), src[starts].tolist()
+        run: List[RawBatch] = []
+        current = None
+        for a, z, t, b in zip(starts, ends, piece_topic, piece_src):
+            if run and t != current:
+                yield join(run)
+                run = []
+            run.append(_take(out[b], idx[a:z]))
+            current = t
+        if run:
+            yield join(run)
         self._released = int(log[order[-1]]) if self._released is None else max(
             self._released, int(log[order[-1]]))
 

@@ -233,7 +233,8 @@ def _mcap_batches(bag: Bag, path, wanted, progress) -> Iterator[RawBatch]:
 
 
 def _mcap_scan_batches(bag: Bag, path, wanted, progress, state) -> Iterator[RawBatch]:
-    for group, (state, raw) in enumerate(mcap_scan.scan(path, progress, state)):
+    for state, raw in mcap_scan.scan(path, progress, state):
+        group = state.group
         for b in raw:
             ch = state.channels.get(b.channel)
             if ch is None:
