@@ -40,6 +40,20 @@ def run_measured(cmd, timeout=120):
     return p.returncode, out[0].decode(), err[0].decode(), usage.ru_maxrss / 1024
 
 
+def analyze_with_peak(bag, tmp_path):
+    """``scalf-energy analyze BAG`` in a child that reports its own peak RSS (VmHWM, MB) at exit
+    (wait4's ru_maxrss would include the parent's memory at the fork: pytest's, ~400 MB)."""
+    report = tmp_path / "vmhwm"
+    code = ("import atexit, sys\n"
+            f"def hwm():\n    open({str(report)!r}, 'w').write(next(l for l in "
+            "open('/proc/self/status') if l.startswith('VmHWM:')).split()[1])\n"
+            "atexit.register(hwm)\n"
+            "from scalf_energy_ros.cli.main import main\n"
+            f"raise SystemExit(main(['analyze', {str(bag)!r}]))\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    return r.returncode, r.stdout, r.stderr, int(report.read_text()) / 1024.0
+
+
 def one_error_last(err: str) -> str:
     lines = [line for line in err.splitlines() if line.strip()]
     errors = [line for line in lines if line.startswith("scalf-energy: error:")]
@@ -292,7 +306,7 @@ def test_a_chunk_bomb_that_states_its_size_costs_nothing(tmp_path, kind):
     assert len(frame) < 5 << 20
     bomb = tmp_path / "bomb.mcap"
     _mcap_with_chunk(bomb, kind, frame, 100)
-    status, out, err, peak = run_measured(CLI + ["analyze", str(bomb)])
+    status, out, err, peak = analyze_with_peak(bomb, tmp_path)
     line = one_error_last(err)
     assert status == 2 and "unreadable chunk" in line and "more than 100 bytes" in line
     assert peak < 400, f"peak RSS {peak:.0f} MB"
