@@ -48,9 +48,13 @@ class TwinEvaluator:
         bag = self.bags / f"trial_{trial.number:03d}"
         if bag.exists():
             shutil.rmtree(bag)
-        run, summary = measure_gait(self.robot, self.physics, trial.gait,
-                                    self.space.support_model, self.duration(trial), bag,
-                                    start=self.start, progress=progress, **self.noise)
+        try:
+            run, summary = measure_gait(self.robot, self.physics, trial.gait,
+                                        self.space.support_model, self.duration(trial), bag,
+                                        start=self.start, progress=progress, **self.noise)
+        finally:                      # interrupted mid-trial too: no half-written bag is left
+            if not self.keep_bags:
+                shutil.rmtree(bag, ignore_errors=True)
         failure: Optional[str] = f"fell: {run.fell}" if run.fell else None
         ev = judge(cycles_of(summary["cycles"]), self.space.velocity, self.rule,
                    samples_used=summary.get("samples_used") or 0,
@@ -59,6 +63,4 @@ class TwinEvaluator:
                       "predicted_energy_cost_j_per_m": summary["predicted_energy_cost_j_per_m"],
                       "simulated_s": summary["simulated_s"], "wall_s": summary["wall_s"]}
         trial.predicted_energy_cost = summary["predicted_energy_cost_j_per_m"]
-        if not self.keep_bags:
-            shutil.rmtree(bag, ignore_errors=True)
         return ev
