@@ -117,3 +117,17 @@ def test_version_is_the_packages():
     assert re.search(rf"<version>{re.escape(__version__)}</version>",
                      (root / "package.xml").read_text())
     assert f'version="{__version__}"' in (root / "setup.py").read_text()
+
+
+def test_the_demo_figure_shows_the_measured_cost():
+    """demo_power.png's energy-cost axis spans what was measured, not only the model +-10 %
+    (the twin measures 770-990 J/m against a model of 660: the measured curve was off the
+    scale; issue 24 item 1)."""
+    import numpy as np
+    from scalf_energy_ros.plots.live import cost_axis_limits
+    cost = np.r_[[np.nan] * 20, np.linspace(990.0, 770.0, 200), [3000.0]]   # a start-up spike
+    predicted = np.full(cost.size, 660.06)
+    lo, hi = cost_axis_limits(cost, predicted)
+    assert lo <= 660.06 and hi >= 990.0 and hi < 3000.0
+    assert cost_axis_limits([np.nan], [0.0]) is None
+    assert cost_axis_limits([np.nan], [660.0]) == (0.9 * 660.0, 1.1 * 660.0)

@@ -9,6 +9,22 @@ import numpy as np
 LEGS = ("rf", "lf", "rh", "lh")
 
 
+def cost_axis_limits(cost, predicted):
+    """The energy-cost panel's y-range: the measured values (1st to 99th percentile: a start-up
+    spike does not squeeze the rest) and the model's, 10 % beyond; None when there is nothing.
+    (It was the model +-10 %, which left the twin's measured 770-990 J/m off the scale.)"""
+    measured = np.asarray(cost, dtype=float)
+    measured = measured[np.isfinite(measured) & (measured > 0)]
+    model = np.asarray(predicted, dtype=float)
+    model = model[np.isfinite(model) & (model > 0)]
+    spans = [np.percentile(measured, [1, 99])] if measured.size else []
+    spans += [[model.min(), model.max()]] if model.size else []
+    if not spans:
+        return None
+    lo, hi = min(s[0] for s in spans), max(s[1] for s in spans)
+    return 0.9 * lo, 1.1 * hi
+
+
 def plot_demo_trace(trace, path: pathlib.Path) -> None:
     """Every /scalf/energy message: total and per-leg power, measured vs model energy cost.
 
@@ -31,12 +47,12 @@ def plot_demo_trace(trace, path: pathlib.Path) -> None:
     predicted = np.array([r[4] for r in trace])
     ax2.plot(t, cost, "-", label="measured E_cost (last whole cycles)")
     ax2.plot(t, predicted, "--", label="model E_cost (predict)")
-    ref = np.nanmax(predicted) if np.any(predicted > 0) else np.nanmax(cost)
-    if np.isfinite(ref) and ref > 0:
-        ax2.set_ylim(0.9 * ref, 1.1 * ref)
+    limits = cost_axis_limits(cost, predicted)
+    if limits is not None:
+        ax2.set_ylim(*limits)
     ax2.set_ylabel("energy cost (J/m)")
     ax2.set_xlabel("time (s)")
-    ax2.legend(loc="lower right", fontsize=8)
+    ax2.legend(loc="upper right", fontsize=8)
     ax2.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(path)
