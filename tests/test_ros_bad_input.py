@@ -69,7 +69,10 @@ def test_bad_inputs_over_dds(robot, gait, domain, probe):
     with NodeProcess("energy_monitor", domain, {"publish_rate": 100.0, "max_gap": 0.1}) as mon:
         probe.wait_for(lambda: pub.get_subscription_count() > 0 and energy, 60,
                        "the monitor to subscribe", [mon])
-        counted = lambda: energy[-1][1].samples_used + energy[-1][1].samples_rejected  # noqa: E731
+        offset = _until_the_monitor_hears_us(probe, pub, energy, diags, names, expected_rejects,
+                                             mon)
+        counted = lambda: (energy[-1][1].samples_used  # noqa: E731
+                           + energy[-1][1].samples_rejected - offset)
         for start in range(0, len(msgs), 25):
             for m in msgs[start:start + 25]:
                 pub.publish(m)
@@ -78,12 +81,13 @@ def test_bad_inputs_over_dds(robot, gait, domain, probe):
                            [mon])
         probe.wait_for(lambda: any(s.name.endswith("rejected samples") and
                                    s.level == DiagnosticStatus.WARN
-                                   for _, d in diags for s in d.status), 15,
-                       "a rejected-samples diagnostic", [mon])
+                                   for _, d in diags for s in d.status)
+                       and _reasons(diags) == expected_rejects, 15,
+                       "a rejected-samples diagnostic with every rejection", [mon])
         assert mon.proc.poll() is None, "the monitor crashed"
     last = energy[-1][1]
     assert last.samples_rejected == sum(expected_rejects.values())
-    assert last.samples_used == len(msgs) - sum(expected_rejects.values())
+    assert last.samples_used == len(msgs) + offset - sum(expected_rejects.values())
     assert last.gaps == 1
     for _, m in energy:
         for field in ("total_power", "energy", "energy_cost", "energy_cost_since_start",
@@ -99,3 +103,40 @@ def test_bad_inputs_over_dds(robot, gait, domain, probe):
     power = last.energy / (4.0 - 0.5)
     assert last.mean_power == pytest.approx(power, rel=0.02)
     assert "rejected CylinderState" in mon.output()
+
+
+def _reasons(diags) -> dict:
+    """The monitor's latest rejection counts by reason (its rejected-samples diagnostic)."""
+    for _, d in reversed(diags):
+        for st in d.status:
+            if st.name.endswith("rejected samples"):
+                return {kv.key: int(kv.value) for kv in st.values if kv.key != "total"
+                        and not kv.key.startswith("unknown")}
+    return {}
+
+
+def _until_the_monitor_hears_us(probe, pub, energy, diags, names, expected, mon) -> int:
+    """Best effort from the first message: the monitor's reader may match this writer a moment
+    after the writer sees the reader (discovery runs both ways), and what is sent in between is
+    lost (one full run of five lost the first batch of 25 and timed out). Warm-up messages with
+    a known defect (wrong array sizes) go until one is counted; then one sentinel with another
+    (a length out of range): once the diagnostics count it, every warm-up that arrived was
+    counted. Both go into ``expected``; returns how many messages were counted so."""
+    def bad(length):
+        m = CylinderState()
+        m.header.stamp = to_stamp(999.0)
+        m.name = list(names)
+        m.length, m.force = length, [0.0] * 8
+        return m
+    warm = bad([0.3] * 7)
+    probe.wait_for(lambda: pub.publish(warm) or (energy and energy[-1][1].samples_rejected > 0),
+                   30, "a first message to reach the monitor", [mon])
+    pub.publish(bad([0.9] + [0.3] * 7))
+    probe.wait_for(lambda: _reasons(diags).get("cylinder length out of range") == 1, 30,
+                   "the sentinel to be counted", [mon])
+    reasons = _reasons(diags)
+    warmed = reasons.get("arrays of different sizes", 0)
+    assert warmed >= 1 and sum(reasons.values()) == warmed + 1, reasons
+    expected["arrays of different sizes"] = expected.get("arrays of different sizes", 0) + warmed
+    expected["cylinder length out of range"] = expected.get("cylinder length out of range", 0) + 1
+    return warmed + 1
