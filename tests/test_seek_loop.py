@@ -31,7 +31,7 @@ class Robot:
         g = self.gait
         v = self.speed(g)
         self.loop.on_estimate(Estimate(
-            stamp=self.t, cycles_completed=self.cycles, cycles_without_odometry=self.no_odom,
+            cycles_completed=self.cycles, cycles_without_odometry=self.no_odom,
             gaps=self.gaps, samples_used=1000 * self.cycles, samples_rejected=self.rejected,
             cycle_start=self.t - g.gait_cycle, cycle_end=self.t, cycle_distance=v * g.gait_cycle,
             cycle_total_energy=self.cost(g) * v * g.gait_cycle, **change), self.t)

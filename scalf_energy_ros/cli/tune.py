@@ -9,7 +9,12 @@ import pathlib
 import sys
 import time
 
+from ..seek.evaluation import EvaluationRule
+from ..seek.seeker import DEFAULT_BUDGET
+from ..seek.space import DEFAULT_PARAMS
 from .common import add_config_option, dump_json, fail, integer, number
+
+_RULE = EvaluationRule()     # the measurement's defaults, stated once (seek/evaluation.py)
 
 
 def register(sub) -> None:
@@ -25,9 +30,9 @@ def register(sub) -> None:
     p.add_argument("--objective", choices=("joint",), default="joint",
                    help="what is minimised: 'joint', the paper's energy at the joints "
                         "(default joint)")
-    p.add_argument("--budget", type=integer(1, 10_000), default=30, metavar="N",
-                   help="gaits measured on the twin at most (default 30)")
-    p.add_argument("--params", default="T,beta,H,H0", metavar="NAMES",
+    p.add_argument("--budget", type=integer(1, 10_000), default=DEFAULT_BUDGET, metavar="N",
+                   help=f"gaits measured on the twin at most (default {DEFAULT_BUDGET})")
+    p.add_argument("--params", default=DEFAULT_PARAMS, metavar="NAMES",
                    help="the searched parameters, of T, beta, H, H0 (default all four; the "
                         "others stay at the configured gait)")
     p.add_argument("--seed", type=integer(0, 2 ** 31 - 1), default=1,
@@ -35,10 +40,11 @@ def register(sub) -> None:
     p.add_argument("--support", choices=("paper", "physical"), default="physical",
                    help="the velocity law that turns the speed into S (default physical, "
                         "S/(beta T): the twin's stance feet move at it)")
-    p.add_argument("--settle-cycles", type=integer(0, 100), default=3, metavar="N",
-                   help="whole cycles skipped after a gait starts (default 3)")
-    p.add_argument("--eval-cycles", type=integer(1, 1000), default=6, metavar="N",
-                   help="whole cycles measured (default 6)")
+    p.add_argument("--settle-cycles", type=integer(0, 100), default=_RULE.settle_cycles,
+                   metavar="N", help="whole cycles skipped after a gait starts (default "
+                                     f"{_RULE.settle_cycles})")
+    p.add_argument("--eval-cycles", type=integer(1, 1000), default=_RULE.eval_cycles,
+                   metavar="N", help=f"whole cycles measured (default {_RULE.eval_cycles})")
     p.add_argument("--no-model-prior", action="store_true",
                    help="do not start from the model's optimum (only the configured gait)")
     p.add_argument("--keep-bags", action="store_true",

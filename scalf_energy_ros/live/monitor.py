@@ -9,8 +9,8 @@ gap is not whole and does not count in the energy cost over whole cycles.
 
 A cycle's distance is odometry interpolated at the cycle's two boundaries, whatever the order in
 which odometry and cylinder samples arrive: once odometry has been seen, a cycle that ends waits
-until odometry reaches its end, or until the samples are ``odometry_wait`` seconds past it. Only then does the cycle count
-(``cycles_completed``); one whose odometry never came takes the gait's velocity and is counted
+until odometry reaches its end, or until the samples are ``odometry_wait`` seconds past it. Only
+then does the cycle count (``cycles_completed``); one whose odometry never came takes the gait's velocity and is counted
 in ``cycles_without_odometry``, never silently.
 """
 from __future__ import annotations

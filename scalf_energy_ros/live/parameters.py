@@ -19,6 +19,10 @@ from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
 from ..errors import ScalfError
 from ..model.params import SUPPORT_MODELS
 from ..model.rules import SensorPathConfig
+from ..seek.evaluation import EvaluationRule
+from ..seek.seeker import DEFAULT_BUDGET
+from ..seek.space import DEFAULT_PARAMS
+from .monitor import MonitorConfig
 
 
 class ParameterError(ScalfError):
@@ -86,6 +90,8 @@ def _num(v) -> str:
 
 
 _S = SensorPathConfig()
+_E = EvaluationRule()
+_M = MonitorConfig()
 FRAMES = (
     Param("base_frame", str, "base_link", "frame of the body (REP-105)"),
 )
@@ -150,13 +156,13 @@ ENERGY_MONITOR = (
           "base after which the sensor clock is taken to have jumped", 2, 10_000),
     Param("derivative_half_window", int, _S.derivative_half_window,
           "k: samples each side of the least-squares derivative (Eq. 43)", 1, 50),
-    Param("cost_window_cycles", int, 4, "whole cycles in `energy_cost`", 1, 1000),
+    Param("cost_window_cycles", int, _M.cost_window_cycles, "whole cycles in `energy_cost`", 1, 1000),
     Param("sensor_queue_depth", int, 2000, "samples the cylinder subscription queues while "
           "the executor is busy (2000: 4 s at 500 Hz; a shallower queue drops a burst as a gap)",
           10, 100_000),
-    Param("use_odometry", bool, True, "distance from `scalf/odom` when it covers the interval",
+    Param("use_odometry", bool, _M.use_odometry, "distance from `scalf/odom` when it covers the interval",
           live=True),
-    Param("odometry_wait", float, 1.0, "s of samples past a cycle's end that the cycle waits "
+    Param("odometry_wait", float, _M.odometry_wait, "s of samples past a cycle's end that the cycle waits "
           "for odometry to reach it (then it takes the gait's velocity, counted)", 0.0, 30.0),
     Param("stale_timeout", float, 0.5, "no sample for this long is a stale sensor, s",
           0.01, 60.0, live=True),
@@ -184,15 +190,15 @@ BAG_RECORDER = (
 ENERGY_OPTIMIZER = (
     Param("target_velocity", float, 1.0, "commanded speed the search holds, m/s (0: follow "
           "`cmd_vel` linear.x); a change restarts the search", 0.0, 5.0, live=True),
-    Param("budget", int, 30, "gaits measured at most", 1, 10_000),
+    Param("budget", int, DEFAULT_BUDGET, "gaits measured at most", 1, 10_000),
     Param("seed", int, 1, "seed of the search", 0, 2 ** 31 - 1),
-    Param("search_params", str, "T,beta,H,H0", "searched parameters, of T, beta, H, H0 (the "
+    Param("search_params", str, DEFAULT_PARAMS, "searched parameters, of T, beta, H, H0 (the "
           "others stay at the gait in force when the search began)"),
     Param("support_model", str, "physical", "velocity law that turns the speed into S",
           choices=SUPPORT_MODELS),
-    Param("settle_cycles", int, 3, "whole cycles skipped after a candidate's blend", 0, 100),
-    Param("eval_cycles", int, 6, "whole cycles measured per candidate", 1, 1000),
-    Param("speed_band", float, 0.05, "\\|measured/commanded speed − 1\\| a measurement may "
+    Param("settle_cycles", int, _E.settle_cycles, "whole cycles skipped after a candidate's blend", 0, 100),
+    Param("eval_cycles", int, _E.eval_cycles, "whole cycles measured per candidate", 1, 1000),
+    Param("speed_band", float, _E.speed_band, "\\|measured/commanded speed − 1\\| a measurement may "
           "have to count", 0.001, 0.5),
     Param("monitor_timeout", float, 2.0, "no `scalf/energy` for this long pauses the search "
           "on the best gait, s", 0.1, 60.0, live=True),

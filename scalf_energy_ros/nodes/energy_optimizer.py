@@ -65,7 +65,6 @@ class EnergyOptimizer(Node):
         self.create_subscription(Twist, topics.CMD_VEL, self._on_cmd_vel, 10)
         self.add_on_set_parameters_callback(schema_validator(self.SCHEMA))
         self.add_post_set_parameters_callback(self._apply)
-        self._last_state = None
         self.create_timer(0.05, self._tick)
         self.create_timer(1.0 / float(v["state_rate"]), self._publish_state)
 
@@ -142,7 +141,7 @@ class EnergyOptimizer(Node):
     # -- inputs ---------------------------------------------------------------------------------
     def _on_energy(self, msg: EnergyEstimate) -> None:
         self.loop.on_estimate(Estimate(
-            stamp=_seconds(msg.header.stamp), cycles_completed=msg.cycles_completed,
+            cycles_completed=msg.cycles_completed,
             cycles_without_odometry=msg.cycles_without_odometry, gaps=msg.gaps,
             samples_used=msg.samples_used, samples_rejected=msg.samples_rejected,
             cycle_start=msg.cycle_start, cycle_end=msg.cycle_end,

@@ -34,7 +34,6 @@ SAME_GAIT = 1e-9                              # relative tolerance of "the gait 
 class Estimate:
     """The fields of one EnergyEstimate the loop reads."""
 
-    stamp: float
     cycles_completed: int
     cycles_without_odometry: int
     gaps: int

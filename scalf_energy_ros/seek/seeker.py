@@ -25,6 +25,7 @@ from ..model.params import Gait
 from .evaluation import Evaluation
 from .space import SearchSpace, nearest_ratio
 
+DEFAULT_BUDGET = 30        # gaits measured at most (tune's --budget, the node's budget)
 MAX_PROPOSALS = 200        # infeasible proposals in a row before the search gives up
 RETRY_WITHIN = 1.2         # a measurement off the speed band is retried if below 1.2 x the best
 

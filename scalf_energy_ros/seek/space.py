@@ -22,6 +22,7 @@ from ..model.params import Gait, RobotParameters
 
 SEARCHABLE = ("gait_cycle", "duty_cycle", "step_height", "standing_height")
 ALIASES = {"T": "gait_cycle", "beta": "duty_cycle", "H": "step_height", "H0": "standing_height"}
+DEFAULT_PARAMS = "T,beta,H,H0"      # everything searchable, as tune and the node name it
 
 
 def parse_params(text: str) -> Tuple[str, ...]:
