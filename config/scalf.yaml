@@ -51,12 +51,28 @@
         stroke_min: [0.300, 0.245]
         stroke_max: [0.345, 0.320]
         names: [hip_cylinder, knee_cylinder]   # actuator name = "<leg>_<name>"
-        # Physical limits of a cylinder (not in the paper; docs/limits.md): the largest force it
-        # can exert (21 MPa supply on a 40 mm bore is ~26 kN; every gait of Sec. 5 needs less
-        # than 19 kN) and the largest piston speed its servo valve gives. A sensor sample beyond
-        # them is rejected; a gait that needs more is infeasible.
-        max_force: [25000.0, 25000.0]    # N
+        # The load cell's full scale (not in the paper): a reading beyond it is not a force and
+        # is rejected. What a cylinder can push or pull follows from robot.hydraulics below
+        # (p_s A_A - p_t A_B and p_s A_B - p_t A_A); a sample beyond that but inside the range
+        # is analysed and counted as "force beyond supply" (docs/hydraulics.md).
+        force_sensor_range: [50000.0, 50000.0]   # N
+        # The largest piston speed the servo valve gives (docs/limits.md).
         max_velocity: [1.0, 1.0]         # m/s
+
+      # The hydraulic supply and the cylinders' chambers (not in the paper; docs/hydraulics.md
+      # gives the reasons). They set the force limits of every cylinder and the supply side of
+      # the energy: what the pump pays.
+      hydraulics:
+        supply_mode: pressure_compensated   # or fixed_displacement, load_sensing
+        supply_pressure: 21000000.0  # p_s, Pa (21 MPa)
+        return_pressure: 500000.0    # p_t, Pa (0.5 MPa)
+        piston_diameter: [0.040, 0.040]      # bore, m (hip, knee): A_A
+        rod_diameter: [0.022, 0.022]         # m: A_B = pi/4 (bore^2 - rod^2)
+        leakage_flow: [5.0e-06, 5.0e-06]     # each servo valve's internal leakage at p_s, m^3/s
+        pump_flow: 0.001             # fixed_displacement: the pump's constant flow, m^3/s (60 L/min)
+        load_sensing_margin: 2000000.0       # load_sensing: p_s(t) above the highest load, Pa
+        load_sensing_min_pressure: 5000000.0 # load_sensing: never below, Pa
+        pump_efficiency: 0.85        # shaft power = hydraulic power / this
 
       limits:                        # what a real trot may ask of the leg (docs/limits.md)
         max_joint_speed: 15.0        # |theta_dot|, rad/s (Sec. 5's gaits need at most 9)

@@ -58,7 +58,7 @@ def test_joint_torque_from_mujoco_tendon_is_eq44(robot, twin):
     worst = 0.0
     for theta in random_configurations(robot, 1000, seed=2):
         twin.set_joint_angles(theta)
-        f = rng.uniform(-20000.0, 20000.0, size=theta.shape)
+        f = rng.uniform(-15000.0, 15000.0, size=theta.shape)   # inside the pull limit
         f[np.abs(f) < 100.0] = 100.0                 # relative error of a near-zero torque
         twin.data.ctrl[twin.actuator_index] = -f
         mujoco.mj_forward(twin.model, twin.data)
@@ -168,14 +168,19 @@ def test_same_seed_same_energy(robot, gait, physics, tmp_path):
     assert summarize(robot, other, tmp_path / "b2")["measured_energy_j"] != energies[0]
 
 
-def test_forces_saturate_at_max_force(robot, gait, physics):
-    """A weak cylinder (max_force 1.5 kN) is clipped there, in the controller and in MuJoCo."""
+def test_forces_saturate_at_what_the_supply_gives(robot, gait, physics):
+    """A weak supply (1.5 MPa: push p_s A_A - p_t A_B = 1447 N, pull p_s A_B - p_t A_A = 686 N)
+    clips the cylinders there, in the controller and in MuJoCo, asymmetrically."""
     import dataclasses
-    weak = dataclasses.replace(robot, actuator=dataclasses.replace(
-        robot.actuator, max_force=(1500.0, 1500.0)))
+    weak = dataclasses.replace(robot, hydraulics=dataclasses.replace(
+        robot.hydraulics, supply_pressure=1.5e6))
+    push, pull = weak.push_force_limit, weak.pull_force_limit
+    assert push[0] == pytest.approx(1446.7, abs=1.0) and pull[0] == pytest.approx(686.3, abs=1.0)
     run = run_twin(weak, physics, gait, "paper", 1.0, stop_on_fall=False)
     assert run.saturated_ticks > 0
-    assert np.abs(run.force).max() <= 1500.0 + 1e-9
+    assert run.force.max() <= pull.max() + 1e-9            # tension positive: the pull
+    assert -run.force.min() <= push.max() + 1e-9
+    assert run.force.max() > 0.9 * pull.max() and -run.force.min() > 0.9 * push.max()
 
 
 def test_command_rules(robot, gait):
@@ -266,7 +271,8 @@ def test_feed_forward_beyond_the_cylinders_is_refused(robot):
     act = robot.actuator
     theta = np.tile([-0.8, 1.6], (4, 1))
     zero = np.zeros((4, 2))
-    most = np.asarray(act.max_force) * np.minimum(act.a, act.b)      # the largest moment arm
+    strongest = np.maximum(robot.push_force_limit, robot.pull_force_limit)
+    most = strongest * np.minimum(act.a, act.b)                     # the largest moment arm
     assert command_problem(robot, JointCommand(0.0, theta, zero, zero + 0.99 * most)) is None
     over = zero.copy()
     over[3, 1] = 1.01 * most[1]

@@ -94,8 +94,8 @@ def test_value_rules_float_equals_array(robot, walk):
     L, F, T = length[:60].copy(), force[:60].copy(), t[:60].copy()
     L[3, 0, 0], F[4, 1, 1], T[5] = math.nan, math.inf, math.nan
     L[6, 2, 1] = 0.9                                          # beyond the stroke
-    F[7, 0, 0] = 1e308                                        # beyond the cylinder's force
-    F[8, 3, 0] = -3e4
+    F[7, 0, 0] = 1e308                                        # beyond the load cell's range
+    F[8, 3, 0] = -6e4                                         # (50 kN: force_sensor_range)
     arr = rules.cylinder_reasons(T, L, F)
     one = [rules.cylinder_reason(float(T[i]), L[i].ravel().tolist(), F[i].ravel().tolist())
            for i in range(60)]

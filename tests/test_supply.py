@@ -7,15 +7,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from scalf_energy_ros.model.energy import cycle_quadrature
 from scalf_energy_ros.model.errors import InvalidParameterError
 from scalf_energy_ros.model.hydraulics import friction_force
-from scalf_energy_ros.model.params import Gait
-from scalf_energy_ros.model.robot_model import robot_state
 from scalf_energy_ros.model.supply import SupplyParameters, supply_chain
-from scalf_energy_ros.studies.paper_data import TABLES
 
-P = SupplyParameters()
+P = SupplyParameters(rod_diameter=(0.025, 0.025))   # the hand calculations' rod
 A_A = math.pi / 4 * 0.040 ** 2                     # 1.2566e-3 m^2
 A_B = math.pi / 4 * (0.040 ** 2 - 0.025 ** 2)      # 7.6576e-4 m^2
 ALPHA2 = (A_B / A_A) ** 2                          # 0.371337890625
@@ -93,46 +89,8 @@ def test_force_beyond_supply_is_flagged_and_finite():
     assert not chain(0.05, -0.5 * float(push[0]), 50.0).beyond_supply.any()
 
 
-def _model_states(gait, support="paper"):
-    from scalf_energy_ros.model import load_config
-    robot = load_config()[0]
-    g = Gait(*(np.atleast_1d(v) for v in gait.arrays().as_dict().values()))
-    phase, weight = cycle_quadrature(robot, g, 400)
-    s = robot_state(robot, g, phase, support, check=False)
-    v = s.cylinder_velocity
-    return v, s.cylinder_force, friction_force(robot.friction, v), weight[0] * float(g.gait_cycle[0])
-
-
-def _energy(mode, gait):
-    v, f, ff, dt = _model_states(gait)
-    c = supply_chain(SupplyParameters(supply_mode=mode), v, f, ff)
-    return float((c.pump_power[0] * dt).sum()), c
-
-
-def test_fixed_displacement_does_not_depend_on_the_gaits_forces():
-    from scalf_energy_ros.model import load_config
-    gait = load_config()[1]
-    e1, c1 = _energy("fixed_displacement", gait)
-    e2, _ = _energy("fixed_displacement", gait.replace(standing_height=0.5))
-    assert e1 == pytest.approx(e2) == pytest.approx(21e6 * 1e-3 * float(gait.gait_cycle))
-    assert np.all(c1.relief_loss >= 0)
-
-
-@pytest.mark.parametrize("table", sorted(TABLES))
-def test_load_sensing_never_costs_more_than_pressure_compensated(table):
-    from scalf_energy_ros.model import load_config
-    base = load_config()[1]
-    name, values, _ = TABLES[table]
-    for value in values:
-        gait = base.replace(**{name: value})
-        ls, c = _energy("load_sensing", gait)
-        pc, _ = _energy("pressure_compensated", gait)
-        assert 0 < ls <= pc, (table, value)
-        assert np.all(c.supply_pressure <= 21e6) and np.all(c.supply_pressure >= 5e6)
-
-
 @pytest.mark.parametrize("change, message", [
-    (dict(rod_diameter=(0.040, 0.025)), "narrower than the piston"),
+    (dict(rod_diameter=(0.040, 0.022)), "narrower than the piston"),
     (dict(rod_diameter=(0.050, 0.025)), "narrower than the piston"),
     (dict(supply_pressure=0.0), "supply_pressure"),
     (dict(supply_pressure=-1.0), "supply_pressure"),

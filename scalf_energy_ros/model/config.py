@@ -11,11 +11,12 @@ import os
 import pathlib
 import stat
 import sys
-from typing import Any, Dict, Mapping
+from typing import Any, Dict, Mapping, Optional
 
 import yaml
 
-from .errors import ConfigError
+from .errors import ConfigError, InvalidParameterError
+from .supply import SupplyParameters
 from .params import (ActuatorGeometry, FrictionParameters, Gait, LegParameters,
                      MotionLimits, RobotParameters, degrees_or_radians, validate_gait, validate_support_model)
 
@@ -26,6 +27,9 @@ MAX_CONFIG_BYTES = 4 << 20
 
 _LEG_FIELDS = [f.name for f in LegParameters.__dataclass_fields__.values()]
 _FRICTION_FIELDS = [f.name for f in FrictionParameters.__dataclass_fields__.values()]
+_SUPPLY_PAIRS = ("piston_diameter", "rod_diameter", "leakage_flow")
+_SUPPLY_SCALARS = tuple(f for f in SupplyParameters.__dataclass_fields__
+                        if f not in _SUPPLY_PAIRS and f != "supply_mode")
 
 
 def default_config_path() -> pathlib.Path:
@@ -130,7 +134,7 @@ def robot_from_params(params: Mapping[str, Any]) -> RobotParameters:
     try:
         return _robot_from_params(params)
     except (TypeError, ValueError, AttributeError) as exc:
-        if isinstance(exc, ConfigError):
+        if isinstance(exc, (ConfigError, InvalidParameterError)):
             raise
         raise ConfigError(f"robot parameters are malformed: {exc}") from None
 
@@ -150,7 +154,7 @@ def _robot_from_params(params: Mapping[str, Any]) -> RobotParameters:
         angles=angles,
         stroke_min=_floats(params, "robot.actuator.stroke_min", 2),
         stroke_max=_floats(params, "robot.actuator.stroke_max", 2),
-        max_force=_floats(params, "robot.actuator.max_force", 2),
+        force_sensor_range=_floats(params, "robot.actuator.force_sensor_range", 2),
         max_velocity=_floats(params, "robot.actuator.max_velocity", 2))
     try:
         limits = MotionLimits(
@@ -160,6 +164,7 @@ def _robot_from_params(params: Mapping[str, Any]) -> RobotParameters:
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"robot.limits parameter is not a number: {exc}") from None
     leg_names = tuple(str(n) for n in _get(params, "robot.leg_names"))
+    hydraulics = supply_from_params(params)
     robot = RobotParameters(
         leg=leg, actuator=actuator, friction=friction,
         gravity=float(_get(params, "robot.gravity")),
@@ -172,9 +177,33 @@ def _robot_from_params(params: Mapping[str, Any]) -> RobotParameters:
         phase_offsets=_floats(params, "robot.phase_offsets", len(leg_names)),
         joint_names=tuple(str(n) for n in _get(params, "robot.joint_names")),
         actuator_suffixes=tuple(str(n) for n in _get(params, "robot.actuator.names")),
-        limits=limits)
+        limits=limits, hydraulics=hydraulics)
     _check_robot(robot)
     return robot
+
+
+def supply_from_params(params: Mapping[str, Any],
+                       supply_mode: Optional[str] = None) -> SupplyParameters:
+    """The hydraulic supply from the flat ``robot.hydraulics.*`` parameters (``supply_mode``
+    overrides the configured mode: the studies' ``--supply-mode``).
+
+    Raises:
+        ConfigError: a parameter is missing or not a number; InvalidParameterError: a value
+            breaks a rule of :func:`.supply.validate_supply`.
+    """
+    if "robot.actuator.max_force" in params:
+        raise ConfigError("robot.actuator.max_force is no longer a parameter: the force limits "
+                          "follow from robot.hydraulics (supply pressure and areas) and the "
+                          "sensor's full scale is robot.actuator.force_sensor_range "
+                          "(docs/hydraulics.md)")
+    prefix = "robot.hydraulics."
+    try:
+        values = {name: float(_get(params, prefix + name)) for name in _SUPPLY_SCALARS}
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"robot.hydraulics parameter is not a number: {exc}") from None
+    values.update({name: _floats(params, prefix + name, 2) for name in _SUPPLY_PAIRS})
+    mode = supply_mode if supply_mode is not None else str(_get(params, prefix + "supply_mode"))
+    return SupplyParameters(supply_mode=mode, **values)
 
 
 def _check_robot(robot: RobotParameters) -> None:
@@ -191,7 +220,7 @@ def _check_robot(robot: RobotParameters) -> None:
                               f"range ({gmin:.5f}, {gmax:.5f}) m of Eq. 42")
     if robot.body_mass <= 0 or robot.gravity <= 0:
         raise ConfigError("robot.body_mass and robot.gravity must be > 0")
-    positive = {"robot.actuator.max_force": robot.actuator.max_force,
+    positive = {"robot.actuator.force_sensor_range": robot.actuator.force_sensor_range,
                 "robot.actuator.max_velocity": robot.actuator.max_velocity,
                 "robot.limits.max_joint_speed": (robot.limits.max_joint_speed,),
                 "robot.limits.min_swing_time": (robot.limits.min_swing_time,),

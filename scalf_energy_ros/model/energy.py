@@ -12,7 +12,7 @@ the phase switches and the stance/swing split is exact for every beta.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Dict
+from typing import Dict, Optional
 
 import numpy as np
 
@@ -21,6 +21,8 @@ from .params import Gait, RobotParameters, validate_gait, validate_support_model
 from .robot_model import RobotState, robot_state
 from .feasibility import FORCE, check_feasible, feasibility, force_within_limits
 from .support import distance_per_cycle, equivalent_legs
+from .supply import SupplyParameters
+from .supply_energy import SupplyPrediction, cycle_supply
 
 DEFAULT_SAMPLES_PER_CYCLE = 2000
 
@@ -70,6 +72,7 @@ class EnergyPrediction:
     distance: np.ndarray                  # m per cycle
     body_weight: float                    # M g, N
     extras: Dict[str, np.ndarray] = field(default_factory=dict)
+    supply: Optional[SupplyPrediction] = None   # the pump's side, when asked for
 
     @property
     def leg_energy(self) -> np.ndarray:
@@ -137,7 +140,8 @@ CHUNK_SAMPLES = 8_000  # gait-samples evaluated at once: bounds memory, keeps ar
 
 def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "paper", *,
                    samples_per_cycle: int = DEFAULT_SAMPLES_PER_CYCLE,
-                   check: bool = True, progress=None, rate=None) -> EnergyPrediction:
+                   check: bool = True, progress=None, rate=None,
+                   supply: Optional[SupplyParameters] = None) -> EnergyPrediction:
     """Energy per cycle of the trot (Eq. 34), its split and the energy cost (Eq. 37).
 
     One call handles a whole set of gaits: every field of ``gait`` may be an array (the set is
@@ -145,9 +149,12 @@ def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "pap
     With ``check=False`` infeasible gaits (any limit of :mod:`.feasibility`, the cylinder force
     judged on this integration's own states) are not raised but come out as NaN, with
     ``extras["feasible"]`` and ``extras["reason"]`` saying which and why, and
-    ``extras["peak_force"]`` the largest |cylinder force| per joint (..., 2), N.
+    ``extras["peak_pull"]``/``["peak_push"]`` the largest tension/compression per joint
+    (..., 2), N (``peak_force`` the larger of the two).
     ``progress(done, total)`` is called after every chunk of gaits; ``rate`` is the setpoint
-    rate the swing must span (see :func:`.feasibility.feasibility`).
+    rate the swing must span (see :func:`.feasibility.feasibility`). With ``supply`` (the
+    hydraulic supply, e.g. ``robot.hydraulics``) the result's ``supply`` holds what the pump
+    pays per cycle (:mod:`.supply_energy`; about twice the time: every leg is evaluated).
 
     Raises:
         InvalidParameterError: a gait parameter is out of range.
@@ -170,13 +177,13 @@ def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "pap
     parts = []
     for i in range(0, n, step):
         parts.append(_integrate(robot, Gait(*(v[i:i + step] for v in flat.as_dict().values())),
-                                support_model, samples_per_cycle))
+                                support_model, samples_per_cycle, supply))
         if progress is not None:
             progress(min(n, i + step), n)
     merged = {k: np.concatenate([p[k] for p in parts], axis=0).reshape(shape + parts[0][k].shape[1:])
               for k in parts[0]}
-    peak_force = merged.pop("peak_force")
-    strong = force_within_limits(robot, peak_force)
+    peak_pull, peak_push = merged.pop("peak_pull"), merged.pop("peak_push")
+    strong = force_within_limits(robot, peak_pull, peak_push)
     reason = np.where(feasible & ~strong, FORCE, reason).astype(object)
     feasible = feasible & strong
     if check and not np.all(feasible):
@@ -192,17 +199,31 @@ def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "pap
         stance_e, swing_e = n_legs * leg_stance[..., rf], n_legs * leg_swing[..., rf]
     else:
         stance_e, swing_e = leg_stance.sum(-1), leg_swing.sum(-1)
+    supply_pred = None
+    if supply is not None:
+        supply_pred = SupplyPrediction(
+            supply_mode=supply.supply_mode, supply_energy=merged["s_supply"],
+            leg_supply_energy=merged["s_leg_supply"], valve_loss=merged["s_valve"],
+            leakage_energy=merged["s_leakage"], relief_loss=merged["s_relief"],
+            shaft_energy=merged["s_shaft"], load_energy=merged["s_load"],
+            friction_energy=merged["s_friction"], return_energy=merged["s_return"],
+            beyond_supply_fraction=merged["s_beyond"],
+            distance=distance_per_cycle(support_model, gait), joint_energy=stance_e + swing_e)
     return EnergyPrediction(
+        supply=supply_pred,
         gait=gait, support_model=support_model, leg_names=tuple(robot.leg_names),
         joint_mechanical_energy=merged["joint_mech"], joint_friction_energy=merged["joint_fric"],
         leg_stance_energy=leg_stance, leg_swing_energy=leg_swing,
         stance_energy=stance_e, swing_energy=swing_e,
         distance=distance_per_cycle(support_model, gait), body_weight=robot.weight,
-        extras={"feasible": feasible, "reason": reason, "peak_force": peak_force})
+        extras={"feasible": feasible, "reason": reason, "peak_pull": peak_pull,
+                "peak_push": peak_push, "peak_force": np.maximum(peak_pull, peak_push)})
 
 
-def _integrate(robot: RobotParameters, gait: Gait, support_model: str, samples_per_cycle: int):
-    """Per-leg and per-joint energies of one chunk of gaits (1-D gait fields)."""
+def _integrate(robot: RobotParameters, gait: Gait, support_model: str, samples_per_cycle: int,
+               supply: Optional[SupplyParameters] = None):
+    """Per-leg and per-joint energies of one chunk of gaits (1-D gait fields); with ``supply``
+    also the supply side (``s_*``), over every leg at its own phase."""
     phase, weight = cycle_quadrature(robot, gait, samples_per_cycle)
     reps, mapping = equivalent_legs(robot)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -217,6 +238,14 @@ def _integrate(robot: RobotParameters, gait: Gait, support_model: str, samples_p
            "joint_fric": np.sum(friction * dt[..., None], axis=-3)}
     # every leg takes the energy of its representative (LF = RF, RH = LH in a trot)
     out = {k: v[:, mapping] for k, v in out.items()}
-    force = np.abs(state.cylinder_force)               # a NaN force counts as beyond the limit
-    out["peak_force"] = np.where(np.isnan(force), np.inf, force).max(axis=(-3, -2))  # (G, 2)
+    force = state.cylinder_force                       # tension positive; NaN: beyond the limit
+    unknown = np.isnan(force)
+    out["peak_pull"] = np.where(unknown, np.inf, force).max(axis=(-3, -2))    # (G, 2)
+    out["peak_push"] = np.where(unknown, np.inf, -force).max(axis=(-3, -2))
+    if supply is not None:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            every = robot_state(robot, gait, phase, support_model, check=False)
+        sums = cycle_supply(robot, supply, every.cylinder_velocity, every.cylinder_force,
+                            dt[..., 0])
+        out.update({f"s_{k}": v for k, v in sums.items()})
     return out

@@ -4,7 +4,8 @@ A gait is feasible when, over a whole cycle, the foot stays in the leg's workspa
 the cylinders inside their stroke (Eq. 36), the swing lasts at least ``min_swing_time`` (and,
 at a publisher's rate, spans ``min_swing_setpoints`` setpoints), the joints turn no faster
 than ``max_joint_speed``, the pistons move no faster than the valve's ``max_velocity`` and the
-cylinders need no more than their ``max_force`` (config ``robot.limits``, ``robot.actuator``).
+cylinders need no more push or pull than the supply gives them (``p_s A_A - p_t A_B`` and
+``p_s A_B - p_t A_A``: config ``robot.limits``, ``robot.actuator``, ``robot.hydraulics``).
 
 The kinematic part is vectorised over gait sets here (:func:`feasibility`); the force limit
 needs the dynamics and is judged on the energy integration's own states
@@ -102,9 +103,24 @@ def _feasibility(robot: RobotParameters, g: Gait, samples: int, rate: Optional[f
     return ok, reason
 
 
-def force_within_limits(robot: RobotParameters, peak_force) -> np.ndarray:
-    """Whether the largest |cylinder force| per joint, (..., 2) N, is within ``max_force``."""
-    return (np.asarray(peak_force) <= np.asarray(robot.actuator.max_force)).all(-1)
+def force_within_limits(robot: RobotParameters, peak_pull, peak_push) -> np.ndarray:
+    """Whether the largest tension and compression per joint, (..., 2) N (>= 0; NaN or inf for
+    an unknown force), are within what the supply can pull and push."""
+    return ((np.asarray(peak_pull) <= robot.pull_force_limit)
+            & (np.asarray(peak_push) <= robot.push_force_limit)).all(-1)
+
+
+def force_limit_excess(robot: RobotParameters, peak_pull, peak_push):
+    """The worst force of one gait against its limit: ``(ratio, joint, "pull"|"push", force,
+    limit)``, for the error message."""
+    pull = np.asarray(peak_pull, dtype=float) / robot.pull_force_limit
+    push = np.asarray(peak_push, dtype=float) / robot.push_force_limit
+    ratios = np.stack([pull, push])                               # (2 kinds, 2 joints)
+    kind, joint = np.unravel_index(int(np.argmax(np.where(np.isnan(ratios), np.inf, ratios))),
+                                   ratios.shape)
+    force = (peak_pull, peak_push)[kind][joint]
+    limit = (robot.pull_force_limit, robot.push_force_limit)[kind][joint]
+    return float(ratios[kind, joint]), int(joint), ("pull", "push")[kind], float(force), float(limit)
 
 
 def check_feasible(robot: RobotParameters, gait: Gait, support_model: str = "paper", *,
@@ -149,14 +165,14 @@ def _check_one(robot: RobotParameters, values: tuple, support_model: str,
     if reason == OK:
         from .energy import predict_energy
         pred = predict_energy(robot, one, support_model, check=False)
-        peak = np.asarray(pred.extras["peak_force"])
-        if bool(force_within_limits(robot, peak)):
+        pull, push = pred.extras["peak_pull"], pred.extras["peak_push"]
+        if bool(force_within_limits(robot, pull, push)):
             return None
-        j = int(np.argmax(peak / np.asarray(robot.actuator.max_force)))
+        _, j, kind, force, limit = force_limit_excess(robot, pull, push)
         return GaitLimitError(
-            f"gait ({desc}, {support_model} support) needs {peak[j]:.0f} N of the "
-            f"{('hip', 'knee')[j]} cylinder, beyond its max_force {robot.actuator.max_force[j]:g} N "
-            "(robot.actuator.max_force)", parameter="step_length")
+            f"gait ({desc}, {support_model} support) needs {force:.0f} N of {kind} of the "
+            f"{('hip', 'knee')[j]} cylinder, beyond the {limit:.0f} N the supply gives it "
+            "(robot.hydraulics: supply pressure and areas)", parameter="step_length")
     samples = np.linspace(0.0, 1.0, FEASIBILITY_SAMPLES, endpoint=False)
     motion = foot_motion(one, samples)
     if reason == UNREACHABLE:

@@ -15,6 +15,7 @@ import numpy as np
 
 from . import kernels
 from .errors import InvalidParameterError
+from .supply import SupplyParameters
 
 SUPPORT_MODELS = ("paper", "physical")
 GAIT_PARAMETER_NAMES = ("step_length", "gait_cycle", "step_height", "standing_height",
@@ -50,7 +51,7 @@ class ActuatorGeometry:
     angles: Tuple[float, float, float, float]  # e1, e2, e3, e4, rad
     stroke_min: Tuple[float, float]   # m
     stroke_max: Tuple[float, float]   # m
-    max_force: Tuple[float, float] = (25000.0, 25000.0)   # |f_i| a cylinder can exert, N
+    force_sensor_range: Tuple[float, float] = (50000.0, 50000.0)  # |f_i| the load cell reads, N
     max_velocity: Tuple[float, float] = (1.0, 1.0)        # |x_p'| its valve allows, m/s
 
     @functools.cached_property
@@ -148,6 +149,18 @@ class RobotParameters:
     joint_names: Tuple[str, str] = ("hip_pitch", "knee_pitch")
     actuator_suffixes: Tuple[str, str] = ("hip_cylinder", "knee_cylinder")
     limits: MotionLimits = MotionLimits()
+    hydraulics: SupplyParameters = SupplyParameters()
+
+    @functools.cached_property
+    def push_force_limit(self) -> np.ndarray:
+        """The largest compression (push) each cylinder kind can exert, p_s A_A - p_t A_B, N > 0
+        (a force of -push_force_limit in the package's tension-positive convention)."""
+        return self.hydraulics.force_limits()[0]
+
+    @functools.cached_property
+    def pull_force_limit(self) -> np.ndarray:
+        """The largest tension (pull) each cylinder kind can exert, p_s A_B - p_t A_A, N > 0."""
+        return self.hydraulics.force_limits()[1]
 
     @functools.cached_property
     def hip_x(self) -> np.ndarray:

@@ -7,8 +7,10 @@ same reason everywhere. Two kinds of rules:
 
 * **Values** (:meth:`SampleRules.cylinder_reason`, :meth:`SampleRules.cylinder_reasons`,
   :meth:`SampleRules.joint_reason`): finite numbers; cylinder lengths inside the stroke (or
-  the triangle of Eq. 42); forces within the cylinder's maximum force; for JointState, joint
-  speeds and torques within what the cylinders can give. With bounded inputs and a bounded
+  the triangle of Eq. 42); forces within the load cell's full scale (``force_sensor_range``;
+  a force beyond what the supply gives but inside it is a real reading, analysed and counted as
+  beyond supply by :mod:`.supply`); for JointState, joint speeds and torques within that
+  full scale at the largest moment arm. With bounded inputs and a bounded
   time step every power and energy step is finite by construction.
 * **Time** (:class:`SensorClock`, one per sample stream): a stamp more than ``max_future``
   ahead of the receive time is rejected (``stamp in the future``); stamps must increase by at
@@ -202,14 +204,14 @@ class SampleRules:
         self.shape = (n_legs, 2)
         self.length_lo = np.asarray(lo, dtype=float)        # per joint (2,)
         self.length_hi = np.asarray(hi, dtype=float)
-        self.force_max = np.asarray(act.max_force, dtype=float)
+        self.force_max = np.asarray(act.force_sensor_range, dtype=float)
         # flat (leg-major) bounds for the float form
         self._lo = [float(self.length_lo[i % 2]) for i in range(2 * n_legs)]
         self._hi = [float(self.length_hi[i % 2]) for i in range(2 * n_legs)]
         self._fmax = [float(self.force_max[i % 2]) for i in range(2 * n_legs)]
         self._fmin = [-f for f in self._fmax]
-        # JointState: what the cylinders can give at the joint (the largest moment arm over
-        # the stroke times the largest force), and the joint speed limit
+        # JointState: the largest torque a cylinder's reading can stand for at the joint (the
+        # largest moment arm over the stroke times the full scale), and the joint speed limit
         from . import hydraulics
         c = np.linspace(act.stroke_min, act.stroke_max, 257)
         self.torque_max = hydraulics.moment_arm(act, c).max(0) * self.force_max

@@ -20,9 +20,10 @@ asymmetric cylinder (alpha = A_B / A_A):
 * retracting: ``p_A - p_t = (p_s - p_B) / alpha^2``, so
   ``p_B = (p_t A_A + p_s A_A / alpha^2 - F_h) / (A_A / alpha^2 + A_B)``.
 
-At rest the extending form is used (no flow: only leakage is paid). A sample whose meter-in
-chamber would need more than the supply pressure, or whose chamber would fall to 0 Pa or below
-(cavitation), is **beyond supply**: counted, its powers still finite.
+At rest the extending form is used (no flow: only leakage is paid). A sample whose force is
+more than p_s can give (``F_h > p_s A_A - p_t A_B`` or ``-F_h > p_s A_B - p_t A_A``), whose
+meter-in chamber would need more than the supply pressure, or whose chamber would fall to 0 Pa
+or below (cavitation), is **beyond supply**: counted, its powers still finite.
 
 Flow from the supply: ``A_A c_dot`` extending, ``A_B |c_dot|`` retracting, plus each valve's
 internal leakage. Power from the supply ``p_s Q`` splits, to rounding, into
@@ -61,7 +62,7 @@ class SupplyParameters:
     supply_pressure: float = 21.0e6                 # p_s, Pa
     return_pressure: float = 0.5e6                  # p_t, Pa
     piston_diameter: Tuple[float, float] = (0.040, 0.040)   # bore, m (hip, knee)
-    rod_diameter: Tuple[float, float] = (0.025, 0.025)      # m
+    rod_diameter: Tuple[float, float] = (0.022, 0.022)      # m
     leakage_flow: Tuple[float, float] = (5.0e-6, 5.0e-6)    # per valve at p_s, m^3/s
     pump_flow: float = 1.0e-3                       # fixed_displacement, m^3/s
     load_sensing_margin: float = 2.0e6              # Pa
@@ -103,34 +104,39 @@ def validate_supply(p: SupplyParameters) -> None:
             the piston or wider, a negative leakage or pump flow, an efficiency outside (0, 1].
     """
     if p.supply_mode not in SUPPLY_MODES:
-        raise InvalidParameterError("hydraulics.supply_mode", p.supply_mode,
+        raise InvalidParameterError("robot.hydraulics.supply_mode", p.supply_mode,
                                     f"must be one of {', '.join(SUPPLY_MODES)}")
     for name in ("supply_pressure", "return_pressure", "load_sensing_min_pressure"):
         value = float(getattr(p, name))
         if not (np.isfinite(value) and value > 0):
-            raise InvalidParameterError(f"hydraulics.{name}", value, "must be a pressure > 0 Pa")
+            raise InvalidParameterError(f"robot.hydraulics.{name}", value, "must be a pressure > 0 Pa")
     if not p.return_pressure < p.supply_pressure:
-        raise InvalidParameterError("hydraulics.return_pressure", p.return_pressure,
+        raise InvalidParameterError("robot.hydraulics.return_pressure", p.return_pressure,
                                     f"must be below the supply pressure {p.supply_pressure:g} Pa")
     if not (np.isfinite(p.load_sensing_margin) and p.load_sensing_margin >= 0):
-        raise InvalidParameterError("hydraulics.load_sensing_margin", p.load_sensing_margin,
+        raise InvalidParameterError("robot.hydraulics.load_sensing_margin", p.load_sensing_margin,
                                     "must be a pressure >= 0 Pa")
     bore, rod = (np.asarray(v, dtype=float) for v in (p.piston_diameter, p.rod_diameter))
     if bore.shape != (2,) or rod.shape != (2,) or np.shape(p.leakage_flow) != (2,):
-        raise InvalidParameterError("hydraulics", "", "piston_diameter, rod_diameter and "
+        raise InvalidParameterError("robot.hydraulics", "", "piston_diameter, rod_diameter and "
                                     "leakage_flow need one value per joint (hip, knee)")
     if not (np.all(np.isfinite(bore)) and np.all(bore > 0)):
-        raise InvalidParameterError("hydraulics.piston_diameter", list(bore), "must be > 0 m")
+        raise InvalidParameterError("robot.hydraulics.piston_diameter", [float(x) for x in bore], "must be > 0 m")
     if not (np.all(np.isfinite(rod)) and np.all(rod >= 0) and np.all(rod < bore)):
-        raise InvalidParameterError("hydraulics.rod_diameter", list(rod),
+        raise InvalidParameterError("robot.hydraulics.rod_diameter", [float(x) for x in rod],
                                     "must be >= 0 m and narrower than the piston")
     leak = np.asarray(p.leakage_flow, dtype=float)
     if not (np.all(np.isfinite(leak)) and np.all(leak >= 0)):
-        raise InvalidParameterError("hydraulics.leakage_flow", list(leak), "must be >= 0 m^3/s")
+        raise InvalidParameterError("robot.hydraulics.leakage_flow", [float(x) for x in leak], "must be >= 0 m^3/s")
     if not (np.isfinite(p.pump_flow) and p.pump_flow >= 0):
-        raise InvalidParameterError("hydraulics.pump_flow", p.pump_flow, "must be >= 0 m^3/s")
+        raise InvalidParameterError("robot.hydraulics.pump_flow", p.pump_flow, "must be >= 0 m^3/s")
+    pull = p.supply_pressure * np.pi / 4 * (bore ** 2 - rod ** 2) - p.return_pressure * np.pi / 4 * bore ** 2
+    if not np.all(pull > 0):
+        raise InvalidParameterError("robot.hydraulics.rod_diameter", [float(x) for x in rod],
+                                    "leaves a rod-side area on which the supply cannot pull "
+                                    "against the return pressure (p_s A_B <= p_t A_A)")
     if not (np.isfinite(p.pump_efficiency) and 0 < p.pump_efficiency <= 1):
-        raise InvalidParameterError("hydraulics.pump_efficiency", p.pump_efficiency,
+        raise InvalidParameterError("robot.hydraulics.pump_efficiency", p.pump_efficiency,
                                     "must lie in (0, 1]")
 
 
@@ -198,7 +204,10 @@ def supply_chain(p: SupplyParameters, piston_velocity, force, friction_force) ->
     p_in = np.where(extending, pa, pb)
     p_out = np.where(extending, pb, pa)
     moving = speed > 0
-    beyond = moving & ((p_in > ps) | (np.minimum(pa, pb) <= 0.0))
+    push_limit = ps * a - pt * b                          # what p_s gives at rest
+    pull_limit = ps * b - pt * a
+    beyond = ((hydraulic > push_limit) | (-hydraulic > pull_limit)
+              | (moving & ((p_in > ps) | (np.minimum(pa, pb) <= 0.0))))
     flow = q_in + leak_flow
     supply_power = ps * flow
     leakage = ps * leak_flow

@@ -4,8 +4,8 @@ turned into a cylinder force through the actuator's moment arm and saturated.
 tau = tau_ff + kp (theta_d - theta) + kd (theta_dot_d - theta_dot), with the setpoint extrapolated
 by its velocity for at most ``setpoint_hold`` after its stamp and held after that (position
 frozen, velocity zero, feed-forward kept: a robot whose commands stop stands still); the cylinder
-force is tau / (dc/dtheta) (MuJoCo's moment of the tendon about its joint), clipped to
-``max_force``. Pure numpy: the moment arm comes in as an argument.
+force is tau / (dc/dtheta) (MuJoCo's moment of the tendon about its joint), clipped to what
+the supply gives (push ``p_s A_A - p_t A_B``, pull ``p_s A_B - p_t A_A``: robot.hydraulics). Pure numpy: the moment arm comes in as an argument.
 """
 from __future__ import annotations
 
@@ -36,8 +36,8 @@ class JointController:
         self.kp = np.asarray(physics.kp, dtype=float)
         self.kd = np.asarray(physics.kd, dtype=float)
         self.hold = float(physics.setpoint_hold)
-        self.limit = np.asarray(robot.actuator.max_force, dtype=float)
-        self._low = -self.limit
+        self.limit = np.asarray(robot.push_force_limit, dtype=float)   # lengthening: push
+        self._low = -np.asarray(robot.pull_force_limit, dtype=float)   # shortening: pull
         self.saturated = 0          # control ticks in which some cylinder hit its force limit
 
     def target(self, cmd: JointCommand, t: float):

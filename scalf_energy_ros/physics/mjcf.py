@@ -150,10 +150,9 @@ def build_mjcf(robot: RobotParameters, physics: PhysicsParameters, *,
                                     range=_fmt([act.stroke_min[i], act.stroke_max[i]]))
             ET.SubElement(spatial, "site", site=f"{cyl}_base")
             ET.SubElement(spatial, "site", site=f"{cyl}_rod")
-            limit = act.max_force[i]
+            limits = [-robot.pull_force_limit[i], robot.push_force_limit[i]]   # + lengthens
             ET.SubElement(actuator, "general", name=cyl, tendon=cyl, gainprm="1",
-                          biasprm="0 0 0", ctrlrange=_fmt([-limit, limit]),
-                          forcerange=_fmt([-limit, limit]))
+                          biasprm="0 0 0", ctrlrange=_fmt(limits), forcerange=_fmt(limits))
     ET.indent(root)
     return ET.tostring(root, encoding="unicode")
 

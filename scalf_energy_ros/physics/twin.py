@@ -82,7 +82,8 @@ def command_problem(robot: RobotParameters, cmd: JointCommand) -> Optional[str]:
         return "setpoint joint speed above max_joint_speed"
     # a cylinder's moment arm (its line's distance from the joint) is at most min(a_i, b_i)
     act = robot.actuator
-    if np.any(np.abs(cmd.effort) > np.asarray(act.max_force) * np.minimum(act.a, act.b)):
+    strongest = np.maximum(robot.push_force_limit, robot.pull_force_limit)
+    if np.any(np.abs(cmd.effort) > strongest * np.minimum(act.a, act.b)):
         return "feed-forward torque beyond what the cylinders can give"
     return None
 
