@@ -100,7 +100,7 @@ def test_cli_reports_and_plots(tmp_path, mcap_bag, capsys):
     assert md.count("| bag |") == 1 and str(other) in md
     pngs = sorted(p.name for p in out.glob("*.png"))
     assert pngs == sorted([f"{stem}_{kind}.png" for stem in (mcap_bag.name, other.name)
-                           for kind in ("rf_leg", "cycles")]
+                           for kind in ("rf_leg", "cycles", "energy_flow")]
                           + ["fleet_cost_velocity.png", "fleet_ratio.png"])
     for png in pngs:
         assert (out / png).read_bytes()[:4] == b"\x89PNG" and f"]({png})" in md

@@ -43,3 +43,27 @@ float64 energy_cost_ratio           # energy_cost / predicted_energy_cost (0 if 
 uint64 samples_used
 uint64 samples_rejected
 uint64 gaps                         # gaps longer than the limit, bridged as missing data
+
+# The supply side (docs/hydraulics.md): what the pump pays for the same samples. A valve-
+# controlled cylinder draws oil at the supply pressure whatever its load; the servo valve
+# throttles the difference into heat.
+string supply_mode                  # pressure_compensated, fixed_displacement or load_sensing
+float64[] leg_supply_power          # per leg: p_s x the oil its cylinders draw (+ leakage), W
+float64[] leg_valve_loss_power      # per leg: throttling in its servo valves, W
+float64[] leg_supply_energy         # per leg, since start, J
+float64[] actuator_supply_power     # per actuator (actuator_name order), W
+float64 supply_power                # the pump's hydraulic output, W (fixed: with the relief)
+float64 shaft_power                 # supply_power / pump_efficiency, W
+float64 valve_loss_power            # robot, W
+float64 leakage_power               # robot, W
+float64 supply_energy               # the pump's, since start, J
+float64 valve_loss_energy           # since start, J
+float64 leakage_energy              # since start, J
+float64 relief_loss_energy          # fixed_displacement's surplus over the relief valve, J
+float64 shaft_energy                # since start, J
+float64 hydraulic_efficiency        # energy / supply_energy (0 until the supply paid)
+float64 supply_energy_cost          # the pump's J/m over the same last whole cycles as energy_cost
+float64 cycle_supply_energy         # last whole cycle, the pump's, J
+float64 predicted_supply_energy_cost   # the model's, J/m (0 if unknown)
+float64 supply_energy_cost_ratio    # supply_energy_cost / predicted_supply_energy_cost
+uint64 samples_beyond_supply        # samples with a force beyond what p_s gives (counted, bounded)

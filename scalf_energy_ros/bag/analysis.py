@@ -22,6 +22,8 @@ from ..live.schedule import segment_from_message
 from ..model.energy import predict_energy
 from ..model.params import RobotParameters
 from ..model.sensors import BlockSensorPath
+from ..model.supply_path import SupplyIntegrator
+from .supply_report import cycle_supply_keys, fill_supply
 from . import cdr, reader
 from .bounded import Decimator, EnergyAtStamp
 from .gaits import by_gait
@@ -54,6 +56,7 @@ class BagResult:
     phases: dict = field(default_factory=dict)
     cycles: List[dict] = field(default_factory=list)
     gaits: List[dict] = field(default_factory=list)   # per gait segment (bag/gaits.py)
+    hydraulics: dict = field(default_factory=dict)    # the supply used (bag/supply_report.py)
     prediction: dict = field(default_factory=dict)
     monitor: dict = field(default_factory=dict)
     gait: dict = field(default_factory=dict)
@@ -109,6 +112,7 @@ class _Pass:
         self.where = bag.files[0] if len(bag.files) == 1 else bag.path   # named in problems
         self.acc = EnergyAccumulator(robot, config)
         self.sensor = BlockSensorPath(robot, config.sensor)
+        self.supply = SupplyIntegrator(robot)
         self.names = NameMap(robot.actuator_names, len(robot.leg_names))
         self.rejections: Dict[str, int] = {}
         self.unknown_names = NameTally()
@@ -335,7 +339,8 @@ class _Pass:
         est = block.estimate
         if est.t.size == 0:
             return
-        self.acc.add_rows(est.t, est.segment, block.energy_steps)
+        self.acc.add_rows(est.t, est.segment, block.energy_steps,
+                          self.supply.steps(est.t, est.segment, est.cylinder_velocity, est.force))
         steps = block.energy_steps.sum((1, 2))
         self.at_monitor.add(est.t, steps)
         self.at_base.add(est.t, steps)
@@ -482,7 +487,8 @@ def _fill(result: BagResult, robot, acc: EnergyAccumulator, counts, rejections, 
                               if c.distance > 0 else float("nan"),
                               "samples": c.samples, "distance_source": c.distance_source,
                               "legs": {leg: float(c.leg_energy[i])
-                                       for i, leg in enumerate(robot.leg_names)}})
+                                       for i, leg in enumerate(robot.leg_names)},
+                              **cycle_supply_keys(robot, acc, c)})
     result.gaits = by_gait(robot, acc)
     sched = acc.schedule
     if sched is not None and acc.last_time is not None:
@@ -503,6 +509,7 @@ def _fill(result: BagResult, robot, acc: EnergyAccumulator, counts, rejections, 
         }
         if math.isfinite(cost_all):
             result.prediction["measured_over_predicted"] = cost_all / d["energy_cost_j_per_m"]
+    fill_supply(result, robot, acc)
     if monitor["count"]:
         result.monitor = dict(monitor)
         # what the analysis integrated up to the monitor's stamp (None if not found)

@@ -13,9 +13,15 @@ SUMMARY_COLUMNS = ["bag", "storage", "topic", "samples_used", "samples_rejected"
                    "integrated_time_s", "energy_j", "distance_m", "distance_source",
                    "mean_power_w", "whole_cycles", "energy_cost_j_per_m",
                    "energy_cost_last_cycles_j_per_m", "cost_of_transport",
-                   "predicted_energy_cost_j_per_m", "measured_over_predicted", "problems"]
+                   "predicted_energy_cost_j_per_m", "measured_over_predicted",
+                   "supply_mode", "supply_energy_j", "supply_energy_cost_j_per_m", "valve_loss_j",
+                   "leakage_energy_j", "hydraulic_efficiency", "relief_loss_j", "shaft_energy_j",
+                   "braking_work_j", "samples_beyond_supply",
+                   "predicted_supply_energy_cost_j_per_m", "problems"]
 CYCLE_COLUMNS = ["bag", "cycle", "start", "end", "stance_energy_j", "swing_energy_j",
-                 "total_energy_j", "distance_m", "energy_cost_j_per_m", "cost_of_transport"]
+                 "total_energy_j", "distance_m", "energy_cost_j_per_m", "cost_of_transport",
+                 "supply_energy_j", "supply_energy_cost_j_per_m", "valve_loss_j",
+                 "leakage_energy_j", "hydraulic_efficiency", "samples_beyond_supply"]
 
 
 def as_dict(r: BagResult) -> dict:
@@ -26,7 +32,7 @@ def as_dict(r: BagResult) -> dict:
                    "complete": r.complete, "gait": r.gait,
                    "summary": r.summary, "legs": r.legs, "joints": r.joints,
                    "phases": r.phases, "cycles": r.cycles, "gaits": r.gaits,
-                   "prediction": r.prediction,
+                   "prediction": r.prediction, "hydraulics": r.hydraulics,
                    "monitor_published": r.monitor})
 
 
@@ -37,6 +43,7 @@ def summary_row(r: BagResult) -> dict:
             **{k: s.get(k) for k in SUMMARY_COLUMNS if k in s},
             "predicted_energy_cost_j_per_m": r.prediction.get("energy_cost_j_per_m"),
             "measured_over_predicted": r.prediction.get("measured_over_predicted"),
+            "predicted_supply_energy_cost_j_per_m": r.prediction.get("supply_energy_cost_j_per_m"),
             "problems": "; ".join(p.problem for p in r.problems)}
 
 
@@ -115,6 +122,15 @@ def markdown(results: List[BagResult], figures: dict) -> str:
             lines.append(f"| {name} | {_f(v['mechanical_energy_j'], '{:.1f}')} | "
                          f"{_f(v['friction_energy_j'], '{:.1f}')} | {_f(v['mean_power_w'], '{:.1f}')} |")
         s = r.summary
+        if s.get("supply_energy_j") is not None:
+            lines += ["", f"At the pump ({s['supply_mode']}): supply "
+                      f"{_f(s['supply_energy_j'], '{:.0f}')} J, of which valve throttling "
+                      f"{_f(s['valve_loss_j'], '{:.0f}')} J and leakage "
+                      f"{_f(s['leakage_energy_j'], '{:.0f}')} J; supply energy cost "
+                      f"{_f(s['supply_energy_cost_j_per_m'], '{:.0f}')} J/m (model "
+                      f"{_f(r.prediction.get('supply_energy_cost_j_per_m'), '{:.0f}')} J/m); "
+                      f"hydraulic efficiency {_f(100 * (s['hydraulic_efficiency'] or math.nan), '{:.1f}')} %; "
+                      f"{s['samples_beyond_supply']} sample(s) with a force beyond supply."]
         lines += ["", f"Stance {_f(s.get('stance_energy_j'), '{:.1f}')} J, swing "
                   f"{_f(s.get('swing_energy_j'), '{:.1f}')} J; model per cycle: stance "
                   f"{_f(r.prediction.get('stance_energy_per_cycle_j'))} J, swing "

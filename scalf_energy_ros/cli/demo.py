@@ -188,7 +188,8 @@ def run(args) -> int:
         t0 = time.monotonic()
         next_print = t0 + 1.0
         print(f"{'t (s)':>6} | {'gait S/T/H/H0/beta':<26} | {'power W':>8} | {'energy J':>9} | "
-              f"{'E_cost J/m':>10} | {'predicted':>9}", flush=True)
+              f"{'E_cost J/m':>10} | {'predicted':>9} | {'pump kW':>7} | {'pump J/m':>8} | "
+              f"{'hydr. eff.':>10}", flush=True)
         while time.monotonic() - t0 < args.duration and not stop.stopped:
             executor.spin_once(timeout_sec=0.01)
             if twin is not None and twin.exited():
@@ -268,6 +269,13 @@ def _offline(bag_dir: pathlib.Path, out: pathlib.Path, args) -> int:
             print(f"  live monitor vs offline, the same samples ({m['stamp'] - base['stamp']:.1f} "
                   f"s between two of its estimates): energy {live:.2f} J vs {offline:.2f} J "
                   f"({100 * (offline / live - 1):+.3f} %)")
+            s = res.summary
+            if s.get("supply_energy_j") is not None:
+                print(f"  offline at the pump ({s['supply_mode']}): "
+                      f"{maybe(s['supply_energy_cost_j_per_m'], '{:.0f}')} J/m over "
+                      f"{s['whole_cycles']} whole cycles, hydraulic efficiency "
+                      f"{100 * s['hydraulic_efficiency']:.1f} %, valve throttling "
+                      f"{100 * s['valve_loss_j'] / s['supply_energy_j']:.0f} % of the supply")
         else:
             print("  live monitor vs offline: the bag is too short to compare the same samples")
     elif m:                               # estimates, but none far enough into the bag
@@ -287,11 +295,16 @@ def _line(elapsed: float, latest: dict):
     prev = latest.get("printed")
     power = ((m.energy - prev[1]) / (elapsed - prev[0])) if prev else m.mean_power
     latest["printed"] = (elapsed, m.energy)
+    supply_cost = m.supply_energy_cost if m.cycles_completed else float("nan")
     print(f"{elapsed:6.1f} | {gait:<26} | {power:8.1f} | {m.energy:9.1f} | "
-          f"{maybe(cost):>10} | {maybe(m.predicted_energy_cost):>9}", flush=True)
+          f"{maybe(cost):>10} | {maybe(m.predicted_energy_cost):>9} | "
+          f"{m.supply_power / 1e3:7.2f} | {maybe(supply_cost, '{:.0f}'):>8} | "
+          f"{100 * m.hydraulic_efficiency:9.1f}%", flush=True)
     return {"t": elapsed, "total_power": m.total_power, "power_last_second": power, "energy": m.energy,
             "energy_cost": m.energy_cost, "predicted_energy_cost": m.predicted_energy_cost,
-            "mean_power": m.mean_power}
+            "mean_power": m.mean_power, "supply_power": m.supply_power,
+            "supply_energy": m.supply_energy, "supply_energy_cost": m.supply_energy_cost,
+            "hydraulic_efficiency": m.hydraulic_efficiency}
 
 
 def _summary(snap: dict, history: list, trace: list, args) -> int:
@@ -310,6 +323,14 @@ def _summary(snap: dict, history: list, trace: list, args) -> int:
           f"{snap['energy_cost_since_start']:.1f} J/m since start; model "
           f"{snap['predicted_energy_cost']:.1f} J/m; measured/model "
           f"{snap['energy_cost_ratio']:.3f}; cost of transport {snap['cost_of_transport']:.3f}")
+    print(f"  at the pump ({snap['supply_mode']}): supply {snap['supply_energy'] / 1e3:.1f} kJ, "
+          f"of which valve throttling {snap['valve_loss_energy'] / 1e3:.1f} kJ and leakage "
+          f"{snap['leakage_energy'] / 1e3:.1f} kJ; shaft {snap['shaft_energy'] / 1e3:.1f} kJ; "
+          f"hydraulic efficiency {100 * snap['hydraulic_efficiency']:.1f} %")
+    print(f"  supply energy cost {snap['supply_energy_cost']:.0f} J/m (last whole cycles); "
+          f"model {snap['predicted_supply_energy_cost']:.0f} J/m; measured/model "
+          f"{snap['supply_energy_cost_ratio']:.3f}; {snap['samples_beyond_supply']} sample(s) "
+          "with a force beyond supply")
     if args.out:
         out = pathlib.Path(args.out)
         out.mkdir(parents=True, exist_ok=True)

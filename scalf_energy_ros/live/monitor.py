@@ -26,6 +26,7 @@ import numpy as np
 from ..model.energy import predict_energy
 from ..model.rules import SensorPathConfig
 from ..model.streaming import EmittedSample, StreamingSensorPath
+from ..model.supply_path import ACTUATOR_CHANNELS, PUMP_CHANNELS, SupplyIntegrator, SupplySteps
 from ..model.params import RobotParameters
 from .names import NameMap, NameTally, SampleError
 from .schedule import GaitSchedule, GaitSegment
@@ -59,11 +60,20 @@ class CycleRecord:
     whole: bool = True
     distance: float = 0.0
     distance_source: str = ""
+    # the supply side over the same steps: per leg (n_legs,) J by channel, the pump's J
+    supply: Dict[str, np.ndarray] = field(default_factory=dict)
+    pump: Dict[str, float] = field(default_factory=dict)
+    beyond_supply: int = 0
 
     @property
     def total_energy(self) -> float:
         """J."""
         return self.stance_energy + self.swing_energy
+
+    @property
+    def supply_energy(self) -> float:
+        """What the pump delivered over the cycle (hydraulic), J; 0 without cylinders."""
+        return float(self.pump.get("pump", 0.0))
 
 
 class EnergyAccumulator:
@@ -97,6 +107,11 @@ class EnergyAccumulator:
         self.distance_done = 0.0                     # m over closed runs
         self.first_time: Optional[float] = None
         self.last_row: Optional[EmittedSample] = None
+        # the supply side (model/supply_path.py) over the same steps, J since start
+        self.supply = {ch: np.zeros((n, 2)) for ch in ACTUATOR_CHANNELS}
+        self.pump = {ch: 0.0 for ch in PUMP_CHANNELS}
+        self.supply_samples = 0                      # rows with a supply side
+        self.beyond_supply_samples = 0               # ... of which some force beyond supply
 
     # -- inputs -------------------------------------------------------------------------------
     def set_gait(self, segment: GaitSegment) -> None:
@@ -192,9 +207,10 @@ class EnergyAccumulator:
         return SOURCE_GAIT
 
     # -- accounting ----------------------------------------------------------------------------
-    def add_rows(self, t, seg, energy_step) -> None:
+    def add_rows(self, t, seg, energy_step, supply: Optional[SupplySteps] = None) -> None:
         """Account a block of final samples: times (n,), segment ids (n,), step energies
-        (n, n_legs, 2) J. Blocks of any size give the same result as one row at a time."""
+        (n, n_legs, 2) J, and the supply side's steps of the same rows (None: a JointState
+        robot, no cylinders). Blocks of any size give the same result as one row at a time."""
         t = np.asarray(t, dtype=float)
         n = t.size
         if n == 0:
@@ -216,6 +232,8 @@ class EnergyAccumulator:
         self._last_segment = seg[-1]
         self.energy_actuator += step.sum(0)
         leg_step = step.sum(-1)                                  # (n, n_legs)
+        if supply is not None:
+            self._add_supply(supply)
         if self.schedule is None:
             self.unknown_phase_energy += float(leg_step.sum())
             self._settle()
@@ -247,7 +265,21 @@ class EnergyAccumulator:
             c.swing_energy += float(sw_e[a:b].sum())
             c.leg_energy = c.leg_energy + leg_step[a:b].sum(0)
             c.samples += int(b - a)
+            if supply is not None:
+                for ch, v in supply.actuator.items():
+                    c.supply[ch] = c.supply.get(ch, 0.0) + v[a:b].sum((0, 2))
+                for ch, v in supply.pump.items():
+                    c.pump[ch] = c.pump.get(ch, 0.0) + float(v[a:b].sum())
+                c.beyond_supply += int(supply.beyond[a:b].sum())
         self._settle()
+
+    def _add_supply(self, supply: SupplySteps) -> None:
+        for ch, v in supply.actuator.items():
+            self.supply[ch] += v.sum(0)
+        for ch, v in supply.pump.items():
+            self.pump[ch] += float(v.sum())
+        self.supply_samples += len(supply)
+        self.beyond_supply_samples += int(supply.beyond.sum())
 
     def discard_open_cycle(self) -> None:
         """End of data: the cycle under way is not whole (its end was never seen); the
@@ -294,6 +326,21 @@ class EnergyAccumulator:
         """W over all integrated time."""
         return self.energy / self.integrated_time if self.integrated_time > 0 else 0.0
 
+    @property
+    def supply_energy(self) -> float:
+        """What the pump delivered since start (hydraulic), J."""
+        return self.pump["pump"]
+
+    def supply_energy_cost_recent(self) -> float:
+        """The pump's J/m over the same last whole cycles as :meth:`energy_cost_recent`."""
+        cycles = self.whole_cycles()
+        dist = sum(c.distance for c in cycles)
+        return sum(c.supply_energy for c in cycles) / dist if cycles and dist > 0 else 0.0
+
+    def hydraulic_efficiency(self) -> float:
+        """Joint energy / supply energy since start (0 while the supply has paid nothing)."""
+        return self.energy / self.supply_energy if self.supply_energy > 0 else 0.0
+
 
 class EnergyMonitorCore:
     """Messages in (as plain arrays), the fields of ``EnergyEstimate`` out."""
@@ -304,6 +351,7 @@ class EnergyMonitorCore:
         self.names = NameMap(robot.actuator_names, len(robot.leg_names))
         self.joint_names = NameMap(robot.joint_names_full, len(robot.leg_names))
         self.path = StreamingSensorPath(robot, config.sensor)
+        self.supply = SupplyIntegrator(robot)
         self.joint_clock = self.path.rules.clock()   # the JointState stream's time rule
         self.acc = EnergyAccumulator(robot, config)
         self.rejections: Dict[str, int] = {}
@@ -348,8 +396,15 @@ class EnergyMonitorCore:
         self._pending = []
         self.acc.last_row = rows[-1]
         shape = (len(rows),) + rows[0].shape
-        self.acc.add_rows(np.array([r.t for r in rows]), np.array([r.segment for r in rows]),
-                          np.array([r.energy_step_flat for r in rows]).reshape(shape))
+        t = np.array([r.t for r in rows])
+        seg = np.array([r.segment for r in rows])
+        supply = None
+        if all(r.force_flat is not None for r in rows):       # cylinders (not JointState)
+            supply = self.supply.steps(
+                t, seg, np.array([r.cylinder_velocity_flat for r in rows]).reshape(shape),
+                np.array([r.force_flat for r in rows]).reshape(shape))
+        self.acc.add_rows(t, seg, np.array([r.energy_step_flat for r in rows]).reshape(shape),
+                          supply)
 
     def add_joint_state(self, t: float, names, velocity, effort,
                         receive: Optional[float] = None) -> Optional[str]:
@@ -405,8 +460,9 @@ class EnergyMonitorCore:
         self._account()
         self.acc.discard_open_cycle()
 
-    def predicted_energy_cost(self, t: Optional[float] = None) -> float:
-        """The model's E_cost for the gait in effect (0 when no gait is known)."""
+    def predicted_energy_cost(self, t: Optional[float] = None, supply: bool = False) -> float:
+        """The model's E_cost for the gait in effect, at the joints or (``supply``) at the
+        pump (0 when no gait is known)."""
         self._account()
         sched = self.acc.schedule
         if sched is None:
@@ -415,11 +471,13 @@ class EnergyMonitorCore:
         key = (tuple(seg.gait.as_dict().values()), seg.support_model)
         if key not in self._predicted:
             try:
-                self._predicted[key] = float(predict_energy(self.robot, seg.gait,
-                                                            seg.support_model).energy_cost)
+                pred = predict_energy(self.robot, seg.gait, seg.support_model,
+                                      supply=self.robot.hydraulics)
+                self._predicted[key] = (float(pred.energy_cost),
+                                        float(pred.supply.energy_cost))
             except ValueError:
-                self._predicted[key] = 0.0
-        return self._predicted[key]
+                self._predicted[key] = (0.0, 0.0)
+        return self._predicted[key][1 if supply else 0]
 
     @property
     def samples_used(self) -> int:
@@ -479,6 +537,41 @@ class EnergyMonitorCore:
             "samples_used": int(self.samples_used),
             "samples_rejected": int(self.total_rejected),
             "gaps": int(self.path.gaps),
+            **self._supply_fields(last),
+        }
+
+    def _supply_fields(self, last: Optional[CycleRecord]) -> dict:
+        """The supply side of EnergyEstimate (docs/hydraulics.md)."""
+        acc, clean = self.acc, _finite
+        n_legs = len(self.robot.leg_names)
+        power = self.supply.last_power
+        zeros = np.zeros((n_legs, 2))
+        act = {ch: np.asarray(power.get(ch, zeros), dtype=float) for ch in ACTUATOR_CHANNELS}
+        pump = {ch: float(power.get(ch, 0.0)) for ch in PUMP_CHANNELS}
+        supply_cost = acc.supply_energy_cost_recent()
+        predicted = self.predicted_energy_cost(supply=True)
+        return {
+            "supply_mode": self.robot.hydraulics.supply_mode,
+            "leg_supply_power": [clean(v) for v in act["supply"].sum(-1)],
+            "leg_valve_loss_power": [clean(v) for v in act["valve"].sum(-1)],
+            "leg_supply_energy": [clean(v) for v in acc.supply["supply"].sum(-1)],
+            "actuator_supply_power": [clean(v) for v in act["supply"].ravel()],
+            "supply_power": clean(pump["pump"]),
+            "shaft_power": clean(pump["shaft"]),
+            "valve_loss_power": clean(act["valve"].sum()),
+            "leakage_power": clean(act["leakage"].sum()),
+            "supply_energy": clean(acc.supply_energy),
+            "valve_loss_energy": clean(acc.supply["valve"].sum()),
+            "leakage_energy": clean(acc.supply["leakage"].sum()),
+            "relief_loss_energy": clean(acc.pump["relief"]),
+            "shaft_energy": clean(acc.pump["shaft"]),
+            "hydraulic_efficiency": clean(acc.hydraulic_efficiency()),
+            "supply_energy_cost": clean(supply_cost),
+            "cycle_supply_energy": clean(last.supply_energy if last else 0.0),
+            "predicted_supply_energy_cost": clean(predicted),
+            "supply_energy_cost_ratio": clean(supply_cost / predicted
+                                              if predicted > 0 and supply_cost > 0 else 0.0),
+            "samples_beyond_supply": int(acc.beyond_supply_samples),
         }
 
 

@@ -175,6 +175,7 @@ class SensorEstimate:
     theta_dot: np.ndarray           # rad/s (NaN where no derivative)
     torque: np.ndarray              # N m
     cylinder_velocity: np.ndarray   # m/s
+    force: np.ndarray               # N, as measured (tension positive)
     mechanical_power: np.ndarray    # W (0 where no derivative)
     friction_power: np.ndarray      # W
 
@@ -198,7 +199,8 @@ def estimate(robot: RobotParameters, t, length, force, seg, k: int) -> SensorEst
     theta_dot, cyl_vel = slopes[:, 0], slopes[:, 1]
     mech, fric = sample_powers(robot, torque, theta_dot, cyl_vel)
     return SensorEstimate(t=np.asarray(t, float), segment=seg, theta=theta, theta_dot=theta_dot,
-                          torque=torque, cylinder_velocity=cyl_vel, mechanical_power=mech,
+                          torque=torque, cylinder_velocity=cyl_vel,
+                          force=np.asarray(force, dtype=float), mechanical_power=mech,
                           friction_power=fric)
 
 
@@ -377,7 +379,7 @@ class BlockSensorPath:
         block = Block(estimate=SensorEstimate(
             t=est.t[sel], segment=est.segment[sel], theta=est.theta[sel],
             theta_dot=est.theta_dot[sel], torque=est.torque[sel],
-            cylinder_velocity=est.cylinder_velocity[sel],
+            cylinder_velocity=est.cylinder_velocity[sel], force=est.force[sel],
             mechanical_power=est.mechanical_power[sel], friction_power=est.friction_power[sel]),
             energy_steps=steps["total"], mechanical_steps=steps["mech"],
             friction_steps=steps["fric"])

@@ -34,15 +34,17 @@ class EmittedSample:
 
     __slots__ = ("t", "segment", "shape", "theta_flat", "theta_dot_flat", "torque_flat",
                  "cylinder_velocity_flat", "mechanical_power_flat", "friction_power_flat",
-                 "energy_step_flat")
+                 "energy_step_flat", "force_flat")
 
     def __init__(self, t: float, segment: int, shape, theta, theta_dot, torque,
-                 cylinder_velocity, mechanical_power, friction_power, energy_step) -> None:
+                 cylinder_velocity, mechanical_power, friction_power, energy_step,
+                 force=None) -> None:
         self.t, self.segment, self.shape = t, segment, tuple(shape)
         self.theta_flat, self.theta_dot_flat, self.torque_flat = theta, theta_dot, torque
         self.cylinder_velocity_flat = cylinder_velocity
         self.mechanical_power_flat, self.friction_power_flat = mechanical_power, friction_power
         self.energy_step_flat = energy_step
+        self.force_flat = force          # the measured cylinder forces (None: no cylinders)
 
     def _array(self, values) -> np.ndarray:
         return np.array(values, dtype=float).reshape(self.shape)
@@ -137,7 +139,8 @@ class StreamingSensorPath:
         theta = [angle(c) for angle, c in zip(self._theta, length)]
         torque = [f * arm(c) for arm, c, f in zip(self._arm, length, force)]
         # the values whose slopes are needed, theta then length, in one list
-        self._buf.append((t, self._segment, self._seq, theta, theta + list(length), torque))
+        self._buf.append((t, self._segment, self._seq, theta, theta + list(length), torque,
+                          force))
         out += self._emit_through(self._seq - self.k)
         return None, out
 
@@ -154,7 +157,7 @@ class StreamingSensorPath:
         while buf and self._emitted_upto < target:
             seq = self._emitted_upto + 1
             centre = seq - buf[0][2]
-            t_c, seg_c, _, theta, _, torque = buf[centre]
+            t_c, seg_c, _, theta, _, torque, force = buf[centre]
             lo, hi = centre - k, centre + k
             if lo >= 0 and hi < len(buf) and buf[lo][1] == seg_c == buf[hi][1]:
                 window = [buf[j] for j in range(lo, hi + 1)]     # whole: segments only grow
@@ -185,7 +188,7 @@ class StreamingSensorPath:
             else:
                 step = [0.0] * n
             rows.append(EmittedSample(t_c, seg_c, self.shape, theta, theta_dot, torque, vel,
-                                      mech, fric, step))
+                                      mech, fric, step, force))
             self._last_power, self._last_emit_t, self._last_emit_seg = p, t_c, seg_c
             self._emitted_upto = seq
             # drop what no future window can need: samples more than k before the next centre

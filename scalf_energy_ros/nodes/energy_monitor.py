@@ -55,6 +55,7 @@ class EnergyMonitor(Node):
                               else lambda: now_sec(self))
         self._reported_rejections = 0
         self._reported_jumps = 0
+        self._reported_beyond = 0
         # /diagnostics is global: statuses carry the node's full name ("robot1/energy_monitor")
         self._diag_prefix = self.get_fully_qualified_name().lstrip("/")
         self._base_frame = v["base_frame"]
@@ -226,10 +227,33 @@ class EnergyMonitor(Node):
                        KeyValue(key="predicted_energy_cost",
                                 value=f"{snap['predicted_energy_cost']:.3f}")]
         statuses.append(cost)
+        statuses.append(self._supply_status(snap))
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
         arr.status = statuses
         self.pub_diag.publish(arr)
+
+
+    def _supply_status(self, snap: dict) -> DiagnosticStatus:
+        """"force beyond supply": samples whose force the supply pressure cannot give (a
+        load the cylinder cannot hold, a cavitating chamber); counted, their energy bounded."""
+        beyond = int(snap["samples_beyond_supply"])
+        new = beyond - self._reported_beyond
+        self._reported_beyond = beyond
+        status = DiagnosticStatus(name=f"{self._diag_prefix}: hydraulic supply",
+                                  level=DiagnosticStatus.WARN if new else DiagnosticStatus.OK)
+        status.message = (f"force beyond supply: {new} sample(s) since last report "
+                          f"({beyond} in all)" if new else
+                          f"{snap['supply_mode']}: efficiency "
+                          f"{100 * snap['hydraulic_efficiency']:.1f} %")
+        status.values = [KeyValue(key="samples_beyond_supply", value=str(beyond)),
+                         KeyValue(key="supply_mode", value=snap["supply_mode"]),
+                         KeyValue(key="supply_power", value=f"{snap['supply_power']:.1f}"),
+                         KeyValue(key="supply_energy_cost",
+                                  value=f"{snap['supply_energy_cost']:.3f}"),
+                         KeyValue(key="hydraulic_efficiency",
+                                  value=f"{snap['hydraulic_efficiency']:.4f}")]
+        return status
 
 
 def main(args=None) -> int:

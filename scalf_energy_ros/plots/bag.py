@@ -70,4 +70,50 @@ def plot_bag(result, robot, out: pathlib.Path, stem: str, seconds: float = 2.0) 
         fig.savefig(path)
         plt.close(fig)
         figures["energy per cycle"] = path.name
+    if result.summary.get("supply_energy_j"):
+        path = out / f"{stem}_energy_flow.png"
+        plot_energy_flow(result.summary, path)
+        figures["energy flow from the pump"] = path.name
     return figures
+
+
+FLOW_OUT = (("relief_loss_j", "relief valve", "#7f7f7f"),
+            ("leakage_energy_j", "valve leakage", "#bcbd22"),
+            ("valve_loss_j", "valve throttling", "#d62728"),
+            ("return_line_energy_j", "return line (p_t)", "#9467bd"),
+            ("cylinder_friction_j", "seal friction (Eq. 35)", "#ff7f0e"),
+            ("load_work_j", "work on the load", "#2ca02c"))
+
+
+def plot_energy_flow(summary: dict, path: pathlib.Path) -> None:
+    """Where the pump's energy went (docs/hydraulics.md): two bars that balance. In: the pump's
+    hydraulic output and the braking work the load did on the cylinders. Out: relief, leakage,
+    throttling in the valves (which took the braking work as heat: paid for by the supply and
+    never got back), the return line, seal friction and the work done on the load."""
+    pump = float(summary["supply_energy_j"])
+    braking = float(summary.get("braking_work_j") or 0.0)
+    fig, ax = plt.subplots(figsize=(9, 3.4), dpi=110)
+    ax.barh(1, pump, color="#1f77b4", label="pump (hydraulic output)")
+    ax.barh(1, braking, left=pump, color="#2ca02c", hatch="//", alpha=0.5,
+            label="braking work of the load")
+    left = 0.0
+    for key, label, color in FLOW_OUT:
+        value = float(summary.get(key) or 0.0)
+        if value <= 0:
+            continue
+        ax.barh(0, value, left=left, color=color, label=label)
+        if value > 0.04 * (pump + braking):
+            ax.text(left + value / 2, 0, f"{100 * value / pump:.0f} %", ha="center",
+                    va="center", fontsize=8, color="white")
+        left += value
+    ax.set_yticks([1, 0], ["in", "out"])
+    ax.set_xlabel("energy (J)")
+    eff = summary.get("hydraulic_efficiency")
+    ax.set_title(f"Energy flow, {summary.get('supply_mode', '')}: pump {pump / 1e3:.1f} kJ, "
+                 f"joints {summary['energy_j'] / 1e3:.2f} kJ"
+                 + (f" (hydraulic efficiency {100 * eff:.1f} %)" if eff else ""), fontsize=10)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.3), ncol=4)
+    ax.grid(axis="x", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
