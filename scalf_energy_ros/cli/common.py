@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 from typing import Optional, Tuple
@@ -9,6 +10,7 @@ from typing import Optional, Tuple
 from ..model.config import load_params, robot_from_params, gait_from_params, support_from_params
 from ..jsontext import dumps
 from ..model.params import SUPPORT_MODELS, Gait, RobotParameters, validate_gait
+from ..model.supply import SUPPLY_MODES
 
 EXIT_USAGE = 2
 
@@ -78,10 +80,26 @@ def add_gait_options(parser: argparse.ArgumentParser) -> None:
                         help="support model (default from config)")
 
 
+def add_supply_option(parser: argparse.ArgumentParser) -> None:
+    """--supply-mode: the pump of the supply side (default: config robot.hydraulics)."""
+    parser.add_argument("--supply-mode", choices=SUPPLY_MODES, default=None,
+                        help="the hydraulic supply for the pump's side (default from config "
+                             "robot.hydraulics.supply_mode; docs/hydraulics.md)")
+
+
+def with_supply_mode(robot: RobotParameters, mode: Optional[str]) -> RobotParameters:
+    """The robot with another supply mode (None: unchanged)."""
+    if mode is None:
+        return robot
+    return dataclasses.replace(robot, hydraulics=dataclasses.replace(robot.hydraulics,
+                                                                     supply_mode=mode))
+
+
 def load(args) -> Tuple[RobotParameters, Gait, str]:
-    """Robot, default gait (overridden by the options) and support model."""
+    """Robot (with ``--supply-mode``), default gait (overridden by the options) and support
+    model."""
     params = load_params(getattr(args, "config", None))
-    robot = robot_from_params(params)
+    robot = with_supply_mode(robot_from_params(params), getattr(args, "supply_mode", None))
     gait = gait_from_params(params)
     changes = {dest: getattr(args, dest) for _, dest, _ in GAIT_OPTIONS
                if getattr(args, dest, None) is not None}

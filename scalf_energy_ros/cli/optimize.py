@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import sys
 
-from .common import add_config_option, dump_json, integer, number
+from .common import (add_config_option, add_supply_option, dump_json, integer, maybe, number,
+                     with_supply_mode)
 
 
 def register(sub) -> None:
@@ -25,6 +26,10 @@ def register(sub) -> None:
     p.add_argument("--measure", choices=("model", "physics"), default="model",
                    help="'physics': also walk the optimum on the MuJoCo twin and print its "
                         "measured energy cost beside the predicted one (default model)")
+    p.add_argument("--objective", choices=("joint", "supply"), default="joint",
+                   help="what to minimise: 'joint', the paper's E_cost at the joints (default), "
+                        "or 'supply', the pump's (robot.hydraulics, --supply-mode)")
+    add_supply_option(p)
     add_config_option(p)
     p.set_defaults(func=run)
 
@@ -37,19 +42,22 @@ def run(args) -> int:
     from ..studies import paper_data
     from ..studies.optimize import bounds_from_params, optimize_gait, parse_bounds
     params = load_params(args.config)
-    robot = robot_from_params(params)
+    robot = with_supply_mode(robot_from_params(params), args.supply_mode)
     support = args.support or support_from_params(params)
     bounds = parse_bounds(args.bounds, bounds_from_params(params))
     from ..seek.validity import model_warnings
     update, close = _bar()
     try:
         opt = optimize_gait(robot, args.velocity, bounds, support, seed=args.seed,
-                            progress=update)
+                            progress=update, objective=args.objective)
     finally:
         close()
     rec_gait = Gait(**paper_data.RECOMMENDED_GAIT)
-    rec = predict_energy(robot, rec_gait, support).as_dict()
-    best = opt.prediction
+    rec_pred = predict_energy(robot, rec_gait, support, supply=robot.hydraulics)
+    rec = {**rec_pred.as_dict(), "supply": rec_pred.supply.as_dict()}
+    rec["supply_energy_cost_j_per_m"] = rec["supply"]["supply_energy_cost_j_per_m"]
+    best = dict(opt.prediction)
+    best["supply_energy_cost_j_per_m"] = best["supply"]["supply_energy_cost_j_per_m"]
     warnings = model_warnings(opt.gait)
     measured = _measure(params, robot, opt.gait, support, args.velocity) \
         if args.measure == "physics" else None
@@ -58,17 +66,21 @@ def run(args) -> int:
                                            "standing_height", "duty_cycle", "velocity_m_s",
                                            "energy_cost_j_per_m", "stance_energy_j",
                                            "swing_energy_j", "total_energy_j", "mean_power_w",
-                                           "cost_of_transport")},
+                                           "cost_of_transport",
+                                           "supply_energy_cost_j_per_m")},
+                   "supply": best["supply"], "objective": args.objective,
                    "support_model": support, "bounds": bounds,
                    "evaluations": opt.evaluations, "generations": opt.generations,
                    "converged": opt.converged,
                    "paper_recommended": {k: rec[k] for k in (
                        "step_length", "gait_cycle", "step_height", "standing_height",
                        "duty_cycle", "velocity_m_s", "energy_cost_j_per_m", "stance_energy_j",
-                       "swing_energy_j", "total_energy_j")},
+                       "swing_energy_j", "total_energy_j", "supply_energy_cost_j_per_m")},
                    "warnings": warnings, "measured": measured})
         return 0
-    print(f"energy-optimal gait at {args.velocity:g} m/s ({support} support model, "
+    side = ("at the joints" if args.objective == "joint" else
+            f"at the pump, {robot.hydraulics.supply_mode}")
+    print(f"energy-optimal gait at {args.velocity:g} m/s ({side}; {support} support model, "
           f"{opt.evaluations} model evaluations, {opt.generations} generations)")
     print(f"{'':24} {'optimum':>10} {'paper Sec. 5.3':>15}")
     for key, label in (("step_length", "S (m)"), ("gait_cycle", "T (s)"),
@@ -76,14 +88,21 @@ def run(args) -> int:
                        ("duty_cycle", "beta"), ("velocity_m_s", "velocity (m/s)"),
                        ("stance_energy_j", "stance J/cycle"), ("swing_energy_j", "swing J/cycle"),
                        ("total_energy_j", "total J/cycle"), ("mean_power_w", "mean power W"),
-                       ("energy_cost_j_per_m", "E_cost J/m")):
+                       ("energy_cost_j_per_m", "E_cost J/m"),
+                       ("supply_energy_cost_j_per_m", "supply E_cost J/m")):
         print(f"{label:24} {best[key]:10.4g} {rec[key]:15.4g}")
     print("bounds: " + ", ".join(f"{k} {lo:g}..{hi:g}" for k, (lo, hi) in bounds.items()))
     if measured is not None:
         print(f"walked on the twin: measured {measured['energy_cost_j_per_m']:.1f} J/m at "
               f"{measured['velocity_m_s']:.3f} m/s against {best['energy_cost_j_per_m']:.1f} "
               f"J/m predicted ({measured['measured_over_predicted']:.2f}x; "
-              f"{measured['status']})")
+              f"{measured['status']}); at the pump "
+              f"{maybe(measured['supply_energy_cost_j_per_m'], '{:.0f}')} J/m measured, "
+              f"{maybe(measured['predicted_supply_energy_cost_j_per_m'], '{:.0f}')} J/m predicted")
+    if args.objective == "supply" and robot.hydraulics.supply_mode == "fixed_displacement":
+        print("scalf-energy: warning: with a fixed-displacement pump every gait at one speed "
+              "costs the same at the pump (p_s x pump_flow / velocity): the supply objective "
+              "cannot choose a gait", file=sys.stderr)
     for w in warnings:
         print(f"scalf-energy: warning: the model is known to be wrong here: {w}; measure it "
               "('--measure physics') or search on the robot ('scalf-energy tune')",
@@ -123,4 +142,7 @@ def _measure(params, robot, gait, support, velocity) -> dict:
             "predicted_energy_cost_j_per_m": trial.predicted_energy_cost,
             "measured_over_predicted": ev.energy_cost / trial.predicted_energy_cost
             if trial.predicted_energy_cost else float("nan"),
-            "cycles": ev.cycles, "status": ev.status}
+            "cycles": ev.cycles, "status": ev.status,
+            "supply_energy_cost_j_per_m": ev.details.get("measured_supply_energy_cost_j_per_m"),
+            "predicted_supply_energy_cost_j_per_m":
+                ev.details.get("predicted_supply_energy_cost_j_per_m")}

@@ -6,7 +6,8 @@ import pathlib
 import sys
 import time
 
-from .common import (add_config_option, add_gait_options, dump_json, fail, integer,
+from .common import (add_config_option, add_gait_options, add_supply_option, dump_json, fail,
+                     integer,
                      json_text, load, maybe, number, seconds)
 
 
@@ -17,6 +18,7 @@ def register(sub) -> None:
                        description=__doc__.splitlines()[0].strip("`") if __doc__ else None)
     add_gait_options(p)
     add_config_option(p)
+    add_supply_option(p)
     p.add_argument("--duration", type=seconds(0.0, 3600.0, open_low=True), default=20.0,
                    metavar="S", help="simulated seconds (default 20)")
     p.add_argument("--out", required=True, metavar="DIR",
@@ -120,4 +122,12 @@ def _print(s: dict) -> None:
     print(f"  energy cost measured {maybe(s['measured_energy_cost_j_per_m'])} J/m, "
           f"predicted {maybe(s['predicted_energy_cost_j_per_m'])} J/m, "
           f"measured/predicted {maybe(s['measured_over_predicted'], '{:.3f}')}")
+    print(f"  at the pump ({s['supply_mode']}): measured "
+          f"{maybe(s['measured_supply_energy_cost_j_per_m'], '{:.0f}')} J/m, predicted "
+          f"{maybe(s['predicted_supply_energy_cost_j_per_m'], '{:.0f}')} J/m, measured/predicted "
+          f"{maybe(s['measured_over_predicted_supply'], '{:.3f}')}; hydraulic efficiency "
+          f"{maybe(100 * (s['measured_hydraulic_efficiency'] or float('nan')), '{:.1f}')} % "
+          f"measured, {maybe(100 * (s['predicted_hydraulic_efficiency'] or float('nan')), '{:.1f}')}"
+          f" % predicted" + (f"; {s['samples_beyond_supply']} sample(s) beyond supply"
+                            if s["samples_beyond_supply"] else ""))
     print(f"  bag: {s['bag']}")

@@ -4,8 +4,8 @@ from __future__ import annotations
 import csv
 import sys
 
-from .common import (GAIT_OPTIONS, add_config_option, dump_json, fail, integer, load, maybe,
-                     seconds)
+from .common import (GAIT_OPTIONS, add_config_option, add_supply_option, dump_json, fail,
+                     integer, load, maybe, seconds)
 from .simulate import add_twin_options, twin_setup
 
 TWIN_SECONDS = 10.0      # default simulated time a gait with --measure physics
@@ -32,6 +32,7 @@ def register(sub) -> None:
     p.add_argument("--samples", type=integer(100, 100_000), default=400,
                    help="samples per cycle (default 400)")
     add_config_option(p)
+    add_supply_option(p)
     twin = p.add_argument_group("measured on the physics twin (--measure physics)")
     twin.add_argument("--measure", choices=("model", "physics"), default="model",
                       help="physics: walk every feasible gait on the MuJoCo twin and put its "
@@ -87,14 +88,17 @@ def run(args) -> int:
     rows = result.rows()
     if _print_rows(args, rows):
         print(" | ".join(f"{n:>15}" for n in result.params) + " | stance J | swing J | "
-              "total J | E_cost J/m | feasible")
+              "total J | E_cost J/m | supply J/m | hydr. eff. | feasible")
         for r in rows:
             vals = " | ".join(f"{r[n]:>15g}" for n in result.params)
             if r["feasible"]:
                 print(f"{vals} | {r['stance_energy_j']:8.2f} | {r['swing_energy_j']:7.2f} | "
-                      f"{r['total_energy_j']:7.2f} | {r['energy_cost_j_per_m']:10.2f} | yes")
+                      f"{r['total_energy_j']:7.2f} | {r['energy_cost_j_per_m']:10.2f} | "
+                      f"{r['supply_energy_cost_j_per_m']:10.1f} | "
+                      f"{100 * r['hydraulic_efficiency']:9.2f}% | yes")
             else:
-                print(f"{vals} | {'-':>8} | {'-':>7} | {'-':>7} | {'-':>10} | no: {r['reason']}")
+                print(f"{vals} | {'-':>8} | {'-':>7} | {'-':>7} | {'-':>10} | {'-':>10} | "
+                      f"{'-':>10} | no: {r['reason']}")
     if args.plot:
         from ..plots.studies import plot_sweep_1d, plot_sweep_2d
         (plot_sweep_1d if len(result.params) == 1 else plot_sweep_2d)(result, args.plot)
@@ -155,18 +159,20 @@ def _run_physics(args, robot, base, support, grid) -> int:
         print(f"measured on the MuJoCo twin ({result.base}, {result.duration:g} s a gait) and "
               f"predicted ({support} support model)")
         print(" | ".join(f"{n:>15}" for n in result.params) + " | predicted J/m | measured J/m "
-              "| measured/predicted | velocity m/s | walked")
+              "| measured/predicted | velocity m/s | supply J/m predicted | measured | walked")
         for r in rows:
             vals = " | ".join(f"{r[n]:>15g}" for n in result.params)
             if not r["feasible"]:
-                print(f"{vals} | {'-':>13} | {'-':>12} | {'-':>18} | {'-':>12} | "
-                      f"infeasible: {r['reason']}")
+                print(f"{vals} | {'-':>13} | {'-':>12} | {'-':>18} | {'-':>12} | {'-':>19} | "
+                      f"{'-':>8} | infeasible: {r['reason']}")
                 continue
             walked = "yes" if r["fell"] is None else f"fell at {r['fall_time_s']:.2f} s"
             print(f"{vals} | {r['energy_cost_j_per_m']:13.2f} | "
                   f"{maybe(r['measured_energy_cost_j_per_m']):>12} | "
                   f"{maybe(r['measured_over_predicted'], '{:.3f}'):>18} | "
-                  f"{maybe(r['measured_velocity_m_s'], '{:.3f}'):>12} | {walked}")
+                  f"{maybe(r['measured_velocity_m_s'], '{:.3f}'):>12} | "
+                  f"{maybe(r['supply_energy_cost_j_per_m'], '{:.1f}'):>19} | "
+                  f"{maybe(r['measured_supply_energy_cost_j_per_m'], '{:.1f}'):>8} | {walked}")
     if args.plot:
         from ..plots.studies import plot_physics_sweep
         plot_physics_sweep(result, args.plot)

@@ -52,8 +52,24 @@ def summarize(robot: RobotParameters, run: TwinRun, bag: pathlib.Path) -> dict:
         "measured_over_predicted": measured / predicted
         if math.isfinite(measured) and predicted else float("nan"),
         "samples_used": s.get("samples_used"), "samples_rejected": s.get("samples_rejected"),
+        **_supply(s, pred),
         "cycles": result.cycles,
     }
+
+
+def _supply(s: dict, pred: dict) -> dict:
+    """The pump's side, measured from the twin's cylinder states by the analysis' own code and
+    predicted by the model (robot.hydraulics)."""
+    measured = s.get("supply_energy_cost_j_per_m")
+    predicted = pred.get("supply_energy_cost_j_per_m")
+    ok = measured is not None and math.isfinite(measured) and predicted
+    return {"supply_mode": s.get("supply_mode"),
+            "measured_supply_energy_cost_j_per_m": measured,
+            "predicted_supply_energy_cost_j_per_m": predicted,
+            "measured_over_predicted_supply": measured / predicted if ok else float("nan"),
+            "measured_hydraulic_efficiency": s.get("hydraulic_efficiency"),
+            "predicted_hydraulic_efficiency": pred.get("hydraulic_efficiency"),
+            "samples_beyond_supply": s.get("samples_beyond_supply")}
 
 
 def leg_power(robot: RobotParameters, run: TwinRun, leg: str = "rf", cycles: int = 5):

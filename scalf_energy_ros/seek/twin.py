@@ -61,6 +61,20 @@ class TwinEvaluator:
                    samples_rejected=summary.get("samples_rejected") or 0, failure=failure)
         ev.details = {"bag": str(bag) if self.keep_bags else None,
                       "predicted_energy_cost_j_per_m": summary["predicted_energy_cost_j_per_m"],
-                      "simulated_s": summary["simulated_s"], "wall_s": summary["wall_s"]}
+                      "simulated_s": summary["simulated_s"], "wall_s": summary["wall_s"],
+                      **_supply_after_settling(summary, self.rule.settle_cycles)}
         trial.predicted_energy_cost = summary["predicted_energy_cost_j_per_m"]
         return ev
+
+
+def _supply_after_settling(summary: dict, settle: int) -> dict:
+    """The pump's measured E_cost over the whole cycles after the settling ones, and the
+    model's (robot.hydraulics)."""
+    cycles = [c for c in summary["cycles"][settle:] if c.get("supply_energy_j") is not None]
+    distance = sum(c["distance_m"] for c in cycles)
+    cost = (sum(c["supply_energy_j"] for c in cycles) / distance if distance > 0
+            else float("nan"))
+    return {"supply_mode": summary.get("supply_mode"),
+            "measured_supply_energy_cost_j_per_m": cost,
+            "predicted_supply_energy_cost_j_per_m":
+                summary.get("predicted_supply_energy_cost_j_per_m")}

@@ -21,6 +21,7 @@ from ..model.params import GAIT_PARAMETER_NAMES, Gait, RobotParameters, validate
 
 SEARCHED = ("gait_cycle", "step_height", "standing_height", "duty_cycle")
 PENALTY = 1e7
+OBJECTIVES = ("joint", "supply")    # the paper's E_cost at the joints, or the pump's
 
 
 def bounds_from_params(params: Mapping[str, object]) -> Dict[str, Tuple[float, float]]:
@@ -70,8 +71,9 @@ class Optimum:
 
 
 def energy_cost_of(robot, x: np.ndarray, velocity: float, bounds, support_model: str,
-                   samples_per_cycle: int) -> np.ndarray:
-    """E_cost of candidate(s) x = (T, H, H0, beta), shape (4,) or (4, n); penalised."""
+                   samples_per_cycle: int, objective: str = "joint") -> np.ndarray:
+    """E_cost of candidate(s) x = (T, H, H0, beta), shape (4,) or (4, n), at the joints or
+    (``objective="supply"``) at the pump (robot.hydraulics); penalised."""
     x = np.atleast_2d(np.asarray(x, dtype=float).T).T if np.ndim(x) == 1 else np.asarray(x)
     x = x.reshape(4, -1)
     period, height, h0, beta = x
@@ -80,8 +82,10 @@ def energy_cost_of(robot, x: np.ndarray, velocity: float, bounds, support_model:
     gait = Gait(s, period, height, h0, beta)
     with np.errstate(invalid="ignore"):
         pred = predict_energy(robot, gait, support_model, samples_per_cycle=samples_per_cycle,
-                              check=False)
-    cost = np.asarray(pred.energy_cost, dtype=float)
+                              check=False,
+                              supply=robot.hydraulics if objective == "supply" else None)
+    cost = np.asarray(pred.energy_cost if objective == "joint" else pred.supply.energy_cost,
+                      dtype=float)
     out_of_box = (s < lo) | (s > hi)
     bad = ~pred.extras["feasible"] | out_of_box | ~np.isfinite(cost)
     # infeasible: a penalty that still points back into the feasible set
@@ -92,22 +96,28 @@ def energy_cost_of(robot, x: np.ndarray, velocity: float, bounds, support_model:
 def optimize_gait(robot: RobotParameters, velocity: float,
                   bounds: Dict[str, Tuple[float, float]], support_model: str = "paper", *,
                   samples_per_cycle: int = 400, seed: int = 1, maxiter: int = 300,
-                  popsize: int = 20, progress=None) -> Optimum:
-    """The feasible gait of lowest energy cost at ``velocity`` inside ``bounds``;
-    ``progress(generation, maxiter)`` is told after each generation.
+                  popsize: int = 20, progress=None, objective: str = "joint") -> Optimum:
+    """The feasible gait of lowest energy cost at ``velocity`` inside ``bounds``, at the
+    joints (``objective="joint"``, the paper's) or at the pump (``"supply"``);
+    ``progress(generation, maxiter)`` is told after each generation. The prediction holds
+    both sides (``prediction["supply"]``).
 
     Raises:
-        InvalidParameterError: a non-positive or non-finite velocity, or no feasible gait.
+        InvalidParameterError: a non-positive or non-finite velocity, an unknown objective,
+            or no feasible gait.
     """
     validate_support_model(support_model)
+    if objective not in OBJECTIVES:
+        raise InvalidParameterError("objective", objective, f"must be one of {OBJECTIVES}")
     if not (np.isfinite(velocity) and velocity > 0):
         raise InvalidParameterError("velocity", velocity, "must be a finite number > 0 m/s")
     box = [bounds[n] for n in SEARCHED]
     calls = {"n": 0}
 
-    def objective(x):
+    def cost_of(x):
         calls["n"] += np.shape(x)[-1] if np.ndim(x) > 1 else 1
-        return energy_cost_of(robot, x, velocity, bounds, support_model, samples_per_cycle)
+        return energy_cost_of(robot, x, velocity, bounds, support_model, samples_per_cycle,
+                              objective)
 
     generation = {"n": 0}
 
@@ -116,7 +126,7 @@ def optimize_gait(robot: RobotParameters, velocity: float,
         if progress is not None:
             progress(generation["n"], maxiter)
 
-    res = differential_evolution(objective, box, vectorized=True, updating="deferred",
+    res = differential_evolution(cost_of, box, vectorized=True, updating="deferred",
                                  seed=seed, maxiter=maxiter, popsize=popsize, tol=1e-8,
                                  atol=1e-6, polish=False, init="sobol", mutation=(0.5, 1.0),
                                  recombination=0.9, callback=tell)
@@ -128,6 +138,7 @@ def optimize_gait(robot: RobotParameters, velocity: float,
     period, height, h0, beta = (float(v) for v in res.x)
     gait = Gait(float(step_length_for(velocity, period, beta, support_model)), period, height,
                 h0, beta)
-    pred = predict_energy(robot, gait, support_model).as_dict()
+    full = predict_energy(robot, gait, support_model, supply=robot.hydraulics)
+    pred = {**full.as_dict(), "supply": full.supply.as_dict()}
     return Optimum(gait=gait, prediction=pred, evaluations=calls["n"], generations=res.nit,
                    converged=bool(res.success))

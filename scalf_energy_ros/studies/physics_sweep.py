@@ -44,6 +44,8 @@ class PhysicsSweep:
                 "measured_energy_cost_j_per_m": float(cost) if ok else None,
                 "measured_over_predicted": float(cost / predicted) if ok and predicted else None,
                 "measured_velocity_m_s": None if m is None else m["velocity_m_s"],
+                "measured_supply_energy_cost_j_per_m":
+                    None if m is None else m["measured_supply_energy_cost_j_per_m"],
                 "fell": None if m is None else m["fell"],
                 "fall_time_s": None if m is None else m["fall_time_s"],
                 "simulated_s": None if m is None else m["simulated_s"],

@@ -45,6 +45,16 @@ class Sweep:
                 "mean_power_w": float(p.mean_power[idx]) if ok else None,
                 "velocity_m_s": float(np.broadcast_to(p.velocity, self.feasible.shape)[idx]),
             })
+            if p.supply is not None:
+                sup = p.supply
+                row.update({
+                    "supply_mode": sup.supply_mode,
+                    "supply_energy_j": float(sup.supply_energy[idx]) if ok else None,
+                    "supply_energy_cost_j_per_m": float(sup.energy_cost[idx]) if ok else None,
+                    "valve_loss_j": float(sup.valve_loss[idx]) if ok else None,
+                    "leakage_energy_j": float(sup.leakage_energy[idx]) if ok else None,
+                    "hydraulic_efficiency": float(sup.hydraulic_efficiency[idx]) if ok else None,
+                })
             out.append(row)
         return out
 
@@ -73,8 +83,9 @@ def parse_values(values: str | None, span: str | None, name: str) -> np.ndarray:
 
 def sweep(robot: RobotParameters, base: Gait, grid: Dict[str, Sequence[float]],
           support_model: str = "paper", *, samples_per_cycle: int = 400,
-          progress=None) -> Sweep:
-    """Energies over the grid (one or two parameters), infeasible gaits marked, never dropped.
+          progress=None, supply: bool = True) -> Sweep:
+    """Energies over the grid (one or two parameters), infeasible gaits marked, never dropped;
+    with ``supply`` the pump's side too (robot.hydraulics).
 
     Raises:
         InvalidParameterError: unknown parameter, more than two, or a value out of its range.
@@ -95,5 +106,6 @@ def sweep(robot: RobotParameters, base: Gait, grid: Dict[str, Sequence[float]],
         changes[name] = values[k].reshape(shape)
     gaits = base.replace(**changes)
     pred = predict_energy(robot, gaits, support_model, samples_per_cycle=samples_per_cycle,
-                          check=False, progress=progress)
+                          check=False, progress=progress,
+                          supply=robot.hydraulics if supply else None)
     return Sweep(params, values, pred)
