@@ -14,7 +14,7 @@ export AMENT_PREFIX_PATH := $(VENV)
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 
 PKG_SOURCES := setup.py setup.cfg package.xml resource/scalf_energy_ros \
-               $(shell find scalf_energy_ros config -type f \( -name '*.py' -o -name '*.yaml' -o -name '*.xml' \) 2>/dev/null) \
+               $(shell find scalf_energy_ros config launch -type f \( -name '*.py' -o -name '*.yaml' -o -name '*.xml' -o -name '*.json' \) 2>/dev/null) \
                $(wildcard msg_defs/msg/*.msg)
 MSG_SOURCES := msg_defs/CMakeLists.txt msg_defs/package.xml $(wildcard msg_defs/msg/*.msg)
 
@@ -44,6 +44,7 @@ $(STAMPS)/msgs: $(STAMPS)/venv $(MSG_SOURCES)
 $(STAMPS)/package: $(STAMPS)/msgs $(PKG_SOURCES)
 	$(PY) -m pip install --quiet --disable-pip-version-check --no-build-isolation --no-deps --force-reinstall . > /dev/null
 	@rm -rf build/lib build/bdist* *.egg-info
+	@$(PY) tools/link_ros_executables.py scalf_energy_ros
 	@echo "scalf_energy_ros installed into $(VENV)"
 	@touch $@
 

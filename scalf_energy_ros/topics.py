@@ -20,9 +20,12 @@ FOOT_CONTACTS = "scalf/foot_contacts"
 JOINT_STATES = "joint_states"
 CMD_VEL = "cmd_vel"
 DIAGNOSTICS = "/diagnostics"
+CLOCK = "/clock"                       # simulation time (rosgraph_msgs/Clock): one per graph
+TF = "/tf"
+ROBOT_DESCRIPTION = "robot_description"
 
 RECORDED = (CYLINDER_STATES, JOINT_SETPOINTS, FOOT_TRAJECTORY, JOINT_COMMANDS, GAIT_PARAMETERS,
-            ODOM, ENERGY, DIAGNOSTICS, JOINT_STATES, FOOT_CONTACTS)
+            ODOM, ENERGY, DIAGNOSTICS, JOINT_STATES, FOOT_CONTACTS, CLOCK)
 
 
 def in_namespace(name: str, namespace: str) -> str:

@@ -21,13 +21,16 @@ from scalf_energy_ros.nodes.common import LATCHED_QOS  # noqa: E402
 pytestmark = pytest.mark.ros
 
 FAST = {"budget": 4, "settle_cycles": 1, "eval_cycles": 2, "model_prior": False,
+        "use_sim_time": True,
         "monitor_timeout": 1.5}
 
 
 def robot_nodes(domain):
+    """The twin and, on its /clock, the publisher and the monitor."""
     return [NodeProcess("scalf_physics_sim", domain),
-            NodeProcess("trajectory_publisher", domain, {"support_model": "physical"}),
-            NodeProcess("energy_monitor", domain)]
+            NodeProcess("trajectory_publisher", domain, {"support_model": "physical",
+                                                         "use_sim_time": True}),
+            NodeProcess("energy_monitor", domain, {"use_sim_time": True})]
 
 
 def _gait(msg) -> Gait:

@@ -16,6 +16,7 @@ from ros_harness import NodeProcess  # noqa: E402
 from scalf_energy_ros.nodes.common import COMMAND_QOS, SENSOR_QOS  # noqa: E402
 
 pytestmark = pytest.mark.ros
+SIM_TIME = {"use_sim_time": True}      # the twin is the clock (/clock)
 
 
 def twin_status(diags):
@@ -34,9 +35,12 @@ def test_twin_walks_on_the_bus_and_the_monitor_measures_it(domain, probe):
     joints = probe.collect(JointState, "/joint_states", SENSOR_QOS)
     energy = probe.collect(EnergyEstimate, "/scalf/energy")
     diags = probe.collect(DiagnosticArray, "/diagnostics")
-    with NodeProcess("energy_monitor", domain) as mon, \
+    from rosgraph_msgs.msg import Clock
+    from rclpy.qos import QoSProfile
+    clock = probe.collect(Clock, "/clock", QoSProfile(depth=100))
+    with NodeProcess("energy_monitor", domain, SIM_TIME) as mon, \
             NodeProcess("scalf_physics_sim", domain) as sim, \
-            NodeProcess("trajectory_publisher", domain) as pub:
+            NodeProcess("trajectory_publisher", domain, SIM_TIME) as pub:
         procs = [mon, sim, pub]
         probe.wait_for(lambda: odom and odom[-1][1].pose.pose.position.x > 2.0, 120,
                        "the twin to walk 2 m (scalf/odom)", procs)
@@ -56,6 +60,11 @@ def test_twin_walks_on_the_bus_and_the_monitor_measures_it(domain, probe):
     assert all(b > a for a, b in zip(stamps, stamps[1:]))            # the simulation clock
     steps = sorted(b - a for a, b in zip(stamps, stamps[1:]))
     assert abs(steps[len(steps) // 2] - 1_000_000) <= 1                # 1 kHz sensing, in ns
+    # the twin is the clock: /clock at 100 Hz of its time, on the samples' own grid
+    ticks = [m.clock.sec * 10 ** 9 + m.clock.nanosec for _, m in clock]
+    assert len(ticks) > 100 and all(b > a for a, b in zip(ticks, ticks[1:]))
+    assert sorted(b - a for a, b in zip(ticks, ticks[1:]))[len(ticks) // 2] == 10_000_000
+    assert set(ticks) <= set(stamps) | {t for t in ticks if t < stamps[0] or t > stamps[-1]}
     assert list(cyl[-1][1].name) == [f"{leg}_{c}" for leg in ("rf", "lf", "rh", "lh")
                                      for c in ("hip_cylinder", "knee_cylinder")]
     # the feet touch the ground in turns (a trot): some in contact, not all, in most samples
@@ -103,7 +112,7 @@ def test_bad_setpoints_are_rejected_counted_and_the_twin_keeps_walking(domain, p
                setpoint([-0.8, 3.1] * 4),                            # outside the stroke
                setpoint(good[:-1], names[:-1])]                      # a joint missing
     with NodeProcess("scalf_physics_sim", domain) as sim, \
-            NodeProcess("trajectory_publisher", domain) as pub:
+            NodeProcess("trajectory_publisher", domain, SIM_TIME) as pub:
         procs = [sim, pub]
         probe.wait_for(lambda: bad.get_subscription_count() > 0 and odom
                        and odom[-1][1].pose.pose.position.x > 0.5, 120,

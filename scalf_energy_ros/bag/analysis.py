@@ -310,8 +310,10 @@ class _Pass:
                 self.t0 = stamp
             if not self.in_window(np.array([stamp]))[0]:
                 continue
+            receive = float(receive_times(np.array([batch.log_time[i]]))[0])
             self.jcore.add_joint_state(stamp, list(msg.name), msg.velocity.tolist(),
-                                       msg.effort.tolist(), int(batch.log_time[i]) * 1e-9)
+                                       msg.effort.tolist(),
+                                       None if math.isnan(receive) else receive)
 
     def in_window(self, stamp: np.ndarray) -> np.ndarray:
         """Which stamps lie in the requested window [t0 + start, t0 + end]."""
@@ -332,7 +334,7 @@ class _Pass:
         parts, self.pending, self.pending_n = self.pending, [], 0
         stamp, length, force, log = (np.concatenate([p[k] for p in parts]) for k in range(4))
         keep = self.in_window(stamp)
-        receive = log[keep] * 1e-9                          # log time: when recorded
+        receive = receive_times(log[keep])
         self.account(self.sensor.push(stamp[keep], length[keep], force[keep], receive))
 
     def account(self, block) -> None:
@@ -398,6 +400,14 @@ class _Pass:
         if "base" in result.monitor:
             result.monitor["base"]["offline_energy"] = self.at_base.value
         return result
+
+
+def receive_times(log_ns) -> np.ndarray:
+    """The receive times of messages for the future-stamp rule: their log times, s. A log time
+    of 0 is unknown (NaN: no future check): a recorder on simulation time writes 0 until the
+    first /clock."""
+    log = np.asarray(log_ns)
+    return np.where(log > 0, log * 1e-9, np.nan)
 
 
 def _stamp(msg) -> float:

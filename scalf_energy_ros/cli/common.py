@@ -64,6 +64,17 @@ def seconds(lo: float, hi: float, *, open_low: bool = False):
     return parse
 
 
+def number_in(lo: float, hi: float):
+    """argparse type: a finite number in [lo, hi]."""
+    def parse(text: str) -> float:
+        value = number(text)
+        if not (math.isfinite(value) and lo <= value <= hi):
+            raise argparse.ArgumentTypeError(f"{text} is outside [{lo:g}, {hi:g}]")
+        return value
+    parse.__name__ = "number"
+    return parse
+
+
 def add_config_option(parser: argparse.ArgumentParser) -> None:
     """--config FILE."""
     parser.add_argument("--config", metavar="FILE",

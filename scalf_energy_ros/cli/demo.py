@@ -20,7 +20,7 @@ import time
 from typing import List
 
 from .. import topics
-from .common import add_config_option, integer, maybe, seconds
+from .common import add_config_option, integer, maybe, number_in, seconds
 
 
 def register(sub) -> None:
@@ -41,6 +41,9 @@ def register(sub) -> None:
     p.add_argument("--robot", choices=("physics", "kinematic"), default="physics",
                    help="the robot on the bus: the MuJoCo physics twin (default) or the "
                         "kinematic replay of the model (scalf_sim)")
+    p.add_argument("--real-time-factor", type=number_in(0.01, 100.0), default=1.0, metavar="X",
+                   help="the twin's simulated seconds per wall second (default 1); every node "
+                        "follows its /clock, so a busy machine slows it instead of skipping")
     p.add_argument("--domain-id", type=integer(0, 232), default=None,
                    help="ROS domain (default: $ROS_DOMAIN_ID, else a free one)")
     p.set_defaults(func=run)
@@ -80,11 +83,13 @@ class TwinProcess:
     """scalf_physics_sim as a child process on the demo's domain, its output in ``log``; ended
     by its PID (SIGINT, then SIGKILL after 10 s)."""
 
-    def __init__(self, domain: int, log: pathlib.Path) -> None:
+    def __init__(self, domain: int, log: pathlib.Path, real_time_factor: float = 1.0) -> None:
         self.log = log
         self._file = open(log, "w")
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
-        self.proc = subprocess.Popen([sys.executable, "-m", "scalf_energy_ros.nodes.physics_sim"],
+        self.proc = subprocess.Popen([sys.executable, "-m", "scalf_energy_ros.nodes.physics_sim",
+                                      "--ros-args", "-p",
+                                      f"real_time_factor:={real_time_factor!r}"],
                                      env=env, stdout=self._file, stderr=subprocess.STDOUT,
                                      preexec_fn=_end_with_parent)
         print(f"scalf_physics_sim: PID {self.proc.pid}, log {log}")
@@ -124,6 +129,7 @@ def run(args) -> int:
     import rclpy
     from scalf_energy_msgs.msg import EnergyEstimate, GaitParameters
 
+    from rclpy.parameter import Parameter
     from rclpy.signals import SignalHandlerOptions
 
     from ..nodes.common import COMMAND_QOS, LATCHED_QOS, StopSignals, settle_gc
@@ -156,17 +162,20 @@ def run(args) -> int:
     trace = []
     twin = None
     try:
-        nodes = [EnergyMonitor(), TrajectoryPublisher()]
+        # on the twin every node follows its /clock (a busy machine slows it, never skips)
+        sim = ({"parameter_overrides": [Parameter("use_sim_time", value=True)]}
+               if args.robot == "physics" else {})
+        nodes = [EnergyMonitor(**sim), TrajectoryPublisher(**sim)]
         if args.robot == "physics":
-            twin = TwinProcess(domain, out / "scalf_physics_sim.log")
+            twin = TwinProcess(domain, out / "scalf_physics_sim.log", args.real_time_factor)
         else:
             nodes.append(ScalfSim())
         if not args.no_record:
             from ..nodes.bag_recorder import BagRecorder
-            nodes.append(BagRecorder(out=str(bag_dir)))
+            nodes.append(BagRecorder(out=str(bag_dir), **sim))
         if args.optimize:
             from ..nodes.energy_optimizer import EnergyOptimizer
-            nodes.append(EnergyOptimizer())
+            nodes.append(EnergyOptimizer(**sim))
         viewer = rclpy.create_node("scalf_demo_viewer")
         nodes.append(viewer)
         trace = []

@@ -141,6 +141,17 @@ SCALF_PHYSICS_SIM = (
           live=True),
     Param("seed", int, 0, "random seed (0: from the clock)", 0, 2 ** 31 - 1),
     Param("odom_frame", str, "odom", "frame of the odometry (REP-105)"),
+    Param("publish_clock", bool, True, "publish `/clock` from the physics clock and stamp "
+          "everything with it (a busy machine slows the clock; nodes follow it with "
+          "`use_sim_time`); false: stamps on the wall clock, time a busy machine cannot "
+          "simulate is skipped"),
+    Param("wait_for_setpoints", float, 0.5, "on `/clock`, once setpoints flow, the clock "
+          "waits at most this long (wall s) for the setpoints of the last /clock: a late controller "
+          "slows the simulation instead of being extrapolated (0: never waits)", 0.0, 10.0),
+    Param("clock_rate", float, 100.0, "rate of `/clock`, Hz of simulation time (a divisor of "
+          "`physics.control_rate`; every node on simulation time wakes on each)", 1.0, 1000.0),
+    Param("publish_robot_description", bool, True, "publish the URDF on `robot_description` "
+          "(latched; false where robot_state_publisher does)"),
 ) + FRAMES
 
 ENERGY_MONITOR = (

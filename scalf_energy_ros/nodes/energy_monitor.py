@@ -8,6 +8,7 @@ core (``live.monitor`` over ``model.sensors``); this node only converts messages
 from __future__ import annotations
 
 import time
+from typing import Optional
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
@@ -52,7 +53,7 @@ class EnergyMonitor(Node):
         # receive times for the future-stamp rule: the node's clock (the system clock unless
         # use_sim_time, read directly then: ~0.05 us instead of ~2 us through rclpy)
         self._receive_time = (time.time if not self.get_parameter("use_sim_time").value
-                              else lambda: now_sec(self))
+                              else self._sim_receive_time)
         self._reported_rejections = 0
         self._reported_jumps = 0
         self._reported_beyond = 0
@@ -138,6 +139,12 @@ class EnergyMonitor(Node):
 
     def _on_odom(self, msg: Odometry) -> None:
         self.core.add_odometry(to_sec(msg.header.stamp), msg.pose.pose.position.x)
+
+    def _sim_receive_time(self) -> Optional[float]:
+        """The node's clock on simulation time; None (unknown: no future check) until the
+        first /clock has come, when ROS time still reads 0."""
+        t = now_sec(self)
+        return t if t > 0.0 else None
 
     def _on_gait(self, msg: GaitParameters) -> None:
         try:

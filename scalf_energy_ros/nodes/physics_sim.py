@@ -5,8 +5,12 @@ effort, matched by name) and tracks them with the twin's joint PD + feed-forward
 MuJoCo's cylinder moment arms (``physics.controller``). Publishes at the control rate
 ``scalf/cylinder_states`` (MuJoCo's actuator lengths and forces, stamped with the simulation
 clock), and at ``state_rate`` ``scalf/odom`` (the trunk's measured motion), ``joint_states``
-(measured position, velocity, effort) and ``scalf/foot_contacts``. Runs at ``real_time_factor``
-of the wall clock. It stands in the gait's first pose until the first setpoint comes, and is put
+(measured position, velocity, effort), ``scalf/foot_contacts`` and, where tf2_msgs is installed,
+``/tf`` (odom -> base_link). It is the ROS graph's clock: ``/clock`` carries the physics time
+(starting at the wall time of the node's start), every stamp is that time, and nodes follow it
+with ``use_sim_time``; the simulation runs at ``real_time_factor`` of the wall clock, or slower
+when the machine cannot keep up (the clock slows: no skips, no jumps). The URDF
+(physics/urdf.py) is published latched on ``robot_description``. It stands in the gait's first pose until the first setpoint comes, and is put
 into that setpoint's pose, at rest, when it does (once: the trajectory starts wherever the
 publisher is in its cycle). A setpoint that is not finite, names unknown joints, misses one, or lies
 outside the joints' stroke range is rejected and counted (``/diagnostics``); the twin keeps
@@ -24,8 +28,10 @@ from geometry_msgs.msg import Vector3
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
 from scalf_energy_msgs.msg import CylinderState, FootContacts
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 
 from .. import topics
 from ..live.names import (MAX_NAMES, REJECT_DUPLICATE, REJECT_MISSING, REJECT_TOO_MANY,
@@ -36,9 +42,10 @@ from ..physics.params import physics_from_params
 from ..physics.params import ticks_per
 from ..model.sensors import add_sensor_noise
 from ..physics.twin import Twin, command_problem, in_contact
-from .common import (COMMAND_QOS, SENSOR_QOS, config_defaults, declare_constants,
+from ..physics.urdf import build_urdf
+from .common import (COMMAND_QOS, LATCHED_QOS, SENSOR_QOS, config_defaults, declare_constants,
                      declare_robot_parameters,
-                     declare_schema, now_sec, ns_to_stamp, schema_validator, spin_nodes,
+                     declare_schema, ns_to_stamp, schema_validator, spin_nodes,
                      to_sec, to_stamp)
 
 SETPOINT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=500,
@@ -49,7 +56,10 @@ TIMER_PERIOD = 0.005     # s between catch-up calls of the simulation loop
 _JOINT_WORDS = {REJECT_MISSING: "missing joints",
                 REJECT_DUPLICATE: "duplicate or too many joint names",
                 REJECT_TOO_MANY: "duplicate or too many joint names"}
-MAX_LAG = 0.2            # s of simulation the loop catches up at most; more is skipped
+MAX_LAG = 0.2            # s of simulation the loop catches up at most in one call
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.VOLATILE)
 
 
 class PhysicsSim(Node):
@@ -75,20 +85,33 @@ class PhysicsSim(Node):
         self._known = frozenset(self.robot.joint_names_full)
         self.rejected: Dict[str, int] = {}
         self._started = False
+        self._waiting_since = None            # wall time the clock began to wait for setpoints
+        self._last_clock = None               # the last /clock published, s
+        self.waited_out = 0                   # waits that ended without the setpoints
         self._latency: list = []              # arrival - stamp of the setpoints since the last report
         self.accepted = 0
-        self.lag_skipped = 0.0
+        self.lag_skipped = 0.0                # s of stamps skipped (wall-clock stamps only)
         self.fell = None
         self.pub_cyl = self.create_publisher(CylinderState, topics.CYLINDER_STATES, SENSOR_QOS)
         self.pub_odom = self.create_publisher(Odometry, topics.ODOM, SENSOR_QOS)
         self.pub_joints = self.create_publisher(JointState, topics.JOINT_STATES, SENSOR_QOS)
         self.pub_feet = self.create_publisher(FootContacts, topics.FOOT_CONTACTS, SENSOR_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, COMMAND_QOS)
+        self._sim_clock = bool(values["publish_clock"])
+        self._clock_every = ticks_per(self.physics.control_rate, float(values["clock_rate"]),
+                                      "clock_rate")
+        self.pub_clock = (self.create_publisher(Clock, topics.CLOCK, CLOCK_QOS)
+                          if self._sim_clock else None)
+        if values["publish_robot_description"]:
+            self.pub_description = self.create_publisher(String, topics.ROBOT_DESCRIPTION,
+                                                         LATCHED_QOS)
+            self.pub_description.publish(String(data=build_urdf(self.robot, self.physics)))
+        self.pub_tf = self._tf_publisher()
         # reliable, like the publisher, and deep enough that a busy simulation loop does not
         # let the reader's history overwrite setpoints (1 s at 500 Hz)
         self.create_subscription(JointState, topics.JOINT_SETPOINTS, self._on_setpoint,
                                  SETPOINT_QOS)
-        self._origin_ns = self.get_clock().now().nanoseconds   # ROS time of simulation time 0
+        self._origin_ns = time.time_ns()     # the wall time of simulation time 0 (never /clock)
         self._dt_ns = int(round(self.twin.dt * 1e9))
         self._wall0 = time.monotonic()       # moves on when lag is skipped
         self._wall_start = self._wall0
@@ -133,26 +156,68 @@ class PhysicsSim(Node):
         if not self.twin.setpoints.add(cmd):
             return self._reject("setpoint stamp not after the previous one")
         self.accepted += 1
-        self._latency.append(now_sec(self) - cmd.t)
+        self._latency.append(self.sim_now() - cmd.t)
         if not self._started:      # stand in the first setpoint's pose, at rest (once)
             self.twin.reset(cmd.position)
             self.twin.command = cmd
             self._started = True
 
     # -- simulation loop ---------------------------------------------------------------------
+    def _tf_publisher(self):
+        """/tf (odom -> base_link) where tf2_msgs is installed (it is not on PyPI)."""
+        try:
+            from tf2_msgs.msg import TFMessage
+        except ImportError:
+            self.get_logger().info("tf2_msgs is not installed: no /tf; the trunk's pose is in "
+                                   f"{topics.ODOM} ({self._odom_frame} -> {self._base})")
+            return None
+        self._tf_message = TFMessage
+        return self.create_publisher(TFMessage, topics.TF, 100)
+
+    def sim_now(self) -> float:
+        """The physics clock, s (the stamps' and /clock's time)."""
+        return (self._origin_ns + self._k * self._dt_ns) * 1e-9
+
     def _run(self) -> None:
         rtf = float(self.get_parameter("real_time_factor").value)
         dt = self.twin.dt
         target = (time.monotonic() - self._wall0) * rtf
         behind = target - self._k * dt
-        if behind > MAX_LAG:            # the machine could not keep up: skip, do not burst
-            skip = behind - MAX_LAG     # the physics goes on; its clock jumps (a gap in the
-            self.lag_skipped += skip    # samples, as a real sensor bus would show it)
-            self._wall0 += skip / rtf
-            self._origin_ns += int(round(skip * 1e9))
-            target -= skip
+        if behind > MAX_LAG:            # the machine could not keep up: do not burst
+            late = behind - MAX_LAG
+            self._wall0 += late / rtf   # on /clock the physics clock slows (nothing jumps);
+            target -= late              # on the wall clock the stamps jump over what was not
+            if not self._sim_clock:     # simulated (a gap, as a real sensor bus would show)
+                self.lag_skipped += late
+                self._origin_ns += int(round(late * 1e9))
         while (self._k + 1) * dt <= target:
+            if not self._setpoint_ready():
+                self._wall0 = time.monotonic() - self._k * dt / rtf    # the clock waits
+                return
             self._tick()
+
+    def _setpoint_ready(self) -> bool:
+        """On /clock, once setpoints flow: whether the controller has answered the last
+        /clock before the next one goes out. A controller on simulation time can only send the
+        setpoints of the time it was told; waiting for them (at most ``wait_for_setpoints``
+        wall seconds at a time) keeps the twin from extrapolating a late one: a busy machine
+        slows the simulation instead of changing what it simulates."""
+        if not (self._sim_clock and self._started and self._k % self._clock_every == 0
+                and self._last_clock is not None):
+            return True
+        newest = self.twin.setpoints.newest
+        if newest is not None and newest >= self._last_clock - 0.5 * self.twin.setpoints.delay:
+            self._waiting_since = None
+            return True
+        limit = float(self.get_parameter("wait_for_setpoints").value)
+        now = time.monotonic()
+        if self._waiting_since is None:
+            self._waiting_since = now
+        if now - self._waiting_since >= limit:
+            self._waiting_since = None
+            self.waited_out += 1
+            return True                 # the controller is gone or stuck: go on without it
+        return False
 
     def _tick(self) -> None:
         ns = self._origin_ns + self._k * self._dt_ns
@@ -160,8 +225,11 @@ class PhysicsSim(Node):
         length, force = add_sensor_noise(self.rng, sample.length, sample.force,
                                          float(self.get_parameter("length_noise").value),
                                          float(self.get_parameter("force_noise").value))
-        msg = CylinderState()
         stamp = ns_to_stamp(ns)
+        if self.pub_clock is not None and self._k % self._clock_every == 0:
+            self.pub_clock.publish(Clock(clock=stamp))
+            self._last_clock = ns * 1e-9
+        msg = CylinderState()
         msg.header.stamp = stamp
         msg.header.frame_id = self._base
         msg.name = list(self.robot.actuator_names)
@@ -202,11 +270,23 @@ class PhysicsSim(Node):
         feet.force = [_vector(f) for f in forces]
         feet.contact = in_contact(forces).tolist()
         self.pub_feet.publish(feet)
+        if self.pub_tf is not None:
+            self._publish_tf(odom)
         if self.fell is None:
             why = twin.fallen()
             if why:
                 self.fell = why
                 self.get_logger().error(f"the twin fell at {self._k * twin.dt:.2f} s: {why}")
+
+    def _publish_tf(self, odom: Odometry) -> None:
+        from geometry_msgs.msg import TransformStamped
+        tf = TransformStamped()
+        tf.header = odom.header
+        tf.child_frame_id = odom.child_frame_id
+        p = odom.pose.pose.position
+        tf.transform.translation = Vector3(x=p.x, y=p.y, z=p.z)
+        tf.transform.rotation = odom.pose.pose.orientation
+        self.pub_tf.publish(self._tf_message(transforms=[tf]))
 
     def _diagnose(self) -> None:
         status = DiagnosticStatus(name=self._diag_name, hardware_id="mujoco")
@@ -216,7 +296,8 @@ class PhysicsSim(Node):
         status.values = [KeyValue(key="accepted", value=str(self.accepted)),
                          KeyValue(key="rejected", value=str(total)),
                          KeyValue(key="simulated_s", value=f"{self._k * self.twin.dt:.3f}"),
-                         KeyValue(key="lag_skipped_s", value=f"{self.lag_skipped:.3f}")]
+                         KeyValue(key="lag_skipped_s", value=f"{self.lag_skipped:.3f}"),
+                         KeyValue(key="setpoint_waits_given_up", value=str(self.waited_out))]
         if self._latency:
             lat = np.asarray(self._latency)
             status.values += [KeyValue(key="setpoint_latency_median_s", value=f"{np.median(lat):.4f}"),
@@ -228,7 +309,7 @@ class PhysicsSim(Node):
             self._latency.clear()
         status.values += [KeyValue(key=k, value=str(v)) for k, v in sorted(self.rejected.items())]
         msg = DiagnosticArray()
-        msg.header.stamp = to_stamp(now_sec(self))
+        msg.header.stamp = to_stamp(self.sim_now())
         msg.status = [status]
         self.pub_diag.publish(msg)
 
@@ -239,7 +320,12 @@ class PhysicsSim(Node):
         simulated = self._k * self.twin.dt
         return {"simulated_s": simulated, "wall_s": wall,
                 "real_time_factor": simulated / wall if wall > 0 else 0.0,
-                "lag_skipped_s": self.lag_skipped, "accepted": self.accepted,
+                "lag_skipped_s": self.lag_skipped,
+                # what the clock fell behind real_time_factor x wall time (on /clock: by a busy
+                # machine or by waiting for the controller)
+                "clock_slowed_s": max(0.0, wall * float(self.get_parameter(
+                    "real_time_factor").value) - simulated - self.lag_skipped),
+                "accepted": self.accepted,
                 "rejected": sum(self.rejected.values()), "fell": self.fell}
 
     def destroy_node(self) -> None:
@@ -247,6 +333,7 @@ class PhysicsSim(Node):
         f = self.run_figures()
         print(f"{self.NODE_NAME}: simulated {f['simulated_s']:.3f} s in {f['wall_s']:.3f} s "
               f"({f['real_time_factor']:.3f}x real time), lag skipped {f['lag_skipped_s']:.3f} s, "
+              f"clock slowed {f['clock_slowed_s']:.3f} s, "
               f"setpoints accepted {f['accepted']}, rejected {f['rejected']}"
               + (f", fell: {f['fell']}" if f["fell"] else ""), flush=True)
         super().destroy_node()

@@ -28,6 +28,8 @@ from .common import (COMMAND_QOS, LATCHED_QOS, config_defaults, declare_robot_pa
                      declare_schema, now_sec, result, schema_check, spin_nodes, to_stamp)
 from .gait_msgs import segment_to_msg
 
+CATCH_UP = 25     # ticks published at most in one timer call (50 ms at 500 Hz)
+
 class TrajectoryPublisher(Node):
     """The trajectory and setpoint source (a thin adapter over ``live.schedule``)."""
 
@@ -48,6 +50,9 @@ class TrajectoryPublisher(Node):
         self._hip_frames = [values["hip_frame_format"].format(leg=leg)
                             for leg in self.robot.leg_names]
         start = now_sec(self)
+        # on simulation time the clock reads 0 until the first /clock: the gait then begins
+        # at the first tick (a timer on ROS time fires only once the clock runs)
+        self._clock_pending = start == 0.0 and bool(self.get_parameter("use_sim_time").value)
         self.schedule = GaitSchedule(self.robot, gait, self.get_parameter("support_model").value,
                                      start)
         self._origin = start
@@ -66,7 +71,8 @@ class TrajectoryPublisher(Node):
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
         self.timer = self.create_timer(1.0 / self._rate, self._tick)
-        self.pub_gait.publish(segment_to_msg(self.schedule.current, start, self._base_frame))
+        if not self._clock_pending:
+            self.pub_gait.publish(segment_to_msg(self.schedule.current, start, self._base_frame))
         self.get_logger().info(
             f"trot S={gait.step_length} T={gait.gait_cycle} H={gait.step_height} "
             f"H0={gait.standing_height} beta={gait.duty_cycle} at {self._rate:g} Hz")
@@ -139,13 +145,26 @@ class TrajectoryPublisher(Node):
     # -- publishing -----------------------------------------------------------------------------
     def _tick(self) -> None:
         now = now_sec(self)
+        if self._clock_pending:
+            if now == 0.0:
+                return
+            self._clock_pending = False       # the clock runs: the gait begins now
+            self.schedule = GaitSchedule(self.robot, self.schedule.current.gait,
+                                         self.schedule.current.support_model, now)
+            self._origin = now
+            self._cache = None
+            self.pub_gait.publish(segment_to_msg(self.schedule.current, now, self._base_frame))
         k = int(math.floor((now - self._origin) * self._rate))
         if k <= self._last_tick:
             return
-        self._last_tick = k          # stale ticks are skipped: setpoints are for "now"
-        state, i = self._state_for(k)
-        t = self._origin + k / self._rate
-        self._publish(t, state, i)
+        # the ticks since the last call, a few at most: a timer on simulation time fires when
+        # /clock moves, which may be by more than a tick; older ones are skipped (setpoints are
+        # for "now", a consumer plays them back by their stamps)
+        first = max(self._last_tick + 1, k - CATCH_UP + 1)
+        self._last_tick = k
+        for tick in range(first, k + 1):
+            state, i = self._state_for(tick)
+            self._publish(self._origin + tick / self._rate, state, i)
 
     def _state_for(self, k: int):
         """Model state of tick k, computed in blocks of ~50 ms of ticks (one numpy call)."""

@@ -85,6 +85,15 @@ class SetpointBuffer:
         self._items.append(cmd)
         return True
 
+    @property
+    def newest(self) -> Optional[float]:
+        """The stamp of the newest setpoint, s (None before the first one)."""
+        return self._items[-1].t if self._items else None
+
+    def covers(self, t: float) -> bool:
+        """Whether a setpoint at or after ``t - delay`` has come (no extrapolation at t)."""
+        return bool(self._items) and self._items[-1].t >= t - self.delay
+
     def at(self, t: float) -> Optional[JointCommand]:
         """The setpoint for control time ``t`` (None before the first one)."""
         items = self._items

@@ -1,0 +1,69 @@
+"""The demo as a launch file: SCalf's twin (or the kinematic robot), the trajectory publisher,
+the energy monitor and the bag recorder, in a namespace, on simulation time.
+
+    ros2 launch scalf_energy_ros demo.launch.py namespace:=robot1 use_sim_time:=true
+
+Arguments: ``namespace`` (default: none), ``use_sim_time`` (true: every node follows the twin's
+``/clock``), ``robot`` (``physics``: the MuJoCo twin, ``kinematic``: the model's own replay),
+``params_file`` (the robot and gait config; default the installed config/scalf.yaml), ``record``
+(true: a bag under ``bag_dir``, default ``scalf_<date>_<time>`` in the working directory). Where
+Jazzy's robot_state_publisher is installed it runs on the robot's URDF (docs/ros.md).
+"""
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, GroupAction, OpaqueFunction
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node, PushRosNamespace
+
+from scalf_energy_ros.launching import (default_params_file, has_robot_state_publisher,
+                                        robot_description, truthy)
+
+PACKAGE = "scalf_energy_ros"
+
+
+def _nodes(context):
+    ns = LaunchConfiguration("namespace").perform(context)
+    sim_time = truthy(LaunchConfiguration("use_sim_time").perform(context))
+    params_file = LaunchConfiguration("params_file").perform(context) or default_params_file()
+    robot = LaunchConfiguration("robot").perform(context)
+    common = [params_file, {"use_sim_time": sim_time}]
+    rsp = has_robot_state_publisher()
+    actions = [PushRosNamespace(ns)] if ns else []
+    if robot == "physics":
+        # the twin is the clock: it never follows /clock itself
+        actions.append(Node(package=PACKAGE, executable="scalf_physics_sim", output="screen",
+                            parameters=[params_file, {"publish_robot_description": not rsp}]))
+    elif robot == "kinematic":
+        actions.append(Node(package=PACKAGE, executable="scalf_sim", output="screen",
+                            parameters=[params_file, {"use_sim_time": False}]))
+    else:
+        raise RuntimeError(f"robot:={robot}: must be physics or kinematic")
+    actions += [Node(package=PACKAGE, executable="trajectory_publisher", output="screen",
+                     parameters=common),
+                Node(package=PACKAGE, executable="energy_monitor", output="screen",
+                     parameters=common)]
+    if truthy(LaunchConfiguration("record").perform(context)):
+        actions.append(Node(package=PACKAGE, executable="bag_recorder", output="screen",
+                            parameters=common + [{"out": LaunchConfiguration("bag_dir")
+                                                  .perform(context)}]))
+    if rsp:
+        actions.append(Node(package="robot_state_publisher", executable="robot_state_publisher",
+                            output="screen",
+                            parameters=[{"robot_description": robot_description(params_file),
+                                         "use_sim_time": sim_time}]))
+    return [GroupAction(actions)]
+
+
+def generate_launch_description():
+    return LaunchDescription([
+        DeclareLaunchArgument("namespace", default_value="", description="robot namespace"),
+        DeclareLaunchArgument("use_sim_time", default_value="true",
+                              description="follow the twin's /clock (robot:=physics)"),
+        DeclareLaunchArgument("robot", default_value="physics",
+                              description="physics (MuJoCo twin) or kinematic"),
+        DeclareLaunchArgument("params_file", default_value="",
+                              description="robot and gait config (default: the installed one)"),
+        DeclareLaunchArgument("record", default_value="true", description="record a bag"),
+        DeclareLaunchArgument("bag_dir", default_value="",
+                              description="bag directory to create ('': scalf_<date>_<time>)"),
+        OpaqueFunction(function=_nodes),
+    ])

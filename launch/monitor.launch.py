@@ -1,0 +1,48 @@
+"""The energy monitor and the recorder for a real robot, on the robot's own topic names.
+
+    ros2 launch scalf_energy_ros monitor.launch.py namespace:=robot1 \
+        cylinder_states:=/robot1/hydraulics/cylinders odom:=/robot1/odometry/filtered
+
+The monitor reads ``scalf/cylinder_states`` (CylinderState), ``scalf/odom`` (Odometry) and
+``scalf/gait_parameters``; the arguments remap them onto the robot's names (empty: unchanged).
+``use_sim_time`` for a robot that plays back a bag with ``--clock``.
+"""
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, GroupAction, OpaqueFunction
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node, PushRosNamespace
+
+from scalf_energy_ros.launching import default_params_file, truthy
+
+REMAPPABLE = {"cylinder_states": "scalf/cylinder_states", "odom": "scalf/odom",
+              "gait_parameters": "scalf/gait_parameters"}
+
+
+def _nodes(context):
+    ns = LaunchConfiguration("namespace").perform(context)
+    params_file = LaunchConfiguration("params_file").perform(context) or default_params_file()
+    sim_time = truthy(LaunchConfiguration("use_sim_time").perform(context))
+    remaps = [(ours, theirs) for arg, ours in REMAPPABLE.items()
+              if (theirs := LaunchConfiguration(arg).perform(context))]
+    common = [params_file, {"use_sim_time": sim_time}]
+    actions = [PushRosNamespace(ns)] if ns else []
+    actions.append(Node(package="scalf_energy_ros", executable="energy_monitor",
+                        output="screen", parameters=common, remappings=remaps))
+    if truthy(LaunchConfiguration("record").perform(context)):
+        actions.append(Node(package="scalf_energy_ros", executable="bag_recorder",
+                            output="screen", parameters=common, remappings=remaps))
+    return [GroupAction(actions)]
+
+
+def generate_launch_description():
+    return LaunchDescription(
+        [DeclareLaunchArgument("namespace", default_value="", description="robot namespace"),
+         DeclareLaunchArgument("params_file", default_value="",
+                               description="robot config (default: the installed one)"),
+         DeclareLaunchArgument("use_sim_time", default_value="false",
+                               description="follow /clock"),
+         DeclareLaunchArgument("record", default_value="true", description="record a bag")]
+        + [DeclareLaunchArgument(arg, default_value="",
+                                 description=f"the robot's topic for {ours} ('': unchanged)")
+           for arg, ours in REMAPPABLE.items()]
+        + [OpaqueFunction(function=_nodes)])

@@ -1,0 +1,35 @@
+"""SCalf's MuJoCo twin alone: the robot on the bus, publishing ``/clock`` (docs/physics.md).
+
+    ros2 launch scalf_energy_ros twin.launch.py namespace:=robot1 real_time_factor:=1.0
+
+It stands until setpoints arrive on ``scalf/joint_setpoints`` (from a trajectory publisher or a
+controller of your own) and publishes ``scalf/cylinder_states``, ``scalf/odom``,
+``joint_states``, ``scalf/foot_contacts``, ``robot_description`` and ``/clock``.
+"""
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, GroupAction, OpaqueFunction
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node, PushRosNamespace
+
+from scalf_energy_ros.launching import default_params_file
+
+
+def _nodes(context):
+    ns = LaunchConfiguration("namespace").perform(context)
+    params_file = LaunchConfiguration("params_file").perform(context) or default_params_file()
+    rtf = float(LaunchConfiguration("real_time_factor").perform(context))
+    actions = [PushRosNamespace(ns)] if ns else []
+    actions.append(Node(package="scalf_energy_ros", executable="scalf_physics_sim",
+                        output="screen", parameters=[params_file, {"real_time_factor": rtf}]))
+    return [GroupAction(actions)]
+
+
+def generate_launch_description():
+    return LaunchDescription([
+        DeclareLaunchArgument("namespace", default_value="", description="robot namespace"),
+        DeclareLaunchArgument("params_file", default_value="",
+                              description="robot config (default: the installed one)"),
+        DeclareLaunchArgument("real_time_factor", default_value="1.0",
+                              description="simulated seconds per wall second"),
+        OpaqueFunction(function=_nodes),
+    ])

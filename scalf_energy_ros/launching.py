@@ -1,0 +1,45 @@
+"""What the launch files in launch/ share: the config they default to, the URDF they hand to
+robot_state_publisher, and the test for it (no ROS import at module level: the launch files run
+in the launch process)."""
+from __future__ import annotations
+
+import pathlib
+
+
+def truthy(text: str) -> bool:
+    """A launch argument's boolean ("true"/"false", "1"/"0", as ROS spells them)."""
+    value = str(text).strip().lower()
+    if value in ("true", "1", "yes", "on"):
+        return True
+    if value in ("false", "0", "no", "off", ""):
+        return False
+    raise ValueError(f"{text!r} is not a boolean (true or false)")
+
+
+def default_params_file() -> str:
+    """The installed config/scalf.yaml (or $SCALF_ENERGY_CONFIG)."""
+    from .model.config import default_config_path
+    return str(default_config_path())
+
+
+def robot_description(params_file: str) -> str:
+    """The URDF of the robot that ``params_file`` describes (physics/urdf.py)."""
+    from .model.config import load_params, robot_from_params
+    from .physics.params import physics_from_params
+    from .physics.urdf import build_urdf
+    params = load_params(pathlib.Path(params_file))
+    return build_urdf(robot_from_params(params), physics_from_params(params))
+
+
+def has_robot_state_publisher() -> bool:
+    """Whether Jazzy's robot_state_publisher is installed (it is not on PyPI)."""
+    try:
+        from ament_index_python.packages import (PackageNotFoundError,
+                                                 get_package_prefix)
+    except ImportError:
+        return False
+    try:
+        prefix = pathlib.Path(get_package_prefix("robot_state_publisher"))
+    except PackageNotFoundError:
+        return False
+    return (prefix / "lib" / "robot_state_publisher" / "robot_state_publisher").exists()

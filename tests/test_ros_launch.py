@@ -1,0 +1,155 @@
+"""The launch files with the real `ros2 launch`, checked with the real `ros2 node`, `ros2 param`
+and `ros2 topic`. They run where ros2cli and launch_ros are importable (a Jazzy install, or the
+venv after the tool snapshot's installer); otherwise they skip and say why."""
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+pytest.importorskip("rclpy")
+
+from ros_harness import ProbeNode, next_domain, ros_env  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+
+def _ros2() -> str:
+    try:
+        import launch_ros  # noqa: F401
+        import ros2cli  # noqa: F401
+    except ImportError as exc:
+        pytest.skip(f"the real ROS 2 tools are not installed ({exc.name} is missing: a Jazzy "
+                    "install has them; they are not on PyPI)")
+    exe = shutil.which("ros2", path=os.path.dirname(sys.executable)) or shutil.which("ros2")
+    if exe is None:
+        pytest.skip("launch_ros is importable but no ros2 executable is on PATH")
+    return exe
+
+
+def _env(domain, tmp_path):
+    env = ros_env(domain)
+    env["ROS_LOG_DIR"] = str(tmp_path / "log")
+    env["TMPDIR"] = str(tmp_path)        # launch_ros writes a parameter file per node there
+    return env
+
+
+def _tool(exe, env, *args, ok=lambda code, out: code == 0, within=60.0):
+    """Run a ros2 command until ``ok`` (without the daemon, discovery takes a moment on a
+    loaded machine): a condition with a timeout; returns the last (exit status, output)."""
+    deadline = time.monotonic() + within
+    while True:
+        r = subprocess.run([exe, *args], capture_output=True, text=True, timeout=60, env=env)
+        code, out = r.returncode, r.stdout + r.stderr
+        if ok(code, out) or time.monotonic() > deadline:
+            return code, out
+
+
+def test_demo_launch_in_a_namespace_on_simulation_time(tmp_path):
+    exe = _ros2()
+    domain = next_domain()
+    env = _env(domain, tmp_path)
+    log = open(tmp_path / "launch.log", "w")
+    proc = subprocess.Popen([exe, "launch", "scalf_energy_ros", "demo.launch.py",
+                             "namespace:=robot1", "use_sim_time:=true",
+                             f"bag_dir:={tmp_path / 'bag'}"], env=env, stdout=log,
+                            stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+    probe = ProbeNode(domain)
+    try:
+        from scalf_energy_msgs.msg import EnergyEstimate
+        energy = probe.collect(EnergyEstimate, "/robot1/scalf/energy")
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None:
+            probe.executor.spin_once(timeout_sec=0.05)
+            if energy and energy[-1][1].cycles_completed >= 4:
+                break
+        assert energy and energy[-1][1].cycles_completed >= 4, \
+            (tmp_path / "launch.log").read_text()[-3000:]
+        m = energy[-1][1]
+        assert m.samples_rejected == 0 and m.gaps == 0 and m.supply_energy > 10 * m.energy
+        nodes = ("/robot1/scalf_physics_sim", "/robot1/trajectory_publisher",
+                 "/robot1/energy_monitor", "/robot1/bag_recorder")
+        code, out = _tool(exe, env, "node", "list", "--no-daemon", "--spin-time", "2",
+                          ok=lambda code, out: all(n in out for n in nodes))
+        for node in nodes:
+            assert node in out, out
+        for node in ("trajectory_publisher", "energy_monitor", "bag_recorder"):
+            code, out = _tool(exe, env, "param", "get", "--no-daemon", f"/robot1/{node}",
+                              "use_sim_time", ok=lambda code, out: "Boolean value" in out)
+            assert code == 0 and "True" in out, (node, out)
+        code, out = _tool(exe, env, "topic", "echo", "--no-daemon", "--once",
+                          "/robot1/robot_description", "--qos-durability", "transient_local",
+                          "--qos-reliability", "reliable",
+                          "--field", "data", ok=lambda code, out: "<robot" in out)
+        assert code == 0 and "<robot name=\"scalf\">" in out and "rf_knee_pitch" in out, out
+        code, out = _tool(exe, env, "topic", "list", "--no-daemon", "--spin-time", "2",
+                          ok=lambda code, out: "/clock" in out)
+        assert "/clock" in out and "/robot1/scalf/cylinder_states" in out, out
+    finally:
+        probe.close()
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+            try:
+                proc.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+        log.close()
+    assert proc.returncode == 0, (tmp_path / "launch.log").read_text()[-3000:]
+    text = (tmp_path / "launch.log").read_text()
+    assert "process has finished cleanly" in text and "bag_recorder" in text
+    from scalf_energy_ros.bag.analysis import analyze_bag
+    from scalf_energy_ros.model import load_config
+    res = analyze_bag(tmp_path / "bag", load_config()[0])
+    assert res.topic == "/robot1/scalf/cylinder_states" and res.summary["samples_rejected"] == 0
+    assert res.summary["whole_cycles"] >= 3 and res.summary["distance_source"] == "odometry"
+
+
+def test_monitor_launch_remaps_onto_the_robots_own_topics(tmp_path):
+    """A robot whose cylinders publish on hydraulics/cylinders (the twin, remapped by `ros2
+    run`), watched by monitor.launch.py with one remapping: the monitor counts its samples."""
+    exe = _ros2()
+    domain = next_domain()
+    env = _env(domain, tmp_path)
+    procs, logs = [], []
+
+    def start(*args):
+        log = open(tmp_path / f"{len(procs)}.log", "w")
+        logs.append(log)
+        procs.append(subprocess.Popen([exe, *args], env=env, stdout=log,
+                                      stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL))
+
+    start("run", "scalf_energy_ros", "scalf_physics_sim", "--ros-args", "-r", "__ns:=/r2",
+          "-r", "scalf/cylinder_states:=hydraulics/cylinders")
+    start("run", "scalf_energy_ros", "trajectory_publisher", "--ros-args", "-r", "__ns:=/r2",
+          "-p", "use_sim_time:=true")
+    start("launch", "scalf_energy_ros", "monitor.launch.py", "namespace:=r2", "record:=false",
+          "use_sim_time:=true", "cylinder_states:=/r2/hydraulics/cylinders")
+    probe = ProbeNode(domain)
+    try:
+        from scalf_energy_msgs.msg import EnergyEstimate
+        energy = probe.collect(EnergyEstimate, "/r2/scalf/energy")
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and all(p.poll() is None for p in procs):
+            probe.executor.spin_once(timeout_sec=0.05)
+            if energy and energy[-1][1].cycles_completed >= 2:
+                break
+        text = "\n".join((tmp_path / f"{i}.log").read_text()[-1500:] for i in range(3))
+        assert energy and energy[-1][1].cycles_completed >= 2, text
+        assert energy[-1][1].samples_used > 500 and energy[-1][1].samples_rejected == 0
+    finally:
+        probe.close()
+        for p in procs:                      # only what this test started, by PID
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p in procs:
+            try:
+                p.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        for log in logs:
+            log.close()
