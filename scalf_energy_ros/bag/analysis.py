@@ -127,6 +127,7 @@ class _Pass:
         self.monitor: Dict[str, object] = {"count": 0}   # the latest scalf/energy, how many
         self.chosen: Optional[str] = topic
         self.t0: Optional[float] = None     # the first sample's stamp, in receive order
+        self.t_last = -math.inf              # the latest sample stamp seen (window or not)
         self.undecodable = 0
         self.gait: dict = {}
         self.problems: List[BagProblem] = []
@@ -333,6 +334,9 @@ class _Pass:
             return
         parts, self.pending, self.pending_n = self.pending, [], 0
         stamp, length, force, log = (np.concatenate([p[k] for p in parts]) for k in range(4))
+        finite = stamp[np.isfinite(stamp)]
+        if finite.size:
+            self.t_last = max(self.t_last, float(finite.max()))
         keep = self.in_window(stamp)
         receive = receive_times(log[keep])
         self.account(self.sensor.push(stamp[keep], length[keep], force[keep], receive))
@@ -397,6 +401,8 @@ class _Pass:
                   "clock_jumps": sensor.clock.jumps + jcore.joint_clock.jumps}
         _fill(result, self.robot, acc, counts, self.rejections, self.unknown_names,
               self.joint_mech, self.joint_fric, self.decim, self.monitor, self.at_monitor)
+        if self.t0 is not None and math.isfinite(self.t_last):
+            result.summary["sample_span_s"] = self.t_last - self.t0   # the bag's, window aside
         if "base" in result.monitor:
             result.monitor["base"]["offline_energy"] = self.at_base.value
         return result

@@ -88,6 +88,8 @@ def analyze_and_report(args):
         out = pathlib.Path(args.out)
         out.mkdir(parents=True, exist_ok=True)     # before the tasks: they draw into it
     window = Window(args.topic, args.start, args.end)
+    if window.problem():
+        return fail(window.problem()), []
     outcomes = _run_tasks(args, inputs.bags, robot, window, str(out) if out else None)
     if outcomes is None:
         return 2, []
@@ -189,8 +191,12 @@ def _print(r) -> None:
     print(f"  energy {_f(s['energy_j'], '{:.1f}')} J (stance {_f(s['stance_energy_j'], '{:.1f}')}, "
           f"swing {_f(s['swing_energy_j'], '{:.1f}')}), mean power {_f(s['mean_power_w'], '{:.1f}')} W")
     print(f"  distance {_f(s['distance_m'])} m ({s['distance_source']}), {s['whole_cycles']} "
-          f"whole cycles, energy cost {_f(s['energy_cost_j_per_m'])} J/m, cost of transport "
-          f"{_f(s['cost_of_transport'], '{:.3f}')}")
+          f"whole cycles, energy cost {_f(s['energy_cost_j_per_m'])} J/m over all of them, "
+          f"cost of transport {_f(s['cost_of_transport'], '{:.3f}')}")
+    if s.get("supply_energy_j") is not None:
+        print(f"  at the pump ({s['supply_mode']}): supply {_f(s['supply_energy_j'], '{:.0f}')} J, "
+              f"energy cost {_f(s['supply_energy_cost_j_per_m'], '{:.0f}')} J/m, hydraulic "
+              f"efficiency {_f(100 * s['hydraulic_efficiency'], '{:.1f}')} %")
     if p:
         print(f"  model ({p['support_model']}): {_f(p['energy_cost_j_per_m'])} J/m; "
               f"measured/model {_f(p.get('measured_over_predicted'), '{:.3f}')}")
@@ -204,4 +210,6 @@ def _print(r) -> None:
                   f"{_f(g['velocity_m_s'], '{:.3f}')} m/s (model {_f(g['predicted_energy_cost_j_per_m'])})")
     if r.monitor:
         print(f"  live monitor (last of {r.monitor['count']} estimates): energy "
-              f"{_f(r.monitor['energy'], '{:.1f}')} J, energy cost {_f(r.monitor['energy_cost'])} J/m")
+              f"{_f(r.monitor['energy'], '{:.1f}')} J since the monitor started (which may be "
+              f"before the recording), energy cost {_f(r.monitor['energy_cost'])} J/m over its "
+              "last whole cycles")

@@ -26,13 +26,17 @@ from .common import add_config_option, integer, maybe, number_in, seconds
 def register(sub) -> None:
     """Add the sub-command."""
     p = sub.add_parser("demo", help="run the simulated SCalf with the live energy monitor",
-                       description=__doc__.splitlines()[0])
+                       description="The simulated SCalf on the local bus (loopback DDS), "
+                                   "monitored live: the MuJoCo twin, the trajectory publisher, the energy "
+                                   "monitor and a recorder; a line a second, a summary, and the "
+                                   "offline analysis of the recorded bag.")
     add_config_option(p)
     p.add_argument("--duration", type=seconds(0.0, 86400.0, open_low=True), default=20.0,
                    help="seconds to run (default 20)")
     p.add_argument("--out", metavar="DIR",
                    help="output directory: the bag, demo_summary.json, demo_power.png and the "
-                        "offline report (default: a new temporary directory)")
+                        "offline report; a previous demo's files there are replaced (default: "
+                        "scalf_demo in the temporary directory)")
     p.add_argument("--no-record", action="store_true", help="do not record a bag")
     p.add_argument("--optimize", action="store_true",
                    help="also run energy_optimizer: closed-loop energy seeking at 1 m/s "
@@ -44,9 +48,29 @@ def register(sub) -> None:
     p.add_argument("--real-time-factor", type=number_in(0.01, 100.0), default=1.0, metavar="X",
                    help="the twin's simulated seconds per wall second (default 1); every node "
                         "follows its /clock, so a busy machine slows it instead of skipping")
-    p.add_argument("--domain-id", type=integer(0, 232), default=None,
+    p.add_argument("--domain-id", type=integer(0, 232), default=None, metavar="ID",
                    help="ROS domain (default: $ROS_DOMAIN_ID, else a free one)")
     p.set_defaults(func=run)
+
+
+OUTPUT_FILES = ("demo_summary.json", "demo_power.png", "scalf_physics_sim.log")
+
+
+def remove_previous_output(out: pathlib.Path) -> int:
+    """Remove what an earlier demo wrote into ``out`` (its bags, report and files; nothing
+    else): a second run must not leave a stale bag or figure beside the new report."""
+    import shutil
+    removed = 0
+    for name in OUTPUT_FILES:
+        if (out / name).is_file():
+            (out / name).unlink()
+            removed += 1
+    for path in list(out.glob("bag_*")) + [out / "report"]:
+        if path.is_dir() and (path.name == "report" or (path / "metadata.yaml").exists()
+                              or any(path.glob("*.mcap")) or any(path.glob("*.db3"))):
+            shutil.rmtree(path)
+            removed += 1
+    return removed
 
 
 def free_domain(candidates: List[int], listen: float = 0.6) -> int:
@@ -138,8 +162,12 @@ def run(args) -> int:
     from ..nodes.trajectory_publisher import TrajectoryPublisher
 
     import tempfile
-    out = pathlib.Path(args.out) if args.out else pathlib.Path(tempfile.mkdtemp(prefix="scalf_demo_"))
+    out = pathlib.Path(args.out) if args.out else pathlib.Path(tempfile.gettempdir(), "scalf_demo")
     out.mkdir(parents=True, exist_ok=True)
+    removed = remove_previous_output(out)
+    if removed:
+        print(f"replacing the previous demo's output in {out} ({removed} file(s) and "
+              "directories)")
     args.out = str(out)
     bag_dir = out / time.strftime("bag_%Y%m%d_%H%M%S")
     if args.domain_id is not None:
@@ -332,6 +360,10 @@ def _summary(snap: dict, history: list, trace: list, args) -> int:
           f"{snap['energy_cost_since_start']:.1f} J/m since start; model "
           f"{snap['predicted_energy_cost']:.1f} J/m; measured/model "
           f"{snap['energy_cost_ratio']:.3f}; cost of transport {snap['cost_of_transport']:.3f}")
+    print("  (last whole cycles: the energy of the monitor's last whole gait cycles "
+          "(cost_window_cycles, 4) over their odometry distance; since start: every sample, the start-up and the cycle under way included, "
+          "over the distance since start; the offline figure below: every whole cycle in the "
+          "bag, which starts a moment after the monitor)")
     print(f"  at the pump ({snap['supply_mode']}): supply {snap['supply_energy'] / 1e3:.1f} kJ, "
           f"of which valve throttling {snap['valve_loss_energy'] / 1e3:.1f} kJ and leakage "
           f"{snap['leakage_energy'] / 1e3:.1f} kJ; shaft {snap['shaft_energy'] / 1e3:.1f} kJ; "

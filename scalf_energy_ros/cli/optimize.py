@@ -17,7 +17,7 @@ def register(sub) -> None:
     p.add_argument("--bounds", action="append", default=[], metavar="NAME=lo:hi",
                    help="override a bound of config optimize.* (e.g. step_height=0.1:0.2)")
     p.add_argument("--support", choices=("paper", "physical"), default=None,
-                   help="support model (default from config)")
+                   help="support model, which sets S from the speed (default from config)")
     p.add_argument("--json", action="store_true",
                    help="print one JSON object (the optimum, the paper's gait, warnings and, "
                         "with --measure physics, the twin's measurement)")

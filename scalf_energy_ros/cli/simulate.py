@@ -15,7 +15,9 @@ def register(sub) -> None:
     """Add the sub-command."""
     p = sub.add_parser("simulate", help="walk a gait on the MuJoCo physics twin (no DDS), "
                                         "record its bag, compare with the model",
-                       description=__doc__.splitlines()[0].strip("`") if __doc__ else None)
+                       description="The trajectory and the MuJoCo twin in one process, faster than "
+                                   "real time, into a rosbag2 bag and a report of measured "
+                                   "against predicted energy, at the joints and at the pump.")
     add_gait_options(p)
     add_config_option(p)
     add_supply_option(p)

@@ -24,13 +24,15 @@ def register(sub) -> None:
                    type=lambda v: ("range", v), help="start:stop:step (stop included)")
     p.add_argument("--fixed", action="append", default=[], metavar="NAME=V",
                    help="other parameters (default: config)")
-    p.add_argument("--support", choices=("paper", "physical"), default=None)
+    p.add_argument("--support", choices=("paper", "physical"), default=None,
+                   help="support model (default from config)")
     p.add_argument("--plot", metavar="FILE", help="PNG: bars + E_cost (1-D) or heat map (2-D)")
     out = p.add_mutually_exclusive_group()
-    out.add_argument("--json", action="store_true")
-    out.add_argument("--csv", action="store_true")
+    out.add_argument("--json", action="store_true", help="print the rows as one JSON list")
+    out.add_argument("--csv", action="store_true", help="print the rows as CSV")
     p.add_argument("--samples", type=integer(100, 100_000), default=400,
-                   help="samples per cycle (default 400)")
+                   help="samples per cycle (default 400, for speed over many gaits; predict "
+                        "uses 2,000: the two differ by about 0.01 %%)")
     add_config_option(p)
     add_supply_option(p)
     twin = p.add_argument_group("measured on the physics twin (--measure physics)")
@@ -59,6 +61,7 @@ def _grid(args):
 def run(args) -> int:
     """Sweep, print, plot."""
     from ..model.params import GAIT_PARAMETER_NAMES
+    from ..model.energy import DEFAULT_SAMPLES_PER_CYCLE
     from ..studies.sweep import sweep
     for _, dest, _ in GAIT_OPTIONS:
         setattr(args, dest, None)
@@ -87,6 +90,8 @@ def run(args) -> int:
         close()
     rows = result.rows()
     if _print_rows(args, rows):
+        print(f"model ({support} support, {args.samples} samples a cycle; predict uses "
+              f"{DEFAULT_SAMPLES_PER_CYCLE:,}), pump side for {robot.hydraulics.supply_mode}")
         print(" | ".join(f"{n:>15}" for n in result.params) + " | stance J | swing J | "
               "total J | E_cost J/m | supply J/m | hydr. eff. | feasible")
         for r in rows:

@@ -60,14 +60,14 @@ def markdown(rows: List[dict], group_by: Sequence[str], figures: Dict[str, str])
 
 
 def plot_fleet(rows: List[dict], out: pathlib.Path) -> Dict[str, str]:
-    """fleet_cost_velocity.png and fleet_ratio.png; {title: file name}."""
+    """fleet_cost_velocity.png and fleet_ratio.png (two bags or more); {title: file name}."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     done = [r for r in rows if r["analysed"] and r["energy_cost_j_per_m"] is not None
             and r["velocity_m_s"] is not None]
     figures = {}
-    if not done:
+    if len(done) < 2:                   # a fleet figure of one bag says nothing
         return figures
     fig, ax = plt.subplots(figsize=(7, 4.4), dpi=110)
     for k, (robot, members) in enumerate(groups(done, "robot").items()):

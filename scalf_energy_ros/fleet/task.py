@@ -21,6 +21,21 @@ class Window:
     start: Optional[float] = None
     end: Optional[float] = None
 
+    def problem(self) -> Optional[str]:
+        """Why the window can hold no sample (None when it can): the one rule of --start/--end."""
+        if self.start is not None and self.end is not None and self.start >= self.end:
+            return (f"--start {self.start:g} s is not before --end {self.end:g} s (both are "
+                    "seconds from each bag's first sample)")
+        if self.end is not None and self.end < 0:
+            return f"--end {self.end:g} s is before every bag's first sample"
+        return None
+
+    def describe(self) -> str:
+        """The window in words, for a message."""
+        lo = "the first sample" if self.start is None else f"{self.start:g} s"
+        hi = "the last" if self.end is None else f"{self.end:g} s"
+        return f"the window from {lo} to {hi} (from the first sample)"
+
 
 @dataclass
 class Outcome:
@@ -73,8 +88,13 @@ def analyze_one(bag: BagRef, robot: RobotParameters, window: Window = Window(), 
     out.messages = int(s.get("samples_used", 0) + s.get("samples_rejected", 0))
     if not res.analysed:
         if res.complete:
-            out.lines.append(("error", f"{bag.name}: no sample could be analysed "
-                                       f"({s.get('samples_rejected', 0)} rejected)"))
+            span = s.get("sample_span_s")
+            if span is not None and (window.start is not None or window.end is not None):
+                text = (f"no sample in {window.describe()}: the bag's samples span "
+                        f"0-{span:.3f} s")
+            else:
+                text = f"no sample could be analysed ({s.get('samples_rejected', 0)} rejected)"
+            out.lines.append(("error", f"{bag.name}: {text}"))
         out.failed = True
         return _timed(out, t0)          # no all-zero report
     if figures_to is not None:

@@ -25,7 +25,9 @@ class StepLengthForSpeed:
 
     def __init__(self, robot: RobotParameters, lo: float, hi: float) -> None:
         self.robot = robot
-        self.grid = np.arange(lo, hi + 1e-12, GRID_STEP)
+        # the grid's values as people write them (0.2, not 0.19999999999999998: the step
+        # length the publisher logs and `ros2 param get` shows)
+        self.grid = np.round(np.arange(lo, hi + 1e-12, GRID_STEP), 9)
         self._key: Optional[Tuple] = None
         self._feasible = np.zeros(self.grid.size, dtype=bool)
         self.rebuilds = 0

@@ -119,7 +119,7 @@ class PhysicsSim(Node):
         self.create_timer(TIMER_PERIOD, self._run)
         self.create_timer(1.0, self._diagnose)
         self.add_on_set_parameters_callback(schema_validator(self.SCHEMA))
-        self._diag_name = f"{self.get_fully_qualified_name()}: setpoints"
+        self._diag_name = f"{self.get_fully_qualified_name().lstrip('/')}: setpoints"
 
     def _stand(self, params, h0: float) -> None:
         """Stand on the gait's first pose: the default gait at t = 0 (as the publisher starts)."""

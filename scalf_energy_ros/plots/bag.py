@@ -40,7 +40,7 @@ def plot_bag(result, robot, out: pathlib.Path, stem: str, seconds: float = 2.0) 
         axes[0].set_ylabel("joint angle (rad)")
         axes[1].set_ylabel("joint torque (N m)")
         axes[2].set_ylabel("leg power (W)")
-        axes[2].set_xlabel(f"time (s) from {t[0]:.2f}")
+        axes[2].set_xlabel(f"time (s) from {_clock_text(t[0])}")
         for ax in axes:
             ax.grid(alpha=0.3)
             ax.legend(fontsize=7, loc="upper right", ncol=2)
@@ -75,6 +75,15 @@ def plot_bag(result, robot, out: pathlib.Path, stem: str, seconds: float = 2.0) 
         plot_energy_flow(result.summary, path)
         figures["energy flow from the pump"] = path.name
     return figures
+
+
+def _clock_text(stamp: float) -> str:
+    """A stamp as people read it: UTC date and time when it is one (after 2001), else s."""
+    if stamp > 1e9:
+        import datetime
+        when = datetime.datetime.fromtimestamp(stamp, datetime.timezone.utc)
+        return when.strftime("%Y-%m-%d %H:%M:%S.%f")[:-4] + " UTC"
+    return f"t = {stamp:.2f} s"
 
 
 FLOW_OUT = (("relief_loss_j", "relief valve", "#7f7f7f"),

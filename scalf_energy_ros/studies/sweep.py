@@ -59,6 +59,9 @@ class Sweep:
         return out
 
 
+MAX_VALUES = 100_000      # values of one swept parameter
+
+
 def parse_values(values: str | None, span: str | None, name: str) -> np.ndarray:
     """``a,b,c`` or ``start:stop:step`` (stop included when it falls on the grid)."""
     if (values is None) == (span is None):
@@ -70,8 +73,16 @@ def parse_values(values: str | None, span: str | None, name: str) -> np.ndarray:
             start, stop, step = (float(v) for v in span.split(":"))
             if not step > 0 or stop < start:
                 raise ValueError
-            arr = np.arange(start, stop + 0.5 * step, step)
+            n = int(np.floor((stop - start) / step * (1 + 1e-12) + 1e-9)) + 1
+            if n > MAX_VALUES:
+                raise OverflowError(n)
+            # start + i step, rounded to 12 significant digits: the grid the user asked for
+            # (0.6, not the 0.6000000000000004 that summing steps gives)
+            arr = np.array([float(f"{start + i * step:.12g}") for i in range(n)])
             arr = arr[arr <= stop + 1e-9 * max(1.0, abs(stop))]
+    except OverflowError as exc:
+        raise InvalidParameterError(name, span, f"gives {exc.args[0]:,} values, more than "
+                                    f"{MAX_VALUES:,}: use a larger step") from None
     except ValueError:
         raise InvalidParameterError(name, values or span,
                                     "values must be numbers 'a,b,c' or a range 'start:stop:step' "

@@ -1,0 +1,84 @@
+"""What a new user meets in the first hour (issue 24): messages that say what is wrong, values
+as they were asked for, output folders without stale files, figures without misleading parts."""
+import subprocess
+import sys
+
+import pytest
+
+from bag_helpers import make_bag
+from scalf_energy_ros.cli.main import main
+
+CLI = [sys.executable, "-m", "scalf_energy_ros.cli"]
+
+
+@pytest.fixture(scope="module")
+def bag(tmp_path_factory, robot, gait):
+    path = tmp_path_factory.mktemp("first_hour") / "walk"
+    make_bag(path, robot, gait, "mcap", seconds=2.0)
+    return path
+
+
+def _one_error(capsys):
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("scalf-energy: error: "), err
+    return err[0]
+
+
+def test_a_window_that_cannot_hold_a_sample_says_why(bag, capsys):
+    assert main(["analyze", str(bag), "--start", "5", "--end", "2"]) == 2
+    assert "--start 5 s is not before --end 2 s" in _one_error(capsys)
+    assert main(["analyze", str(bag), "--start", "500"]) == 2
+    line = _one_error(capsys)
+    assert "no sample in the window from 500 s to the last" in line
+    assert "the bag's samples span 0-1.98" in line
+
+
+def test_a_swept_range_is_the_values_asked_for(capsys):
+    assert main(["sweep", "--param", "duty_cycle", "--range", "0.3:0.7:0.1", "--csv"]) == 0
+    rows = capsys.readouterr().out.splitlines()[1:]
+    assert [r.split(",")[0] for r in rows] == ["0.3", "0.4", "0.5", "0.6", "0.7"]
+    assert main(["sweep", "--param", "step_height", "--range", "0:1e9:1e-9"]) == 2
+    assert "more than 100,000" in _one_error(capsys)
+
+
+def test_a_step_length_from_cmd_vel_reads_as_written(robot, gait):
+    from scalf_energy_ros.live.speed import StepLengthForSpeed
+    speed = StepLengthForSpeed(robot, 0.01, 1.0)
+    s = speed.step_length(0.8, gait, "paper")
+    assert s == pytest.approx(0.2) and repr(s) == "0.2"
+
+
+def test_record_refuses_a_missing_parent_and_creates_nothing(tmp_path):
+    out = tmp_path / "typo" / "deeper" / "bag"
+    r = subprocess.run(CLI + ["record", "--out", str(out), "--duration", "1"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "does not exist" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "typo").exists()
+
+
+def test_a_second_demo_replaces_only_the_first_ones_output(tmp_path):
+    from scalf_energy_ros.cli.demo import remove_previous_output
+    (tmp_path / "bag_20260101_000000").mkdir()
+    (tmp_path / "bag_20260101_000000" / "metadata.yaml").write_text("rosbag2_bagfile_information: {}\n")
+    (tmp_path / "report").mkdir()
+    (tmp_path / "report" / "report.md").write_text("old")
+    for name in ("demo_summary.json", "demo_power.png", "scalf_physics_sim.log"):
+        (tmp_path / name).write_text("old")
+    (tmp_path / "bag_of_mine").mkdir()                 # not a bag: the user's, kept
+    (tmp_path / "notes.txt").write_text("mine")
+    assert remove_previous_output(tmp_path) == 5
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bag_of_mine", "notes.txt"]
+
+
+def test_one_bag_gets_no_fleet_figures(bag, tmp_path, capsys):
+    assert main(["analyze", str(bag), "--out", str(tmp_path / "out")]) == 0
+    capsys.readouterr()
+    names = sorted(p.name for p in (tmp_path / "out").glob("*.png"))
+    assert names and not any(n.startswith("fleet_") for n in names), names
+
+
+def test_a_bag_figure_shows_its_start_as_a_date():
+    from scalf_energy_ros.plots.bag import _clock_text
+    assert _clock_text(1797534021.57) == "2026-12-17 19:00:21.57 UTC"
+    assert _clock_text(12.5) == "t = 12.50 s"
