@@ -82,3 +82,74 @@ def test_a_bag_figure_shows_its_start_as_a_date():
     from scalf_energy_ros.plots.bag import _clock_text
     assert _clock_text(1797534021.57) == "2026-12-17 19:00:21.57 UTC"
     assert _clock_text(12.5) == "t = 12.50 s"
+
+
+def _interrupt_when(args, ready, timeout=120):
+    """Run the CLI, wait until ``ready(psutil process)``, send SIGINT (Ctrl-C); (status, out,
+    err). Only the process this test started is signalled, by its PID."""
+    import signal
+    import time
+    import psutil
+    proc = subprocess.Popen(CLI + args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    try:
+        me = psutil.Process(proc.pid)
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and proc.poll() is None and not ready(me):
+            time.sleep(0.02)                        # polling a condition, not a result
+        assert proc.poll() is None, proc.communicate()
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    return proc.returncode, out, err
+
+
+def test_ctrl_c_in_optimize_prints_the_best_so_far():
+    """After some generations (10 s of CPU: imports take ~2), the best gait so far, said to be
+    that and not the optimum, exit 130."""
+    status, out, err = _interrupt_when(["optimize", "--velocity", "1.0"],
+                                       lambda p: sum(p.cpu_times()[:2]) > 10.0)
+    assert status == 130, err
+    assert "E_cost J/m" in out and "interrupted after" in err and "best found so far" in err
+
+
+def test_ctrl_c_in_analyze_reports_the_bags_that_finished(tmp_path, robot, gait):
+    """A short bag, then four long ones (hard links of one: seconds of work); Ctrl-C once a
+    long one is open: the bags finished so far are reported and written, exit 130."""
+    import os
+    import re
+    short = tmp_path / "short"
+    make_bag(short, robot, gait, "mcap", seconds=2.0)
+    long = tmp_path / "long_0"
+    make_bag(long, robot, gait, "mcap", seconds=240.0)
+    bags = [short, long]
+    for k in range(1, 4):
+        copy = tmp_path / f"long_{k}"
+        copy.mkdir()
+        for f in long.iterdir():
+            os.link(f, copy / f.name)
+        bags.append(copy)
+
+    def on_a_long_one(p):
+        try:
+            return any(f.path.startswith(str(tmp_path / "long_")) for f in p.open_files())
+        except Exception:  # noqa: BLE001 - the process may be between states
+            return False
+    status, out, err = _interrupt_when(["analyze", *map(str, bags), "--out",
+                                        str(tmp_path / "out")], on_a_long_one)
+    assert status == 130, err
+    done = int(re.search(r"interrupted during \S+: (\d) of 5 bag\(s\) finished", err).group(1))
+    assert 1 <= done <= 4, err
+    assert str(short) in out and (tmp_path / "out" / "report.json").exists()
+    assert "Traceback" not in err
+
+
+def test_ctrl_c_in_simulate_leaves_no_half_bag(tmp_path):
+    out = tmp_path / "sim"
+    status, _, err = _interrupt_when(["simulate", "--duration", "600", "--out", str(out)],
+                                     lambda p: (out / "bag").exists())
+    assert status == 130 and "interrupted (simulate)" in err, err
+    assert not (out / "bag").exists() and "Traceback" not in err

@@ -108,6 +108,13 @@ def analyze_and_report(args):
         _report(args, results, outcomes, figures, out, pattern, group_by)
     for text in errors:
         fail(text)
+    stopped = getattr(args, "interrupted", None)
+    if stopped is not None:
+        done, total, at = stopped
+        print(f"scalf-energy: interrupted during {at}: {done} of {total} bag(s) finished"
+              + (", reported above" + (f" and in {out}" if out is not None else "")
+                 if results else ", nothing to report"), file=sys.stderr)
+        return 130, results
     return (status if results else 2), results
 
 
@@ -161,6 +168,9 @@ def _run_tasks(args, bags, robot, window, figures_to):
         try:
             outcomes.append(analyze_one(bag, robot, window, figures_to=figures_to, stem=stem,
                                         progress=update))
+        except KeyboardInterrupt:        # Ctrl-C: report the bags that finished
+            args.interrupted = (len(outcomes), len(bags), bag.name)
+            break
         finally:
             close()
     return outcomes

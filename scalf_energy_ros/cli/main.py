@@ -52,7 +52,9 @@ def main(argv: Optional[List[str]] = None) -> int:
         return int(args.func(args) or 0)
     except ScalfError as exc:
         return fail(str(exc))
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:            # Ctrl-C where nothing finished can be reported
+        print(f"scalf-energy: interrupted ({args.command}): nothing finished to report",
+              file=sys.stderr)
         return 130
     except BrokenPipeError:
         return 0

@@ -60,7 +60,7 @@ def run(args) -> int:
     best["supply_energy_cost_j_per_m"] = best["supply"]["supply_energy_cost_j_per_m"]
     warnings = model_warnings(opt.gait)
     measured = _measure(params, robot, opt.gait, support, args.velocity) \
-        if args.measure == "physics" else None
+        if args.measure == "physics" and not opt.interrupted else None
     if args.json:
         dump_json({**{k: best[k] for k in ("step_length", "gait_cycle", "step_height",
                                            "standing_height", "duty_cycle", "velocity_m_s",
@@ -71,18 +71,18 @@ def run(args) -> int:
                    "supply": best["supply"], "objective": args.objective,
                    "support_model": support, "bounds": bounds,
                    "evaluations": opt.evaluations, "generations": opt.generations,
-                   "converged": opt.converged,
+                   "converged": opt.converged, "interrupted": opt.interrupted,
                    "paper_recommended": {k: rec[k] for k in (
                        "step_length", "gait_cycle", "step_height", "standing_height",
                        "duty_cycle", "velocity_m_s", "energy_cost_j_per_m", "stance_energy_j",
                        "swing_energy_j", "total_energy_j", "supply_energy_cost_j_per_m")},
                    "warnings": warnings, "measured": measured})
-        return 0
+        return 130 if opt.interrupted else 0
     side = ("at the joints" if args.objective == "joint" else
             f"at the pump, {robot.hydraulics.supply_mode}")
     print(f"energy-optimal gait at {args.velocity:g} m/s ({side}; {support} support model, "
           f"{opt.evaluations} model evaluations, {opt.generations} generations)")
-    print(f"{'':24} {'optimum':>10} {'paper Sec. 5.3':>15}")
+    print(f"{'':24} {'best so far' if opt.interrupted else 'optimum':>11} {'paper Sec. 5.3':>15}")
     for key, label in (("step_length", "S (m)"), ("gait_cycle", "T (s)"),
                        ("step_height", "H (m)"), ("standing_height", "H0 (m)"),
                        ("duty_cycle", "beta"), ("velocity_m_s", "velocity (m/s)"),
@@ -90,7 +90,7 @@ def run(args) -> int:
                        ("total_energy_j", "total J/cycle"), ("mean_power_w", "mean power W"),
                        ("energy_cost_j_per_m", "E_cost J/m"),
                        ("supply_energy_cost_j_per_m", "supply E_cost J/m")):
-        print(f"{label:24} {best[key]:10.4g} {rec[key]:15.4g}")
+        print(f"{label:24} {best[key]:11.4g} {rec[key]:15.4g}")
     print("bounds: " + ", ".join(f"{k} {lo:g}..{hi:g}" for k, (lo, hi) in bounds.items()))
     if measured is not None:
         print(f"walked on the twin: measured {measured['energy_cost_j_per_m']:.1f} J/m at "
@@ -107,6 +107,10 @@ def run(args) -> int:
         print(f"scalf-energy: warning: the model is known to be wrong here: {w}; measure it "
               "('--measure physics') or search on the robot ('scalf-energy tune')",
               file=sys.stderr)
+    if opt.interrupted:
+        print(f"scalf-energy: interrupted after {opt.generations} generation(s): the gait above "
+              "is the best found so far, not the optimum", file=sys.stderr)
+        return 130
     return 0
 
 

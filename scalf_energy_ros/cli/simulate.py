@@ -52,6 +52,13 @@ def run(args) -> int:
                                        start=start, length_noise=args.length_noise,
                                        force_noise=args.force_noise, seed=args.seed,
                                        storage=args.storage, progress=progress)
+    except KeyboardInterrupt:            # Ctrl-C: no half-written bag left behind
+        close()
+        import shutil
+        shutil.rmtree(out / "bag", ignore_errors=True)
+        print(f"scalf-energy: interrupted (simulate): the run was not finished, so no bag or "
+              f"report was written into {out}", file=sys.stderr)
+        return 130
     finally:
         close()
     (out / "simulate.json").write_text(json_text(summary))

@@ -68,6 +68,7 @@ class Optimum:
     evaluations: int
     generations: int
     converged: bool
+    interrupted: bool = False      # Ctrl-C: the best of the generations that finished
 
 
 def energy_cost_of(robot, x: np.ndarray, velocity: float, bounds, support_model: str,
@@ -119,26 +120,36 @@ def optimize_gait(robot: RobotParameters, velocity: float,
         return energy_cost_of(robot, x, velocity, bounds, support_model, samples_per_cycle,
                               objective)
 
-    generation = {"n": 0}
+    generation = {"n": 0, "x": None, "fun": None}
 
-    def tell(*_args, **_kwargs):
+    def tell(intermediate_result):      # the name scipy passes the best-so-far by
         generation["n"] += 1
+        generation["x"] = np.asarray(intermediate_result.x, dtype=float)
+        generation["fun"] = float(intermediate_result.fun)
         if progress is not None:
             progress(generation["n"], maxiter)
 
-    res = differential_evolution(cost_of, box, vectorized=True, updating="deferred",
-                                 seed=seed, maxiter=maxiter, popsize=popsize, tol=1e-8,
-                                 atol=1e-6, polish=False, init="sobol", mutation=(0.5, 1.0),
-                                 recombination=0.9, callback=tell)
-    best = float(res.fun)
+    interrupted = False
+    try:
+        res = differential_evolution(cost_of, box, vectorized=True, updating="deferred",
+                                     seed=seed, maxiter=maxiter, popsize=popsize, tol=1e-8,
+                                     atol=1e-6, polish=False, init="sobol", mutation=(0.5, 1.0),
+                                     recombination=0.9, callback=tell)
+        x, best, converged, generations = res.x, float(res.fun), bool(res.success), res.nit
+    except KeyboardInterrupt:           # Ctrl-C: the best of the finished generations
+        if generation["x"] is None:
+            raise
+        x, best, converged, generations = (generation["x"], generation["fun"], False,
+                                           generation["n"])
+        interrupted = True
     if best >= PENALTY:
         raise InvalidParameterError("velocity", velocity,
                                     "no feasible gait reaches this speed inside the bounds "
                                     f"(step length {bounds['step_length']} m)")
-    period, height, h0, beta = (float(v) for v in res.x)
+    period, height, h0, beta = (float(v) for v in x)
     gait = Gait(float(step_length_for(velocity, period, beta, support_model)), period, height,
                 h0, beta)
     full = predict_energy(robot, gait, support_model, supply=robot.hydraulics)
     pred = {**full.as_dict(), "supply": full.supply.as_dict()}
-    return Optimum(gait=gait, prediction=pred, evaluations=calls["n"], generations=res.nit,
-                   converged=bool(res.success))
+    return Optimum(gait=gait, prediction=pred, evaluations=calls["n"], generations=generations,
+                   converged=converged, interrupted=interrupted)
