@@ -18,7 +18,7 @@ PKG_SOURCES := setup.py setup.cfg package.xml resource/scalf_energy_ros \
                $(wildcard msg_defs/msg/*.msg)
 MSG_SOURCES := msg_defs/CMakeLists.txt msg_defs/package.xml $(wildcard msg_defs/msg/*.msg)
 
-.PHONY: setup demo test coverage bench clean distclean
+.PHONY: setup demo test coverage bench docs clean distclean
 
 setup: $(STAMPS)/package
 
@@ -59,6 +59,9 @@ test: setup
 	    -m pytest $(PYTEST_ARGS)
 	-@$(PY) -m coverage report --data-file=$(BUILD)/.coverage --sort=cover \
 	    > $(BUILD)/coverage.txt 2>&1
+
+docs: setup                   # the docs' figures and examples, regenerated from the package
+	$(PY) tools/make_docs.py
 
 coverage:                     # the report of the last 'make test'
 	@cat $(BUILD)/coverage.txt
