@@ -12,22 +12,20 @@ Jazzy's robot_state_publisher is installed it runs on the robot's URDF (docs/ros
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, GroupAction, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
-from launch_ros.actions import Node, PushRosNamespace
+from launch_ros.actions import Node
 
-from scalf_energy_ros.launching import (default_params_file, has_robot_state_publisher,
-                                        robot_description, truthy)
+from scalf_energy_ros.launching import (common_arguments, has_robot_state_publisher,
+                                        robot_description, scope, truthy)
 
 PACKAGE = "scalf_energy_ros"
 
 
 def _nodes(context):
-    ns = LaunchConfiguration("namespace").perform(context)
+    actions, params_file = scope(context)
     sim_time = truthy(LaunchConfiguration("use_sim_time").perform(context))
-    params_file = LaunchConfiguration("params_file").perform(context) or default_params_file()
     robot = LaunchConfiguration("robot").perform(context)
     common = [params_file, {"use_sim_time": sim_time}]
     rsp = has_robot_state_publisher()
-    actions = [PushRosNamespace(ns)] if ns else []
     if robot == "physics":
         # the twin is the clock: it never follows /clock itself
         actions.append(Node(package=PACKAGE, executable="scalf_physics_sim", output="screen",
@@ -54,14 +52,11 @@ def _nodes(context):
 
 
 def generate_launch_description():
-    return LaunchDescription([
-        DeclareLaunchArgument("namespace", default_value="", description="robot namespace"),
+    return LaunchDescription(common_arguments() + [
         DeclareLaunchArgument("use_sim_time", default_value="true",
                               description="follow the twin's /clock (robot:=physics)"),
         DeclareLaunchArgument("robot", default_value="physics",
                               description="physics (MuJoCo twin) or kinematic"),
-        DeclareLaunchArgument("params_file", default_value="",
-                              description="robot and gait config (default: the installed one)"),
         DeclareLaunchArgument("record", default_value="true", description="record a bag"),
         DeclareLaunchArgument("bag_dir", default_value="",
                               description="bag directory to create ('': scalf_<date>_<time>)"),

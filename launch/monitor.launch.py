@@ -10,22 +10,20 @@ The monitor reads ``scalf/cylinder_states`` (CylinderState), ``scalf/odom`` (Odo
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, GroupAction, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
-from launch_ros.actions import Node, PushRosNamespace
+from launch_ros.actions import Node
 
-from scalf_energy_ros.launching import default_params_file, truthy
+from scalf_energy_ros.launching import common_arguments, scope, truthy
 
 REMAPPABLE = {"cylinder_states": "scalf/cylinder_states", "odom": "scalf/odom",
               "gait_parameters": "scalf/gait_parameters"}
 
 
 def _nodes(context):
-    ns = LaunchConfiguration("namespace").perform(context)
-    params_file = LaunchConfiguration("params_file").perform(context) or default_params_file()
+    actions, params_file = scope(context)
     sim_time = truthy(LaunchConfiguration("use_sim_time").perform(context))
     remaps = [(ours, theirs) for arg, ours in REMAPPABLE.items()
               if (theirs := LaunchConfiguration(arg).perform(context))]
     common = [params_file, {"use_sim_time": sim_time}]
-    actions = [PushRosNamespace(ns)] if ns else []
     actions.append(Node(package="scalf_energy_ros", executable="energy_monitor",
                         output="screen", parameters=common, remappings=remaps))
     if truthy(LaunchConfiguration("record").perform(context)):
@@ -36,12 +34,10 @@ def _nodes(context):
 
 def generate_launch_description():
     return LaunchDescription(
-        [DeclareLaunchArgument("namespace", default_value="", description="robot namespace"),
-         DeclareLaunchArgument("params_file", default_value="",
-                               description="robot config (default: the installed one)"),
-         DeclareLaunchArgument("use_sim_time", default_value="false",
-                               description="follow /clock"),
-         DeclareLaunchArgument("record", default_value="true", description="record a bag")]
+        common_arguments()
+        + [DeclareLaunchArgument("use_sim_time", default_value="false",
+                                 description="follow /clock"),
+           DeclareLaunchArgument("record", default_value="true", description="record a bag")]
         + [DeclareLaunchArgument(arg, default_value="",
                                  description=f"the robot's topic for {ours} ('': unchanged)")
            for arg, ours in REMAPPABLE.items()]

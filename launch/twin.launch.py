@@ -9,26 +9,21 @@ controller of your own) and publishes ``scalf/cylinder_states``, ``scalf/odom``,
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, GroupAction, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
-from launch_ros.actions import Node, PushRosNamespace
+from launch_ros.actions import Node
 
-from scalf_energy_ros.launching import default_params_file
+from scalf_energy_ros.launching import common_arguments, scope
 
 
 def _nodes(context):
-    ns = LaunchConfiguration("namespace").perform(context)
-    params_file = LaunchConfiguration("params_file").perform(context) or default_params_file()
+    actions, params_file = scope(context)
     rtf = float(LaunchConfiguration("real_time_factor").perform(context))
-    actions = [PushRosNamespace(ns)] if ns else []
     actions.append(Node(package="scalf_energy_ros", executable="scalf_physics_sim",
                         output="screen", parameters=[params_file, {"real_time_factor": rtf}]))
     return [GroupAction(actions)]
 
 
 def generate_launch_description():
-    return LaunchDescription([
-        DeclareLaunchArgument("namespace", default_value="", description="robot namespace"),
-        DeclareLaunchArgument("params_file", default_value="",
-                              description="robot config (default: the installed one)"),
+    return LaunchDescription(common_arguments() + [
         DeclareLaunchArgument("real_time_factor", default_value="1.0",
                               description="simulated seconds per wall second"),
         OpaqueFunction(function=_nodes),

@@ -43,3 +43,22 @@ def has_robot_state_publisher() -> bool:
     except PackageNotFoundError:
         return False
     return (prefix / "lib" / "robot_state_publisher" / "robot_state_publisher").exists()
+
+
+def common_arguments():
+    """The arguments every launch file of the package takes: ``namespace``, ``params_file``."""
+    from launch.actions import DeclareLaunchArgument
+    return [DeclareLaunchArgument("namespace", default_value="", description="robot namespace"),
+            DeclareLaunchArgument("params_file", default_value="",
+                                  description="robot and gait config (default: the installed "
+                                              "config/scalf.yaml)")]
+
+
+def scope(context):
+    """``(actions, params_file)``: the namespace push (if any) the nodes go after, and the
+    config file, from the common arguments."""
+    from launch.substitutions import LaunchConfiguration
+    from launch_ros.actions import PushRosNamespace
+    ns = LaunchConfiguration("namespace").perform(context)
+    params_file = LaunchConfiguration("params_file").perform(context) or default_params_file()
+    return ([PushRosNamespace(ns)] if ns else []), params_file

@@ -6,6 +6,7 @@ import sys
 import pytest
 
 from bag_helpers import make_bag
+from proc_helpers import interrupt_when
 from scalf_energy_ros.cli.main import main
 
 CLI = [sys.executable, "-m", "scalf_energy_ros.cli"]
@@ -84,27 +85,10 @@ def test_a_bag_figure_shows_its_start_as_a_date():
     assert _clock_text(12.5) == "t = 12.50 s"
 
 
-def _interrupt_when(args, ready, timeout=120):
-    """Run the CLI, wait until ``ready(psutil process)``, send SIGINT (Ctrl-C); (status, out,
-    err). Only the process this test started is signalled, by its PID."""
-    import signal
-    import time
+def _interrupt_when(args, ready):
+    """The CLI with ``args``, Ctrl-C once ``ready(psutil process)`` holds."""
     import psutil
-    proc = subprocess.Popen(CLI + args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
-    try:
-        me = psutil.Process(proc.pid)
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline and proc.poll() is None and not ready(me):
-            time.sleep(0.02)                        # polling a condition, not a result
-        assert proc.poll() is None, proc.communicate()
-        proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    return proc.returncode, out, err
+    return interrupt_when(CLI + args, lambda proc: ready(psutil.Process(proc.pid)))
 
 
 def test_ctrl_c_in_optimize_prints_the_best_so_far():

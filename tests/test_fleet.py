@@ -15,6 +15,7 @@ import pytest
 pytest.importorskip("distributed")
 pq = pytest.importorskip("pyarrow.parquet")
 
+from proc_helpers import stop_all
 from bag_helpers import T0, make_long_bag  # noqa: E402
 from scalf_energy_ros.fleet.table import COLUMNS  # noqa: E402
 
@@ -161,14 +162,7 @@ def cluster():
     finally:
         if client is not None:
             client.close()
-        for p in procs:
-            p.send_signal(signal.SIGINT)
-        for p in procs:
-            try:
-                p.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+        stop_all(procs, timeout=20)
 
 
 def test_scheduler_gives_the_serial_bytes(fleet, cluster):

@@ -3,7 +3,6 @@ and `ros2 topic`. They run where ros2cli and launch_ros are importable (a Jazzy 
 venv after the tool snapshot's installer); otherwise they skip and say why."""
 import os
 import shutil
-import signal
 import subprocess
 import sys
 import time
@@ -12,6 +11,7 @@ import pytest
 
 pytest.importorskip("rclpy")
 
+from proc_helpers import stop_all  # noqa: E402
 from ros_harness import ProbeNode, next_domain, ros_env  # noqa: E402
 
 pytestmark = pytest.mark.ros
@@ -90,13 +90,7 @@ def test_demo_launch_in_a_namespace_on_simulation_time(tmp_path):
         assert "/clock" in out and "/robot1/scalf/cylinder_states" in out, out
     finally:
         probe.close()
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-            try:
-                proc.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+        stop_all([proc])
         log.close()
     assert proc.returncode == 0, (tmp_path / "launch.log").read_text()[-3000:]
     text = (tmp_path / "launch.log").read_text()
@@ -142,14 +136,6 @@ def test_monitor_launch_remaps_onto_the_robots_own_topics(tmp_path):
         assert energy[-1][1].samples_used > 500 and energy[-1][1].samples_rejected == 0
     finally:
         probe.close()
-        for p in procs:                      # only what this test started, by PID
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
-        for p in procs:
-            try:
-                p.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+        stop_all(procs)                      # only what this test started, by PID
         for log in logs:
             log.close()

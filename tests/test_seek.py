@@ -165,26 +165,15 @@ def test_tune_on_the_twin_is_no_worse_than_where_it_started(tmp_path):
 def test_ctrl_c_writes_what_was_found_and_leaves_no_bag(tmp_path):
     """SIGINT while a trial walks: the finished trials are written, the half-written bag of the
     interrupted one is removed, one note line, exit 130."""
-    import signal
-    import time
-    proc = subprocess.Popen(CLI + ["tune", "--velocity", "1.0", "--budget", "50",
-                                   "--no-model-prior", "--out", str(tmp_path)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.monotonic() + 120
-        bags = tmp_path / "bags"
-        while time.monotonic() < deadline and proc.poll() is None:
-            if any(p.name >= "trial_002" for p in (bags.iterdir() if bags.exists() else [])):
-                break                           # the third trial is walking
-            time.sleep(0.01)                    # polling a condition, not waiting for a result
-        assert proc.poll() is None, proc.communicate()
-        proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert proc.returncode == 130, err
+    from proc_helpers import interrupt_when
+    bags = tmp_path / "bags"
+
+    def third_trial_walks(_proc):
+        return any(p.name >= "trial_002" for p in (bags.iterdir() if bags.exists() else []))
+    status, out, err = interrupt_when(CLI + ["tune", "--velocity", "1.0", "--budget", "50",
+                                             "--no-model-prior", "--out", str(tmp_path)],
+                                      third_trial_walks, stop_timeout=60)
+    assert status == 130, err
     assert "interrupted after" in err and "Traceback" not in err
     trials = json.loads((tmp_path / "trials.json").read_text())["trials"]
     assert len([t for t in trials if t["status"] != "not measured"]) >= 2

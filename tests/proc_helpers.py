@@ -1,0 +1,36 @@
+"""Ending the processes a test started: by their PIDs only, politely first."""
+import signal
+import subprocess
+from typing import Iterable
+
+
+def stop_all(procs: Iterable[subprocess.Popen], sig: int = signal.SIGINT,
+             timeout: float = 30.0) -> None:
+    """Send ``sig`` to every one still running, wait up to ``timeout`` s each, then SIGKILL."""
+    procs = list(procs)
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(sig)
+    for p in procs:
+        try:
+            p.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
+def interrupt_when(argv, ready, timeout: float = 120.0, stop_timeout: float = 120.0):
+    """Start ``argv``, wait until ``ready(proc)`` holds (polled, a condition with a timeout),
+    send SIGINT (a terminal's Ctrl-C) to that PID; returns ``(status, stdout, stderr)``."""
+    import time
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and proc.poll() is None and not ready(proc):
+            time.sleep(0.02)                        # polling a condition, not a result
+        assert proc.poll() is None, proc.communicate()
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=stop_timeout)
+    finally:
+        stop_all([proc], signal.SIGKILL, 10.0)
+    return proc.returncode, out, err
