@@ -137,3 +137,14 @@ def test_ctrl_c_in_simulate_leaves_no_half_bag(tmp_path):
                                      lambda p: (out / "bag").exists())
     assert status == 130 and "interrupted (simulate)" in err, err
     assert not (out / "bag").exists() and "Traceback" not in err
+
+
+def test_every_option_says_what_it_does():
+    """--help of every sub-command: no option without a help text."""
+    import argparse
+    from scalf_energy_ros.cli.main import build_parser
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    bare = [(name, a.option_strings) for name, sp in sub.choices.items() for a in sp._actions
+            if a.option_strings and not a.help]
+    assert not bare, bare

@@ -14,7 +14,8 @@ def register(sub) -> None:
                                    "mid-chunk, uncommitted sqlite3) and write a new bag.")
     p.add_argument("bag", metavar="BAG", help="the damaged bag (directory or file)")
     p.add_argument("--out", required=True, metavar="DIR", help="new bag directory")
-    p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
+    p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap",
+                   help="storage of the recovered bag (default mcap)")
     p.set_defaults(func=run)
 
 

@@ -26,7 +26,8 @@ def register(sub) -> None:
     p.add_argument("--out", required=True, metavar="DIR",
                    help="new directory for the bag, simulate.json and simulate_power.png")
     add_twin_options(p)
-    p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
+    p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap",
+                   help="storage of the bag (default mcap)")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=run)
 
