@@ -212,7 +212,9 @@ def run(args) -> int:
             latest["energy"] = m
             trace.append((m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec, m.total_power,
                           list(m.leg_total_power), m.energy_cost if m.cycles_completed else None,
-                          m.predicted_energy_cost))
+                          m.predicted_energy_cost,
+                          m.supply_energy_cost if m.cycles_completed else None,
+                          m.predicted_supply_energy_cost))
 
         viewer.create_subscription(EnergyEstimate, topics.ENERGY, on_energy, COMMAND_QOS)
         viewer.create_subscription(GaitParameters, topics.GAIT_PARAMETERS,
@@ -379,7 +381,8 @@ def _summary(snap: dict, history: list, trace: list, args) -> int:
             {"summary": snap, "history": history}, indent=2))
         if trace:
             from ..plots.live import plot_demo_trace
-            plot_demo_trace(trace, out / "demo_power.png")
+            plot_demo_trace(trace, out / "demo_power.png",
+                            snap.get("leg_name") or ("rf", "lf", "rh", "lh"))
         print(f"  wrote {out / 'demo_summary.json'}" + (f" and {out / 'demo_power.png'}"
                                                        if trace else ""))
     return 0

@@ -25,35 +25,47 @@ def cost_axis_limits(cost, predicted):
     return 0.9 * lo, 1.1 * hi
 
 
-def plot_demo_trace(trace, path: pathlib.Path) -> None:
-    """Every /scalf/energy message: total and per-leg power, measured vs model energy cost.
+def plot_demo_trace(trace, path: pathlib.Path, leg_names=LEGS) -> None:
+    """Every /scalf/energy message: total and per-leg power, measured vs model energy cost at
+    the joints and, when the rows carry it, at the pump.
 
     ``trace`` rows: (stamp s, total power W, [leg powers W], energy cost J/m or None,
-    predicted energy cost J/m).
+    predicted energy cost J/m[, pump energy cost J/m or None, its prediction J/m]).
     """
     t = np.array([r[0] for r in trace])
     t = t - t[0]
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 5.5), dpi=110, sharex=True,
-                                   gridspec_kw={"height_ratios": [3, 2]})
+    pump = all(len(r) >= 7 for r in trace)
+    fig, axes = plt.subplots(3 if pump else 2, 1, figsize=(8, 7.5 if pump else 5.5), dpi=110,
+                             sharex=True,
+                             gridspec_kw={"height_ratios": [3, 2, 2] if pump else [3, 2]})
+    ax1, ax2 = axes[0], axes[1]
     ax1.plot(t, [r[1] for r in trace], "-", lw=1.2, color="k", label="robot")
     legs = np.array([r[2] for r in trace])
-    for j, name in enumerate(LEGS[:legs.shape[1]]):
+    for j, name in enumerate(list(leg_names)[:legs.shape[1]]):
         ax1.plot(t, legs[:, j], "-", lw=0.8, label=name.upper())
     ax1.set_ylabel("power (W)")
     ax1.set_title("scalf-energy demo: simulated SCalf, live energy monitor (/scalf/energy)")
     ax1.legend(loc="upper right", ncol=5, fontsize=8)
     ax1.grid(alpha=0.3)
-    cost = np.array([np.nan if r[3] is None else r[3] for r in trace])
-    predicted = np.array([r[4] for r in trace])
-    ax2.plot(t, cost, "-", label="measured E_cost (last whole cycles)")
-    ax2.plot(t, predicted, "--", label="model E_cost (predict)")
-    limits = cost_axis_limits(cost, predicted)
-    if limits is not None:
-        ax2.set_ylim(*limits)
-    ax2.set_ylabel("energy cost (J/m)")
-    ax2.set_xlabel("time (s)")
-    ax2.legend(loc="upper right", fontsize=8)
-    ax2.grid(alpha=0.3)
+    _cost_panel(ax2, t, [r[3] for r in trace], [r[4] for r in trace],
+                "energy cost (J/m)", "at the joints")
+    if pump:
+        _cost_panel(axes[2], t, [r[5] for r in trace], [r[6] for r in trace],
+                    "pump energy cost (J/m)", "at the pump")
+    axes[-1].set_xlabel("time (s)")
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def _cost_panel(ax, t, measured, predicted, label: str, side: str) -> None:
+    cost = np.array([np.nan if v is None else v for v in measured], dtype=float)
+    predicted = np.asarray(predicted, dtype=float)
+    ax.plot(t, cost, "-", label=f"measured {side} (last whole cycles)")
+    ax.plot(t, predicted, "--", label=f"model {side} (predict)")
+    limits = cost_axis_limits(cost, predicted)
+    if limits is not None:
+        ax.set_ylim(*limits)
+    ax.set_ylabel(label)
+    ax.legend(loc="upper right", fontsize=8)
+    ax.grid(alpha=0.3)
