@@ -52,3 +52,36 @@ print('ok')
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
                        cwd=MODEL.parents[1])
     assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr
+
+
+# the layers, lowest first: a module may import its own layer and those below, never above
+LAYERS = ("model", "live", "bag", "physics", "studies", "seek", "plots", "fleet", "nodes", "cli")
+
+
+def _imported_layers(path: pathlib.Path, package: pathlib.Path):
+    """The package layers ``path`` imports (relative and absolute imports of the package)."""
+    import ast
+    for node in ast.walk(ast.parse(path.read_text())):
+        if not isinstance(node, ast.ImportFrom) or not node.module:
+            continue
+        if node.level >= 2:
+            yield node.module.split(".")[0]
+        elif node.level == 0 and node.module.startswith(package.name + "."):
+            yield node.module.split(".")[1]
+
+
+def test_no_import_runs_up_the_layers():
+    """model -> live -> bag -> physics -> studies -> seek -> plots -> fleet -> nodes -> cli:
+    an import from a higher layer (the monitor's bookkeeping needing a node, the model needing a
+    plot) fails here, lazy imports inside functions included."""
+    package = MODEL.parent
+    rank = {name: i for i, name in enumerate(LAYERS)}
+    assert {p.name for p in package.iterdir() if p.is_dir() and (p / "__init__.py").exists()
+            and p.name in rank} == set(LAYERS)
+    upward = []
+    for layer in LAYERS:
+        for path in sorted((package / layer).glob("*.py")):
+            for used in _imported_layers(path, package):
+                if used in rank and rank[used] > rank[layer]:
+                    upward.append(f"{path.relative_to(package)} imports {used}")
+    assert not upward, upward

@@ -1,9 +1,9 @@
-"""The parameter schema (live/parameters.py): one table for declaration, validation and docs."""
+"""The parameter schema (nodes/parameters.py): one table for declaration, validation and docs."""
 import pathlib
 
 import pytest
 
-from scalf_energy_ros.live import parameters as P
+from scalf_energy_ros.nodes import parameters as P
 
 DOCS = pathlib.Path(__file__).resolve().parents[1] / "docs" / "nodes.md"
 
@@ -11,7 +11,7 @@ DOCS = pathlib.Path(__file__).resolve().parents[1] / "docs" / "nodes.md"
 def test_docs_tables_are_the_schema():
     text = DOCS.read_text()
     assert P.render(text) == text, ("docs/nodes.md is out of date: run "
-                                    "python -m scalf_energy_ros.live.parameters --write docs/nodes.md")
+                                    "python -m scalf_energy_ros.nodes.parameters --write docs/nodes.md")
 
 
 @pytest.mark.parametrize("node, name, value, words", [

@@ -88,7 +88,7 @@ def add_twin_options(p) -> None:
 
 def twin_setup(args):
     """(physics parameters, start stamp, None) from the options, or (None, None, why)."""
-    from ..live.parameters import SCALF_PHYSICS_SIM, by_name
+    from ..nodes.parameters import SCALF_PHYSICS_SIM, by_name
     from ..model.config import load_params
     from ..physics.params import physics_from_params
     physics = physics_from_params(load_params(args.config))

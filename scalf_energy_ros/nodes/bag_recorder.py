@@ -24,7 +24,7 @@ from ..bag import qos as bag_qos
 from ..bag.typestore import typestore
 from ..bag.writer import DurableBagWriter
 from ..errors import ScalfError
-from ..live.parameters import BAG_RECORDER
+from .parameters import BAG_RECORDER
 from .common import declare_schema, now_sec, schema_validator
 
 DEFAULT_TOPICS = list(RECORDED)   # relative: resolved in the recorder's namespace

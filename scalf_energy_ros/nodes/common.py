@@ -16,7 +16,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
 
 from ..errors import ScalfError
-from ..live.parameters import Param, ParameterError, by_name
+from .parameters import Param, ParameterError, by_name
 from ..model.config import load_params, robot_from_params
 from ..model.params import RobotParameters
 
@@ -73,7 +73,7 @@ def descriptor(p: Param) -> ParameterDescriptor:
 def declare_schema(node: Node, schema: Sequence[Param],
                    config: Optional[Dict[str, object]] = None,
                    overrides: Optional[Dict[str, object]] = None) -> Dict[str, object]:
-    """Declare a node's parameters from its schema (``live.parameters``) and check the values
+    """Declare a node's parameters from its schema (``nodes.parameters``) and check the values
     it starts with (defaults, ``-p``, ``--params-file``) by the same table. ``overrides``
     replaces defaults (a node made in code, e.g. the recorder of ``scalf-energy record``).
 

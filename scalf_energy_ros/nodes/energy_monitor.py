@@ -23,7 +23,7 @@ from ..live.monitor import EnergyMonitorCore, MonitorConfig
 from ..live.names import SampleError
 from ..live.wire import CylinderStateReader
 from ..model.rules import SensorPathConfig
-from ..live.parameters import ENERGY_MONITOR
+from .parameters import ENERGY_MONITOR
 from .common import (COMMAND_QOS, LATCHED_QOS, SENSOR_QOS, config_defaults,
                      declare_robot_parameters, declare_schema, now_sec, schema_validator,
                      spin_nodes, to_sec, to_stamp)

@@ -36,7 +36,7 @@ from std_msgs.msg import String
 from .. import topics
 from ..live.names import (MAX_NAMES, REJECT_DUPLICATE, REJECT_MISSING, REJECT_TOO_MANY,
                           NameMap, SampleError)
-from ..live.parameters import SCALF_PHYSICS_SIM
+from .parameters import SCALF_PHYSICS_SIM
 from ..physics.controller import JointCommand
 from ..physics.params import physics_from_params
 from ..physics.params import ticks_per

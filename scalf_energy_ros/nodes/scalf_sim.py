@@ -16,7 +16,7 @@ from scalf_energy_msgs.msg import CylinderState, GaitParameters
 
 from .. import topics
 from ..live.schedule import GaitSchedule
-from ..live.parameters import SCALF_SIM
+from .parameters import SCALF_SIM
 from ..model.sensors import add_sensor_noise
 from .common import (COMMAND_QOS, LATCHED_QOS, SENSOR_QOS, config_defaults,
                      declare_robot_parameters, declare_schema, now_sec, schema_validator,

@@ -23,7 +23,7 @@ from ..live.speed import StepLengthForSpeed
 from ..model.errors import ModelError
 from ..model.feasibility import check_feasible
 from ..model.params import GAIT_PARAMETER_NAMES, Gait
-from ..live.parameters import TRAJECTORY_PUBLISHER, by_name
+from .parameters import TRAJECTORY_PUBLISHER, by_name
 from .common import (COMMAND_QOS, LATCHED_QOS, config_defaults, declare_robot_parameters,
                      declare_schema, now_sec, result, schema_check, spin_nodes, to_stamp)
 from .gait_msgs import segment_to_msg

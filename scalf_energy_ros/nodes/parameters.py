@@ -3,7 +3,7 @@ whether a change takes effect at run time.
 
 The same table declares the ROS parameters (with descriptors: ranges, read-only), validates
 them at start-up and on every set, and generates the parameter tables of docs/nodes.md (a test
-keeps the two equal: ``python -m scalf_energy_ros.live.parameters --write docs/nodes.md``).
+keeps the two equal: ``python -m scalf_energy_ros.nodes.parameters --write docs/nodes.md``).
 A parameter is either *live* (it takes effect when set: rates, topics, limits of warnings) or
 read-only (a set is refused with the reason "read-only: restart the node to change it").
 Defaults that the model core also uses come from the core's own dataclasses or from
@@ -22,7 +22,7 @@ from ..model.rules import SensorPathConfig
 from ..seek.evaluation import EvaluationRule
 from ..seek.seeker import DEFAULT_BUDGET
 from ..seek.space import DEFAULT_PARAMS
-from .monitor import MonitorConfig
+from ..live.monitor import MonitorConfig
 
 
 class ParameterError(ScalfError):
