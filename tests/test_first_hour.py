@@ -133,8 +133,9 @@ def test_ctrl_c_in_analyze_reports_the_bags_that_finished(tmp_path, robot, gait)
 
 def test_ctrl_c_in_simulate_leaves_no_half_bag(tmp_path):
     out = tmp_path / "sim"
+    # Ctrl-C while the twin walks (after 6 s of CPU: the imports take ~2)
     status, _, err = _interrupt_when(["simulate", "--duration", "600", "--out", str(out)],
-                                     lambda p: (out / "bag").exists())
+                                     lambda p: sum(p.cpu_times()[:2]) > 6.0)
     assert status == 130 and "interrupted (simulate)" in err, err
     assert not (out / "bag").exists() and "Traceback" not in err
 
