@@ -109,6 +109,7 @@ def test_recover_writes_a_cut_recording_in_log_time_order(twin_bag, tmp_path, ch
                         "--out", str(out)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stdout + r.stderr
     readable = sum(len(b) for b in reader.batches(reader.open_bag(killed)))
-    assert f"recovered {readable} messages" in r.stdout and readable > 10_000 * cut
+    total = sum(len(b) for b in reader.batches(reader.open_bag(source.parent)))
+    assert f"recovered {readable} messages" in r.stdout and readable > 0.5 * cut * total
     files = list(out.glob("*.mcap"))
     assert len(files) == 1 and out_of_log_time_order(files[0]) == 0

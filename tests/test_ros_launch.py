@@ -12,7 +12,7 @@ import pytest
 pytest.importorskip("rclpy")
 
 from proc_helpers import stop_all  # noqa: E402
-from ros_harness import ProbeNode, next_domain, ros_env  # noqa: E402
+from ros_harness import ProbeNode, executable, next_domain, ros_env  # noqa: E402
 
 pytestmark = pytest.mark.ros
 
@@ -103,25 +103,28 @@ def test_demo_launch_in_a_namespace_on_simulation_time(tmp_path):
 
 
 def test_monitor_launch_remaps_onto_the_robots_own_topics(tmp_path):
-    """A robot whose cylinders publish on hydraulics/cylinders (the twin, remapped by `ros2
-    run`), watched by monitor.launch.py with one remapping: the monitor counts its samples."""
+    """A robot whose cylinders publish on hydraulics/cylinders (the twin, remapped), watched by
+    monitor.launch.py with one remapping: the monitor counts its samples; every process this
+    test started is gone afterwards."""
     exe = _ros2()
     domain = next_domain()
     env = _env(domain, tmp_path)
     procs, logs = [], []
 
-    def start(*args):
+    def start(*argv):
         log = open(tmp_path / f"{len(procs)}.log", "w")
         logs.append(log)
-        procs.append(subprocess.Popen([exe, *args], env=env, stdout=log,
+        procs.append(subprocess.Popen(list(argv), env=env, stdout=log,
                                       stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL))
 
-    start("run", "scalf_energy_ros", "scalf_physics_sim", "--ros-args", "-r", "__ns:=/r2",
+    # the robot: the nodes' own executables (`ros2 run` does not pass SIGINT on to the node it
+    # starts, so stopping it would leave the node running)
+    start(*executable("scalf_physics_sim"), "--ros-args", "-r", "__ns:=/r2",
           "-r", "scalf/cylinder_states:=hydraulics/cylinders")
-    start("run", "scalf_energy_ros", "trajectory_publisher", "--ros-args", "-r", "__ns:=/r2",
+    start(*executable("trajectory_publisher"), "--ros-args", "-r", "__ns:=/r2",
           "-p", "use_sim_time:=true")
-    start("launch", "scalf_energy_ros", "monitor.launch.py", "namespace:=r2", "record:=false",
-          "use_sim_time:=true", "cylinder_states:=/r2/hydraulics/cylinders")
+    start(exe, "launch", "scalf_energy_ros", "monitor.launch.py", "namespace:=r2",
+          "record:=false", "use_sim_time:=true", "cylinder_states:=/r2/hydraulics/cylinders")
     probe = ProbeNode(domain)
     try:
         from scalf_energy_msgs.msg import EnergyEstimate
@@ -136,6 +139,11 @@ def test_monitor_launch_remaps_onto_the_robots_own_topics(tmp_path):
         assert energy[-1][1].samples_used > 500 and energy[-1][1].samples_rejected == 0
     finally:
         probe.close()
+        import psutil
+        started = [c for p in procs if p.poll() is None
+                   for c in psutil.Process(p.pid).children(recursive=True)]
         stop_all(procs)                      # only what this test started, by PID
         for log in logs:
             log.close()
+    _, alive = psutil.wait_procs(started, timeout=20)
+    assert not alive, f"left behind: {[c.pid for c in alive]}"

@@ -64,7 +64,7 @@ def test_twin_walks_on_the_bus_and_the_monitor_measures_it(domain, probe):
     ticks = [m.clock.sec * 10 ** 9 + m.clock.nanosec for _, m in clock]
     assert len(ticks) > 100 and all(b > a for a, b in zip(ticks, ticks[1:]))
     assert sorted(b - a for a, b in zip(ticks, ticks[1:]))[len(ticks) // 2] == 10_000_000
-    assert set(ticks) <= set(stamps) | {t for t in ticks if t < stamps[0] or t > stamps[-1]}
+    assert all((t - stamps[0]) % 1_000_000 == 0 for t in ticks)     # on the 1 ms sample grid
     assert list(cyl[-1][1].name) == [f"{leg}_{c}" for leg in ("rf", "lf", "rh", "lh")
                                      for c in ("hip_cylinder", "knee_cylinder")]
     # the feet touch the ground in turns (a trot): some in contact, not all, in most samples
