@@ -306,7 +306,7 @@ def test_ctrl_c_while_the_cluster_starts_leaves_no_traceback(fleet):
     # which of the two happens is a race between the signal and the cluster's start; each
     # outcome has its own complete form
     if status == 0:          # the Ctrl-C fell in the start and was ignored: every bag analysed
-        assert out.count("energy cost") == len(FLEET), out
+        assert out.count("whole cycles, energy cost") == len(FLEET), out
     else:                    # it came after the start: stopped as a Ctrl-C, silently
         assert status == 130 and not out.strip(), (status, out, err)
     no_process_left(children)
