@@ -305,13 +305,14 @@ class _Pass:
         """A batch of JointState messages through the live JointState path."""
         decoded, bad = cdr.decode_all(batch)
         self.undecodable += bad
+        received = receive_times(batch.log_time)          # once for the batch
         for i, msg in decoded:
             stamp = _stamp(msg)
             if self.t0 is None:
                 self.t0 = stamp
             if not self.in_window(np.array([stamp]))[0]:
                 continue
-            receive = float(receive_times(np.array([batch.log_time[i]]))[0])
+            receive = float(received[i])
             self.jcore.add_joint_state(stamp, list(msg.name), msg.velocity.tolist(),
                                        msg.effort.tolist(),
                                        None if math.isnan(receive) else receive)
@@ -507,9 +508,12 @@ def _fill(result: BagResult, robot, acc: EnergyAccumulator, counts, rejections, 
                               **cycle_supply_keys(robot, acc, c)})
     result.gaits = by_gait(robot, acc)
     sched = acc.schedule
+    supply_prediction = None
     if sched is not None and acc.last_time is not None:
         seg = sched.segment_at(acc.last_time)
-        pred = predict_energy(robot, seg.gait, seg.support_model)
+        # one integration for both sides (bag/supply_report.py takes the supply's)
+        pred = predict_energy(robot, seg.gait, seg.support_model, supply=robot.hydraulics)
+        supply_prediction = pred.supply
         d = pred.as_dict()
         per_cycle = float(pred.leg_energy.sum())
         result.prediction = {
@@ -525,7 +529,7 @@ def _fill(result: BagResult, robot, acc: EnergyAccumulator, counts, rejections, 
         }
         if math.isfinite(cost_all):
             result.prediction["measured_over_predicted"] = cost_all / d["energy_cost_j_per_m"]
-    fill_supply(result, robot, acc)
+    fill_supply(result, robot, acc, supply_prediction)
     if monitor["count"]:
         result.monitor = dict(monitor)
         # what the analysis integrated up to the monitor's stamp (None if not found)

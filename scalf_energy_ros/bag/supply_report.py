@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 
-from ..model.energy import predict_energy
 from ..model.params import RobotParameters
 
 NAN = float("nan")
@@ -61,8 +60,10 @@ def cycle_supply_keys(robot: RobotParameters, acc, c) -> dict:
                                      for i, leg in enumerate(robot.leg_names)}}
 
 
-def fill_supply(result, robot: RobotParameters, acc) -> None:
-    """Add the supply keys to a filled :class:`.analysis.BagResult`."""
+def fill_supply(result, robot: RobotParameters, acc, prediction=None) -> None:
+    """Add the supply keys to a filled :class:`.analysis.BagResult`; ``prediction`` is the
+    model's :class:`..model.supply_energy.SupplyPrediction` of the gait in force at the end
+    (None: no gait known)."""
     result.hydraulics = hydraulics_object(robot)
     s = result.summary
     has = acc.supply_samples > 0
@@ -96,11 +97,8 @@ def fill_supply(result, robot: RobotParameters, acc) -> None:
             "valve_loss_j": float(act["valve"][i].sum()) if has else None,
             "leakage_energy_j": float(act["leakage"][i].sum()) if has else None,
             "hydraulic_efficiency": _ratio(row["energy_j"], leg_supply) if has else None})
-    sched = acc.schedule
-    if has and sched is not None and acc.last_time is not None and result.prediction:
-        seg = sched.segment_at(acc.last_time)
-        pred = predict_energy(robot, seg.gait, seg.support_model,
-                              supply=robot.hydraulics).supply
+    if has and prediction is not None and result.prediction:
+        pred = prediction
         p = result.prediction
         p["supply_energy_cost_j_per_m"] = float(pred.energy_cost)
         p["supply_energy_per_cycle_j"] = float(pred.supply_energy)
