@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from scalf_energy_ros.model.feasibility import check_feasible
+from scalf_energy_ros.model.errors import InvalidParameterError
 from scalf_energy_ros.seek.evaluation import Cycle, Evaluation, EvaluationRule, judge
 from scalf_energy_ros.seek.seeker import EnergySeeker, SeekError
 from scalf_energy_ros.seek.space import SearchSpace, parse_params
@@ -108,7 +109,7 @@ def test_parse_params_and_the_box():
     assert parse_params("beta,T") == ("gait_cycle", "duty_cycle")
     assert parse_params("H0, H") == ("step_height", "standing_height")
     for bad in ("", "T,T", "S", "T,speed"):
-        with pytest.raises(ValueError):
+        with pytest.raises(InvalidParameterError):
             parse_params(bad)
 
 

@@ -7,6 +7,7 @@ import pytest
 from scalf_energy_ros.cli.main import main
 from scalf_energy_ros.model.config import load_params
 from scalf_energy_ros.model.energy import predict_energy
+from scalf_energy_ros.model.errors import InvalidParameterError
 from scalf_energy_ros.studies.optimize import (bounds_from_params, energy_cost_of,
                                                optimize_gait, parse_bounds)
 from scalf_energy_ros.studies.sweep import parse_values, sweep
@@ -31,7 +32,7 @@ def test_sweep_2d_marks_infeasible(robot, gait):
 def test_parse_values_and_ranges():
     np.testing.assert_allclose(parse_values(None, "0.1:0.3:0.1", "x"), [0.1, 0.2, 0.3])
     np.testing.assert_allclose(parse_values("1,2.5", None, "x"), [1, 2.5])
-    with pytest.raises(ValueError, match="step > 0"):
+    with pytest.raises(InvalidParameterError, match="step > 0"):
         parse_values(None, "0.3:0.1:0.1", "x")
 
 

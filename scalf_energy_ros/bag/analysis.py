@@ -16,6 +16,7 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from .. import topics
+from ..errors import ScalfError
 from ..live.monitor import EnergyAccumulator, EnergyMonitorCore, MonitorConfig
 from ..live.names import NameMap, NameTally, SampleError
 from ..live.schedule import segment_from_message
@@ -231,7 +232,7 @@ class _Pass:
     def gait_message(self, topic: str, msg) -> None:
         try:
             self.acc.set_gait(segment_from_message(msg, self.robot))
-        except ValueError as exc:
+        except ScalfError as exc:
             self.problems.append(BagProblem(f"invalid gait in {topic}: {exc}",
                                             self.bag.path, fatal=False))
             return

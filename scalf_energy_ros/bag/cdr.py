@@ -12,6 +12,7 @@ from typing import List, Tuple
 
 import numpy as np
 
+from ..live.names import SampleError
 from ..live.wire import MAX_MESSAGE_BYTES, REJECT_TOO_LARGE, layout_of
 from .reader import RawBatch
 from .typestore import CYLINDER_STATE, typestore
@@ -41,7 +42,7 @@ def decode_cylinder_states(batch: RawBatch) -> Tuple[List[CylinderArrays], int]:
     buf = np.frombuffer(batch.buffer, dtype=np.uint8)
     try:
         first = layout_of(batch.message(0))
-    except (ValueError, struct.error, UnicodeDecodeError):   # SampleError too
+    except (SampleError, ValueError, struct.error, UnicodeDecodeError):
         first = None
     groups: List[CylinderArrays] = []
     fast = np.zeros(n, dtype=bool)

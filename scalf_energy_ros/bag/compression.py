@@ -24,6 +24,8 @@ from typing import Iterator, Tuple
 
 import numpy as np
 
+from ..errors import ScalfError
+
 ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
 FORMATS = ("zstd",)
 MAX_RATIO = 200                    # decompressed / compressed size allowed in file mode
@@ -31,7 +33,7 @@ MAX_MESSAGE_BYTES = 16 << 20       # one decompressed message
 _READ = 1 << 20
 
 
-class CompressionError(ValueError):
+class CompressionError(ScalfError):
     """A compressed file or message that cannot be decompressed within its bounds."""
 
 

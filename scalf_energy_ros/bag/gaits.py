@@ -11,6 +11,7 @@ import math
 from typing import List
 
 from ..model.energy import predict_energy
+from ..model.errors import ModelError
 from ..model.params import GAIT_PARAMETER_NAMES, RobotParameters
 
 
@@ -42,6 +43,6 @@ def by_gait(robot: RobotParameters, acc) -> List[dict]:
         try:
             row["predicted_energy_cost_j_per_m"] = float(
                 predict_energy(robot, gait, row["support_model"]).energy_cost)
-        except ValueError:
+        except ModelError:           # an infeasible gait has no prediction
             row["predicted_energy_cost_j_per_m"] = math.nan
     return rows

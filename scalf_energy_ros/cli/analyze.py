@@ -79,7 +79,7 @@ def analyze_and_report(args):
     try:
         pattern = PathPattern(args.path_pattern) if getattr(args, "path_pattern", None) else None
         inputs = expand(args.bags)
-    except (InputError, ValueError) as exc:
+    except InputError as exc:
         return fail(str(exc)), []
     for note in inputs.notes:
         print(f"scalf-energy: note: {note}", file=sys.stderr)

@@ -12,6 +12,7 @@ import signal
 import time
 from typing import Callable, List, Optional
 
+from ..errors import ScalfError
 from ..model.params import RobotParameters
 from .inputs import BagRef
 from .task import Outcome, Window, analyze_one
@@ -19,7 +20,7 @@ from .task import Outcome, Window, analyze_one
 CONNECT_TIMEOUT = "10s"      # reaching a --scheduler
 
 
-class ClusterError(RuntimeError):
+class ClusterError(ScalfError):
     """The cluster could not be started or reached (one line, exit 2)."""
 
 

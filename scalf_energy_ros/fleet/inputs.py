@@ -16,6 +16,8 @@ import pathlib
 from dataclasses import dataclass, field
 from typing import List
 
+from ..errors import ScalfError
+
 MAX_BAGS = 100_000           # bags in one run
 MAX_DEPTH = 8                # directory levels searched below a BAG directory
 MAX_LIST_BYTES = 16 << 20    # an @list file
@@ -24,7 +26,7 @@ STORAGE_SUFFIXES = (".mcap", ".db3", ".mcap.zstd", ".db3.zstd")
 GLOB_CHARS = set("*?[")
 
 
-class InputError(ValueError):
+class InputError(ScalfError):
     """A BAG argument that names nothing analysable (one line, exit 2)."""
 
 

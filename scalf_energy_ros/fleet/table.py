@@ -14,6 +14,7 @@ from typing import Dict, List, Optional
 
 from ..bag.report import summary_row
 from ..topics import namespace_of
+from .inputs import InputError
 from .task import Outcome
 
 GAIT_FIELDS = ("step_length", "gait_cycle", "step_height", "standing_height", "duty_cycle")
@@ -37,7 +38,7 @@ class PathPattern:
     def __init__(self, pattern: str) -> None:
         parts = [p for p in pattern.strip("/").split("/") if p]
         if not parts or len(pattern) > 500:
-            raise ValueError(f"--path-pattern {pattern!r}: give components like "
+            raise InputError(f"--path-pattern {pattern!r}: give components like "
                              "'{robot}/{date}/*'")
         rx = []
         for part in parts:
@@ -47,12 +48,12 @@ class PathPattern:
                 if piece in ("{robot}", "{date}"):
                     name = piece[1:-1]
                     if f"(?P<{name}>" in "".join(rx) + out:
-                        raise ValueError(f"--path-pattern {pattern!r}: {piece} given twice")
+                        raise InputError(f"--path-pattern {pattern!r}: {piece} given twice")
                     out += f"(?P<{name}>[^/]+)"
                 elif piece == "*":
                     out += "[^/]*"
                 elif "{" in piece or "}" in piece:
-                    raise ValueError(f"--path-pattern {pattern!r}: the fields are {{robot}} "
+                    raise InputError(f"--path-pattern {pattern!r}: the fields are {{robot}} "
                                      "and {date}")
                 else:
                     out += re.escape(piece)

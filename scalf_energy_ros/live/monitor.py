@@ -24,6 +24,7 @@ from typing import Deque, Dict, List, Optional, Tuple
 import numpy as np
 
 from ..model.energy import predict_energy
+from ..model.errors import ModelError
 from ..model.rules import SensorPathConfig
 from ..model.streaming import EmittedSample, StreamingSensorPath
 from ..model.supply_path import ACTUATOR_CHANNELS, PUMP_CHANNELS, SupplyIntegrator, SupplySteps
@@ -358,7 +359,8 @@ class EnergyMonitorCore:
         self.samples_rejected = 0
         self.unknown_names = NameTally()
         self.last_sample_time: Optional[float] = None
-        self._predicted: Dict[Tuple, float] = {}
+        self._predicted: Dict[Tuple, Tuple[float, float, Optional[str]]] = {}
+        self.prediction_problem: Optional[str] = None   # why the model has no prediction
         self._joint_prev = None   # (t, power, segment) of the JointState path
         self._pending: List[EmittedSample] = []   # final rows not yet accounted
         self._joint_segment = 0
@@ -462,7 +464,8 @@ class EnergyMonitorCore:
 
     def predicted_energy_cost(self, t: Optional[float] = None, supply: bool = False) -> float:
         """The model's E_cost for the gait in effect, at the joints or (``supply``) at the
-        pump (0 when no gait is known)."""
+        pump (0 when no gait is known, and when the model refuses the gait: its reason is then
+        :attr:`prediction_problem`)."""
         self._account()
         sched = self.acc.schedule
         if sched is None:
@@ -474,10 +477,11 @@ class EnergyMonitorCore:
                 pred = predict_energy(self.robot, seg.gait, seg.support_model,
                                       supply=self.robot.hydraulics)
                 self._predicted[key] = (float(pred.energy_cost),
-                                        float(pred.supply.energy_cost))
-            except ValueError:
-                self._predicted[key] = (0.0, 0.0)
-        return self._predicted[key][1 if supply else 0]
+                                        float(pred.supply.energy_cost), None)
+            except ModelError as exc:    # an infeasible gait has no prediction; a bug raises
+                self._predicted[key] = (0.0, 0.0, str(exc))
+        joint, pump, self.prediction_problem = self._predicted[key]
+        return pump if supply else joint
 
     @property
     def samples_used(self) -> int:

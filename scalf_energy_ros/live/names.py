@@ -23,7 +23,7 @@ MAX_NAMES = 64          # names one message may carry
 MAX_NAME_SHOWN = 64     # characters of a name kept for reports
 
 
-class SampleError(ScalfError, ValueError):
+class SampleError(ScalfError):
     """A message that cannot be used; ``reason`` is a short category for counting."""
 
     def __init__(self, reason: str, detail: str = "") -> None:

@@ -48,7 +48,7 @@ def segment_from_message(msg, robot: Optional[RobotParameters] = None) -> GaitSe
     :mod:`model.feasibility`: a published gait of T = 1e-9 s is refused, not integrated).
 
     Raises:
-        ValueError (a ModelError): an invalid or infeasible gait, an unknown support model.
+        ModelError: an invalid or infeasible gait, an unknown support model.
     """
     gait = Gait(float(msg.step_length), float(msg.gait_cycle), float(msg.step_height),
                 float(msg.standing_height), float(msg.duty_cycle))

@@ -4,8 +4,9 @@ from __future__ import annotations
 from ..errors import ScalfError
 
 
-class ModelError(ScalfError, ValueError):
-    """Base class of the model core's errors."""
+class ModelError(ScalfError):
+    """Base class of the model core's errors (a :class:`ScalfError`, deliberately not also a
+    ``ValueError``: an ``except ValueError`` meant for ``float("x")`` must not swallow them)."""
 
 
 class InvalidParameterError(ModelError):

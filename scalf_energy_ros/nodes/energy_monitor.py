@@ -19,6 +19,7 @@ from scalf_energy_msgs.msg import CylinderState, EnergyEstimate, GaitParameters
 from sensor_msgs.msg import JointState
 
 from .. import topics
+from ..errors import ScalfError
 from ..live.monitor import EnergyMonitorCore, MonitorConfig
 from ..live.names import SampleError
 from ..live.wire import CylinderStateReader
@@ -149,7 +150,7 @@ class EnergyMonitor(Node):
     def _on_gait(self, msg: GaitParameters) -> None:
         try:
             self.core.set_gait(msg_to_segment(msg, self.robot))
-        except ValueError as exc:
+        except ScalfError as exc:
             self.get_logger().error(f"ignoring invalid GaitParameters: {exc}")
 
     # -- outputs --------------------------------------------------------------------------------
@@ -218,7 +219,11 @@ class EnergyMonitor(Node):
         snap = core.snapshot()
         tol = float(self.get_parameter("cost_tolerance").value)
         ratio = snap["energy_cost_ratio"]
-        if ratio <= 0:
+        if core.prediction_problem is not None:     # the model refuses the gait walked
+            cost = DiagnosticStatus(level=DiagnosticStatus.WARN,
+                                    message="no prediction: the model refuses the gait: "
+                                            f"{core.prediction_problem}"[:400])
+        elif ratio <= 0:
             cost = DiagnosticStatus(level=DiagnosticStatus.OK,
                                     message="no whole cycle or no prediction yet")
         elif abs(ratio - 1.0) > tol:

@@ -15,6 +15,7 @@ from rclpy.node import Node
 from scalf_energy_msgs.msg import CylinderState, GaitParameters
 
 from .. import topics
+from ..errors import ScalfError
 from ..live.schedule import GaitSchedule
 from .parameters import SCALF_SIM
 from ..model.sensors import add_sensor_noise
@@ -78,7 +79,7 @@ class ScalfSim(Node):
     def _on_gait(self, msg: GaitParameters) -> None:
         try:
             seg = msg_to_segment(msg, self.robot)
-        except ValueError as exc:
+        except ScalfError as exc:
             self.get_logger().error(f"ignoring invalid gait: {exc}")
             return
         if self.schedule is None:
