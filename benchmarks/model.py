@@ -16,6 +16,7 @@ import numpy as np
 
 from scalf_energy_ros.model import load_config, predict_energy
 from scalf_energy_ros.model.energy import cycle_quadrature
+from scalf_energy_ros.model.limits import feasibility
 from scalf_energy_ros.model.robot_model import robot_state
 
 
@@ -82,6 +83,10 @@ def main() -> None:
     print(f"  baseline: Pinocchio RNEA loop, {1e6 * per_sample:.1f} us per leg-sample measured "
           f"on {n_sub} samples, x {total_leg_samples:,} leg-samples: {t_pin_sweep:8.1f} s")
     print(f"  ratio baseline / ours: {t_pin_sweep / t_sweep:6.1f} x")
+    t_rule = median_time(lambda: feasibility(robot, sweep), max(1, repeat // 2))
+    print(f"  of which the feasibility rule's kinematic pass: {t_rule:8.2f} s "
+          f"({100 * t_rule / t_sweep:.0f} %; the force limit is judged on the integration's "
+          "own peaks, each gait integrated once)")
 
     # 3. sweep throughput, 1-D and 2-D (100 x 100)
     one_d = gait.replace(duty_cycle=np.linspace(0.2, 0.8, 1000))

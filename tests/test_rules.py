@@ -13,6 +13,7 @@ from scalf_energy_ros.live.names import MAX_NAMES, NameMap, NameTally, SampleErr
 from scalf_energy_ros.model import rules as R
 from scalf_energy_ros.model.rules import SampleRules, SensorPathConfig
 from scalf_energy_ros.model.sensors import BlockSensorPath, process_batch, simulate_sensors
+from scalf_energy_ros.model.energy import predict_energy
 from scalf_energy_ros.model.streaming import StreamingSensorPath
 
 
@@ -260,8 +261,40 @@ def test_a_swing_exactly_at_its_limit_is_allowed(robot, gait):
     """beta 0.8 at T 0.5 s swings (1 - 0.8) 0.5 = 0.09999999999999998 s in floating point: it is
     at the 0.1 s limit, not below it (it was refused with 'a swing of 0.1000 s, shorter than
     0.1000 s'); a swing really below the limit still is not."""
-    from scalf_energy_ros.model.feasibility import check_feasible, swing_time_ok
+    from scalf_energy_ros.model.feasibility import check_feasible
+    from scalf_energy_ros.model.limits import swing_time_ok
     at = gait.replace(duty_cycle=0.8)
     assert (1 - 0.8) * 0.5 < 0.1 and swing_time_ok(robot, at)
     check_feasible(robot, at, "paper")
     assert not swing_time_ok(robot, gait.replace(duty_cycle=0.8001))
+
+
+def test_an_infeasible_gait_set_is_integrated_once(robot, gait, monkeypatch):
+    """The force limit is judged on the integration's own peaks: a set whose last gait needs
+    more than the supply gives is integrated once, gait by gait, and raises with that gait; a
+    kinematic limit raises before anything is integrated."""
+    import dataclasses
+
+    import scalf_energy_ros.model.energy as energy
+    from scalf_energy_ros.model.errors import GaitLimitError, UnreachableError
+    from scalf_energy_ros.model.feasibility import check_feasible
+    integrated = []
+    real = energy._integrate
+
+    def counting(robot, gait, *args, **kwargs):
+        integrated.append(np.size(gait.step_length))
+        return real(robot, gait, *args, **kwargs)
+    monkeypatch.setattr(energy, "_integrate", counting)
+    weak = dataclasses.replace(robot, hydraulics=dataclasses.replace(robot.hydraulics,
+                                                                     supply_pressure=6e6))
+    steps = np.array([0.10, 0.12, 0.14, 0.16, 0.30])
+    ok = predict_energy(weak, gait.replace(step_length=steps), check=False)
+    assert ok.extras["feasible"].tolist() == [True, True, True, True, False]
+    integrated.clear()
+    with pytest.raises(GaitLimitError, match=r"S=0\.3 m.*beyond the"):
+        check_feasible(weak, gait.replace(step_length=steps))
+    assert sum(integrated) == steps.size
+    integrated.clear()
+    with pytest.raises(UnreachableError):
+        check_feasible(robot, gait.replace(standing_height=np.array([0.6, 2.0])))
+    assert integrated == []

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .kinematics import matTvec, matvec
 from .params import LegParameters
 
 
@@ -63,9 +64,8 @@ def joint_torques(leg: LegParameters, theta, theta_dot, theta_ddot, gravity: flo
     theta_dot = np.asarray(theta_dot, dtype=float)
     d = inertia_matrix(leg, theta)
     h = coriolis_matrix(leg, theta, theta_dot)
-    tau = (np.einsum("...ij,...j->...i", d, np.asarray(theta_ddot, dtype=float))
-           + np.einsum("...ij,...j->...i", h, theta_dot)
+    tau = (matvec(d, np.asarray(theta_ddot, dtype=float)) + matvec(h, theta_dot)
            + gravity_vector(leg, theta, gravity))
     if foot_force is not None:
-        tau = tau - np.einsum("...ji,...j->...i", jac, np.asarray(foot_force, dtype=float))
+        tau = tau - matTvec(jac, np.asarray(foot_force, dtype=float))
     return tau

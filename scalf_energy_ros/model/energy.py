@@ -19,7 +19,7 @@ import numpy as np
 from . import hydraulics
 from .params import Gait, RobotParameters, validate_gait, validate_support_model
 from .robot_model import RobotState, robot_state
-from .feasibility import FORCE, check_feasible, feasibility, force_within_limits
+from .limits import FORCE, feasibility, force_within_limits, limit_error
 from .support import distance_per_cycle, equivalent_legs
 from .supply import SupplyParameters
 from .supply_energy import SupplyPrediction, cycle_supply
@@ -168,8 +168,8 @@ def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "pap
         raise InvalidParameterError("samples_per_cycle", samples_per_cycle, "must be >= 8")
     gait = gait.arrays()
     feasible, reason = feasibility(robot, gait, rate=rate)
-    if check and not np.all(feasible):
-        check_feasible(robot, gait, support_model, rate=rate)   # raises with the reason
+    if check and not np.all(feasible):                 # a kinematic limit: no integration
+        raise _first_error(robot, gait, support_model, rate, feasible, reason)
     shape = gait.shape
     flat = Gait(*(np.ravel(v) for v in gait.as_dict().values()))
     n = max(1, int(np.prod(shape, dtype=int)))
@@ -186,8 +186,9 @@ def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "pap
     strong = force_within_limits(robot, peak_pull, peak_push)
     reason = np.where(feasible & ~strong, FORCE, reason).astype(object)
     feasible = feasible & strong
-    if check and not np.all(feasible):
-        check_feasible(robot, gait, support_model, rate=rate)   # the force limit
+    if check and not np.all(feasible):                 # the force limit, on these peaks
+        raise _first_error(robot, gait, support_model, rate, feasible, reason,
+                           peak_pull, peak_push)
     bad = ~feasible
     for key in merged:
         merged[key] = np.where(bad.reshape(bad.shape + (1,) * (merged[key].ndim - bad.ndim)),
@@ -218,6 +219,16 @@ def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "pap
         distance=distance_per_cycle(support_model, gait), body_weight=robot.weight,
         extras={"feasible": feasible, "reason": reason, "peak_pull": peak_pull,
                 "peak_push": peak_push, "peak_force": np.maximum(peak_pull, peak_push)})
+
+
+def _first_error(robot: RobotParameters, gait: Gait, support_model: str, rate, feasible,
+                 reason, peak_pull=None, peak_push=None) -> Exception:
+    """The error of the first infeasible gait of a set (:func:`.limits.limit_error`)."""
+    idx = tuple(np.argwhere(~np.atleast_1d(feasible))[0]) if np.ndim(feasible) else ()
+    values = tuple(float(np.asarray(v)[idx]) for v in gait.as_dict().values())
+    peaks = ({} if peak_pull is None else
+             {"peak_pull": np.asarray(peak_pull)[idx], "peak_push": np.asarray(peak_push)[idx]})
+    return limit_error(robot, values, str(np.asarray(reason)[idx]), support_model, rate, **peaks)
 
 
 def _integrate(robot: RobotParameters, gait: Gait, support_model: str, samples_per_cycle: int,

@@ -103,14 +103,43 @@ def joint_motion(leg: LegParameters, position, velocity, acceleration, *, check:
         ``(theta, theta_dot, theta_ddot, J)`` with shapes (..., 2), (..., 2), (..., 2),
         (..., 2, 2).
     """
+    theta, theta_dot, jac, inv = joint_rates(leg, position, velocity, check=check)
+    bias = jacobian_dot_qdot(leg, theta[..., 0], theta[..., 1], theta_dot[..., 0],
+                             theta_dot[..., 1])
+    theta_ddot = matvec(inv, np.asarray(acceleration, dtype=float) - bias)
+    return theta, theta_dot, theta_ddot, jac
+
+
+def joint_rates(leg: LegParameters, position, velocity, *, check: bool = True):
+    """Joint angles and rates for a foot position and velocity (Eq. 2-4), without the
+    accelerations :func:`joint_motion` adds (the limits of :mod:`.limits` need none).
+
+    Returns:
+        ``(theta, theta_dot, J, J^-1)`` with shapes (..., 2), (..., 2), (..., 2, 2), (..., 2, 2).
+    """
     position = np.asarray(position, dtype=float)
     theta1, theta2 = inverse_kinematics(leg, position[..., 0], position[..., 1], check=check)
     jac = jacobian(leg, theta1, theta2)
     inv = inverse_2x2(jac)
-    theta_dot = np.einsum("...ij,...j->...i", inv, np.asarray(velocity, dtype=float))
-    bias = jacobian_dot_qdot(leg, theta1, theta2, theta_dot[..., 0], theta_dot[..., 1])
-    theta_ddot = np.einsum("...ij,...j->...i", inv, np.asarray(acceleration, dtype=float) - bias)
-    return np.stack([theta1, theta2], axis=-1), theta_dot, theta_ddot, jac
+    theta_dot = matvec(inv, np.asarray(velocity, dtype=float))
+    return np.stack([theta1, theta2], axis=-1), theta_dot, jac, inv
+
+
+def matvec(m: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Stacked 2x2 matrix times stacked 2-vector, (..., 2, 2) @ (..., 2) -> (..., 2), written
+    out (about twice as fast as ``einsum`` on the model's many small matrices)."""
+    out = np.empty(np.broadcast_shapes(m.shape[:-1], v.shape))
+    v0, v1 = v[..., 0], v[..., 1]
+    np.multiply(m[..., 0, 0], v0, out=out[..., 0])
+    out[..., 0] += m[..., 0, 1] * v1
+    np.multiply(m[..., 1, 0], v0, out=out[..., 1])
+    out[..., 1] += m[..., 1, 1] * v1
+    return out
+
+
+def matTvec(m: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Stacked transposed 2x2 matrix times 2-vector, (..., 2, 2)^T @ (..., 2) -> (..., 2)."""
+    return matvec(np.swapaxes(m, -1, -2), v)
 
 
 def inverse_2x2(m: np.ndarray) -> np.ndarray:
