@@ -29,7 +29,24 @@ PACKAGE = "scalf_energy_ros"
 # ROS documents domain ids 0-101 as safe on every platform; 0 is everyone's default
 DOMAINS = range(1, 102)
 _FIXED = os.environ.get("ROS_DOMAIN_ID")
-_BASE = int(os.environ.get("SCALF_TEST_DOMAIN_BASE", str((os.getpid() % 20) * 5)))
+
+
+def _worker_domains() -> range:
+    """The domains of this test process: all of 1..101, or, under pytest-xdist, the worker's
+    own disjoint block of them (``gw0`` the first of ``PYTEST_XDIST_WORKER_COUNT`` blocks), so
+    that tests running at once on different workers never share a domain."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "")
+    count = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1") or 1)
+    if not worker.startswith("gw") or count <= 1:
+        return DOMAINS
+    index = int(worker[2:]) % count
+    size = len(DOMAINS) // count
+    return DOMAINS[index * size:(index + 1) * size]
+
+
+_OWN = _worker_domains()
+# a per-run start inside the block: two suites on one machine rarely start on the same domain
+_BASE = int(os.environ.get("SCALF_TEST_DOMAIN_BASE", str(os.getpid() % len(_OWN))))
 _COUNTER = itertools.count()
 _LOGS: List[str] = []
 atexit.register(lambda: [os.unlink(p) for p in _LOGS if os.path.exists(p)])
@@ -37,10 +54,10 @@ atexit.register(lambda: [os.unlink(p) for p in _LOGS if os.path.exists(p)])
 
 def next_domain() -> int:
     """A domain id for one test: ROS_DOMAIN_ID when it is set (every test on it, one after the
-    other), else the next of 1..101 from a per-run base."""
+    other), else the next of this process's block of 1..101 from a per-run base."""
     if _FIXED:
         return int(_FIXED)
-    return DOMAINS[(_BASE + next(_COUNTER)) % len(DOMAINS)]
+    return _OWN[(_BASE + next(_COUNTER)) % len(_OWN)]
 
 
 def ros_env(domain: int) -> dict:

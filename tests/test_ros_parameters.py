@@ -163,12 +163,14 @@ def test_demo_stops_cleanly_on_sigterm(tmp_path, domain):
     try:
         lines = []
         deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:       # until the demo prints a measured line
+        measured = False
+        while time.monotonic() < deadline and not measured:   # until a measured line
             line = proc.stdout.readline()
             lines.append(line)
             cols = [c.strip() for c in line.split("|")]
-            if len(cols) == 6 and cols[0][:1].isdigit() and _positive(cols[3]):
-                break             # "   1.0 | 0.25/0.5/... |  646.3 |  646.3 | ..." energy > 0
+            # "   1.0 | 0.25/0.5/... |  646.3 |  646.3 | ..." with the energy above zero
+            measured = len(cols) >= 6 and cols[0][:1].isdigit() and _positive(cols[3])
+        assert measured, "".join(lines)[-3000:]    # the signal must reach a running demo
         proc.send_signal(signal.SIGTERM)
         out = "".join(lines) + proc.communicate(timeout=60)[0]
     finally:
