@@ -85,3 +85,40 @@ def test_no_import_runs_up_the_layers():
                 if used in rank and rank[used] > rank[layer]:
                     upward.append(f"{path.relative_to(package)} imports {used}")
     assert not upward, upward
+
+
+def _sibling_imports(path: pathlib.Path):
+    """The modules of its own folder that ``path`` imports (``from .x import`` and
+    ``from . import x``), lazy imports inside functions included."""
+    import ast
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.level == 1:
+            if node.module:
+                yield node.module.split(".")[0]
+            else:
+                yield from (alias.name for alias in node.names)
+
+
+def test_no_import_cycle_inside_a_layer():
+    """Inside each folder the imports form no cycle (energy <-> feasibility was one: a failing
+    gait set was integrated two or three times through it)."""
+    package = MODEL.parent
+    cycles = []
+    for layer in LAYERS:
+        folder = package / layer
+        graph = {p.stem: {m for m in _sibling_imports(p) if (folder / f"{m}.py").exists()}
+                 for p in folder.glob("*.py")}
+        state = {}
+
+        def visit(name, trail):
+            state[name] = "open"
+            for dep in sorted(graph.get(name, ())):
+                if state.get(dep) == "open":
+                    cycles.append(f"{layer}: " + " -> ".join(trail[trail.index(dep):] + [dep]))
+                elif dep not in state:
+                    visit(dep, trail + [dep])
+            state[name] = "done"
+        for name in sorted(graph):
+            if name not in state:
+                visit(name, [name])
+    assert not cycles, cycles
