@@ -9,6 +9,8 @@ medians of repeated runs; the ratios are the result, the absolute times depend o
 from __future__ import annotations
 
 import argparse
+import pathlib
+import sys
 import statistics
 import time
 
@@ -31,7 +33,8 @@ def median_time(fn, repeat: int) -> float:
 
 def pinocchio_loop(robot, state, n_samples: int) -> float:
     """Seconds for RNEA per sample and per leg over the first ``n_samples`` of ``state``."""
-    from scalf_energy_ros.reference.pinocchio_leg import build_leg, rnea
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
+    from pinocchio_leg import build_leg, rnea   # the tests' independent reference
     model, data, knee = build_leg(robot.leg, robot.gravity)
     theta = state.theta.reshape(-1, 2)[:n_samples]
     qd = state.theta_dot.reshape(-1, 2)[:n_samples]

@@ -11,7 +11,7 @@ import pytest
 pin = pytest.importorskip("pinocchio")
 
 from scalf_energy_ros.model import dynamics, kinematics  # noqa: E402
-from scalf_energy_ros.reference.pinocchio_leg import build_leg, rnea  # noqa: E402
+from pinocchio_leg import build_leg, rnea  # noqa: E402
 
 
 @pytest.fixture(scope="module")

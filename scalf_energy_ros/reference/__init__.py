@@ -1,1 +1,0 @@
-"""Independent reference implementations used to validate the model (tests, benchmarks)."""
