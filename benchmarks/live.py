@@ -34,7 +34,9 @@ def publisher(rate: float, seconds: float) -> None:
 
     from scalf_energy_ros.model import load_config
     from scalf_energy_ros.model.sensors import simulate_sensors
-    from scalf_energy_ros.nodes.common import SENSOR_QOS, to_stamp
+    from scalf_energy_ros import topics
+    from scalf_energy_ros.nodes.qos import rclpy_qos
+    from scalf_energy_ros.nodes.stamps import to_stamp
 
     robot, gait, _ = load_config()
     t = np.arange(0.0, gait.gait_cycle, 1.0 / rate)
@@ -43,7 +45,7 @@ def publisher(rate: float, seconds: float) -> None:
     force = [row.ravel().tolist() for row in force]
     rclpy.init()
     node = rclpy.create_node("bench_publisher")
-    pub = node.create_publisher(CylinderState, "/bench/cylinder_states", SENSOR_QOS)
+    pub = node.create_publisher(CylinderState, "/bench/cylinder_states", rclpy_qos(topics.SENSOR))
     deadline = time.monotonic() + 10.0
     while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
         rclpy.spin_once(node, timeout_sec=0.05)
@@ -80,7 +82,10 @@ def measure(kind: str, rate: float, seconds: float, env: dict) -> dict:
     from rclpy.executors import SingleThreadedExecutor
     from scalf_energy_msgs.msg import CylinderState
 
-    from scalf_energy_ros.nodes.common import SENSOR_QOS, settle_gc, to_sec
+    from scalf_energy_ros.nodes.process import settle_gc
+    from scalf_energy_ros import topics
+    from scalf_energy_ros.nodes.qos import rclpy_qos
+    from scalf_energy_ros.nodes.stamps import to_sec
     from scalf_energy_ros.nodes.energy_monitor import EnergyMonitor
 
     latencies, seqs, compute = [], [], []
@@ -88,13 +93,14 @@ def measure(kind: str, rate: float, seconds: float, env: dict) -> dict:
     rclpy.init(context=ctx, domain_id=int(env["ROS_DOMAIN_ID"]))
     if kind == "relay":
         node = rclpy.create_node("bench_relay", context=ctx)
-        out = node.create_publisher(CylinderState, "/bench/relayed", SENSOR_QOS)
+        out = node.create_publisher(CylinderState, "/bench/relayed", rclpy_qos(topics.SENSOR))
 
         def callback(msg):
             out.publish(msg)
             latencies.append(time.time() - to_sec(msg.header.stamp))
             seqs.append(int(msg.header.frame_id))
-        node.create_subscription(CylinderState, "/bench/cylinder_states", callback, SENSOR_QOS)
+        node.create_subscription(CylinderState, "/bench/cylinder_states", callback,
+                                 rclpy_qos(topics.SENSOR))
     else:
         from scalf_energy_ros.live.wire import CylinderStateReader
         stamp_of = CylinderStateReader()

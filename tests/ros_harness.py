@@ -149,10 +149,10 @@ class ProbeNode:
 
     def collect(self, msg_type, topic: str, qos=None) -> list:
         """Subscribe and return the list that fills with (receive time, message)."""
-        from scalf_energy_ros.nodes.common import COMMAND_QOS
+        from scalf_energy_ros.nodes.qos import qos_for
         got: list = []
         self.node.create_subscription(msg_type, topic, lambda m: got.append((time.monotonic(), m)),
-                                      qos or COMMAND_QOS)
+                                      qos or qos_for(topic))
         return got
 
     def wait_for(self, condition: Callable[[], bool], timeout: float, what: str,

@@ -13,7 +13,8 @@ from scalf_energy_msgs.msg import CylinderState, EnergyEstimate, GaitParameters 
 from ros_harness import NodeProcess  # noqa: E402
 from scalf_energy_ros.live.schedule import GaitSegment  # noqa: E402
 from scalf_energy_ros.model.sensors import simulate_sensors  # noqa: E402
-from scalf_energy_ros.nodes.common import LATCHED_QOS, SENSOR_QOS, to_stamp  # noqa: E402
+from scalf_energy_ros.nodes.qos import qos_for  # noqa: E402
+from scalf_energy_ros.nodes.stamps import to_stamp  # noqa: E402
 from scalf_energy_ros.nodes.gait_msgs import segment_to_msg  # noqa: E402
 
 pytestmark = pytest.mark.ros
@@ -63,8 +64,8 @@ def test_bad_inputs_over_dds(robot, gait, domain, probe):
     diags = probe.collect(DiagnosticArray, "/diagnostics")
     # the sensors' own QoS (best effort, as the monitor subscribes); the batches of 25 stay far
     # below the subscription's queue, and each batch is waited for before the next is sent
-    pub = probe.node.create_publisher(CylinderState, "/scalf/cylinder_states", SENSOR_QOS)
-    gait_pub = probe.node.create_publisher(GaitParameters, "/scalf/gait_parameters", LATCHED_QOS)
+    pub = probe.node.create_publisher(CylinderState, "/scalf/cylinder_states", qos_for("/scalf/cylinder_states"))
+    gait_pub = probe.node.create_publisher(GaitParameters, "/scalf/gait_parameters", qos_for("/scalf/gait_parameters"))
     gait_pub.publish(segment_to_msg(GaitSegment(gait, "paper", 1000.0, 0.0), 1000.0))
     with NodeProcess("energy_monitor", domain, {"publish_rate": 100.0, "max_gap": 0.1}) as mon:
         probe.wait_for(lambda: pub.get_subscription_count() > 0 and energy, 60,

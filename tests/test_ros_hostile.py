@@ -20,7 +20,8 @@ from ros_harness import NodeProcess  # noqa: E402
 from scalf_energy_ros.live.schedule import GaitSegment  # noqa: E402
 from scalf_energy_ros.model.energy import predict_energy  # noqa: E402
 from scalf_energy_ros.model.sensors import simulate_sensors  # noqa: E402
-from scalf_energy_ros.nodes.common import LATCHED_QOS, SENSOR_QOS, to_stamp  # noqa: E402
+from scalf_energy_ros.nodes.qos import qos_for  # noqa: E402
+from scalf_energy_ros.nodes.stamps import to_stamp  # noqa: E402
 from scalf_energy_ros.nodes.gait_msgs import msg_to_segment, segment_to_msg  # noqa: E402
 
 pytestmark = pytest.mark.ros
@@ -47,8 +48,8 @@ def test_hostile_sensor_stream(robot, gait, domain, probe):
     names = list(robot.actuator_names)
     energy = probe.collect(EnergyEstimate, "scalf/energy")
     diags = probe.collect(DiagnosticArray, "/diagnostics")
-    pub = probe.node.create_publisher(CylinderState, "scalf/cylinder_states", SENSOR_QOS)
-    gait_pub = probe.node.create_publisher(GaitParameters, "scalf/gait_parameters", LATCHED_QOS)
+    pub = probe.node.create_publisher(CylinderState, "scalf/cylinder_states", qos_for("scalf/cylinder_states"))
+    gait_pub = probe.node.create_publisher(GaitParameters, "scalf/gait_parameters", qos_for("scalf/gait_parameters"))
     start = time.time()
     gait_pub.publish(segment_to_msg(GaitSegment(gait, "paper", start, 0.0), start))
     i = [0]
@@ -130,7 +131,7 @@ def test_infeasible_published_gait_refused(robot, gait, domain, probe):
     """A GaitParameters of T = 1e-9 s (4e21 J) is refused with its reason by the monitor and
     the simulator; they keep the last feasible gait."""
     energy = probe.collect(EnergyEstimate, "scalf/energy")
-    gait_pub = probe.node.create_publisher(GaitParameters, "scalf/gait_parameters", LATCHED_QOS)
+    gait_pub = probe.node.create_publisher(GaitParameters, "scalf/gait_parameters", qos_for("scalf/gait_parameters"))
     now = time.time()
     gait_pub.publish(segment_to_msg(GaitSegment(gait, "paper", now, 0.0), now))
     with NodeProcess("scalf_sim", domain) as sim, \
@@ -174,7 +175,7 @@ def test_publisher_limits(robot, domain, probe):
     with NodeProcess("trajectory_publisher", domain,
                      {"publish_rate": 100.0, "enable_cmd_vel": True, "duty_cycle": 0.4,
                       "support_model": "physical"}) as pub:
-        gaits = probe.collect(GaitParameters, "scalf/gait_parameters", LATCHED_QOS)
+        gaits = probe.collect(GaitParameters, "scalf/gait_parameters", qos_for("scalf/gait_parameters"))
         cmd = probe.node.create_publisher(Twist, "cmd_vel", 10)
         probe.wait_for(lambda: gaits and cmd.get_subscription_count() > 0, 60, "the publisher",
                        [pub])

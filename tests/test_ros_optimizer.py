@@ -16,7 +16,7 @@ from scalf_energy_msgs.msg import GaitParameters, OptimizerState  # noqa: E402
 from ros_harness import NodeProcess  # noqa: E402
 from scalf_energy_ros.model.feasibility import check_feasible  # noqa: E402
 from scalf_energy_ros.model.params import GAIT_PARAMETER_NAMES, Gait  # noqa: E402
-from scalf_energy_ros.nodes.common import LATCHED_QOS  # noqa: E402
+from scalf_energy_ros.nodes.qos import qos_for  # noqa: E402
 
 pytestmark = pytest.mark.ros
 
@@ -75,8 +75,8 @@ def close(a: Gait, b: Gait) -> bool:
 
 def test_the_search_runs_to_its_budget_on_feasible_gaits_and_holds_the_best(
         domain, probe, robot):
-    gaits = probe.collect(GaitParameters, "/scalf/gait_parameters", LATCHED_QOS)
-    states = probe.collect(OptimizerState, "/scalf/optimizer_state", LATCHED_QOS)
+    gaits = probe.collect(GaitParameters, "/scalf/gait_parameters", qos_for("/scalf/gait_parameters"))
+    states = probe.collect(OptimizerState, "/scalf/optimizer_state", qos_for("/scalf/optimizer_state"))
     with searching(domain) as (procs, opt):
         probe.wait_for(lambda: states and states[-1][1].phase == "done", 120,
                        "the search to spend its budget", procs + [opt])
@@ -92,7 +92,7 @@ def test_the_search_runs_to_its_budget_on_feasible_gaits_and_holds_the_best(
 
 
 def test_a_monitor_killed_mid_search_pauses_on_the_best_gait(domain, probe):
-    states = probe.collect(OptimizerState, "/scalf/optimizer_state", LATCHED_QOS)
+    states = probe.collect(OptimizerState, "/scalf/optimizer_state", qos_for("/scalf/optimizer_state"))
     with searching(domain, budget=20) as (procs, opt):
         monitor = procs[2]
         probe.wait_for(lambda: states and states[-1][1].evaluations >= 2
@@ -107,7 +107,7 @@ def test_a_monitor_killed_mid_search_pauses_on_the_best_gait(domain, probe):
 
 
 def test_a_new_target_velocity_restarts_the_search(domain, probe):
-    states = probe.collect(OptimizerState, "/scalf/optimizer_state", LATCHED_QOS)
+    states = probe.collect(OptimizerState, "/scalf/optimizer_state", qos_for("/scalf/optimizer_state"))
     with searching(domain, budget=20) as (procs, opt):
         probe.wait_for(lambda: states and states[-1][1].evaluations >= 1, 120,
                        "a first measurement", procs + [opt])
@@ -120,7 +120,7 @@ def test_a_new_target_velocity_restarts_the_search(domain, probe):
 
 
 def test_stopping_the_optimizer_leaves_the_best_gait_in_force(domain, probe):
-    states = probe.collect(OptimizerState, "/scalf/optimizer_state", LATCHED_QOS)
+    states = probe.collect(OptimizerState, "/scalf/optimizer_state", qos_for("/scalf/optimizer_state"))
     with searching(domain, budget=20) as (procs, opt):
         probe.wait_for(lambda: states and states[-1][1].evaluations >= 2
                        and states[-1][1].phase in ("settling", "measuring"), 120,

@@ -18,7 +18,7 @@ from scalf_energy_msgs.msg import CylinderState, EnergyEstimate, GaitParameters 
 from sensor_msgs.msg import JointState  # noqa: E402
 
 from ros_harness import NodeProcess, ros_env  # noqa: E402
-from scalf_energy_ros.nodes.common import LATCHED_QOS, SENSOR_QOS  # noqa: E402
+from scalf_energy_ros.nodes.qos import qos_for  # noqa: E402
 
 pytestmark = pytest.mark.ros
 
@@ -50,7 +50,7 @@ def rate_of(probe, got, seconds=2.0):
 
 def test_live_parameters_take_effect(domain, probe):
     energy = probe.collect(EnergyEstimate, "scalf/energy")
-    cyl = probe.collect(CylinderState, "scalf/cylinder_states", SENSOR_QOS)
+    cyl = probe.collect(CylinderState, "scalf/cylinder_states", qos_for("scalf/cylinder_states"))
     with NodeProcess("trajectory_publisher", domain) as pub, \
             NodeProcess("scalf_sim", domain, {"rate": 200.0}) as sim, \
             NodeProcess("energy_monitor", domain) as mon:
@@ -65,7 +65,7 @@ def test_live_parameters_take_effect(domain, probe):
         probe.spin_for(0.5)
         assert rate_of(probe, cyl) == pytest.approx(80.0, rel=0.3)
         # a JointState topic set at run time is subscribed to
-        joints = probe.node.create_publisher(JointState, "robot_joint_states", SENSOR_QOS)
+        joints = probe.node.create_publisher(JointState, "robot_joint_states", qos_for("robot_joint_states"))
         assert joints.get_subscription_count() == 0
         assert set_param(probe, "energy_monitor", "joint_state_topic",
                          "robot_joint_states").successful
@@ -98,7 +98,7 @@ def test_invalid_start_up_parameter_is_one_line(domain, node, params, words):
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_every_node_stops_cleanly(tmp_path, domain, probe, sig):
-    gaits = probe.collect(GaitParameters, "scalf/gait_parameters", LATCHED_QOS)
+    gaits = probe.collect(GaitParameters, "scalf/gait_parameters", qos_for("scalf/gait_parameters"))
     energy = probe.collect(EnergyEstimate, "scalf/energy")
     nodes = [NodeProcess("trajectory_publisher", domain), NodeProcess("scalf_sim", domain),
              NodeProcess("energy_monitor", domain, {"publish_rate": 200.0}),

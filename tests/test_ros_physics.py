@@ -13,7 +13,7 @@ from scalf_energy_msgs.msg import CylinderState, EnergyEstimate, FootContacts  #
 from sensor_msgs.msg import JointState  # noqa: E402
 
 from ros_harness import NodeProcess  # noqa: E402
-from scalf_energy_ros.nodes.common import COMMAND_QOS, SENSOR_QOS  # noqa: E402
+from scalf_energy_ros.nodes.qos import qos_for  # noqa: E402
 
 pytestmark = pytest.mark.ros
 SIM_TIME = {"use_sim_time": True}      # the twin is the clock (/clock)
@@ -29,10 +29,10 @@ def twin_status(diags):
 
 
 def test_twin_walks_on_the_bus_and_the_monitor_measures_it(domain, probe):
-    odom = probe.collect(Odometry, "/scalf/odom", SENSOR_QOS)
-    cyl = probe.collect(CylinderState, "/scalf/cylinder_states", SENSOR_QOS)
-    feet = probe.collect(FootContacts, "/scalf/foot_contacts", SENSOR_QOS)
-    joints = probe.collect(JointState, "/joint_states", SENSOR_QOS)
+    odom = probe.collect(Odometry, "/scalf/odom", qos_for("/scalf/odom"))
+    cyl = probe.collect(CylinderState, "/scalf/cylinder_states", qos_for("/scalf/cylinder_states"))
+    feet = probe.collect(FootContacts, "/scalf/foot_contacts", qos_for("/scalf/foot_contacts"))
+    joints = probe.collect(JointState, "/joint_states", qos_for("/joint_states"))
     energy = probe.collect(EnergyEstimate, "/scalf/energy")
     diags = probe.collect(DiagnosticArray, "/diagnostics")
     from rosgraph_msgs.msg import Clock
@@ -91,9 +91,9 @@ def test_twin_walks_on_the_bus_and_the_monitor_measures_it(domain, probe):
 
 
 def test_bad_setpoints_are_rejected_counted_and_the_twin_keeps_walking(domain, probe):
-    odom = probe.collect(Odometry, "/scalf/odom", SENSOR_QOS)
+    odom = probe.collect(Odometry, "/scalf/odom", qos_for("/scalf/odom"))
     diags = probe.collect(DiagnosticArray, "/diagnostics")
-    bad = probe.node.create_publisher(JointState, "/scalf/joint_setpoints", COMMAND_QOS)
+    bad = probe.node.create_publisher(JointState, "/scalf/joint_setpoints", qos_for("/scalf/joint_setpoints"))
     names = [f"{leg}_{j}" for leg in ("rf", "lf", "rh", "lh") for j in ("hip_pitch",
                                                                         "knee_pitch")]
 

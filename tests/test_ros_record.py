@@ -15,7 +15,8 @@ from scalf_energy_msgs.msg import CylinderState  # noqa: E402
 
 from ros_harness import ros_env  # noqa: E402
 from scalf_energy_ros.bag.analysis import analyze_bag  # noqa: E402
-from scalf_energy_ros.nodes.common import COMMAND_QOS, to_stamp  # noqa: E402
+from scalf_energy_ros.nodes.qos import qos_for  # noqa: E402
+from scalf_energy_ros.nodes.stamps import to_stamp  # noqa: E402
 
 pytestmark = pytest.mark.ros
 
@@ -62,7 +63,7 @@ def test_no_message_lost_on_signal(tmp_path, robot, domain, probe, sig, storage)
     out = tmp_path / "bag"
     rec = start_recorder(domain, out, "--storage", storage)
     try:
-        pub = probe.node.create_publisher(CylinderState, "/scalf/cylinder_states", COMMAND_QOS)
+        pub = probe.node.create_publisher(CylinderState, "/scalf/cylinder_states", qos_for("/scalf/cylinder_states"))
         probe.wait_for(lambda: pub.get_subscription_count() > 0, 60, "the recorder to subscribe")
         publish(probe, robot, pub, 600)
         rec.send_signal(sig)
@@ -83,7 +84,7 @@ def test_hard_kill_is_recoverable(tmp_path, robot, domain, probe):
     out = tmp_path / "bag"
     rec = start_recorder(domain, out, "--flush-interval", "0.2")
     try:
-        pub = probe.node.create_publisher(CylinderState, "/scalf/cylinder_states", COMMAND_QOS)
+        pub = probe.node.create_publisher(CylinderState, "/scalf/cylinder_states", qos_for("/scalf/cylinder_states"))
         probe.wait_for(lambda: pub.get_subscription_count() > 0, 60, "the recorder to subscribe")
         publish(probe, robot, pub, 800)           # 2 s
         # kill once all 800 are durable on disk (a flush every 0.2 s), as read from the file
@@ -185,7 +186,7 @@ def test_full_disk_while_recording_is_one_error_line(tmp_path, robot, domain, pr
     rec = subprocess.Popen(cmd, env=ros_env(domain), stdout=subprocess.PIPE,
                            stderr=subprocess.PIPE, text=True, preexec_fn=small_disk)
     try:
-        pub = probe.node.create_publisher(CylinderState, "/scalf/cylinder_states", COMMAND_QOS)
+        pub = probe.node.create_publisher(CylinderState, "/scalf/cylinder_states", qos_for("/scalf/cylinder_states"))
         probe.wait_for(lambda: pub.get_subscription_count() > 0, 60, "the recorder to subscribe")
         first = 0
         while rec.poll() is None and first < 4000:     # ~600 bytes a message: 64 kB is ~100
@@ -223,7 +224,7 @@ def test_recorder_reports_requested_topics_it_has_not_seen(tmp_path, robot, doma
         report = [line for line in lines if "not recording yet" in line]
         assert report, "".join(lines)
         assert "/scalf/cylinder_states" in report[0] and "/scalf/odom" in report[0]
-        pub = probe.node.create_publisher(CylinderState, "/scalf/cylinder_states", COMMAND_QOS)
+        pub = probe.node.create_publisher(CylinderState, "/scalf/cylinder_states", qos_for("/scalf/cylinder_states"))
         probe.wait_for(lambda: pub.get_subscription_count() > 0, 30,
                        "the recorder to pick up the late topic")
         publish(probe, robot, pub, 50)

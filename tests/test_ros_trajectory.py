@@ -12,7 +12,8 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 
 from ros_harness import NodeProcess  # noqa: E402
 from scalf_energy_ros.live.schedule import GaitSchedule  # noqa: E402
-from scalf_energy_ros.nodes.common import LATCHED_QOS, to_sec  # noqa: E402
+from scalf_energy_ros.nodes.qos import qos_for  # noqa: E402
+from scalf_energy_ros.nodes.stamps import to_sec  # noqa: E402
 from scalf_energy_ros.nodes.gait_msgs import msg_to_segment  # noqa: E402
 
 pytestmark = pytest.mark.ros
@@ -42,7 +43,7 @@ def test_trajectory_topics_equal_the_model(robot, domain, probe):
         feet = probe.collect(FootTrajectory, "/scalf/foot_trajectory")
         joints = probe.collect(JointState, "/scalf/joint_setpoints")
         commands = probe.collect(Float64MultiArray, "/scalf/joint_commands")
-        gaits = probe.collect(GaitParameters, "/scalf/gait_parameters", LATCHED_QOS)
+        gaits = probe.collect(GaitParameters, "/scalf/gait_parameters", qos_for("/scalf/gait_parameters"))
         probe.wait_for(lambda: len(feet) >= 150 and len(joints) >= 150 and gaits and commands,
                        60, "150 trajectory messages", [pub])
     sched = schedule_from(robot, gaits)
@@ -89,7 +90,7 @@ def test_trajectory_topics_equal_the_model(robot, domain, probe):
 def test_live_change_at_cycle_boundary_without_jump(robot, domain, probe):
     with NodeProcess("trajectory_publisher", domain, {"publish_rate": 250.0}) as pub:
         joints = probe.collect(JointState, "/scalf/joint_setpoints")
-        gaits = probe.collect(GaitParameters, "/scalf/gait_parameters", LATCHED_QOS)
+        gaits = probe.collect(GaitParameters, "/scalf/gait_parameters", qos_for("/scalf/gait_parameters"))
         probe.wait_for(lambda: len(joints) >= 100 and gaits, 60, "setpoints", [pub])
         client = probe.node.create_client(SetParametersAtomically,
                                           "/trajectory_publisher/set_parameters_atomically")
@@ -136,7 +137,7 @@ def test_live_change_at_cycle_boundary_without_jump(robot, domain, probe):
 ])
 def test_invalid_change_rejected_old_gait_stays(robot, domain, probe, name, value, reason):
     with NodeProcess("trajectory_publisher", domain, {"publish_rate": 100.0}) as pub:
-        gaits = probe.collect(GaitParameters, "/scalf/gait_parameters", LATCHED_QOS)
+        gaits = probe.collect(GaitParameters, "/scalf/gait_parameters", qos_for("/scalf/gait_parameters"))
         probe.wait_for(lambda: gaits, 60, "the gait", [pub])
         client = probe.node.create_client(SetParameters, "/trajectory_publisher/set_parameters")
         res = call(probe, client, SetParameters.Request(
@@ -156,7 +157,7 @@ def test_cmd_vel_sets_the_step_length(robot, domain, probe):
     from geometry_msgs.msg import Twist
     with NodeProcess("trajectory_publisher", domain,
                      {"publish_rate": 50.0, "enable_cmd_vel": True}) as pub:
-        gaits = probe.collect(GaitParameters, "/scalf/gait_parameters", LATCHED_QOS)
+        gaits = probe.collect(GaitParameters, "/scalf/gait_parameters", qos_for("/scalf/gait_parameters"))
         cmd = probe.node.create_publisher(Twist, "/cmd_vel", 10)
         probe.wait_for(lambda: gaits and cmd.get_subscription_count() > 0, 60, "the publisher",
                        [pub])

@@ -17,7 +17,7 @@ def test_tune_allocator_in_a_fresh_process():
 
 def test_settle_gc_freezes_what_start_up_made():
     pytest.importorskip("rclpy")
-    from scalf_energy_ros.nodes.common import settle_gc
+    from scalf_energy_ros.nodes.process import settle_gc
     before = gc.get_freeze_count()
     try:
         settle_gc()

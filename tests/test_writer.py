@@ -7,6 +7,7 @@ import yaml
 
 from bag_helpers import simulated_messages
 from scalf_energy_ros.bag import qos as Q
+from scalf_energy_ros import topics
 from scalf_energy_ros.bag.writer import write_messages
 
 
@@ -41,7 +42,7 @@ def test_mcap_reader_validates_every_crc(bag):
     assert len(cyl[0].name) == 8 and cyl[0].length[0] > 0.2
     channels = {ch.topic: ch for ch in summary.channels.values()}
     gait_qos = Q.parse(channels["/scalf/gait_parameters"].metadata["offered_qos_profiles"])
-    assert gait_qos == [Q.LATCHED]
+    assert gait_qos == [topics.LATCHED]
     assert channels["/scalf/cylinder_states"].metadata["topic_type_hash"].startswith("RIHS01_")
     assert summary.schemas[channels["/scalf/odom"].schema_id].encoding == "ros2msg"
 
@@ -52,11 +53,11 @@ def test_metadata_yaml_as_jazzy_writes_it(bag):
     assert info["version"] == 9 and info["ros_distro"] == "jazzy"
     assert info["storage_identifier"] == storage
     assert info["message_count"] == len(msgs)
-    topics = {t["topic_metadata"]["name"]: t for t in info["topics_with_message_count"]}
-    sensor = topics["/scalf/cylinder_states"]["topic_metadata"]["offered_qos_profiles"]
-    assert sensor == [Q.SENSOR.as_dict()]
+    by_name = {t["topic_metadata"]["name"]: t for t in info["topics_with_message_count"]}
+    sensor = by_name["/scalf/cylinder_states"]["topic_metadata"]["offered_qos_profiles"]
+    assert sensor == [Q.as_dict(topics.SENSOR)]
     assert sensor[0]["reliability"] == "best_effort" and sensor[0]["depth"] == 200
-    latched = topics["/scalf/gait_parameters"]["topic_metadata"]["offered_qos_profiles"]
+    latched = by_name["/scalf/gait_parameters"]["topic_metadata"]["offered_qos_profiles"]
     assert latched[0]["durability"] == "transient_local"
     assert all(p.is_file() for p in (path / f for f in info["relative_file_paths"]))
 

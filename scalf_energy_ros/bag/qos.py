@@ -9,62 +9,45 @@ that topic (:func:`default_profile`).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import List, Sequence
 
 import yaml
+
+from ..topics import Profile, qos_of
 
 # rosbag2's encoding of "infinite" durations (rmw's RMW_DURATION_INFINITE as sec/nsec)
 INFINITE = {"sec": 9223372036, "nsec": 854775807}
 ZERO = {"sec": 0, "nsec": 0}
 
 
-@dataclass(frozen=True)
-class Profile:
-    """The QoS of one publisher, in rosbag2's words (lower case names)."""
+def as_dict(profile: Profile) -> dict:
+    """The rosbag2 (version 9) form of a profile."""
+    return {"history": profile.history, "depth": int(profile.depth),
+            "reliability": profile.reliability, "durability": profile.durability,
+            "deadline": dict(INFINITE), "lifespan": dict(INFINITE),
+            "liveliness": profile.liveliness, "liveliness_lease_duration": dict(INFINITE),
+            "avoid_ros_namespace_conventions": False}
 
-    reliability: str = "reliable"        # reliable | best_effort
-    durability: str = "volatile"         # volatile | transient_local
-    history: str = "keep_last"           # keep_last | keep_all
-    depth: int = 10
-    liveliness: str = "automatic"
 
-    def as_dict(self) -> dict:
-        """The rosbag2 (version 9) form of this profile."""
-        return {"history": self.history, "depth": int(self.depth),
-                "reliability": self.reliability, "durability": self.durability,
-                "deadline": dict(INFINITE), "lifespan": dict(INFINITE),
-                "liveliness": self.liveliness, "liveliness_lease_duration": dict(INFINITE),
-                "avoid_ros_namespace_conventions": False}
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "Profile":
-        """From a rosbag2 profile (any version's names; unknown fields ignored)."""
-        def name(key, default):
-            value = str(d.get(key, default)).lower()
-            return {"system_default": default, "unknown": default}.get(value, value)
-        return cls(reliability=name("reliability", "reliable"),
+def from_dict(d: dict) -> Profile:
+    """A profile from its rosbag2 form (any version's names; unknown fields ignored)."""
+    def name(key, default):
+        value = str(d.get(key, default)).lower()
+        return {"system_default": default, "unknown": default}.get(value, value)
+    return Profile(reliability=name("reliability", "reliable"),
                    durability=name("durability", "volatile"),
                    history=name("history", "keep_last"), depth=int(d.get("depth", 10) or 10),
                    liveliness=name("liveliness", "automatic"))
 
 
-SENSOR = Profile(reliability="best_effort", depth=200)
-COMMAND = Profile(depth=20)
-LATCHED = Profile(durability="transient_local", depth=1)
-
-_BY_SUFFIX = {"cylinder_states": SENSOR, "odom": SENSOR, "gait_parameters": LATCHED,
-              "joint_states": SENSOR, "foot_contacts": SENSOR}
-
-
 def default_profile(topic: str) -> Profile:
-    """The QoS the package's nodes offer on ``topic`` (by its last name part)."""
-    return _BY_SUFFIX.get(topic.rstrip("/").rsplit("/", 1)[-1], COMMAND)
+    """The QoS the package's nodes offer on ``topic`` (the topic table, :mod:`..topics`)."""
+    return qos_of(topic)
 
 
 def dump(profiles: Sequence[Profile]) -> List[dict]:
     """metadata.yaml's ``offered_qos_profiles`` list."""
-    return [p.as_dict() for p in profiles]
+    return [as_dict(p) for p in profiles]
 
 
 def dump_text(profiles: Sequence[Profile]) -> str:
@@ -81,7 +64,7 @@ def parse(value) -> List[Profile]:
             return []
     if not isinstance(value, list):
         return []
-    return [Profile.from_dict(d) for d in value if isinstance(d, dict)]
+    return [from_dict(d) for d in value if isinstance(d, dict)]
 
 
 def of_rclpy(qos) -> Profile:

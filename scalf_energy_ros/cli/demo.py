@@ -144,7 +144,7 @@ def run(args) -> int:
     ran, or the run was stopped by a signal before the recorder wrote a cylinder sample), 1
     when no cylinder sample arrived, 2 when the bag could not be analysed. Closeness to
     the model is reported (measured/model), not a condition: the model is what is checked."""
-    from ..nodes.common import ensure_ament_prefix
+    from ..nodes.process import ensure_ament_prefix
     ensure_ament_prefix()
     from .. import loopback
     loopback.apply()                     # DDS on 127.0.0.1 only (config/fastdds_loopback.xml)
@@ -156,7 +156,8 @@ def run(args) -> int:
     from rclpy.parameter import Parameter
     from rclpy.signals import SignalHandlerOptions
 
-    from ..nodes.common import COMMAND_QOS, LATCHED_QOS, StopSignals, settle_gc
+    from ..nodes.process import StopSignals, settle_gc
+    from ..nodes.qos import qos_for
     from ..nodes.energy_monitor import EnergyMonitor
     from ..nodes.scalf_sim import ScalfSim
     from ..nodes.trajectory_publisher import TrajectoryPublisher
@@ -216,9 +217,11 @@ def run(args) -> int:
                           m.supply_energy_cost if m.cycles_completed else None,
                           m.predicted_supply_energy_cost))
 
-        viewer.create_subscription(EnergyEstimate, topics.ENERGY, on_energy, COMMAND_QOS)
+        viewer.create_subscription(EnergyEstimate, topics.ENERGY, on_energy,
+                                   qos_for(topics.ENERGY))
         viewer.create_subscription(GaitParameters, topics.GAIT_PARAMETERS,
-                                   lambda m: latest.__setitem__("gait", m), LATCHED_QOS)
+                                   lambda m: latest.__setitem__("gait", m),
+                                   qos_for(topics.GAIT_PARAMETERS))
         from rclpy.experimental import EventsExecutor
         executor = EventsExecutor()    # dispatches every queued message: 1 kHz on a busy machine
         for node in nodes:

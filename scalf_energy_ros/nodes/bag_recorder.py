@@ -16,7 +16,6 @@ import signal
 import time
 from typing import Dict, List, Optional
 
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from ..topics import RECORDED, in_namespace
@@ -25,7 +24,8 @@ from ..bag.typestore import typestore
 from ..bag.writer import DurableBagWriter
 from ..errors import ScalfError
 from .parameters import BAG_RECORDER
-from .common import declare_schema, now_sec, schema_validator
+from .base import ScalfNode
+from .stamps import now_sec
 
 DEFAULT_TOPICS = list(RECORDED)   # relative: resolved in the recorder's namespace
 
@@ -39,7 +39,7 @@ def ros_type(msgtype: str):
         return None
 
 
-class BagRecorder(Node):
+class BagRecorder(ScalfNode):
     """Records topics into a bag; ``topics`` [''] means every topic of a known type."""
 
     NODE_NAME = "bag_recorder"
@@ -47,10 +47,9 @@ class BagRecorder(Node):
 
     def __init__(self, out: Optional[str] = None, topics: Optional[List[str]] = None,
                  storage: Optional[str] = None, **kwargs) -> None:
-        super().__init__(self.NODE_NAME, **kwargs)
-        v = declare_schema(self, self.SCHEMA, config={}, overrides={
-            "out": out, "topics": topics, "storage": storage})
-        g = v.__getitem__
+        super().__init__(with_robot=False, config={}, overrides={
+            "out": out, "topics": topics, "storage": storage}, **kwargs)
+        g = self.values.__getitem__
         out = g("out") or f"scalf_{time.strftime('%Y%m%d_%H%M%S')}"
         ns = self.get_namespace()
         self._requested = bool(g("topics"))      # the user named them (else: the defaults)
@@ -64,8 +63,6 @@ class BagRecorder(Node):
         self.store = typestore()
         self._discover()
         self.timer = self.create_timer(float(g("discovery_period")), self._discover)
-        self.add_on_set_parameters_callback(schema_validator(self.SCHEMA))
-        self.add_post_set_parameters_callback(self._apply)
         self.flush_timer = self.create_timer(float(g("flush_interval")), self._flush)
         self._missing_timer = self.create_timer(float(g("report_missing_after")),
                                                 self._report_missing)
@@ -129,7 +126,7 @@ class BagRecorder(Node):
         else:                     # the defaults: a robot without odometry or contacts is normal
             self.get_logger().debug(text)
 
-    def _apply(self, params) -> None:
+    def apply_parameters(self, params) -> None:
         for p in params:
             if p.name == "flush_interval":
                 self.set_flush_interval(float(p.value))
@@ -162,7 +159,7 @@ def run_recorder(make, duration: Optional[float] = None, domain_id: Optional[int
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
-    from .common import ensure_ament_prefix, settle_gc
+    from .process import ensure_ament_prefix, settle_gc
     ensure_ament_prefix()
     stop = {"flag": False}
 

@@ -12,8 +12,6 @@ from typing import Optional
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
-from rclpy.node import Node
-from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
 from scalf_energy_msgs.msg import CylinderState, EnergyEstimate, GaitParameters
 from sensor_msgs.msg import JointState
@@ -25,23 +23,22 @@ from ..live.names import SampleError
 from ..live.wire import CylinderStateReader
 from ..model.rules import SensorPathConfig
 from .parameters import ENERGY_MONITOR
-from .common import (COMMAND_QOS, LATCHED_QOS, SENSOR_QOS, config_defaults,
-                     declare_robot_parameters, declare_schema, now_sec, schema_validator,
-                     spin_nodes, to_sec, to_stamp)
+from .qos import qos_for
+from .base import ScalfNode
+from .process import spin_nodes
+from .stamps import now_sec, to_sec, to_stamp
 from .gait_msgs import msg_to_segment
 
 
-class EnergyMonitor(Node):
+class EnergyMonitor(ScalfNode):
     """A thin adapter over :class:`EnergyMonitorCore`."""
 
     NODE_NAME = "energy_monitor"
     SCHEMA = ENERGY_MONITOR
 
     def __init__(self, **kwargs) -> None:
-        super().__init__(self.NODE_NAME, **kwargs)
-        defaults = config_defaults()
-        self.robot = declare_robot_parameters(self, defaults)
-        v = declare_schema(self, self.SCHEMA, defaults)
+        super().__init__(**kwargs)
+        v = self.values
         config = MonitorConfig(
             sensor=SensorPathConfig(derivative_half_window=int(v["derivative_half_window"]),
                                     max_gap=float(v["max_gap"]),
@@ -61,25 +58,19 @@ class EnergyMonitor(Node):
         # /diagnostics is global: statuses carry the node's full name ("robot1/energy_monitor")
         self._diag_prefix = self.get_fully_qualified_name().lstrip("/")
         self._base_frame = v["base_frame"]
-        self.pub_energy = self.create_publisher(EnergyEstimate, topics.ENERGY, COMMAND_QOS)
-        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, COMMAND_QOS)
+        self.pub_energy = self.publisher(EnergyEstimate, topics.ENERGY)
+        self.pub_diag = self.publisher(DiagnosticArray, topics.DIAGNOSTICS)
         # raw: the bytes are read by live.wire (no Python message per sample); anything it
         # does not recognise is deserialized and matched by name as usual
         self._wire = CylinderStateReader()
-        sensor_qos = QoSProfile(history=SENSOR_QOS.history, depth=int(v["sensor_queue_depth"]),
-                                reliability=SENSOR_QOS.reliability,
-                                durability=SENSOR_QOS.durability)
-        self.create_subscription(CylinderState, topics.CYLINDER_STATES,
-                                 self._on_cylinder_bytes, sensor_qos, raw=True)
-        self.create_subscription(Odometry, topics.ODOM, self._on_odom, SENSOR_QOS)
-        self.create_subscription(GaitParameters, topics.GAIT_PARAMETERS, self._on_gait,
-                                 LATCHED_QOS)
+        self.subscribe(CylinderState, topics.CYLINDER_STATES, self._on_cylinder_bytes,
+                       depth=int(v["sensor_queue_depth"]), raw=True)
+        self.subscribe(Odometry, topics.ODOM, self._on_odom)
+        self.subscribe(GaitParameters, topics.GAIT_PARAMETERS, self._on_gait)
         self._joint_sub = None
         self._subscribe_joints(v["joint_state_topic"])
         self._timer = None
         self._start_timer(float(v["publish_rate"]), float(v["diagnostics_rate"]))
-        self.add_on_set_parameters_callback(schema_validator(self.SCHEMA))
-        self.add_post_set_parameters_callback(self._apply)
 
     # -- live parameters ------------------------------------------------------------------------
     def _start_timer(self, publish_rate: float, diagnostics_rate: float) -> None:
@@ -96,9 +87,9 @@ class EnergyMonitor(Node):
             self._joint_sub = None
         if topic:
             self._joint_sub = self.create_subscription(JointState, topic, self._on_joints,
-                                                       SENSOR_QOS)
+                                                       qos_for(topics.JOINT_STATES))
 
-    def _apply(self, params) -> None:
+    def apply_parameters(self, params) -> None:
         names = {p.name for p in params}
         g = lambda n: self.get_parameter(n).value  # noqa: E731
         if names & {"publish_rate", "diagnostics_rate"}:

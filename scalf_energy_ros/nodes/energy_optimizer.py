@@ -12,7 +12,6 @@ import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from scalf_energy_msgs.msg import EnergyEstimate, GaitParameters, OptimizerState
@@ -25,8 +24,9 @@ from ..seek.loop import DONE, PAUSED, Estimate, SeekLoop, same_gait
 from ..seek.seeker import EnergySeeker, SeekError
 from ..seek.space import SearchSpace, parse_params
 from ..studies.optimize import bounds_from_params
-from .common import (COMMAND_QOS, LATCHED_QOS, config_defaults, declare_robot_parameters,
-                     declare_schema, now_sec, schema_validator, spin_nodes)
+from .base import ScalfNode
+from .process import spin_nodes
+from .stamps import now_sec
 
 SHUTDOWN_COMMAND_TIMEOUT = 3.0     # s the node waits, on shutdown, for the best gait to be set
 
@@ -35,17 +35,15 @@ def _seconds(t) -> float:
     return t.sec + 1e-9 * t.nanosec
 
 
-class EnergyOptimizer(Node):
+class EnergyOptimizer(ScalfNode):
     """See the module's doc."""
 
     NODE_NAME = "energy_optimizer"
     SCHEMA = ENERGY_OPTIMIZER
 
     def __init__(self, **kwargs) -> None:
-        super().__init__(self.NODE_NAME, **kwargs)
-        self._config = config_defaults()
-        self.robot = declare_robot_parameters(self, self._config)
-        v = declare_schema(self, self.SCHEMA, self._config)
+        super().__init__(**kwargs)
+        v = self.values
         self._params = parse_params(v["search_params"])
         self._rule = EvaluationRule(settle_cycles=int(v["settle_cycles"]),
                                     eval_cycles=int(v["eval_cycles"]),
@@ -56,15 +54,11 @@ class EnergyOptimizer(Node):
                              monitor_timeout=float(v["monitor_timeout"]))
         self._frame = v["base_frame"]
         self._client = AsyncParameterClient(self, v["publisher"])
-        self.pub_state = self.create_publisher(OptimizerState, topics.OPTIMIZER_STATE,
-                                               LATCHED_QOS)
-        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, COMMAND_QOS)
-        self.create_subscription(EnergyEstimate, topics.ENERGY, self._on_energy, COMMAND_QOS)
-        self.create_subscription(GaitParameters, topics.GAIT_PARAMETERS, self._on_gait,
-                                 LATCHED_QOS)
-        self.create_subscription(Twist, topics.CMD_VEL, self._on_cmd_vel, 10)
-        self.add_on_set_parameters_callback(schema_validator(self.SCHEMA))
-        self.add_post_set_parameters_callback(self._apply)
+        self.pub_state = self.publisher(OptimizerState, topics.OPTIMIZER_STATE)
+        self.pub_diag = self.publisher(DiagnosticArray, topics.DIAGNOSTICS)
+        self.subscribe(EnergyEstimate, topics.ENERGY, self._on_energy)
+        self.subscribe(GaitParameters, topics.GAIT_PARAMETERS, self._on_gait)
+        self.subscribe(Twist, topics.CMD_VEL, self._on_cmd_vel)
         self.create_timer(0.05, self._tick)
         self.create_timer(1.0 / float(v["state_rate"]), self._publish_state)
 
@@ -74,7 +68,7 @@ class EnergyOptimizer(Node):
 
     def _make_seeker(self, start: Gait) -> EnergySeeker:
         g = lambda n: self.get_parameter(n).value  # noqa: E731
-        bounds = bounds_from_params(self._config)
+        bounds = bounds_from_params(self.config)
         space = SearchSpace(self.robot, start, bounds, self._target(), g("support_model"),
                             self._params)
         if not space.reachable():
@@ -160,7 +154,7 @@ class EnergyOptimizer(Node):
             self._cmd_vel = v
             self.loop.restart()
 
-    def _apply(self, params) -> None:
+    def apply_parameters(self, params) -> None:
         names = {p.name: p.value for p in params}
         if "target_velocity" in names:
             self._velocity = float(names["target_velocity"])

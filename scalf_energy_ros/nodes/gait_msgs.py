@@ -4,7 +4,7 @@ from __future__ import annotations
 from scalf_energy_msgs.msg import GaitParameters
 
 from ..live.schedule import GaitSegment, segment_from_message
-from .common import to_stamp
+from .stamps import to_stamp
 
 
 def segment_to_msg(seg: GaitSegment, stamp_t: float, frame_id: str = "base_link"

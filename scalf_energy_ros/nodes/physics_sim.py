@@ -26,8 +26,6 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3
 from nav_msgs.msg import Odometry
-from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from scalf_energy_msgs.msg import CylinderState, FootContacts
 from sensor_msgs.msg import JointState
@@ -43,36 +41,29 @@ from ..physics.params import ticks_per
 from ..model.sensors import add_sensor_noise
 from ..physics.twin import Twin, command_problem, in_contact
 from ..physics.urdf import build_urdf
-from .common import (COMMAND_QOS, LATCHED_QOS, SENSOR_QOS, config_defaults, declare_constants,
-                     declare_robot_parameters,
-                     declare_schema, ns_to_stamp, schema_validator, spin_nodes,
-                     to_sec, to_stamp)
+from .base import ScalfNode
+from .declare import declare_constants
+from .process import spin_nodes
+from .stamps import ns_to_stamp, to_sec, to_stamp
 
-SETPOINT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=500,
-                          reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.VOLATILE)
 TIMER_PERIOD = 0.005     # s between catch-up calls of the simulation loop
 # NameMap's reasons in the words of joints (the same rules as for sensor messages)
 _JOINT_WORDS = {REJECT_MISSING: "missing joints",
                 REJECT_DUPLICATE: "duplicate or too many joint names",
                 REJECT_TOO_MANY: "duplicate or too many joint names"}
 MAX_LAG = 0.2            # s of simulation the loop catches up at most in one call
-CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                       reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.VOLATILE)
+SETPOINT_QUEUE = 500     # setpoints the subscription holds (1 s at 500 Hz)
 
 
-class PhysicsSim(Node):
+class PhysicsSim(ScalfNode):
     """The MuJoCo twin as a ROS node."""
 
     NODE_NAME = "scalf_physics_sim"
     SCHEMA = SCALF_PHYSICS_SIM
 
     def __init__(self, **kwargs) -> None:
-        super().__init__(self.NODE_NAME, **kwargs)
-        defaults = config_defaults()
-        self.robot = declare_robot_parameters(self, defaults)
-        values = declare_schema(self, self.SCHEMA, defaults)
+        super().__init__(**kwargs)
+        defaults, values = self.config, self.values
         self.physics = physics_from_params(declare_constants(self, defaults, "physics."))
         self._state_every = ticks_per(self.physics.control_rate, float(values["state_rate"]),
                                       "state_rate")
@@ -92,25 +83,24 @@ class PhysicsSim(Node):
         self.accepted = 0
         self.lag_skipped = 0.0                # s of stamps skipped (wall-clock stamps only)
         self.fell = None
-        self.pub_cyl = self.create_publisher(CylinderState, topics.CYLINDER_STATES, SENSOR_QOS)
-        self.pub_odom = self.create_publisher(Odometry, topics.ODOM, SENSOR_QOS)
-        self.pub_joints = self.create_publisher(JointState, topics.JOINT_STATES, SENSOR_QOS)
-        self.pub_feet = self.create_publisher(FootContacts, topics.FOOT_CONTACTS, SENSOR_QOS)
-        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, COMMAND_QOS)
+        self.pub_cyl = self.publisher(CylinderState, topics.CYLINDER_STATES)
+        self.pub_odom = self.publisher(Odometry, topics.ODOM)
+        self.pub_joints = self.publisher(JointState, topics.JOINT_STATES)
+        self.pub_feet = self.publisher(FootContacts, topics.FOOT_CONTACTS)
+        self.pub_diag = self.publisher(DiagnosticArray, topics.DIAGNOSTICS)
         self._sim_clock = bool(values["publish_clock"])
         self._clock_every = ticks_per(self.physics.control_rate, float(values["clock_rate"]),
                                       "clock_rate")
-        self.pub_clock = (self.create_publisher(Clock, topics.CLOCK, CLOCK_QOS)
+        self.pub_clock = (self.publisher(Clock, topics.CLOCK)
                           if self._sim_clock else None)
         if values["publish_robot_description"]:
-            self.pub_description = self.create_publisher(String, topics.ROBOT_DESCRIPTION,
-                                                         LATCHED_QOS)
+            self.pub_description = self.publisher(String, topics.ROBOT_DESCRIPTION)
             self.pub_description.publish(String(data=build_urdf(self.robot, self.physics)))
         self.pub_tf = self._tf_publisher()
         # reliable, like the publisher, and deep enough that a busy simulation loop does not
         # let the reader's history overwrite setpoints (1 s at 500 Hz)
-        self.create_subscription(JointState, topics.JOINT_SETPOINTS, self._on_setpoint,
-                                 SETPOINT_QOS)
+        self.subscribe(JointState, topics.JOINT_SETPOINTS, self._on_setpoint,
+                       depth=SETPOINT_QUEUE)
         self._origin_ns = time.time_ns()     # the wall time of simulation time 0 (never /clock)
         self._dt_ns = int(round(self.twin.dt * 1e9))
         self._wall0 = time.monotonic()       # moves on when lag is skipped
@@ -118,7 +108,6 @@ class PhysicsSim(Node):
         self._k = 0
         self.create_timer(TIMER_PERIOD, self._run)
         self.create_timer(1.0, self._diagnose)
-        self.add_on_set_parameters_callback(schema_validator(self.SCHEMA))
         self._diag_name = f"{self.get_fully_qualified_name().lstrip('/')}: setpoints"
 
     def _stand(self, params, h0: float) -> None:
@@ -172,7 +161,7 @@ class PhysicsSim(Node):
                                    f"{topics.ODOM} ({self._odom_frame} -> {self._base})")
             return None
         self._tf_message = TFMessage
-        return self.create_publisher(TFMessage, topics.TF, 100)
+        return self.publisher(TFMessage, topics.TF)
 
     def sim_now(self) -> float:
         """The physics clock, s (the stamps' and /clock's time)."""

@@ -11,7 +11,6 @@ import math
 
 import numpy as np
 from nav_msgs.msg import Odometry
-from rclpy.node import Node
 from scalf_energy_msgs.msg import CylinderState, GaitParameters
 
 from .. import topics
@@ -19,40 +18,35 @@ from ..errors import ScalfError
 from ..live.schedule import GaitSchedule
 from .parameters import SCALF_SIM
 from ..model.sensors import add_sensor_noise
-from .common import (COMMAND_QOS, LATCHED_QOS, SENSOR_QOS, config_defaults,
-                     declare_robot_parameters, declare_schema, now_sec, schema_validator,
-                     spin_nodes, to_stamp)
+from .base import ScalfNode
+from .process import spin_nodes
+from .stamps import now_sec, to_stamp
 from .gait_msgs import msg_to_segment
 
 MAX_BURST = 100  # samples published at most per timer call when the timer runs late (0.2 s at 500 Hz)
 
 
-class ScalfSim(Node):
+class ScalfSim(ScalfNode):
     """Simulated cylinder sensors and odometry."""
 
     NODE_NAME = "scalf_sim"
     SCHEMA = SCALF_SIM
 
     def __init__(self, **kwargs) -> None:
-        super().__init__(self.NODE_NAME, **kwargs)
-        defaults = config_defaults()
-        self.robot = declare_robot_parameters(self, defaults)
-        values = declare_schema(self, self.SCHEMA, defaults)
+        super().__init__(**kwargs)
+        values = self.values
         seed = int(values["seed"])
         self.rng = np.random.default_rng(seed if seed else None)
         self.schedule: GaitSchedule | None = None
         self._base_frame, self._odom_frame = values["base_frame"], values["odom_frame"]
-        self.pub_cyl = self.create_publisher(CylinderState, topics.CYLINDER_STATES, SENSOR_QOS)
-        self.pub_odom = self.create_publisher(Odometry, topics.ODOM, COMMAND_QOS)
-        self.create_subscription(GaitParameters, topics.GAIT_PARAMETERS, self._on_gait,
-                                 LATCHED_QOS)
+        self.pub_cyl = self.publisher(CylinderState, topics.CYLINDER_STATES)
+        self.pub_odom = self.publisher(Odometry, topics.ODOM)
+        self.subscribe(GaitParameters, topics.GAIT_PARAMETERS, self._on_gait)
         self._tick_timer = None
         self._odom_timer = None
         self._start_sensor(float(values["rate"]))
         self._start_odometry(float(values["odom_rate"]))
         self.names = list(self.robot.actuator_names)
-        self.add_on_set_parameters_callback(schema_validator(self.SCHEMA))
-        self.add_post_set_parameters_callback(self._apply)
 
     def _start_sensor(self, rate: float) -> None:
         """(Re)start the sensor timer at ``rate``; sample times restart on a new grid."""
@@ -69,7 +63,7 @@ class ScalfSim(Node):
             self.destroy_timer(self._odom_timer)
         self._odom_timer = self.create_timer(1.0 / rate, self._odom)
 
-    def _apply(self, params) -> None:
+    def apply_parameters(self, params) -> None:
         for p in params:
             if p.name == "rate":
                 self._start_sensor(float(p.value))

@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 import numpy as np
 from geometry_msgs.msg import Point, Twist, Vector3
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 from scalf_energy_msgs.msg import FootTrajectory, GaitParameters
 from sensor_msgs.msg import JointState
@@ -24,23 +23,23 @@ from ..model.errors import ModelError
 from ..model.feasibility import check_feasible
 from ..model.params import GAIT_PARAMETER_NAMES, Gait
 from .parameters import TRAJECTORY_PUBLISHER, by_name
-from .common import (COMMAND_QOS, LATCHED_QOS, config_defaults, declare_robot_parameters,
-                     declare_schema, now_sec, result, schema_check, spin_nodes, to_stamp)
+from .base import ScalfNode
+from .declare import result
+from .process import spin_nodes
+from .stamps import now_sec, to_stamp
 from .gait_msgs import segment_to_msg
 
 CATCH_UP = 25     # ticks published at most in one timer call (50 ms at 500 Hz)
 
-class TrajectoryPublisher(Node):
+class TrajectoryPublisher(ScalfNode):
     """The trajectory and setpoint source (a thin adapter over ``live.schedule``)."""
 
     NODE_NAME = "trajectory_publisher"
     SCHEMA = TRAJECTORY_PUBLISHER
 
     def __init__(self, **kwargs) -> None:
-        super().__init__(self.NODE_NAME, **kwargs)
-        defaults = config_defaults()
-        self.robot = declare_robot_parameters(self, defaults)
-        values = declare_schema(self, self.SCHEMA, defaults)
+        super().__init__(**kwargs)
+        values = self.values
         gait = self._gait_from_parameters({})
         check_feasible(self.robot, gait, values["support_model"],
                        rate=float(values["publish_rate"]))
@@ -61,15 +60,11 @@ class TrajectoryPublisher(Node):
         self._cache_ticks = np.empty(0, dtype=np.int64)
         self._cache = None
 
-        self.pub_feet = self.create_publisher(FootTrajectory, topics.FOOT_TRAJECTORY,
-                                              COMMAND_QOS)
-        self.pub_joints = self.create_publisher(JointState, topics.JOINT_SETPOINTS, COMMAND_QOS)
-        self.pub_commands = self.create_publisher(Float64MultiArray, topics.JOINT_COMMANDS,
-                                                  COMMAND_QOS)
-        self.pub_gait = self.create_publisher(GaitParameters, topics.GAIT_PARAMETERS, LATCHED_QOS)
-        self.create_subscription(Twist, topics.CMD_VEL, self._on_cmd_vel, 10)
-        self.add_on_set_parameters_callback(self._validate)
-        self.add_post_set_parameters_callback(self._apply)
+        self.pub_feet = self.publisher(FootTrajectory, topics.FOOT_TRAJECTORY)
+        self.pub_joints = self.publisher(JointState, topics.JOINT_SETPOINTS)
+        self.pub_commands = self.publisher(Float64MultiArray, topics.JOINT_COMMANDS)
+        self.pub_gait = self.publisher(GaitParameters, topics.GAIT_PARAMETERS)
+        self.subscribe(Twist, topics.CMD_VEL, self._on_cmd_vel)
         self.timer = self.create_timer(1.0 / self._rate, self._tick)
         if not self._clock_pending:
             self.pub_gait.publish(segment_to_msg(self.schedule.current, start, self._base_frame))
@@ -83,10 +78,11 @@ class TrajectoryPublisher(Node):
         values.update({k: float(v) for k, v in changes.items() if k in values})
         return Gait(**values)
 
-    def _validate(self, params):
-        why = schema_check(self.SCHEMA, params)
-        if why is not None:
-            return result(False, why)
+    def validate_parameters(self, params):
+        """The schema's rules, and a changed gait must be feasible at the publishing rate."""
+        checked = super().validate_parameters(params)
+        if not checked.successful:
+            return checked
         changes = {p.name: p.value for p in params}
         if any(n in changes for n in GAIT_PARAMETER_NAMES + ("support_model", "publish_rate")):
             support = changes.get("support_model", self.get_parameter("support_model").value)
@@ -98,7 +94,7 @@ class TrajectoryPublisher(Node):
                 return result(False, str(exc))
         return result(True)
 
-    def _apply(self, params) -> None:
+    def apply_parameters(self, params) -> None:
         names = {p.name for p in params}
         if "publish_rate" in names:
             self._rate = float(self.get_parameter("publish_rate").value)
