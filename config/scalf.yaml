@@ -24,6 +24,9 @@
       # (fraction of a cycle; RF with LH, LF with RH half a cycle later, Fig. 7).
       front_legs: [rf, lf]
       phase_offsets: [0.0, 0.5, 0.5, 0.0]
+      # The leg whose energy the `paper` support model counts four times and the reports show
+      # (Sec. 5 reports the RF leg): any name of leg_names.
+      reference_leg: rf
       joint_names: [hip_pitch, knee_pitch]
 
       leg:                           # Table 1 (inertias about each link's COM, see docs/errata.md)

@@ -9,7 +9,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from scalf_energy_ros.model.config import load_params
+from scalf_energy_ros.model.config import load_params, robot_from_params
 from scalf_energy_ros.model.kinematics import forward_kinematics
 from scalf_energy_ros.physics.params import physics_from_params
 from scalf_energy_ros.physics.twin import joint_limits
@@ -19,12 +19,17 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 LAYOUTS = ROOT / "config" / "layouts"
 
 
-@pytest.fixture(scope="module")
-def urdf(robot):
-    return build_urdf(robot, physics_from_params(load_params()))
+# every view is checked on SCalf and on the variant of config/variant.yaml (fl/fr/hl/hr, hind
+# legs shorter, lighter and with their knees bent backward)
+@pytest.fixture(scope="module", params=["scalf", "variant"])
+def described(request):
+    params = load_params(ROOT / "config" / f"{request.param}.yaml")
+    robot = robot_from_params(params)
+    return robot, build_urdf(robot, physics_from_params(params))
 
 
-def test_pinocchio_gives_the_models_feet_masses_and_inertias(robot, urdf):
+def test_pinocchio_gives_the_models_feet_masses_and_inertias(described):
+    robot, urdf = described
     pin = pytest.importorskip("pinocchio")
     model = pin.buildModelFromXML(urdf)
     data = model.createData()
@@ -35,17 +40,17 @@ def test_pinocchio_gives_the_models_feet_masses_and_inertias(robot, urdf):
     for _ in range(200):
         q = rng.uniform(-1.5, 1.5, model.nq)
         pin.framesForwardKinematics(model, data, q)
-        for leg in robot.leg_names:
+        for leg, kind in zip(robot.leg_names, robot.leg_kinds):
             t1, t2 = (q[model.joints[model.getJointId(f"{leg}_{j}")].idx_q]
                       for j in robot.joint_names)
             hip = data.oMf[model.getFrameId(f"{leg}_hip")].translation
             foot = data.oMf[model.getFrameId(f"{leg}_foot")].translation
-            x, z = (float(np.ravel(v)[0]) for v in forward_kinematics(robot.leg, t1, t2))
+            x, z = (float(np.ravel(v)[0]) for v in forward_kinematics(kind.leg, t1, t2))
             worst = max(worst, abs(foot[0] - hip[0] - x), abs(foot[2] - hip[2] - z),
                         abs(foot[1] - hip[1]))
     assert worst < 1e-9
-    leg = robot.leg
-    for name in robot.leg_names:
+    for name, kind in zip(robot.leg_names, robot.leg_kinds):
+        leg = kind.leg
         thigh = model.inertias[model.getJointId(f"{name}_{robot.joint_names[0]}")]
         shank = model.inertias[model.getJointId(f"{name}_{robot.joint_names[1]}")]
         assert thigh.mass == pytest.approx(leg.thigh_mass, rel=1e-12)
@@ -54,13 +59,15 @@ def test_pinocchio_gives_the_models_feet_masses_and_inertias(robot, urdf):
         assert np.allclose(np.diag(shank.inertia), leg.shank_inertia, rtol=1e-12)
         assert np.linalg.norm(thigh.lever) == pytest.approx(leg.thigh_com_distance, rel=1e-12)
     total = sum(i.mass for i in model.inertias)
-    assert total == pytest.approx(robot.body_mass + 4 * (leg.thigh_mass + leg.shank_mass))
+    assert total == pytest.approx(robot.body_mass + sum(k.leg.thigh_mass + k.leg.shank_mass
+                                                        for k in robot.leg_kinds))
 
 
-def test_the_cylinder_mount_frames_are_eq36_apart(robot, urdf):
+def test_the_cylinder_mount_frames_are_eq36_apart(described):
     """The distance between a cylinder's two mount frames is its length c(theta) of Eq. 36."""
+    robot, urdf = described
     pin = pytest.importorskip("pinocchio")
-    from scalf_energy_ros.model import hydraulics
+    from scalf_energy_ros.model import legs
     model = pin.buildModelFromXML(urdf)
     data = model.createData()
     rng = np.random.default_rng(3)
@@ -68,33 +75,37 @@ def test_the_cylinder_mount_frames_are_eq36_apart(robot, urdf):
     for _ in range(50):
         q = np.zeros(model.nq)
         theta = {}
-        for leg in robot.leg_names:
+        for i, leg in enumerate(robot.leg_names):
             for j, joint in enumerate(robot.joint_names):
-                value = rng.uniform(lim[j, 0], lim[j, 1])
+                value = rng.uniform(lim[i, j, 0], lim[i, j, 1])
                 q[model.joints[model.getJointId(f"{leg}_{joint}")].idx_q] = value
                 theta[leg, j] = value
         pin.framesForwardKinematics(model, data, q)
-        for leg in robot.leg_names:
-            c = hydraulics.cylinder_lengths(robot.actuator, np.array([theta[leg, 0],
-                                                                      theta[leg, 1]]))
+        every = np.array([[theta[leg, 0], theta[leg, 1]] for leg in robot.leg_names])
+        lengths = legs.cylinder_lengths(robot, every)
+        for i, leg in enumerate(robot.leg_names):
+            c = lengths[i]
             for j, suffix in enumerate(robot.actuator_suffixes):
                 base = data.oMf[model.getFrameId(f"{leg}_{suffix}_base")].translation
                 rod = data.oMf[model.getFrameId(f"{leg}_{suffix}_rod")].translation
                 assert np.linalg.norm(rod - base) == pytest.approx(float(c[j]), abs=1e-9)
 
 
-def test_mujoco_loads_it_with_the_joints_and_limits(robot, urdf):
+def test_mujoco_loads_it_with_the_joints_and_limits(described):
+    robot, urdf = described
     mujoco = pytest.importorskip("mujoco")
     model = mujoco.MjModel.from_xml_string(urdf)
     names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, i) for i in range(model.njnt)]
     assert sorted(names) == sorted(robot.joint_names_full)
     lim = joint_limits(robot)
     for i, name in enumerate(names):
-        j = robot.joint_names.index(name.split("_", 1)[1])
-        assert model.jnt_range[i] == pytest.approx(lim[j], abs=1e-12)
+        leg, joint = name.split("_", 1)
+        j = robot.joint_names.index(joint)
+        assert model.jnt_range[i] == pytest.approx(lim[robot.leg_names.index(leg), j],
+                                                   abs=1e-12)
     thighs = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{leg}_thigh")
               for leg in robot.leg_names]
-    assert model.body_mass[thighs] == pytest.approx([robot.leg.thigh_mass] * 4)
+    assert model.body_mass[thighs] == pytest.approx([k.leg.thigh_mass for k in robot.leg_kinds])
 
 
 # -- layouts ------------------------------------------------------------------------------------

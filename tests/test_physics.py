@@ -12,8 +12,9 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
-from scalf_energy_ros.model import hydraulics  # noqa: E402
-from scalf_energy_ros.model.config import load_params  # noqa: E402
+from conftest import REPO  # noqa: E402
+from scalf_energy_ros.model import legs  # noqa: E402
+from scalf_energy_ros.model.config import load_params, robot_from_params  # noqa: E402
 from scalf_energy_ros.physics.controller import JointCommand  # noqa: E402
 from scalf_energy_ros.physics.mjcf import trunk_inertia  # noqa: E402
 from scalf_energy_ros.physics.offline import run_twin  # noqa: E402
@@ -32,28 +33,39 @@ def twin(robot, physics):
     return Twin(robot, physics)
 
 
+# the geometry checks run on SCalf and on the variant of config/variant.yaml (legs named
+# fl/fr/hl/hr, shorter and lighter hind legs whose knees bend backward)
+@pytest.fixture(scope="module", params=["scalf", "variant"])
+def built(request):
+    path = REPO / "config" / f"{request.param}.yaml"
+    params = load_params(path)
+    robot, physics = robot_from_params(params), physics_from_params(params)
+    return robot, Twin(robot, physics)
+
+
 def random_configurations(robot, n, seed=0):
     lim = joint_limits(robot)
     rng = np.random.default_rng(seed)
-    return rng.uniform(lim[:, 0], lim[:, 1], size=(n, len(robot.leg_names), 2))
+    return rng.uniform(lim[..., 0], lim[..., 1], size=(n, len(robot.leg_names), 2))
 
 
-def test_joint_angle_from_mujoco_length_is_eq42(robot, twin):
+def test_joint_angle_from_mujoco_length_is_eq42(built):
     """1,000 configurations inside the strokes: Eq. 42 of MuJoCo's actuator_length = qpos."""
+    robot, twin = built
     worst = 0.0
     for theta in random_configurations(robot, 1000):
         twin.set_joint_angles(theta)
         length = np.asarray(twin.data.actuator_length)[twin.actuator_index]
-        assert hydraulics.length_in_range(robot.actuator, length).all()
-        worst = max(worst, float(np.abs(hydraulics.joint_angles(robot.actuator, length)
-                                        - theta).max()))
+        assert legs.length_in_range(robot, length).all()
+        worst = max(worst, float(np.abs(legs.joint_angles(robot, length) - theta).max()))
     print(f"max |Eq. 42(actuator_length) - qpos| = {worst:.2e} rad")
     assert worst < 1e-9
 
 
-def test_joint_torque_from_mujoco_tendon_is_eq44(robot, twin):
+def test_joint_torque_from_mujoco_tendon_is_eq44(built):
     """MuJoCo's torque of a cylinder force (its tendon Jacobian) = corrected Eq. 44, with the
     package's sign (positive f is tension: MuJoCo's actuator force is -f)."""
+    robot, twin = built
     rng = np.random.default_rng(1)
     worst = 0.0
     for theta in random_configurations(robot, 1000, seed=2):
@@ -64,7 +76,7 @@ def test_joint_torque_from_mujoco_tendon_is_eq44(robot, twin):
         mujoco.mj_forward(twin.model, twin.data)
         tau_mj = np.asarray(twin.data.qfrc_actuator)[twin.dof_index]
         length = np.asarray(twin.data.actuator_length)[twin.actuator_index]
-        tau = hydraulics.joint_torque_from_force(robot.actuator, length, f)
+        tau = f * legs.signed_moment_arm(robot, length)
         worst = max(worst, float(np.abs(tau_mj / tau - 1.0).max()))
     twin.data.ctrl[:] = 0.0
     print(f"max relative |tau_MuJoCo / Eq. 44 - 1| = {worst:.2e}")
@@ -87,13 +99,17 @@ def test_the_printed_eq44_is_not_what_mujoco_computes(robot, twin):
     assert worst > 0.1
 
 
-def test_masses_coms_and_inertias_are_the_config(robot, physics, twin):
-    m, leg = twin.model, robot.leg
+def test_masses_coms_and_inertias_are_the_config(built):
+    robot, twin = built
+    m = twin.model
+    physics = physics_from_params(load_params(REPO / "config" / (
+        "scalf.yaml" if "rf" in robot.leg_names else "variant.yaml")))
     body = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, i): i for i in range(m.nbody)}
     assert m.body_mass[body["trunk"]] == robot.body_mass
     np.testing.assert_allclose(m.body_inertia[body["trunk"]],
                                np.sort(trunk_inertia(robot, physics)), rtol=1e-12)
-    for name in robot.leg_names:
+    for name, kind in zip(robot.leg_names, robot.leg_kinds):
+        leg = kind.leg
         for link, mass, dist, angle, inertia in (
                 ("thigh", leg.thigh_mass, leg.thigh_com_distance, leg.thigh_com_angle,
                  leg.thigh_inertia),
@@ -105,23 +121,27 @@ def test_masses_coms_and_inertias_are_the_config(robot, physics, twin):
             expected = dist * np.array([-math.sin(angle), 0.0, -math.cos(angle)])
             np.testing.assert_allclose(m.body_ipos[i], expected, atol=1e-12)
             np.testing.assert_allclose(m.body_inertia[i], [inertia] * 3, rtol=1e-12)
-    legs = 4 * (leg.thigh_mass + leg.shank_mass)
-    assert math.isclose(float(m.body_mass.sum()), robot.body_mass + legs, rel_tol=1e-12)
-    assert math.isclose(float(m.body_mass.sum()), 225.36, rel_tol=1e-12)   # 200 + 4 (4.10 + 2.24)
+    total = sum(k.leg.thigh_mass + k.leg.shank_mass for k in robot.leg_kinds)
+    assert math.isclose(float(m.body_mass.sum()), robot.body_mass + total, rel_tol=1e-12)
+    if "rf" in robot.leg_names:
+        assert math.isclose(float(m.body_mass.sum()), 225.36, rel_tol=1e-12)  # 200 + 4 (4.10 + 2.24)
+    else:      # the variant: front as SCalf's, hind 3.60 + 1.95
+        assert math.isclose(float(m.body_mass.sum()), 200 + 2 * 6.34 + 2 * 5.55, rel_tol=1e-12)
 
 
-def test_cylinder_is_between_its_mounts_at_distances_a_and_b(robot, twin):
+def test_cylinder_is_between_its_mounts_at_distances_a_and_b(built):
     """Each tendon's sites are a_i and b_i from its joint axis (Table 2)."""
+    robot, twin = built
     m, d = twin.model, twin.data
     twin.set_joint_angles(random_configurations(robot, 1)[0])
-    for leg in robot.leg_names:
+    for leg, kind in zip(robot.leg_names, robot.leg_kinds):
         for i, (cyl, joint) in enumerate(zip(robot.actuator_suffixes, robot.joint_names)):
             j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{leg}_{joint}")
             axis = d.xanchor[j]
             base = d.site_xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{leg}_{cyl}_base")]
             rod = d.site_xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{leg}_{cyl}_rod")]
-            assert math.isclose(np.linalg.norm(base - axis), robot.actuator.a[i], rel_tol=1e-12)
-            assert math.isclose(np.linalg.norm(rod - axis), robot.actuator.b[i], rel_tol=1e-12)
+            assert math.isclose(np.linalg.norm(base - axis), kind.actuator.a[i], rel_tol=1e-12)
+            assert math.isclose(np.linalg.norm(rod - axis), kind.actuator.b[i], rel_tol=1e-12)
 
 
 @pytest.mark.parametrize("beta", [0.5, 0.4])

@@ -120,7 +120,7 @@ def test_every_node_stops_cleanly(tmp_path, domain, probe, sig):
 STUCK_NODE = """
 import sys, time
 from rclpy.node import Node
-from scalf_energy_ros.nodes import common
+from scalf_energy_ros.nodes import process
 
 class Stuck(Node):
     NODE_NAME = "stuck"
@@ -130,8 +130,8 @@ class Stuck(Node):
     def destroy_node(self):
         time.sleep(120)                   # a teardown that never returns
 
-common.STOP_DEADLINE = 2.0
-sys.exit(common.spin_nodes([Stuck]))
+process.STOP_DEADLINE = 2.0
+sys.exit(process.spin_nodes([Stuck]))
 """
 
 

@@ -1,6 +1,7 @@
 """Recording real DDS traffic: no message lost on SIGINT/SIGTERM, recoverable after SIGKILL,
 and the demo's bag analyses to what the live monitor published."""
 import json
+import pathlib
 import signal
 import subprocess
 import sys
@@ -15,6 +16,7 @@ from scalf_energy_msgs.msg import CylinderState  # noqa: E402
 
 from ros_harness import ros_env  # noqa: E402
 from scalf_energy_ros.bag.analysis import analyze_bag  # noqa: E402
+from scalf_energy_ros.model.config import load_params, robot_from_params  # noqa: E402
 from scalf_energy_ros.nodes.qos import qos_for  # noqa: E402
 from scalf_energy_ros.nodes.stamps import to_stamp  # noqa: E402
 
@@ -120,17 +122,22 @@ def monitor_estimates(bag):
     return out
 
 
-@pytest.mark.parametrize("kind", ["kinematic", "physics"])
+@pytest.mark.parametrize("kind", ["kinematic", "physics", "variant"])
 def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain, kind):
     """The demo records a bag whose offline analysis equals what the live monitor published,
-    on the kinematic robot (500 Hz) and on the physics twin (1 kHz, a process of its own).
+    on the kinematic robot (500 Hz), on the physics twin (1 kHz, a process of its own), and on
+    the twin of the second robot (config/variant.yaml: fl/fr/hl/hr, hind knees backward).
 
     The demo spins rclpy's EventsExecutor: with the wait-set executor a busy machine (two busy
     loops beside it) made the demo process fall behind the twin's 1 kHz, and the monitor's and
     the recorder's queues overflowed at different moments (5 of 5 such runs differed by
     0.1-2.6 %); the same samples on both sides is what this test compares."""
     exe = [sys.executable, "-m", "scalf_energy_ros.cli", "demo", "--duration", "8",
-           "--robot", kind, "--out", str(tmp_path)]
+           "--robot", "kinematic" if kind == "kinematic" else "physics", "--out", str(tmp_path)]
+    if kind == "variant":
+        config = pathlib.Path(__file__).resolve().parents[1] / "config" / "variant.yaml"
+        exe += ["--config", str(config)]
+        robot = robot_from_params(load_params(config))
     r = subprocess.run(exe, capture_output=True, text=True, timeout=180, env=ros_env(domain))
     assert r.returncode == 0, r.stdout + r.stderr
     assert "offline analysis of the recorded bag" in r.stdout

@@ -385,7 +385,7 @@ def _summary(snap: dict, history: list, trace: list, args) -> int:
         if trace:
             from ..plots.live import plot_demo_trace
             plot_demo_trace(trace, out / "demo_power.png",
-                            snap.get("leg_name") or ("rf", "lf", "rh", "lh"))
+                            snap["leg_name"])
         print(f"  wrote {out / 'demo_summary.json'}" + (f" and {out / 'demo_power.png'}"
                                                        if trace else ""))
     return 0

@@ -37,9 +37,10 @@ def run(args) -> int:
     print(f"  stance energy per cycle   {out['stance_energy_j']:10.2f} J   (robot)")
     print(f"  swing energy per cycle    {out['swing_energy_j']:10.2f} J")
     print(f"  total energy per cycle    {out['total_energy_j']:10.2f} J")
-    print(f"  RF leg per cycle          {out['rf_total_energy_j']:10.2f} J   "
-          f"(stance {out['rf_stance_energy_j']:.2f}, swing {out['rf_swing_energy_j']:.2f}; "
-          f"share {100 * out['rf_share']:.1f} %)")
+    ref = out["reference_leg"]
+    print(f"  {ref.upper() + ' leg per cycle':<25} {out[f'{ref}_total_energy_j']:10.2f} J   "
+          f"(stance {out[f'{ref}_stance_energy_j']:.2f}, "
+          f"swing {out[f'{ref}_swing_energy_j']:.2f}; share {100 * out[f'{ref}_share']:.1f} %)")
     print(f"  mean power                {out['mean_power_w']:10.2f} W")
     print(f"  velocity                  {out['velocity_m_s']:10.3f} m/s")
     print(f"  energy cost               {out['energy_cost_j_per_m']:10.2f} J/m")

@@ -56,7 +56,7 @@ class CycleRecord:
     end: float
     stance_energy: float = 0.0
     swing_energy: float = 0.0
-    leg_energy: np.ndarray = field(default_factory=lambda: np.zeros(4))
+    leg_energy: np.ndarray = field(default_factory=lambda: np.zeros(0))   # per leg, J
     samples: int = 0
     whole: bool = True
     distance: float = 0.0

@@ -17,7 +17,7 @@ import yaml
 
 from .errors import ConfigError, InvalidParameterError
 from .supply import SupplyParameters
-from .params import (ActuatorGeometry, FrictionParameters, Gait, LegParameters,
+from .params import (KNEES, ActuatorGeometry, FrictionParameters, Gait, LegParameters,
                      MotionLimits, RobotParameters, degrees_or_radians, validate_gait, validate_support_model)
 
 PACKAGE = "scalf_energy_ros"
@@ -139,23 +139,65 @@ def robot_from_params(params: Mapping[str, Any]) -> RobotParameters:
         raise ConfigError(f"robot parameters are malformed: {exc}") from None
 
 
-def _robot_from_params(params: Mapping[str, Any]) -> RobotParameters:
+def _leg_of(params: Mapping[str, Any], prefix: str) -> LegParameters:
+    """Table 1's link parameters under ``prefix`` (``robot.leg.``)."""
     try:
-        leg = LegParameters(**{f: float(_get(params, f"robot.leg.{f}")) for f in _LEG_FIELDS})
+        return LegParameters(**{f: float(_get(params, prefix + f)) for f in _LEG_FIELDS})
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"robot parameter is not a number: {exc}") from None
+
+
+def _actuator_of(params: Mapping[str, Any], prefix: str) -> ActuatorGeometry:
+    """Table 2's cylinder mounts and limits under ``prefix`` (``robot.actuator.``)."""
+    angles = degrees_or_radians(_floats(params, prefix + "angles", 4),
+                                str(_get(params, prefix + "angle_unit")))
+    return ActuatorGeometry(
+        mount_a=_floats(params, prefix + "mount_a", 2),
+        mount_b=_floats(params, prefix + "mount_b", 2),
+        angles=angles,
+        stroke_min=_floats(params, prefix + "stroke_min", 2),
+        stroke_max=_floats(params, prefix + "stroke_max", 2),
+        force_sensor_range=_floats(params, prefix + "force_sensor_range", 2),
+        max_velocity=_floats(params, prefix + "max_velocity", 2))
+
+
+def _hind(params: Mapping[str, Any], part: str, build):
+    """The hind legs' ``part`` (``leg`` or ``actuator``): the front's parameters with those
+    ``robot.hind.<part>.*`` gives instead; None when it gives none (hind = front)."""
+    given = {k: v for k, v in params.items() if k.startswith(f"robot.hind.{part}.")}
+    if not given:
+        return None
+    unknown = sorted(k for k in given
+                     if f"robot.{part}.{k[len(f'robot.hind.{part}.'):]}" not in params)
+    if unknown:
+        raise ConfigError(f"{unknown[0]}: no such parameter (robot.hind.{part}.* overrides "
+                          f"robot.{part}.* for the hind legs)")
+    merged = dict(params)
+    merged.update({f"robot.{part}." + k[len(f"robot.hind.{part}."):]: v
+                   for k, v in given.items()})
+    return build(merged, f"robot.{part}.")
+
+
+def _knees(params: Mapping[str, Any], n_legs: int) -> tuple:
+    """``robot.knees``: per leg, "forward" (Eq. 2's branch) or "backward"; all forward when
+    not given."""
+    if "robot.knees" not in params:
+        return ()
+    knees = tuple(str(k) for k in _get(params, "robot.knees"))
+    if len(knees) != n_legs or any(k not in KNEES for k in knees):
+        raise ConfigError(f"robot.knees {list(knees)} must give one of {sorted(KNEES)} for "
+                          f"each of the {n_legs} legs of robot.leg_names")
+    return knees
+
+
+def _robot_from_params(params: Mapping[str, Any]) -> RobotParameters:
+    leg = _leg_of(params, "robot.leg.")
+    try:
         friction = FrictionParameters(
             **{f: float(_get(params, f"robot.friction.{f}")) for f in _FRICTION_FIELDS})
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"robot parameter is not a number: {exc}") from None
-    angles = degrees_or_radians(_floats(params, "robot.actuator.angles", 4),
-                                str(_get(params, "robot.actuator.angle_unit")))
-    actuator = ActuatorGeometry(
-        mount_a=_floats(params, "robot.actuator.mount_a", 2),
-        mount_b=_floats(params, "robot.actuator.mount_b", 2),
-        angles=angles,
-        stroke_min=_floats(params, "robot.actuator.stroke_min", 2),
-        stroke_max=_floats(params, "robot.actuator.stroke_max", 2),
-        force_sensor_range=_floats(params, "robot.actuator.force_sensor_range", 2),
-        max_velocity=_floats(params, "robot.actuator.max_velocity", 2))
+    actuator = _actuator_of(params, "robot.actuator.")
     try:
         limits = MotionLimits(
             max_joint_speed=float(_get(params, "robot.limits.max_joint_speed")),
@@ -164,6 +206,7 @@ def _robot_from_params(params: Mapping[str, Any]) -> RobotParameters:
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"robot.limits parameter is not a number: {exc}") from None
     leg_names = tuple(str(n) for n in _get(params, "robot.leg_names"))
+    _check_shape(leg_names, _get(params, "robot.joint_names"))
     hydraulics = supply_from_params(params)
     robot = RobotParameters(
         leg=leg, actuator=actuator, friction=friction,
@@ -175,9 +218,12 @@ def _robot_from_params(params: Mapping[str, Any]) -> RobotParameters:
         leg_names=leg_names,
         front_legs=tuple(str(n) for n in _get(params, "robot.front_legs")),
         phase_offsets=_floats(params, "robot.phase_offsets", len(leg_names)),
+        reference_leg=str(_get(params, "robot.reference_leg")),
         joint_names=tuple(str(n) for n in _get(params, "robot.joint_names")),
         actuator_suffixes=tuple(str(n) for n in _get(params, "robot.actuator.names")),
-        limits=limits, hydraulics=hydraulics)
+        limits=limits, hydraulics=hydraulics,
+        hind_leg=_hind(params, "leg", _leg_of), hind_actuator=_hind(params, "actuator", _actuator_of),
+        knees=_knees(params, len(leg_names)))
     _check_robot(robot)
     return robot
 
@@ -206,22 +252,45 @@ def supply_from_params(params: Mapping[str, Any],
     return SupplyParameters(supply_mode=mode, **values)
 
 
+def _check_shape(leg_names, joint_names) -> None:
+    """What the paper's model covers: four legs of two sagittal joints each; the rest is
+    refused with one line, before any other parameter is read."""
+    if len(leg_names) != 4:
+        raise ConfigError(f"robot.leg_names names {len(leg_names)} legs: the model (the "
+                          "paper's) is a quadruped trot, four legs in two diagonal pairs; other "
+                          "leg counts (a hexapod, a biped) are not supported")
+    if len(joint_names) != 2:
+        raise ConfigError(f"robot.joint_names has {len(joint_names)} joints per leg: the model "
+                          "(the paper's) is a planar leg of two sagittal joints (hip and knee "
+                          "pitch), each driven by one cylinder; three joints per leg (hip "
+                          "abduction) are not supported")
+
+
 def _check_robot(robot: RobotParameters) -> None:
-    if len(robot.leg_names) != 4 or len(set(robot.leg_names)) != 4:
+    if len(set(robot.leg_names)) != 4 or not all(robot.leg_names):
         raise ConfigError("robot.leg_names must name four distinct legs")
-    if "rf" not in robot.leg_names:
-        raise ConfigError("robot.leg_names must contain 'rf' (the paper's reference leg)")
-    if len(robot.joint_names) != 2 or len(robot.actuator_suffixes) != 2:
-        raise ConfigError("robot.joint_names and robot.actuator.names must have two entries")
-    for lo, hi, gmin, gmax in zip(robot.actuator.stroke_min, robot.actuator.stroke_max,
-                                  robot.actuator.geometric_min, robot.actuator.geometric_max):
-        if not gmin < lo < hi < gmax:
-            raise ConfigError(f"cylinder stroke [{lo}, {hi}] m must lie inside the geometric "
-                              f"range ({gmin:.5f}, {gmax:.5f}) m of Eq. 42")
+    if robot.reference_leg not in robot.leg_names:
+        raise ConfigError(f"robot.reference_leg {robot.reference_leg!r} is not one of "
+                          f"robot.leg_names {list(robot.leg_names)}")
+    if len(robot.actuator_suffixes) != 2:
+        raise ConfigError(f"robot.actuator.names has {len(robot.actuator_suffixes)} cylinders: "
+                          "one per joint, hip and knee")
+    if not set(robot.front_legs) <= set(robot.leg_names) or len(robot.front_legs) != 2:
+        raise ConfigError(f"robot.front_legs {list(robot.front_legs)} must name two of "
+                          f"robot.leg_names {list(robot.leg_names)}")
+    for act in {id(k.actuator): k.actuator for k in robot.leg_kinds}.values():
+        for lo, hi, gmin, gmax in zip(act.stroke_min, act.stroke_max, act.geometric_min,
+                                      act.geometric_max):
+            if not gmin < lo < hi < gmax:
+                raise ConfigError(f"cylinder stroke [{lo}, {hi}] m must lie inside the "
+                                  f"geometric range ({gmin:.5f}, {gmax:.5f}) m of Eq. 42")
     if robot.body_mass <= 0 or robot.gravity <= 0:
         raise ConfigError("robot.body_mass and robot.gravity must be > 0")
+    hind = robot.hind_actuator or robot.actuator
     positive = {"robot.actuator.force_sensor_range": robot.actuator.force_sensor_range,
                 "robot.actuator.max_velocity": robot.actuator.max_velocity,
+                "robot.hind.actuator.force_sensor_range": hind.force_sensor_range,
+                "robot.hind.actuator.max_velocity": hind.max_velocity,
                 "robot.limits.max_joint_speed": (robot.limits.max_joint_speed,),
                 "robot.limits.min_swing_time": (robot.limits.min_swing_time,),
                 "robot.limits.min_swing_setpoints": (robot.limits.min_swing_setpoints,)}

@@ -63,6 +63,7 @@ class EnergyPrediction:
     gait: Gait
     support_model: str
     leg_names: tuple
+    reference_leg: str                    # the leg the paper's support model counts n_legs times
     joint_mechanical_energy: np.ndarray   # (..., n_legs, 2), J per cycle
     joint_friction_energy: np.ndarray     # (..., n_legs, 2), J per cycle
     leg_stance_energy: np.ndarray         # (..., n_legs), J per cycle
@@ -109,8 +110,9 @@ class EnergyPrediction:
         return self.leg_names.index(name)
 
     def as_dict(self) -> dict:
-        """Robot totals and the RF leg's share, for one gait (floats)."""
-        rf = self.leg("rf")
+        """Robot totals and the reference leg's share, for one gait (floats): the reference
+        leg's keys are named after it (``rf_total_energy_j`` for SCalf's RF leg)."""
+        rf, ref = self.leg(self.reference_leg), self.reference_leg
         out = {
             "support_model": self.support_model,
             **{k: float(v) for k, v in self.gait.as_dict().items()},
@@ -122,10 +124,11 @@ class EnergyPrediction:
             "velocity_m_s": float(self.velocity),
             "distance_per_cycle_m": float(self.distance),
             "cost_of_transport": float(self.cost_of_transport),
-            "rf_stance_energy_j": float(self.leg_stance_energy[..., rf]),
-            "rf_swing_energy_j": float(self.leg_swing_energy[..., rf]),
-            "rf_total_energy_j": float(self.leg_energy[..., rf]),
-            "rf_share": float(self.leg_energy[..., rf] / self.total_energy),
+            "reference_leg": ref,
+            f"{ref}_stance_energy_j": float(self.leg_stance_energy[..., rf]),
+            f"{ref}_swing_energy_j": float(self.leg_swing_energy[..., rf]),
+            f"{ref}_total_energy_j": float(self.leg_energy[..., rf]),
+            f"{ref}_share": float(self.leg_energy[..., rf] / self.total_energy),
             "legs": {n: {"stance_energy_j": float(self.leg_stance_energy[..., i]),
                          "swing_energy_j": float(self.leg_swing_energy[..., i]),
                          "total_energy_j": float(self.leg_energy[..., i])}
@@ -193,7 +196,7 @@ def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "pap
     for key in merged:
         merged[key] = np.where(bad.reshape(bad.shape + (1,) * (merged[key].ndim - bad.ndim)),
                                np.nan, merged[key])
-    rf = robot.leg_names.index("rf")
+    rf = robot.reference_index
     leg_stance, leg_swing = merged["leg_stance"], merged["leg_swing"]
     if support_model == "paper":
         n_legs = len(robot.leg_names)
@@ -213,6 +216,7 @@ def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "pap
     return EnergyPrediction(
         supply=supply_pred,
         gait=gait, support_model=support_model, leg_names=tuple(robot.leg_names),
+        reference_leg=robot.reference_leg,
         joint_mechanical_energy=merged["joint_mech"], joint_friction_energy=merged["joint_fric"],
         leg_stance_energy=leg_stance, leg_swing_energy=leg_swing,
         stance_energy=stance_e, swing_energy=swing_e,

@@ -1,4 +1,4 @@
-"""Planar leg kinematics of the RF leg model (paper Eq. 1-4), in the hip frame {O_h}.
+"""Planar leg kinematics of one leg (paper Eq. 1-4), in the hip frame {O_h}.
 
 All functions broadcast over any leading shape (time samples, gaits, legs).
 """
@@ -35,12 +35,15 @@ def reachable(leg: LegParameters, x, z) -> np.ndarray:
     return np.isfinite(xi) & (xi >= lo) & (xi <= hi) & (depth > 0)
 
 
-def inverse_kinematics(leg: LegParameters, x, z, *, check: bool = True
+def inverse_kinematics(leg: LegParameters, x, z, *, check: bool = True, knee: float = 1.0
                        ) -> Tuple[np.ndarray, np.ndarray]:
     """Joint angles (theta1, theta2) for a foot position (Eq. 2-3), rad.
 
-    The knee branch is theta2 in [0, pi] (Eq. 2). Points with -z - l0 <= 0 are outside the
-    model's workspace (the arctan of Eq. 2 would switch branch).
+    The knee branch is data: ``knee`` +1 is Eq. 2's theta2 in [0, pi] (the knee points forward,
+    SCalf's), -1 the mirror image theta2 in [-pi, 0] (the knee points backward), the same foot
+    position reached with the thigh turned the other way about the hip-to-foot line. Points
+    with -z - l0 <= 0 are outside the model's workspace (the arctan of Eq. 2 would switch
+    branch).
 
     Raises:
         UnreachableError: if ``check`` and any point is outside the workspace.
@@ -63,8 +66,8 @@ def inverse_kinematics(leg: LegParameters, x, z, *, check: bool = True
     cos_phi = np.clip((l1 ** 2 + xi ** 2 - l2 ** 2) / (2 * l1 * xi), -1.0, 1.0)
     cos_knee = np.clip((l1 ** 2 + l2 ** 2 - xi ** 2) / (2 * l1 * l2), -1.0, 1.0)
     phi = np.arccos(cos_phi)
-    theta1 = -phi - np.arctan2(x, depth)  # arctan(x / (-z - l0)) with depth > 0
-    theta2 = np.pi - np.arccos(cos_knee)
+    theta1 = -knee * phi - np.arctan2(x, depth)  # arctan(x / (-z - l0)) with depth > 0
+    theta2 = knee * (np.pi - np.arccos(cos_knee))
     return theta1, theta2
 
 
@@ -93,7 +96,8 @@ def jacobian_dot_qdot(leg: LegParameters, theta1, theta2, theta1_dot, theta2_dot
     return np.stack(np.broadcast_arrays(ax, az), axis=-1)
 
 
-def joint_motion(leg: LegParameters, position, velocity, acceleration, *, check: bool = True):
+def joint_motion(leg: LegParameters, position, velocity, acceleration, *, check: bool = True,
+                 knee: float = 1.0):
     """Joint angles, rates and accelerations for a foot motion (Eq. 2-4 and their derivatives).
 
     Args:
@@ -103,14 +107,15 @@ def joint_motion(leg: LegParameters, position, velocity, acceleration, *, check:
         ``(theta, theta_dot, theta_ddot, J)`` with shapes (..., 2), (..., 2), (..., 2),
         (..., 2, 2).
     """
-    theta, theta_dot, jac, inv = joint_rates(leg, position, velocity, check=check)
+    theta, theta_dot, jac, inv = joint_rates(leg, position, velocity, check=check, knee=knee)
     bias = jacobian_dot_qdot(leg, theta[..., 0], theta[..., 1], theta_dot[..., 0],
                              theta_dot[..., 1])
     theta_ddot = matvec(inv, np.asarray(acceleration, dtype=float) - bias)
     return theta, theta_dot, theta_ddot, jac
 
 
-def joint_rates(leg: LegParameters, position, velocity, *, check: bool = True):
+def joint_rates(leg: LegParameters, position, velocity, *, check: bool = True,
+                knee: float = 1.0):
     """Joint angles and rates for a foot position and velocity (Eq. 2-4), without the
     accelerations :func:`joint_motion` adds (the limits of :mod:`.limits` need none).
 
@@ -118,7 +123,8 @@ def joint_rates(leg: LegParameters, position, velocity, *, check: bool = True):
         ``(theta, theta_dot, J, J^-1)`` with shapes (..., 2), (..., 2), (..., 2, 2), (..., 2, 2).
     """
     position = np.asarray(position, dtype=float)
-    theta1, theta2 = inverse_kinematics(leg, position[..., 0], position[..., 1], check=check)
+    theta1, theta2 = inverse_kinematics(leg, position[..., 0], position[..., 1], check=check,
+                                        knee=knee)
     jac = jacobian(leg, theta1, theta2)
     inv = inverse_2x2(jac)
     theta_dot = matvec(inv, np.asarray(velocity, dtype=float))

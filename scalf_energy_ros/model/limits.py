@@ -86,20 +86,45 @@ def _feasibility(robot: RobotParameters, g: Gait, samples: int, rate: Optional[f
                             0.5 * beta, beta, 0.5 * (1.0 + beta)], axis=-1)
     expanded = Gait(*(np.asarray(v)[..., None] for v in g.as_dict().values()))
     motion = foot_motion(expanded, phase)
-    reach = kinematics.reachable(robot.leg, motion.x, motion.z).all(-1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        theta, theta_dot, _, _ = kinematics.joint_rates(robot.leg, motion.position,
-                                                        motion.velocity, check=False)
-        length = hydraulics.cylinder_lengths(robot.actuator, theta)
-        piston = hydraulics.moment_arm(robot.actuator, length) * np.abs(theta_dot)
-    stroke = hydraulics.length_in_range(robot.actuator, length).all(-1).all(-1)
-    speed = (np.abs(theta_dot) <= robot.limits.max_joint_speed).all(-1).all(-1)
-    velocity = (piston <= np.asarray(robot.actuator.max_velocity)).all(-1).all(-1)
+    reach = stroke = speed = velocity = True
+    for kind in _distinct(robot.leg_kinds):      # every leg walks the same foot trajectory
+        r, s, w, v = _kind_limits(robot, kind, motion)
+        reach, stroke, speed, velocity = reach & r, stroke & s, speed & w, velocity & v
     swing = swing_time_ok(robot, g, rate)
     ok = reach & stroke & swing & speed & velocity
     reason = np.select([~reach, ~stroke, ~swing, ~speed, ~velocity],
                        [UNREACHABLE, STROKE, SWING, SPEED, VELOCITY], OK).astype(object)
     return ok, reason
+
+
+def _distinct(kinds):
+    """The kinds of leg, each once, in leg order."""
+    seen = {}
+    for kind in kinds:
+        seen.setdefault(id(kind), kind)
+    return list(seen.values())
+
+
+def _kind_limits(robot: RobotParameters, kind, motion):
+    """(reachable, in stroke, joint speed ok, piston speed ok) over the last axis of a foot
+    motion, for legs of one kind (its links, its mounts, its knee's branch)."""
+    reach = kinematics.reachable(kind.leg, motion.x, motion.z).all(-1)
+    theta, theta_dot, length, piston = _kind_rates(kind, motion)
+    stroke = hydraulics.length_in_range(kind.actuator, length).all(-1).all(-1)
+    speed = (np.abs(theta_dot) <= robot.limits.max_joint_speed).all(-1).all(-1)
+    velocity = (piston <= np.asarray(kind.actuator.max_velocity)).all(-1).all(-1)
+    return reach, stroke, speed, velocity
+
+
+def _kind_rates(kind, motion):
+    """Joint angles and rates, cylinder lengths and piston speeds of a foot motion."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        theta, theta_dot, _, _ = kinematics.joint_rates(kind.leg, motion.position,
+                                                        motion.velocity, check=False,
+                                                        knee=kind.knee)
+        length = hydraulics.cylinder_lengths(kind.actuator, theta * kind.mirror)
+        piston = hydraulics.moment_arm(kind.actuator, length) * np.abs(theta_dot)
+    return theta, theta_dot, length, piston
 
 
 def force_within_limits(robot: RobotParameters, peak_pull, peak_push) -> np.ndarray:
@@ -137,14 +162,25 @@ def limit_error(robot: RobotParameters, values: tuple, reason: str, support_mode
             "(robot.hydraulics: supply pressure and areas)", parameter="step_length")
     samples = np.linspace(0.0, 1.0, FEASIBILITY_SAMPLES, endpoint=False)
     motion = foot_motion(one, samples)
+    kinds = _distinct(robot.leg_kinds)
+    column = {UNREACHABLE: 0, STROKE: 1, SPEED: 2, VELOCITY: 3}.get(reason)
+    kind = kinds[0]
+    if column is not None:          # the kind of leg that breaks it (the front one first)
+        key = Gait(*(np.asarray(v)[..., None] for v in one.as_dict().values()))
+        key_motion = foot_motion(key, np.concatenate([samples, [0.5 * one.duty_cycle,
+                                                                one.duty_cycle,
+                                                                0.5 * (1 + one.duty_cycle)]]))
+        kind = next((k for k in kinds
+                     if not bool(_kind_limits(robot, k, key_motion)[column])), kinds[0])
+    leg, act = kind.leg, kind.actuator
     if reason == UNREACHABLE:
-        bad = ~kinematics.reachable(robot.leg, motion.x, motion.z)
+        bad = ~kinematics.reachable(leg, motion.x, motion.z)
         i = int(np.flatnonzero(bad)[0]) if bad.any() else 0
-        reach = robot.leg.thigh_length + robot.leg.shank_length
+        reach = leg.thigh_length + leg.shank_length
         return UnreachableError(
             f"gait ({desc}) is unreachable: the foot at x={motion.x[i]:.3f} m, "
             f"z={motion.z[i]:.3f} m is "
-            f"{np.hypot(motion.x[i], motion.z[i] + robot.leg.hip_length):.3f} m "
+            f"{np.hypot(motion.x[i], motion.z[i] + leg.hip_length):.3f} m "
             f"from the hip, beyond the leg's reach of {reach:.3f} m "
             f"(standing_height + step geometry too large)", parameter="standing_height")
     if reason == SWING:
@@ -157,13 +193,10 @@ def limit_error(robot: RobotParameters, values: tuple, reason: str, support_mode
                     f"(robot.limits.min_swing_setpoints)")
         return GaitLimitError(f"gait ({desc}) has a swing of {swing:.4f} s, shorter than "
                               f"{need:.4f} s: {text}", parameter="duty_cycle")
-    with np.errstate(invalid="ignore", divide="ignore"):
-        theta, theta_dot, _, _ = kinematics.joint_rates(robot.leg, motion.position,
-                                                        motion.velocity, check=False)
-    length = hydraulics.cylinder_lengths(robot.actuator, theta)
+    theta, theta_dot, length, piston = _kind_rates(kind, motion)
     if reason == STROKE:
         try:
-            hydraulics.check_stroke(robot.actuator, length, what=f"gait ({desc})")
+            hydraulics.check_stroke(act, length, what=f"gait ({desc})")
         except StrokeLimitError as exc:
             return exc
         return StrokeLimitError(f"gait ({desc}) leaves the cylinder stroke")  # at a key phase
@@ -172,9 +205,8 @@ def limit_error(robot: RobotParameters, values: tuple, reason: str, support_mode
         return GaitLimitError(f"gait ({desc}) turns a joint at {w:.2f} rad/s, faster than "
                               f"max_joint_speed {robot.limits.max_joint_speed:g} rad/s "
                               "(robot.limits.max_joint_speed)", parameter="gait_cycle")
-    piston = np.abs(hydraulics.moment_arm(robot.actuator, length) * theta_dot)
-    j = int(np.nanargmax(np.nanmax(piston.reshape(-1, 2), 0) / np.asarray(robot.actuator.max_velocity)))
+    j = int(np.nanargmax(np.nanmax(piston.reshape(-1, 2), 0) / np.asarray(act.max_velocity)))
     return GaitLimitError(f"gait ({desc}) moves the {('hip', 'knee')[j]} piston at "
                           f"{np.nanmax(piston[..., j]):.3f} m/s, faster than its max_velocity "
-                          f"{robot.actuator.max_velocity[j]:g} m/s (robot.actuator.max_velocity)",
+                          f"{act.max_velocity[j]:g} m/s (robot.actuator.max_velocity)",
                           parameter="gait_cycle")

@@ -9,7 +9,7 @@ import dataclasses
 import functools
 import math
 from dataclasses import dataclass
-from typing import Tuple
+from typing import Optional, Tuple
 
 import numpy as np
 
@@ -121,6 +121,27 @@ class FrictionParameters:
         return kernels.friction_power_of(self.constants)
 
 
+KNEES = {"forward": 1.0, "backward": -1.0}   # where the knee points: Eq. 2's branch, its mirror
+
+
+@dataclass(frozen=True)
+class LegKind:
+    """What one leg is made of: links and masses, cylinder mounts, and which way its knee
+    bends (``knee`` +1: Eq. 2's branch theta2 in [0, pi], the knee pointing forward; -1: the
+    leg is the mirror image of that one about its hip's vertical: theta2 in [-pi, 0], the knee
+    pointing backward, and both cylinders mounted mirrored, so Eq. 36 and 42 hold for -theta)."""
+
+    leg: LegParameters
+    actuator: ActuatorGeometry
+    knee: float = 1.0
+
+    @functools.cached_property
+    def mirror(self) -> np.ndarray:
+        """[knee, knee]: the joint angles in the paper's convention are ``mirror * theta``,
+        and the signed moment arm is ``mirror * arm``."""
+        return np.array([self.knee, self.knee])
+
+
 @dataclass(frozen=True)
 class MotionLimits:
     """What a real trot may ask of the leg beyond the actuator's own limits (config
@@ -146,10 +167,44 @@ class RobotParameters:
     leg_names: Tuple[str, ...] = ("rf", "lf", "rh", "lh")
     front_legs: Tuple[str, ...] = ("rf", "lf")
     phase_offsets: Tuple[float, ...] = (0.0, 0.5, 0.5, 0.0)
+    reference_leg: str = "rf"        # the leg the paper's tables report (config robot.reference_leg)
     joint_names: Tuple[str, str] = ("hip_pitch", "knee_pitch")
     actuator_suffixes: Tuple[str, str] = ("hip_cylinder", "knee_cylinder")
     limits: MotionLimits = MotionLimits()
     hydraulics: SupplyParameters = SupplyParameters()
+    # hind legs that differ from the front ones (config robot.hind.*; None: as the front's)
+    hind_leg: Optional[LegParameters] = None
+    hind_actuator: Optional[ActuatorGeometry] = None
+    knees: Tuple[str, ...] = ()      # per leg, "forward" | "backward" (config robot.knees)
+
+    @functools.cached_property
+    def leg_kinds(self) -> Tuple[LegKind, ...]:
+        """Each leg's :class:`LegKind`, in ``leg_names`` order (legs of one kind share the
+        object: the model evaluates each kind once per call)."""
+        made: dict = {}
+        out = []
+        for i, name in enumerate(self.leg_names):
+            front = name in self.front_legs
+            leg = self.leg if front or self.hind_leg is None else self.hind_leg
+            act = self.actuator if front or self.hind_actuator is None else self.hind_actuator
+            knee = KNEES[self.knees[i]] if self.knees else 1.0
+            key = (front or (self.hind_leg is None and self.hind_actuator is None), knee)
+            out.append(made.setdefault(key, LegKind(leg, act, knee)))
+        return tuple(out)
+
+    @functools.cached_property
+    def uniform(self) -> bool:
+        """Whether every leg is of one kind (SCalf): the model then takes its one-kind path."""
+        return len(set(map(id, self.leg_kinds))) == 1
+
+    def kind_groups(self, legs=None):
+        """``[(kind, positions)]``: the legs ``legs`` (indices, default all) grouped by kind,
+        ``positions`` indexing into ``legs``."""
+        legs = list(range(len(self.leg_names))) if legs is None else list(legs)
+        groups: dict = {}
+        for pos, i in enumerate(legs):
+            groups.setdefault(id(self.leg_kinds[i]), (self.leg_kinds[i], []))[1].append(pos)
+        return [(kind, np.array(pos)) for kind, pos in groups.values()]
 
     @functools.cached_property
     def push_force_limit(self) -> np.ndarray:
@@ -167,6 +222,11 @@ class RobotParameters:
         """x of each leg's hip in the body frame {O_b}, m, in ``leg_names`` order."""
         return np.array([self.hip_offset_x if n in self.front_legs else -self.hip_offset_x
                          for n in self.leg_names])
+
+    @property
+    def reference_index(self) -> int:
+        """Index of :attr:`reference_leg` in ``leg_names``."""
+        return self.leg_names.index(self.reference_leg)
 
     @property
     def joint_names_full(self) -> Tuple[str, ...]:

@@ -54,14 +54,17 @@ def support_state(robot: RobotParameters, gait: Gait, cycle_phase, support_model
     """
     validate_gait(gait)
     validate_support_model(support_model)
-    leg = robot.leg
     g2 = _expand(gait, 2)                       # fields (G..., 1, 1)
     phases = leg_phases(robot.phase_offsets, cycle_phase)   # (..., N, n_legs)
     motion = foot_motion(g2, phases)
     if check:
-        ok = kinematics.reachable(leg, motion.x, motion.z)
+        ok = np.ones(np.shape(motion.x), dtype=bool)
+        for kind, legs in robot.kind_groups():
+            ok[..., legs] = kinematics.reachable(kind.leg, motion.x[..., legs],
+                                                 motion.z[..., legs])
         if not np.all(ok):
             bad = np.argwhere(~ok)[0]
+            leg = robot.leg_kinds[int(bad[-1])].leg
             raise UnreachableError(
                 f"gait is unreachable: foot at x={motion.x[tuple(bad)]:.4f} m, "
                 f"z={motion.z[tuple(bad)]:.4f} m lies outside the leg's workspace "
@@ -81,19 +84,43 @@ def select_legs(motion: FootMotion, force: np.ndarray, legs):
             force[..., legs, :])
 
 
-def leg_state(robot: RobotParameters, motion: FootMotion, force: np.ndarray) -> RobotState:
-    """IK, inverse dynamics with the foot forces, and the cylinders for given foot motions."""
-    leg = robot.leg
-    theta, theta_dot, theta_ddot, jac = kinematics.joint_motion(
-        leg, motion.position, motion.velocity, motion.acceleration, check=False)
-    torque = dynamics.joint_torques(leg, theta, theta_dot, theta_ddot, robot.gravity,
-                                    jac=jac, foot_force=force)
-    act = robot.actuator
-    length = hydraulics.cylinder_lengths(act, theta)
-    arm = hydraulics.moment_arm(act, length)
+def leg_state(robot: RobotParameters, motion: FootMotion, force: np.ndarray,
+              legs=None) -> RobotState:
+    """IK, inverse dynamics with the foot forces, and the cylinders for given foot motions of
+    the legs ``legs`` (indices; default all), each leg by its own kind (:mod:`.legs`)."""
+    groups = robot.kind_groups(legs)
+    if len(groups) == 1:
+        parts = _kind_state(robot, groups[0][0], motion.position, motion.velocity,
+                            motion.acceleration, force)
+    else:
+        position, velocity, acceleration = motion.position, motion.velocity, motion.acceleration
+        shape = np.broadcast_shapes(position.shape, np.shape(force))
+        parts = tuple(np.empty(shape) for _ in range(6))
+        for kind, pos in groups:
+            one = _kind_state(robot, kind, position[..., pos, :], velocity[..., pos, :],
+                              acceleration[..., pos, :], np.asarray(force)[..., pos, :])
+            for whole, piece in zip(parts, one):
+                whole[..., pos, :] = piece
+    theta, theta_dot, theta_ddot, torque, length, arm = parts
     return RobotState(motion=motion, theta=theta, theta_dot=theta_dot, theta_ddot=theta_ddot,
                       foot_force=force, torque=torque, cylinder_length=length,
                       cylinder_velocity=-arm * theta_dot, cylinder_force=torque / arm)
+
+
+def _kind_state(robot: RobotParameters, kind, position, velocity, acceleration, force):
+    """(theta, theta_dot, theta_ddot, torque, cylinder length, signed moment arm) of legs of
+    one kind: Eq. 1-4 on its knee's branch, Eq. 5-16, Eq. 36 and 44 on its mounts."""
+    theta, theta_dot, theta_ddot, jac = kinematics.joint_motion(
+        kind.leg, position, velocity, acceleration, check=False, knee=kind.knee)
+    torque = dynamics.joint_torques(kind.leg, theta, theta_dot, theta_ddot, robot.gravity,
+                                    jac=jac, foot_force=force)
+    if kind.knee == 1.0:
+        length = hydraulics.cylinder_lengths(kind.actuator, theta)
+        arm = hydraulics.moment_arm(kind.actuator, length)
+    else:
+        length = hydraulics.cylinder_lengths(kind.actuator, theta * kind.mirror)
+        arm = hydraulics.moment_arm(kind.actuator, length) * kind.mirror
+    return theta, theta_dot, theta_ddot, torque, length, arm
 
 
 def robot_state(robot: RobotParameters, gait: Gait, cycle_phase, support_model: str = "paper",
@@ -115,4 +142,4 @@ def robot_state(robot: RobotParameters, gait: Gait, cycle_phase, support_model: 
     motion, force = support_state(robot, gait, cycle_phase, support_model, check=check)
     if legs is not None:
         motion, force = select_legs(motion, force, legs)
-    return leg_state(robot, motion, force)
+    return leg_state(robot, motion, force, legs)

@@ -197,26 +197,26 @@ class SampleRules:
                  ) -> None:
         self.robot = robot
         self.config = config
-        act = robot.actuator
+        from . import hydraulics, legs
         n_legs = len(robot.leg_names)
-        lo = act.stroke_min if config.check_stroke else act.geometric_min
-        hi = act.stroke_max if config.check_stroke else act.geometric_max
         self.shape = (n_legs, 2)
-        self.length_lo = np.asarray(lo, dtype=float)        # per joint (2,)
-        self.length_hi = np.asarray(hi, dtype=float)
-        self.force_max = np.asarray(act.force_sensor_range, dtype=float)
+        # per actuator (n_legs, 2): each leg's cylinders by its kind
+        self.length_lo, self.length_hi = legs.stroke_bounds(robot, stroke=config.check_stroke)
+        self.force_max = np.stack([np.asarray(k.actuator.force_sensor_range, dtype=float)
+                                   for k in robot.leg_kinds])
         # flat (leg-major) bounds for the float form
-        self._lo = [float(self.length_lo[i % 2]) for i in range(2 * n_legs)]
-        self._hi = [float(self.length_hi[i % 2]) for i in range(2 * n_legs)]
-        self._fmax = [float(self.force_max[i % 2]) for i in range(2 * n_legs)]
+        self._lo = self.length_lo.ravel().tolist()
+        self._hi = self.length_hi.ravel().tolist()
+        self._fmax = self.force_max.ravel().tolist()
         self._fmin = [-f for f in self._fmax]
         # JointState: the largest torque a cylinder's reading can stand for at the joint (the
         # largest moment arm over the stroke times the full scale), and the joint speed limit
-        from . import hydraulics
-        c = np.linspace(act.stroke_min, act.stroke_max, 257)
-        self.torque_max = hydraulics.moment_arm(act, c).max(0) * self.force_max
+        self.torque_max = np.stack([
+            hydraulics.moment_arm(k.actuator, np.linspace(k.actuator.stroke_min,
+                                                          k.actuator.stroke_max, 257)).max(0)
+            for k in robot.leg_kinds]) * self.force_max
         self.speed_max = float(robot.limits.max_joint_speed)
-        self._tmax = [float(self.torque_max[i % 2]) for i in range(2 * n_legs)]
+        self._tmax = self.torque_max.ravel().tolist()
 
     def clock(self) -> SensorClock:
         """A fresh time rule for one sample stream."""

@@ -23,7 +23,7 @@ from typing import Optional
 
 import numpy as np
 
-from . import hydraulics
+from . import hydraulics, legs
 from .params import RobotParameters
 from .rules import (REJECT_NONFINITE, REJECT_RANGE, REJECT_TIME,  # noqa: F401 (re-exported)
                     SampleRules, SensorClock, SensorPathConfig, count_reasons)
@@ -191,10 +191,10 @@ class SensorEstimate:
 
 def estimate(robot: RobotParameters, t, length, force, seg, k: int) -> SensorEstimate:
     """theta, theta_dot, tau, x_p', powers for valid samples (Eq. 42-44, 34, 35)."""
-    act = robot.actuator
     length = np.asarray(length, dtype=float)
-    theta = hydraulics.joint_angles_in_range(act, length)      # validated samples only
-    torque = hydraulics.joint_torque_in_range(act, length, force)
+    with np.errstate(invalid="ignore", divide="ignore"):       # validated samples only
+        theta = legs.joint_angles(robot, length, in_range=True)
+        torque = np.asarray(force, dtype=float) * legs.signed_moment_arm(robot, length)
     slopes = local_slope(t, np.stack([theta, length], axis=1), seg, k)
     theta_dot, cyl_vel = slopes[:, 0], slopes[:, 1]
     mech, fric = sample_powers(robot, torque, theta_dot, cyl_vel)

@@ -22,6 +22,13 @@ from .rules import SampleRules, SensorPathConfig
 from .sensors import slope_coefficients_row
 
 _M = kernels.MATH
+
+
+def _signed(kernel, sign: float):
+    """``kernel``, or its negative for a mirrored knee's angle and moment arm."""
+    if sign == 1.0:
+        return kernel
+    return lambda c: -kernel(c)
 _isfinite = math.isfinite
 
 
@@ -78,13 +85,16 @@ class StreamingSensorPath:
         self.rules = SampleRules(robot, config)
         self.clock = self.rules.clock()
         self.k = int(config.derivative_half_window)
-        act = robot.actuator
         self.shape = (len(robot.leg_names), 2)
         n = self.shape[0] * 2
         self.size = n
-        # the kernels bound to each actuator's constants, on floats
-        self._theta = [kernels.joint_angle_of(act.joint_constants[i % 2], _M) for i in range(n)]
-        self._arm = [kernels.moment_arm_of(act.joint_constants[i % 2], _M) for i in range(n)]
+        # the kernels bound to each actuator's constants (its leg's kind), on floats; a
+        # mirrored knee reads its angle and moment arm with the opposite sign
+        kinds = [robot.leg_kinds[i // 2] for i in range(n)]
+        self._theta = [_signed(kernels.joint_angle_of(k.actuator.joint_constants[i % 2], _M),
+                               float(k.mirror[i % 2])) for i, k in enumerate(kinds)]
+        self._arm = [_signed(kernels.moment_arm_of(k.actuator.joint_constants[i % 2], _M),
+                             float(k.mirror[i % 2])) for i, k in enumerate(kinds)]
         self._friction = kernels.friction_power_of(robot.friction.constants, _M)
         self._all_inside = [True] * (2 * self.k + 1)
         # recent accepted samples: (t, segment, seq, theta, theta + length, torque), floats

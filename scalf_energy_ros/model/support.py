@@ -89,12 +89,14 @@ def equivalent_legs(robot: RobotParameters):
     """Map each leg to a representative leg with the same energy per cycle.
 
     In a trot, LF repeats RF half a cycle later and RH repeats LH: their hips have the same
-    x, their phase offsets differ by half a cycle, and their diagonal partners do the same. The
+    x, their phase offsets differ by half a cycle, they are legs of one kind (links, mounts,
+    knee), and their diagonal partners do the same. The
     support forces are symmetric under that exchange for both support models, so the energy per
     cycle is equal. Returns ``(representatives, mapping)``: leg indices to evaluate and, for
     every leg, the index into ``representatives`` whose energy it shares.
     """
     hip_x = robot.hip_x
+    kinds = robot.leg_kinds
     offsets = np.mod(np.asarray(robot.phase_offsets, dtype=float), 1.0)
     partner = {}
     for i, j in trot_pairs(robot):
@@ -104,7 +106,8 @@ def equivalent_legs(robot: RobotParameters):
         for k, r in enumerate(reps):
             half = np.isclose(np.mod(offsets[i] - offsets[r], 1.0), 0.5)
             if (half and np.isclose(hip_x[i], hip_x[r])
-                    and np.isclose(hip_x[partner[i]], hip_x[partner[r]])):
+                    and np.isclose(hip_x[partner[i]], hip_x[partner[r]])
+                    and kinds[i] is kinds[r] and kinds[partner[i]] is kinds[partner[r]]):
                 mapping.append(k)
                 break
         else:

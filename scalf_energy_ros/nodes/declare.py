@@ -120,10 +120,14 @@ def declare_robot_parameters(node: Node, defaults: Dict[str, object]) -> RobotPa
 
 def declare_constants(node: Node, defaults: Dict[str, object], prefix: str) -> Dict[str, object]:
     """Declare every config parameter under ``prefix`` read-only; their values as the node has
-    them (``--params-file`` overrides the installed config)."""
-    names = sorted(k for k in defaults if k.startswith(prefix))
+    them (``--params-file`` overrides the installed config, and may add what the installed one
+    leaves out: a robot's ``robot.hind.*`` or ``robot.knees``)."""
+    given = {name: p.value for name, p in getattr(node, "_parameter_overrides", {}).items()
+             if name.startswith(prefix) and name not in defaults}
+    values = {**defaults, **given}
+    names = sorted(k for k in values if k.startswith(prefix))
     for name in names:
-        node.declare_parameter(name, defaults[name],
+        node.declare_parameter(name, values[name],
                                describe(f"constant (config/scalf.yaml): {name}",
                                         read_only=True, dynamic=True))
     return {n: node.get_parameter(n).value for n in names}

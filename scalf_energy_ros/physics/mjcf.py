@@ -25,7 +25,7 @@ from typing import Tuple
 
 import numpy as np
 
-from ..model.params import RobotParameters
+from ..model.params import LegKind, RobotParameters
 from .params import PhysicsParameters
 
 # Direction of angle phi in the sagittal plane: R_y(phi) (0, 0, -1) = (-sin phi, 0, -cos phi).
@@ -40,16 +40,18 @@ def _fmt(values) -> str:
     return " ".join(repr(float(v)) for v in np.ravel(values))
 
 
-def mount_directions(robot: RobotParameters) -> Tuple[Tuple[float, float], Tuple[float, float]]:
-    """(parent, child) mount angles of the hip and knee cylinders, rad.
+def mount_directions(kind: LegKind) -> Tuple[Tuple[float, float], Tuple[float, float]]:
+    """(parent, child) mount angles of the hip and knee cylinders of a kind of leg, rad.
 
     The angle between the two mounts seen from the joint is parent - child - theta, which is
     Eq. 36's alpha when parent - child = pi/2 - (e1 + e2) (hip) and pi - (e3 - e4) (knee). The
     hip cylinder's rod end is on the thigh along the link (child 0); the knee cylinder's base is
-    on the thigh along the link towards the hip (parent pi).
+    on the thigh along the link towards the hip (parent pi). A leg whose knee bends backward is
+    the mirror image: every mount angle negated, so the angle is Eq. 36's alpha of -theta.
     """
-    k_hip, k_knee = (float(v) for v in robot.actuator.angle_offsets)
-    return (math.pi / 2 - k_hip, 0.0), (math.pi, k_knee)
+    k_hip, k_knee = (float(v) for v in kind.actuator.angle_offsets)
+    s = kind.knee
+    return (s * (math.pi / 2 - k_hip), 0.0), (s * math.pi, s * k_knee)
 
 
 def leg_side(physics: PhysicsParameters, leg: str) -> float:
@@ -88,8 +90,8 @@ def _link(parent, name: str, pos, joint: str, mass: float, com_distance: float,
 
 def build_mjcf(robot: RobotParameters, physics: PhysicsParameters, *,
                standing: float = 0.6) -> str:
-    """The MJCF text of SCalf on its rig (or free), trunk at the height of ``standing`` = H0."""
-    leg, act = robot.leg, robot.actuator
+    """The MJCF text of the robot on its rig (or free), trunk at the height of ``standing`` =
+    H0; every leg by its own kind (links, masses, mounts, knee)."""
     root = ET.Element("mujoco", model="scalf")
     ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
     ET.SubElement(root, "option", timestep=repr(physics.timestep), gravity=f"0 0 {-robot.gravity!r}",
@@ -115,10 +117,11 @@ def build_mjcf(robot: RobotParameters, physics: PhysicsParameters, *,
                   size=_fmt(np.asarray(physics.body_size) / 2), contype="1", conaffinity="0",
                   solref=solref)
     ET.SubElement(trunk, "site", name="imu", pos="0 0 0")
-    (hip_parent, hip_child), (knee_parent, knee_child) = mount_directions(robot)
     tendon = ET.SubElement(root, "tendon")
     actuator = ET.SubElement(root, "actuator")
-    for name, hip_x in zip(robot.leg_names, robot.hip_x):
+    for name, hip_x, kind in zip(robot.leg_names, robot.hip_x, robot.leg_kinds):
+        leg, act = kind.leg, kind.actuator
+        (hip_parent, hip_child), (knee_parent, knee_child) = mount_directions(kind)
         y = leg_side(physics, name) * physics.hip_offset_y
         hip_axis = np.array([hip_x, y, robot.hip_offset_z - leg.hip_length])
         hip_cyl, knee_cyl = (f"{name}_{s}" for s in robot.actuator_suffixes)

@@ -72,12 +72,13 @@ def _supply(s: dict, pred: dict) -> dict:
             "samples_beyond_supply": s.get("samples_beyond_supply")}
 
 
-def leg_power(robot: RobotParameters, run: TwinRun, leg: str = "rf", cycles: int = 5):
+def leg_power(robot: RobotParameters, run: TwinRun, leg: Optional[str] = None,
+              cycles: int = 5):
     """(t, measured power, model power) of one leg over the last ``cycles`` cycles, W.
 
     Measured: the sensor path (Eq. 42-44, 34, 35) on the twin's cylinder samples; model: the
     model's joint power along the same gait at the same times."""
-    i = list(robot.leg_names).index(leg)
+    i = list(robot.leg_names).index(leg or robot.reference_leg)
     span = cycles * run.gait.gait_cycle
     sel = run.t >= max(run.t[-1] - span, 0.0)
     batch = process_batch(robot, run.t[sel], run.length[sel], run.force[sel])
@@ -89,11 +90,12 @@ def leg_power(robot: RobotParameters, run: TwinRun, leg: str = "rf", cycles: int
 
 
 def plot_leg_power(robot: RobotParameters, run: TwinRun, path: pathlib.Path,
-                   leg: str = "rf", summary: Optional[dict] = None) -> None:
+                   leg: Optional[str] = None, summary: Optional[dict] = None) -> None:
     """A figure like the paper's Fig. 12: measured and model power of one leg over 5 cycles."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    leg = leg or robot.reference_leg
     t, measured, model = leg_power(robot, run, leg)
     fig, ax = plt.subplots(figsize=(8, 3.8), dpi=110)
     ax.plot(t - t[0], measured, "-", lw=1.0, label=f"{leg.upper()} measured (physics twin)")

@@ -15,7 +15,7 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
-from ..model import hydraulics
+from ..model import legs
 from ..model.params import RobotParameters
 from .controller import JointCommand, JointController, SetpointBuffer, finite_command
 from .mjcf import build_mjcf
@@ -65,10 +65,11 @@ class BodyState:
 
 
 def joint_limits(robot: RobotParameters) -> np.ndarray:
-    """(2, 2) [[hip min, hip max], [knee min, knee max]] joint angles the strokes allow (Eq. 42)."""
-    act = robot.actuator
-    ends = hydraulics.joint_angles(act, np.array([act.stroke_min, act.stroke_max]))
-    return np.sort(ends, axis=0).T
+    """(n_legs, 2, 2): per leg [[hip min, hip max], [knee min, knee max]], the joint angles its
+    cylinders' strokes allow (Eq. 42, the knee's direction included)."""
+    lo, hi = legs.stroke_bounds(robot)
+    ends = legs.joint_angles(robot, np.stack([lo, hi]))        # (2 ends, n_legs, 2)
+    return np.moveaxis(np.sort(ends, axis=0), 0, -1)
 
 
 def command_problem(robot: RobotParameters, cmd: JointCommand) -> Optional[str]:
@@ -76,14 +77,14 @@ def command_problem(robot: RobotParameters, cmd: JointCommand) -> Optional[str]:
     if not finite_command(cmd):
         return "non-finite setpoint"
     lim = joint_limits(robot)
-    if np.any(cmd.position < lim[:, 0]) or np.any(cmd.position > lim[:, 1]):
+    if np.any(cmd.position < lim[..., 0]) or np.any(cmd.position > lim[..., 1]):
         return "setpoint outside the joint range of the strokes"
     if np.any(np.abs(cmd.velocity) > robot.limits.max_joint_speed):
         return "setpoint joint speed above max_joint_speed"
     # a cylinder's moment arm (its line's distance from the joint) is at most min(a_i, b_i)
-    act = robot.actuator
     strongest = np.maximum(robot.push_force_limit, robot.pull_force_limit)
-    if np.any(np.abs(cmd.effort) > strongest * np.minimum(act.a, act.b)):
+    arm = np.stack([np.minimum(k.actuator.a, k.actuator.b) for k in robot.leg_kinds])
+    if np.any(np.abs(cmd.effort) > strongest * arm):
         return "feed-forward torque beyond what the cylinders can give"
     return None
 

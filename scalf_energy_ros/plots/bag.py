@@ -18,7 +18,7 @@ def plot_bag(result, robot, out: pathlib.Path, stem: str, seconds: float = 2.0) 
         t = s["t"]
         sel = t >= t[-1] - seconds
         t, theta, torque, power = t[sel], s["theta"][sel], s["torque"][sel], s["power"][sel]
-        rf = list(robot.leg_names).index("rf")
+        rf, ref = robot.reference_index, robot.reference_leg
         model = None
         if acc is not None and acc.schedule is not None:
             state = acc.schedule.state_at(t)
@@ -34,9 +34,9 @@ def plot_bag(result, robot, out: pathlib.Path, stem: str, seconds: float = 2.0) 
             if model is not None:
                 axes[0].plot(rel, model[0][:, j], "--", lw=1, label=f"{labels[j]} (model)")
                 axes[1].plot(rel, model[1][:, j], "--", lw=1, label=f"{labels[j]} (model)")
-        axes[2].plot(rel, power[:, 2 * rf:2 * rf + 2].sum(-1), lw=1.2, label="RF leg (sensors)")
+        axes[2].plot(rel, power[:, 2 * rf:2 * rf + 2].sum(-1), lw=1.2, label=f"{ref.upper()} leg (sensors)")
         if model is not None:
-            axes[2].plot(rel, model[2], "--", lw=1, label="RF leg (model)")
+            axes[2].plot(rel, model[2], "--", lw=1, label=f"{ref.upper()} leg (model)")
         axes[0].set_ylabel("joint angle (rad)")
         axes[1].set_ylabel("joint torque (N m)")
         axes[2].set_ylabel("leg power (W)")
@@ -44,9 +44,9 @@ def plot_bag(result, robot, out: pathlib.Path, stem: str, seconds: float = 2.0) 
         for ax in axes:
             ax.grid(alpha=0.3)
             ax.legend(fontsize=7, loc="upper right", ncol=2)
-        axes[0].set_title("RF leg: joint angles, torques and power (cf. the paper's Figs. 10-12)")
+        axes[0].set_title(f"{ref.upper()} leg: joint angles, torques and power (cf. the paper's Figs. 10-12)")
         fig.tight_layout()
-        path = out / f"{stem}_rf_leg.png"
+        path = out / f"{stem}_{ref}_leg.png"
         fig.savefig(path)
         plt.close(fig)
         figures["RF leg: angles, torques, power"] = path.name

@@ -6,9 +6,6 @@ import pathlib
 import matplotlib.pyplot as plt
 import numpy as np
 
-LEGS = ("rf", "lf", "rh", "lh")
-
-
 def cost_axis_limits(cost, predicted):
     """The energy-cost panel's y-range: the measured values (1st to 99th percentile: a start-up
     spike does not squeeze the rest) and the model's, 10 % beyond; None when there is nothing.
@@ -25,7 +22,7 @@ def cost_axis_limits(cost, predicted):
     return 0.9 * lo, 1.1 * hi
 
 
-def plot_demo_trace(trace, path: pathlib.Path, leg_names=LEGS) -> None:
+def plot_demo_trace(trace, path: pathlib.Path, leg_names) -> None:
     """Every /scalf/energy message: total and per-leg power, measured vs model energy cost at
     the joints and, when the rows carry it, at the pump.
 

@@ -77,11 +77,11 @@ def beta04_rows(robot: RobotParameters, gait: Gait, samples: int = REPRODUCE_SAM
 
 def sec51_rows(robot: RobotParameters, gait: Gait, samples: int = REPRODUCE_SAMPLES
                ) -> List[Row]:
-    """Sec. 5.1: the RF leg over five cycles; model and the sensor path at 80 Hz."""
+    """Sec. 5.1: the reference (RF) leg over five cycles; model and the sensor path at 80 Hz."""
     ref = paper_data.SEC51
     cycles = ref["cycles"]
     pred = predict_energy(robot, gait, "paper", samples_per_cycle=samples)
-    rf = pred.leg("rf")
+    rf = pred.leg(robot.reference_leg)
     energy = cycles * float(pred.leg_energy[rf])
     rows = [Row("Sec. 5.1", "rf_energy_5_cycles_j", cycles, ref["simulation_energy_j"], energy),
             Row("Sec. 5.1", "rf_mean_power_w", cycles, ref["simulation_mean_power_w"],
