@@ -1,6 +1,7 @@
 # scalf_energy_ros: set-up, demo and tests from nothing.
 #   make demo   set up (if needed) and run the simulated SCalf demo
 #   make test   set up (if needed) and run the whole test suite
+#   make check  the fast lane: no DDS, no Dask, no twin walks (under a minute)
 # Set-up is idempotent and incremental: every step is a stamp file that depends on its inputs.
 
 PYTHON   ?= python3.11
@@ -18,7 +19,7 @@ PKG_SOURCES := setup.py setup.cfg package.xml resource/scalf_energy_ros \
                $(wildcard msg_defs/msg/*.msg)
 MSG_SOURCES := msg_defs/CMakeLists.txt msg_defs/package.xml $(wildcard msg_defs/msg/*.msg)
 
-.PHONY: setup demo test coverage bench docs clean distclean
+.PHONY: setup demo test check coverage bench docs clean distclean
 
 setup: $(STAMPS)/package
 
@@ -51,14 +52,23 @@ $(STAMPS)/package: $(STAMPS)/msgs $(PKG_SOURCES)
 demo: setup
 	$(VENV)/bin/scalf-energy demo --out out/demo
 
-# the suite runs under coverage (branches of scalf_energy_ros in this process; nodes and CLI
-# runs in child processes are not traced); the report (build/coverage.txt, 'make coverage') is
-# information, not a gate, and pytest's summary stays the last line of the output
+# the suite runs on TEST_WORKERS pytest-xdist workers (a DDS domain block each, a test file's
+# tests on one worker, so a module's twin or bag is built once), under coverage of
+# scalf_energy_ros in the test processes (nodes and CLI runs in child processes are not traced);
+# the report (build/coverage.txt, 'make coverage') is information, not a gate, and pytest's
+# summary stays the last line of the output
+TEST_WORKERS ?= 3
 test: setup
-	$(PY) -m coverage run --branch --source=scalf_energy_ros --data-file=$(BUILD)/.coverage \
-	    -m pytest $(PYTEST_ARGS)
-	-@$(PY) -m coverage report --data-file=$(BUILD)/.coverage --sort=cover \
+	COVERAGE_FILE=$(BUILD)/.coverage $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile \
+	    --cov=scalf_energy_ros --cov-branch --cov-report= $(PYTEST_ARGS)
+	-@COVERAGE_FILE=$(BUILD)/.coverage $(PY) -m coverage report --sort=cover \
 	    > $(BUILD)/coverage.txt 2>&1
+
+# the fast lane: the model, the sensor path, bags, the CLI's quick paths, no DDS (a test that
+# asks for a domain fails here), no Dask, no twin walks, nothing over two seconds
+check: setup
+	SCALF_FAST_LANE=1 $(PY) -m pytest -n 2 -m "not ros and not slow" -p no:cacheprovider \
+	    $(PYTEST_ARGS)
 
 docs: setup                   # the docs' figures and examples, regenerated from the package
 	$(PY) tools/make_docs.py

@@ -54,7 +54,11 @@ atexit.register(lambda: [os.unlink(p) for p in _LOGS if os.path.exists(p)])
 
 def next_domain() -> int:
     """A domain id for one test: ROS_DOMAIN_ID when it is set (every test on it, one after the
-    other), else the next of this process's block of 1..101 from a per-run base."""
+    other), else the next of this process's block of 1..101 from a per-run base. In the fast
+    lane (``make check``, SCALF_FAST_LANE=1) a test that asks for one fails: it belongs to the
+    ``ros`` marker."""
+    if os.environ.get("SCALF_FAST_LANE"):
+        pytest.fail("a DDS test in the fast lane: mark it 'ros'")
     if _FIXED:
         return int(_FIXED)
     return _OWN[(_BASE + next(_COUNTER)) % len(_OWN)]

@@ -37,6 +37,7 @@ def plain(tmp_path_factory, robot, gait):
 
 @pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
 @pytest.mark.parametrize("mode", ["message", "file"])
+@pytest.mark.slow
 def test_rosbag2_zstd_compressed_bags(tmp_path, plain, storage, mode):
     src, expected = plain
     dst = tmp_path / f"{storage}_{mode}"
@@ -53,6 +54,7 @@ def test_rosbag2_zstd_compressed_bags(tmp_path, plain, storage, mode):
     assert got["whole_cycles"] == expected["whole_cycles"] and got["whole_cycles"] > 0
 
 
+@pytest.mark.slow
 def test_file_compressed_bomb_is_bounded(tmp_path, plain):
     """A 60 kB .mcap.zstd that would decompress to 4 GiB: stopped at 200x its size."""
     import zstandard

@@ -83,6 +83,7 @@ def test_reader_needs_no_ros(mcap_bag):
     assert json.loads(r.stdout)["summary"]["samples_used"] > 1000
 
 
+@pytest.mark.slow
 def test_cli_reports_and_plots(tmp_path, mcap_bag, capsys):
     other = tmp_path / "beta04"
     from scalf_energy_ros.model.config import load_config

@@ -90,6 +90,7 @@ def test_bad_config_file(tmp_path, capsys):
     assert "cannot read config" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_reproduce_json_and_report(tmp_path):
     r = run_cli("reproduce", "--json", "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr

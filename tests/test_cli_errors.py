@@ -83,6 +83,7 @@ def test_one_error_line(files, capsys, args, words):
     assert words in errors[0], errors[0]
 
 
+@pytest.mark.slow
 def test_full_disk_is_one_error_line(files, tmp_path):
     """A disk that fills up while the report is written (RLIMIT_FSIZE: writes fail EFBIG)."""
     def small_disk():

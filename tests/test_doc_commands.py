@@ -115,6 +115,7 @@ def doc_bag(tmp_path_factory, robot, gait):
 
 
 @pytest.mark.parametrize("command", RUNNABLE)
+@pytest.mark.slow
 def test_documented_command_runs(command, doc_bag, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     argv = shlex.split(command.format(bag=doc_bag, tmp=tmp_path))

@@ -47,6 +47,7 @@ def _same_rows(a, b, what, rel=1e-6):
                 assert ra[k] == rb[k], (what, k)
 
 
+@pytest.mark.slow
 def test_the_reproduction_report_is_current(fresh):
     _same_numbers((DOCS / "figures" / "report.md").read_text(),
                   (fresh / "figures" / "report.md").read_text(), "docs/figures/report.md")

@@ -91,6 +91,7 @@ def _interrupt_when(args, ready):
     return interrupt_when(CLI + args, lambda proc: ready(psutil.Process(proc.pid)))
 
 
+@pytest.mark.slow
 def test_ctrl_c_in_optimize_prints_the_best_so_far():
     """After some generations (10 s of CPU: imports take ~2), the best gait so far, said to be
     that and not the optimum, exit 130."""
@@ -100,6 +101,7 @@ def test_ctrl_c_in_optimize_prints_the_best_so_far():
     assert "E_cost J/m" in out and "interrupted after" in err and "best found so far" in err
 
 
+@pytest.mark.slow
 def test_ctrl_c_in_analyze_reports_the_bags_that_finished(tmp_path, robot, gait):
     """A short bag, then four long ones (hard links of one: seconds of work); Ctrl-C once a
     long one is open: the bags finished so far are reported and written, exit 130."""
@@ -131,6 +133,7 @@ def test_ctrl_c_in_analyze_reports_the_bags_that_finished(tmp_path, robot, gait)
     assert "Traceback" not in err
 
 
+@pytest.mark.slow
 def test_ctrl_c_in_simulate_leaves_no_half_bag(tmp_path):
     out = tmp_path / "sim"
     # Ctrl-C while the twin walks (after 6 s of CPU: the imports take ~2)

@@ -13,6 +13,7 @@ import time
 import pytest
 
 pytest.importorskip("distributed")
+pytestmark = pytest.mark.slow            # local Dask clusters: not in the fast lane
 pq = pytest.importorskip("pyarrow.parquet")
 
 from proc_helpers import stop_all

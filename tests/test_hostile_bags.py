@@ -89,6 +89,7 @@ def _bomb_chunk(usize: int) -> bytes:
     return b"\x06" + struct.pack("<Q", len(body)) + body
 
 
+@pytest.mark.slow
 def test_zstd_decompression_bomb(tmp_path, mcap_bag):
     src = next(mcap_bag.glob("*.mcap")).read_bytes()
     bomb = _bomb_chunk(1 << 30)

@@ -145,6 +145,7 @@ def test_cylinder_is_between_its_mounts_at_distances_a_and_b(built):
 
 
 @pytest.mark.parametrize("beta", [0.5, 0.4])
+@pytest.mark.slow
 def test_rig_walks_60_s_without_falling(robot, gait, physics, beta):
     g = gait.replace(duty_cycle=beta)
     run = run_twin(robot, physics, g, "paper", 60.0)
@@ -163,6 +164,7 @@ def test_rig_walks_60_s_without_falling(robot, gait, physics, beta):
     assert abs(v / physical - 1.0) < 0.10
 
 
+@pytest.mark.slow
 def test_free_base_falls_sideways_in_open_loop(robot, gait, physics):
     """An open-loop trot has nothing against roll: the free base goes over within seconds
     (how long is reported; docs/physics.md)."""
@@ -172,6 +174,7 @@ def test_free_base_falls_sideways_in_open_loop(robot, gait, physics):
     assert 0.2 < run.fall_time < 10.0
 
 
+@pytest.mark.slow
 def test_same_seed_same_energy(robot, gait, physics, tmp_path):
     from scalf_energy_ros.physics.recording import write_run_bag
     from scalf_energy_ros.physics.report import summarize
@@ -188,6 +191,7 @@ def test_same_seed_same_energy(robot, gait, physics, tmp_path):
     assert summarize(robot, other, tmp_path / "b2")["measured_energy_j"] != energies[0]
 
 
+@pytest.mark.slow
 def test_forces_saturate_at_what_the_supply_gives(robot, gait, physics):
     """A weak supply (1.5 MPa: push p_s A_A - p_t A_B = 1447 N, pull p_s A_B - p_t A_A = 686 N)
     clips the cylinders there, in the controller and in MuJoCo, asymmetrically."""
@@ -238,6 +242,7 @@ def cli(*args, timeout=300):
                           capture_output=True, text=True, timeout=timeout)
 
 
+@pytest.mark.slow
 def test_simulate_bag_analyses_unchanged_and_energy_is_within_40_percent(tmp_path, robot, gait):
     out = tmp_path / "sim"
     r = cli("simulate", "--duration", "20", "--out", str(out), "--start-time", "1700000000",
@@ -305,6 +310,7 @@ def test_rates_must_divide_the_control_rate(robot, gait, physics):
         run_twin(robot, physics, gait, "paper", 0.1, publish_rate=300.0)
 
 
+@pytest.mark.slow
 def test_physics_sweep_measures_each_feasible_gait_as_simulate_does(tmp_path):
     """``sweep --measure physics``: each feasible gait walked on the twin; a row's measured
     E_cost is what ``simulate`` measures for that gait (same seed, same duration), the

@@ -83,6 +83,7 @@ def _cli(*args):
                           timeout=300, cwd=REPO)
 
 
+@pytest.mark.slow
 def test_predict_sweep_and_optimize_run_on_the_variant():
     r = _cli("predict", "--json")
     assert r.returncode == 0, r.stderr
@@ -126,6 +127,7 @@ def test_a_hexapod_config_is_one_error_line_and_exit_2(tmp_path):
     assert r.stderr.count("\n") == 1 and "6 legs" in r.stderr and "hexapod" in r.stderr
 
 
+@pytest.mark.slow
 def test_simulate_on_the_variant_and_analyze_its_bag(tmp_path):
     """The twin walks the variant; its bag analyses to the same energy cost, and the measured
     cost is within 40 % of the model's (SCalf's test's bound)."""

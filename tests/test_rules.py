@@ -194,6 +194,7 @@ sample = st.tuples(                               # mostly good samples, as on a
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.large_base_example,
                                  HealthCheck.data_too_large])
 @given(st.lists(sample, min_size=150, max_size=400), st.integers(0, 2 ** 32 - 1))
+@pytest.mark.slow
 def test_fuzz_monitor_never_nan_inf_or_falling(robot, walk, events, seed):
     """Random streams with NaN/inf/huge values, stamps that repeat, jump or run ahead, names
     shuffled, duplicated, unknown or too many: the energy is finite and never falls, every

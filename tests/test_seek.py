@@ -139,6 +139,7 @@ def test_bad_input_is_one_error_line(tmp_path, args, message):
     assert lines[0].startswith("scalf-energy: error:")
 
 
+@pytest.mark.slow
 def test_tune_on_the_twin_is_no_worse_than_where_it_started(tmp_path):
     """A small budget on the twin: the configured gait is measured first, so the best is never
     worse; the files are written, and the best gait loads as the publisher's parameters."""
@@ -163,6 +164,7 @@ def test_tune_on_the_twin_is_no_worse_than_where_it_started(tmp_path):
     assert math.isfinite(start["predicted_energy_cost_j_per_m"])
 
 
+@pytest.mark.slow
 def test_ctrl_c_writes_what_was_found_and_leaves_no_bag(tmp_path):
     """SIGINT while a trial walks: the finished trials are written, the half-written bag of the
     interrupted one is removed, one note line, exit 130."""

@@ -7,6 +7,7 @@ from scalf_energy_ros.model.errors import ModelError
 from scalf_energy_ros.model.feasibility import check_feasible
 
 
+@pytest.mark.slow
 def test_speed_by_each_support_models_velocity(robot, gait):
     speed = StepLengthForSpeed(robot, 0.01, 1.0)
     # paper: v = 2S/T -> 1.2 m/s at T = 0.5 s is S = 0.3 m
@@ -17,6 +18,7 @@ def test_speed_by_each_support_models_velocity(robot, gait):
     assert speed.rebuilds == 2
 
 
+@pytest.mark.slow
 def test_grid_built_once_per_gait_and_clamped_to_feasible(robot, gait):
     speed = StepLengthForSpeed(robot, 0.01, 1.0)
     for v in (0.2, 0.4, 0.6, 0.8, 1.0):
@@ -30,6 +32,7 @@ def test_grid_built_once_per_gait_and_clamped_to_feasible(robot, gait):
     assert speed.step_length(-3.0, gait, "paper") == pytest.approx(0.01)   # never backwards
 
 
+@pytest.mark.slow
 def test_no_feasible_step_length(robot, gait):
     speed = StepLengthForSpeed(robot, 0.01, 1.0)
     assert speed.step_length(1.0, gait.replace(standing_height=0.95), "paper") is None

@@ -62,6 +62,7 @@ def test_sweep_bad_input(args, message, capsys):
     assert message in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_100x100_sweep_in_one_call(robot, gait):
     res = sweep(robot, gait, {"step_length": np.linspace(0.1, 0.5, 100),
                               "gait_cycle": np.linspace(0.3, 1.2, 100)}, samples_per_cycle=200)
@@ -74,6 +75,7 @@ def bounds(config_path):
 
 
 @pytest.mark.parametrize("support", ["paper", "physical"])
+@pytest.mark.slow
 def test_optimum_beats_a_dense_grid(robot, bounds, support):
     spc = 200
     opt = optimize_gait(robot, 1.0, bounds, support, samples_per_cycle=spc)
@@ -90,6 +92,7 @@ def test_optimum_beats_a_dense_grid(robot, bounds, support):
         assert lo - 1e-9 <= getattr(opt.gait, name) <= hi + 1e-9
 
 
+@pytest.mark.slow
 def test_optimize_cli_json_and_bounds(capsys):
     assert main(["optimize", "--velocity", "1.0", "--bounds", "step_height=0.1:0.2",
                  "--json"]) == 0
@@ -109,6 +112,7 @@ def test_optimize_cli_json_and_bounds(capsys):
     (["--velocity", "1", "--bounds", "duty_cycle=0.6:0.4"], "lo < hi"),
     (["--velocity", "9"], "no feasible gait"),
 ])
+@pytest.mark.slow
 def test_optimize_bad_input(args, message, capsys):
     assert main(["optimize"] + args) == 2
     assert message in capsys.readouterr().err
@@ -119,6 +123,7 @@ def test_parse_bounds_override(bounds):
     assert b["step_height"] == (0.1, 0.15) and b["duty_cycle"] == bounds["duty_cycle"]
 
 
+@pytest.mark.slow
 def test_reproduce_renders_study_figures(tmp_path):
     assert main(["reproduce", "--out", str(tmp_path)]) == 0
     names = {p.name for p in tmp_path.glob("*.png")}

@@ -31,6 +31,7 @@ def parts(c):
 @given(st.lists(st.floats(-0.5, 0.5), min_size=8, max_size=8),
        st.lists(st.floats(-30_000.0, 30_000.0), min_size=8, max_size=8),
        st.sampled_from(["pressure_compensated", "fixed_displacement", "load_sensing"]))
+@pytest.mark.slow
 def test_the_breakdown_closes_to_rounding(v, f, mode):
     params = SupplyParameters(supply_mode=mode)
     v = np.array(v).reshape(1, 4, 2)

@@ -200,6 +200,7 @@ def test_bad_hydraulics_in_a_config_file_is_one_line_and_exit_2(tmp_path):
     assert "rod_diameter" in r.stderr and "narrower than the piston" in r.stderr
 
 
+@pytest.mark.slow
 def test_optimize_for_the_pump(tmp_path):
     """The supply optimum is feasible, costs the pump less than the joint optimum does, and
     walks differently: it lengthens the stance (beta up) and the cycle (T up), because the pump
@@ -219,6 +220,7 @@ def test_optimize_for_the_pump(tmp_path):
     assert supply["gait_cycle"] > joint["gait_cycle"]
 
 
+@pytest.mark.ros
 @pytest.mark.parametrize("node", ["energy_monitor", "trajectory_publisher"])
 def test_a_node_refuses_bad_hydraulics_at_start(tmp_path, node):
     """One error line and exit 2 before any DDS traffic: the robot is built (and its supply
