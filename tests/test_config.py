@@ -53,3 +53,29 @@ def test_not_ros2_param_layout(tmp_path):
     path.write_text("step_length: 0.25\n")
     with pytest.raises(ConfigError, match="ros__parameters"):
         load_config(path)
+
+
+def test_each_robot_value_is_written_once_in_the_config():
+    """The dataclasses have no default for what the config gives: a config without a value
+    is refused with one line, never completed by a number hidden in the code."""
+    import dataclasses
+
+    from scalf_energy_ros.model.config import load_params, robot_from_params
+    from scalf_energy_ros.model.errors import ConfigError
+    from scalf_energy_ros.model.params import (ActuatorGeometry, MotionLimits,
+                                               RobotParameters)
+    from scalf_energy_ros.model.supply import SupplyParameters
+    from scalf_energy_ros.physics.params import PhysicsParameters
+    optional = {"hind_leg", "hind_actuator", "knees"}      # absent: the hind legs are the front's
+    for cls in (RobotParameters, MotionLimits, ActuatorGeometry, SupplyParameters,
+                PhysicsParameters):
+        defaulted = {f.name for f in dataclasses.fields(cls)
+                     if f.default is not dataclasses.MISSING
+                     or f.default_factory is not dataclasses.MISSING} - optional
+        assert not defaulted, (cls.__name__, defaulted)
+    for name in ("robot.body_mass", "robot.limits.min_swing_time",
+                 "robot.hydraulics.pump_efficiency", "robot.actuator.max_velocity"):
+        params = load_params()
+        del params[name]
+        with pytest.raises(ConfigError, match=name.replace(".", r"\.")):
+            robot_from_params(params)

@@ -235,6 +235,10 @@ def test_physics_config_is_checked():
     params["physics.base"] = "ceiling"
     with pytest.raises(ConfigError, match="physics.base"):
         physics_from_params(params)
+    params = dict(load_params())
+    del params["physics.foot_friction"]                 # no hidden default in the code
+    with pytest.raises(ConfigError, match="'physics.foot_friction' is missing"):
+        physics_from_params(params)
 
 
 def cli(*args, timeout=300):

@@ -9,9 +9,14 @@ from hypothesis import strategies as st
 
 from scalf_energy_ros.model.errors import InvalidParameterError
 from scalf_energy_ros.model.hydraulics import friction_force
-from scalf_energy_ros.model.supply import SupplyParameters, supply_chain
+from dataclasses import replace
 
-P = SupplyParameters(rod_diameter=(0.025, 0.025))   # the hand calculations' rod
+from conftest import CONFIG
+from scalf_energy_ros.model.config import load_params, supply_from_params
+from scalf_energy_ros.model.supply import supply_chain
+
+BASE = supply_from_params(load_params(CONFIG))     # the config's supply (its values live there)
+P = replace(BASE, rod_diameter=(0.025, 0.025))     # the hand calculations' rod
 A_A = math.pi / 4 * 0.040 ** 2                     # 1.2566e-3 m^2
 A_B = math.pi / 4 * (0.040 ** 2 - 0.025 ** 2)      # 7.6576e-4 m^2
 ALPHA2 = (A_B / A_A) ** 2                          # 0.371337890625
@@ -33,7 +38,7 @@ def parts(c):
        st.sampled_from(["pressure_compensated", "fixed_displacement", "load_sensing"]))
 @pytest.mark.slow
 def test_the_breakdown_closes_to_rounding(v, f, mode):
-    params = SupplyParameters(supply_mode=mode)
+    params = replace(BASE, supply_mode=mode)
     v = np.array(v).reshape(1, 4, 2)
     ff = friction_force(_friction(), v)
     c = supply_chain(params, v, np.array(f).reshape(1, 4, 2), ff)
@@ -106,7 +111,7 @@ def test_force_beyond_supply_is_flagged_and_finite():
 ])
 def test_bad_parameters_are_refused(change, message):
     with pytest.raises(InvalidParameterError, match=message):
-        SupplyParameters(**change)
+        replace(BASE, **change)
 
 
 def test_shapes_are_checked():

@@ -51,8 +51,8 @@ class ActuatorGeometry:
     angles: Tuple[float, float, float, float]  # e1, e2, e3, e4, rad
     stroke_min: Tuple[float, float]   # m
     stroke_max: Tuple[float, float]   # m
-    force_sensor_range: Tuple[float, float] = (50000.0, 50000.0)  # |f_i| the load cell reads, N
-    max_velocity: Tuple[float, float] = (1.0, 1.0)        # |x_p'| its valve allows, m/s
+    force_sensor_range: Tuple[float, float]   # |f_i| the load cell reads, N
+    max_velocity: Tuple[float, float]         # |x_p'| its valve allows, m/s
 
     @functools.cached_property
     def a(self) -> np.ndarray:
@@ -147,31 +147,33 @@ class MotionLimits:
     """What a real trot may ask of the leg beyond the actuator's own limits (config
     ``robot.limits``; not in the paper, see docs/limits.md)."""
 
-    max_joint_speed: float = 15.0     # |theta_dot|, rad/s
-    min_swing_time: float = 0.1       # (1 - beta) T, s
-    min_swing_setpoints: int = 10     # setpoints a swing spans at the publisher's rate
+    max_joint_speed: float            # |theta_dot|, rad/s
+    min_swing_time: float             # (1 - beta) T, s
+    min_swing_setpoints: int          # setpoints a swing spans at the publisher's rate
 
 
 @dataclass(frozen=True)
 class RobotParameters:
-    """The whole robot: legs, actuators, friction and body (Sec. 2, 3, 5)."""
+    """The whole robot: legs, actuators, friction and body (Sec. 2, 3, 5). Built from the config
+    by :func:`.config.robot_from_params`; its values live there only (no field that the config
+    gives has a default here)."""
 
-    leg: LegParameters
-    actuator: ActuatorGeometry
+    leg: LegParameters               # the front legs' (and every leg's unless hind_leg)
+    actuator: ActuatorGeometry       # the front legs' (and every leg's unless hind_actuator)
     friction: FrictionParameters
-    gravity: float = 9.81            # m/s^2
-    body_mass: float = 200.0         # M, kg
-    hip_offset_x: float = 0.68       # m
-    hip_offset_z: float = -0.15      # m
-    body_acceleration: float = 0.0   # a, m/s^2
-    leg_names: Tuple[str, ...] = ("rf", "lf", "rh", "lh")
-    front_legs: Tuple[str, ...] = ("rf", "lf")
-    phase_offsets: Tuple[float, ...] = (0.0, 0.5, 0.5, 0.0)
-    reference_leg: str = "rf"        # the leg the paper's tables report (config robot.reference_leg)
-    joint_names: Tuple[str, str] = ("hip_pitch", "knee_pitch")
-    actuator_suffixes: Tuple[str, str] = ("hip_cylinder", "knee_cylinder")
-    limits: MotionLimits = MotionLimits()
-    hydraulics: SupplyParameters = SupplyParameters()
+    gravity: float                   # m/s^2
+    body_mass: float                 # M, kg
+    hip_offset_x: float              # m
+    hip_offset_z: float              # m
+    body_acceleration: float         # a, m/s^2
+    leg_names: Tuple[str, ...]
+    front_legs: Tuple[str, ...]
+    phase_offsets: Tuple[float, ...]
+    reference_leg: str               # the leg the paper's tables report
+    joint_names: Tuple[str, str]
+    actuator_suffixes: Tuple[str, str]
+    limits: MotionLimits
+    hydraulics: SupplyParameters
     # hind legs that differ from the front ones (config robot.hind.*; None: as the front's)
     hind_leg: Optional[LegParameters] = None
     hind_actuator: Optional[ActuatorGeometry] = None

@@ -56,18 +56,19 @@ SUPPLY_MODES = ("pressure_compensated", "fixed_displacement", "load_sensing")
 
 @dataclass(frozen=True)
 class SupplyParameters:
-    """The hydraulic supply and the cylinders' areas (config ``robot.hydraulics.*``, SI)."""
+    """The hydraulic supply and the cylinders' areas (config ``robot.hydraulics.*``, SI; the
+    values live there only: no field has a default)."""
 
-    supply_mode: str = "pressure_compensated"
-    supply_pressure: float = 21.0e6                 # p_s, Pa
-    return_pressure: float = 0.5e6                  # p_t, Pa
-    piston_diameter: Tuple[float, float] = (0.040, 0.040)   # bore, m (hip, knee)
-    rod_diameter: Tuple[float, float] = (0.022, 0.022)      # m
-    leakage_flow: Tuple[float, float] = (5.0e-6, 5.0e-6)    # per valve at p_s, m^3/s
-    pump_flow: float = 1.0e-3                       # fixed_displacement, m^3/s
-    load_sensing_margin: float = 2.0e6              # Pa
-    load_sensing_min_pressure: float = 5.0e6        # Pa
-    pump_efficiency: float = 0.85
+    supply_mode: str
+    supply_pressure: float                          # p_s, Pa
+    return_pressure: float                          # p_t, Pa
+    piston_diameter: Tuple[float, float]            # bore, m (hip, knee)
+    rod_diameter: Tuple[float, float]               # m
+    leakage_flow: Tuple[float, float]               # per valve at p_s, m^3/s
+    pump_flow: float                                # fixed_displacement, m^3/s
+    load_sensing_margin: float                      # Pa
+    load_sensing_min_pressure: float                # Pa
+    pump_efficiency: float
 
     def __post_init__(self) -> None:
         validate_supply(self)

@@ -16,24 +16,25 @@ BASES = ("rig", "free")
 
 @dataclass(frozen=True)
 class PhysicsParameters:
-    """MuJoCo model, contact, controller and fall criteria of the twin."""
+    """MuJoCo model, contact, controller and fall criteria of the twin (config ``physics.*``;
+    the values live there only)."""
 
-    base: str = "rig"                       # "rig" (x, z slides + pitch hinge) or "free"
-    timestep: float = 0.0005                # s
-    control_rate: float = 1000.0            # Hz
-    body_size: Tuple[float, float, float] = (1.50, 0.40, 0.20)   # trunk box, m
-    hip_offset_y: float = 0.20              # m
-    left_legs: Tuple[str, ...] = ("lf", "lh")
-    foot_radius: float = 0.02               # m
-    foot_friction: float = 0.8
-    contact_time_constant: float = 0.004    # s
-    contact_damping_ratio: float = 1.0
-    kp: Tuple[float, float] = (3000.0, 3000.0)   # N m/rad
-    kd: Tuple[float, float] = (100.0, 100.0)     # N m s/rad
-    setpoint_hold: float = 0.05             # s
-    setpoint_delay: float = 0.01            # s
-    fall_height: float = 0.35               # m
-    fall_pitch: float = 0.6                 # rad
+    base: str  # "rig" (x, z slides + pitch hinge) or "free"
+    timestep: float  # s
+    control_rate: float  # Hz
+    body_size: Tuple[float, float, float]  # trunk box, m
+    hip_offset_y: float  # m
+    left_legs: Tuple[str, ...]
+    foot_radius: float  # m
+    foot_friction: float
+    contact_time_constant: float  # s
+    contact_damping_ratio: float
+    kp: Tuple[float, float]  # N m/rad
+    kd: Tuple[float, float]  # N m s/rad
+    setpoint_hold: float  # s
+    setpoint_delay: float  # s
+    fall_height: float  # m
+    fall_pitch: float  # rad
 
     @property
     def substeps(self) -> int:
@@ -55,27 +56,29 @@ _FLOATS = ("timestep", "control_rate", "hip_offset_y", "foot_radius", "foot_fric
 
 
 def physics_from_params(params: Mapping[str, Any]) -> PhysicsParameters:
-    """Build the twin's constants from flat ``physics.*`` parameters (missing ones: defaults).
+    """Build the twin's constants from flat ``physics.*`` parameters (every one is needed).
 
     Raises:
         ConfigError: a value of the wrong type, size or range.
     """
+    def get(name):
+        try:
+            return params[f"physics.{name}"]
+        except KeyError:
+            raise ConfigError(f"parameter 'physics.{name}' is missing from the configuration"
+                              ) from None
     kw: dict = {}
     try:
         for name in _FLOATS:
-            if f"physics.{name}" in params:
-                kw[name] = float(params[f"physics.{name}"])
-        if "physics.base" in params:
-            kw["base"] = str(params["physics.base"])
+            kw[name] = float(get(name))
+        kw["base"] = str(get("base"))
         for name, size in (("body_size", 3), ("kp", 2), ("kd", 2)):
-            if f"physics.{name}" in params:
-                values = tuple(float(v) for v in params[f"physics.{name}"])
-                if len(values) != size:
-                    raise ConfigError(f"parameter 'physics.{name}' must have {size} values, "
-                                      f"not {len(values)}")
-                kw[name] = values
-        if "physics.left_legs" in params:
-            kw["left_legs"] = tuple(str(v) for v in params["physics.left_legs"])
+            values = tuple(float(v) for v in get(name))
+            if len(values) != size:
+                raise ConfigError(f"parameter 'physics.{name}' must have {size} values, "
+                                  f"not {len(values)}")
+            kw[name] = values
+        kw["left_legs"] = tuple(str(v) for v in get("left_legs"))
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"physics parameter is malformed: {exc}") from None
     out = PhysicsParameters(**kw)
