@@ -108,8 +108,10 @@ def test_recover_writes_a_cut_recording_in_log_time_order(twin_bag, tmp_path, ch
     r = subprocess.run([sys.executable, "-m", "scalf_energy_ros.cli", "recover", str(killed),
                         "--out", str(out)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stdout + r.stderr
-    readable = sum(len(b) for b in reader.batches(reader.open_bag(killed)))
-    total = sum(len(b) for b in reader.batches(reader.open_bag(source.parent)))
+    with reader.BagReader(killed) as bag:
+        readable = sum(len(b) for b in bag.batches())
+    with reader.BagReader(source.parent) as bag:
+        total = sum(len(b) for b in bag.batches())
     assert f"recovered {readable} messages" in r.stdout and readable > 0.5 * cut * total
     files = list(out.glob("*.mcap"))
     assert len(files) == 1 and out_of_log_time_order(files[0]) == 0

@@ -13,10 +13,10 @@ from scalf_energy_ros.bag.typestore import typestore
 def _messages(bag_path, fetch=None, monkeypatch=None):
     if fetch is not None:
         monkeypatch.setattr(reader, "_sqlite_range_bulk", fetch)
-    bag = reader.open_bag(bag_path)
     out = []
-    for b in reader.batches(bag):
-        out += [(b.topic, int(b.log_time[i]), b.message(i)) for i in range(len(b))]
+    with reader.BagReader(bag_path) as bag:
+        for b in bag.batches():
+            out += [(b.topic, int(b.log_time[i]), b.message(i)) for i in range(len(b))]
     return out, bag
 
 
@@ -137,3 +137,16 @@ def test_a_vendor_type_is_registered_from_the_bag_schema():
     before = set(store.types)
     assert not register_embedded(store, "vendor_msgs/msg/Broken", "float64[ oops\n%%%")
     assert set(store.types) == before
+
+
+def test_a_reader_owns_what_it_finds_and_its_type_store(tmp_path, robot, gait):
+    """Reading leaves the resolved bag as it was; each reader has its own problems, topics and
+    type store (a schema one bag embeds is never registered where another bag is read)."""
+    make_bag(tmp_path / "a", robot, gait, "mcap", seconds=0.5)
+    with reader.BagReader(tmp_path / "a") as one, reader.BagReader(tmp_path / "a") as two:
+        assert one.store is not two.store and one.store is not typestore()
+        n = sum(len(b) for b in one.batches())
+        assert n > 0 and one.topics and not two.topics       # two has read nothing yet
+        assert not hasattr(one.bag, "topics")                # the description holds no state
+    with pytest.raises(RuntimeError, match="outside its 'with' block"):
+        reader.BagReader(tmp_path / "a").batches()

@@ -83,20 +83,27 @@ def _cli(*args):
                           timeout=300, cwd=REPO)
 
 
+def _run(capsys, *args) -> str:
+    """``scalf-energy ARGS --config config/variant.yaml`` in this process; its stdout."""
+    from scalf_energy_ros.cli.main import main
+    assert main([*args, "--config", str(VARIANT)]) == 0, capsys.readouterr().err
+    return capsys.readouterr().out
+
+
 @pytest.mark.slow
-def test_predict_sweep_and_optimize_run_on_the_variant():
-    r = _cli("predict", "--json")
-    assert r.returncode == 0, r.stderr
-    out = json.loads(r.stdout)
+def test_predict_sweep_and_optimize_run_on_the_variant(capsys, monkeypatch):
+    out = json.loads(_run(capsys, "predict", "--json"))
     assert out["reference_leg"] == "fl" and "fl_total_energy_j" in out
     assert set(out["legs"]) == {"fl", "fr", "hl", "hr"}
     assert out["support_model"] == "physical"
-    r = _cli("sweep", "--param", "duty_cycle", "--values", "0.4,0.5,0.6", "--json")
-    assert r.returncode == 0, r.stderr
-    assert all(row["feasible"] for row in json.loads(r.stdout))
-    r = _cli("optimize", "--velocity", "0.8", "--json")
-    assert r.returncode == 0, r.stderr
-    best = json.loads(r.stdout)
+    rows = json.loads(_run(capsys, "sweep", "--param", "duty_cycle", "--values", "0.4,0.5,0.6",
+                           "--json"))
+    assert [row["feasible"] for row in rows] == [True] * 3
+    import functools
+    from scalf_energy_ros.studies import optimize
+    monkeypatch.setattr(optimize, "optimize_gait",        # the search on a small budget
+                        functools.partial(optimize.optimize_gait, maxiter=15))
+    best = json.loads(_run(capsys, "optimize", "--velocity", "0.8", "--json"))
     assert 0 < best["energy_cost_j_per_m"] < out["energy_cost_j_per_m"]
 
 

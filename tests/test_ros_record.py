@@ -52,7 +52,8 @@ def _on_disk(bag) -> int:
     if not any(bag.glob("*.mcap")):
         return 0
     from scalf_energy_ros.bag import reader
-    return sum(len(b) for b in reader.batches(reader.open_bag(bag)))
+    with reader.BagReader(bag) as opened:
+        return sum(len(b) for b in opened.batches())
 
 
 def count(bag):

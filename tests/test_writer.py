@@ -92,7 +92,8 @@ def test_recover_writes_in_log_time_order(tmp_path, robot, gait):
     mcap_file.write_bytes(data[:int(len(data) * 0.8)])  # cut mid-file: no summary
     # the reader gives channel by channel within a chunk: out of order before recovery
     from scalf_energy_ros.bag import reader
-    stamps = [int(t) for b in reader.batches(reader.open_bag(src)) for t in b.log_time]
+    with reader.BagReader(src) as bag:
+        stamps = [int(t) for b in bag.batches() for t in b.log_time]
     assert any(b < a for a, b in zip(stamps, stamps[1:]))
     fixed = tmp_path / "fixed"
     r = subprocess.run([sys.executable, "-m", "scalf_energy_ros.cli", "recover", str(src),

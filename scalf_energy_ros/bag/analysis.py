@@ -98,14 +98,14 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
     Raises:
         BagError: the path is not a bag at all.
     """
-    bag = reader.open_bag(path)
-    from .typestore import base_types
-    base_types()                   # fix the known types before any bag schema is registered
-    return _Pass(bag, robot, topic, start, end, config).run(path, progress)
+    with reader.BagReader(path) as bag:
+        return BagAnalysis(bag, robot, topic, start, end, config).run(path, progress)
 
 
-class _Pass:
-    """One pass over a bag's messages in log-time order: the state of :func:`analyze_bag`."""
+class BagAnalysis:
+    """One pass over a bag's messages in log-time order (:func:`analyze_bag`): a method per kind
+    of message (:meth:`cylinders`, :meth:`joint_states`, :meth:`gait_message`, :meth:`estimate`,
+    :meth:`ancillary`), and :meth:`result`, the :class:`BagResult`."""
 
     def __init__(self, bag, robot: RobotParameters, topic, start, end,
                  config: MonitorConfig) -> None:
@@ -156,7 +156,7 @@ class _Pass:
         bag = self.bag
         merge = LogTimeMerge()
         tell = (lambda n: progress(n, bag.size)) if progress else None
-        for batch in merge.merge(prefetch(reader.batches(bag, self.wanted, tell))):
+        for batch in merge.merge(prefetch(bag.batches(self.wanted, tell))):
             if batch.msgtype in ANCILLARY:
                 self.take_ancillary(batch)
                 continue

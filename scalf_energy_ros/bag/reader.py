@@ -4,6 +4,11 @@ A bag is a directory with ``metadata.yaml`` and its storage files, or one ``.mca
 file. A missing ``metadata.yaml`` (a recording that was killed), a truncated or corrupted file
 are reported as problems and everything readable is still returned; a path that is not a bag
 raises :class:`BagError`.
+
+In the rosbags manner, :class:`BagReader` is the context manager to read with: it resolves
+the bag (:func:`open_bag`, a description that reading leaves as it is) and owns what reading
+finds (the problems, the topics and their counts) and its own type store, so two bags read in
+one process (a fleet worker's) never share what one of them registered.
 """
 from __future__ import annotations
 
@@ -60,17 +65,80 @@ class TopicInfo:
 
 @dataclass
 class Bag:
-    """A resolved bag: its storage files, the storage kind and problems found."""
+    """A resolved bag: its storage files, the storage kind and the problems of resolving it
+    (reading it changes nothing here: what reading finds is the :class:`BagReader`'s)."""
 
     path: pathlib.Path
     storage: str
     files: List[pathlib.Path]
     problems: List[BagProblem] = field(default_factory=list)
-    topics: Dict[str, TopicInfo] = field(default_factory=dict)
     size: int = 0
     compression_mode: str = ""        # "", "file" or "message" (metadata.yaml, or the names)
     listed: Dict[str, str] = field(default_factory=dict)   # topic: type, from metadata.yaml
-    undecompressed: int = 0           # message-compressed messages that did not decompress
+
+
+class BagReader:
+    """``with BagReader(path) as bag:`` a bag opened for reading.
+
+    ``bag.batches(wanted, progress)`` streams its messages; the reader owns what reading finds:
+    ``problems`` (those of resolving the bag first), ``topics`` (name: :class:`TopicInfo` with
+    counts), ``undecompressed`` (message-compressed messages that did not decompress) and
+    ``store``, its own type store (Jazzy's types and the package's; a bag's embedded schemas
+    are registered into it, never into another bag's). The bag's description stays as
+    :func:`open_bag` resolved it (``path``, ``storage``, ``files``, ``size``, ...).
+
+    Raises:
+        BagError: on entering, the path is not a bag at all.
+    """
+
+    def __init__(self, path, store=None) -> None:
+        self._path = path
+        self._store = store
+        self.bag: Optional[Bag] = None
+        self.problems: List[BagProblem] = []
+        self.topics: Dict[str, TopicInfo] = {}
+        self.undecompressed = 0
+        self._open: List[Iterator] = []
+
+    def __enter__(self) -> "BagReader":
+        self.bag = open_bag(self._path)
+        self.problems = list(self.bag.problems)
+        if self._store is None:
+            from .typestore import fresh_typestore
+            self._store = fresh_typestore()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for it in self._open:            # a stream left half read closes its files now
+            try:
+                it.close()
+            except ValueError:           # running in a read-ahead thread, which closes it
+                pass
+        self._open.clear()
+
+    @property
+    def store(self):
+        """The reader's own type store."""
+        return self._store
+
+    # the bag's description, read-only
+    path = property(lambda self: self.bag.path)
+    storage = property(lambda self: self.bag.storage)
+    files = property(lambda self: self.bag.files)
+    size = property(lambda self: self.bag.size)
+    compression_mode = property(lambda self: self.bag.compression_mode)
+    listed = property(lambda self: self.bag.listed)
+
+    def batches(self, wanted: Optional[Callable[[str, str], bool]] = None,
+                progress: Optional[Callable[[int], None]] = None) -> Iterator[RawBatch]:
+        """Stream the messages, file by file and chunk by chunk, as :class:`RawBatch`
+        (``wanted(topic, msgtype)`` selects topics; ``progress(bytes)`` is told how far it
+        got); fills :attr:`topics` and :attr:`problems` as it goes."""
+        if self.bag is None:
+            raise RuntimeError("BagReader.batches outside its 'with' block")
+        it = _batches(self, wanted, progress)
+        self._open.append(it)
+        return it
 
 
 def open_bag(path) -> Bag:
@@ -178,13 +246,9 @@ def _sized(bag: Bag) -> Bag:
     return bag
 
 
-def batches(bag: Bag, wanted: Optional[Callable[[str, str], bool]] = None,
-            progress: Optional[Callable[[int], None]] = None) -> Iterator[RawBatch]:
-    """Stream the bag's messages, file by file and chunk by chunk, as :class:`RawBatch`.
-
-    ``wanted(topic, msgtype)`` selects topics; ``progress(bytes)`` is told how far it got.
-    Fills ``bag.topics`` and ``bag.problems`` as it goes.
-    """
+def _batches(bag: "BagReader", wanted: Optional[Callable[[str, str], bool]] = None,
+             progress: Optional[Callable[[int], None]] = None) -> Iterator[RawBatch]:
+    """:meth:`BagReader.batches` (``bag``: the reader, whose state the parts below fill)."""
     done = 0
     for number, f in enumerate(bag.files):
         base = done
@@ -199,7 +263,7 @@ def batches(bag: Bag, wanted: Optional[Callable[[str, str], bool]] = None,
             progress(done)
 
 
-def _file_compressed(bag: Bag, f: pathlib.Path, wanted, tell) -> Iterator[RawBatch]:
+def _file_compressed(bag: "BagReader", f: pathlib.Path, wanted, tell) -> Iterator[RawBatch]:
     """A zstd-compressed storage file: read from a bounded temporary copy, reported as ``f``."""
     try:
         with compression.decompressed_file(f) as plain:
@@ -210,7 +274,7 @@ def _file_compressed(bag: Bag, f: pathlib.Path, wanted, tell) -> Iterator[RawBat
         bag.problems.append(BagProblem(f"cannot decompress: {exc.strerror or exc}", f))
 
 
-def _uncompressed(bag: Bag, f: pathlib.Path, shown: pathlib.Path, wanted, tell
+def _uncompressed(bag: "BagReader", f: pathlib.Path, shown: pathlib.Path, wanted, tell
                   ) -> Iterator[RawBatch]:
     reader = _mcap_batches if f.suffix == ".mcap" else _sqlite_batches
     before = len(bag.problems)
@@ -224,7 +288,7 @@ def _uncompressed(bag: Bag, f: pathlib.Path, shown: pathlib.Path, wanted, tell
             p.path = str(shown)
 
 
-def _mcap_batches(bag: Bag, path, wanted, progress) -> Iterator[RawBatch]:
+def _mcap_batches(bag: "BagReader", path, wanted, progress) -> Iterator[RawBatch]:
     state = mcap_scan.McapScan(path=pathlib.Path(path))
     try:
         yield from _mcap_scan_batches(bag, path, wanted, progress, state)
@@ -232,7 +296,7 @@ def _mcap_batches(bag: Bag, path, wanted, progress) -> Iterator[RawBatch]:
         bag.problems.extend(p for p in state.problems if str(p) not in map(str, bag.problems))
 
 
-def _mcap_scan_batches(bag: Bag, path, wanted, progress, state) -> Iterator[RawBatch]:
+def _mcap_scan_batches(bag: "BagReader", path, wanted, progress, state) -> Iterator[RawBatch]:
     for state, raw in mcap_scan.scan(path, progress, state):
         group = state.group
         for b in raw:
@@ -253,7 +317,7 @@ SQL_BATCH = 10_000          # messages of one id range at most (cache-sized piec
 SQL_BATCH_BYTES = 32 << 20  # and about this many bytes
 
 
-def _sqlite_batches(bag: Bag, path, wanted, progress) -> Iterator[RawBatch]:
+def _sqlite_batches(bag: "BagReader", path, wanted, progress) -> Iterator[RawBatch]:
     notes: List[str] = []
     try:
         with sqlite_file.connect(path, notes) as conn:
@@ -263,7 +327,7 @@ def _sqlite_batches(bag: Bag, path, wanted, progress) -> Iterator[RawBatch]:
         bag.problems.append(BagProblem(f"cannot read: {exc.strerror or exc}", path))
 
 
-def _sqlite_rows(bag: Bag, conn, path, wanted, progress) -> Iterator[RawBatch]:
+def _sqlite_rows(bag: "BagReader", conn, path, wanted, progress) -> Iterator[RawBatch]:
     try:
         conn.text_factory = bytes            # group_concat of blobs comes back as bytes
         topics = conn.execute("SELECT id, name, type FROM topics").fetchall()

@@ -15,7 +15,7 @@ from typing import Dict, List, Set
 from . import reader
 from .errors import BagProblem
 from .merge import LogTimeMerge
-from .typestore import register_embedded, typestore
+from .typestore import register_embedded
 from .writer import DurableBagWriter
 
 
@@ -35,14 +35,18 @@ def recover(src, out, storage: str = "mcap") -> Recovery:
     Raises:
         BagError: ``src`` is not a bag; OSError: ``out`` cannot be written.
     """
-    bag = reader.open_bag(src)
-    store = typestore()
+    with reader.BagReader(src) as bag:
+        return _recover(bag, out, storage)
+
+
+def _recover(bag: "reader.BagReader", out, storage: str) -> Recovery:
+    store = bag.store            # the reader's own: this bag's schemas stay with this bag
     result = Recovery()
     writer = DurableBagWriter(pathlib.Path(out), storage, flush_interval=1e9)
     merge = LogTimeMerge()
     usable: Dict[str, bool] = {}
     try:
-        for batch in merge.merge(reader.batches(bag)):
+        for batch in merge.merge(bag.batches()):
             ok = usable.get(batch.topic)
             if ok is None:
                 info = bag.topics[batch.topic]

@@ -32,14 +32,27 @@ def msg_dir() -> pathlib.Path:
 
 
 @functools.lru_cache(maxsize=1)
-def typestore():
-    """Jazzy's types and this package's messages, registered from their .msg text."""
-    store = get_typestore(Stores.ROS2_JAZZY)
+def _package_types() -> dict:
+    """This package's messages, parsed once from their .msg text."""
     types = {}
     for path in sorted(msg_dir().glob("*.msg")):
         types.update(get_types_from_msg(path.read_text(), f"{PACKAGE_MSGS}/msg/{path.stem}"))
-    store.register(types)
+    return types
+
+
+def fresh_typestore():
+    """A new store of Jazzy's types and this package's messages: a reader's own, into which
+    a bag's embedded schemas may be registered without reaching any other reader."""
+    store = get_typestore(Stores.ROS2_JAZZY)
+    store.register(_package_types())
     return store
+
+
+@functools.lru_cache(maxsize=1)
+def typestore():
+    """The shared store of the known types only (Jazzy's and this package's): for writing and
+    for decoding the types the package knows; nothing read from a bag is registered here."""
+    return fresh_typestore()
 
 
 @functools.lru_cache(maxsize=1)
