@@ -39,3 +39,14 @@ def gait(loaded):
 
 
 from ros_harness import domain, probe  # noqa: E402,F401  (fixtures for the DDS tests)
+
+
+def pytest_collection_modifyitems(config, items):
+    """The test files with the most slow or DDS tests first (a stable sort: each file's tests
+    keep their order): pytest-xdist hands a file to the next free worker, so the long files start
+    early and the run does not end with one of them running alone."""
+    import collections
+    weight = collections.Counter(
+        item.module.__name__ for item in items
+        if item.get_closest_marker("slow") or item.get_closest_marker("ros"))
+    items.sort(key=lambda item: -weight[item.module.__name__])

@@ -6,6 +6,7 @@ import pathlib
 import re
 import shlex
 
+import numpy as np
 import pytest
 
 from bag_helpers import make_bag
@@ -108,6 +109,40 @@ RUNNABLE = sorted({concrete(c) for _, c in COMMANDS
                    if c.split()[0] in EXPECT and "..." not in concrete(c)})
 
 
+MAX_WALK = 4.0          # s a documented twin walk is run for here (the docs' 20 s: make docs)
+MAX_GRID = 2500         # gaits of a documented sweep run here (coarser: the same code path)
+
+
+def shortened(argv):
+    """The documented command on a small budget: a twin walk of at most ``MAX_WALK`` s (the
+    documented ones are regenerated and compared in full by test_docs_generated.py) and a 2-D
+    range sweep of at most ``MAX_GRID`` gaits (the step scaled up); every option as written."""
+    argv = list(argv)
+    if "--duration" in argv:
+        i = argv.index("--duration") + 1
+        argv[i] = str(min(float(argv[i]), MAX_WALK))
+    ranges = [i + 1 for i, a in enumerate(argv) if a == "--range"]
+    counts = []
+    for i in ranges:
+        lo, hi, step = (float(v) for v in argv[i].split(":"))
+        counts.append((hi - lo) / step + 1)
+    if ranges and float(np.prod(counts)) > MAX_GRID:
+        scale = 1.05 * (float(np.prod(counts)) / MAX_GRID) ** (1 / len(ranges))   # (the +1s)
+        for i in ranges:
+            lo, hi, step = (float(v) for v in argv[i].split(":"))
+            argv[i] = f"{lo:g}:{hi:g}:{step * scale:.6g}"
+    return argv
+
+
+def test_commands_are_shortened_not_changed():
+    assert shortened(["simulate", "--duration", "20"]) == ["simulate", "--duration", "4.0"]
+    long = shortened(["sweep", "--range", "0.1:0.6:0.005", "--range", "0.3:1.3:0.01"])
+    n = np.prod([(float(r.split(":")[1]) - float(r.split(":")[0])) / float(r.split(":")[2]) + 1
+                 for r in (long[2], long[4])])
+    assert n <= MAX_GRID and long[2].startswith("0.1:0.6:") and long[4].startswith("0.3:1.3:")
+    assert shortened(["predict", "--duty-cycle", "0.4"]) == ["predict", "--duty-cycle", "0.4"]
+
+
 @pytest.fixture(scope="module")
 def doc_bag(tmp_path_factory, robot, gait):
     path = tmp_path_factory.mktemp("docbag") / "walk_bag"
@@ -119,7 +154,7 @@ def doc_bag(tmp_path_factory, robot, gait):
 @pytest.mark.slow
 def test_documented_command_runs(command, doc_bag, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    argv = shlex.split(command.format(bag=doc_bag, tmp=tmp_path))
+    argv = shortened(shlex.split(command.format(bag=doc_bag, tmp=tmp_path)))
     if argv[0] == "optimize":                      # the documented command on a small budget
         import functools
         from scalf_energy_ros.studies import optimize

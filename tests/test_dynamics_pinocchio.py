@@ -19,6 +19,23 @@ def pin_leg(robot):
     return build_leg(robot.leg, robot.gravity)
 
 
+def test_the_variants_hind_leg_matches_rnea_on_both_knee_branches(robot):
+    """The hind leg of config/variant.yaml (other links and masses, the knee bent backward):
+    Eq. 5-16 with the foot force against Pinocchio's RNEA of that leg, on its own branch."""
+    from conftest import REPO
+    from scalf_energy_ros.model.config import load_params, robot_from_params
+    variant = robot_from_params(load_params(REPO / "config" / "variant.yaml"))
+    hind = variant.leg_kinds[variant.leg_names.index("hl")]
+    assert hind.knee == -1.0 and hind.leg != robot.leg
+    model, data, knee = build_leg(hind.leg, variant.gravity)
+    for q, qd, qdd, force in random_states(seed=13, q_lo=[-1.0, -2.6], q_hi=[1.5, -0.3]):
+        jac = kinematics.jacobian(hind.leg, q[0], q[1])
+        ours = dynamics.joint_torques(hind.leg, q, qd, qdd, variant.gravity, jac=jac,
+                                      foot_force=force)
+        ref = rnea(model, data, knee, hind.leg, q, qd, qdd, foot_force=force)
+        np.testing.assert_allclose(ours, ref, atol=1e-9, rtol=0)
+
+
 def test_pinocchio_leg_has_the_papers_kinematics(robot, pin_leg):
     model, data, knee = pin_leg
     q = np.array([-0.7, 1.6])
