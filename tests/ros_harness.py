@@ -99,8 +99,10 @@ class NodeProcess:
     """A node in its own process; ended by PID (SIGINT, then SIGKILL) on exit."""
 
     def __init__(self, name: str, domain: int, params: Optional[dict] = None,
-                 namespace: Optional[str] = None) -> None:
+                 namespace: Optional[str] = None, params_file=None) -> None:
         args = executable(name) + ["--ros-args"]
+        if params_file is not None:
+            args += ["--params-file", str(params_file)]
         if namespace:
             args += ["-r", f"__ns:={namespace}"]
         for key, value in (params or {}).items():

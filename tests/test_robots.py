@@ -149,3 +149,29 @@ def test_simulate_on_the_variant_and_analyze_its_bag(tmp_path):
     report = json.loads(r.stdout)
     assert set(report["legs"]) == {"fl", "fr", "hl", "hr"}
     assert report["summary"]["energy_cost_j_per_m"] == pytest.approx(measured, rel=1e-6)
+
+
+@pytest.mark.ros
+def test_a_node_takes_the_variant_from_its_params_file(domain, probe, gait):
+    """`--params-file config/variant.yaml` alone (the installed config is SCalf's): the energy
+    monitor names the variant's legs and predicts with its hind legs, parameters the installed
+    config does not have (robot.hind.*, robot.knees) included."""
+    from ros_harness import NodeProcess
+    from scalf_energy_msgs.msg import EnergyEstimate, GaitParameters
+    from scalf_energy_ros.live.schedule import GaitSegment
+    from scalf_energy_ros.nodes.gait_msgs import segment_to_msg
+    from scalf_energy_ros.nodes.qos import qos_for
+    variant = robot_from_params(load_params(VARIANT))
+    expected = float(predict_energy(variant, gait, "physical").energy_cost)
+    scalf = float(predict_energy(robot_from_params(load_params()), gait, "physical").energy_cost)
+    assert abs(expected / scalf - 1) > 0.01                 # the two robots are told apart
+    energy = probe.collect(EnergyEstimate, "scalf/energy")
+    pub = probe.node.create_publisher(GaitParameters, "scalf/gait_parameters",
+                                      qos_for("scalf/gait_parameters"))
+    with NodeProcess("energy_monitor", domain, params_file=VARIANT) as mon:
+        pub.publish(segment_to_msg(GaitSegment(gait, "physical", 0.0, 0.0), 0.0))
+        probe.wait_for(lambda: any(m.predicted_energy_cost > 0 for _, m in energy), 60,
+                       "an estimate with the gait's prediction", [mon])
+    last = [m for _, m in energy if m.predicted_energy_cost > 0][-1]
+    assert list(last.leg_name) == ["fl", "fr", "hl", "hr"]
+    assert last.predicted_energy_cost == pytest.approx(expected, rel=1e-9)

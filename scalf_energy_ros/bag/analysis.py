@@ -31,11 +31,9 @@ from .gaits import by_gait
 from .merge import LogTimeMerge, join
 from .prefetch import prefetch
 from .errors import BagProblem
-from .typestore import CYLINDER_STATE, ENERGY_ESTIMATE, GAIT_PARAMETERS
+from .typestore import CYLINDER_STATE, ENERGY_ESTIMATE, GAIT_PARAMETERS, JOINT_STATE, ODOMETRY
 from ..topics import in_namespace, namespace_of
 
-ODOMETRY = "nav_msgs/msg/Odometry"
-JOINT_STATE = "sensor_msgs/msg/JointState"
 BLOCK_SAMPLES = 4_096    # cylinder samples handed to the sensor path at once (cache-sized)
 ANCILLARY = {GAIT_PARAMETERS: topics.GAIT_PARAMETERS, ODOMETRY: topics.ODOM,
              ENERGY_ESTIMATE: topics.ENERGY}     # type: its name relative to the robot

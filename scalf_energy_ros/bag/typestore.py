@@ -7,11 +7,16 @@ import sys
 
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 
+from .. import topics
+
 PACKAGE_MSGS = "scalf_energy_msgs"
-CYLINDER_STATE = "scalf_energy_msgs/msg/CylinderState"
-GAIT_PARAMETERS = "scalf_energy_msgs/msg/GaitParameters"
-ENERGY_ESTIMATE = "scalf_energy_msgs/msg/EnergyEstimate"
-FOOT_TRAJECTORY = "scalf_energy_msgs/msg/FootTrajectory"
+# the types of the package's topics, from the one table (topics.TABLE)
+CYLINDER_STATE = topics.TABLE[topics.CYLINDER_STATES].type
+GAIT_PARAMETERS = topics.TABLE[topics.GAIT_PARAMETERS].type
+ENERGY_ESTIMATE = topics.TABLE[topics.ENERGY].type
+FOOT_TRAJECTORY = topics.TABLE[topics.FOOT_TRAJECTORY].type
+ODOMETRY = topics.TABLE[topics.ODOM].type
+JOINT_STATE = topics.TABLE[topics.JOINT_STATES].type
 
 
 def msg_dir() -> pathlib.Path:

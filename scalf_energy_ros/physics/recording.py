@@ -16,7 +16,7 @@ from typing import Iterator, Tuple
 import numpy as np
 
 from .. import topics
-from ..bag.typestore import CYLINDER_STATE, GAIT_PARAMETERS, typestore
+from ..bag.typestore import CYLINDER_STATE, GAIT_PARAMETERS, JOINT_STATE, ODOMETRY, typestore
 from ..bag.writer import DurableBagWriter
 from ..live.schedule import GaitSegment
 from ..model.params import RobotParameters
@@ -24,8 +24,6 @@ from .offline import TwinRun
 from .twin import in_contact
 
 FOOT_CONTACTS = "scalf_energy_msgs/msg/FootContacts"
-JOINT_STATE = "sensor_msgs/msg/JointState"
-ODOMETRY = "nav_msgs/msg/Odometry"
 
 
 def _topic(name: str, namespace: str) -> str:
