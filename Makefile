@@ -53,16 +53,20 @@ demo: setup
 	$(VENV)/bin/scalf-energy demo --out out/demo
 
 # the suite runs on TEST_WORKERS pytest-xdist workers (a DDS domain block each, a test file's
-# tests on one worker, so a module's twin or bag is built once), under coverage of
-# scalf_energy_ros in the test processes (nodes and CLI runs in child processes are not traced);
-# the report (build/coverage.txt, 'make coverage') is information, not a gate, and pytest's
-# summary stays the last line of the output
+# tests on one worker, so a module's twin or bag is built once, the longest files first)
 TEST_WORKERS ?= 3
 test: setup
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile $(PYTEST_ARGS)
+
+# the same suite under branch coverage of scalf_energy_ros in the test processes (nodes and CLI
+# runs in child processes are not traced; tracing makes it slower, so 'make test' does without):
+# information, not a gate; the report is build/coverage.txt
+coverage: setup
+	@mkdir -p $(BUILD)
 	COVERAGE_FILE=$(BUILD)/.coverage $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile \
 	    --cov=scalf_energy_ros --cov-branch --cov-report= $(PYTEST_ARGS)
-	-@COVERAGE_FILE=$(BUILD)/.coverage $(PY) -m coverage report --sort=cover \
-	    > $(BUILD)/coverage.txt 2>&1
+	COVERAGE_FILE=$(BUILD)/.coverage $(PY) -m coverage report --sort=cover \
+	    > $(BUILD)/coverage.txt 2>&1; tail -1 $(BUILD)/coverage.txt
 
 # the fast lane: the model, the sensor path, bags, the CLI's quick paths, no DDS (a test that
 # asks for a domain fails here), no Dask, no twin walks, nothing over two seconds
@@ -72,9 +76,6 @@ check: setup
 
 docs: setup                   # the docs' figures and examples, regenerated from the package
 	$(PY) tools/make_docs.py
-
-coverage:                     # the report of the last 'make test'
-	@cat $(BUILD)/coverage.txt
 
 bench: setup
 	$(PY) benchmarks/model.py
