@@ -115,6 +115,7 @@ def test_predict_sweep_and_optimize_run_on_the_variant(capsys, monkeypatch):
     ({"robot.knees": ["forward", "sideways", "forward", "forward"]}, "robot.knees"),
     ({"robot.hind.leg.foot_length": 0.1}, "robot.hind.leg.foot_length: no such parameter"),
     ({"robot.front_legs": ["fl", "xx"]}, "robot.front_legs"),
+    ({"robot.phase_offsets": [0.0, 0.5, 0.25, 0.0]}, "pairs of equal phase offset"),
 ])
 def test_what_the_model_does_not_cover_is_one_line(edit, words):
     params = load_params(VARIANT)

@@ -17,6 +17,7 @@ import yaml
 
 from .errors import ConfigError, InvalidParameterError
 from .supply import SupplyParameters
+from .support import trot_pairs
 from .params import (KNEES, ActuatorGeometry, FrictionParameters, Gait, LegParameters,
                      MotionLimits, RobotParameters, degrees_or_radians, validate_gait, validate_support_model)
 
@@ -269,6 +270,7 @@ def _check_shape(leg_names, joint_names) -> None:
 def _check_robot(robot: RobotParameters) -> None:
     if len(set(robot.leg_names)) != 4 or not all(robot.leg_names):
         raise ConfigError("robot.leg_names must name four distinct legs")
+    trot_pairs(robot)                    # the legs in two diagonal pairs (raises if not)
     if robot.reference_leg not in robot.leg_names:
         raise ConfigError(f"robot.reference_leg {robot.reference_leg!r} is not one of "
                           f"robot.leg_names {list(robot.leg_names)}")

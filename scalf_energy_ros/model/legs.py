@@ -31,21 +31,21 @@ def by_kind(robot: RobotParameters, fn: Callable[..., np.ndarray], arrays: Seque
     return out
 
 
-def _mirrored(kind: LegKind, values):
+def mirrored(kind: LegKind, values):
     """``values`` (..., 2) in Eq. 2's convention for legs of ``kind`` (the knee's sign)."""
     return values if kind.knee == 1.0 else values * kind.mirror
 
 
 def cylinder_lengths(robot: RobotParameters, theta, legs=None) -> np.ndarray:
     """Eq. 36 for every leg: lengths (..., n, 2) from joint angles, m."""
-    return by_kind(robot, lambda k, th: hydraulics.cylinder_lengths(k.actuator, _mirrored(k, th)),
+    return by_kind(robot, lambda k, th: hydraulics.cylinder_lengths(k.actuator, mirrored(k, th)),
                    [theta], legs)
 
 
 def signed_moment_arm(robot: RobotParameters, length, legs=None) -> np.ndarray:
     """The moment arm with the sign of the knee's mirror (corrected Eq. 44): tau = f arm and
     x_p' = -arm theta_dot for every leg, m."""
-    return by_kind(robot, lambda k, c: _mirrored(k, hydraulics.moment_arm(k.actuator, c)),
+    return by_kind(robot, lambda k, c: mirrored(k, hydraulics.moment_arm(k.actuator, c)),
                    [length], legs)
 
 
@@ -54,7 +54,16 @@ def joint_angles(robot: RobotParameters, length, legs=None, *, in_range: bool = 
     """Eq. 42 for every leg: joint angles from cylinder lengths, rad (``in_range``: the
     lengths are already checked to lie in the geometric range)."""
     angles = hydraulics.joint_angles_in_range if in_range else hydraulics.joint_angles
-    return by_kind(robot, lambda k, c: _mirrored(k, angles(k.actuator, c)), [length], legs)
+    return by_kind(robot, lambda k, c: mirrored(k, angles(k.actuator, c)), [length], legs)
+
+
+def largest_moment_arm(robot: RobotParameters) -> np.ndarray:
+    """(n_legs, 2): each cylinder's largest moment arm over its stroke (Eq. 44), m; times a
+    force limit, the largest torque it can stand for at its joint."""
+    return np.stack([hydraulics.moment_arm(k.actuator, np.linspace(k.actuator.stroke_min,
+                                                                   k.actuator.stroke_max,
+                                                                   257)).max(0)
+                     for k in robot.leg_kinds])
 
 
 def stroke_bounds(robot: RobotParameters, stroke: bool = True):

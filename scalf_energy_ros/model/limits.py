@@ -20,7 +20,7 @@ from typing import Optional
 
 import numpy as np
 
-from . import hydraulics, kinematics
+from . import hydraulics, kinematics, legs
 from .errors import GaitLimitError, StrokeLimitError, UnreachableError
 from .params import Gait, RobotParameters
 from .trajectory import foot_motion
@@ -122,7 +122,7 @@ def _kind_rates(kind, motion):
         theta, theta_dot, _, _ = kinematics.joint_rates(kind.leg, motion.position,
                                                         motion.velocity, check=False,
                                                         knee=kind.knee)
-        length = hydraulics.cylinder_lengths(kind.actuator, theta * kind.mirror)
+        length = hydraulics.cylinder_lengths(kind.actuator, legs.mirrored(kind, theta))
         piston = hydraulics.moment_arm(kind.actuator, length) * np.abs(theta_dot)
     return theta, theta_dot, length, piston
 

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import dynamics, hydraulics, kinematics
+from . import dynamics, hydraulics, kinematics, legs
 from .errors import UnreachableError
 from .params import Gait, RobotParameters, validate_gait, validate_support_model
 from .support import foot_forces
@@ -59,9 +59,9 @@ def support_state(robot: RobotParameters, gait: Gait, cycle_phase, support_model
     motion = foot_motion(g2, phases)
     if check:
         ok = np.ones(np.shape(motion.x), dtype=bool)
-        for kind, legs in robot.kind_groups():
-            ok[..., legs] = kinematics.reachable(kind.leg, motion.x[..., legs],
-                                                 motion.z[..., legs])
+        for kind, which in robot.kind_groups():
+            ok[..., which] = kinematics.reachable(kind.leg, motion.x[..., which],
+                                                  motion.z[..., which])
         if not np.all(ok):
             bad = np.argwhere(~ok)[0]
             leg = robot.leg_kinds[int(bad[-1])].leg
@@ -114,12 +114,8 @@ def _kind_state(robot: RobotParameters, kind, position, velocity, acceleration, 
         kind.leg, position, velocity, acceleration, check=False, knee=kind.knee)
     torque = dynamics.joint_torques(kind.leg, theta, theta_dot, theta_ddot, robot.gravity,
                                     jac=jac, foot_force=force)
-    if kind.knee == 1.0:
-        length = hydraulics.cylinder_lengths(kind.actuator, theta)
-        arm = hydraulics.moment_arm(kind.actuator, length)
-    else:
-        length = hydraulics.cylinder_lengths(kind.actuator, theta * kind.mirror)
-        arm = hydraulics.moment_arm(kind.actuator, length) * kind.mirror
+    length = hydraulics.cylinder_lengths(kind.actuator, legs.mirrored(kind, theta))
+    arm = legs.mirrored(kind, hydraulics.moment_arm(kind.actuator, length))
     return theta, theta_dot, theta_ddot, torque, length, arm
 
 

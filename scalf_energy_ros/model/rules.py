@@ -197,7 +197,7 @@ class SampleRules:
                  ) -> None:
         self.robot = robot
         self.config = config
-        from . import hydraulics, legs
+        from . import legs
         n_legs = len(robot.leg_names)
         self.shape = (n_legs, 2)
         # per actuator (n_legs, 2): each leg's cylinders by its kind
@@ -211,10 +211,7 @@ class SampleRules:
         self._fmin = [-f for f in self._fmax]
         # JointState: the largest torque a cylinder's reading can stand for at the joint (the
         # largest moment arm over the stroke times the full scale), and the joint speed limit
-        self.torque_max = np.stack([
-            hydraulics.moment_arm(k.actuator, np.linspace(k.actuator.stroke_min,
-                                                          k.actuator.stroke_max, 257)).max(0)
-            for k in robot.leg_kinds]) * self.force_max
+        self.torque_max = legs.largest_moment_arm(robot) * self.force_max
         self.speed_max = float(robot.limits.max_joint_speed)
         self._tmax = self.torque_max.ravel().tolist()
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .errors import ConfigError
 from .forces import body_wrench, minimum_norm_forces, two_leg_forces
 from .params import Gait, RobotParameters, validate_support_model
 
@@ -24,8 +25,8 @@ def trot_pairs(robot: RobotParameters):
     for value in np.unique(np.round(offsets, 12)):
         members = np.flatnonzero(np.isclose(offsets, value))
         if members.size != 2:
-            raise ValueError(f"trot needs legs in pairs of equal phase offset; offset {value} "
-                             f"has {members.size} legs")
+            raise ConfigError(f"robot.phase_offsets: a trot needs the legs in pairs of equal "
+                              f"phase offset; offset {value:g} has {members.size} leg(s)")
         pairs.append(tuple(int(m) for m in members))
     return pairs
 

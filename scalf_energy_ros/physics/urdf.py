@@ -71,12 +71,8 @@ def _joint(robot_el, name: str, kind: str, parent: str, child: str, xyz, limit=N
 def joint_effort_limits(robot: RobotParameters) -> np.ndarray:
     """(n_legs, 2) the largest |torque| each joint's cylinder can give: the larger of the supply's
     push and pull limits times the largest moment arm over the stroke (Eq. 44), N m."""
-    from ..model import hydraulics
-    arm = np.stack([hydraulics.moment_arm(k.actuator, np.linspace(k.actuator.stroke_min,
-                                                                  k.actuator.stroke_max,
-                                                                  257)).max(0)
-                    for k in robot.leg_kinds])
-    return arm * np.maximum(robot.push_force_limit, robot.pull_force_limit)
+    from ..model import legs
+    return legs.largest_moment_arm(robot) * np.maximum(robot.push_force_limit, robot.pull_force_limit)
 
 
 def build_urdf(robot: RobotParameters, physics: PhysicsParameters) -> str:
