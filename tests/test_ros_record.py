@@ -1,10 +1,12 @@
 """Recording real DDS traffic: no message lost on SIGINT/SIGTERM, recoverable after SIGKILL,
 and the demo's bag analyses to what the live monitor published."""
 import json
+import os
 import pathlib
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import pytest
@@ -123,11 +125,42 @@ def monitor_estimates(bag):
     return out
 
 
+def _demo_stalled_mid_run(exe, env, stall=0.5):
+    """Run the demo ``exe``; once it has printed its row for t >= 3 s, stop its process for
+    ``stall`` s (SIGSTOP, SIGCONT): robot, monitor and recorder stall together, as on a machine
+    that starves them. Returns (exit status, output)."""
+    proc = subprocess.Popen(exe, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env=env)
+    watchdog = threading.Timer(180, proc.kill)
+    watchdog.start()
+    try:
+        lines = []
+        for line in proc.stdout:
+            lines.append(line)
+            head = line.split("|", 1)[0].strip()
+            if "|" in line and "waiting" not in line and head.replace(".", "", 1).isdigit() \
+                    and float(head) >= 3.0:
+                break
+        if proc.poll() is None:
+            os.kill(proc.pid, signal.SIGSTOP)
+            time.sleep(stall)                  # the stall itself, not a wait for a condition
+            os.kill(proc.pid, signal.SIGCONT)
+        lines.append(proc.stdout.read())
+        return proc.wait(), "".join(lines)
+    finally:
+        watchdog.cancel()
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        proc.stdout.close()
+
+
 @pytest.mark.parametrize("kind", ["kinematic", "physics", "variant"])
 def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain, kind):
     """The demo records a bag whose offline analysis equals what the live monitor published,
-    on the kinematic robot (500 Hz), on the physics twin (1 kHz, a process of its own), and on
-    the twin of the second robot (config/variant.yaml: fl/fr/hl/hr, hind knees backward).
+    on the kinematic robot (500 Hz, its process stalled 0.5 s mid-run: the gap is the same on
+    both sides), on the physics twin (1 kHz, a process of its own), and on the twin of the
+    second robot (config/variant.yaml: fl/fr/hl/hr, hind knees backward).
 
     The demo spins rclpy's EventsExecutor: with the wait-set executor a busy machine (two busy
     loops beside it) made the demo process fall behind the twin's 1 kHz, and the monitor's and
@@ -139,17 +172,27 @@ def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain
         config = pathlib.Path(__file__).resolve().parents[1] / "config" / "variant.yaml"
         exe += ["--config", str(config)]
         robot = robot_from_params(load_params(config))
-    r = subprocess.run(exe, capture_output=True, text=True, timeout=180, env=ros_env(domain))
-    assert r.returncode == 0, r.stdout + r.stderr
-    assert "offline analysis of the recorded bag" in r.stdout
+    if kind == "kinematic":
+        returncode, stdout = _demo_stalled_mid_run(exe, ros_env(domain))
+    else:
+        r = subprocess.run(exe, capture_output=True, text=True, timeout=180, env=ros_env(domain))
+        returncode, stdout = r.returncode, r.stdout + r.stderr
+    assert returncode == 0, stdout
+    assert "offline analysis of the recorded bag" in stdout
     bag = next(tmp_path.glob("bag_*"))
     res = analyze_bag(bag, robot)
     assert res.ok, res.problems
     live = res.monitor
     assert live and live["count"] > 100
     # the monitor and the recorder must have heard the same samples: a burst one of them drops
-    # (a best-effort queue overflowing while the shared executor is busy) is a gap in it only
-    assert live["gaps"] == 0 and res.summary["gaps"] == 0, (live, res.summary["gaps"])
+    # (a best-effort queue overflowing while the shared executor is busy) is a gap in it only.
+    # A gap both hear is the robot's: scalf_sim catches up at most 0.2 s of samples after its
+    # process stalled, then skips ahead. The kinematic run is stalled on purpose (a suite run
+    # once stalled it 0.33 s by load alone: a 0.234 s step in the stamps, heard by both); the
+    # energy comparisons below hold across such a gap, and would not across a burst one lost
+    assert live["gaps"] == res.summary["gaps"], (
+        f"gaps: {live['gaps']} live, {res.summary['gaps']} in the bag")
+    assert kind != "kinematic" or live["gaps"] >= 1, "the 0.5 s stall left no gap"
     # The recorder subscribes when discovery shows it the topic, up to a discovery period after
     # the monitor: the bag may lack the first samples the monitor integrated (two runs under load
     # lost 13 and 21 J of ~2550 that way). So compare the energy both integrated between two of
