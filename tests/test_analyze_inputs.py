@@ -3,6 +3,7 @@ this package did not write), bags with other vendors' topics, JointState bags; a
 status: 0 when the analysis ran, 2 when a bag or the requested topic could not be read."""
 import json
 import pathlib
+import shutil
 import struct
 import subprocess
 import sys
@@ -54,19 +55,15 @@ def test_rosbag2_zstd_compressed_bags(tmp_path, plain, storage, mode):
     assert got["whole_cycles"] == expected["whole_cycles"] and got["whole_cycles"] > 0
 
 
-@pytest.mark.slow
 def test_file_compressed_bomb_is_bounded(tmp_path, plain):
-    """A 60 kB .mcap.zstd that would decompress to 4 GiB: stopped at 200x its size."""
+    """A 200 kB .mcap.zstd that would decompress to 4 GiB: stopped at 200x its size. The
+    zeros are 256 frames of 16 MiB after the bag's frame (a zstd file may hold many frames,
+    as pzstd writes them), so the bomb is cheap to build."""
     import zstandard
     src, _ = plain
     mcap = next(src.glob("*.mcap")).read_bytes()
     cctx = zstandard.ZstdCompressor(level=19)
-    chunks = cctx.compressobj()
-    body = chunks.compress(mcap)
-    zeros = b"\0" * (1 << 24)
-    for _ in range(256):                               # 4 GiB of zeros after the real bag
-        body += chunks.compress(zeros)
-    body += chunks.flush()
+    body = cctx.compress(mcap) + cctx.compress(b"\0" * (1 << 24)) * 256
     bag = tmp_path / "bomb.mcap.zstd"
     bag.write_bytes(body)
     assert len(body) < 1 << 20
@@ -74,6 +71,35 @@ def test_file_compressed_bomb_is_bounded(tmp_path, plain):
     errors = lines(r, "error")
     assert r.returncode == 2 and any("decompresses to more than" in e for e in errors), r.stderr
     assert json.loads(r.stdout)["summary"]["samples_used"] > 1000      # the bag before it
+
+
+def test_a_file_of_many_zstd_frames_is_read_whole(tmp_path, plain):
+    """zstd files may be frames end to end (pzstd writes them so; so does `cat a.zst b.zst`):
+    the bag compressed in two frames by the zstd tool analyses to the uncompressed bag."""
+    src, expected = plain
+    if shutil.which("zstd") is None:
+        pytest.skip("the zstd command-line tool is not installed")
+    mcap = next(src.glob("*.mcap"))
+    data = mcap.read_bytes()
+    dst = tmp_path / "frames"
+    shutil.copytree(src, dst)
+    (dst / mcap.name).unlink()
+    frames = []
+    for part in (data[:len(data) // 2], data[len(data) // 2:]):
+        z = subprocess.run(["zstd", "-q", "-c", "-"], input=part, capture_output=True,
+                           check=True, timeout=60)
+        frames.append(z.stdout)
+    (dst / f"{mcap.name}.zstd").write_bytes(b"".join(frames))
+    meta = (dst / "metadata.yaml").read_text()
+    meta = meta.replace(mcap.name, f"{mcap.name}.zstd")
+    meta = meta.replace("compression_format: ''", "compression_format: zstd")
+    meta = meta.replace("compression_mode: ''", "compression_mode: FILE")
+    (dst / "metadata.yaml").write_text(meta)
+    r = analyze(dst, "--json")
+    assert r.returncode == 0 and not lines(r, "error"), r.stderr
+    got = json.loads(r.stdout)["summary"]
+    assert got["samples_used"] == expected["samples_used"]
+    assert got["energy_j"] == pytest.approx(expected["energy_j"], rel=1e-12)
 
 
 def test_a_vendor_topic_of_unknown_type_is_a_note(tmp_path, robot, gait):

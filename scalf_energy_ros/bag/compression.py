@@ -1,7 +1,7 @@
 """rosbag2's compressed bags (zstd, the one compressor Jazzy ships), read with bounded memory.
 
-* ``file`` mode: each storage file is one zstd stream (``walk_0.mcap.zstd``). It is
-  decompressed, streaming, into a temporary file (``$TMPDIR``) that is read like any bag file
+* ``file`` mode: each storage file is one zstd stream (``walk_0.mcap.zstd``; rosbag2 writes
+  one frame, pzstd or ``cat a.zst b.zst`` several, all read). It is decompressed, streaming, into a temporary file (``$TMPDIR``) that is read like any bag file
   and removed afterwards; the output may be at most :data:`MAX_RATIO` times the compressed size
   (plus 64 MiB), so a small hostile file cannot fill the disk.
 * ``message`` mode: each message's bytes are one zstd frame. A batch whose messages start with
@@ -57,7 +57,7 @@ def decompressed_file(path: pathlib.Path) -> Iterator[pathlib.Path]:
     error = None
     try:
         with os.fdopen(fd, "wb") as out, path.open("rb") as src:
-            reader = zstandard.ZstdDecompressor().stream_reader(src)
+            reader = zstandard.ZstdDecompressor().stream_reader(src, read_across_frames=True)
             written = 0
             try:
                 while True:
