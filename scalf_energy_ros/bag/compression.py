@@ -1,9 +1,10 @@
 """rosbag2's compressed bags (zstd, the one compressor Jazzy ships), read with bounded memory.
 
 * ``file`` mode: each storage file is one zstd stream (``walk_0.mcap.zstd``; rosbag2 writes
-  one frame, pzstd or ``cat a.zst b.zst`` several, all read). It is decompressed, streaming, into a temporary file (``$TMPDIR``) that is read like any bag file
-  and removed afterwards; the output may be at most :data:`MAX_RATIO` times the compressed size
-  (plus 64 MiB), so a small hostile file cannot fill the disk.
+  one frame, pzstd or ``cat a.zst b.zst`` several, all read). It is decompressed, streaming,
+  into a temporary file (``$TMPDIR``) that is read like any bag file and removed afterwards;
+  the output may be at most :data:`MAX_RATIO` times the compressed size (plus 64 MiB), so a
+  small hostile file cannot fill the disk.
 * ``message`` mode: each message's bytes are one zstd frame. A batch whose messages start with
   the zstd magic is decompressed message by message, each to at most
   :data:`MAX_MESSAGE_BYTES`, into one new buffer; the rest of the analysis never knows.
