@@ -93,10 +93,10 @@ def _interrupt_when(args, ready):
 
 @pytest.mark.slow
 def test_ctrl_c_in_optimize_prints_the_best_so_far():
-    """After some generations (6 s of CPU: imports take ~2), the best gait so far, said to be
-    that and not the optimum, exit 130."""
-    status, out, err = _interrupt_when(["optimize", "--velocity", "1.0"],
-                                       lambda p: sum(p.cpu_times()[:2]) > 6.0)
+    """After some generations (4 s of CPU: imports take ~2, the whole search on the physical
+    support ~10), the best gait so far, said to be that and not the optimum, exit 130."""
+    status, out, err = _interrupt_when(["optimize", "--velocity", "1.0", "--support", "physical"],
+                                       lambda p: sum(p.cpu_times()[:2]) > 4.0)
     assert status == 130, err
     assert "E_cost J/m" in out and "interrupted after" in err and "best found so far" in err
 

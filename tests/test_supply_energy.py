@@ -201,18 +201,12 @@ def test_bad_hydraulics_in_a_config_file_is_one_line_and_exit_2(tmp_path):
 
 
 @pytest.mark.slow
-def test_optimize_for_the_pump(capsys, monkeypatch):
+def test_optimize_for_the_pump(capsys):
     """The supply optimum is feasible, costs the pump less than the joint optimum does, and
     walks differently: it lengthens the stance (beta up) and the cycle (T up), because the pump
-    pays for piston travel per metre, not for the joints' work. Both searches stop after 40
-    generations (DE converges in 99-120; at 40 the optima are those of the converged searches to
-    0.01 %: 10,704 against 10,703 J/m at the pump, 498 J/m at the joints, beta and T to 0.002)."""
-    import functools
-
+    pays for piston travel per metre, not for the joints' work. The searches run as the command
+    does, to convergence (45 and 49 generations)."""
     from scalf_energy_ros.cli.main import main
-    from scalf_energy_ros.studies import optimize
-    monkeypatch.setattr(optimize, "optimize_gait",
-                        functools.partial(optimize.optimize_gait, maxiter=40))
 
     def run(*args):
         assert main(["optimize", "--velocity", "1.0", *args, "--json"]) == 0

@@ -22,6 +22,11 @@ from ..model.params import GAIT_PARAMETER_NAMES, Gait, RobotParameters, validate
 SEARCHED = ("gait_cycle", "step_height", "standing_height", "duty_cycle")
 PENALTY = 1e7
 OBJECTIVES = ("joint", "supply")    # the paper's E_cost at the joints, or the pump's
+# The search ends when its population's costs lie within this fraction of their mean (scipy's
+# ``tol``). At 1 m/s, 1e-4 takes 49 generations (paper support), 79 (physical) and 45 (the
+# pump's objective) where 1e-8 took 120, 160 and 99; the optima differ by 0.002 % in cost and
+# 0.0025 s in T: 1e-8 spent over half the search on digits the model does not have.
+TOLERANCE = 1e-4
 
 
 def bounds_from_params(params: Mapping[str, object]) -> Dict[str, Tuple[float, float]]:
@@ -132,7 +137,7 @@ def optimize_gait(robot: RobotParameters, velocity: float,
     interrupted = False
     try:
         res = differential_evolution(cost_of, box, vectorized=True, updating="deferred",
-                                     seed=seed, maxiter=maxiter, popsize=popsize, tol=1e-8,
+                                     seed=seed, maxiter=maxiter, popsize=popsize, tol=TOLERANCE,
                                      atol=1e-6, polish=False, init="sobol", mutation=(0.5, 1.0),
                                      recombination=0.9, callback=tell)
         x, best, converged, generations = res.x, float(res.fun), bool(res.success), res.nit
