@@ -6,6 +6,7 @@ import shutil
 import subprocess
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
@@ -72,21 +73,33 @@ def test_demo_launch_in_a_namespace_on_simulation_time(tmp_path):
         assert m.samples_rejected == 0 and m.gaps == 0 and m.supply_energy > 10 * m.energy
         nodes = ("/robot1/scalf_physics_sim", "/robot1/trajectory_publisher",
                  "/robot1/energy_monitor", "/robot1/bag_recorder")
-        code, out = _tool(exe, env, "node", "list", "--no-daemon", "--spin-time", "2",
-                          ok=lambda code, out: all(n in out for n in nodes))
+        sim_nodes = ("trajectory_publisher", "energy_monitor", "bag_recorder")
+        # the tools run side by side: the launched robot (a 1 kHz twin, its monitor and
+        # recorder) keeps two cores busy for as long as they take, one after the other ~15 s
+        checks = {
+            "nodes": (("node", "list", "--no-daemon", "--spin-time", "2"),
+                      lambda code, out: all(n in out for n in nodes)),
+            "description": (("topic", "echo", "--no-daemon", "--once", "/robot1/robot_description",
+                             "--qos-durability", "transient_local", "--qos-reliability",
+                             "reliable", "--field", "data"), lambda code, out: "<robot" in out),
+            "topics": (("topic", "list", "--no-daemon", "--spin-time", "2"),
+                       lambda code, out: "/clock" in out
+                       and "/robot1/scalf/cylinder_states" in out),
+            **{node: (("param", "get", "--no-daemon", f"/robot1/{node}", "use_sim_time"),
+                      lambda code, out: "Boolean value" in out) for node in sim_nodes}}
+        with ThreadPoolExecutor(len(checks)) as pool:
+            futures = {name: pool.submit(_tool, exe, env, *args, ok=ok)
+                       for name, (args, ok) in checks.items()}
+            results = {name: f.result() for name, f in futures.items()}
+        code, out = results["nodes"]
         for node in nodes:
             assert node in out, out
-        for node in ("trajectory_publisher", "energy_monitor", "bag_recorder"):
-            code, out = _tool(exe, env, "param", "get", "--no-daemon", f"/robot1/{node}",
-                              "use_sim_time", ok=lambda code, out: "Boolean value" in out)
+        for node in sim_nodes:
+            code, out = results[node]
             assert code == 0 and "True" in out, (node, out)
-        code, out = _tool(exe, env, "topic", "echo", "--no-daemon", "--once",
-                          "/robot1/robot_description", "--qos-durability", "transient_local",
-                          "--qos-reliability", "reliable",
-                          "--field", "data", ok=lambda code, out: "<robot" in out)
+        code, out = results["description"]
         assert code == 0 and "<robot name=\"scalf\">" in out and "rf_knee_pitch" in out, out
-        code, out = _tool(exe, env, "topic", "list", "--no-daemon", "--spin-time", "2",
-                          ok=lambda code, out: "/clock" in out)
+        code, out = results["topics"]
         assert "/clock" in out and "/robot1/scalf/cylinder_states" in out, out
     finally:
         probe.close()
