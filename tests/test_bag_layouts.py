@@ -85,7 +85,10 @@ def test_the_live_cycle_cost_is_the_offline_one_on_the_twin(twin_bag, robot):
     res = analyze_bag(twin_bag, robot)
     live = res.monitor
     assert live and live["gaps"] == 0 and res.summary["gaps"] == 0
-    done = [c for c in res.cycles if c["end"] <= live["stamp"]][-4:]
+    # the cycles the monitor had closed: a cycle ends a derivative window and an odometry
+    # message before the monitor can close it, so its last estimate may be stamped just after
+    # the end of a cycle it has not yet counted (one run: 2 ms after, 0.6 % off)
+    done = [c for c in res.cycles if c["end"] <= live["cycle_end"] + 1e-9][-4:]
     assert len(done) == 4
     cost = sum(c["total_energy_j"] for c in done) / sum(c["distance_m"] for c in done)
     assert cost == pytest.approx(live["energy_cost"], rel=1e-6)

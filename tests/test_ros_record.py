@@ -216,7 +216,7 @@ def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain
     # odometry message more or less live than offline (measured: 0.16 % idle, 1.0 % with two
     # busy loops); the twin's energies above are compared exactly, its cost is not
     if kind == "kinematic":
-        done = [c for c in res.cycles if c["end"] <= live["stamp"]][-4:]
+        done = [c for c in res.cycles if c["end"] <= live["cycle_end"] + 1e-9][-4:]
         offline_cost = (sum(c["total_energy_j"] for c in done)
                         / sum(c["distance_m"] for c in done))
         assert offline_cost == pytest.approx(live["energy_cost"], rel=1e-3)

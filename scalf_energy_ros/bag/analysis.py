@@ -244,7 +244,7 @@ class BagAnalysis:
         monitor["count"] += 1
         if stamp >= monitor.get("stamp", -np.inf):
             monitor.update(stamp=stamp, energy=msg.energy, energy_cost=msg.energy_cost,
-                           cycles_completed=msg.cycles_completed,
+                           cycles_completed=msg.cycles_completed, cycle_end=msg.cycle_end,
                            samples_used=msg.samples_used, gaps=msg.gaps)
             self.at_monitor.ask(stamp)
         # the base: the first estimate BASE_AFTER s into the bag that integrated a sample (one
