@@ -5,14 +5,14 @@ import numpy as np
 import pytest
 
 from bag_helpers import make_bag
-from scalf_energy_ros.bag import reader
+from scalf_energy_ros.bag import reader, storage_sqlite
 from scalf_energy_ros.bag.prefetch import prefetch
 from scalf_energy_ros.bag.typestore import typestore
 
 
 def _messages(bag_path, fetch=None, monkeypatch=None):
     if fetch is not None:
-        monkeypatch.setattr(reader, "_sqlite_range_bulk", fetch)
+        monkeypatch.setattr(storage_sqlite, "_sqlite_range_bulk", fetch)
     out = []
     with reader.BagReader(bag_path) as bag:
         for b in bag.batches():
@@ -24,10 +24,10 @@ def test_sqlite_bulk_equals_row_by_row(tmp_path, robot, gait, monkeypatch):
     """group_concat in id ranges: the same messages, times and bytes as one row per message,
     over several topics with messages of different sizes and ranges smaller than the bag."""
     make_bag(tmp_path / "s", robot, gait, "sqlite3", seconds=1.0)
-    monkeypatch.setattr(reader, "SQL_BATCH", 97)
+    monkeypatch.setattr(storage_sqlite, "SQL_BATCH", 97)
     bulk, bag = _messages(tmp_path / "s")
     assert not bag.problems
-    rows, _ = _messages(tmp_path / "s", reader._sqlite_range_rows, monkeypatch)
+    rows, _ = _messages(tmp_path / "s", storage_sqlite._sqlite_range_rows, monkeypatch)
     assert len(bulk) == len(rows) > 500
     by_topic = lambda ms, t: [m for m in ms if m[0] == t]   # noqa: E731
     for topic in {m[0] for m in rows}:
@@ -83,7 +83,7 @@ def test_sqlite_corrupted_pages_give_partial_results_and_one_problem(tmp_path, r
                                                                      monkeypatch):
     from scalf_energy_ros.bag.analysis import analyze_bag
     t, _, _ = make_bag(tmp_path / "c", robot, gait, "sqlite3", seconds=3.0, odom=False)
-    monkeypatch.setattr(reader, "SQL_BATCH", 100)
+    monkeypatch.setattr(storage_sqlite, "SQL_BATCH", 100)
     db = next((tmp_path / "c").glob("*.db3"))
     data = bytearray(db.read_bytes())
     page = 4096

@@ -9,7 +9,7 @@ import pytest
 zstandard = pytest.importorskip("zstandard")
 
 from scalf_energy_ros.bag import compression  # noqa: E402
-from scalf_energy_ros.bag.reader import RawBatch  # noqa: E402
+from scalf_energy_ros.bag.batch import RawBatch  # noqa: E402
 
 
 def _temp_files() -> set:

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..live.names import SampleError
 from ..live.wire import MAX_MESSAGE_BYTES, REJECT_TOO_LARGE, layout_of
-from .reader import RawBatch
+from .batch import RawBatch
 from .typestore import CYLINDER_STATE, typestore
 
 @dataclass

@@ -23,7 +23,7 @@ from typing import Iterable, Iterator, List, Optional
 
 import numpy as np
 
-from .reader import RawBatch
+from .batch import RawBatch
 
 WINDOW_NS = 2_000_000_000     # 2 s of log time held back past the newest completed group
 

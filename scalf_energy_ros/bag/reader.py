@@ -8,59 +8,35 @@ raises :class:`BagError`.
 In the rosbags manner, :class:`BagReader` is the context manager to read with: it resolves
 the bag (:func:`open_bag`, a description that reading leaves as it is) and owns what reading
 finds (the problems, the topics and their counts) and its own type store, so two bags read in
-one process (a fleet worker's) never share what one of them registered.
+one process (a fleet worker's) never share what one of them registered. Each storage file is
+read by the reader of its storage (:class:`.storage_mcap.McapStorage`,
+:class:`.storage_sqlite.SqliteStorage`, picked by the file's suffix once a ``.zstd`` is
+decompressed), which fills the ``BagReader``'s problems and topics.
 """
 from __future__ import annotations
 
 import pathlib
-import sqlite3
 import stat
 from dataclasses import dataclass, field
 from typing import Callable, Dict, Iterator, List, Optional
 
-import numpy as np
 import yaml
 
-from . import compression, layout, mcap_scan, sqlite_file
+from . import compression, layout
+from .batch import RawBatch, TopicInfo
 from .errors import BagError, BagProblem
+from .storage_mcap import McapStorage
+from .storage_sqlite import SqliteStorage
 
 STORAGE_SUFFIXES = {".mcap": "mcap", ".db3": "sqlite3"}
+# one reader per storage (a file's suffix once any .zstd is removed)
+STORAGE_READERS = {McapStorage.suffix: McapStorage, SqliteStorage.suffix: SqliteStorage}
+__all__ = ["Bag", "BagReader", "RawBatch", "TopicInfo", "open_bag"]
 
 
 def _storage_suffix(path: pathlib.Path) -> Optional[str]:
     """The storage kind of a file name: ``x.mcap``, ``x.db3``, or zstd-compressed ``x.mcap.zstd``."""
     return STORAGE_SUFFIXES.get(compression.inner_suffix(path))
-
-
-@dataclass
-class RawBatch:
-    """Serialized messages of one topic: ``buffer[offset[i]:offset[i] + size[i]]``."""
-
-    topic: str
-    msgtype: str
-    log_time: np.ndarray   # ns
-    offset: np.ndarray
-    size: np.ndarray
-    buffer: object         # bytes or memoryview
-    group: int = 0         # the piece of the file it came from (chunk, id range; see merge.py)
-
-    def __len__(self) -> int:
-        return int(self.log_time.size)
-
-    def message(self, i: int) -> bytes:
-        """The serialized bytes of message i."""
-        o = int(self.offset[i])
-        return bytes(self.buffer[o:o + int(self.size[i])])
-
-
-@dataclass
-class TopicInfo:
-    """A topic of the bag."""
-
-    name: str
-    msgtype: str
-    msgdef: str = ""
-    count: int = 0
 
 
 @dataclass
@@ -276,9 +252,9 @@ def _file_compressed(bag: "BagReader", f: pathlib.Path, wanted, tell) -> Iterato
 
 def _uncompressed(bag: "BagReader", f: pathlib.Path, shown: pathlib.Path, wanted, tell
                   ) -> Iterator[RawBatch]:
-    reader = _mcap_batches if f.suffix == ".mcap" else _sqlite_batches
+    storage = STORAGE_READERS[f.suffix](bag)
     before = len(bag.problems)
-    for batch in reader(bag, f, wanted, tell):
+    for batch in storage.batches(f, wanted, tell):
         if compression.is_message_compressed(batch):
             batch, bad = compression.decompress_messages(batch)
             bag.undecompressed += bad
@@ -286,176 +262,3 @@ def _uncompressed(bag: "BagReader", f: pathlib.Path, shown: pathlib.Path, wanted
     if shown != f:                  # problems name the file the user has, not the copy
         for p in bag.problems[before:]:
             p.path = str(shown)
-
-
-def _mcap_batches(bag: "BagReader", path, wanted, progress) -> Iterator[RawBatch]:
-    state = mcap_scan.McapScan(path=pathlib.Path(path))
-    try:
-        yield from _mcap_scan_batches(bag, path, wanted, progress, state)
-    finally:
-        bag.problems.extend(p for p in state.problems if str(p) not in map(str, bag.problems))
-
-
-def _mcap_scan_batches(bag: "BagReader", path, wanted, progress, state) -> Iterator[RawBatch]:
-    for state, raw in mcap_scan.scan(path, progress, state):
-        group = state.group
-        for b in raw:
-            ch = state.channels.get(b.channel)
-            if ch is None:
-                bag.problems.append(BagProblem(f"messages of unknown channel {b.channel}", path))
-                continue
-            info = bag.topics.get(ch.topic)
-            if info is None:
-                info = bag.topics[ch.topic] = TopicInfo(ch.topic, ch.schema_name, ch.schema_data)
-            info.count += len(b.log_time)
-            if wanted is None or wanted(ch.topic, ch.schema_name):
-                yield RawBatch(ch.topic, ch.schema_name, b.log_time, b.offset, b.size, b.buffer,
-                               group)
-
-
-SQL_BATCH = 10_000          # messages of one id range at most (cache-sized pieces)
-SQL_BATCH_BYTES = 32 << 20  # and about this many bytes
-
-
-def _sqlite_batches(bag: "BagReader", path, wanted, progress) -> Iterator[RawBatch]:
-    notes: List[str] = []
-    try:
-        with sqlite_file.connect(path, notes) as conn:
-            bag.problems.extend(BagProblem(n, path, fatal=False) for n in notes)
-            yield from _sqlite_rows(bag, conn, path, wanted, progress)
-    except OSError as exc:
-        bag.problems.append(BagProblem(f"cannot read: {exc.strerror or exc}", path))
-
-
-def _sqlite_rows(bag: "BagReader", conn, path, wanted, progress) -> Iterator[RawBatch]:
-    try:
-        conn.text_factory = bytes            # group_concat of blobs comes back as bytes
-        topics = conn.execute("SELECT id, name, type FROM topics").fetchall()
-    except sqlite3.DatabaseError as exc:
-        bag.problems.append(BagProblem(f"not a readable sqlite3 bag file: {exc}", path))
-        return
-    try:
-        defs = {}
-        try:
-            defs = {_text(k): _text(v) for k, v in conn.execute(
-                "SELECT topic_type, encoded_message_definition FROM message_definitions")}
-        except sqlite3.DatabaseError:
-            pass
-        by_id = {}
-        for tid, name, msgtype in topics:
-            name, msgtype = _text(name), _text(msgtype)
-            bag.topics.setdefault(name, TopicInfo(name, msgtype, defs.get(msgtype, "")))
-            by_id[tid] = (name, msgtype)
-        chosen = [(tid, name, msgtype) for tid, (name, msgtype) in by_id.items()
-                  if wanted is None or wanted(name, msgtype)]
-        bulk = _text(conn.execute("PRAGMA encoding").fetchone()[0]).upper() == "UTF-8"
-        total = max(1, path.stat().st_size)
-        count = conn.execute("SELECT COUNT(*) FROM messages").fetchone()[0]
-        lo, hi = conn.execute("SELECT MIN(id), MAX(id) FROM messages").fetchone()
-        if not count or not chosen:
-            return
-        # step through id ranges (recording order; the topics interleave in it) of at most
-        # `span` rows each, found by the ids themselves (holes in the ids cost nothing: ids 1
-        # and 2^62 are two rows, not 2^62 / span ranges); each topic's messages of a range come
-        # as one batch
-        span = max(1, min(SQL_BATCH, int(SQL_BATCH_BYTES * count / total)))
-        fetch = _sqlite_range_bulk if bulk else _sqlite_range_rows
-        bad: List[str] = []         # unreadable ranges: skipped, reported once at the end
-        done = 0
-        group = 0
-        try:
-            a = lo
-            while a is not None:
-                b = _next_range_start(conn, a, span)
-                last = b - 1 if b is not None else hi          # ids a..last, inclusive
-                for tid, name, msgtype in chosen:
-                    try:
-                        batch = fetch(conn, name, msgtype, tid, a, last)
-                    except sqlite3.DatabaseError as exc:
-                        bad.append(f"rows {a}..{last} of {name}: {exc}")
-                        continue
-                    if batch is None:
-                        continue
-                    batch.group = group
-                    bag.topics[name].count += len(batch)
-                    yield batch
-                done += span
-                group += 1
-                if progress:
-                    progress(int(total * min(1.0, done / count)))
-                a = b
-        finally:
-            if bad:
-                more = f" and {len(bad) - 1} more range(s)" if len(bad) > 1 else ""
-                bag.problems.append(BagProblem(
-                    f"corrupted sqlite3 data, skipped: {bad[0]}{more}", path))
-    except sqlite3.DatabaseError as exc:
-        bag.problems.append(BagProblem(f"corrupted sqlite3 bag file: {exc}", path))
-
-
-def _next_range_start(conn, a: int, span: int) -> Optional[int]:
-    """The id `span` rows after id ``a`` (None past the last row); on a damaged index, the id
-    `span` past ``a`` (the damaged part is then skipped range by range)."""
-    try:
-        row = conn.execute("SELECT id FROM messages WHERE id >= ? ORDER BY id LIMIT 1 OFFSET ?",
-                           (a, span)).fetchone()
-    except sqlite3.DatabaseError:
-        row = conn.execute("SELECT MIN(id) FROM messages WHERE id >= ?", (a + span,)).fetchone()
-        return row[0] if row and row[0] is not None else None
-    return row[0] if row else None
-
-
-def _text(value) -> str:
-    return value.decode("utf-8", "replace") if isinstance(value, bytes) else value
-
-
-def _sqlite_range_bulk(conn, name, msgtype, tid, a, b) -> Optional[RawBatch]:
-    """Messages a <= id <= b of one topic in one row: the blobs concatenated by SQLite
-    (``group_concat`` keeps a blob's bytes as they are in a UTF-8 database), the stamps and,
-    unless every message has one size, the sizes as text. Python makes no object per message."""
-    (data, stamps, n, nbytes, smin, smax), = conn.execute(
-        "SELECT group_concat(data, ''), group_concat(timestamp, ','), COUNT(*), "
-        "SUM(LENGTH(data)), MIN(LENGTH(data)), MAX(LENGTH(data)) FROM "
-        "(SELECT data, timestamp FROM messages WHERE topic_id=? AND id>=? AND id<=? ORDER BY id)",
-        (tid, a, b)).fetchall()
-    if not n:
-        return None
-    if smin == smax:
-        sizes = np.full(n, smin, dtype=np.int64)
-    else:
-        (text,), = conn.execute(
-            "SELECT group_concat(LENGTH(data), ',') FROM (SELECT data FROM messages "
-            "WHERE topic_id=? AND id>=? AND id<=? ORDER BY id)", (tid, a, b)).fetchall()
-        sizes = _integers(text)
-    log_time = _integers(stamps)
-    if data is None:
-        data = b""
-    if len(data) != nbytes or sizes.size != n or log_time.size != n:
-        return _sqlite_range_rows(conn, name, msgtype, tid, a, b)    # never expected
-    offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
-    return RawBatch(name, msgtype, log_time, offsets, sizes, data)
-
-
-def _integers(text: bytes) -> np.ndarray:
-    """Comma-separated integers (a group_concat) as int64, parsed in C."""
-    return np.fromstring(text.decode("ascii"), dtype=np.int64, sep=",")
-
-
-def _sqlite_range_rows(conn, name, msgtype, tid, a, b) -> Optional[RawBatch]:
-    """The same batch, one row per message (a database not in UTF-8, or rows the bulk query
-    could not account for: in a damaged file, a NULL or non-integer time takes the row
-    before's, NULL data becomes an empty message, which the decoder counts as undecodable)."""
-    rows = conn.execute("SELECT timestamp, data FROM messages WHERE topic_id=? AND id>=? "
-                        "AND id<=? ORDER BY id", (tid, a, b)).fetchall()
-    if not rows:
-        return None
-    times, last = [], 0
-    for r in rows:
-        last = r[0] if isinstance(r[0], int) else last
-        times.append(last)
-    stamps = np.array(times, dtype=np.int64)
-    datas = [bytes(r[1]) if isinstance(r[1], (bytes, bytearray, memoryview)) else b""
-             for r in rows]
-    sizes = np.fromiter((len(d) for d in datas), dtype=np.int64, count=len(rows))
-    offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
-    return RawBatch(name, msgtype, stamps, offsets, sizes, b"".join(datas))
