@@ -7,23 +7,20 @@ and gives it itself as the ``owner`` whose ``problems`` and ``topics`` (with cou
 from __future__ import annotations
 
 import pathlib
-from typing import Callable, Iterator, Optional
+from typing import Iterator
 
 from . import mcap_scan
 from .batch import RawBatch, TopicInfo
 from .errors import BagProblem
+from .storage import Progress, StorageReader, Wanted
 
 
-class McapStorage:
-    """Reads one MCAP file for ``owner`` (``problems``: list, ``topics``: name -> TopicInfo)."""
+class McapStorage(StorageReader):
+    """Reads one MCAP file for its ``owner`` (see :class:`.storage.StorageReader`)."""
 
     suffix = ".mcap"
 
-    def __init__(self, owner) -> None:
-        self.owner = owner
-
-    def batches(self, path, wanted: Optional[Callable[[str, str], bool]],
-                progress: Optional[Callable[[int], None]]) -> Iterator[RawBatch]:
+    def batches(self, path, wanted: Wanted, progress: Progress) -> Iterator[RawBatch]:
         """The file's messages, a :class:`RawBatch` per channel and chunk, in file order."""
         problems = self.owner.problems
         state = mcap_scan.McapScan(path=pathlib.Path(path))

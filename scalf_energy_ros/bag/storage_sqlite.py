@@ -8,28 +8,25 @@ and gives it itself as the ``owner`` whose ``problems`` and ``topics`` (with cou
 from __future__ import annotations
 
 import sqlite3
-from typing import Callable, Iterator, List, Optional
+from typing import Iterator, List, Optional
 
 import numpy as np
 
 from . import sqlite_file
 from .batch import RawBatch, TopicInfo
 from .errors import BagProblem
+from .storage import Progress, StorageReader, Wanted
 
 SQL_BATCH = 10_000          # messages of one id range at most (cache-sized pieces)
 SQL_BATCH_BYTES = 32 << 20  # and about this many bytes
 
 
-class SqliteStorage:
-    """Reads one sqlite3 file for ``owner`` (``problems``: list, ``topics``: name -> TopicInfo)."""
+class SqliteStorage(StorageReader):
+    """Reads one sqlite3 file for its ``owner`` (see :class:`.storage.StorageReader`)."""
 
     suffix = ".db3"
 
-    def __init__(self, owner) -> None:
-        self.owner = owner
-
-    def batches(self, path, wanted: Optional[Callable[[str, str], bool]],
-                progress: Optional[Callable[[int], None]]) -> Iterator[RawBatch]:
+    def batches(self, path, wanted: Wanted, progress: Progress) -> Iterator[RawBatch]:
         """The file's messages: a :class:`RawBatch` per topic and id range, in recording order."""
         bag = self.owner
         notes: List[str] = []
