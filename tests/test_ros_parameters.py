@@ -7,6 +7,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 pytest.importorskip("rclpy")
@@ -42,10 +43,16 @@ def set_param(probe, node, name, value):
 
 
 def rate_of(probe, got, seconds=2.0):
-    """Messages per second received over an observation window."""
-    n0, t0 = len(got), time.monotonic()
+    """The publisher's rate, Hz: the median step of the header stamps of the messages received
+    over an observation window. Counting receive times measured the machine: a probe or a
+    sensor process that stalled and then caught up delivered a burst into the window (one suite
+    run read 282 Hz for scalf_sim's 200); the stamps keep the publisher's own grid."""
+    n0 = len(got)
     probe.spin_for(seconds)
-    return (len(got) - n0) / (time.monotonic() - t0)
+    stamps = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+                       for _, m in got[n0:]])
+    assert stamps.size >= 3, f"{stamps.size} messages in {seconds} s"
+    return 1.0 / float(np.median(np.diff(stamps)))
 
 
 def test_live_parameters_take_effect(domain, probe):
