@@ -17,6 +17,8 @@ NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?")
 
 @pytest.fixture(scope="module")
 def fresh(tmp_path_factory):
+    """The docs regenerated (11 twin walks of 20 s and the reproduction): every test that uses
+    it is marked slow, so the fast lane has no twin walk."""
     out = tmp_path_factory.mktemp("docs")
     r = subprocess.run([sys.executable, str(REPO / "tools" / "make_docs.py"), "--out", str(out)],
                        capture_output=True, text=True, timeout=900)
@@ -53,6 +55,7 @@ def test_the_reproduction_report_is_current(fresh):
                   (fresh / "figures" / "report.md").read_text(), "docs/figures/report.md")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["twin_duty_cycle", "twin_gait_cycle"])
 def test_the_twin_sweeps_are_current(fresh, name):
     _same_rows(json.loads((DOCS / "figures" / f"{name}.json").read_text()),
@@ -60,6 +63,7 @@ def test_the_twin_sweeps_are_current(fresh, name):
                f"docs/figures/{name}.json")
 
 
+@pytest.mark.slow
 def test_the_example_analysis_is_current_and_shown(fresh):
     committed = (DOCS / "examples" / "example.txt").read_text()
     _same_numbers(committed, (fresh / "examples" / "example.txt").read_text(),
