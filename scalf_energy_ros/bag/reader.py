@@ -28,15 +28,16 @@ from .errors import BagError, BagProblem
 from .storage_mcap import McapStorage
 from .storage_sqlite import SqliteStorage
 
-STORAGE_SUFFIXES = {".mcap": "mcap", ".db3": "sqlite3"}
-# one reader per storage (a file's suffix once any .zstd is removed)
-STORAGE_READERS = {McapStorage.suffix: McapStorage, SqliteStorage.suffix: SqliteStorage}
+# one reader per storage, by a file's suffix once any .zstd is removed
+STORAGE_READERS = {r.suffix: r for r in (McapStorage, SqliteStorage)}
 __all__ = ["Bag", "BagReader", "RawBatch", "TopicInfo", "open_bag"]
 
 
-def _storage_suffix(path: pathlib.Path) -> Optional[str]:
-    """The storage kind of a file name: ``x.mcap``, ``x.db3``, or zstd-compressed ``x.mcap.zstd``."""
-    return STORAGE_SUFFIXES.get(compression.inner_suffix(path))
+def storage_of(path: pathlib.Path) -> Optional[str]:
+    """The storage of a file name (``"mcap"``, ``"sqlite3"``; None: not a storage file):
+    ``x.mcap``, ``x.db3``, or zstd-compressed ``x.mcap.zstd``."""
+    storage = STORAGE_READERS.get(compression.inner_suffix(path))
+    return storage.storage if storage is not None else None
 
 
 @dataclass
@@ -140,7 +141,7 @@ def open_bag(path) -> Bag:
     if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
         raise BagError("not a regular file or directory (a FIFO, socket or device?)", path)
     if stat.S_ISREG(mode):
-        kind = _storage_suffix(path)
+        kind = storage_of(path)
         if kind is None:
             raise BagError("not a rosbag2 bag (expected a directory, an .mcap or a .db3 file, "
                            "or one compressed with zstd)", path)
@@ -172,7 +173,7 @@ def _open_directory(path: pathlib.Path) -> Bag:
     if not files:
         try:
             files = sorted((p for p in path.iterdir()
-                            if _storage_suffix(p) is not None and p.is_file()),
+                            if storage_of(p) is not None and p.is_file()),
                            key=layout.part_order)
         except OSError as exc:
             raise BagError(f"cannot list the directory: {exc.strerror}", path) from None
@@ -189,7 +190,7 @@ def _open_directory(path: pathlib.Path) -> Bag:
             problems.append(BagProblem("metadata.yaml is missing (the recording did not "
                                        "finish?): reading the storage files directly", path,
                                        fatal=False))
-    kind = meta.storage or _storage_suffix(files[0])
+    kind = meta.storage or storage_of(files[0])
     info = meta.info
     mode = str(info.get("compression_mode") or "").lower()
     if any(f.suffix == ".zstd" for f in files):

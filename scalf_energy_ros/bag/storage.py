@@ -14,9 +14,11 @@ Progress = Optional[Callable[[int], None]]         # told the bytes read so far
 class StorageReader:
     """Reads one storage file for ``owner``, filling ``owner.problems`` (a list of
     :class:`.errors.BagProblem`) and ``owner.topics`` (name -> :class:`.batch.TopicInfo`, with
-    counts); ``suffix`` is the file name's ending it reads."""
+    counts); ``suffix`` is the file name's ending it reads, ``storage`` rosbag2's name of the
+    storage (metadata.yaml's ``storage_identifier``)."""
 
     suffix = ""
+    storage = ""
 
     def __init__(self, owner) -> None:
         self.owner = owner

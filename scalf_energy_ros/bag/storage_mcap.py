@@ -19,6 +19,7 @@ class McapStorage(StorageReader):
     """Reads one MCAP file for its ``owner`` (see :class:`.storage.StorageReader`)."""
 
     suffix = ".mcap"
+    storage = "mcap"
 
     def batches(self, path, wanted: Wanted, progress: Progress) -> Iterator[RawBatch]:
         """The file's messages, a :class:`RawBatch` per channel and chunk, in file order."""

@@ -25,6 +25,7 @@ class SqliteStorage(StorageReader):
     """Reads one sqlite3 file for its ``owner`` (see :class:`.storage.StorageReader`)."""
 
     suffix = ".db3"
+    storage = "sqlite3"
 
     def batches(self, path, wanted: Wanted, progress: Progress) -> Iterator[RawBatch]:
         """The file's messages: a :class:`RawBatch` per topic and id range, in recording order."""

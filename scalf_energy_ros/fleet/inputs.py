@@ -16,13 +16,13 @@ import pathlib
 from dataclasses import dataclass, field
 from typing import List
 
+from ..bag.reader import storage_of
 from ..errors import ScalfError
 
 MAX_BAGS = 100_000           # bags in one run
 MAX_DEPTH = 8                # directory levels searched below a BAG directory
 MAX_LIST_BYTES = 16 << 20    # an @list file
 MAX_LINE = 4096              # characters of one line of an @list file
-STORAGE_SUFFIXES = (".mcap", ".db3", ".mcap.zstd", ".db3.zstd")
 GLOB_CHARS = set("*?[")
 
 
@@ -48,8 +48,8 @@ class Inputs:
 
 
 def is_storage_file(path: pathlib.Path) -> bool:
-    """An ``.mcap`` or ``.db3`` file (zstd-compressed or not)."""
-    return path.name.endswith(STORAGE_SUFFIXES)
+    """An ``.mcap`` or ``.db3`` file (zstd-compressed or not): the bag reader's rule."""
+    return storage_of(path) is not None
 
 
 def is_bag_dir(path: pathlib.Path) -> bool:
