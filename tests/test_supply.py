@@ -1,18 +1,17 @@
 """The hydraulic chain from the supply to the joint (model.supply): the breakdown closes over
 random states, three states by hand, the supply modes' rules, and every bad parameter."""
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from scalf_energy_ros.model.errors import InvalidParameterError
-from scalf_energy_ros.model.hydraulics import friction_force
-from dataclasses import replace
-
 from conftest import CONFIG
 from scalf_energy_ros.model.config import load_params, supply_from_params
+from scalf_energy_ros.model.errors import InvalidParameterError
+from scalf_energy_ros.model.hydraulics import friction_force
 from scalf_energy_ros.model.supply import supply_chain
 
 BASE = supply_from_params(load_params(CONFIG))     # the config's supply (its values live there)

@@ -17,6 +17,7 @@ ENERGY_ESTIMATE = topics.TABLE[topics.ENERGY].type
 FOOT_TRAJECTORY = topics.TABLE[topics.FOOT_TRAJECTORY].type
 ODOMETRY = topics.TABLE[topics.ODOM].type
 JOINT_STATE = topics.TABLE[topics.JOINT_STATES].type
+FOOT_CONTACTS = topics.TABLE[topics.FOOT_CONTACTS].type
 
 
 def msg_dir() -> pathlib.Path:

@@ -16,14 +16,13 @@ from typing import Iterator, Tuple
 import numpy as np
 
 from .. import topics
-from ..bag.typestore import CYLINDER_STATE, GAIT_PARAMETERS, JOINT_STATE, ODOMETRY, typestore
+from ..bag.typestore import (CYLINDER_STATE, FOOT_CONTACTS, GAIT_PARAMETERS, JOINT_STATE,
+                             ODOMETRY, typestore)
 from ..bag.writer import DurableBagWriter
 from ..live.schedule import GaitSegment
 from ..model.params import RobotParameters
 from .offline import TwinRun
 from .twin import in_contact
-
-FOOT_CONTACTS = "scalf_energy_msgs/msg/FootContacts"
 
 
 def _topic(name: str, namespace: str) -> str:

@@ -72,7 +72,8 @@ def joint_effort_limits(robot: RobotParameters) -> np.ndarray:
     """(n_legs, 2) the largest |torque| each joint's cylinder can give: the larger of the supply's
     push and pull limits times the largest moment arm over the stroke (Eq. 44), N m."""
     from ..model import legs
-    return legs.largest_moment_arm(robot) * np.maximum(robot.push_force_limit, robot.pull_force_limit)
+    return legs.largest_moment_arm(robot) * np.maximum(robot.push_force_limit,
+                                                       robot.pull_force_limit)
 
 
 def build_urdf(robot: RobotParameters, physics: PhysicsParameters) -> str:
