@@ -126,6 +126,10 @@ class BagAnalysis:
         self.monitor: Dict[str, object] = {"count": 0}   # the latest scalf/energy, how many
         self.chosen: Optional[str] = topic
         self.t0: Optional[float] = None     # the first sample's stamp, in receive order
+        self.t0_log = 0                      # ... and its log time, ns
+        self.early: List[tuple] = []        # estimates logged before t0 was known (see estimate)
+        self.layouts = cdr.LayoutCache()
+        self.odometry_layouts = cdr.OdometryLayouts()
         self.t_last = -math.inf              # the latest sample stamp seen (window or not)
         self.undecodable = 0
         self.gait: dict = {}
@@ -152,7 +156,11 @@ class BagAnalysis:
     # -- the pass ------------------------------------------------------------------------------
     def run(self, path, progress) -> BagResult:
         bag = self.bag
-        merge = LogTimeMerge()
+        # a gait message orders the samples around it; odometry and estimates need no order
+        # with the samples (see take_ancillary), so they come in runs by topic, a span of log
+        # time at a time, ahead of the samples of the same span (a cycle waits for odometry)
+        merge = LogTimeMerge(barrier=lambda b: b.msgtype == GAIT_PARAMETERS,
+                             leading=lambda b: b.msgtype in ANCILLARY)
         tell = (lambda n: progress(n, bag.size)) if progress else None
         for batch in merge.merge(prefetch(bag.batches(self.wanted, tell))):
             if batch.msgtype in ANCILLARY:
@@ -200,7 +208,7 @@ class BagAnalysis:
             if self.held_n > MAX_HELD:          # no sensor topic so far: take them all
                 self.decide(None)
         elif self.ours(batch):
-            if batch.msgtype == GAIT_PARAMETERS or self.t0 is None:
+            if batch.msgtype == GAIT_PARAMETERS:
                 self.drain()
             self.ancillary(batch)
 
@@ -217,15 +225,18 @@ class BagAnalysis:
                 self.ancillary(b)
 
     def ancillary(self, batch) -> None:
+        if batch.msgtype == ODOMETRY:
+            stamp, x, bad = cdr.decode_odometry(batch, self.odometry_layouts)
+            self.undecodable += bad
+            self.acc.add_odometry_block(stamp, x)
+            return
         decoded, bad = cdr.decode_all(batch)
         self.undecodable += bad
-        for _, msg in decoded:
+        for i, msg in decoded:
             if batch.msgtype == GAIT_PARAMETERS:
                 self.gait_message(batch.topic, msg)
-            elif batch.msgtype == ODOMETRY:
-                self.acc.add_odometry(_stamp(msg), msg.pose.pose.position.x)
             else:
-                self.estimate(msg)
+                self.estimate(msg, int(batch.log_time[i]))
 
     def gait_message(self, topic: str, msg) -> None:
         try:
@@ -238,7 +249,7 @@ class BagAnalysis:
                      "step_height": msg.step_height, "standing_height": msg.standing_height,
                      "duty_cycle": msg.duty_cycle, "support_model": msg.support_model}
 
-    def estimate(self, msg) -> None:
+    def estimate(self, msg, log_time: int) -> None:
         """A live monitor's EnergyEstimate: the latest, and the base to compare from."""
         stamp, monitor = _stamp(msg), self.monitor
         monitor["count"] += 1
@@ -250,27 +261,47 @@ class BagAnalysis:
         # the base: the first estimate BASE_AFTER s into the bag that integrated a sample (one
         # with none is stamped with the monitor's clock, not a sample's; the monitor and the
         # recorder start their subscriptions at different moments, and a loaded machine
-        # delivers the first samples in bursts)
-        if ("base" not in monitor and self.t0 is not None
-                and stamp > self.t0 + BASE_AFTER and msg.samples_used > 0):
-            monitor["base"] = {"stamp": stamp, "energy": msg.energy}
+        # delivers the first samples in bursts); only an estimate logged after the first
+        # sample counts (estimates reach here before the samples around them are decoded, so
+        # the first sample may not be known yet: such estimates wait in self.early)
+        if "base" in monitor or msg.samples_used <= 0:
+            return
+        if self.t0 is None:
+            if len(self.early) < MAX_HELD:
+                self.early.append((log_time, stamp, msg.energy))
+            return
+        self.base_candidate(log_time, stamp, msg.energy)
+
+    def base_candidate(self, log_time: int, stamp: float, energy: float) -> None:
+        if (log_time >= self.t0_log and stamp > self.t0 + BASE_AFTER
+                and "base" not in self.monitor):
+            self.monitor["base"] = {"stamp": stamp, "energy": energy}
             self.at_base.ask(stamp)
+
+    def first_sample(self, stamp: float, log_time: int) -> None:
+        """The first sample in receive order is known: the estimates that waited for it."""
+        self.t0, self.t0_log = stamp, log_time
+        early, self.early = self.early, []
+        for e in early:
+            self.base_candidate(*e)
 
     # -- the sensor topic ------------------------------------------------------------------------
     def drain(self) -> None:
-        """Decode the sensor runs that wait, as one batch."""
+        """Decode the sensor runs that wait."""
         if not self.raw:
             return
-        batch = join(self.raw)
-        self.raw, self.raw_n = [], 0
-        if batch.msgtype == JOINT_STATE:
-            self.joint_states(batch)
+        pieces, self.raw, self.raw_n = self.raw, [], 0
+        if pieces[0].msgtype == JOINT_STATE:
+            self.joint_states(join(pieces))
         else:
-            self.cylinders(batch)
+            self.cylinders(pieces)
 
-    def cylinders(self, batch) -> None:
-        groups, bad = cdr.decode_cylinder_states(batch)
-        self.undecodable += bad
+    def cylinders(self, pieces) -> None:
+        groups = []
+        for piece in _coalesce(pieces):   # in bulk, large pieces without copying their bytes
+            g, bad = cdr.decode_cylinder_states(piece, self.layouts)
+            groups += g
+            self.undecodable += bad
         n_legs = len(self.robot.leg_names)
         order = []
         for g in groups:
@@ -293,7 +324,7 @@ class BagAnalysis:
         srt = np.argsort(log, kind="stable")            # bag (receive) order, as live
         stamps = np.concatenate([o[1] for o in order])[srt]
         if self.t0 is None:
-            self.t0 = float(stamps[0])
+            self.first_sample(float(stamps[0]), int(log[srt[0]]))
         self.pending.append((stamps, np.concatenate([o[2] for o in order])[srt],
                              np.concatenate([o[3] for o in order])[srt], log[srt]))
         self.pending_n += srt.size
@@ -308,7 +339,7 @@ class BagAnalysis:
         for i, msg in decoded:
             stamp = _stamp(msg)
             if self.t0 is None:
-                self.t0 = stamp
+                self.first_sample(stamp, int(batch.log_time[i]))
             if not self.in_window(np.array([stamp]))[0]:
                 continue
             receive = float(received[i])
@@ -406,6 +437,24 @@ class BagAnalysis:
         if "base" in result.monitor:
             result.monitor["base"]["offline_energy"] = self.at_base.value
         return result
+
+
+SMALL_PIECE = 64         # messages: runs of pieces smaller than this are decoded as one
+
+
+def _coalesce(pieces):
+    """The pieces, with each run of small ones (tiny chunks) joined into one batch."""
+    small: list = []
+    for p in pieces:
+        if len(p) < SMALL_PIECE:
+            small.append(p)
+            continue
+        if small:
+            yield join(small)
+            small = []
+        yield p
+    if small:
+        yield join(small)
 
 
 def receive_times(log_ns) -> np.ndarray:

@@ -19,6 +19,7 @@ from .errors import BagError, BagProblem
 
 MAGIC = b"\x89MCAP0\r\n"
 OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK, OP_FOOTER, OP_DATA_END = 0x03, 0x04, 0x05, 0x06, 0x02, 0x0F
+OP_MESSAGE_INDEX = 0x07
 _U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
 
 # Largest chunk or record read into memory (rosbag2 writes chunks of about 1 MiB): a chunk that
@@ -104,8 +105,22 @@ def scan(path, progress=None, state: Optional[McapScan] = None) -> Iterator[tupl
 
 
 def _records(f, size: int, state: McapScan, progress) -> Iterator[tuple]:
-    """Top-level records, read one at a time (memory: one chunk)."""
+    """Top-level records, read one at a time (memory: one chunk). A chunk waits for the
+    message index records that follow it (they locate its messages without a Python loop)."""
     pos = len(MAGIC)
+    pending = None                       # (body, start, truncated, [index bodies]) of a chunk
+
+    def flush():
+        nonlocal pending
+        if pending is None:
+            return None
+        body, start, truncated, indexes = pending
+        pending = None
+        batches = _chunk(body, 0, len(body), start, state, partial=truncated, indexes=indexes)
+        state.group += 1
+        state._loose = 0
+        return batches
+
     while pos < size:
         if pos + 9 > size:
             state.problems.append(BagProblem(f"truncated after byte {pos} (no footer: the "
@@ -117,6 +132,14 @@ def _records(f, size: int, state: McapScan, progress) -> Iterator[tuple]:
         length = _U64.unpack_from(head, 1)[0]
         end = pos + 9 + length
         truncated = end > size
+        if op == OP_MESSAGE_INDEX and pending is not None and not truncated \
+                and length <= MAX_CHUNK_BYTES:
+            pending[3].append(memoryview(f.read(length)))
+            pos = end
+            continue
+        batches = flush()
+        if batches:
+            yield state, batches
         if op == 0 or op > 0x0F:
             state.problems.append(BagProblem(f"corrupted record (opcode 0x{op:02x}) at byte "
                                              f"{pos}; the rest is skipped", state.path))
@@ -133,11 +156,7 @@ def _records(f, size: int, state: McapScan, progress) -> Iterator[tuple]:
         elif op in (OP_CHUNK, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE):
             body = memoryview(f.read(min(end, size) - pos - 9))
             if op == OP_CHUNK:
-                batches = _chunk(body, 0, len(body), pos, state, partial=truncated)
-                state.group += 1
-                state._loose = 0
-                if batches:
-                    yield state, batches
+                pending = (body, pos, truncated, [])
             elif truncated:
                 pass
             elif op in (OP_SCHEMA, OP_CHANNEL):
@@ -159,6 +178,9 @@ def _records(f, size: int, state: McapScan, progress) -> Iterator[tuple]:
         state.bytes_done = pos
         if progress is not None:
             progress(pos)
+    batches = flush()
+    if batches:
+        yield state, batches
 
 
 def _meta(buf, op, pos, end, state: McapScan) -> None:
@@ -186,7 +208,7 @@ def _meta(buf, op, pos, end, state: McapScan) -> None:
                                          state.path))
 
 
-def _chunk(buf, pos, end, start, state: McapScan, partial: bool = False
+def _chunk(buf, pos, end, start, state: McapScan, partial: bool = False, indexes=()
            ) -> Optional[List[MessageBatch]]:
     try:
         p = pos + 24
@@ -220,6 +242,9 @@ def _chunk(buf, pos, end, start, state: McapScan, partial: bool = False
     if fast is not None:
         cid, log, off, sz = fast
         return [MessageBatch(cid, log, off + base, sz, target)]
+    located = None if partial or not indexes else _indexed(records, indexes)
+    if located is not None:
+        return [MessageBatch(cid, log, off + base, sz, target) for cid, log, off, sz in located]
     per: Dict[int, tuple] = {}
     q, m = 0, len(records)
     while q < m:
@@ -268,3 +293,47 @@ def _uniform(records):
     log = arr[:, 15:23].copy().view("<u8").ravel().astype(np.int64)
     off = np.arange(arr.shape[0], dtype=np.int64) * rec + 31
     return int(cids[0]), log, off, np.full(arr.shape[0], ln - 22, dtype=np.int64)
+
+
+def _indexed(records, indexes):
+    """The messages of a chunk located by its message index records, with numpy: per channel
+    ``(channel, log_time, data offset, data size)`` in file order. None unless the index
+    accounts for every byte of the chunk with well-formed message records of its channels
+    (then the caller walks the records one by one)."""
+    m = len(records)
+    try:
+        cids, offs = [], []
+        for body in indexes:
+            cid, = _U16.unpack_from(body, 0)
+            n, = _U32.unpack_from(body, 2)
+            if n % 16 or 6 + n > len(body):
+                return None
+            pairs = np.frombuffer(body, dtype="<u8", count=n // 8, offset=6).reshape(-1, 2)
+            offs.append(pairs[:, 1])
+            cids.append(np.full(pairs.shape[0], cid, np.int64))
+    except struct.error:
+        return None
+    if not offs:
+        return None
+    off = np.concatenate(offs)
+    cid = np.concatenate(cids)
+    if off.size == 0 or m < 31 or int(off.max()) > m - 31:
+        return None
+    order = np.argsort(off, kind="stable")
+    off, cid = off[order].astype(np.int64), cid[order]
+    raw = np.frombuffer(records, dtype=np.uint8)
+    head = np.lib.stride_tricks.as_strided(raw, shape=(m - 22, 23), strides=(1, 1))[off]
+    length = head[:, 1:9].copy().view("<u8").ravel().astype(np.int64)
+    if not ((head[:, 0] == OP_MESSAGE).all()
+            and (head[:, 9:11].copy().view("<u2").ravel() == cid).all()
+            and (length >= 22).all()
+            and off[0] == 0 and (off[1:] == off[:-1] + 9 + length[:-1]).all()
+            and int(off[-1] + 9 + length[-1]) == m):
+        return None
+    log = head[:, 15:23].copy().view("<u8").ravel().astype(np.int64)
+    out = []
+    seen, first = np.unique(cid, return_index=True)
+    for c in seen[np.argsort(first)].tolist():        # channels as the records first name them
+        sel = cid == c
+        out.append((int(c), log[sel], off[sel] + 31, length[sel] - 22))
+    return out

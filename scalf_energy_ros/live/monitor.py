@@ -125,17 +125,31 @@ class EnergyAccumulator:
 
     def add_odometry(self, t: float, x: float) -> None:
         """Body forward position at time t (m)."""
-        if not (np.isfinite(t) and np.isfinite(x)):
+        self.add_odometry_block(np.array([t], dtype=float), np.array([x], dtype=float))
+
+    def add_odometry_block(self, t: np.ndarray, x: np.ndarray) -> None:
+        """Body forward positions x (m) at times t (s), in receive order: the same as one
+        :meth:`add_odometry` each. A non-finite pair, or a time not after every time before
+        it, is ignored; what is older than ``odometry_history`` before the newest is dropped."""
+        t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
+        fin = np.isfinite(t) & np.isfinite(x)
+        t, x = t[fin], x[fin]
+        if t.size == 0:
             return
-        if self._odom_t and t <= self._odom_t[-1]:
+        before = self._odom_t[-1] if self._odom_t else -math.inf
+        ahead = np.maximum.accumulate(np.concatenate([[before], t]))[:-1]
+        keep = t > ahead
+        if not keep.any():
             return
+        t, x = t[keep], x[keep]
         self.odometry_seen = True
-        self._odom_t.append(float(t))
-        self._odom_x.append(float(x))
-        while self._odom_t and self._odom_t[0] < t - self.config.odometry_history:
+        self._odom_t.extend(t.tolist())
+        self._odom_x.extend(x.tolist())
+        self._settle()
+        oldest = t[-1] - self.config.odometry_history
+        while self._odom_t and self._odom_t[0] < oldest:
             self._odom_t.popleft()
             self._odom_x.popleft()
-        self._settle()
 
     # -- distance ------------------------------------------------------------------------------
     def odometry_covers(self, t0: float, t1: float) -> bool:
