@@ -26,6 +26,7 @@ from scalf_energy_ros import loopback
 
 BIN = pathlib.Path(sys.executable).parent
 PACKAGE = "scalf_energy_ros"
+COLLECT_DEPTH = 10_000     # messages a probe subscription holds between spins (see collect)
 # ROS documents domain ids 0-101 as safe on every platform; 0 is everyone's default
 DOMAINS = range(1, 102)
 _FIXED = os.environ.get("ROS_DOMAIN_ID")
@@ -154,11 +155,18 @@ class ProbeNode:
         self.executor.add_node(self.node)
 
     def collect(self, msg_type, topic: str, qos=None) -> list:
-        """Subscribe and return the list that fills with (receive time, message)."""
+        """Subscribe and return the list that fills with (receive time, message).
+
+        The subscription keeps up to COLLECT_DEPTH messages between two spins (the topic's
+        QoS otherwise): this test process, slowed by a busy machine, must not be the one that
+        drops a message, or a test would measure the machine instead of the node."""
+        import copy
         from scalf_energy_ros.nodes.qos import qos_for
         got: list = []
+        profile = copy.copy(qos or qos_for(topic))
+        profile.depth = max(profile.depth, COLLECT_DEPTH)
         self.node.create_subscription(msg_type, topic, lambda m: got.append((time.monotonic(), m)),
-                                      qos or qos_for(topic))
+                                      profile)
         return got
 
     def wait_for(self, condition: Callable[[], bool], timeout: float, what: str,

@@ -35,10 +35,13 @@ def test_monitored_energy_cost_equals_predict(domain, probe, gait):
             NodeProcess("scalf_sim", domain, {"rate": 500.0}) as sim, \
             NodeProcess("trajectory_publisher", domain, pub_params) as pub:
         procs = [mon, sim, pub]
-        probe.wait_for(lambda: energy and energy[-1][1].cycles_completed >= 6, 90,
-                       "six whole cycles in /scalf/energy", procs)
+        # a whole cycle the monitor heard without a gap: on a busy machine its best-effort
+        # sensor queue can overflow, and a burst lost is a gap whose energy is not counted (one
+        # run: stance 257.8 J of 272.5); the model's cycle is compared with a cycle heard whole
+        probe.wait_for(lambda: _clean_cycle(energy, 6) is not None, 120,
+                       "six whole cycles in /scalf/energy, the last without a gap", procs)
         probe.wait_for(lambda: diags, 10, "/diagnostics", procs)
-    m = energy[-1][1]
+    m = _clean_cycle(energy, 6)
     expected = predict(support=support, **{k: v for k, v in gait.items() if k != "support_model"})
     assert m.predicted_energy_cost == pytest.approx(expected["energy_cost_j_per_m"], rel=1e-6)
     assert m.energy_cost == pytest.approx(expected["energy_cost_j_per_m"], rel=0.02)
@@ -61,6 +64,19 @@ def test_monitored_energy_cost_equals_predict(domain, probe, gait):
         for field in ("total_power", "energy", "distance", "energy_cost", "mean_power"):
             assert math.isfinite(getattr(msg, field))
         assert all(math.isfinite(v) for v in msg.leg_total_power)
+
+
+def _clean_cycle(energy, at_least: int):
+    """The latest estimate of at least ``at_least`` whole cycles whose last cycle saw no gap:
+    the gap count stood still from two cycle completions before it to it (None: none yet)."""
+    gaps_at = {}                                   # cycles completed -> gaps when first seen
+    for _, m in energy:
+        gaps_at.setdefault(m.cycles_completed, m.gaps)
+    for _, m in reversed(energy):
+        c = m.cycles_completed
+        if c >= at_least and c - 2 in gaps_at and gaps_at[c - 2] == m.gaps:
+            return m
+    return None
 
 
 def test_demo_command_runs_and_reports(tmp_path, domain):

@@ -30,14 +30,19 @@ def test_two_namespaced_robots_do_not_mix(robot, gait, domain, probe):
         probe.wait_for(lambda: all(e and e[-1][1].cycles_completed >= 2
                                    for e in energy.values()), 90,
                        "both monitors to see two whole cycles", procs)
-        first = {ns: (e[-1][0], e[-1][1].samples_used) for ns, e in energy.items()}
-        probe.spin_for(2.0)                  # an observation window for the sample rates
+        # the sample rates over 2 s of each robot's own time (the estimates' stamps: the time
+        # of the last sample integrated), not of this process's receive times, which a busy
+        # machine stretches or bunches
+        first = {ns: (_stamp(e[-1][1]), e[-1][1].samples_used) for ns, e in energy.items()}
+        probe.wait_for(lambda: all(_stamp(e[-1][1]) > first[ns][0] + 2.0
+                                   for ns, e in energy.items()), 60,
+                       "2 s more of both robots' samples", procs)
     finally:
         for p in procs:
             p.stop()
     for ns, cfg in robots.items():
         last = energy[ns][-1]
-        rate = (last[1].samples_used - first[ns][1]) / (last[0] - first[ns][0])
+        rate = (last[1].samples_used - first[ns][1]) / (_stamp(last[1]) - first[ns][0])
         assert rate == pytest.approx(cfg["rate"], rel=0.3), (ns, rate)   # only its own sim
         expected = float(predict_energy(robot, gait.replace(duty_cycle=cfg["duty_cycle"]))
                          .energy_cost)
@@ -46,3 +51,7 @@ def test_two_namespaced_robots_do_not_mix(robot, gait, domain, probe):
     names = {s.name for _, d in diags for s in d.status}
     assert {"robot1/energy_monitor: cylinder sensors",
             "robot2/energy_monitor: cylinder sensors"} <= names
+
+
+def _stamp(m) -> float:
+    return m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec

@@ -205,7 +205,7 @@ def run(args) -> int:
         if args.optimize:
             from ..nodes.energy_optimizer import EnergyOptimizer
             nodes.append(EnergyOptimizer(**sim))
-        viewer = rclpy.create_node("scalf_demo_viewer")
+        viewer = rclpy.create_node("scalf_demo_viewer", **sim)   # on the robot's clock
         nodes.append(viewer)
         trace = []
 
@@ -228,17 +228,22 @@ def run(args) -> int:
             executor.add_node(node)
         settle_gc()
         t0 = time.monotonic()
-        next_print = t0 + 1.0
+        clock = RobotTime(viewer, simulated=twin is not None)
+        next_print = 1.0
         print(f"{'t (s)':>6} | {'gait S/T/H/H0/beta':<26} | {'power W':>8} | {'energy J':>9} | "
               f"{'E_cost J/m':>10} | {'predicted':>9} | {'pump kW':>7} | {'pump J/m':>8} | "
               f"{'hydr. eff.':>10}", flush=True)
-        while time.monotonic() - t0 < args.duration and not stop.stopped:
+        while clock() < args.duration and not stop.stopped:
             executor.spin_once(timeout_sec=0.01)
             if twin is not None and twin.exited():
                 break
-            if time.monotonic() >= next_print:
+            if clock.stalled():
+                print(f"the robot's clock stood still for {STALL_S:g} s of wall time: ending "
+                      "the demo", flush=True)
+                break
+            if clock() >= next_print:
                 next_print += 1.0
-                row = _line(time.monotonic() - t0, latest)
+                row = _line(clock(), latest)
                 if row:
                     history.append(row)
     finally:
@@ -271,6 +276,38 @@ def run(args) -> int:
     elif status == 0 and not args.no_record and bag_dir.exists():
         status = _offline(bag_dir, out, args)
     return status
+
+
+STALL_S = 60.0     # wall seconds without the robot's clock moving that end the demo
+
+
+class RobotTime:
+    """Seconds of the robot's time since the demo began: the twin's simulation clock (/clock;
+    on a slow machine it runs slower than the wall, and ``--duration`` counts its seconds, so
+    a run walks as far on any machine), or the wall clock for the in-process robot."""
+
+    def __init__(self, node, simulated: bool) -> None:
+        self.node, self.simulated = node, simulated
+        self.t0 = time.monotonic()
+        self.start: "float | None" = None        # the first /clock time seen
+        self.last, self.moved = 0.0, self.t0
+
+    def __call__(self) -> float:
+        if not self.simulated:
+            return time.monotonic() - self.t0
+        now = self.node.get_clock().now().nanoseconds * 1e-9
+        if now <= 0.0:                           # no /clock yet
+            return 0.0
+        if self.start is None:
+            self.start = now
+        elapsed = now - self.start
+        if elapsed > self.last:
+            self.last, self.moved = elapsed, time.monotonic()
+        return elapsed
+
+    def stalled(self) -> bool:
+        """No progress of the robot's clock for STALL_S of wall time (start-up included)."""
+        return self.simulated and time.monotonic() - self.moved > STALL_S
 
 
 def _search_summary(seeker) -> None:
