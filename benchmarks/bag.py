@@ -1,23 +1,27 @@
 """Bag analysis speed and memory: `analyze` against a bare rosbags read + deserialize loop.
 
-Writes a bag of N CylinderState messages (default 1,000,000; a simulated SCalf at 500 Hz) in
-MCAP and in sqlite3 storage, then, each in a fresh process, times (a) the baseline: rosbags'
-Reader and ``deserialize_cdr`` over every message, and (b) ``analyze_bag`` (decoding in bulk,
-the sensor path and the live monitor's accounting, streamed chunk by chunk). Prints msg/s,
-the ratio and the peak RSS of each process. Both children tune the allocator as the
+Writes bags of N CylinderState messages (default 300,000; a simulated SCalf at 1 kHz) in MCAP
+and in sqlite3 storage, each with the cylinder topic alone and with nav_msgs/Odometry at 100 Hz
+interleaved (as the twin and a real robot record them), then, each in a fresh process, times
+(a) the baseline: rosbags' Reader and ``deserialize_cdr`` over every message, and (b)
+``analyze_bag`` (decoding in bulk, the log-time merge, the sensor path, odometry distances, the
+supply chain and the live monitor's accounting, streamed chunk by chunk). Prints msg/s, the
+ratio and the peak RSS of each process. Both children tune the allocator as the
 ``scalf-energy`` command does (scalf_energy_ros/runtime.py).
 
-    .venv/bin/python benchmarks/bag.py [--messages 1000000] [--storage mcap,sqlite3]
-                                       [--odometry HZ]
+    .venv/bin/python benchmarks/bag.py [--messages 300000] [--storage mcap,sqlite3]
+                                       [--odometry 0,100] [--chunks]
 
-``--odometry 100`` interleaves nav_msgs/Odometry at 100 Hz (as the twin publishes it) with the
-samples: the analysis then consumes two topics through its log-time merge (bag/merge.py), and the
-rates count every message of the bag on both sides.
+The rates count every message of the bag on both sides. ``--chunks`` instead rewrites one
+MCAP bag (with odometry) with the ``mcap`` writer at 4 MiB down to 1 KiB chunks and prints,
+for each, the chunk count, the time per message of ``analyze_bag`` against the 4 MiB one, and
+the merge's work (held batches touched, per chunk).
 """
 from __future__ import annotations
 
 import argparse
 import pathlib
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -26,6 +30,7 @@ import time
 import numpy as np
 
 ROLE = "--child"
+RATE = 1000.0            # cylinder samples per second
 
 
 def write_bag(path: pathlib.Path, n: int, storage: str, odometry: float = 0.0) -> int:
@@ -38,8 +43,8 @@ def write_bag(path: pathlib.Path, n: int, storage: str, odometry: float = 0.0) -
     robot, gait, _ = load_config()
     st = typestore()
     T = st.types
-    period = 250                                   # one gait cycle at 500 Hz, repeated
-    t = np.arange(period) / 500.0
+    period = 500                                   # one gait cycle at 1 kHz, repeated
+    t = np.arange(period) / RATE
     length, force, _ = simulate_sensors(robot, gait, t)
     msg = T[CYLINDER_STATE](header=T["std_msgs/msg/Header"](
         stamp=T["builtin_interfaces/msg/Time"](sec=0, nanosec=0), frame_id="base_link"),
@@ -48,7 +53,7 @@ def write_bag(path: pathlib.Path, n: int, storage: str, odometry: float = 0.0) -
     lay = layout_of(template.tobytes())
     w = DurableBagWriter(path, storage, flush_interval=1e9)
     w.add_topic("/scalf/cylinder_states", CYLINDER_STATE)
-    every = int(round(500.0 / odometry)) if odometry else 0     # samples per odometry message
+    every = int(round(RATE / odometry)) if odometry else 0      # samples per odometry message
     if every:
         w.add_topic("/scalf/odom", "nav_msgs/msg/Odometry")
     written = 0
@@ -56,7 +61,7 @@ def write_bag(path: pathlib.Path, n: int, storage: str, odometry: float = 0.0) -
     for start in range(0, n, block):
         idx = np.arange(start, min(n, start + block))
         rows = np.tile(template, (idx.size, 1))
-        stamp_ns = 1_000_000_000_000 + idx * 2_000_000
+        stamp_ns = 1_000_000_000_000 + idx * int(1e9 / RATE)
         rows[:, 4:8] = (stamp_ns // 1_000_000_000).astype("<i4").view(np.uint8).reshape(-1, 4)
         rows[:, 8:12] = (stamp_ns % 1_000_000_000).astype("<u4").view(np.uint8).reshape(-1, 4)
         k = idx % period
@@ -66,7 +71,7 @@ def write_bag(path: pathlib.Path, n: int, storage: str, odometry: float = 0.0) -
             w.write("/scalf/cylinder_states", int(i), row.tobytes())
             written += 1
             if every and j % every == 0:
-                w.write("/scalf/odom", int(i) + 1, _odometry(st, int(i), float(j) * 0.002))
+                w.write("/scalf/odom", int(i) + 1, _odometry(st, int(i), float(j) / RATE))
                 written += 1
     w.close()
     return written
@@ -129,32 +134,78 @@ def run_child(kind: str, path: pathlib.Path):
     return int(n), float(seconds), float(rss)
 
 
+def chunk_scaling(tmp: pathlib.Path, n: int) -> None:
+    """analyze_bag's time per message and the merge's work from 4 MiB down to 1 KiB chunks."""
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
+    from bag_helpers import rewrite_mcap
+    from scalf_energy_ros.bag import merge
+    from scalf_energy_ros.bag.analysis import analyze_bag
+    from scalf_energy_ros.model import load_config
+    robot, _, _ = load_config()
+    source = tmp / "scaling"
+    write_bag(source, n, "mcap", 100.0)
+    works = []
+    finish = merge.LogTimeMerge.finish
+
+    def counting(self):
+        yield from finish(self)
+        works.append((self.work, self._arrivals))
+    merge.LogTimeMerge.finish = counting
+    print(f"chunk scaling: {n:,} cylinder messages with odometry at 100 Hz, rewritten by the "
+          "mcap writer")
+    base = None
+    for kib in (4096, 64, 4, 2, 1):
+        bag = rewrite_mcap(next(source.glob("*.mcap")), tmp / f"chunks_{kib}",
+                           chunk_size=kib << 10)
+        best = min(_timed(analyze_bag, bag, robot) for _ in range(3))
+        seconds, cost = best
+        base = base or seconds
+        work, batches = works[-1]
+        print(f"  {kib:>5} KiB chunks: {batches:>7,} batches, {seconds:6.3f} s "
+              f"({seconds / base:4.2f} x the 4 MiB time per message), merge work "
+              f"{work / max(1, batches):.2f} per batch, energy cost {cost:.9f} J/m")
+
+
+def _timed(analyze_bag, bag, robot):
+    start = time.perf_counter()
+    cost = analyze_bag(bag, robot).summary["energy_cost_j_per_m"]
+    return time.perf_counter() - start, cost
+
+
 def main() -> None:
     if len(sys.argv) > 1 and sys.argv[1] == ROLE:
         child(sys.argv[2], sys.argv[3])
         return
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--messages", type=int, default=1_000_000)
+    parser.add_argument("--messages", type=int, default=300_000)
     parser.add_argument("--storage", default="mcap,sqlite3")
-    parser.add_argument("--odometry", type=float, default=0.0, metavar="HZ",
-                        help="interleave odometry at this rate (default 0: none)")
+    parser.add_argument("--odometry", default="0,100", metavar="HZ,...",
+                        help="odometry rates to interleave (default 0,100: without and with)")
+    parser.add_argument("--chunks", action="store_true",
+                        help="time per message against the chunk size instead")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="scalf_bag_bench_") as tmp:
+        if args.chunks:
+            chunk_scaling(pathlib.Path(tmp), min(args.messages, 30_000))
+            return
         for storage in args.storage.split(","):
-            bag = pathlib.Path(tmp) / f"bench_{storage}"
-            t0 = time.perf_counter()
-            total = write_bag(bag, args.messages, storage, args.odometry)
-            size = sum(f.stat().st_size for f in bag.iterdir()) / 2 ** 20
-            print(f"{storage}: wrote {args.messages:,} CylinderState messages "
-                  f"({total - args.messages:,} odometry) ({size:.0f} MiB) in "
-                  f"{time.perf_counter() - t0:.1f} s")
-            base = run_child("baseline", bag)
-            ours = run_child("analyze", bag)
-            for name, (n, s, rss) in (("rosbags read + deserialize_cdr", base),
-                                      ("scalf-energy analyze", ours)):
-                print(f"  {name:<32} {n:>9,} msg in {s:6.2f} s = {n / s:>10,.0f} msg/s, "
-                      f"peak RSS {rss:6.0f} MiB")
-            print(f"  ratio analyze / baseline: {(ours[0] / ours[1]) / (base[0] / base[1]):.1f} x")
+            for odometry in (float(x) for x in args.odometry.split(",")):
+                bag = pathlib.Path(tmp) / f"bench_{storage}_{odometry:g}"
+                t0 = time.perf_counter()
+                total = write_bag(bag, args.messages, storage, odometry)
+                size = sum(f.stat().st_size for f in bag.iterdir()) / 2 ** 20
+                print(f"{storage}, odometry {odometry:g} Hz: wrote {args.messages:,} "
+                      f"CylinderState messages ({total - args.messages:,} odometry) "
+                      f"({size:.0f} MiB) in {time.perf_counter() - t0:.1f} s")
+                base = run_child("baseline", bag)
+                ours = run_child("analyze", bag)
+                for name, (n, s, rss) in (("rosbags read + deserialize_cdr", base),
+                                          ("scalf-energy analyze", ours)):
+                    print(f"  {name:<32} {n:>9,} msg in {s:6.2f} s = {n / s:>10,.0f} msg/s, "
+                          f"peak RSS {rss:6.0f} MiB")
+                print(f"  ratio analyze / baseline: "
+                      f"{(ours[0] / ours[1]) / (base[0] / base[1]):.1f} x")
+                shutil.rmtree(bag)
 
 
 if __name__ == "__main__":
