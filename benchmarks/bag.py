@@ -14,7 +14,7 @@ ratio and the peak RSS of each process. Both children tune the allocator as the
 
 The rates count every message of the bag on both sides. ``--chunks`` instead rewrites one
 MCAP bag (with odometry) with the ``mcap`` writer at 4 MiB down to 1 KiB chunks and prints,
-for each, the chunk count, the time per message of ``analyze_bag`` against the 4 MiB one, and
+for each, the batch count, the time per message of ``analyze_bag`` against the 4 MiB one, and
 the merge's work (held batches touched, per chunk).
 """
 from __future__ import annotations
@@ -163,12 +163,12 @@ def chunk_scaling(tmp: pathlib.Path, n: int) -> None:
         work, batches = works[-1]
         print(f"  {kib:>5} KiB chunks: {batches:>7,} batches, {seconds:6.3f} s "
               f"({seconds / base:4.2f} x the 4 MiB time per message), merge work "
-              f"{work / max(1, batches):.2f} per batch, energy cost {cost:.9f} J/m")
+              f"{work / max(1, batches):.2f} per batch, energy {cost:.9f} J")
 
 
 def _timed(analyze_bag, bag, robot):
     start = time.perf_counter()
-    cost = analyze_bag(bag, robot).summary["energy_cost_j_per_m"]
+    cost = analyze_bag(bag, robot).summary["energy_j"]
     return time.perf_counter() - start, cost
 
 
