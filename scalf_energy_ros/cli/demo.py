@@ -32,7 +32,8 @@ def register(sub) -> None:
                                    "offline analysis of the recorded bag.")
     add_config_option(p)
     p.add_argument("--duration", type=seconds(0.0, 86400.0, open_low=True), default=20.0,
-                   help="seconds to run (default 20)")
+                   help="seconds of the robot's time to run: the twin's simulation clock, or the "
+                        "wall clock for --robot kinematic (default 20)")
     p.add_argument("--out", metavar="DIR",
                    help="output directory: the bag, demo_summary.json, demo_power.png and the "
                         "offline report; a previous demo's files there are replaced (default: "
