@@ -14,7 +14,7 @@ from typing import List, Optional, Tuple
 import numpy as np
 
 from ..live.names import SampleError
-from ..live.wire import MAX_MESSAGE_BYTES, REJECT_TOO_LARGE, _align, layout_of
+from ..live.wire import MAX_MESSAGE_BYTES, REJECT_TOO_LARGE, align, layout_of
 from .batch import RawBatch
 from .typestore import CYLINDER_STATE, typestore
 
@@ -151,9 +151,9 @@ def _odometry_x_at(data: bytes) -> int:
     if len(data) < 16 or data[1] != 1:
         raise ValueError("not little-endian CDR")
     n, = struct.unpack_from("<I", data, 12)            # header.frame_id
-    pos = _align(16 + n, 4)
+    pos = align(16 + n, 4)
     n, = struct.unpack_from("<I", data, pos)           # child_frame_id
-    pos = _align(pos + 4 + n, 8)
+    pos = align(pos + 4 + n, 8)
     if pos + 8 > len(data):
         raise ValueError("too short for an Odometry")
     return pos
@@ -220,5 +220,5 @@ def decode_odometry(batch: RawBatch, layouts: Optional[OdometryLayouts] = None
             continue
         stamp[i] = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
         x[i] = msg.pose.pose.position.x
-    decoded = ~np.isnan(stamp) | ~slow
+    decoded = ~np.isnan(stamp)              # the ones that failed to decode stay NaN
     return stamp[decoded], x[decoded], bad

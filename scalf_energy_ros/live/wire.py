@@ -38,7 +38,7 @@ class Layout:
     count: int
 
 
-def _align(pos: int, n: int) -> int:
+def align(pos: int, n: int) -> int:
     """Align a serialized offset (the CDR payload starts after the 4-byte header)."""
     rel = pos - 4
     return pos + (-rel) % n
@@ -57,24 +57,24 @@ def layout_of(data: bytes) -> Layout:
     pos = 12                                   # encapsulation 4, stamp 8
     n, = _U32.unpack_from(data, pos)           # frame_id
     pos += 4 + n
-    pos = _align(pos, 4)
+    pos = align(pos, 4)
     count, = _U32.unpack_from(data, pos)
     if count > MAX_NAMES:
         raise SampleError(REJECT_TOO_MANY, f"{count} > {MAX_NAMES}")
     pos += 4
     names = []
     for _ in range(count):
-        pos = _align(pos, 4)
+        pos = align(pos, 4)
         n, = _U32.unpack_from(data, pos)
         names.append(data[pos + 4:pos + 4 + n - 1].decode("utf-8"))
         pos += 4 + n
-    pos = _align(pos, 4)
+    pos = align(pos, 4)
     m1, = _U32.unpack_from(data, pos)
-    length_at = _align(pos + 4, 8)
+    length_at = align(pos + 4, 8)
     pos = length_at + 8 * m1
-    pos = _align(pos, 4)
+    pos = align(pos, 4)
     m2, = _U32.unpack_from(data, pos)
-    force_at = _align(pos + 4, 8)
+    force_at = align(pos + 4, 8)
     end = force_at + 8 * m2
     if m1 != m2 or m1 != count or end > len(data):
         raise ValueError("arrays of different sizes")
@@ -124,7 +124,7 @@ class CylinderStateReader:
                 raise
             except (ValueError, struct.error, UnicodeDecodeError):
                 return None
-            names_at = _align(16 + fid, 4)
+            names_at = align(16 + fid, 4)
             gap_at = lay.length_at + 8 * lay.count
             # names, their count and sizes, the length count; then the force count
             fixed = bytes(data[names_at:lay.length_at] + data[gap_at:lay.force_at])
