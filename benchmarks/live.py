@@ -76,8 +76,9 @@ def publisher(rate: float, seconds: float) -> None:
     rclpy.try_shutdown()
 
 
-def measure(kind: str, rate: float, seconds: float, env: dict) -> dict:
-    """Receive one publisher run with ``kind`` ('relay' or 'monitor')."""
+def measure(kind: str, rate: float, seconds: float, env: dict, executor_kind: str = "single") -> dict:
+    """Receive one publisher run with ``kind`` ('relay' or 'monitor') on ``executor_kind``
+    ('single': rclpy's SingleThreadedExecutor, 'events': its EventsExecutor)."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from scalf_energy_msgs.msg import CylinderState
@@ -120,7 +121,11 @@ def measure(kind: str, rate: float, seconds: float, env: dict) -> dict:
         # the node's own subscription (raw, sensor-data QoS), remapped to the bench topic
         node = Instrumented(context=ctx, cli_args=[
             "--ros-args", "-r", "/scalf/cylinder_states:=/bench/cylinder_states"])
-    executor = SingleThreadedExecutor(context=ctx)
+    if executor_kind == "events":
+        from rclpy.experimental import EventsExecutor
+        executor = EventsExecutor(context=ctx)
+    else:
+        executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(node)
     settle_gc()                 # as spin_nodes does for every node (relay and monitor alike)
     proc = subprocess.Popen([sys.executable, __file__, ROLE_PUBLISHER, str(rate), str(seconds)],
@@ -161,6 +166,9 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3,
                         help="runs of each node per rate, alternating relay and monitor so "
                              "that the machine's drift hits both; medians are compared")
+    parser.add_argument("--executor", choices=("single", "events"), default="single",
+                        help="the receiving executor: rclpy's SingleThreadedExecutor (as "
+                             "spin_nodes uses by default) or its EventsExecutor")
     args = parser.parse_args()
     env = dict(os.environ)
     env.setdefault("AMENT_PREFIX_PATH", sys.prefix)
@@ -168,7 +176,7 @@ def main() -> None:
     env.setdefault("ROS_DOMAIN_ID", str(150 + os.getpid() % 50))
     os.environ.update(env)
     kinds = ["relay", "monitor"] + (["idle"] if args.idle_monitor else [])
-    print(f"domain {env['ROS_DOMAIN_ID']}, {args.seconds:g} s per run, {args.repeat} runs of each "
+    print(f"domain {env['ROS_DOMAIN_ID']}, {args.executor} executor, {args.seconds:g} s per run, {args.repeat} runs of each "
           "node per rate (alternating), 8 cylinders per message; medians over the runs")
     print(f"{'rate Hz':>8} | {'node':<8} | {'sent':>6} | {'lost':>6} | {'p50 us':>8} | "
           f"{'p99 us':>8} | {'CPU %':>6} | latency vs relay (monitor callback median)")
@@ -176,7 +184,7 @@ def main() -> None:
         runs = {k: [] for k in kinds}
         for _ in range(max(1, args.repeat)):
             for kind in kinds:
-                runs[kind].append(measure(kind, rate, args.seconds, env))
+                runs[kind].append(measure(kind, rate, args.seconds, env, args.executor))
         med = {k: {f: float(np.median([r[f] for r in v])) for f in v[0]} for k, v in runs.items()}
         for k, v in runs.items():
             med[k]["sent"] = sum(r["sent"] for r in v)

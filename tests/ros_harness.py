@@ -197,6 +197,52 @@ class ProbeNode:
         self.context.try_shutdown()
 
 
+class DrivenClock:
+    """/clock published by the test, one step at a time: a node on simulation time
+    (``use_sim_time``) runs exactly as far as the test lets it, so what it publishes per step
+    does not depend on how fast the machine is."""
+
+    def __init__(self, probe: "ProbeNode", start: float = 1.0) -> None:
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from rosgraph_msgs.msg import Clock
+        self.probe, self._msg = probe, Clock
+        self.ns = int(round(start * 1e9))
+        self.pub = probe.node.create_publisher(
+            Clock, "/clock", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+
+    @property
+    def now(self) -> float:
+        return self.ns * 1e-9
+
+    def _send(self) -> None:
+        msg = self._msg()
+        msg.clock.sec, msg.clock.nanosec = divmod(self.ns, 10 ** 9)
+        self.pub.publish(msg)
+
+    def step(self, dt: float, until: Callable[[], bool], timeout: float, what: str,
+             processes=()) -> None:
+        """Advance by ``dt`` and spin until ``until()``, sending the time again every 50 ms
+        (a node's clock subscription is best effort: one message lost must not stall it)."""
+        self.ns += int(round(dt * 1e9))
+        deadline = time.monotonic() + timeout
+        while True:
+            self._send()
+            resend = time.monotonic() + 0.05
+            while time.monotonic() < resend:
+                self.probe.executor.spin_once(timeout_sec=0.005)
+                if until():
+                    return
+            if time.monotonic() > deadline:
+                break
+            for p in processes:
+                if p.proc.poll() is not None:
+                    pytest.fail(f"{p.name} exited with {p.proc.returncode} while waiting for "
+                                f"{what}:\n{p.output()[-3000:]}")
+        logs = "\n".join(f"--- {p.name}\n{p.output()[-2000:]}" for p in processes)
+        pytest.fail(f"timed out after {timeout} s at clock {self.now:.3f} s waiting for {what}"
+                    f"\n{logs}")
+
+
 @pytest.fixture
 def domain() -> int:
     return next_domain()

@@ -35,11 +35,12 @@ def test_monitored_energy_cost_equals_predict(domain, probe, gait):
             NodeProcess("scalf_sim", domain, {"rate": 500.0}) as sim, \
             NodeProcess("trajectory_publisher", domain, pub_params) as pub:
         procs = [mon, sim, pub]
-        # a whole cycle the monitor heard without a gap: on a busy machine its best-effort
-        # sensor queue can overflow, and a burst lost is a gap whose energy is not counted (one
-        # run: stance 257.8 J of 272.5); the model's cycle is compared with a cycle heard whole
+        # a whole cycle the monitor heard sample for sample (250 at 500 Hz, one either way where
+        # a boundary sample's float time falls in the next cycle): a burst lost shorter than
+        # max_gap is bridged, not a gap (one CI run, on the SingleThreadedExecutor beside busy
+        # loops: stance 262.7 J of 272.5 with no gap)
         probe.wait_for(lambda: _clean_cycle(energy, 6) is not None, 120,
-                       "six whole cycles in /scalf/energy, the last without a gap", procs)
+                       "six whole cycles in /scalf/energy, the last heard sample for sample", procs)
         probe.wait_for(lambda: diags, 10, "/diagnostics", procs)
     m = _clean_cycle(energy, 6)
     expected = predict(support=support, **{k: v for k, v in gait.items() if k != "support_model"})
@@ -66,15 +67,16 @@ def test_monitored_energy_cost_equals_predict(domain, probe, gait):
         assert all(math.isfinite(v) for v in msg.leg_total_power)
 
 
-def _clean_cycle(energy, at_least: int):
-    """The latest estimate of at least ``at_least`` whole cycles whose last cycle saw no gap:
-    the gap count stood still from two cycle completions before it to it (None: none yet)."""
+def _clean_cycle(energy, at_least: int, samples_per_cycle: int = 250):
+    """The latest estimate of at least ``at_least`` whole cycles whose last cycle has every
+    sample (T x rate: 0.5 s at 500 Hz) and no gap since the cycle before it (None: none yet)."""
     gaps_at = {}                                   # cycles completed -> gaps when first seen
     for _, m in energy:
         gaps_at.setdefault(m.cycles_completed, m.gaps)
     for _, m in reversed(energy):
         c = m.cycles_completed
-        if c >= at_least and c - 2 in gaps_at and gaps_at[c - 2] == m.gaps:
+        if c >= at_least and abs(m.cycle_samples - samples_per_cycle) <= 1 \
+                and c - 2 in gaps_at and gaps_at[c - 2] == m.gaps:
             return m
     return None
 

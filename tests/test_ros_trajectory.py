@@ -1,4 +1,6 @@
 """trajectory_publisher over real DDS: its topics equal the model; live parameter changes."""
+import math
+
 import numpy as np
 import pytest
 
@@ -10,7 +12,7 @@ from scalf_energy_msgs.msg import FootTrajectory, GaitParameters  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
-from ros_harness import NodeProcess  # noqa: E402
+from ros_harness import DrivenClock, NodeProcess  # noqa: E402
 from scalf_energy_ros.live.schedule import GaitSchedule  # noqa: E402
 from scalf_energy_ros.nodes.qos import qos_for  # noqa: E402
 from scalf_energy_ros.nodes.stamps import to_sec  # noqa: E402
@@ -29,6 +31,11 @@ def schedule_from(robot, gait_msgs):
 
 def double(value):
     return ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(value))
+
+
+def pub_sees(probe, topic: str) -> bool:
+    """A subscriber other than the probe itself is on ``topic``."""
+    return probe.node.count_subscribers(topic) >= 1
 
 
 def call(probe, client, request, timeout=10.0):
@@ -88,10 +95,27 @@ def test_trajectory_topics_equal_the_model(robot, domain, probe):
 
 
 def test_live_change_at_cycle_boundary_without_jump(robot, domain, probe):
-    with NodeProcess("trajectory_publisher", domain, {"publish_rate": 250.0}) as pub:
+    # the publisher on simulation time, the test the clock: one tick per step, so the blend is
+    # seen setpoint for setpoint however slow the machine (on the wall clock a stalled process
+    # skips ticks, and a busy run saw 47 of the blend's 150)
+    hz = 250.0
+    with NodeProcess("trajectory_publisher", domain,
+                     {"publish_rate": hz, "use_sim_time": True}) as pub:
         joints = probe.collect(JointState, "/scalf/joint_setpoints")
         gaits = probe.collect(GaitParameters, "/scalf/gait_parameters", qos_for("/scalf/gait_parameters"))
-        probe.wait_for(lambda: len(joints) >= 100 and gaits, 60, "setpoints", [pub])
+        clock = DrivenClock(probe)
+        probe.wait_for(lambda: pub_sees(probe, "/clock"), 60, "the publisher on /clock", [pub])
+
+        def caught_up() -> bool:    # the publisher has published up to this tick (or the one
+            # before: its tick index is a floor of float seconds, and catches up at the next)
+            return bool(joints) and to_sec(joints[-1][1].header.stamp) >= clock.now - 1.5 / hz
+
+        def tick(n_more: int, what: str) -> None:
+            for _ in range(n_more):
+                clock.step(1.0 / hz, caught_up, 30, what, [pub])
+
+        tick(100, "a setpoint per tick")
+        assert gaits
         client = probe.node.create_client(SetParametersAtomically,
                                           "/trajectory_publisher/set_parameters_atomically")
         req = SetParametersAtomically.Request(parameters=[
@@ -108,8 +132,7 @@ def test_live_change_at_cycle_boundary_without_jump(robot, domain, probe):
         cycles = (new.begin - old.begin) / old.gait.gait_cycle
         assert cycles == pytest.approx(round(cycles), abs=1e-9) and round(cycles) >= 1
         end = new.begin + new.blend_duration + 0.5
-        probe.wait_for(lambda: to_sec(joints[-1][1].header.stamp) > end, 30,
-                       "setpoints past the blend", [pub])
+        tick(int(math.ceil((end - clock.now) * hz)) + 2, "setpoints past the blend")
     t = np.array([to_sec(m.header.stamp) for _, m in joints])
     names = list(robot.joint_names_full)
     pos = np.array([np.array(m.position)[[m.name.index(n) for n in names]] for _, m in joints])
@@ -118,7 +141,9 @@ def test_live_change_at_cycle_boundary_without_jump(robot, domain, probe):
     before = t[1:] < new.begin
     across = (t[1:] >= new.begin) & (t[1:] <= new.begin + new.blend_duration)
     after = t[1:] > new.begin + new.blend_duration
-    assert across.sum() > 50
+    # every tick of the blend, each once
+    assert across.sum() >= int(new.blend_duration * hz) - 1
+    assert np.all(dt > 0)
     # no jump: the joint speed across the change stays within what both gaits need
     limit = 1.5 * max(rate[before].max(), rate[after].max())
     assert rate[across].max() < limit

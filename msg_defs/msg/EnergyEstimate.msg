@@ -36,6 +36,9 @@ float64 cycle_total_energy          # last whole cycle, robot, J
 float64 cycle_start                 # last whole cycle: its start and end, s (the gait
 float64 cycle_end                   # schedule's clock, as header.stamp; 0 until one)
 float64 cycle_distance              # last whole cycle: its distance, m
+uint32 cycle_samples                # last whole cycle: the samples integrated in it (a cycle
+                                    # heard whole has T x rate; fewer: samples lost in bursts
+                                    # shorter than max_gap, bridged)
 
 float64 predicted_energy_cost       # the model's E_cost for the active gait, J/m (0 if unknown)
 float64 energy_cost_ratio           # energy_cost / predicted_energy_cost (0 if unknown)

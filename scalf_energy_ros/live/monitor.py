@@ -550,6 +550,7 @@ class EnergyMonitorCore:
             "cycle_start": clean(last.start if last else 0.0),
             "cycle_end": clean(last.end if last else 0.0),
             "cycle_distance": clean(last.distance if last else 0.0),
+            "cycle_samples": int(last.samples if last else 0),
             "predicted_energy_cost": clean(predicted),
             "energy_cost_ratio": clean(cost / predicted if predicted > 0 and cost > 0 else 0.0),
             "samples_used": int(self.samples_used),

@@ -261,7 +261,9 @@ class EnergyMonitor(ScalfNode):
 
 def main(args=None) -> int:
     """``ros2 run scalf_energy_ros energy_monitor``."""
-    return spin_nodes([EnergyMonitor], args=args)
+    # the EventsExecutor dispatches each queued sample without rebuilding a wait set: 4 kHz of
+    # CylinderState lossless where the SingleThreadedExecutor lost 44 % (docs/performance.md)
+    return spin_nodes([EnergyMonitor], args=args, events=True)
 
 
 if __name__ == "__main__":
