@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import struct
 import subprocess
 import sys
@@ -153,6 +154,72 @@ def measure(kind: str, rate: float, seconds: float, env: dict, executor_kind: st
             "callback_us": float(np.median(compute) * 1e6) if compute else float("nan")}
 
 
+def three_nodes(rate: float, seconds: float, env: dict) -> dict:
+    """trajectory_publisher, scalf_sim at ``rate`` and energy_monitor as three processes (as
+    ``ros2 run`` starts them); over a steady window of ``seconds`` after a 2 s warm-up, the
+    monitor's own counters: samples used against the sim's rate x the window, rejected, gaps."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from scalf_energy_msgs.msg import EnergyEstimate
+
+    from scalf_energy_ros import topics
+    from scalf_energy_ros.nodes.qos import rclpy_qos
+    from scalf_energy_ros.nodes.stamps import to_sec
+
+    bin_dir = os.path.dirname(sys.executable)
+    procs = []
+    for name, params in (("energy_monitor", {}), ("scalf_sim", {"rate": rate}),
+                         ("trajectory_publisher", {"publish_rate": 100.0})):
+        args = [os.path.join(bin_dir, name), "--ros-args"]
+        for k, v in params.items():
+            args += ["-p", f"{k}:={v}"]
+        procs.append(subprocess.Popen(args, env=env, stdout=subprocess.DEVNULL,
+                                      stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL))
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=int(env["ROS_DOMAIN_ID"]))
+    node = rclpy.create_node("bench_probe", context=ctx)
+    got = []
+    node.create_subscription(EnergyEstimate, "/" + topics.ENERGY, got.append,
+                             rclpy_qos(topics.COMMAND))
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(node)
+
+    def spin_until(cond, timeout):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and not cond():
+            executor.spin_once(timeout_sec=0.05)
+        return cond()
+
+    try:
+        if not spin_until(lambda: got and got[-1].samples_used > 0, 60):
+            return {"error": "no estimate with samples in 60 s"}
+        first = got[-1]
+        spin_until(lambda: to_sec(got[-1].header.stamp) - to_sec(first.header.stamp) >= 2.0, 30)
+        a = got[-1]
+        spin_until(lambda: to_sec(got[-1].header.stamp) - to_sec(a.header.stamp) >= seconds,
+                   seconds * 10 + 30)
+        b = got[-1]
+    finally:
+        for p in procs:
+            p.send_signal(signal.SIGINT)
+        for p in procs:
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+        executor.shutdown()
+        node.destroy_node()
+        ctx.try_shutdown()
+    window = to_sec(b.header.stamp) - to_sec(a.header.stamp)
+    expected = window * rate
+    used = b.samples_used - a.samples_used
+    return {"window_s": window, "expected": expected, "used": used,
+            # the window's stamps give the samples due to within one: none lost is 0
+            "lost_pct": 100.0 * max(0, round(expected) - used) / expected if expected > 0
+            else float("nan"),
+            "rejected": b.samples_rejected - a.samples_rejected, "gaps": b.gaps - a.gaps}
+
+
 def main() -> None:
     if len(sys.argv) > 1 and sys.argv[1] == ROLE_PUBLISHER:
         publisher(float(sys.argv[2]), float(sys.argv[3]))
@@ -166,6 +233,10 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3,
                         help="runs of each node per rate, alternating relay and monitor so "
                              "that the machine's drift hits both; medians are compared")
+    parser.add_argument("--nodes", action="store_true",
+                        help="instead: the three nodes as processes (trajectory_publisher, "
+                             "scalf_sim at each rate, energy_monitor), the monitor's counters "
+                             "over a steady window")
     parser.add_argument("--executor", choices=("single", "events"), default="single",
                         help="the receiving executor: rclpy's SingleThreadedExecutor (as "
                              "spin_nodes uses by default) or its EventsExecutor")
@@ -175,6 +246,21 @@ def main() -> None:
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env.setdefault("ROS_DOMAIN_ID", str(150 + os.getpid() % 50))
     os.environ.update(env)
+    if args.nodes:
+        print(f"domain {env['ROS_DOMAIN_ID']}, three processes, {args.seconds:g} s steady window "
+              "after 2 s, by the monitor's estimate stamps")
+        print(f"{'rate Hz':>8} | {'window s':>8} | {'expected':>8} | {'used':>8} | "
+              f"{'lost %':>7} | {'rejected':>8} | {'gaps':>4}")
+        for rate in (float(r) for r in args.rates.split(",")):
+            for _ in range(max(1, args.repeat)):
+                r = three_nodes(rate, args.seconds, env)
+                if "error" in r:
+                    print(f"{rate:8.0f} | {r['error']}", flush=True)
+                    continue
+                print(f"{rate:8.0f} | {r['window_s']:8.2f} | {r['expected']:8.0f} | "
+                      f"{r['used']:8d} | {r['lost_pct']:7.3f} | {r['rejected']:8d} | "
+                      f"{r['gaps']:4d}", flush=True)
+        return
     kinds = ["relay", "monitor"] + (["idle"] if args.idle_monitor else [])
     print(f"domain {env['ROS_DOMAIN_ID']}, {args.executor} executor, {args.seconds:g} s per run, {args.repeat} runs of each "
           "node per rate (alternating), 8 cylinders per message; medians over the runs")
