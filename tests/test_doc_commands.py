@@ -5,6 +5,8 @@ by the DDS tests (test_ros_energy.py, test_ros_record.py); `optimize` is run on 
 import pathlib
 import re
 import shlex
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -60,8 +62,18 @@ def test_every_option_shown_exists(where, command, capsys):
 
 
 # options the docs name that belong to other programs: ROS 2's, argparse's own, a benchmark's
-NOT_OURS = {"--ros-args": "ros2 run", "--params-file": "ros2 run", "--help": "argparse",
-            "--rates": "benchmarks/live.py"}
+NOT_OURS = {"--ros-args": "ros2 run", "--params-file": "ros2 run", "--help": "argparse"}
+
+
+def benchmark_options() -> set:
+    """The options the benchmarks' own --help lists (docs/performance.md names them)."""
+    found = set()
+    for script in sorted((REPO / "benchmarks").glob("*.py")):
+        r = subprocess.run([sys.executable, str(script), "--help"], capture_output=True,
+                           text=True, timeout=120, cwd=REPO)
+        assert r.returncode == 0, f"{script.name} --help: {r.stderr[-500:]}"
+        found |= set(re.findall(r"(?<![\w-])(--[a-z][a-z-]*)", r.stdout))
+    return found
 
 
 def subcommands(capsys) -> list:
@@ -77,7 +89,7 @@ def test_every_option_named_in_prose_exists(capsys):
     `--workers`) is an option of some sub-command: renaming one fails here too."""
     subs = subcommands(capsys)
     assert "analyze" in subs and "simulate" in subs
-    ours = set().union(*(options_of(sub, capsys) for sub in subs))
+    ours = set().union(*(options_of(sub, capsys) for sub in subs)) | benchmark_options()
     named = {(path.name, flag) for path in DOCS
              for flag in re.findall(r"`(--[a-z][a-z-]*)", path.read_text())}
     assert len(named) > 30
