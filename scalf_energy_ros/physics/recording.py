@@ -18,6 +18,7 @@ import numpy as np
 from .. import topics
 from ..bag.typestore import (CYLINDER_STATE, FOOT_CONTACTS, GAIT_PARAMETERS, JOINT_STATE,
                              ODOMETRY, typestore)
+from ..bag.cdr_encode import TemplateEncoder
 from ..bag.writer import DurableBagWriter
 from ..live.schedule import GaitSegment
 from ..model.params import RobotParameters
@@ -39,8 +40,10 @@ class _Builder:
 
     def stamp(self, t: float):
         ns = int(round((self.start + t) * 1e9))
-        return self.T["builtin_interfaces/msg/Time"](sec=ns // 1_000_000_000,
-                                                     nanosec=ns % 1_000_000_000)
+        return self.time(ns // 1_000_000_000, ns % 1_000_000_000)
+
+    def time(self, sec: int, nanosec: int):
+        return self.T["builtin_interfaces/msg/Time"](sec=int(sec), nanosec=int(nanosec))
 
     def header(self, t: float, frame: str):
         return self.T["std_msgs/msg/Header"](stamp=self.stamp(t), frame_id=frame)
@@ -94,13 +97,69 @@ class _Builder:
 def run_messages(robot: RobotParameters, run: TwinRun, start: float, namespace: str = "/"
                  ) -> Iterator[Tuple[str, str, int, object]]:
     """``(topic, type, log time ns, message)`` of a run, in time order."""
+    merged = heapq.merge(*_streams(robot, run, start, namespace, True),
+                         key=lambda e: (e[0], e[1]))
+    for t, _, (topic, msgtype, msg) in merged:
+        yield topic, msgtype, _ns(start, t), msg
+
+
+def run_records(robot: RobotParameters, run: TwinRun, start: float, namespace: str = "/"
+                ) -> Iterator[Tuple[str, str, int, bytes]]:
+    """``(topic, type, log time ns, CDR bytes)`` of a run: the messages of
+    :func:`run_messages` in the same order, byte for byte; the two high-rate streams (cylinder
+    states, setpoints) encoded in bulk by template (bag/cdr_encode.py), the rest one by one."""
+    store = typestore()
+    b = _Builder(start)
+    actuators, joints = list(robot.actuator_names), list(robot.joint_names_full)
+    n = len(actuators)
+    header = b.T["std_msgs/msg/Header"]
+    cyl = TemplateEncoder(store, CYLINDER_STATE, lambda sec, nsec, length, force: b.T[
+        CYLINDER_STATE](header=header(stamp=b.time(sec, nsec), frame_id=b.base),
+                        name=actuators, length=length, force=force),
+        {"length": n, "force": n})
+    jst = TemplateEncoder(store, JOINT_STATE, lambda sec, nsec, position, velocity, effort: b.T[
+        JOINT_STATE](header=header(stamp=b.time(sec, nsec), frame_id=""), name=joints,
+                     position=position, velocity=velocity, effort=effort),
+        {"position": n, "velocity": n, "effort": n})
+    cyl_bytes = cyl.encode(_ns_of(start, run.t), length=run.length, force=run.force)
+    sp = run.setpoint
+    sp_bytes = jst.encode(_ns_of(start, run.setpoint_t), position=sp["theta"],
+                          velocity=sp["theta_dot"], effort=sp["torque"])
+
+    def encoded(times, rank, topic, msgtype, data):
+        for t, raw in zip(times, data):
+            yield t, rank, (topic, msgtype, raw)
+
+    merged = heapq.merge(*_streams(robot, run, start, namespace, False),
+                         encoded(run.setpoint_t, 1, _topic(topics.JOINT_SETPOINTS, namespace),
+                                 JOINT_STATE, sp_bytes),
+                         encoded(run.t, 3, _topic(topics.CYLINDER_STATES, namespace),
+                                 CYLINDER_STATE, cyl_bytes),
+                         key=lambda e: (e[0], e[1]))
+    for t, _, (topic, msgtype, msg) in merged:
+        yield topic, msgtype, _ns(start, t), (msg if isinstance(msg, bytes)
+                                              else bytes(store.serialize_cdr(msg, msgtype)))
+
+
+def _ns(start: float, t: float) -> int:
+    """The stamp of simulation time ``t``, ns."""
+    return int(round((start + t) * 1e9))
+
+
+def _ns_of(start: float, t) -> np.ndarray:
+    """:func:`_ns` of every time of an array (the same rounding, value by value)."""
+    return np.array([_ns(start, v) for v in np.asarray(t, dtype=float).tolist()], dtype=np.int64)
+
+
+def _streams(robot: RobotParameters, run: TwinRun, start: float, namespace: str,
+             high_rate: bool) -> list:
+    """The run's streams of ``(simulation time, rank, (topic, type, message))``, each in time
+    order (the rank orders one instant's messages); ``high_rate=False``: without the
+    setpoints (rank 1) and the cylinder states (rank 3)."""
     b = _Builder(start)
     actuators, joints = list(robot.actuator_names), list(robot.joint_names_full)
     legs = list(robot.leg_names)
     seg = GaitSegment(run.gait, run.support_model, 0.0, 0.0)
-
-    def ns(t: float) -> int:
-        return int(round((start + t) * 1e9))
 
     def gait():
         yield 0.0, 0, (_topic(topics.GAIT_PARAMETERS, namespace), GAIT_PARAMETERS, b.gait(seg))
@@ -132,20 +191,17 @@ def run_messages(robot: RobotParameters, run: TwinRun, start: float, namespace: 
                                                    run.effort[k]))
             yield t, 5, (feet, FOOT_CONTACTS, b.contacts(t, legs, run.foot_force[i]))
 
-    merged = heapq.merge(gait(), setpoints(), states(), cylinders(), key=lambda e: (e[0], e[1]))
-    for t, _, (topic, msgtype, msg) in merged:
-        yield topic, msgtype, ns(t), msg
+    return [gait(), states()] + ([setpoints(), cylinders()] if high_rate else [])
 
 
 def write_run_bag(path, robot: RobotParameters, run: TwinRun, start: float, *,
                   storage: str = "mcap", namespace: str = "/") -> DurableBagWriter:
     """Write the run's bag to the new directory ``path``."""
-    store = typestore()
     out = DurableBagWriter(pathlib.Path(path), storage, flush_interval=1e9)
     try:
-        for topic, msgtype, stamp, msg in run_messages(robot, run, start, namespace):
+        for topic, msgtype, stamp, data in run_records(robot, run, start, namespace):
             out.add_topic(topic, msgtype)
-            out.write(topic, stamp, bytes(store.serialize_cdr(msg, msgtype)))
+            out.write(topic, stamp, data)
     finally:
         out.close()
     return out
