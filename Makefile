@@ -50,7 +50,7 @@ $(STAMPS)/package: $(STAMPS)/msgs $(PKG_SOURCES)
 	@touch $@
 
 demo: setup
-	$(VENV)/bin/scalf-energy demo --out out/demo
+	$(VENV)/bin/scalf-energy demo --out out/demo --overwrite
 
 # the suite runs on TEST_WORKERS pytest-xdist workers (a DDS domain block each, a test file's
 # tests on one worker, so a module's twin or bag is built once, the longest files first)

@@ -33,7 +33,7 @@ setup(
     tests_require=["pytest", "hypothesis", "mcap-ros2-support", "pin"],
     entry_points={
         "console_scripts": [
-            "scalf-energy = scalf_energy_ros.cli.main:main",
+            "scalf-energy = scalf_energy_ros.cli.entry:main",
             "trajectory_publisher = scalf_energy_ros.nodes.trajectory_publisher:main",
             "scalf_sim = scalf_energy_ros.nodes.scalf_sim:main",
             "scalf_physics_sim = scalf_energy_ros.nodes.physics_sim:main",

@@ -34,3 +34,32 @@ def interrupt_when(argv, ready, timeout: float = 120.0, stop_timeout: float = 12
     finally:
         stop_all([proc], signal.SIGKILL, 10.0)
     return proc.returncode, out, err
+
+
+def interrupt_on_lines(argv, lines, timeout: float = 120.0, stop_timeout: float = 120.0):
+    """Start ``argv`` with its standard error in a file; each time the next text of ``lines``
+    appears there, send SIGINT (a terminal's Ctrl-C); returns ``(status, stdout, stderr)``."""
+    import tempfile
+    import time
+    with tempfile.TemporaryFile("w+") as err_file, tempfile.TemporaryFile("w+") as out_file:
+        proc = subprocess.Popen(argv, stdout=out_file, stderr=err_file, text=True)
+        try:
+            deadline = time.monotonic() + timeout
+            for text in lines:
+                while True:
+                    err_file.seek(0)
+                    if text in err_file.read():
+                        break
+                    assert proc.poll() is None, f"ended before {text!r}: {_read(err_file)}"
+                    assert time.monotonic() < deadline, f"no {text!r} in {timeout} s"
+                    time.sleep(0.02)                # polling a condition, not a result
+                proc.send_signal(signal.SIGINT)
+            proc.wait(timeout=stop_timeout)
+        finally:
+            stop_all([proc], signal.SIGKILL, 10.0)
+        return proc.returncode, _read(out_file), _read(err_file)
+
+
+def _read(f) -> str:
+    f.seek(0)
+    return f.read()

@@ -103,7 +103,7 @@ PLACEHOLDERS = {"BAG...": "{bag}", "BAG": "{bag}", "walk_bag_fixed": "{tmp}/fixe
                 "beta.png": "{tmp}/beta.png", "heat.png": "{tmp}/heat.png",
                 "config/variant.yaml": str(REPO / "config" / "variant.yaml")}
 EXPECT = {"predict": "energy cost", "reproduce": "Tables 5-8", "sweep": "",
-          "analyze": "energy", "recover": "recovered", "optimize": "E_cost"}
+          "analyze": "energy", "recover": "recovered", "optimize": "energy cost J/m"}
 
 
 def concrete(command: str) -> str:

@@ -98,7 +98,7 @@ def test_ctrl_c_in_optimize_prints_the_best_so_far():
     status, out, err = _interrupt_when(["optimize", "--velocity", "1.0", "--support", "physical"],
                                        lambda p: sum(p.cpu_times()[:2]) > 4.0)
     assert status == 130, err
-    assert "E_cost J/m" in out and "interrupted after" in err and "best found so far" in err
+    assert "energy cost J/m" in out and "interrupted after" in err and "best found so far" in err
 
 
 @pytest.mark.slow

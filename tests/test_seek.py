@@ -129,8 +129,8 @@ def _cli(*args, timeout=300):
     (["--velocity", "9", "--budget", "3"], "no feasible gait reaches 9 m/s"),
     (["--velocity", "1", "--budget", "0"], "--budget"),
     (["--velocity", "1", "--params", "T,speed"], "--params"),
-    (["--velocity", "-1"], "target_velocity"),
-    (["--velocity", "nan"], "target_velocity"),
+    (["--velocity", "-1"], "-1 is not a speed"),
+    (["--velocity", "nan"], "nan is not a speed"),
 ])
 def test_bad_input_is_one_error_line(tmp_path, args, message):
     r = _cli(*args, "--out", tmp_path / "o")

@@ -106,15 +106,19 @@ def test_optimize_cli_json_and_bounds(capsys):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--velocity", "0"], "velocity=0.0 is invalid"),
-    (["--velocity", "nan"], "velocity=nan is invalid"),
+    (["--velocity", "0"], "0 is not a speed"),
+    (["--velocity", "nan"], "nan is not a speed"),
     (["--velocity", "1", "--bounds", "beta=0:1"], "NAME must be one of"),
     (["--velocity", "1", "--bounds", "duty_cycle=0.6:0.4"], "lo < hi"),
     (["--velocity", "9"], "no feasible gait"),
 ])
 @pytest.mark.slow
 def test_optimize_bad_input(args, message, capsys):
-    assert main(["optimize"] + args) == 2
+    try:
+        status = main(["optimize"] + args)
+    except SystemExit as exc:          # an option's value argparse refuses (one line, exit 2)
+        status = exc.code
+    assert status == 2
     assert message in capsys.readouterr().err
 
 

@@ -49,7 +49,7 @@ def cli(argv) -> str:
 def figures(out: pathlib.Path) -> None:
     """The paper's tables and figures, and the twin sweeps."""
     out.mkdir(parents=True, exist_ok=True)
-    cli(["reproduce", "--out", out])
+    cli(["reproduce", "--out", out, "--overwrite"])
     for name, grid in TWIN_SWEEPS.items():
         rows = cli(["sweep", *grid, "--measure", "physics", "--duration", "20",
                     "--start-time", START, "--plot", out / f"{name}.png", "--json"])

@@ -1,4 +1,4 @@
 """``python -m scalf_energy_ros.cli``."""
-from .main import main
+from .entry import main
 
 raise SystemExit(main())

@@ -4,7 +4,10 @@ from __future__ import annotations
 import pathlib
 import sys
 
-from .common import add_config_option, fail, finite, integer
+from .common import add_config_option, add_out_option, fail, finite, integer, output_directory
+
+OWN = ("report.json", "summary.csv", "cycles.csv", "report.md", "fleet.parquet", "*_leg.png",
+       "*_cycles.png", "*_energy_flow.png", "fleet_*.png")   # what --overwrite replaces
 
 
 def register(sub) -> None:
@@ -20,8 +23,8 @@ def register(sub) -> None:
     p.add_argument("--end", type=finite, default=None, metavar="T",
                    help="seconds after the first cylinder sample")
     p.add_argument("--topic", default=None, metavar="NAME", help="the CylinderState topic")
-    p.add_argument("--out", default=None, metavar="DIR",
-                   help="write report.json, summary.csv, cycles.csv, report.md and PNG plots")
+    add_out_option(p, "write report.json, summary.csv, cycles.csv, report.md, fleet.parquet and "
+                      "the PNG plots there")
     p.add_argument("--json", action="store_true", help="print the JSON report")
     p.add_argument("--csv", action="store_true", help="print the comparison table as CSV")
     add_config_option(p)
@@ -85,8 +88,7 @@ def analyze_and_report(args):
         print(f"scalf-energy: note: {note}", file=sys.stderr)
     out = None
     if args.out:
-        out = pathlib.Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)     # before the tasks: they draw into it
+        out = output_directory(args.out, args.overwrite, OWN)  # before the tasks: they draw
     window = Window(args.topic, args.start, args.end)
     if window.problem():
         return fail(window.problem()), []

@@ -7,6 +7,7 @@ import math
 import sys
 from typing import Optional, Tuple
 
+from ..errors import ScalfError
 from ..model.config import load_params, robot_from_params, gait_from_params, support_from_params
 from ..jsontext import dumps
 from ..model.params import SUPPORT_MODELS, Gait, RobotParameters, validate_gait
@@ -62,6 +63,14 @@ def seconds(lo: float, hi: float, *, open_low: bool = False):
         return value
     parse.__name__ = "seconds"
     return parse
+
+
+def speed(text: str) -> float:
+    """argparse type: a commanded speed, a finite number > 0 (m/s)."""
+    value = number(text)
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"{text} is not a speed: give a number > 0 (m/s)")
+    return value
 
 
 def number_in(lo: float, hi: float):
@@ -140,3 +149,68 @@ def json_text(obj) -> str:
 def maybe(value: Optional[float], fmt: str = "{:.2f}") -> str:
     """Format a float or '-'."""
     return "-" if value is None or not math.isfinite(value) else fmt.format(value)
+
+
+class sigint_deferred:
+    """``with sigint_deferred() as late:`` a Ctrl-C inside the block is held until it ends
+    (files being written stay whole); ``late.pending`` says whether one came. Only in the main
+    thread (where Python delivers signals); elsewhere a no-op."""
+
+    def __init__(self) -> None:
+        self.pending = False
+        self._previous = None
+
+    def __enter__(self) -> "sigint_deferred":
+        import signal
+        import threading
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._hold)
+        return self
+
+    def _hold(self, signum, frame) -> None:
+        self.pending = True
+
+    def __exit__(self, *exc) -> None:
+        import signal
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+
+
+OVERWRITE_HELP = ("write into a non-empty --out: what this command writes there (named in "
+                  "--out's help) is replaced, every other file is left")
+
+
+def add_out_option(parser: argparse.ArgumentParser, help: str, required: bool = False) -> None:
+    """``--out DIR`` and ``--overwrite``: the one rule of every command that writes a
+    directory (:func:`output_directory`)."""
+    parser.add_argument("--out", required=required, metavar="DIR",
+                        help=help + "; a new or empty directory, else --overwrite")
+    parser.add_argument("--overwrite", action="store_true", help=OVERWRITE_HELP)
+
+
+def output_directory(path, overwrite: bool, own: Tuple[str, ...] = (), remove=None):
+    """The ``--out`` directory, created: a new or empty one as it is; a non-empty one only
+    with ``overwrite``, which first removes what this command writes there (``own``: names and
+    globs; or ``remove(out)``), so no stale file of an earlier run stays beside the new ones.
+    Call it once the
+    inputs are checked: a command that fails on its input leaves no directory behind."""
+    import pathlib
+    import shutil
+    out = pathlib.Path(path)
+    if out.exists() and not out.is_dir():
+        raise ScalfError(f"--out {out}: exists and is not a directory")
+    if out.exists() and any(out.iterdir()):
+        if not overwrite:
+            raise ScalfError(f"--out {out} is not empty (an earlier run?): choose a new "
+                             "directory, or add --overwrite to replace this command's files")
+        if remove is not None:
+            remove(out)
+        for pattern in own:
+            for entry in sorted(out.glob(pattern)):
+                if entry.is_dir() and not entry.is_symlink():
+                    shutil.rmtree(entry)
+                else:
+                    entry.unlink()
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+

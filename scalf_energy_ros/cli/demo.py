@@ -20,7 +20,8 @@ import time
 from typing import List
 
 from .. import topics
-from .common import add_config_option, integer, maybe, number_in, seconds
+from .common import (add_config_option, add_out_option, integer, maybe, number_in,
+                     output_directory, seconds)
 
 
 def register(sub) -> None:
@@ -34,10 +35,9 @@ def register(sub) -> None:
     p.add_argument("--duration", type=seconds(0.0, 86400.0, open_low=True), default=20.0,
                    help="seconds of the robot's time to run: the twin's simulation clock, or the "
                         "wall clock for --robot kinematic (default 20)")
-    p.add_argument("--out", metavar="DIR",
-                   help="output directory: the bag, demo_summary.json, demo_power.png and the "
-                        "offline report; a previous demo's files there are replaced (default: "
-                        "scalf_demo in the temporary directory)")
+    add_out_option(p, "output directory: the bag (bag_<date>_<time>), demo_summary.json, "
+                      "demo_power.png, scalf_physics_sim.log and the offline report (report/) "
+                      "(default: a new scalf_demo_* in the temporary directory)")
     p.add_argument("--no-record", action="store_true", help="do not record a bag")
     p.add_argument("--optimize", action="store_true",
                    help="also run energy_optimizer: closed-loop energy seeking at 1 m/s "
@@ -164,12 +164,10 @@ def run(args) -> int:
     from ..nodes.trajectory_publisher import TrajectoryPublisher
 
     import tempfile
-    out = pathlib.Path(args.out) if args.out else pathlib.Path(tempfile.gettempdir(), "scalf_demo")
-    out.mkdir(parents=True, exist_ok=True)
-    removed = remove_previous_output(out)
-    if removed:
-        print(f"replacing the previous demo's output in {out} ({removed} file(s) and "
-              "directories)")
+    if args.out:
+        out = output_directory(args.out, args.overwrite, remove=remove_previous_output)
+    else:
+        out = pathlib.Path(tempfile.mkdtemp(prefix="scalf_demo_"))
     args.out = str(out)
     bag_dir = out / time.strftime("bag_%Y%m%d_%H%M%S")
     if args.domain_id is not None:
@@ -335,7 +333,8 @@ def _offline(bag_dir: pathlib.Path, out: pathlib.Path, args) -> int:
     from . import analyze
     print(f"\noffline analysis of the recorded bag {bag_dir}")
     ns = argparse.Namespace(bags=[str(bag_dir)], start=None, end=None, topic=None,
-                            out=str(out / "report"), json=False, csv=False, config=args.config)
+                            out=str(out / "report"), overwrite=False, json=False, csv=False,
+                            config=args.config)
     status, results = analyze.analyze_and_report(ns)
     res = results[0] if results else None
     m = res.monitor if res is not None else {}

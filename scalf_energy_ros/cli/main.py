@@ -7,7 +7,7 @@ from typing import List, Optional
 
 from ..errors import ScalfError
 from ..runtime import tune_allocator
-from . import optimize, predict, reproduce, sweep
+from . import optimize, predict, reproduce, sweep, urdf
 from .common import EXIT_USAGE, fail
 
 
@@ -30,7 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
     from .. import __version__
     parser.add_argument("--version", action="version", version=f"scalf-energy {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for module in (predict, reproduce, sweep, optimize):
+    for module in (predict, reproduce, sweep, optimize, urdf):
         module.register(sub)
     _register_optional(sub)
     return parser

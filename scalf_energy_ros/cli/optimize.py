@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import sys
 
-from .common import (add_config_option, add_supply_option, dump_json, integer, maybe, number,
+from .common import (add_config_option, add_supply_option, dump_json, integer, maybe, number, speed,
                      with_supply_mode)
 
 
@@ -13,7 +13,8 @@ def register(sub) -> None:
                        description="Minimise E_cost over T, H, H0 and beta (S follows from the "
                                    "speed) inside the bounds, subject to reachability and "
                                    "the cylinder stroke (scipy differential evolution).")
-    p.add_argument("--velocity", type=number, required=True, metavar="V", help="m/s")
+    p.add_argument("--velocity", type=speed, required=True, metavar="V",
+                   help="the commanded speed, m/s (> 0)")
     p.add_argument("--bounds", action="append", default=[], metavar="NAME=lo:hi",
                    help="override a bound of config optimize.* (e.g. step_height=0.1:0.2)")
     p.add_argument("--support", choices=("paper", "physical"), default=None,
@@ -88,9 +89,9 @@ def run(args) -> int:
                        ("duty_cycle", "beta"), ("velocity_m_s", "velocity (m/s)"),
                        ("stance_energy_j", "stance J/cycle"), ("swing_energy_j", "swing J/cycle"),
                        ("total_energy_j", "total J/cycle"), ("mean_power_w", "mean power W"),
-                       ("energy_cost_j_per_m", "E_cost J/m"),
-                       ("supply_energy_cost_j_per_m", "supply E_cost J/m")):
-        print(f"{label:24} {best[key]:11.4g} {rec[key]:15.4g}")
+                       ("energy_cost_j_per_m", "energy cost J/m"),
+                       ("supply_energy_cost_j_per_m", "pump's energy cost J/m")):
+        print(f"{label:24} {_figure(best[key]):>11} {_figure(rec[key]):>15}")
     print("bounds: " + ", ".join(f"{k} {lo:g}..{hi:g}" for k, (lo, hi) in bounds.items()))
     if measured is not None:
         print(f"walked on the twin: measured {measured['energy_cost_j_per_m']:.1f} J/m at "
@@ -103,9 +104,10 @@ def run(args) -> int:
         print("scalf-energy: warning: with a fixed-displacement pump every gait at one speed "
               "costs the same at the pump (p_s x pump_flow / velocity): the supply objective "
               "cannot choose a gait", file=sys.stderr)
+    advice = ("the twin's measurement above is the figure to trust" if measured is not None
+              else "measure it ('--measure physics') or search on the robot ('scalf-energy tune')")
     for w in warnings:
-        print(f"scalf-energy: warning: the model is known to be wrong here: {w}; measure it "
-              "('--measure physics') or search on the robot ('scalf-energy tune')",
+        print(f"scalf-energy: warning: the model is known to be wrong here: {w}; {advice}",
               file=sys.stderr)
     if opt.interrupted:
         print(f"scalf-energy: interrupted after {opt.generations} generation(s): the gait above "
@@ -150,3 +152,12 @@ def _measure(params, robot, gait, support, velocity) -> dict:
             "supply_energy_cost_j_per_m": ev.details.get("measured_supply_energy_cost_j_per_m"),
             "predicted_supply_energy_cost_j_per_m":
                 ev.details.get("predicted_supply_energy_cost_j_per_m")}
+
+
+def _figure(value: float) -> str:
+    """A table figure as people read it: four significant digits, never an exponent below a
+    million (12,420 rather than 1.242e+04)."""
+    value = float(value)
+    if abs(value) >= 1000 and abs(value) < 1e6:
+        return f"{value:,.0f}"
+    return f"{value:.4g}"

@@ -4,7 +4,9 @@ from __future__ import annotations
 import pathlib
 
 from ..studies.reproduce import reproduce, table_error_summary
-from .common import add_config_option, dump_json, load
+from .common import add_config_option, add_out_option, dump_json, load, output_directory
+
+OWN = ("report.md", "table_*.png", "fig*.png")   # what --overwrite replaces
 
 
 def register(sub) -> None:
@@ -13,7 +15,8 @@ def register(sub) -> None:
                        description="Reproduce the paper's published numbers.")
     add_config_option(p)
     p.add_argument("--json", action="store_true", help="print a JSON list of rows")
-    p.add_argument("--out", metavar="DIR", help="write report.md and one PNG per table")
+    add_out_option(p, "write report.md, a PNG per table (table_5.png ... table_8.png) and the "
+                      "study figures (Figs. 8 and 13-17 as fig*.png)")
     p.set_defaults(func=run)
 
 
@@ -64,6 +67,7 @@ def render_study_figures(robot, gait, out: pathlib.Path) -> dict:
 def run(args) -> int:
     """Compute, print, and optionally write the report."""
     robot, gait, _ = load(args)
+    out = output_directory(args.out, args.overwrite, OWN) if args.out else None  # path first
     rows = reproduce(robot, gait)
     summary = table_error_summary(rows)
     if args.json:
@@ -79,7 +83,6 @@ def run(args) -> int:
         print("Trends of Sec. 5.2: " + "; ".join(verdicts.values()))
     if args.out:
         from ..plots.reproduce import plot_tables
-        out = pathlib.Path(args.out)
         figures = plot_tables(rows, out)
         report = out / "report.md"
         with report.open("w") as f:

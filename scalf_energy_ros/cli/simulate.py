@@ -6,9 +6,11 @@ import pathlib
 import sys
 import time
 
-from .common import (add_config_option, add_gait_options, add_supply_option, dump_json, fail,
-                     integer,
-                     json_text, load, maybe, number, seconds)
+from .common import (add_config_option, add_gait_options, add_out_option, add_supply_option,
+                     dump_json, fail, integer, json_text, load, maybe, number, output_directory,
+                     seconds)
+
+OWN = ("bag", "simulate.json", "simulate_power.png")     # what --overwrite replaces
 
 
 def register(sub) -> None:
@@ -23,8 +25,8 @@ def register(sub) -> None:
     add_supply_option(p)
     p.add_argument("--duration", type=seconds(0.0, 3600.0, open_low=True), default=20.0,
                    metavar="S", help="simulated seconds (default 20)")
-    p.add_argument("--out", required=True, metavar="DIR",
-                   help="new directory for the bag, simulate.json and simulate_power.png")
+    add_out_option(p, "directory for the bag, simulate.json and simulate_power.png",
+                   required=True)
     add_twin_options(p)
     p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap",
                    help="storage of the bag (default mcap)")
@@ -41,10 +43,7 @@ def run(args) -> int:
     physics, start, why = twin_setup(args)
     if why:
         return fail(why)
-    out = pathlib.Path(args.out)
-    if out.exists() and any(out.iterdir()):
-        return fail(f"{out} exists and is not empty: choose a new output directory")
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_directory(args.out, args.overwrite, OWN)
     from ..physics.measure import measure_gait
     from ..physics.report import plot_leg_power
     progress, close = _progress(args.duration)

@@ -9,11 +9,16 @@ import pathlib
 import sys
 import time
 
+from ..errors import ScalfError
+
 from ..seek.evaluation import EvaluationRule
 from ..seek.seeker import DEFAULT_BUDGET
 from ..seek.space import DEFAULT_PARAMS
-from .common import add_config_option, dump_json, fail, integer, number
+from .common import (add_config_option, add_out_option, dump_json, fail, integer, number,
+                     output_directory, sigint_deferred, speed)
 
+OWN = ("trials.csv", "trials.json", "best_gait.yaml", "convergence.png",
+       "measured_vs_predicted.png", "bags")                # what --overwrite replaces
 _RULE = EvaluationRule()     # the measurement's defaults, stated once (seek/evaluation.py)
 
 
@@ -25,7 +30,7 @@ def register(sub) -> None:
                     "velocity law, corrected by the measured speed) by walking each candidate "
                     "on the MuJoCo twin and measuring its energy cost; the search is optuna's "
                     "TPE sampler, started from the configured gait and the model's optimum.")
-    p.add_argument("--velocity", type=number, required=True, metavar="V",
+    p.add_argument("--velocity", type=speed, required=True, metavar="V",
                    help="commanded speed, m/s")
     p.add_argument("--objective", choices=("joint",), default="joint",
                    help="what is minimised: 'joint', the paper's energy at the joints "
@@ -49,8 +54,8 @@ def register(sub) -> None:
                    help="do not start from the model's optimum (only the configured gait)")
     p.add_argument("--keep-bags", action="store_true",
                    help="keep every trial's bag in OUT/bags (default: removed once measured)")
-    p.add_argument("--out", required=True, metavar="DIR",
-                   help="directory for trials.csv, trials.json, best_gait.yaml and the plots")
+    add_out_option(p, "directory for trials.csv, trials.json, best_gait.yaml, convergence.png, "
+                      "measured_vs_predicted.png (and bags/ with --keep-bags)", required=True)
     p.add_argument("--json", action="store_true",
                    help="print one JSON object: best_gait, measured_energy_cost_j_per_m, "
                         "measured_velocity_m_s, evaluations")
@@ -75,17 +80,20 @@ def run(args) -> int:
     if not space.reachable():
         return fail(f"no feasible gait reaches {args.velocity:g} m/s inside the config's "
                     f"optimize box (step length {space.bounds['step_length']} m): no search")
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    _check_out(args.out, args.overwrite)
     priors = [("config", {n: float(getattr(base, n)) for n in space.params})]
     if not args.no_model_prior:
-        priors.append(("model", _model_optimum(robot, space)))
+        print(f"tune: the model's optimum at {args.velocity:g} m/s (the search's second start)",
+              file=sys.stderr, flush=True)
+        priors.append(("model", _model_optimum(robot, space)))   # Ctrl-C: nothing written
+    created = not pathlib.Path(args.out).exists()
+    out = output_directory(args.out, args.overwrite, OWN)
     seeker = EnergySeeker(space, args.budget, seed=args.seed, priors=priors,
                           objective=args.objective)
     rule = EvaluationRule(settle_cycles=args.settle_cycles, eval_cycles=args.eval_cycles)
     twin = TwinEvaluator(robot, physics_from_params(params), space, rule, out / "bags",
                          start=float(int(time.time())), keep_bags=args.keep_bags)
-    interrupted = False
+    interrupted, stopped = False, None
     bar, close = _bar(args.budget)
     try:
         while (trial := seeker.ask()) is not None:
@@ -93,11 +101,21 @@ def run(args) -> int:
             bar(seeker)
     except KeyboardInterrupt:
         interrupted = True
+    except ScalfError as exc:        # e.g. no feasible proposal left (the speed out of reach)
+        if seeker.evaluations == 0:   # nothing measured: no directory left behind
+            _remove_empty(out / "bags")
+            if created:
+                _remove_empty(out)
+            raise
+        stopped = str(exc)            # what was measured is written, then the reason, exit 2
     finally:
         close()
         if not args.keep_bags:
             _remove_empty(out / "bags")
-    names = report.write(seeker, out)
+    print(f"tune: writing the results into {out}", file=sys.stderr, flush=True)
+    with sigint_deferred() as late:          # a Ctrl-C now waits for the files to be whole
+        names = report.write(seeker, out)
+    interrupted = interrupted or late.pending
     result = report.summary(seeker)
     if args.json:
         dump_json(result)
@@ -107,10 +125,20 @@ def run(args) -> int:
         print(f"scalf-energy: note: interrupted after {seeker.evaluations} of {seeker.budget} "
               "evaluations: the results so far are written", file=sys.stderr)
         return 130
+    if stopped is not None:
+        return fail(f"{stopped}: the search stopped after {seeker.evaluations} evaluation(s), "
+                    f"written in {out}")
     if seeker.best is None:
         return fail(f"no measured gait counted in {seeker.evaluations} evaluations "
                     f"(see {out / 'trials.csv'})")
     return 0
+
+
+def _check_out(path, overwrite: bool) -> None:
+    """Refuse a non-empty --out before the model's search, not after it (nothing created)."""
+    out = pathlib.Path(path)
+    if out.exists() and (not out.is_dir() or (any(out.iterdir()) and not overwrite)):
+        output_directory(out, overwrite, OWN)            # raises the rule's one line
 
 
 def _model_optimum(robot, space) -> dict:
@@ -118,6 +146,8 @@ def _model_optimum(robot, space) -> dict:
     from ..studies.optimize import optimize_gait
     opt = optimize_gait(robot, space.velocity, space.bounds, space.support_model, maxiter=40,
                         popsize=10, samples_per_cycle=200)
+    if opt.interrupted:       # Ctrl-C: a half-finished optimum would change the search; stop
+        raise KeyboardInterrupt
     values = {n: float(getattr(space.base, n)) for n in space.params}
     values.update({n: float(getattr(opt.gait, n)) for n in space.params})
     return values

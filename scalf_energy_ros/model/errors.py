@@ -23,6 +23,17 @@ class InvalidParameterError(ModelError):
         self.limit = limit
         super().__init__(f"{parameter}={value!r} is invalid: {limit}")
 
+    @classmethod
+    def plain(cls, parameter: str, value: object, message: str) -> "InvalidParameterError":
+        """The same error with a message of its own (a command-line option's words, where
+        ``name=value is invalid`` would speak the code's language)."""
+        err = cls(parameter, value, message)
+        err.args = (message,)
+        return err
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else super().__str__()
+
 
 class UnreachableError(ModelError):
     """A foot position is outside the leg's workspace (Eq. 2-3 have no real solution)."""

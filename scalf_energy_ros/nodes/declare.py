@@ -71,8 +71,14 @@ def declare_schema(node: Node, schema: Sequence[Param],
         try:
             node.declare_parameter(p.name, default, descriptor(p))
         except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
-            text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-            raise ParameterError(f"parameter {p.name}: {text}") from None
+            # the schema's own words for the value given (rclpy's descriptor check speaks of
+            # "Invalid parameter value (1.5) for parameter. Reason: ..."); rclpy's, if none
+            given = getattr(getattr(node, "_parameter_overrides", {}).get(p.name), "value", None)
+            why = p.check(given) if given is not None else None
+            if why is None:
+                text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+                why = f"parameter {p.name}: {text}"
+            raise ParameterError(why) from None
         try:
             value = node.get_parameter(p.name).value
         except ParameterUninitializedException:      # an empty list declared by its type

@@ -78,9 +78,10 @@ def physics_sweep(robot: RobotParameters, physics, base: Gait, grid: Dict[str, S
     model = sweep(robot, base, grid, support_model, samples_per_cycle=samples_per_cycle)
     total = int(model.feasible.size)
     if total > MAX_GAITS:
-        raise InvalidParameterError("--measure physics", total,
-                                    f"at most {MAX_GAITS} gaits, each one a simulation "
-                                    "(make the grid coarser)")
+        raise InvalidParameterError.plain(
+            "--measure physics", total,
+            f"--measure physics walks every gait of the grid on the twin: at most {MAX_GAITS} "
+            f"gaits, and this grid has {total} (make it coarser)")
     measured: List[Optional[dict]] = []
     for k, idx in enumerate(np.ndindex(*model.feasible.shape)):
         change = {n: float(model.values[a][idx[a]]) for a, n in enumerate(model.params)}

@@ -1,0 +1,126 @@
+"""What a user meets in the second hour (issue 31): Ctrl-C at any moment, one --out rule."""
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from proc_helpers import interrupt_on_lines, stop_all
+
+CLI = [sys.executable, "-m", "scalf_energy_ros.cli"]
+
+
+# -- Ctrl-C ------------------------------------------------------------------------------------
+@pytest.mark.parametrize("delay", [0.0, 0.15, 0.4, 0.8])
+def test_ctrl_c_while_starting_is_never_a_traceback(delay, tmp_path):
+    """SIGINT at moments of the start-up (the interpreter, the package's imports, the model):
+    exit 130 (or the signal's own death before Python installs its handler), no traceback."""
+    proc = subprocess.Popen(CLI + ["reproduce", "--out", str(tmp_path / "r")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + delay
+        while time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.01)               # the moment of the Ctrl-C is what is tested
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        stop_all([proc], signal.SIGKILL, 10.0)
+    assert "Traceback" not in err, err
+    assert proc.returncode in (130, -signal.SIGINT, 0), (proc.returncode, err)
+    if proc.returncode == 130:
+        assert len(err.strip().splitlines()) <= 2, err
+
+
+@pytest.mark.slow
+def test_ctrl_c_in_tunes_model_prior_stops_the_command(tmp_path):
+    """During the model's optimum (the search's second start): no trial runs afterwards, no
+    directory is left, exit 130 (it used to return a half-finished optimum and run on)."""
+    out = tmp_path / "t"
+    status, _, err = interrupt_on_lines(
+        CLI + ["tune", "--velocity", "0.8", "--budget", "6", "--out", str(out)],
+        ["the model's optimum"])
+    assert status == 130, err
+    assert "Traceback" not in err and "interrupted" in err
+    assert not out.exists()
+
+
+@pytest.mark.slow
+def test_ctrl_c_while_tune_writes_keeps_the_files_whole(tmp_path):
+    """A Ctrl-C in a trial, and a second one while the results are written: the files are
+    whole (trials.json parses, one row per trial), exit 130."""
+    status, _, err = interrupt_on_lines(
+        CLI + ["tune", "--velocity", "1.0", "--budget", "50", "--no-model-prior", "--out",
+               str(tmp_path)], ["tune", "writing the results"], timeout=180)
+    assert status == 130, err
+    assert "Traceback" not in err
+    trials = json.loads((tmp_path / "trials.json").read_text())["trials"]
+    rows = (tmp_path / "trials.csv").read_text().strip().splitlines()
+    assert len(rows) == len(trials) + 1
+
+
+# -- one --out rule ----------------------------------------------------------------------------
+def run(*args):
+    return subprocess.run(CLI + [str(a) for a in args], capture_output=True, text=True,
+                          timeout=300)
+
+
+@pytest.mark.parametrize("command", [["reproduce"], ["tune", "--velocity", "1.0"],
+                                     ["simulate", "--duration", "1"]])
+def test_a_non_empty_out_is_refused_without_overwrite(command, tmp_path):
+    (tmp_path / "trials.csv").write_text("an earlier run's\n")
+    r = run(*command, "--out", tmp_path)
+    assert r.returncode == 2, r.stderr
+    assert "not empty" in r.stderr and "--overwrite" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert (tmp_path / "trials.csv").read_text() == "an earlier run's\n"
+
+
+def test_overwrite_replaces_the_commands_files_and_keeps_the_rest(tmp_path):
+    (tmp_path / "report.md").write_text("old report")
+    (tmp_path / "table_5.png").write_text("old figure")
+    (tmp_path / "notes.txt").write_text("mine")
+    r = run("reproduce", "--out", tmp_path, "--overwrite")
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "report.md").read_text().startswith("# Reproduction")
+    assert (tmp_path / "table_5.png").read_bytes()[:4] == b"\x89PNG"
+    assert (tmp_path / "notes.txt").read_text() == "mine"
+
+
+def test_a_bad_input_leaves_no_directory(tmp_path):
+    for args in (["tune", "--velocity", "50"], ["tune", "--velocity", "-1"],
+                 ["simulate", "--duration", "1", "--duty-cycle", "1.5"]):
+        out = tmp_path / args[0]
+        r = run(*args, "--out", out)
+        assert r.returncode == 2, r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+        assert not out.exists(), args
+
+
+@pytest.mark.slow
+def test_a_speed_the_twin_cannot_hold_writes_what_it_measured(tmp_path):
+    """5 m/s: a gait of the box reaches it on paper, the twin's first trial shows it does not,
+    and no proposal is left: the measured trial is written, then the reason, exit 2."""
+    r = run("tune", "--velocity", "5", "--out", tmp_path / "t")
+    assert r.returncode == 2, r.stderr
+    assert "no feasible gait" in r.stderr and "written in" in r.stderr
+    assert json.loads((tmp_path / "t" / "trials.json").read_text())["trials"]
+
+
+def test_reproduce_checks_its_path_before_printing(tmp_path):
+    (tmp_path / "file").write_text("x")
+    r = run("reproduce", "--out", tmp_path / "file")
+    assert r.returncode == 2 and r.stdout == "", r.stdout
+    assert "not a directory" in r.stderr
+
+
+# -- the URDF has a command ---------------------------------------------------------------------
+def test_urdf_command_prints_what_the_launch_files_give():
+    import xml.etree.ElementTree as ET
+    from scalf_energy_ros.launching import default_params_file, robot_description
+    r = run("urdf")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout == robot_description(default_params_file())
+    root = ET.fromstring(r.stdout)
+    assert root.tag == "robot" and len(root.findall("joint")) >= 8
