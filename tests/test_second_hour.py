@@ -124,3 +124,55 @@ def test_urdf_command_prints_what_the_launch_files_give():
     assert r.stdout == robot_description(default_params_file())
     root = ET.fromstring(r.stdout)
     assert root.tag == "robot" and len(root.findall("joint")) >= 8
+
+
+# -- recover keeps what it does not know, and says when it recovered nothing ---------------------
+def _unknown_type_mcap(path, n=10):
+    """An MCAP by the mcap package's writer (ros2 profile) of a type this package never saw."""
+    import struct
+    from mcap.writer import Writer
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start(profile="ros2", library="another writer")
+        sid = w.register_schema(name="example_msgs/msg/Unknown", encoding="ros2msg",
+                                data=b"int32 a")
+        cid = w.register_channel(topic="/example", message_encoding="cdr", schema_id=sid)
+        for i in range(n):
+            w.add_message(channel_id=cid, log_time=10 ** 9 + i * 1000,
+                          publish_time=10 ** 9 + i * 1000,
+                          data=b"\x00\x01\x00\x00" + struct.pack("<i", i))
+        w.finish()
+    return path
+
+
+@pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
+def test_recover_keeps_a_type_it_never_saw_with_its_schema(tmp_path, storage):
+    src = _unknown_type_mcap(tmp_path / "TenMessages.mcap")
+    r = run("recover", src, "--out", tmp_path / "out", "--storage", storage)
+    assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
+    assert "recovered 10 messages" in r.stdout
+    from rosbags.highlevel import AnyReader
+    with AnyReader([tmp_path / "out"]) as bag:
+        conns = [c for c in bag.connections if c.topic == "/example"]
+        assert conns and conns[0].msgtype == "example_msgs/msg/Unknown"
+        assert "int32 a" in conns[0].msgdef
+        values = [bag.deserialize(raw, c.msgtype).a for c, _, raw in bag.messages()]
+    assert values == list(range(10))
+    a = run("analyze", src)                      # analyze says in one line what is missing
+    assert a.returncode == 2 and len(a.stderr.strip().splitlines()) <= 2, a.stderr
+    assert "example_msgs/msg/Unknown" in a.stderr
+
+
+def test_recover_that_recovers_nothing_is_one_error_line(tmp_path):
+    from mcap.writer import Writer
+    with open(tmp_path / "none.mcap", "wb") as f:
+        w = Writer(f)
+        w.start(profile="ros2", library="t")
+        w.finish()
+    (tmp_path / "garbage.mcap").write_bytes(b"not an mcap at all")
+    for name in ("none.mcap", "garbage.mcap"):
+        out = tmp_path / f"out_{name}"
+        r = run("recover", tmp_path / name, "--out", out)
+        assert r.returncode == 2, r.stdout + r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+        assert not out.exists(), name

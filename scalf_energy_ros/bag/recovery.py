@@ -15,7 +15,7 @@ from typing import Dict, List, Set
 from . import reader
 from .errors import BagProblem
 from .merge import LogTimeMerge
-from .typestore import register_embedded
+from .typestore import register_embedded, typestore
 from .writer import DurableBagWriter
 
 
@@ -49,11 +49,9 @@ def _recover(bag: "reader.BagReader", out, storage: str) -> Recovery:
         for batch in merge.merge(bag.batches()):
             ok = usable.get(batch.topic)
             if ok is None:
-                info = bag.topics[batch.topic]
-                ok = usable[batch.topic] = register_embedded(store, info.msgtype, info.msgdef)
-                if ok:
-                    writer.add_topic(batch.topic, info.msgtype)
-                else:
+                ok = usable[batch.topic] = _add_topic(writer, store, bag.topics[batch.topic])
+                if not ok:
+                    info = bag.topics[batch.topic]
                     result.skipped_topics.add(f"{batch.topic} ({info.msgtype})")
             if not ok:
                 continue
@@ -65,3 +63,24 @@ def _recover(bag: "reader.BagReader", out, storage: str) -> Recovery:
         result.late = merge.late
         result.problems = list(bag.problems)
     return result
+
+
+def _add_topic(writer: DurableBagWriter, store, info) -> bool:
+    """Register a topic of the source in the new bag, with the schema the source carries (the
+    messages are copied as bytes: a type this package has never seen is kept too). False: the
+    type has no definition anywhere (a sqlite3 bag without message_definitions, of a type the
+    type store lacks), so the new bag could not describe it."""
+    if info.msgdef:
+        rihs01 = ""
+        if register_embedded(store, info.msgtype, info.msgdef):
+            try:
+                rihs01 = store.hash_rihs01(info.msgtype)
+            except Exception:  # noqa: BLE001 - a hash rosbags cannot compute: rosbag2 writes ""
+                rihs01 = ""
+        writer.add_topic(info.name, info.msgtype, msgdef=info.msgdef, rihs01=rihs01)
+        return True
+    if info.msgtype in typestore().types:
+        writer.add_topic(info.name, info.msgtype)
+        return True
+    return False
+

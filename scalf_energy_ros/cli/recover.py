@@ -26,11 +26,24 @@ def run(args) -> int:
     out = pathlib.Path(args.out)
     if out.exists():
         return fail(f"{out} exists already: choose a new bag directory")
-    done = recover(args.bag, out, args.storage)       # BagError/OSError: one line in main
+    import shutil
+    try:
+        done = recover(args.bag, out, args.storage)   # BagError/OSError: one line in main
+    except BaseException:                             # not a bag, Ctrl-C: no new bag left
+        shutil.rmtree(out, ignore_errors=True)
+        raise
+    if done.written == 0:                             # an empty bag is no recovery
+        shutil.rmtree(out, ignore_errors=True)
+        why = "; ".join([str(p) for p in done.problems[:3]]
+                        + ([f"topics without a definition: {', '.join(sorted(done.skipped_topics))}"]
+                           if done.skipped_topics else []))
+        return fail(f"{args.bag}: no complete message could be recovered"
+                    + (f" ({why})" if why else " (the file holds none)"))
     for p in done.problems:
         print(f"note: {p}")
     if done.skipped_topics:
-        print("note: skipped topics of unknown type: " + ", ".join(sorted(done.skipped_topics)))
+        print("note: skipped topics whose type has no definition in the bag or the package: "
+              + ", ".join(sorted(done.skipped_topics)))
     if done.late:
         print(f"note: {done.late} message(s) were stored more than {WINDOW_NS * 1e-9:g} s of "
               "log time out of place: written after later ones")
