@@ -176,3 +176,20 @@ def test_recover_that_recovers_nothing_is_one_error_line(tmp_path):
         assert r.returncode == 2, r.stdout + r.stderr
         assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
         assert not out.exists(), name
+
+
+@pytest.mark.slow
+def test_a_bag_of_another_robot_says_why_and_what_to_do(tmp_path):
+    """The variant robot's bag analysed with the default configuration: the rejections counted
+    by reason, the bag's names, and --config; with --config it analyses."""
+    import pathlib
+    variant = pathlib.Path(__file__).resolve().parents[1] / "config" / "variant.yaml"
+    r = run("simulate", "--config", variant, "--duration", "1", "--out", tmp_path / "v")
+    assert r.returncode == 0, r.stderr
+    a = run("analyze", tmp_path / "v" / "bag")
+    assert a.returncode == 2
+    lines = a.stderr.strip().splitlines()
+    assert len(lines) == 1, a.stderr
+    assert "1000 missing actuator" in lines[0] and "fl_hip_cylinder" in lines[0]
+    assert "--config" in lines[0]
+    assert run("analyze", tmp_path / "v" / "bag", "--config", variant).returncode == 0

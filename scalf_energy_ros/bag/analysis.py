@@ -115,6 +115,7 @@ class BagAnalysis:
         self.names = NameMap(robot.actuator_names, len(robot.leg_names))
         self.rejections: Dict[str, int] = {}
         self.unknown_names = NameTally()
+        self.name_problem: Optional[dict] = None   # the first names that did not fit the robot
         self.decim = Decimator()
         self.at_monitor = EnergyAtStamp()   # offline energy at the monitor's last estimate
         # ... and at its first estimate inside the bag's samples: a recorder that subscribed
@@ -314,6 +315,9 @@ class BagAnalysis:
                 idx, unknown = self.names.order(g.names)
             except SampleError as exc:
                 self.reject(exc.reason, len(g.stamp))
+                if self.name_problem is None:
+                    self.name_problem = {"reason": exc.reason, "detail": exc.detail[:300],
+                                         "bag_names": [str(n)[:64] for n in g.names[:16]]}
                 continue
             self.unknown_names.update(unknown)
             order.append((g.log_time, g.stamp, g.length[:, idx].reshape(-1, n_legs, 2),
@@ -432,6 +436,8 @@ class BagAnalysis:
                   "clock_jumps": sensor.clock.jumps + jcore.joint_clock.jumps}
         _fill(result, self.robot, acc, counts, self.rejections, self.unknown_names,
               self.joint_mech, self.joint_fric, self.decim, self.monitor, self.at_monitor)
+        if self.name_problem is not None:
+            result.summary["actuator_name_problem"] = self.name_problem
         if self.t0 is not None and math.isfinite(self.t_last):
             result.summary["sample_span_s"] = self.t_last - self.t0   # the bag's, window aside
         if "base" in result.monitor:

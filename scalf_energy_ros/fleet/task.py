@@ -93,7 +93,7 @@ def analyze_one(bag: BagRef, robot: RobotParameters, window: Window = Window(), 
                 text = (f"no sample in {window.describe()}: the bag's samples span "
                         f"0-{span:.3f} s")
             else:
-                text = f"no sample could be analysed ({s.get('samples_rejected', 0)} rejected)"
+                text = _why_none(s)
             out.lines.append(("error", f"{bag.name}: {text}"))
         out.failed = True
         return _timed(out, t0)          # no all-zero report
@@ -137,3 +137,21 @@ def figure_stems(bags: List[BagRef]) -> List[str]:
         seen.add(stem)
         stems.append(stem)
     return stems
+
+
+def _why_none(summary: dict) -> str:
+    """Why no sample of a bag could be analysed: the rejections counted by reason, and, where
+    the actuator names did not fit, what the bag has and what to do."""
+    counts = summary.get("rejections") or {}
+    text = (f"no sample could be analysed: {summary.get('samples_rejected', 0)} rejected ("
+            + ", ".join(f"{n} {why}" for why, n in sorted(counts.items(), key=lambda kv: -kv[1]))
+            + ")")
+    problem = summary.get("actuator_name_problem")
+    if problem:
+        names = problem.get("bag_names") or []
+        text += (f"; the bag's CylinderState names ({', '.join(names[:8])}"
+                 f"{', ...' if len(names) > 8 else ''}) do not fit the configuration "
+                 f"({problem['reason']}: {problem['detail'][:120]}): a bag of another robot? "
+                 "analyse it with that robot's configuration, --config FILE")
+    return text
+
