@@ -77,6 +77,9 @@ def test_one_bag_gets_no_fleet_figures(bag, tmp_path, capsys):
     capsys.readouterr()
     names = sorted(p.name for p in (tmp_path / "out").glob("*.png"))
     assert names and not any(n.startswith("fleet_") for n in names), names
+    md = (tmp_path / "out" / "report.md").read_text()
+    assert "# Fleet" not in md              # one bag: no fleet section, no second E_cost
+    assert "4 x RF" in md                   # the model's per-cycle figures say what they cover
 
 
 def test_a_bag_figure_shows_its_start_as_a_date():

@@ -77,6 +77,7 @@ def test_a_non_empty_out_is_refused_without_overwrite(command, tmp_path):
     assert (tmp_path / "trials.csv").read_text() == "an earlier run's\n"
 
 
+@pytest.mark.slow
 def test_overwrite_replaces_the_commands_files_and_keeps_the_rest(tmp_path):
     (tmp_path / "report.md").write_text("old report")
     (tmp_path / "table_5.png").write_text("old figure")
@@ -88,6 +89,7 @@ def test_overwrite_replaces_the_commands_files_and_keeps_the_rest(tmp_path):
     assert (tmp_path / "notes.txt").read_text() == "mine"
 
 
+@pytest.mark.slow
 def test_a_bad_input_leaves_no_directory(tmp_path):
     for args in (["tune", "--velocity", "50"], ["tune", "--velocity", "-1"],
                  ["simulate", "--duration", "1", "--duty-cycle", "1.5"]):

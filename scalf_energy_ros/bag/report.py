@@ -132,9 +132,12 @@ def markdown(results: List[BagResult], figures: dict) -> str:
                       f"hydraulic efficiency {_f(100 * (s['hydraulic_efficiency'] or math.nan), '{:.1f}')} %; "
                       f"{s['samples_beyond_supply']} sample(s) with a force beyond supply."]
         lines += ["", f"Stance {_f(s.get('stance_energy_j'), '{:.1f}')} J, swing "
-                  f"{_f(s.get('swing_energy_j'), '{:.1f}')} J; model per cycle: stance "
+                  f"{_f(s.get('swing_energy_j'), '{:.1f}')} J (all samples); model per cycle, "
+                  f"the sum of the four legs as measured: stance "
                   f"{_f(r.prediction.get('stance_energy_per_cycle_j'))} J, swing "
-                  f"{_f(r.prediction.get('swing_energy_per_cycle_j'))} J.", ""]
+                  f"{_f(r.prediction.get('swing_energy_per_cycle_j'))} J (`predict`'s robot "
+                  "figures are the paper's 4 x RF, which the `paper` support model puts ~1 % "
+                  "above the sum: the hind legs carry less in its lever rule).", ""]
         if len(r.gaits) > 1:
             lines += ["Gaits in the bag (each whole cycle by the gait in force at its start):", "",
                       "| from | S m | T s | H m | H0 m | β | cycles | E_cost J/m | speed m/s "

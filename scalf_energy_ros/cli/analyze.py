@@ -139,8 +139,9 @@ def _report(args, results, outcomes, figures, out, pattern, group_by) -> None:
         (out / "report.json").write_text(report.to_json(results))
         (out / "summary.csv").write_text(report.summary_csv(results))
         (out / "cycles.csv").write_text(report.cycles_csv(results))
-        (out / "report.md").write_text(report.markdown(results, figures) + "\n".join(
-            fleet_report.markdown(rows, group_by, fleet_figures)) + "\n")
+        fleet = fleet_report.markdown(rows, group_by, fleet_figures) if len(rows) > 1 else []
+        (out / "report.md").write_text(report.markdown(results, figures) + "\n".join(fleet)
+                                       + "\n")
         if not (args.json or args.csv):
             n = sum(len(f) for f in figures.values()) + len(fleet_figures)
             print(f"wrote {out}/report.md, report.json, summary.csv, cycles.csv, fleet.parquet "

@@ -229,6 +229,9 @@ def run(args) -> int:
         t0 = time.monotonic()
         clock = RobotTime(viewer, simulated=twin is not None)
         next_print = 1.0
+        print("t: the robot's clock, s (" + ("the twin's simulation time" if twin is not None
+                                               else "the wall clock") + "); power and pump: "
+              "the mean over the row's second; E_cost: over the last whole cycles", flush=True)
         print(f"{'t (s)':>6} | {'gait S/T/H/H0/beta':<26} | {'power W':>8} | {'energy J':>9} | "
               f"{'E_cost J/m':>10} | {'predicted':>9} | {'pump kW':>7} | {'pump J/m':>8} | "
               f"{'hydr. eff.':>10}", flush=True)
@@ -274,6 +277,12 @@ def run(args) -> int:
               f"(the bag {bag_dir} has the other topics)")
     elif status == 0 and not args.no_record and bag_dir.exists():
         status = _offline(bag_dir, out, args)
+    if status == 0 and stop.stopped and stop.signal == signal.SIGINT:
+        # Ctrl-C before --duration: what finished is reported and written, and the status
+        # says it was interrupted, as every command's (SIGTERM, a supervisor's stop: 0)
+        print(f"scalf-energy: note: interrupted before the robot's {args.duration:g} s: what "
+              "finished is reported above", file=sys.stderr)
+        return 130
     return status
 
 
@@ -372,16 +381,20 @@ def _line(elapsed: float, latest: dict):
             f"{g.duty_cycle:g}")
     cost = m.energy_cost if m.cycles_completed else float("nan")
     prev = latest.get("printed")
-    power = ((m.energy - prev[1]) / (elapsed - prev[0])) if prev else m.mean_power
-    latest["printed"] = (elapsed, m.energy)
+    span = elapsed - prev[0] if prev else 0.0
+    power = (m.energy - prev[1]) / span if span > 0 else m.mean_power
+    pump = ((m.supply_energy - prev[2]) / span if span > 0
+            else (m.supply_energy / elapsed if elapsed > 0 else m.supply_power))
+    latest["printed"] = (elapsed, m.energy, m.supply_energy)
     supply_cost = m.supply_energy_cost if m.cycles_completed else float("nan")
     print(f"{elapsed:6.1f} | {gait:<26} | {power:8.1f} | {m.energy:9.1f} | "
           f"{maybe(cost):>10} | {maybe(m.predicted_energy_cost):>9} | "
-          f"{m.supply_power / 1e3:7.2f} | {maybe(supply_cost, '{:.0f}'):>8} | "
+          f"{pump / 1e3:7.2f} | {maybe(supply_cost, '{:.0f}'):>8} | "
           f"{100 * m.hydraulic_efficiency:9.1f}%", flush=True)
     return {"t": elapsed, "total_power": m.total_power, "power_last_second": power, "energy": m.energy,
             "energy_cost": m.energy_cost, "predicted_energy_cost": m.predicted_energy_cost,
             "mean_power": m.mean_power, "supply_power": m.supply_power,
+            "supply_power_last_second": pump,
             "supply_energy": m.supply_energy, "supply_energy_cost": m.supply_energy_cost,
             "hydraulic_efficiency": m.hydraulic_efficiency}
 

@@ -38,7 +38,10 @@ def markdown(rows: List[dict], group_by: Sequence[str], figures: Dict[str, str])
     failed = [r for r in rows if not r["analysed"]]
     lines = ["", "# Fleet", "",
              f"{len(rows)} bags, {len(rows) - len(failed)} analysed, {len(failed)} not. "
-             "One row per bag is in `fleet.parquet`.", ""]
+             "One row per bag is in `fleet.parquet`. A group's E_cost is its bags' energy "
+             "over their distance, all samples of each bag (sum/sum); a bag's own E_cost above "
+             "is over its whole gait cycles only, so the two differ by the partial cycles at "
+             "a bag's ends.", ""]
     for title, name in figures.items():
         lines += [f"![{title}]({name})", ""]
     for key in group_by:
