@@ -164,5 +164,24 @@ def test_the_plotjuggler_layout_names_only_real_fields(robot):
     for curve in curves:
         topic = next(t for t in MESSAGES if curve.startswith(t + "/"))
         _check(topic + "." + curve[len(topic) + 1:], robot)
-    selected = {t.get("name") for t in root.iter("topic")}
-    assert selected == set(MESSAGES)
+    # as PlotJuggler's ROS 2 plugins read their state (RosParserConfig::xmlLoadState): the
+    # plugin ID is the plugin's name(), the topics one ';'-separated value attribute, and each
+    # setting an element with a value (a missing one reads as false / 0)
+    plugins = {p.get("ID"): p for p in root.iter("plugin")}
+    assert set(plugins) == {"ROS2 Topic Subscriber", "DataLoad ROS2 bags"}
+    for plugin in plugins.values():
+        topics = plugin.find("selected_topics")
+        assert topics is not None and topics.find("topic") is None
+        assert set(topics.get("value").split(";")) == set(MESSAGES)
+        assert plugin.find("use_header_stamp").get("value") == "true"
+        assert plugin.find("discard_large_arrays").get("value") in ("true", "false")
+        assert int(plugin.find("max_array_size").get("value")) >= 16   # the arrays plotted
+
+
+def test_the_foxglove_panels_have_titles_foxglove_reads():
+    """A Plot panel's title is `foxglovePanelTitle` (a panel setting of Foxglove's own, not a
+    Plot field: `title` is ignored and the panel shows as plain "Plot")."""
+    layout = json.loads((LAYOUTS / "scalf_energy.foxglove.json").read_text())
+    for key, panel in layout["configById"].items():
+        assert "title" not in panel, key
+        assert panel.get("foxglovePanelTitle"), key

@@ -96,19 +96,21 @@
  </tabbed_widget>
  <use_relative_time_offset enabled="1"/>
  <Plugins>
-  <plugin ID="DataStreamROS2">
+  <plugin ID="ROS2 Topic Subscriber">
    <use_header_stamp value="true"/>
-   <selected_topics>
-    <topic name="/scalf/energy"/>
-    <topic name="/scalf/cylinder_states"/>
-   </selected_topics>
+   <discard_large_arrays value="true"/>
+   <max_array_size value="100"/>
+   <boolean_strings_to_number value="true"/>
+   <remove_suffix_from_strings value="true"/>
+   <selected_topics value="/scalf/energy;/scalf/cylinder_states"/>
   </plugin>
   <plugin ID="DataLoad ROS2 bags">
    <use_header_stamp value="true"/>
-   <selected_topics>
-    <topic name="/scalf/energy"/>
-    <topic name="/scalf/cylinder_states"/>
-   </selected_topics>
+   <discard_large_arrays value="true"/>
+   <max_array_size value="100"/>
+   <boolean_strings_to_number value="true"/>
+   <remove_suffix_from_strings value="true"/>
+   <selected_topics value="/scalf/energy;/scalf/cylinder_states"/>
   </plugin>
  </Plugins>
 </root>
