@@ -19,10 +19,14 @@ def register(sub) -> None:
                    help="bag directory, .mcap or .db3 file, a directory of bags, a glob, or "
                         "@FILE (one BAG per line)")
     p.add_argument("--start", type=finite, default=None, metavar="T",
-                   help="seconds after the first cylinder sample")
+                   help="analyse from T seconds after the bag's first sample (a window that "
+                        "misses the bag's samples is one error line with the bag's span)")
     p.add_argument("--end", type=finite, default=None, metavar="T",
-                   help="seconds after the first cylinder sample")
-    p.add_argument("--topic", default=None, metavar="NAME", help="the CylinderState topic")
+                   help="analyse up to T seconds after the bag's first sample")
+    p.add_argument("--topic", default=None, metavar="NAME",
+                   help="the sensor topic: a CylinderState topic, or a sensor_msgs/JointState "
+                        "one with velocity and effort (an electric robot); default: the bag's "
+                        "one CylinderState topic, else its measured JointState topic")
     add_out_option(p, "write report.json, summary.csv, cycles.csv, report.md, fleet.parquet and "
                       "the PNG plots there")
     p.add_argument("--json", action="store_true", help="print the JSON report")

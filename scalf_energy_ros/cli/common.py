@@ -91,20 +91,52 @@ def add_config_option(parser: argparse.ArgumentParser) -> None:
                              "(default: the installed config/scalf.yaml)")
 
 
+def config_default(name: str) -> str:
+    """``(default X, from config)`` for a help text: the installed config's value of a gait
+    parameter, ``support`` or ``supply_mode`` ("default from config" if it cannot be read:
+    --help must never fail)."""
+    try:
+        params = _installed_params()
+        if name == "support":
+            value = support_from_params(params)
+        elif name == "supply_mode":
+            value = robot_from_params(params).hydraulics.supply_mode
+        else:
+            value = f"{getattr(gait_from_params(params), name):g}"
+    except Exception:  # noqa: BLE001 - a help text that cannot show the value still helps
+        return "(default from config)"
+    return f"(default {value}, from config)"
+
+
+_INSTALLED: dict = {}
+
+
+def _installed_params():
+    if "params" not in _INSTALLED:
+        _INSTALLED["params"] = load_params(None)
+    return _INSTALLED["params"]
+
+
+def add_support_option(parser: argparse.ArgumentParser, what: str = "support model") -> None:
+    """--support paper|physical, its default from the config."""
+    parser.add_argument("--support", choices=SUPPORT_MODELS, default=None,
+                        help=f"{what} {config_default('support')}")
+
+
 def add_gait_options(parser: argparse.ArgumentParser) -> None:
     """--step-length ... --duty-cycle and --support."""
     for flag, dest, help_ in GAIT_OPTIONS:
         parser.add_argument(flag, dest=dest, type=number, metavar="V",
-                            help=f"{help_} (default from config)")
-    parser.add_argument("--support", choices=SUPPORT_MODELS, default=None,
-                        help="support model (default from config)")
+                            help=f"{help_} {config_default(dest)}")
+    add_support_option(parser)
 
 
 def add_supply_option(parser: argparse.ArgumentParser) -> None:
     """--supply-mode: the pump of the supply side (default: config robot.hydraulics)."""
     parser.add_argument("--supply-mode", choices=SUPPLY_MODES, default=None,
-                        help="the hydraulic supply for the pump's side (default from config "
-                             "robot.hydraulics.supply_mode; docs/hydraulics.md)")
+                        help="the hydraulic supply for the pump's side "
+                             f"{config_default('supply_mode')[:-1]} robot.hydraulics."
+                             "supply_mode; docs/hydraulics.md)")
 
 
 def with_supply_mode(robot: RobotParameters, mode: Optional[str]) -> RobotParameters:

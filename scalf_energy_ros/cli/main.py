@@ -26,20 +26,25 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every sub-command."""
     parser = OneLineParser(
         prog="scalf-energy",
-        description="Energy model of the hydraulic quadruped SCalf (Yang et al., 2019).")
+        description="Energy model of the hydraulic quadruped SCalf (Yang et al., 2019). "
+                    "The model: predict, sweep, optimize, reproduce; the twin: simulate, tune; "
+                    "the bus: demo, record; bags: analyze, recover; the robot: urdf.",
+        epilog="Each command's --help gives its options; the README and docs/ (model.md, "
+               "bags.md, nodes.md, seek.md, physics.md) say what the numbers mean.")
     from .. import __version__
     parser.add_argument("--version", action="version", version=f"scalf-energy {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for module in (predict, reproduce, sweep, optimize, urdf):
+    for module in (predict, sweep, optimize, reproduce):
         module.register(sub)
     _register_optional(sub)
+    urdf.register(sub)
     return parser
 
 
 def _register_optional(sub) -> None:
     """Sub-commands that need ROS or bag libraries register themselves lazily."""
     from . import analyze, demo, record, recover, simulate, tune
-    for module in (demo, record, analyze, recover, simulate, tune):
+    for module in (simulate, tune, demo, record, analyze, recover):
         module.register(sub)
 
 

@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import sys
 
-from .common import (add_config_option, add_supply_option, dump_json, integer, maybe, number, speed,
+from .common import (add_config_option, add_supply_option, add_support_option, dump_json,
+                     integer, maybe, speed,
                      with_supply_mode)
 
 
@@ -16,9 +17,10 @@ def register(sub) -> None:
     p.add_argument("--velocity", type=speed, required=True, metavar="V",
                    help="the commanded speed, m/s (> 0)")
     p.add_argument("--bounds", action="append", default=[], metavar="NAME=lo:hi",
-                   help="override a bound of config optimize.* (e.g. step_height=0.1:0.2)")
-    p.add_argument("--support", choices=("paper", "physical"), default=None,
-                   help="support model, which sets S from the speed (default from config)")
+                   help="override a bound of config optimize.*: NAME one of step_length, "
+                        "gait_cycle, step_height, standing_height, duty_cycle (e.g. "
+                        "step_height=0.1:0.2)")
+    add_support_option(p, "support model, which sets S from the speed")
     p.add_argument("--json", action="store_true",
                    help="print one JSON object (the optimum, the paper's gait, warnings and, "
                         "with --measure physics, the twin's measurement)")

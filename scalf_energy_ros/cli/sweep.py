@@ -4,7 +4,8 @@ from __future__ import annotations
 import csv
 import sys
 
-from .common import (GAIT_OPTIONS, add_config_option, add_supply_option, dump_json, fail,
+from .common import (GAIT_OPTIONS, add_config_option, add_supply_option, add_support_option,
+                     dump_json, fail,
                      integer, load, maybe, seconds)
 from .simulate import add_twin_options, twin_setup
 
@@ -19,13 +20,14 @@ def register(sub) -> None:
     p.add_argument("--param", action="append", required=True, metavar="NAME",
                    help="step_length, gait_cycle, step_height, standing_height or duty_cycle")
     p.add_argument("--values", dest="specs", action="append", default=[], metavar="a,b,c",
-                   type=lambda v: ("values", v), help="values of the --param in the same place")
+                   type=lambda v: ("values", v),
+                   help="the values of a --param: the first --values (or --range) is the first "
+                        "--param's, the second the second's")
     p.add_argument("--range", dest="specs", action="append", metavar="start:stop:step",
                    type=lambda v: ("range", v), help="start:stop:step (stop included)")
     p.add_argument("--fixed", action="append", default=[], metavar="NAME=V",
                    help="other parameters (default: config)")
-    p.add_argument("--support", choices=("paper", "physical"), default=None,
-                   help="support model (default from config)")
+    add_support_option(p)
     p.add_argument("--plot", metavar="FILE", help="PNG: bars + E_cost (1-D) or heat map (2-D)")
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="print the rows as one JSON list")
