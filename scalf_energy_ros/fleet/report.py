@@ -73,9 +73,22 @@ def plot_fleet(rows: List[dict], out: pathlib.Path) -> Dict[str, str]:
     if len(done) < 2:                   # a fleet figure of one bag says nothing
         return figures
     fig, ax = plt.subplots(figsize=(7, 4.4), dpi=110)
+    markers = "os^Dvp<>h*"
     for k, (robot, members) in enumerate(groups(done, "robot").items()):
-        ax.plot([r["velocity_m_s"] for r in members], [r["energy_cost_j_per_m"] for r in members],
-                "o", color=f"C{k % 10}", label=robot if k < 12 else None, alpha=0.8)
+        # bags at one point (the same gait, the same result) drawn once with their count, each
+        # robot its own hollow marker: no point hides another
+        points: Dict[tuple, int] = {}
+        for r in members:
+            key = (round(r["velocity_m_s"], 4), round(r["energy_cost_j_per_m"], 2))
+            points[key] = points.get(key, 0) + 1
+        name = robot if robot not in ("", "-") else "(root namespace)"
+        ax.plot([p[0] for p in points], [p[1] for p in points], markers[k % len(markers)],
+                mfc="none", mew=1.4, ms=6 + 2 * (k % 4), color=f"C{k % 10}",
+                label=name if k < 12 else None)
+        for (v, cost), n in points.items():
+            if n > 1:
+                ax.annotate(f"x{n}", (v, cost), textcoords="offset points", xytext=(6, 4),
+                            fontsize=7, color=f"C{k % 10}")
     pred = [r for r in done if r["predicted_energy_cost_j_per_m"] is not None]
     if pred:
         ax.plot([r["velocity_m_s"] for r in pred],

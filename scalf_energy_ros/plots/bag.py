@@ -63,7 +63,9 @@ def plot_bag(result, robot, out: pathlib.Path, stem: str, seconds: float = 2.0) 
         ax.set_xlabel("whole gait cycle")
         ax.set_ylabel("robot energy per cycle (J)")
         ax.set_title("Energy per cycle, measured from the cylinder sensors")
-        ax.legend(fontsize=8, loc="lower right")
+        ax.set_ylim(0, 1.25 * max(max(v["stance_energy_j"] + v["swing_energy_j"] for v in c),
+                                  pred or 0.0, 1e-9))
+        ax.legend(fontsize=8, loc="upper right", ncol=3)     # above the bars, never on them
         ax.grid(axis="y", alpha=0.3)
         fig.tight_layout()
         path = out / f"{stem}_cycles.png"

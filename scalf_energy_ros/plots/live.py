@@ -49,15 +49,18 @@ def plot_demo_trace(trace, path: pathlib.Path, leg_names) -> None:
     if pump:
         _cost_panel(axes[2], t, [r[5] for r in trace], [r[6] for r in trace],
                     "pump energy cost (J/m)", "at the pump")
-    axes[-1].set_xlabel("time (s)")
+    axes[-1].set_xlabel("time (s), the estimates' stamps: the robot's clock")
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
 
 
 def _cost_panel(ax, t, measured, predicted, label: str, side: str) -> None:
-    cost = np.array([np.nan if v is None else v for v in measured], dtype=float)
-    predicted = np.asarray(predicted, dtype=float)
+    # 0 is the message's "not known yet" (never NaN on the bus): not drawn, so no line falls to
+    # the axis before the first whole cycle or before the gait is known
+    cost = np.array([np.nan if v is None or not v > 0 else v for v in measured], dtype=float)
+    predicted = np.array([np.nan if v is None or not v > 0 else v for v in predicted],
+                         dtype=float)
     ax.plot(t, cost, "-", label=f"measured {side} (last whole cycles)")
     ax.plot(t, predicted, "--", label=f"model {side} (predict)")
     limits = cost_axis_limits(cost, predicted)

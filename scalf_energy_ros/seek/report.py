@@ -96,15 +96,22 @@ def plot(rows: List[dict], out: pathlib.Path, velocity: float) -> List[str]:
     plt.close(fig)
     fig, ax = plt.subplots(figsize=(5.2, 4.6), dpi=110)
     pred = [_num(r["predicted_energy_cost_j_per_m"]) for r in rows]
-    pairs = [(p, c) for p, c, ok in zip(pred, cost, counts) if ok and p and c]
-    if pairs:
-        ax.scatter(*zip(*pairs), s=18)
-        lo, hi = min(min(p) for p in pairs), max(max(p) for p in pairs)
+    shown = [(r["trial"], p, c) for r, p, c, ok in zip(rows, pred, cost, counts) if ok and p and c]
+    if shown:
+        _, px, cy = zip(*shown)
+        ax.scatter(px, cy, s=18)
+        for trial, p, c in shown:                 # which trial each point is (trials.csv)
+            ax.annotate(str(trial), (p, c), textcoords="offset points", xytext=(3, 3),
+                        fontsize=6, color="#444444")
+        lo, hi = min(min(px), min(cy)), max(max(px), max(cy))
         ax.plot([lo, hi], [lo, hi], "--", color="grey", lw=1, label="measured = predicted")
         ax.legend(fontsize=8)
+    left = len(rows) - len(shown)
     ax.set_xlabel("predicted E_cost, model (J/m)")
     ax.set_ylabel("measured E_cost, twin (J/m)")
-    ax.set_title("the model against the robot, trial by trial", fontsize=10)
+    ax.set_title("the model against the twin, trial by trial"
+                 + (f"\n{len(shown)} of {len(rows)} trials; {left} did not count "
+                    "(status in trials.csv)" if left else ""), fontsize=9)
     ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(out / "measured_vs_predicted.png")
