@@ -23,7 +23,10 @@ from .process import spin_nodes
 from .stamps import now_sec, to_stamp
 from .gait_msgs import msg_to_segment
 
-MAX_BURST = 100  # samples published at most per timer call when the timer runs late (0.2 s at 500 Hz)
+# when the timer runs late, the samples due are published at once, up to this much of the
+# sensor's time (beyond it, the sim skips ahead: a gap). In seconds, not samples: 100 samples
+# were 0.2 s at 500 Hz but 25 ms at 4 kHz, which a busy machine's stall exceeds
+MAX_BURST_S = 0.2
 
 
 class ScalfSim(ScalfNode):
@@ -87,7 +90,7 @@ class ScalfSim(ScalfNode):
             return
         now = now_sec(self)
         k_now = int(math.floor((now - self._origin) * self.rate))
-        if self._next_tick is None or k_now - self._next_tick > MAX_BURST:
+        if self._next_tick is None or k_now - self._next_tick > MAX_BURST_S * self.rate:
             self._next_tick = k_now
         while self._next_tick <= k_now:
             self._publish(self._next_tick)
