@@ -170,10 +170,13 @@ class ProbeNode:
         return got
 
     def wait_for(self, condition: Callable[[], bool], timeout: float, what: str,
-                 processes=()) -> None:
-        """Spin until ``condition()`` holds; fail with ``what`` and the processes' output."""
+                 processes=(), tick: Optional[Callable[[], None]] = None) -> None:
+        """Spin until ``condition()`` holds; fail with ``what`` and the processes' output.
+        ``tick()``, if given, runs once every spin (the test's own publishing while it waits)."""
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
+            if tick is not None:
+                tick()
             self.executor.spin_once(timeout_sec=0.05)
             if condition():
                 return
@@ -224,23 +227,14 @@ class DrivenClock:
         """Advance by ``dt`` and spin until ``until()``, sending the time again every 50 ms
         (a node's clock subscription is best effort: one message lost must not stall it)."""
         self.ns += int(round(dt * 1e9))
-        deadline = time.monotonic() + timeout
-        while True:
-            self._send()
-            resend = time.monotonic() + 0.05
-            while time.monotonic() < resend:
-                self.probe.executor.spin_once(timeout_sec=0.005)
-                if until():
-                    return
-            if time.monotonic() > deadline:
-                break
-            for p in processes:
-                if p.proc.poll() is not None:
-                    pytest.fail(f"{p.name} exited with {p.proc.returncode} while waiting for "
-                                f"{what}:\n{p.output()[-3000:]}")
-        logs = "\n".join(f"--- {p.name}\n{p.output()[-2000:]}" for p in processes)
-        pytest.fail(f"timed out after {timeout} s at clock {self.now:.3f} s waiting for {what}"
-                    f"\n{logs}")
+        sent = [-1.0]
+
+        def resend() -> None:
+            if time.monotonic() - sent[0] >= 0.05:
+                self._send()
+                sent[0] = time.monotonic()
+        self.probe.wait_for(until, timeout, f"{what} (clock at {self.now:.3f} s)", processes,
+                            tick=resend)
 
 
 @pytest.fixture

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import math
 import sys
 from typing import Optional, Tuple
@@ -108,13 +109,10 @@ def config_default(name: str) -> str:
     return f"(default {value}, from config)"
 
 
-_INSTALLED: dict = {}
-
-
+@functools.lru_cache(maxsize=1)
 def _installed_params():
-    if "params" not in _INSTALLED:
-        _INSTALLED["params"] = load_params(None)
-    return _INSTALLED["params"]
+    """The installed config, read once for every help text."""
+    return load_params(None)
 
 
 def add_support_option(parser: argparse.ArgumentParser, what: str = "support model") -> None:
@@ -220,21 +218,30 @@ def add_out_option(parser: argparse.ArgumentParser, help: str, required: bool = 
     parser.add_argument("--overwrite", action="store_true", help=OVERWRITE_HELP)
 
 
+def check_output_directory(path, overwrite: bool):
+    """The rule of :func:`output_directory` alone, nothing created or removed (a command with
+    long work before its first file checks early); returns whether ``path`` holds files."""
+    import pathlib
+    out = pathlib.Path(path)
+    if out.exists() and not out.is_dir():
+        raise ScalfError(f"--out {out}: exists and is not a directory")
+    full = out.exists() and any(out.iterdir())
+    if full and not overwrite:
+        raise ScalfError(f"--out {out} is not empty (an earlier run?): choose a new "
+                         "directory, or add --overwrite to replace this command's files")
+    return full
+
+
 def output_directory(path, overwrite: bool, own: Tuple[str, ...] = (), remove=None):
     """The ``--out`` directory, created: a new or empty one as it is; a non-empty one only
     with ``overwrite``, which first removes what this command writes there (``own``: names and
     globs; or ``remove(out)``), so no stale file of an earlier run stays beside the new ones.
-    Call it once the
-    inputs are checked: a command that fails on its input leaves no directory behind."""
+    Call it once the inputs are checked: a command that fails on its input leaves no
+    directory behind."""
     import pathlib
     import shutil
     out = pathlib.Path(path)
-    if out.exists() and not out.is_dir():
-        raise ScalfError(f"--out {out}: exists and is not a directory")
-    if out.exists() and any(out.iterdir()):
-        if not overwrite:
-            raise ScalfError(f"--out {out} is not empty (an earlier run?): choose a new "
-                             "directory, or add --overwrite to replace this command's files")
+    if check_output_directory(out, overwrite):
         if remove is not None:
             remove(out)
         for pattern in own:

@@ -4,8 +4,7 @@ from __future__ import annotations
 import sys
 
 from .common import (add_config_option, add_supply_option, add_support_option, dump_json,
-                     integer, maybe, speed,
-                     with_supply_mode)
+                     integer, maybe, speed, with_supply_mode)
 
 
 def register(sub) -> None:

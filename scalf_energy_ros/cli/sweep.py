@@ -5,8 +5,7 @@ import csv
 import sys
 
 from .common import (GAIT_OPTIONS, add_config_option, add_supply_option, add_support_option,
-                     dump_json, fail,
-                     integer, load, maybe, seconds)
+                     dump_json, fail, integer, load, maybe, seconds)
 from .simulate import add_twin_options, twin_setup
 
 TWIN_SECONDS = 10.0      # default simulated time a gait with --measure physics

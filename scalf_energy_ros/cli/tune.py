@@ -10,12 +10,11 @@ import sys
 import time
 
 from ..errors import ScalfError
-
 from ..seek.evaluation import EvaluationRule
 from ..seek.seeker import DEFAULT_BUDGET
 from ..seek.space import DEFAULT_PARAMS
-from .common import (add_config_option, add_out_option, dump_json, fail, integer, number,
-                     output_directory, sigint_deferred, speed)
+from .common import (add_config_option, add_out_option, check_output_directory, dump_json,
+                     fail, integer, output_directory, sigint_deferred, speed)
 
 OWN = ("trials.csv", "trials.json", "best_gait.yaml", "convergence.png",
        "measured_vs_predicted.png", "bags")                # what --overwrite replaces
@@ -80,7 +79,7 @@ def run(args) -> int:
     if not space.reachable():
         return fail(f"no feasible gait reaches {args.velocity:g} m/s inside the config's "
                     f"optimize box (step length {space.bounds['step_length']} m): no search")
-    _check_out(args.out, args.overwrite)
+    check_output_directory(args.out, args.overwrite)   # before the model's search, not after
     priors = [("config", {n: float(getattr(base, n)) for n in space.params})]
     if not args.no_model_prior:
         print(f"tune: the model's optimum at {args.velocity:g} m/s (the search's second start)",
@@ -132,13 +131,6 @@ def run(args) -> int:
         return fail(f"no measured gait counted in {seeker.evaluations} evaluations "
                     f"(see {out / 'trials.csv'})")
     return 0
-
-
-def _check_out(path, overwrite: bool) -> None:
-    """Refuse a non-empty --out before the model's search, not after it (nothing created)."""
-    out = pathlib.Path(path)
-    if out.exists() and (not out.is_dir() or (any(out.iterdir()) and not overwrite)):
-        output_directory(out, overwrite, OWN)            # raises the rule's one line
 
 
 def _model_optimum(robot, space) -> dict:

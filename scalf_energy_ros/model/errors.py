@@ -31,9 +31,6 @@ class InvalidParameterError(ModelError):
         err.args = (message,)
         return err
 
-    def __str__(self) -> str:
-        return str(self.args[0]) if self.args else super().__str__()
-
 
 class UnreachableError(ModelError):
     """A foot position is outside the leg's workspace (Eq. 2-3 have no real solution)."""

@@ -147,8 +147,9 @@ def _ns(start: float, t: float) -> int:
 
 
 def _ns_of(start: float, t) -> np.ndarray:
-    """:func:`_ns` of every time of an array (the same rounding, value by value)."""
-    return np.array([_ns(start, v) for v in np.asarray(t, dtype=float).tolist()], dtype=np.int64)
+    """:func:`_ns` of every time of an array: the same float sum and the same round half to
+    even, in numpy."""
+    return np.round((start + np.asarray(t, dtype=float)) * 1e9).astype(np.int64)
 
 
 def _streams(robot: RobotParameters, run: TwinRun, start: float, namespace: str,
