@@ -14,8 +14,8 @@ ratio and the peak RSS of each process. Both children tune the allocator as the
 
 The rates count every message of the bag on both sides. ``--chunks`` instead rewrites one
 MCAP bag (with odometry) with the ``mcap`` writer at 4 MiB down to 1 KiB chunks and prints,
-for each, the batch count, the time per message of ``analyze_bag`` against the 4 MiB one, and
-the merge's work (held batches touched, per chunk).
+for each, the chunk and batch counts, the time per message of ``analyze_bag`` and of
+``recover`` against the 4 MiB one, and the merge's work (held batches touched, per batch).
 """
 from __future__ import annotations
 
@@ -154,16 +154,34 @@ def chunk_scaling(tmp: pathlib.Path, n: int) -> None:
     print(f"chunk scaling: {n:,} cylinder messages with odometry at 100 Hz, rewritten by the "
           "mcap writer")
     base = None
+    recovered = None
     for kib in (4096, 64, 4, 2, 1):
         bag = rewrite_mcap(next(source.glob("*.mcap")), tmp / f"chunks_{kib}",
                            chunk_size=kib << 10)
         best = min(_timed(analyze_bag, bag, robot) for _ in range(3))
         seconds, cost = best
-        base = base or seconds
         work, batches = works[-1]
-        print(f"  {kib:>5} KiB chunks: {batches:>7,} batches, {seconds:6.3f} s "
-              f"({seconds / base:4.2f} x the 4 MiB time per message), merge work "
+        again = min(_timed_recover(bag, tmp / f"recovered_{kib}_{i}") for i in range(5))
+        base = base or seconds
+        recovered = recovered or again
+        print(f"  {kib:>5} KiB chunks: {_chunk_count(bag):>6,} chunks, {batches:>6,} batches, "
+              f"analyze {seconds:6.3f} s ({seconds / base:4.2f} x the 4 MiB time per message), "
+              f"recover {again:6.3f} s ({again / recovered:4.2f} x), merge work "
               f"{work / max(1, batches):.2f} per batch, energy {cost:.9f} J")
+
+
+def _chunk_count(bag) -> int:
+    """The bag's chunks, counted by the ``mcap`` package's reader."""
+    from mcap.reader import make_reader
+    with open(next(bag.glob("*.mcap")), "rb") as f:
+        return len(make_reader(f).get_summary().chunk_indexes)
+
+
+def _timed_recover(bag, out) -> float:
+    from scalf_energy_ros.bag.recovery import recover
+    start = time.perf_counter()
+    recover(bag, out)
+    return time.perf_counter() - start
 
 
 def _timed(analyze_bag, bag, robot):

@@ -32,6 +32,13 @@ def _counted(monkeypatch):
 
 
 def _chunks(bag) -> int:
+    """The chunk records of the bag's file, counted by the ``mcap`` package's reader."""
+    from mcap.reader import make_reader
+    with open(next(bag.glob("*.mcap")), "rb") as f:
+        return len(make_reader(f).get_summary().chunk_indexes)
+
+
+def _groups(bag) -> int:
     with reader.BagReader(bag) as r:
         return len({b.group for b in r.batches()})
 
@@ -46,6 +53,8 @@ def test_the_merge_is_linear_in_chunks_with_one_answer(walk_bag, tmp_path, robot
         chunks = _chunks(bag)
         if kib == 1:
             assert chunks > 500
+            # small chunks are parsed together (bag/mcap_group.py): far fewer pieces
+            assert _groups(bag) < chunks / 50, (_groups(bag), chunks)
         # each chunk holds a batch per topic; a batch is split at most once per release it
         # spans: a few touches per chunk, whatever the chunk count (was ~ chunks x held)
         assert works[-1] <= 4 * chunks + 16, (kib, works[-1], chunks)

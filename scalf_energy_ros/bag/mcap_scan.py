@@ -10,23 +10,29 @@ import pathlib
 import struct
 import zlib
 from dataclasses import dataclass, field
-from typing import Dict, Iterator, List, Optional
+from typing import Dict, Iterator, List, Optional, Tuple
 
 import numpy as np
 
 from .compression import CompressionError, decompress_bounded
 from .errors import BagError, BagProblem
+from .mcap_group import DECOMPRESSED, GROUP_BYTES, ChunkGroup
 
 MAGIC = b"\x89MCAP0\r\n"
 OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK, OP_FOOTER, OP_DATA_END = 0x03, 0x04, 0x05, 0x06, 0x02, 0x0F
 OP_MESSAGE_INDEX = 0x07
 _U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
+_CHUNK_HEAD = struct.Struct("<QII")   # a chunk's uncompressed size, CRC, compression length
+_INDEX = struct.Struct("<HI")         # a message index record's channel and byte count
 
 # Largest chunk or record read into memory (rosbag2 writes chunks of about 1 MiB): a chunk that
 # says it decompresses to more is reported and skipped before anything is decompressed, so a
 # 32 kB "decompression bomb" costs 32 kB.
 MAX_CHUNK_BYTES = 64 << 20
 GROUP_MESSAGES = 4096        # top-level (unchunked) message records that form one group
+SMALL_CHUNK_BYTES = 256 << 10   # chunks up to this size are parsed in groups (mcap_group.py)
+WINDOW_BYTES = 4 << 20       # the file is read in blocks of this size
+PROGRESS_BYTES = 1 << 20     # progress is told at least every this many bytes
 
 
 @dataclass
@@ -104,39 +110,130 @@ def scan(path, progress=None, state: Optional[McapScan] = None) -> Iterator[tupl
         yield from _records(f, size, state, progress)
 
 
+class _Window:
+    """The file read in blocks of :data:`WINDOW_BYTES`: a small record is a slice of the block
+    that holds it, not a read of its own (memory: one block, or one record larger than it)."""
+
+    def __init__(self, f, size: int) -> None:
+        self.f, self.size, self.start, self.data = f, size, 0, b""
+
+    def get(self, pos: int, n: int) -> Tuple[bytes, int]:
+        """``(data, o)``: the file's bytes from ``pos`` at ``data[o:]``, ``n`` of them unless
+        the file ends sooner."""
+        end = min(pos + n, self.size)
+        have = self.start + len(self.data)
+        if pos == self.start and end > have and len(self.data) == WINDOW_BYTES:
+            # a record larger than the block just read for its header: read only the rest
+            self.f.seek(have)
+            self.data += self.f.read(end - have)
+        elif pos < self.start or end > have:
+            self.f.seek(pos)
+            self.data = self.f.read(max(end - pos, WINDOW_BYTES))
+            self.start = pos
+        return self.data, pos - self.start
+
+
 def _records(f, size: int, state: McapScan, progress) -> Iterator[tuple]:
-    """Top-level records, read one at a time (memory: one chunk). A chunk waits for the
-    message index records that follow it (they locate its messages without a Python loop)."""
+    """Top-level records, read through a :class:`_Window`. A chunk waits for the message index
+    records that follow it (they locate its messages without a Python loop); consecutive small
+    chunks wait together in a :class:`.mcap_group.ChunkGroup`."""
     pos = len(MAGIC)
+    told = pos
+    window = _Window(f, size)
     pending = None                       # (body, start, truncated, [index bodies]) of a chunk
+    group = ChunkGroup()
 
     def flush():
         nonlocal pending
-        if pending is None:
+        if group:
+            buffer, located = group.parse(lambda r, base, at: _walk(r, base, at, state))
+            group.clear()
+            batches = [MessageBatch(c, log, off, sz, buffer) for c, log, off, sz in located]
+        elif pending is not None:
+            body, start, truncated, indexes = pending
+            pending = None
+            batches = _chunk(body, 0, len(body), start, state, partial=truncated,
+                             indexes=indexes)
+        else:
             return None
-        body, start, truncated, indexes = pending
-        pending = None
-        batches = _chunk(body, 0, len(body), start, state, partial=truncated, indexes=indexes)
         state.group += 1
         state._loose = 0
         return batches
 
+    data, at, view = b"", 0, memoryview(b"")   # the window: the file's bytes from ``at``
+    starts, ends, positions = group.starts, group.ends, group.positions
+    pairs, index_chunk, index_channel, index_count = (
+        group.pairs, group.index_chunk, group.index_channel, group.index_count)
     while pos < size:
-        if pos + 9 > size:
-            state.problems.append(BagProblem(f"truncated after byte {pos} (no footer: the "
-                                             "recording did not finish)", state.path))
-            break
-        f.seek(pos)
-        head = f.read(9)
-        op = head[0]
-        length = _U64.unpack_from(head, 1)[0]
+        o = pos - at
+        if o < 0 or o + 9 > len(data):
+            data, o = window.get(pos, 9)
+            at, view = pos - o, memoryview(data)
+            if len(data) - o < 9:
+                state.problems.append(BagProblem(f"truncated after byte {pos} (no footer: the "
+                                                 "recording did not finish)", state.path))
+                break
+        op = data[o]
+        length, = _U64.unpack_from(data, o + 1)
         end = pos + 9 + length
         truncated = end > size
-        if op == OP_MESSAGE_INDEX and pending is not None and not truncated \
-                and length <= MAX_CHUNK_BYTES:
-            pending[3].append(memoryview(f.read(length)))
+        small = not truncated and length <= SMALL_CHUNK_BYTES
+        index = (op == OP_MESSAGE_INDEX and not truncated and length <= MAX_CHUNK_BYTES
+                 and (starts or pending is not None))
+        if (index or (small and op == OP_CHUNK)) and o + 9 + length > len(data):
+            data, o = window.get(pos, 9 + length)
+            at, view = pos - o, memoryview(data)
+        if index and not starts:                       # of a large chunk, read on its own
+            pending[3].append(view[o + 9:o + 9 + length])
             pos = end
             continue
+        # the hot path of small chunks (1-64 KiB): a few struct calls each, parsed in groups
+        if index:
+            channel, n = _INDEX.unpack_from(data, o + 9)
+            if not n % 16 and 6 + n <= length:        # else the chunk is walked
+                pairs.append(view[o + 15:o + 15 + n])
+                index_chunk.append(len(starts) - 1)
+                index_channel.append(channel)
+                index_count.append(n >> 4)
+            pos = end
+            continue
+        if op == OP_CHUNK and small:
+            usize, crc, n = _CHUNK_HEAD.unpack_from(data, o + 25)
+            if n == 0 and length >= 40:
+                rlen, = _U64.unpack_from(data, o + 41)
+                rs = o + 49
+                re = rs + rlen
+                if re <= o + 9 + length and (not crc or zlib.crc32(view[rs:re]) == crc):
+                    if pending is not None or (starts and (group.kind is not data
+                                                           or group.size >= GROUP_BYTES)):
+                        batches = flush()
+                        if batches:
+                            yield state, batches
+                    group.kind = data
+                    starts.append(rs)
+                    ends.append(re)
+                    positions.append(pos)
+                    group.size += rlen
+                    pos = end
+                    state.bytes_done = pos
+                    if progress is not None and pos - told >= PROGRESS_BYTES:
+                        progress(pos)
+                        told = pos
+                    continue
+            elif n:
+                piece = _small_chunk(data, o + 9, length)
+                if piece is not None:
+                    kind, records, start, stop, crc = piece
+                    if pending is not None or (starts and (group.kind is not kind
+                                                           or group.size >= GROUP_BYTES)):
+                        batches = flush()
+                        if batches:
+                            yield state, batches
+                    if group.add(kind, records, start, stop, crc, pos):
+                        pos = end
+                        state.bytes_done = pos
+                        continue
+            # an odd header, compression or checksum: read the careful way below (reported)
         batches = flush()
         if batches:
             yield state, batches
@@ -154,7 +251,9 @@ def _records(f, size: int, state: McapScan, progress) -> Iterator[tuple]:
                                              f"more than {MAX_CHUNK_BYTES >> 20} MiB: skipped",
                                              state.path))
         elif op in (OP_CHUNK, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE):
-            body = memoryview(f.read(min(end, size) - pos - 9))
+            data, o = window.get(pos, 9 + length)
+            at, view = pos - o, memoryview(data)
+            body = view[o + 9:min(o + 9 + length, len(data))]
             if op == OP_CHUNK:
                 pending = (body, pos, truncated, [])
             elif truncated:
@@ -178,9 +277,31 @@ def _records(f, size: int, state: McapScan, progress) -> Iterator[tuple]:
         state.bytes_done = pos
         if progress is not None:
             progress(pos)
+            told = pos
     batches = flush()
     if batches:
         yield state, batches
+    if progress is not None and told != state.bytes_done:
+        progress(state.bytes_done)
+
+
+def _small_chunk(data, p: int, length: int) -> Optional[tuple]:
+    """The records of the small chunk at ``data[p:p + length]`` for a :class:`ChunkGroup`:
+    ``(kind, buffer, start, stop, crc)``, or None where it must be read the careful way (an odd
+    header or compression: :func:`_chunk` reports it)."""
+    head = ChunkGroup.records(data, p, length)
+    if head is None:
+        return None
+    compression, usize, crc, start, stop = head
+    if not compression:
+        return data, data, start, stop, crc
+    if compression not in ("zstd", "lz4") or usize > MAX_CHUNK_BYTES:
+        return None
+    try:
+        records = _decompress(memoryview(data)[start:stop], compression, usize)
+    except ValueError:
+        return None
+    return DECOMPRESSED, records, 0, len(records), crc
 
 
 def _meta(buf, op, pos, end, state: McapScan) -> None:
@@ -245,11 +366,16 @@ def _chunk(buf, pos, end, start, state: McapScan, partial: bool = False, indexes
     located = None if partial or not indexes else _indexed(records, indexes)
     if located is not None:
         return [MessageBatch(cid, log, off + base, sz, target) for cid, log, off, sz in located]
+    return [MessageBatch(cid, log, off, sz, target)
+            for cid, log, off, sz in _walk(records, base, start, state, partial)]
+
+
+def _walk(records, base: int, start: int, state: McapScan, partial: bool = False) -> list:
+    """A chunk's records read one by one: ``[(channel, log_time, data offset + base, data
+    size)]`` per channel; schemas and channels are registered, damage reported."""
     per: Dict[int, tuple] = {}
     q, m = 0, len(records)
-    while q < m:
-        if q + 9 > m:
-            break
+    while q + 9 <= m:
         op = records[q]
         ln, = _U64.unpack_from(records, q + 1)
         if q + 9 + ln > m or op == 0 or op > 0x0F:
@@ -258,7 +384,7 @@ def _chunk(buf, pos, end, start, state: McapScan, partial: bool = False, indexes
                                                  f"{start}: rest of the chunk skipped",
                                                  state.path))
             break
-        if op == OP_MESSAGE:
+        if op == OP_MESSAGE and ln >= 22:
             cid, = _U16.unpack_from(records, q + 9)
             log, = _U64.unpack_from(records, q + 15)
             lst = per.get(cid)
@@ -270,8 +396,8 @@ def _chunk(buf, pos, end, start, state: McapScan, partial: bool = False, indexes
         elif op in (OP_SCHEMA, OP_CHANNEL):
             _meta(records, op, q + 9, q + 9 + ln, state)
         q += 9 + ln
-    return [MessageBatch(cid, np.array(v[0], np.int64), np.array(v[1], np.int64),
-                         np.array(v[2], np.int64), target) for cid, v in per.items()]
+    return [(cid, np.array(v[0], np.int64), np.array(v[1], np.int64), np.array(v[2], np.int64))
+            for cid, v in per.items()]
 
 
 def _uniform(records):
