@@ -5,6 +5,12 @@ from __future__ import annotations
 
 import pathlib
 
+from .errors import ScalfError
+
+
+class LaunchArgumentError(ScalfError):
+    """A launch argument that is not what it must be."""
+
 
 def truthy(text: str) -> bool:
     """A launch argument's boolean ("true"/"false", "1"/"0", as ROS spells them)."""
@@ -13,7 +19,7 @@ def truthy(text: str) -> bool:
         return True
     if value in ("false", "0", "no", "off", ""):
         return False
-    raise ValueError(f"{text!r} is not a boolean (true or false)")
+    raise LaunchArgumentError(f"{text!r} is not a boolean (true or false)")
 
 
 def default_params_file() -> str:

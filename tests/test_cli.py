@@ -55,17 +55,21 @@ def test_predict_physical_text(capsys):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--duty-cycle", "1.0"], r"duty_cycle=1\.0 is invalid: must be inside \(0, 1\)"),
-    (["--duty-cycle", "0"], r"duty_cycle=0\.0 is invalid"),
-    (["--step-length", "-0.1"], r"step_length=-0\.1 is invalid: must be a finite number > 0 m"),
-    (["--gait-cycle", "0"], r"gait_cycle=0\.0 is invalid"),
-    (["--standing-height", "nan"], r"standing_height=nan is invalid"),
-    (["--step-height", "inf"], r"step_height=inf is invalid"),
+    (["--duty-cycle", "1.0"], r"duty_cycle=1\.0 is outside \[0\.01, 0\.99\] \(see"),
+    (["--duty-cycle", "0"], r"duty_cycle=0\.0 is outside \[0\.01, 0\.99\]"),
+    (["--step-length", "-0.1"], r"step_length=-0\.1 is outside \[0\.01, 1\] m"),
+    (["--gait-cycle", "0"], r"gait_cycle=0\.0 is outside \[0\.1, 5\] s"),
+    (["--standing-height", "nan"], r"standing_height must be a finite number in \[0\.2, 0\.95\] m"),
+    (["--step-height", "inf"], r"step_height must be a finite number in \[0, 0\.4\] m"),
     (["--standing-height", "0.95"], r"unreachable"),
     (["--standing-height", "0.4"], r"outside its stroke"),
 ])
 def test_invalid_input_one_line_exit_2(args, message, capsys):
-    assert main(["predict"] + args) == 2
+    try:
+        code = main(["predict"] + args)
+    except SystemExit as exc:             # a value outside the rule table: argparse refuses it
+        code = exc.code
+    assert code == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "Traceback" not in err
     assert err.startswith("scalf-energy: error: ")

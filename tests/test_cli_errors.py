@@ -29,10 +29,11 @@ def files(tmp_path_factory, robot, gait):
 
 
 CASES = [  # (arguments, words the one error line must contain)
-    (["predict", "--step-length", "nan"], "step_length=nan"),
-    (["predict", "--step-length", "5"], "unreachable"),
+    (["predict", "--step-length", "nan"], "step_length must be a finite number in [0.01, 1] m"),
+    (["predict", "--step-length", "5"], "step_length=5.0 is outside [0.01, 1] m"),
+    (["predict", "--standing-height", "0.9"], "unreachable"),
     (["predict", "--gait-cycle", "0.1", "--duty-cycle", "0.99"], "swing"),
-    (["predict", "--gait-cycle", "1e-9"], "swing"),
+    (["predict", "--gait-cycle", "1e-9"], "gait_cycle=1e-09 is outside [0.1, 5] s"),
     (["predict", "--samples", "0"], "--samples"),
     (["predict", "--samples", "many"], "not a whole number"),
     (["predict", "--config", "/usr/bin/true"], "not a text"),

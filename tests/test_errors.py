@@ -39,7 +39,7 @@ def test_every_exception_is_a_scalf_error_and_no_built_in():
 
 def test_a_gait_the_model_refuses_has_no_prediction_and_says_why(robot, gait):
     core = EnergyMonitorCore(robot, MonitorConfig())
-    core.set_gait(GaitSegment(gait.replace(standing_height=2.0), "paper", 0.0, 0.0))
+    core.set_gait(GaitSegment(gait.replace(standing_height=0.9), "paper", 0.0, 0.0))
     assert core.predicted_energy_cost() == 0.0          # the message's "0 if unknown"
     assert "unreachable" in core.prediction_problem
     core.set_gait(GaitSegment(gait, "paper", 0.0, 0.0))

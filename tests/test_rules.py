@@ -297,5 +297,5 @@ def test_an_infeasible_gait_set_is_integrated_once(robot, gait, monkeypatch):
     assert sum(integrated) == steps.size
     integrated.clear()
     with pytest.raises(UnreachableError):
-        check_feasible(robot, gait.replace(standing_height=np.array([0.6, 2.0])))
+        check_feasible(robot, gait.replace(standing_height=np.array([0.6, 0.9])))
     assert integrated == []

@@ -53,7 +53,7 @@ def test_sweep_cli_json_csv_and_plots(tmp_path, capsys):
 
 @pytest.mark.parametrize("args, message", [
     (["--param", "speed", "--values", "1"], "must be one of"),
-    (["--param", "duty_cycle", "--values", "0.5,1.5"], "duty_cycle=1.5 is invalid"),
+    (["--param", "duty_cycle", "--values", "0.5,1.5"], "duty_cycle=1.5 is outside [0.01, 0.99]"),
     (["--param", "duty_cycle", "--range", "a:b:c"], "start:stop:step"),
     (["--param", "duty_cycle"], "one --values or --range per --param"),
 ])

@@ -17,7 +17,6 @@ from ..topics import Profile, qos_of
 
 # rosbag2's encoding of "infinite" durations (rmw's RMW_DURATION_INFINITE as sec/nsec)
 INFINITE = {"sec": 9223372036, "nsec": 854775807}
-ZERO = {"sec": 0, "nsec": 0}
 
 
 def as_dict(profile: Profile) -> dict:

@@ -42,7 +42,7 @@ def recover(src, out, storage: str = "mcap") -> Recovery:
 def _recover(bag: "reader.BagReader", out, storage: str) -> Recovery:
     store = bag.store            # the reader's own: this bag's schemas stay with this bag
     result = Recovery()
-    writer = DurableBagWriter(pathlib.Path(out), storage, flush_interval=1e9)
+    writer = DurableBagWriter(pathlib.Path(out), storage, flush_interval=None)
     merge = LogTimeMerge()
     usable: Dict[str, bool] = {}
     try:

@@ -12,6 +12,7 @@ that much; ``scalf-energy recover`` then rebuilds a complete bag from what is on
 """
 from __future__ import annotations
 
+import math
 import os
 import pathlib
 import time
@@ -19,6 +20,8 @@ from typing import Dict, List, Optional, Sequence
 
 import yaml
 
+from ..model.errors import InvalidParameterError
+from ..model.ranges import RANGES
 from . import qos as Q
 from .typestore import typestore
 
@@ -30,12 +33,25 @@ CHUNK_BYTES = 1 << 20     # rosbag2's MCAP default chunk size is about this
 class DurableBagWriter:
     """A rosbag2 writer of serialized (CDR) messages with periodic durability points."""
 
-    def __init__(self, path, storage: str = "mcap", flush_interval: float = 0.5) -> None:
+    def __init__(self, path, storage: str = "mcap",
+                 flush_interval: Optional[float] = 0.5) -> None:
+        """``flush_interval``: s between durability points (the rule table's range), or None:
+        durable only when closed (a bag written in one go: tests, the twin's runs, recover).
+
+        Raises:
+            InvalidParameterError: an unknown storage or a flush interval out of range.
+        """
         if storage not in STORAGES:
-            raise ValueError(f"storage must be one of {list(STORAGES)}, not {storage!r}")
+            raise InvalidParameterError.plain(
+                "storage", storage, f"storage must be one of {', '.join(STORAGES)}, not "
+                f"{storage!r}")
+        if flush_interval is not None:
+            why = RANGES["flush_interval"].why_not(flush_interval)
+            if why is not None:
+                raise InvalidParameterError.plain("flush_interval", flush_interval, why)
         self.path = pathlib.Path(path)
         self.storage = storage
-        self.flush_interval = float(flush_interval)
+        self.flush_interval = math.inf if flush_interval is None else float(flush_interval)
         self.counts: Dict[str, int] = {}
         self.types: Dict[str, str] = {}
         self.profiles: Dict[str, List[Q.Profile]] = {}
@@ -210,7 +226,7 @@ def write_messages(path, messages, storage: str = "mcap", *, profiles: Optional[
     """Write ``(topic, msgtype, timestamp_ns, message_object or bytes)`` tuples to a new bag
     (tests, benchmarks and recovery); ``profiles`` maps topics to their offered QoS."""
     store = typestore()
-    out = DurableBagWriter(path, storage, flush_interval=1e9)
+    out = DurableBagWriter(path, storage, flush_interval=None)
     try:
         for topic, msgtype, stamp, msg in messages:
             out.add_topic(topic, msgtype, (profiles or {}).get(topic))

@@ -12,15 +12,16 @@ from ..errors import ScalfError
 from ..model.config import load_params, robot_from_params, gait_from_params, support_from_params
 from ..jsontext import dumps
 from ..model.params import SUPPORT_MODELS, Gait, RobotParameters, validate_gait
+from ..model.ranges import RANGES
 from ..model.supply import SUPPLY_MODES
 
 EXIT_USAGE = 2
 
-GAIT_OPTIONS = (("--step-length", "step_length", "S, m"),
-                ("--gait-cycle", "gait_cycle", "T, s"),
-                ("--step-height", "step_height", "H, m"),
-                ("--standing-height", "standing_height", "H0, m"),
-                ("--duty-cycle", "duty_cycle", "beta, in (0, 1)"))
+GAIT_OPTIONS = (("--step-length", "step_length", "S"),
+                ("--gait-cycle", "gait_cycle", "T"),
+                ("--step-height", "step_height", "H"),
+                ("--standing-height", "standing_height", "H0"),
+                ("--duty-cycle", "duty_cycle", "beta"))
 
 
 def number(text: str) -> float:
@@ -29,6 +30,23 @@ def number(text: str) -> float:
         return float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+
+
+def ruled(name: str):
+    """argparse type: a parameter of the rule table (model/ranges.py), refused in its words."""
+    rule = RANGES[name]
+
+    def parse(text: str):
+        try:
+            value = int(text, 10) if rule.kind is int else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+        why = rule.why_not(value)
+        if why is not None:
+            raise argparse.ArgumentTypeError(why)
+        return value
+    parse.__name__ = name
+    return parse
 
 
 def integer(lo: int, hi: int):
@@ -123,9 +141,9 @@ def add_support_option(parser: argparse.ArgumentParser, what: str = "support mod
 
 def add_gait_options(parser: argparse.ArgumentParser) -> None:
     """--step-length ... --duty-cycle and --support."""
-    for flag, dest, help_ in GAIT_OPTIONS:
-        parser.add_argument(flag, dest=dest, type=number, metavar="V",
-                            help=f"{help_} {config_default(dest)}")
+    for flag, dest, symbol in GAIT_OPTIONS:
+        parser.add_argument(flag, dest=dest, type=ruled(dest), metavar="V",
+                            help=f"{symbol}, in {RANGES[dest].text()} {config_default(dest)}")
     add_support_option(parser)
 
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 import os
 import pathlib
 
-from .common import seconds
+from ..model.ranges import RANGES
+from .common import ruled, seconds
 
 
 def register(sub) -> None:
@@ -20,10 +21,10 @@ def register(sub) -> None:
                    metavar="S", help="seconds to record, > 0 (default: until Ctrl-C or SIGTERM)")
     p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap",
                    help="storage plugin (default mcap)")
-    p.add_argument("--flush-interval", type=seconds(0.0, 3600.0, open_low=True), default=0.5,
+    p.add_argument("--flush-interval", type=ruled("flush_interval"), default=0.5,
                    metavar="S",
-                   help="seconds between durability points: what a hard kill can lose "
-                        "(default 0.5)")
+                   help="seconds between durability points: what a hard kill can lose, in "
+                        f"{RANGES['flush_interval'].text()} (default 0.5)")
     p.set_defaults(func=run)
 
 

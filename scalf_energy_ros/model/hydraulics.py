@@ -17,28 +17,14 @@ _ALPHA_BASE = np.array([np.pi / 2, np.pi])
 
 
 def friction_force(friction: FrictionParameters, piston_velocity) -> np.ndarray:
-    """f_f(x_p') of Eq. 35, N; f_f(0) = 0 (errata), sign of x_p'.
-
-    Extension (x_p' > 0): B+ x_p' + Fc0+ + Fs0+ exp(-|x_p'|/Cs+);
-    retraction (x_p' < 0): B- x_p' - (Fc0- + Fs0- exp(-|x_p'|/Cs-)).
-    """
-    v = np.asarray(piston_velocity, dtype=float)
-    speed = np.abs(v)
-    extend = (friction.viscous_extend * v + friction.coulomb_extend
-              + friction.static_extend * np.exp(-speed / friction.stribeck_velocity_extend))
-    retract = (friction.viscous_retract * v - friction.coulomb_retract
-               - friction.static_retract * np.exp(-speed / friction.stribeck_velocity_retract))
-    return np.where(v > 0, extend, np.where(v < 0, retract, 0.0))
+    """f_f(x_p') of Eq. 35, N; f_f(0) = 0 (errata), sign of x_p' (the law is stated once, in
+    :func:`kernels.friction_force_of`)."""
+    return friction.force_of_velocity(np.asarray(piston_velocity, dtype=float))
 
 
 def friction_power(friction: FrictionParameters, piston_velocity) -> np.ndarray:
-    """Heat rate f_f(x_p') x_p' of Eq. 34, W; never negative.
-
-    Evaluated in the sign-symmetric form of :func:`kernels.friction_power_of` (one exp, no
-    branch arrays); equal to ``friction_force(v) * v`` to rounding (tested).
-    """
-    v = np.asarray(piston_velocity, dtype=float)
-    return friction.power_of_velocity(v)
+    """Heat rate f_f(x_p') x_p' of Eq. 34, W; never negative (:func:`kernels.friction_power_of`)."""
+    return friction.power_of_velocity(np.asarray(piston_velocity, dtype=float))
 
 
 def mount_angle(actuator: ActuatorGeometry, theta) -> np.ndarray:
@@ -123,11 +109,6 @@ def moment_arm_in_range(actuator: ActuatorGeometry, length) -> np.ndarray:
 def joint_torque_from_force(actuator: ActuatorGeometry, length, force) -> np.ndarray:
     """tau_i = f_i a_i sin(psi_i) (corrected Eq. 44), N m."""
     return np.asarray(force, dtype=float) * moment_arm(actuator, length)
-
-
-def joint_torque_in_range(actuator: ActuatorGeometry, length, force) -> np.ndarray:
-    """:func:`joint_torque_from_force` for lengths already checked to be in range."""
-    return np.asarray(force, dtype=float) * moment_arm_in_range(actuator, length)
 
 
 def cylinder_force_from_torque(actuator: ActuatorGeometry, length, torque) -> np.ndarray:

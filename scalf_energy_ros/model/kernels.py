@@ -104,20 +104,30 @@ class FrictionConstants:
         return cls(v, vd, c, cd, s, sd, d, dd)
 
 
-def friction_power_of(k: FrictionConstants, xp=NUMPY):
-    """The function x_p' -> f_f(x_p') x_p' of Eq. 34/35, W, in the sign-symmetric form.
+def friction_force_of(k: FrictionConstants, xp=NUMPY):
+    """The function x_p' -> f_f(x_p') of Eq. 35, N: the one statement of the friction law.
 
-    Extension: (B+ v + Fc+ + Fs+ e^(-v/Cs+)) v; retraction: (B- v - Fc- - Fs- e^(v/Cs-)) v
-    = B- v^2 + |v| (Fc- + Fs- e^(-|v|/Cs-)). Both are B_s v^2 + |v| (Fc_s + Fs_s e^(-|v|/Cs_s)).
+    Extension (x_p' > 0): B+ v + Fc0+ + Fs0+ e^(-v/Cs+); retraction (x_p' < 0):
+    B- v - (Fc0- + Fs0- e^(v/Cs-)). Both are B_s v + s (Fc_s + Fs_s e^(-|v|/Cs_s)) for
+    s = sign(v), which gives f_f(0) = 0 (errata) without a branch.
     """
     vb, vd, cb, cd = k.viscous, k.viscous_diff, k.coulomb, k.coulomb_diff
     sb, sd, db, dd = k.static, k.static_diff, k.decay, k.decay_diff
     sign, exp = xp.sign, xp.exp
 
-    def power(v):
+    def force(v):
         s = sign(v)
-        speed = abs(v)
-        return (v * v * (vb + s * vd)
-                + speed * ((cb + s * cd) + (sb + s * sd) * exp(speed * (db + s * dd))))
+        return (v * (vb + s * vd)
+                + s * ((cb + s * cd) + (sb + s * sd) * exp(abs(v) * (db + s * dd))))
+    return force
+
+
+def friction_power_of(k: FrictionConstants, xp=NUMPY):
+    """The function x_p' -> f_f(x_p') x_p' of Eq. 34, W: :func:`friction_force_of` times the
+    velocity, never negative (s v = |v|)."""
+    force = friction_force_of(k, xp)
+
+    def power(v):
+        return force(v) * v
     return power
 

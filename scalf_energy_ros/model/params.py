@@ -15,6 +15,7 @@ import numpy as np
 
 from . import kernels
 from .errors import InvalidParameterError
+from .ranges import GAIT_RANGES
 from .supply import SupplyParameters
 
 SUPPORT_MODELS = ("paper", "physical")
@@ -114,6 +115,11 @@ class FrictionParameters:
     def constants(self) -> "kernels.FrictionConstants":
         """The constants of :func:`kernels.friction_power_of`."""
         return kernels.FrictionConstants.of(self)
+
+    @functools.cached_property
+    def force_of_velocity(self):
+        """f_f(x_p') (Eq. 35) as a function of the piston velocity."""
+        return kernels.friction_force_of(self.constants)
 
     @functools.cached_property
     def power_of_velocity(self):
@@ -290,24 +296,18 @@ class Gait:
 
 
 def validate_gait(gait: Gait) -> None:
-    """Check the ranges every gait must satisfy before any kinematics is evaluated.
+    """Check the ranges every gait must satisfy before any kinematics is evaluated (the rule
+    table, :data:`.ranges.GAIT_RANGES`: the same ranges as the ROS parameters and options).
 
     Raises:
-        InvalidParameterError: naming the first offending parameter and its limit.
+        InvalidParameterError: naming the first offending parameter and its range.
     """
-    checks = (
-        ("step_length", lambda v: v > 0, "must be a finite number > 0 m"),
-        ("gait_cycle", lambda v: v > 0, "must be a finite number > 0 s"),
-        ("step_height", lambda v: v >= 0, "must be a finite number >= 0 m"),
-        ("standing_height", lambda v: v > 0, "must be a finite number > 0 m"),
-        ("duty_cycle", lambda v: (v > 0) & (v < 1), "must be inside (0, 1)"),
-    )
-    for name, ok, limit in checks:
-        value = np.asarray(getattr(gait, name), dtype=float)
-        bad = ~np.isfinite(value) | ~ok(np.where(np.isfinite(value), value, 0.5))
+    for rule in GAIT_RANGES:
+        value = np.asarray(getattr(gait, rule.name), dtype=float)
+        bad = rule.bad(value)
         if np.any(bad):
-            shown = value if value.ndim == 0 else value[bad].ravel()[0]
-            raise InvalidParameterError(name, float(shown), limit)
+            shown = float(value if value.ndim == 0 else value[bad].ravel()[0])
+            raise InvalidParameterError.plain(rule.name, shown, rule.why_not(shown))
 
 
 def validate_support_model(name: str) -> str:

@@ -33,7 +33,9 @@ from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
+from .errors import InvalidParameterError
 from .params import RobotParameters
+from .ranges import RANGES
 
 REJECT_NONFINITE = "non-finite value"
 REJECT_RANGE = "cylinder length out of range"
@@ -59,24 +61,16 @@ class SensorPathConfig:
     clock_jump_samples: int = 10      # consistent samples behind the time base that re-base it
 
     def __post_init__(self) -> None:
-        checks = (
-            (int(self.derivative_half_window) >= 1, "derivative_half_window must be >= 1"),
-            (_positive(self.max_gap), "max_gap must be a finite number > 0 s"),
-            (_positive(self.max_future), "max_future must be a finite number > 0 s"),
-            (_positive(self.min_interval) and self.min_interval < self.max_gap,
-             "min_interval must be > 0 s and below max_gap"),
-            (int(self.clock_jump_samples) >= 2, "clock_jump_samples must be >= 2"),
-        )
-        for ok, message in checks:
-            if not ok:
-                raise ValueError(message)
-
-
-def _positive(value) -> bool:
-    try:
-        return math.isfinite(float(value)) and float(value) > 0
-    except (TypeError, ValueError):
-        return False
+        for name in ("derivative_half_window", "max_gap", "max_future", "min_interval",
+                     "clock_jump_samples"):
+            value = getattr(self, name)
+            why = RANGES[name].why_not(value)
+            if why is not None:
+                raise InvalidParameterError.plain(name, value, why)
+        if not self.min_interval < self.max_gap:
+            raise InvalidParameterError.plain(
+                "min_interval", self.min_interval,
+                f"min_interval={self.min_interval!r} must be below max_gap={self.max_gap!r}")
 
 
 @dataclass(frozen=True)

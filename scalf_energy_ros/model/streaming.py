@@ -17,6 +17,7 @@ from typing import List, Optional, Sequence
 import numpy as np
 
 from . import kernels
+from .errors import InvalidParameterError
 from .params import RobotParameters
 from .rules import SampleRules, SensorPathConfig
 from .sensors import slope_coefficients_row
@@ -119,7 +120,9 @@ class StreamingSensorPath:
         if not isinstance(values, (list, tuple)):
             values = np.asarray(values, dtype=float).ravel().tolist()
         if len(values) != self.size:
-            raise ValueError(f"expected {self.size} values per sample, got {len(values)}")
+            raise InvalidParameterError.plain(
+                "sample", len(values), f"expected {self.size} values per sample (one per "
+                f"cylinder), got {len(values)}")
         return values
 
     def push(self, t: float, length, force, receive: Optional[float] = None):

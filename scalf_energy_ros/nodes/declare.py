@@ -102,14 +102,6 @@ def schema_check(schema: Sequence[Param], params) -> Optional[str]:
     return None
 
 
-def schema_validator(schema: Sequence[Param]):
-    """An on-set-parameters callback that refuses what breaks the schema, with the reason."""
-    def check(params) -> SetParametersResult:
-        why = schema_check(schema, params)
-        return result(why is None, why or "")
-    return check
-
-
 def config_defaults() -> Dict[str, object]:
     """The flat parameters of the installed config/scalf.yaml (the nodes' defaults)."""
     return load_params()

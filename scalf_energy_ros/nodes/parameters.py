@@ -18,6 +18,7 @@ from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
 
 from ..errors import ScalfError
 from ..model.params import SUPPORT_MODELS
+from ..model.ranges import RANGES, Range
 from ..model.rules import SensorPathConfig
 from ..seek.evaluation import EvaluationRule
 from ..seek.seeker import DEFAULT_BUDGET
@@ -41,6 +42,17 @@ class Param:
     hi: Optional[float] = None
     choices: Optional[Tuple[str, ...]] = None
     live: bool = False            # takes effect when set (else read-only)
+    rule: Optional[Range] = None  # the entry of the rule table (model/ranges.py) it follows
+
+    @classmethod
+    def ruled(cls, name: str, default: Any, description: Optional[str] = None,
+              live: bool = False) -> "Param":
+        """A parameter of the rule table: its type and range from there, never restated."""
+        rule = RANGES[name]
+        if description is None:
+            description = f"{rule.meaning}, {rule.unit}" if rule.unit else rule.meaning
+        return cls(name, rule.kind, default, description, rule.lo, rule.hi, live=live,
+                   rule=rule)
 
     def default_from(self, config: Mapping[str, Any]) -> Any:
         """The default, with ``config:`` defaults read from the configuration."""
@@ -59,6 +71,8 @@ class Param:
             ok_type = isinstance(value, kind) and not (kind is int and isinstance(value, bool))
         if not ok_type:
             return f"{self.name} must be {_TYPE_WORDS[kind]}, not {value!r}"
+        if self.rule is not None:
+            return self.rule.why_not(value)
         if kind is float and not math.isfinite(value):
             return f"{self.name} must be a finite number, not {value!r}"
         if self.lo is not None and value < self.lo or self.hi is not None and value > self.hi:
@@ -97,13 +111,11 @@ FRAMES = (
 )
 
 TRAJECTORY_PUBLISHER = (
-    Param("step_length", float, "config:step_length", "S, step length, m (Fig. 6)", 0.01, 1.0,
-          live=True),
-    Param("gait_cycle", float, "config:gait_cycle", "T, gait cycle, s", 0.1, 5.0, live=True),
-    Param("step_height", float, "config:step_height", "H, step height, m", 0.0, 0.4, live=True),
-    Param("standing_height", float, "config:standing_height", "H0, standing height, m",
-          0.2, 0.95, live=True),
-    Param("duty_cycle", float, "config:duty_cycle", "β, duty cycle", 0.01, 0.99, live=True),
+    Param.ruled("step_length", "config:step_length", "S, step length, m (Fig. 6)", live=True),
+    Param.ruled("gait_cycle", "config:gait_cycle", live=True),
+    Param.ruled("step_height", "config:step_height", live=True),
+    Param.ruled("standing_height", "config:standing_height", live=True),
+    Param.ruled("duty_cycle", "config:duty_cycle", live=True),
     Param("support_model", str, "config:support_model",
           "foot-force model of the feed-forward torque", choices=SUPPORT_MODELS, live=True),
     Param("publish_rate", float, 500.0, "setpoint rate, Hz", 1.0, 2000.0, live=True),
@@ -133,8 +145,8 @@ SCALF_PHYSICS_SIM = (
           "`scalf/foot_contacts`, Hz (a divisor of `physics.control_rate`)", 1.0, 1000.0),
     Param("real_time_factor", float, 1.0, "simulated seconds per wall second", 0.01, 100.0,
           live=True),
-    Param("standing_height", float, "config:standing_height",
-          "H0 the twin starts standing at, m", 0.2, 0.95),
+    Param.ruled("standing_height", "config:standing_height",
+                "H0 the twin starts standing at, m"),
     Param("length_noise", float, 0.0, "std of Gaussian noise on lengths, m", 0.0, 0.01,
           live=True),
     Param("force_noise", float, 0.0, "std of Gaussian noise on forces, N", 0.0, 1000.0,
@@ -159,14 +171,10 @@ ENERGY_MONITOR = (
     Param("diagnostics_rate", float, 1.0,
           "rate of `/diagnostics`, Hz (a whole number of `scalf/energy` periods)",
           0.1, 100.0, live=True),
-    Param("max_gap", float, _S.max_gap, "a longer step between samples is a gap, never "
-          "integrated, s", 1e-4, 10.0),
-    Param("max_future", float, _S.max_future, "a sample stamped further ahead of its receive "
-          "time is rejected, s", 1e-3, 60.0),
-    Param("clock_jump_samples", int, _S.clock_jump_samples, "consistent samples behind the time "
-          "base after which the sensor clock is taken to have jumped", 2, 10_000),
-    Param("derivative_half_window", int, _S.derivative_half_window,
-          "k: samples each side of the least-squares derivative (Eq. 43)", 1, 50),
+    Param.ruled("max_gap", _S.max_gap),
+    Param.ruled("max_future", _S.max_future),
+    Param.ruled("clock_jump_samples", _S.clock_jump_samples),
+    Param.ruled("derivative_half_window", _S.derivative_half_window),
     Param("cost_window_cycles", int, _M.cost_window_cycles, "whole cycles in `energy_cost`", 1, 1000),
     Param("sensor_queue_depth", int, 2000, "samples the cylinder subscription queues while "
           "the executor is busy (2000: 4 s at 500 Hz; a shallower queue drops a burst as a gap)",
@@ -190,8 +198,7 @@ BAG_RECORDER = (
           "package's ten, `topics.RECORDED`; ['']: every topic of a known type); requested "
           "topics not seen after `report_missing_after` are warned about, the defaults are not"),
     Param("storage", str, "mcap", "storage plugin", choices=("mcap", "sqlite3")),
-    Param("flush_interval", float, 0.5, "s between durability points (what a hard kill can "
-          "lose)", 0.01, 60.0, live=True),
+    Param.ruled("flush_interval", 0.5, live=True),
     Param("discovery_period", float, 0.5, "s between looks for new topics", 0.05, 60.0,
           live=True),
     Param("report_missing_after", float, 3.0,

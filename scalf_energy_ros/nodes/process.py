@@ -113,7 +113,7 @@ def spin_nodes(factories: Iterable[Callable[[], Node]], args=None, events: bool 
                 executor.spin_once(timeout_sec=0.1)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
-        except (ScalfError, ValueError) as exc:  # invalid configuration or parameters
+        except ScalfError as exc:    # invalid configuration or parameters (a bug: a traceback)
             print(f"{_name(factories)}: error: {exc}", file=sys.stderr)
             status = 2
         finally:

@@ -198,7 +198,7 @@ def _streams(robot: RobotParameters, run: TwinRun, start: float, namespace: str,
 def write_run_bag(path, robot: RobotParameters, run: TwinRun, start: float, *,
                   storage: str = "mcap", namespace: str = "/") -> DurableBagWriter:
     """Write the run's bag to the new directory ``path``."""
-    out = DurableBagWriter(pathlib.Path(path), storage, flush_interval=1e9)
+    out = DurableBagWriter(pathlib.Path(path), storage, flush_interval=None)
     try:
         for topic, msgtype, stamp, data in run_records(robot, run, start, namespace):
             out.add_topic(topic, msgtype)

@@ -17,6 +17,7 @@ from scipy.optimize import differential_evolution
 from ..model import support
 from ..model.energy import predict_energy
 from ..model.errors import ConfigError, InvalidParameterError
+from ..model.ranges import RANGES
 from ..model.params import GAIT_PARAMETER_NAMES, Gait, RobotParameters, validate_support_model
 
 SEARCHED = ("gait_cycle", "step_height", "standing_height", "duty_cycle")
@@ -85,7 +86,10 @@ def energy_cost_of(robot, x: np.ndarray, velocity: float, bounds, support_model:
     period, height, h0, beta = x
     s = step_length_for(velocity, period, beta, support_model)
     lo, hi = bounds["step_length"]
-    gait = Gait(s, period, height, h0, beta)
+    # the law's S may leave the rule table's range: such a candidate is out of the box (which
+    # lies inside that range) and penalised below; it is evaluated at the range's edge
+    rule = RANGES["step_length"]
+    gait = Gait(np.clip(s, rule.lo, rule.hi), period, height, h0, beta)
     with np.errstate(invalid="ignore"):
         pred = predict_energy(robot, gait, support_model, samples_per_cycle=samples_per_cycle,
                               check=False,
@@ -117,6 +121,13 @@ def optimize_gait(robot: RobotParameters, velocity: float,
         raise InvalidParameterError("objective", objective, f"must be one of {OBJECTIVES}")
     if not (np.isfinite(velocity) and velocity > 0):
         raise InvalidParameterError("velocity", velocity, "must be a finite number > 0 m/s")
+    for name in SEARCHED + ("step_length",):
+        rule = RANGES[name]
+        lo, hi = bounds[name]
+        if not rule.lo <= lo < hi <= rule.hi:
+            raise InvalidParameterError.plain(
+                "--bounds", [lo, hi], f"the bounds of {name}, [{lo:g}, {hi:g}], must lie "
+                f"inside its range {rule.text()}")
     box = [bounds[n] for n in SEARCHED]
     calls = {"n": 0}
 
