@@ -25,6 +25,7 @@ import numpy as np
 
 from ..model.energy import predict_energy
 from ..model.errors import ModelError
+from ..model.integration import trapezoid_step
 from ..model.rules import SensorPathConfig
 from ..model.streaming import EmittedSample, StreamingSensorPath
 from ..model.supply_path import ACTUATOR_CHANNELS, PUMP_CHANNELS, SupplyIntegrator, SupplySteps
@@ -375,7 +376,7 @@ class EnergyMonitorCore:
         self.last_sample_time: Optional[float] = None
         self._predicted: Dict[Tuple, Tuple[float, float, Optional[str]]] = {}
         self.prediction_problem: Optional[str] = None   # why the model has no prediction
-        self._joint_prev = None   # (t, power, segment) of the JointState path
+        self._joint_prev = None   # (t, segment, power) of the JointState path
         self._pending: List[EmittedSample] = []   # final rows not yet accounted
         self._joint_segment = 0
 
@@ -442,12 +443,8 @@ class EnergyMonitorCore:
         if new_segment:
             self._joint_segment += 1
             self.path.gaps += 1
-        if prev is not None and not new_segment:
-            half_dt = 0.5 * (t - prev[0])
-            step = [(a + b) * half_dt for a, b in zip(power, prev[1])]
-        else:
-            step = [0.0] * len(power)
-        self._joint_prev = (t, power, self._joint_segment)
+        step = trapezoid_step(t, self._joint_segment, power, prev)
+        self._joint_prev = (t, self._joint_segment, power)
         self.path.samples_used += 1
         self.last_sample_time = t
         nan, zero = [math.nan] * len(power), [0.0] * len(power)

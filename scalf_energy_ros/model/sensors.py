@@ -24,6 +24,7 @@ from typing import Optional
 import numpy as np
 
 from . import hydraulics, legs
+from .integration import trapezoid
 from .params import RobotParameters
 from .rules import (REJECT_NONFINITE, REJECT_RANGE, REJECT_TIME,  # noqa: F401 (re-exported)
                     SampleRules, SensorClock, SensorPathConfig, count_reasons)
@@ -205,15 +206,9 @@ def estimate(robot: RobotParameters, t, length, force, seg, k: int) -> SensorEst
 
 
 def interval_energy(t, seg, power) -> np.ndarray:
-    """Trapezoidal energy of each step (i-1, i], zero for the first sample and across gaps."""
-    t = np.asarray(t, dtype=float)
-    power = np.asarray(power, dtype=float)
-    out = np.zeros_like(power)
-    if t.shape[0] > 1:
-        same = (seg[1:] == seg[:-1]).reshape((-1,) + (1,) * (power.ndim - 1))
-        dt = np.diff(t).reshape((-1,) + (1,) * (power.ndim - 1))
-        out[1:] = np.where(same, 0.5 * (power[1:] + power[:-1]) * dt, 0.0)
-    return out
+    """Trapezoidal energy of each step (i-1, i], zero for the first sample and across gaps
+    (:func:`.integration.trapezoid`)."""
+    return trapezoid(t, seg, power)[0]
 
 
 @dataclass(frozen=True)
@@ -362,19 +357,11 @@ class BlockSensorPath:
         steps = {k: np.zeros(shape) for k in powers}
         if stop > first:
             t, seg = self._t, self._seg
-            if first:       # the row before is the last one emitted (its power as emitted)
-                prev_t, prev_seg = t[first - 1:stop - 1], seg[first - 1:stop - 1]
-            else:           # the recording's first row: no step into it
-                prev_t = np.concatenate([t[:1], t[:stop - 1]])
-                prev_seg = np.concatenate([[-1], seg[:stop - 1]])
-            half_dt = 0.5 * np.where(seg[sel] == prev_seg, t[sel] - prev_t, 0.0)
             for key, power in powers.items():
-                step = power[sel].copy()
-                step[1:] += power[first:stop - 1]
-                if first:
-                    step[0] += self._last_power[key]
-                step *= half_dt[:, None, None]   # trapezoid 0.5 (p_i + p_i-1) dt; 0 across gaps
-                steps[key] = step
+                # the row before is the last one emitted (its power as emitted); none before
+                # the recording's first row
+                previous = (t[first - 1], seg[first - 1], self._last_power[key]) if first else None
+                steps[key] = trapezoid(t[sel], seg[sel], power[sel], previous)[0]
             self._last_power = {key: power[stop - 1] for key, power in powers.items()}
         block = Block(estimate=SensorEstimate(
             t=est.t[sel], segment=est.segment[sel], theta=est.theta[sel],

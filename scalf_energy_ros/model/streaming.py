@@ -18,6 +18,7 @@ import numpy as np
 
 from . import kernels
 from .errors import InvalidParameterError
+from .integration import trapezoid_step
 from .params import RobotParameters
 from .rules import SampleRules, SensorPathConfig
 from .sensors import slope_coefficients_row
@@ -195,11 +196,8 @@ class StreamingSensorPath:
                 fric = [friction(v) if _isfinite(w) else 0.0
                         for w, v in zip(theta_dot, vel)]
             p = [a + b for a, b in zip(mech, fric)]
-            if self._last_power is not None and self._last_emit_seg == seg_c:
-                half_dt = 0.5 * (t_c - self._last_emit_t)
-                step = [(a + b) * half_dt for a, b in zip(p, self._last_power)]
-            else:
-                step = [0.0] * n
+            step = trapezoid_step(t_c, seg_c, p, None if self._last_power is None else
+                                  (self._last_emit_t, self._last_emit_seg, self._last_power))
             rows.append(EmittedSample(t_c, seg_c, self.shape, theta, theta_dot, torque, vel,
                                       mech, fric, step, force))
             self._last_power, self._last_emit_t, self._last_emit_seg = p, t_c, seg_c

@@ -18,6 +18,7 @@ from typing import Dict, Optional
 import numpy as np
 
 from .hydraulics import friction_force
+from .integration import trapezoid
 from .params import RobotParameters
 from .supply import SupplyParameters, supply_chain
 
@@ -71,13 +72,10 @@ class SupplyIntegrator:
             empty = {k: np.zeros((0,) + np.shape(p)[1:]) for k, p in power.items()}
             return SupplySteps({k: empty[k] for k in ACTUATOR_CHANNELS},
                                {k: empty[k] for k in PUMP_CHANNELS}, np.zeros(0, bool))
-        prev_t = np.concatenate([[self._prev[0] if self._prev else t[0]], t[:-1]])
-        prev_seg = np.concatenate([[self._prev[1] if self._prev else -1], seg[:-1]])
-        half_dt = np.where(seg == prev_seg, t - prev_t, 0.0) * 0.5
-        steps = {}
-        for key, p in power.items():
-            before = np.concatenate([self._prev[2][key][None] if self._prev else p[:1], p[:-1]])
-            steps[key] = (p + before) * half_dt.reshape((n,) + (1,) * (p.ndim - 1))
+        prev = self._prev
+        steps = {key: trapezoid(t, seg, p, None if prev is None else (prev[0], prev[1],
+                                                                      prev[2][key]))[0]
+                 for key, p in power.items()}
         self._prev = (float(t[-1]), seg[-1], {k: p[-1] for k, p in power.items()})
         self.last_power = self._prev[2]
         beyond = chain.beyond_supply.reshape(n, -1).any(-1)
