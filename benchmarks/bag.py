@@ -51,7 +51,7 @@ def write_bag(path: pathlib.Path, n: int, storage: str, odometry: float = 0.0) -
         name=list(robot.actuator_names), length=length[0].ravel(), force=force[0].ravel())
     template = np.frombuffer(bytes(st.serialize_cdr(msg, CYLINDER_STATE)), dtype=np.uint8)
     lay = layout_of(template.tobytes())
-    w = DurableBagWriter(path, storage, flush_interval=1e9)
+    w = DurableBagWriter(path, storage, flush_interval=None)
     w.add_topic("/scalf/cylinder_states", CYLINDER_STATE)
     every = int(round(RATE / odometry)) if odometry else 0      # samples per odometry message
     if every:

@@ -93,7 +93,7 @@ def make_long_bag(path, robot, gait, messages, storage="mcap", *, rate=1000.0, s
     template = np.frombuffer(bytes(st.serialize_cdr(
         cylinder_msg(robot, 0.0, length[0], force[0]), CYLINDER_STATE)), dtype=np.uint8)
     lay = layout_of(template.tobytes())
-    w = DurableBagWriter(path, storage, flush_interval=1e9)
+    w = DurableBagWriter(path, storage, flush_interval=None)
     w.add_topic(f"{ns}/scalf/gait_parameters", GAIT_PARAMETERS)
     w.add_topic(f"{ns}/scalf/cylinder_states", CYLINDER_STATE)
     w.write(f"{ns}/scalf/gait_parameters", int(start * 1e9),

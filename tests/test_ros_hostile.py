@@ -128,8 +128,9 @@ def test_hostile_sensor_stream(robot, gait, domain, probe):
 
 
 def test_infeasible_published_gait_refused(robot, gait, domain, probe):
-    """A GaitParameters of T = 1e-9 s (4e21 J) is refused with its reason by the monitor and
-    the simulator; they keep the last feasible gait."""
+    """A GaitParameters inside every range but infeasible (T = 0.1 s at beta = 0.99: a swing of
+    1 ms) is refused with its reason by the monitor and the simulator; they keep the last
+    feasible gait. (T = 1e-9 s, 4e21 J, is refused earlier: outside the rule table's range.)"""
     energy = probe.collect(EnergyEstimate, "scalf/energy")
     gait_pub = probe.node.create_publisher(GaitParameters, "scalf/gait_parameters", qos_for("scalf/gait_parameters"))
     now = time.time()
@@ -140,7 +141,7 @@ def test_infeasible_published_gait_refused(robot, gait, domain, probe):
                        and energy[-1][1].predicted_energy_cost > 0, 60,
                        "the monitor to integrate the sim with the feasible gait", [sim, mon])
         bad = segment_to_msg(GaitSegment(gait, "paper", time.time() + 0.1, 0.0), time.time())
-        bad.gait_cycle = 1e-9
+        bad.gait_cycle, bad.duty_cycle = 0.1, 0.99
         gait_pub.publish(bad)
         probe.wait_for(lambda: "ignoring invalid" in mon.output() and
                        "ignoring invalid" in sim.output(), 20, "both nodes to refuse it",

@@ -52,9 +52,10 @@ def test_ctrl_c_while_tune_writes_keeps_the_files_whole(tmp_path):
     whole (trials.json parses, one row per trial), exit 130."""
     status, _, err = interrupt_on_lines(
         CLI + ["tune", "--velocity", "1.0", "--budget", "50", "--no-model-prior", "--out",
-               str(tmp_path)], ["tune", "writing the results"], timeout=180)
+               str(tmp_path)], ["tune: trial 1/50", "writing the results"], timeout=180)
     assert status == 130, err
     assert "Traceback" not in err
+    assert "tune: trial 50/50" not in err          # the first Ctrl-C stopped the search
     trials = json.loads((tmp_path / "trials.json").read_text())["trials"]
     rows = (tmp_path / "trials.csv").read_text().strip().splitlines()
     assert len(rows) == len(trials) + 1

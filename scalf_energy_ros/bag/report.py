@@ -7,17 +7,14 @@ import math
 from typing import List
 
 from ..jsontext import clean, dumps
+from ..live.fields import summary_columns
 from .analysis import BagResult
 
-SUMMARY_COLUMNS = ["bag", "storage", "topic", "samples_used", "samples_rejected", "gaps",
-                   "integrated_time_s", "energy_j", "distance_m", "distance_source",
-                   "mean_power_w", "whole_cycles", "energy_cost_j_per_m",
-                   "energy_cost_last_cycles_j_per_m", "cost_of_transport",
-                   "predicted_energy_cost_j_per_m", "measured_over_predicted",
-                   "supply_mode", "supply_energy_j", "supply_energy_cost_j_per_m", "valve_loss_j",
-                   "leakage_energy_j", "hydraulic_efficiency", "relief_loss_j", "shaft_energy_j",
-                   "braking_work_j", "samples_beyond_supply",
-                   "predicted_supply_energy_cost_j_per_m", "problems"]
+# the comparison table: what was read, the summary's table columns (live/fields.py), the model
+PREDICTION_COLUMNS = ["predicted_energy_cost_j_per_m", "measured_over_predicted",
+                      "predicted_supply_energy_cost_j_per_m"]
+SUMMARY_COLUMNS = (["bag", "storage", "topic"] + list(summary_columns()) + PREDICTION_COLUMNS
+                   + ["problems"])
 CYCLE_COLUMNS = ["bag", "cycle", "start", "end", "stance_energy_j", "swing_energy_j",
                  "total_energy_j", "distance_m", "energy_cost_j_per_m", "cost_of_transport",
                  "supply_energy_j", "supply_energy_cost_j_per_m", "valve_loss_j",
@@ -40,7 +37,7 @@ def summary_row(r: BagResult) -> dict:
     """The comparison-table row of one bag."""
     s = r.summary
     return {"bag": r.path, "storage": r.storage, "topic": r.topic,
-            **{k: s.get(k) for k in SUMMARY_COLUMNS if k in s},
+            **{k: s.get(k) for k in summary_columns()},
             "predicted_energy_cost_j_per_m": r.prediction.get("energy_cost_j_per_m"),
             "measured_over_predicted": r.prediction.get("measured_over_predicted"),
             "predicted_supply_energy_cost_j_per_m": r.prediction.get("supply_energy_cost_j_per_m"),

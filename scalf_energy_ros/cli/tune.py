@@ -146,10 +146,17 @@ def _model_optimum(robot, space) -> dict:
 
 
 def _bar(total: int):
-    """Trial k/N and the best measured cost so far."""
+    """Trial k/N and the best measured cost so far: a bar on a terminal, else a line a trial
+    (a log, CI, ``nohup``: long work shows progress there too)."""
     from tqdm import tqdm
-    bar = tqdm(total=total, unit="trial", desc="tune", disable=None, leave=False,
-               file=sys.stderr)
+    if not sys.stderr.isatty():
+        def line(seeker) -> None:
+            best = seeker.best
+            tail = f", best {best.evaluation.energy_cost:.1f} J/m" if best is not None else ""
+            print(f"tune: trial {seeker.evaluations}/{total} measured{tail}", file=sys.stderr,
+                  flush=True)
+        return line, lambda: None
+    bar = tqdm(total=total, unit="trial", desc="tune", leave=False, file=sys.stderr)
 
     def update(seeker) -> None:
         best = seeker.best

@@ -18,6 +18,7 @@ from sensor_msgs.msg import JointState
 
 from .. import topics
 from ..errors import ScalfError
+from ..live.fields import NAMES as FIELD_NAMES
 from ..live.monitor import EnergyMonitorCore, MonitorConfig
 from ..live.names import SampleError
 from ..live.wire import CylinderStateReader
@@ -157,8 +158,8 @@ class EnergyMonitor(ScalfNode):
         t = self.core.acc.last_time    # the estimate holds up to the last integrated sample
         msg.header.stamp = to_stamp(t) if t is not None else self.get_clock().now().to_msg()
         msg.header.frame_id = self._base_frame
-        for key, value in snap.items():
-            setattr(msg, key, value)
+        for key in FIELD_NAMES:        # the one table of the fields (live/fields.py)
+            setattr(msg, key, snap[key])
         self.pub_energy.publish(msg)
 
     def _diagnose(self) -> None:
