@@ -35,7 +35,7 @@ RATE = 1000.0            # cylinder samples per second
 
 def write_bag(path: pathlib.Path, n: int, storage: str, odometry: float = 0.0) -> int:
     """N CylinderState messages; serialized once, stamps and values patched in the bytes."""
-    from scalf_energy_ros.live.wire import layout_of
+    from scalf_energy_ros.monitor.wire import layout_of
     from scalf_energy_ros.bag.typestore import CYLINDER_STATE, typestore
     from scalf_energy_ros.bag.writer import DurableBagWriter
     from scalf_energy_ros.model import load_config
@@ -97,7 +97,7 @@ def _odometry(st, stamp_ns: int, x: float) -> bytes:
 def child(kind: str, path: str) -> None:
     """Time one reader (imports excluded) and print messages and seconds."""
     from rosbags.rosbag2 import Reader
-    from scalf_energy_ros.bag.analysis import analyze_bag
+    from scalf_energy_ros.analysis.analyze import analyze_bag
     from scalf_energy_ros.bag.typestore import typestore
     from scalf_energy_ros.model import load_config
     from scalf_energy_ros.runtime import tune_allocator
@@ -139,7 +139,7 @@ def chunk_scaling(tmp: pathlib.Path, n: int) -> None:
     sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
     from bag_helpers import rewrite_mcap
     from scalf_energy_ros.bag import merge
-    from scalf_energy_ros.bag.analysis import analyze_bag
+    from scalf_energy_ros.analysis.analyze import analyze_bag
     from scalf_energy_ros.model import load_config
     robot, _, _ = load_config()
     source = tmp / "scaling"

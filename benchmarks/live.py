@@ -104,7 +104,7 @@ def measure(kind: str, rate: float, seconds: float, env: dict, executor_kind: st
         node.create_subscription(CylinderState, "/bench/cylinder_states", callback,
                                  rclpy_qos(topics.SENSOR))
     else:
-        from scalf_energy_ros.live.wire import CylinderStateReader
+        from scalf_energy_ros.monitor.wire import CylinderStateReader
         stamp_of = CylinderStateReader()
 
         class Instrumented(EnergyMonitor):

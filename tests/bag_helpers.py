@@ -5,7 +5,7 @@ import numpy as np
 
 from scalf_energy_ros.bag.typestore import CYLINDER_STATE, GAIT_PARAMETERS, typestore
 from scalf_energy_ros.bag.writer import write_messages
-from scalf_energy_ros.live.schedule import GaitSegment
+from scalf_energy_ros.monitor.schedule import GaitSegment
 from scalf_energy_ros.model.sensors import simulate_sensors
 
 T0 = 1_700_000_000.0
@@ -84,7 +84,7 @@ def make_long_bag(path, robot, gait, messages, storage="mcap", *, rate=1000.0, s
     for fleets of long bags (~0.5 M messages/s). Returns the stamps of the first and last
     sample."""
     from scalf_energy_ros.bag.writer import DurableBagWriter
-    from scalf_energy_ros.live.wire import layout_of
+    from scalf_energy_ros.monitor.wire import layout_of
     st = typestore()
     ns = namespace.rstrip("/")
     period = max(1, int(round(gait.gait_cycle * rate)))

@@ -55,7 +55,8 @@ print('ok')
 
 
 # the layers, lowest first: a module may import its own layer and those below, never above
-LAYERS = ("model", "live", "bag", "physics", "studies", "seek", "plots", "fleet", "nodes", "cli")
+LAYERS = ("model", "monitor", "bag", "analysis", "physics", "studies", "seek", "plots", "fleet",
+          "nodes", "cli")
 
 
 def _imported_layers(path: pathlib.Path, package: pathlib.Path):
@@ -71,7 +72,8 @@ def _imported_layers(path: pathlib.Path, package: pathlib.Path):
 
 
 def test_no_import_runs_up_the_layers():
-    """model -> live -> bag -> physics -> studies -> seek -> plots -> fleet -> nodes -> cli:
+    """model -> monitor -> bag -> analysis -> physics -> studies -> seek -> plots -> fleet -> nodes
+    -> cli:
     an import from a higher layer (the monitor's bookkeeping needing a node, the model needing a
     plot) fails here, lazy imports inside functions included."""
     package = MODEL.parent

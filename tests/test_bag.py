@@ -8,11 +8,11 @@ import sys
 import pytest
 
 from bag_helpers import T0, make_bag, simulated_messages
-from scalf_energy_ros.bag.analysis import analyze_bag
+from scalf_energy_ros.analysis.analyze import analyze_bag
 from scalf_energy_ros.bag.writer import DurableBagWriter, write_messages
 from scalf_energy_ros.cli.main import main
-from scalf_energy_ros.live.monitor import EnergyMonitorCore
-from scalf_energy_ros.live.schedule import GaitSegment
+from scalf_energy_ros.monitor.monitor import EnergyMonitorCore
+from scalf_energy_ros.monitor.schedule import GaitSegment
 from scalf_energy_ros.model.energy import predict_energy
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
@@ -293,5 +293,5 @@ def test_a_bag_with_several_gaits_reports_each(tmp_path, robot, gait):
         assert g["whole_cycles"] == len(mine)
         assert g["energy_cost_j_per_m"] == pytest.approx(
             sum(c["total_energy_j"] for c in mine) / sum(c["distance_m"] for c in mine))
-    from scalf_energy_ros.bag.report import as_dict
+    from scalf_energy_ros.analysis.report import as_dict
     assert len(as_dict(res)["gaits"]) == 2

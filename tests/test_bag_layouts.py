@@ -16,7 +16,7 @@ from bag_helpers import (compress_file_mode, convert_sqlite3, out_of_log_time_or
                          rewrite_mcap)
 from ros_harness import next_domain, ros_env  # noqa: E402
 from scalf_energy_ros.bag import reader  # noqa: E402
-from scalf_energy_ros.bag.analysis import analyze_bag  # noqa: E402
+from scalf_energy_ros.analysis.analyze import analyze_bag  # noqa: E402
 
 pytestmark = pytest.mark.ros
 

@@ -81,7 +81,7 @@ def test_prefetch_stops_its_thread_when_the_caller_stops():
 
 def test_sqlite_corrupted_pages_give_partial_results_and_one_problem(tmp_path, robot, gait,
                                                                      monkeypatch):
-    from scalf_energy_ros.bag.analysis import analyze_bag
+    from scalf_energy_ros.analysis.analyze import analyze_bag
     t, _, _ = make_bag(tmp_path / "c", robot, gait, "sqlite3", seconds=3.0, odom=False)
     monkeypatch.setattr(storage_sqlite, "SQL_BATCH", 100)
     db = next((tmp_path / "c").glob("*.db3"))
@@ -100,7 +100,7 @@ def test_sqlite_corrupted_pages_give_partial_results_and_one_problem(tmp_path, r
 def test_sqlite_null_rows_are_counted_not_fatal(tmp_path, robot, gait):
     """A damaged table (NULL data and time, which rosbag2 never writes) still analyses."""
     import sqlite3
-    from scalf_energy_ros.bag.analysis import analyze_bag
+    from scalf_energy_ros.analysis.analyze import analyze_bag
     t, _, _ = make_bag(tmp_path / "n", robot, gait, "sqlite3", seconds=1.0, odom=False)
     db = next((tmp_path / "n").glob("*.db3"))
     con = sqlite3.connect(db)

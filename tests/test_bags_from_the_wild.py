@@ -21,7 +21,7 @@ import yaml
 
 from bag_helpers import make_bag
 from scalf_energy_ros.bag import compression, reader
-from scalf_energy_ros.bag.analysis import analyze_bag
+from scalf_energy_ros.analysis.analyze import analyze_bag
 from scalf_energy_ros.bag.errors import BagError
 
 CLI = [sys.executable, "-m", "scalf_energy_ros.cli"]

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from scalf_energy_ros.bag.bounded import Decimator, EnergyAtStamp
+from scalf_energy_ros.analysis.bounded import Decimator, EnergyAtStamp
 
 
 def _blocks(n_blocks=20, size=100):

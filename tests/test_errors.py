@@ -9,8 +9,8 @@ import pytest
 
 import scalf_energy_ros
 from scalf_energy_ros.errors import ScalfError
-from scalf_energy_ros.live.monitor import EnergyMonitorCore, MonitorConfig
-from scalf_energy_ros.live.schedule import GaitSegment
+from scalf_energy_ros.monitor.monitor import EnergyMonitorCore, MonitorConfig
+from scalf_energy_ros.monitor.schedule import GaitSegment
 
 BUILT_INS = (ValueError, TypeError, KeyError, IndexError, RuntimeError, LookupError,
              ArithmeticError, OSError)
@@ -47,7 +47,7 @@ def test_a_gait_the_model_refuses_has_no_prediction_and_says_why(robot, gait):
 
 
 def test_a_bug_in_the_prediction_is_not_swallowed(robot, gait, monkeypatch):
-    import scalf_energy_ros.live.monitor as monitor
+    import scalf_energy_ros.monitor.monitor as monitor
     core = EnergyMonitorCore(robot, MonitorConfig())
     core.set_gait(GaitSegment(gait, "paper", 0.0, 0.0))
 

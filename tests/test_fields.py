@@ -1,16 +1,16 @@
-"""The estimate's fields, declared once (live/fields.py): the .msg, the monitor's output, the
+"""The estimate's fields, declared once (monitor/fields.py): the .msg, the monitor's output, the
 report's summary, its table columns, the fleet table and the docs all agree with the table."""
 import pathlib
 
 import pytest
 
 from bag_helpers import make_bag
-from scalf_energy_ros.bag.analysis import analyze_bag
-from scalf_energy_ros.bag.report import SUMMARY_COLUMNS, summary_csv
+from scalf_energy_ros.analysis.analyze import analyze_bag
+from scalf_energy_ros.analysis.report import SUMMARY_COLUMNS, summary_csv
 from scalf_energy_ros.bag.typestore import typestore
 from scalf_energy_ros.fleet.table import COLUMNS as FLEET_COLUMNS
-from scalf_energy_ros.live import fields
-from scalf_energy_ros.live.monitor import EnergyMonitorCore, MonitorConfig
+from scalf_energy_ros.monitor import fields
+from scalf_energy_ros.monitor.monitor import EnergyMonitorCore, MonitorConfig
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -24,7 +24,7 @@ def result(tmp_path_factory, robot, gait):
 
 def test_the_msg_file_is_the_table():
     assert (ROOT / "msg_defs/msg/EnergyEstimate.msg").read_text() == fields.render_msg(), \
-        "regenerate: python -m scalf_energy_ros.live.fields --write"
+        "regenerate: python -m scalf_energy_ros.monitor.fields --write"
 
 
 def test_the_message_type_has_exactly_the_fields_of_the_table():
@@ -36,7 +36,7 @@ def test_the_docs_tables_are_the_table():
     for doc, (name, make) in fields.TABLES.items():
         text = (ROOT / doc).read_text()
         assert fields.render(text, name, make) == text, \
-            f"{doc}: regenerate with python -m scalf_energy_ros.live.fields --write"
+            f"{doc}: regenerate with python -m scalf_energy_ros.monitor.fields --write"
 
 
 def test_the_monitor_gives_exactly_the_fields(robot, gait):

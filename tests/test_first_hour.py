@@ -43,7 +43,7 @@ def test_a_swept_range_is_the_values_asked_for(capsys):
 
 
 def test_a_step_length_from_cmd_vel_reads_as_written(robot, gait):
-    from scalf_energy_ros.live.speed import StepLengthForSpeed
+    from scalf_energy_ros.monitor.speed import StepLengthForSpeed
     speed = StepLengthForSpeed(robot, 0.01, 1.0)
     s = speed.step_length(0.8, gait, "paper")
     assert s == pytest.approx(0.2) and repr(s) == "0.2"

@@ -8,7 +8,7 @@ import pytest
 
 from bag_helpers import make_bag, rewrite_mcap
 from scalf_energy_ros.bag import merge as merge_mod, reader
-from scalf_energy_ros.bag.analysis import analyze_bag
+from scalf_energy_ros.analysis.analyze import analyze_bag
 from scalf_energy_ros.bag.batch import RawBatch
 from scalf_energy_ros.bag.merge import SPAN_NS, LogTimeMerge
 

@@ -1,11 +1,11 @@
-"""The energy monitor's bookkeeping (live.monitor) against the model, and every bad input."""
+"""The energy monitor's bookkeeping (monitor.monitor) against the model, and every bad input."""
 import math
 
 import numpy as np
 import pytest
 
-from scalf_energy_ros.live.monitor import EnergyMonitorCore, MonitorConfig
-from scalf_energy_ros.live.schedule import GaitSegment
+from scalf_energy_ros.monitor.monitor import EnergyMonitorCore, MonitorConfig
+from scalf_energy_ros.monitor.schedule import GaitSegment
 from scalf_energy_ros.model.energy import predict_energy
 from scalf_energy_ros.model.sensors import SensorPathConfig, simulate_sensors
 
@@ -190,7 +190,7 @@ def test_joint_state_path(robot, gait):
 
 def test_blocks_equal_rows(robot, gait, stream):
     """The accountant gives the same numbers for rows fed one by one or in blocks."""
-    from scalf_energy_ros.live.monitor import EnergyAccumulator
+    from scalf_energy_ros.monitor.monitor import EnergyAccumulator
     from scalf_energy_ros.model.sensors import process_batch
     t, length, force = stream
     keep = (t < 2.0) | (t > 2.3)

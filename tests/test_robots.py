@@ -159,7 +159,7 @@ def test_a_node_takes_the_variant_from_its_params_file(domain, probe, gait):
     config does not have (robot.hind.*, robot.knees) included."""
     from ros_harness import NodeProcess
     from scalf_energy_msgs.msg import EnergyEstimate, GaitParameters
-    from scalf_energy_ros.live.schedule import GaitSegment
+    from scalf_energy_ros.monitor.schedule import GaitSegment
     from scalf_energy_ros.nodes.gait_msgs import segment_to_msg
     from scalf_energy_ros.nodes.qos import qos_for
     variant = robot_from_params(load_params(VARIANT))

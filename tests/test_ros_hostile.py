@@ -17,7 +17,7 @@ from rcl_interfaces.srv import SetParameters  # noqa: E402
 from scalf_energy_msgs.msg import CylinderState, EnergyEstimate, GaitParameters  # noqa: E402
 
 from ros_harness import NodeProcess  # noqa: E402
-from scalf_energy_ros.live.schedule import GaitSegment  # noqa: E402
+from scalf_energy_ros.monitor.schedule import GaitSegment  # noqa: E402
 from scalf_energy_ros.model.energy import predict_energy  # noqa: E402
 from scalf_energy_ros.model.sensors import simulate_sensors  # noqa: E402
 from scalf_energy_ros.nodes.qos import qos_for  # noqa: E402

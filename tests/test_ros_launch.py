@@ -108,7 +108,7 @@ def test_demo_launch_in_a_namespace_on_simulation_time(tmp_path):
     assert proc.returncode == 0, (tmp_path / "launch.log").read_text()[-3000:]
     text = (tmp_path / "launch.log").read_text()
     assert "process has finished cleanly" in text and "bag_recorder" in text
-    from scalf_energy_ros.bag.analysis import analyze_bag
+    from scalf_energy_ros.analysis.analyze import analyze_bag
     from scalf_energy_ros.model import load_config
     res = analyze_bag(tmp_path / "bag", load_config()[0])
     assert res.topic == "/robot1/scalf/cylinder_states" and res.summary["samples_rejected"] == 0

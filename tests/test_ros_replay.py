@@ -18,7 +18,7 @@ import numpy as np  # noqa: E402
 from bag_helpers import make_bag  # noqa: E402
 from scalf_energy_ros.model.sensors import process_batch  # noqa: E402
 from ros_harness import NodeProcess  # noqa: E402
-from scalf_energy_ros.bag.analysis import analyze_bag  # noqa: E402
+from scalf_energy_ros.analysis.analyze import analyze_bag  # noqa: E402
 from scalf_energy_ros.nodes.bag_recorder import ros_type  # noqa: E402
 
 pytestmark = pytest.mark.ros

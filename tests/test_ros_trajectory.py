@@ -13,7 +13,7 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
 from ros_harness import DrivenClock, NodeProcess  # noqa: E402
-from scalf_energy_ros.live.schedule import GaitSchedule  # noqa: E402
+from scalf_energy_ros.monitor.schedule import GaitSchedule  # noqa: E402
 from scalf_energy_ros.nodes.qos import qos_for  # noqa: E402
 from scalf_energy_ros.nodes.stamps import to_sec  # noqa: E402
 from scalf_energy_ros.nodes.gait_msgs import msg_to_segment  # noqa: E402

@@ -8,8 +8,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from scalf_energy_ros.live.monitor import EnergyMonitorCore, MonitorConfig
-from scalf_energy_ros.live.names import MAX_NAMES, NameMap, NameTally, SampleError
+from scalf_energy_ros.monitor.monitor import EnergyMonitorCore, MonitorConfig
+from scalf_energy_ros.monitor.names import MAX_NAMES, NameMap, NameTally, SampleError
 from scalf_energy_ros.model import rules as R
 from scalf_energy_ros.model.rules import SampleRules, SensorPathConfig
 from scalf_energy_ros.model.sensors import BlockSensorPath, process_batch, simulate_sensors

@@ -4,7 +4,7 @@ continuous and differentiable (checked against numerical derivatives, not agains
 import numpy as np
 import pytest
 
-from scalf_energy_ros.live.schedule import GaitSchedule, smootherstep
+from scalf_energy_ros.monitor.schedule import GaitSchedule, smootherstep
 
 NEW = dict(step_length=0.3, duty_cycle=0.42, gait_cycle=0.6)
 

@@ -1,8 +1,8 @@
-"""/cmd_vel to step length (live/speed.py): the support model's own velocity, the feasible grid
+"""/cmd_vel to step length (monitor/speed.py): the support model's own velocity, the feasible grid
 built once per gait, clamping to what is feasible."""
 import pytest
 
-from scalf_energy_ros.live.speed import GRID_STEP, StepLengthForSpeed
+from scalf_energy_ros.monitor.speed import GRID_STEP, StepLengthForSpeed
 from scalf_energy_ros.model.errors import ModelError
 from scalf_energy_ros.model.feasibility import check_feasible
 

@@ -10,9 +10,9 @@ import sys
 import numpy as np
 import pytest
 
-from scalf_energy_ros.bag.analysis import analyze_bag
-from scalf_energy_ros.live.monitor import EnergyMonitorCore, MonitorConfig
-from scalf_energy_ros.live.schedule import segment_from_message
+from scalf_energy_ros.analysis.analyze import analyze_bag
+from scalf_energy_ros.monitor.monitor import EnergyMonitorCore, MonitorConfig
+from scalf_energy_ros.monitor.schedule import segment_from_message
 from scalf_energy_ros.model.config import load_params, robot_from_params
 from scalf_energy_ros.model.energy import predict_energy
 from scalf_energy_ros.model.errors import ConfigError, InvalidParameterError

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from scalf_energy_ros.bag.typestore import CYLINDER_STATE, typestore
-from scalf_energy_ros.live.wire import CylinderStateReader
+from scalf_energy_ros.monitor.wire import CylinderStateReader
 
 
 def _bytes(names, length, force, frame_id="base_link", sec=12, nanosec=345_678_901):

@@ -1,5 +1,5 @@
 # Live energy estimate of SCalf from its cylinder sensors (paper Eq. 34-37, 42-44).
-# Generated from scalf_energy_ros/live/fields.py (python -m scalf_energy_ros.live.fields --write): edit the table there.
+# Generated from scalf_energy_ros/monitor/fields.py (python -m scalf_energy_ros.monitor.fields --write): edit the table there.
 
 std_msgs/Header header
 

@@ -13,8 +13,8 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 
-from ..live.names import SampleError
-from ..live.wire import MAX_MESSAGE_BYTES, REJECT_TOO_LARGE, align, layout_of
+from ..monitor.names import SampleError
+from ..monitor.wire import MAX_MESSAGE_BYTES, REJECT_TOO_LARGE, align, layout_of
 from .batch import RawBatch
 from .typestore import CYLINDER_STATE, typestore
 

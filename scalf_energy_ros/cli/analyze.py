@@ -126,7 +126,7 @@ def analyze_and_report(args):
 
 def _report(args, results, outcomes, figures, out, pattern, group_by) -> None:
     """Print the bags' results and write the report files."""
-    from ..bag import report
+    from ..analysis import report
     if args.json:
         print(report.to_json(results))
     elif args.csv:
@@ -200,7 +200,7 @@ def _fleet_bar(total: int):
 
 
 def _print(r) -> None:
-    from ..bag.report import _f
+    from ..analysis.report import _f
     s, p = r.summary, r.prediction
     print(f"{r.path} ({r.storage}, topic {r.topic}):")
     print(f"  samples {s['samples_used']} used, {s['samples_rejected']} rejected, "

@@ -7,7 +7,7 @@ import pathlib
 from collections import OrderedDict
 from typing import Dict, List, Sequence
 
-from ..bag.report import _f
+from ..analysis.report import _f
 
 
 def groups(rows: List[dict], key: str) -> "OrderedDict[str, List[dict]]":

@@ -12,7 +12,7 @@ import math
 import re
 from typing import Dict, List, Optional
 
-from ..bag.report import summary_row
+from ..analysis.report import summary_row
 from ..topics import namespace_of
 from .inputs import InputError
 from .task import Outcome

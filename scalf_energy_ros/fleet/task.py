@@ -8,7 +8,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable, List, Optional, Tuple
 
-from ..bag.analysis import BagResult
+from ..analysis.analyze import BagResult
 from ..model.params import RobotParameters
 from .inputs import BagRef
 
@@ -62,7 +62,7 @@ def analyze_one(bag: BagRef, robot: RobotParameters, window: Window = Window(), 
     """Analyse one bag (every expected failure becomes an error line, never an exception);
     with ``figures_to`` also draw its figures there, named ``stem_*.png`` (on the worker,
     beside the analysis: the directory must be the same path there)."""
-    from ..bag.analysis import analyze_bag
+    from ..analysis.analyze import analyze_bag
     from ..bag.errors import BagError
     from ..model.errors import ModelError
     from ..runtime import tune_allocator

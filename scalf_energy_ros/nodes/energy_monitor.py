@@ -3,7 +3,7 @@
 Subscribes to scalf/cylinder_states (sensor-data QoS) and, optionally, scalf/odom,
 scalf/gait_parameters and a sensor_msgs/JointState topic with velocity and effort (any electric
 robot); publishes scalf/energy (EnergyEstimate) and /diagnostics. All physics is in the model
-core (``live.monitor`` over ``model.sensors``); this node only converts messages.
+core (``monitor.monitor`` over ``model.sensors``); this node only converts messages.
 """
 from __future__ import annotations
 
@@ -18,10 +18,10 @@ from sensor_msgs.msg import JointState
 
 from .. import topics
 from ..errors import ScalfError
-from ..live.fields import NAMES as FIELD_NAMES
-from ..live.monitor import EnergyMonitorCore, MonitorConfig
-from ..live.names import SampleError
-from ..live.wire import CylinderStateReader
+from ..monitor.fields import NAMES as FIELD_NAMES
+from ..monitor.monitor import EnergyMonitorCore, MonitorConfig
+from ..monitor.names import SampleError
+from ..monitor.wire import CylinderStateReader
 from ..model.rules import SensorPathConfig
 from .parameters import ENERGY_MONITOR
 from .qos import qos_for
@@ -61,7 +61,7 @@ class EnergyMonitor(ScalfNode):
         self._base_frame = v["base_frame"]
         self.pub_energy = self.publisher(EnergyEstimate, topics.ENERGY)
         self.pub_diag = self.publisher(DiagnosticArray, topics.DIAGNOSTICS)
-        # raw: the bytes are read by live.wire (no Python message per sample); anything it
+        # raw: the bytes are read by monitor.wire (no Python message per sample); anything it
         # does not recognise is deserialized and matched by name as usual
         self._wire = CylinderStateReader()
         self.subscribe(CylinderState, topics.CYLINDER_STATES, self._on_cylinder_bytes,
@@ -158,7 +158,7 @@ class EnergyMonitor(ScalfNode):
         t = self.core.acc.last_time    # the estimate holds up to the last integrated sample
         msg.header.stamp = to_stamp(t) if t is not None else self.get_clock().now().to_msg()
         msg.header.frame_id = self._base_frame
-        for key in FIELD_NAMES:        # the one table of the fields (live/fields.py)
+        for key in FIELD_NAMES:        # the one table of the fields (monitor/fields.py)
             setattr(msg, key, snap[key])
         self.pub_energy.publish(msg)
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from scalf_energy_msgs.msg import GaitParameters
 
-from ..live.schedule import GaitSegment, segment_from_message
+from ..monitor.schedule import GaitSegment, segment_from_message
 from .stamps import to_stamp
 
 

@@ -23,7 +23,7 @@ from ..model.rules import SensorPathConfig
 from ..seek.evaluation import EvaluationRule
 from ..seek.seeker import DEFAULT_BUDGET
 from ..seek.space import DEFAULT_PARAMS
-from ..live.monitor import MonitorConfig
+from ..monitor.monitor import MonitorConfig
 
 
 class ParameterError(ScalfError):

@@ -32,7 +32,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from .. import topics
-from ..live.names import (MAX_NAMES, REJECT_DUPLICATE, REJECT_MISSING, REJECT_TOO_MANY,
+from ..monitor.names import (MAX_NAMES, REJECT_DUPLICATE, REJECT_MISSING, REJECT_TOO_MANY,
                           NameMap, SampleError)
 from .parameters import SCALF_PHYSICS_SIM
 from ..physics.controller import JointCommand
@@ -112,7 +112,7 @@ class PhysicsSim(ScalfNode):
 
     def _stand(self, params, h0: float) -> None:
         """Stand on the gait's first pose: the default gait at t = 0 (as the publisher starts)."""
-        from ..live.schedule import GaitSchedule
+        from ..monitor.schedule import GaitSchedule
         from ..model.config import gait_from_params, support_from_params
         gait = gait_from_params(params).replace(standing_height=h0)
         state = GaitSchedule(self.robot, gait, support_from_params(params), 0.0).state_at(

@@ -15,7 +15,7 @@ from scalf_energy_msgs.msg import CylinderState, GaitParameters
 
 from .. import topics
 from ..errors import ScalfError
-from ..live.schedule import GaitSchedule
+from ..monitor.schedule import GaitSchedule
 from .parameters import SCALF_SIM
 from ..model.sensors import add_sensor_noise
 from .base import ScalfNode

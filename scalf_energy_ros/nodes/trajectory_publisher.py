@@ -4,7 +4,7 @@ Publishes at ``publish_rate`` the foot targets (Eq. 38-41) on scalf/foot_traject
 setpoints (IK Eq. 1-4, feed-forward torque Eq. 5-33) on scalf/joint_setpoints and the positions
 on scalf/joint_commands; the active gait on scalf/gait_parameters (transient local). Gait
 parameters change live through the parameter services: validated as a whole, applied at the
-next cycle boundary and blended over one cycle (``live.schedule``).
+next cycle boundary and blended over one cycle (``monitor.schedule``).
 """
 from __future__ import annotations
 
@@ -17,8 +17,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from .. import topics
-from ..live.schedule import GaitSchedule
-from ..live.speed import StepLengthForSpeed
+from ..monitor.schedule import GaitSchedule
+from ..monitor.speed import StepLengthForSpeed
 from ..model.errors import ModelError
 from ..model.feasibility import check_feasible
 from ..model.params import GAIT_PARAMETER_NAMES, Gait
@@ -32,7 +32,7 @@ from .gait_msgs import segment_to_msg
 CATCH_UP = 25     # ticks published at most in one timer call (50 ms at 500 Hz)
 
 class TrajectoryPublisher(ScalfNode):
-    """The trajectory and setpoint source (a thin adapter over ``live.schedule``)."""
+    """The trajectory and setpoint source (a thin adapter over ``monitor.schedule``)."""
 
     NODE_NAME = "trajectory_publisher"
     SCHEMA = TRAJECTORY_PUBLISHER

@@ -13,7 +13,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from ..live.schedule import GaitSchedule
+from ..monitor.schedule import GaitSchedule
 from ..model.params import Gait, RobotParameters
 from .controller import JointCommand
 from ..model.sensors import add_sensor_noise

@@ -11,11 +11,11 @@ from typing import Optional
 
 import numpy as np
 
-from ..bag.analysis import analyze_bag
+from ..analysis.analyze import analyze_bag
 from ..model.energy import joint_power
 from ..model.params import RobotParameters
 from ..model.sensors import process_batch
-from ..live.schedule import GaitSchedule
+from ..monitor.schedule import GaitSchedule
 from .offline import TwinRun
 from .twin import roll_pitch
 

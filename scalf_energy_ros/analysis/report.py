@@ -7,10 +7,10 @@ import math
 from typing import List
 
 from ..jsontext import clean, dumps
-from ..live.fields import summary_columns
-from .analysis import BagResult
+from ..monitor.fields import summary_columns
+from .analyze import BagResult
 
-# the comparison table: what was read, the summary's table columns (live/fields.py), the model
+# the comparison table: what was read, the summary's table columns (monitor/fields.py), the model
 PREDICTION_COLUMNS = ["predicted_energy_cost_j_per_m", "measured_over_predicted",
                       "predicted_supply_energy_cost_j_per_m"]
 SUMMARY_COLUMNS = (["bag", "storage", "topic"] + list(summary_columns()) + PREDICTION_COLUMNS

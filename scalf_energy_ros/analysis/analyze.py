@@ -1,7 +1,7 @@
 """Offline analysis of a recorded bag with exactly the live monitor's model code.
 
 Cylinder samples stream through :class:`model.sensors.BlockSensorPath` (the batch form of the
-live sensor path, equal to it row for row) into :class:`live.monitor.EnergyAccumulator` (the
+live sensor path, equal to it row for row) into :class:`monitor.monitor.EnergyAccumulator` (the
 live monitor's bookkeeping, fed in blocks); gait and odometry messages from the bag feed the
 same accumulator. Every topic is consumed in log-time order (:mod:`.merge`), so the result is
 the same whatever the chunk size, storage or compression. Memory stays bounded: the bag is read
@@ -17,21 +17,21 @@ import numpy as np
 
 from .. import topics
 from ..errors import ScalfError
-from ..live.monitor import EnergyAccumulator, EnergyMonitorCore, MonitorConfig
-from ..live.names import NameMap, NameTally, SampleError
-from ..live.schedule import segment_from_message
+from ..monitor.monitor import EnergyAccumulator, EnergyMonitorCore, MonitorConfig
+from ..monitor.names import NameMap, NameTally, SampleError
+from ..monitor.schedule import segment_from_message
 from ..model.energy import predict_energy
 from ..model.params import RobotParameters
 from ..model.sensors import BlockSensorPath
 from ..model.supply_path import SupplyIntegrator
 from .supply_report import cycle_supply_keys, fill_supply
-from . import cdr, reader
+from ..bag import cdr, reader
 from .bounded import Decimator, EnergyAtStamp
 from .gaits import by_gait
-from .merge import LogTimeMerge, join
-from .prefetch import prefetch
-from .errors import BagProblem
-from .typestore import CYLINDER_STATE, ENERGY_ESTIMATE, GAIT_PARAMETERS, JOINT_STATE, ODOMETRY
+from ..bag.merge import LogTimeMerge, join
+from ..bag.prefetch import prefetch
+from ..bag.errors import BagProblem
+from ..bag.typestore import CYLINDER_STATE, ENERGY_ESTIMATE, GAIT_PARAMETERS, JOINT_STATE, ODOMETRY
 from ..topics import in_namespace, namespace_of
 
 BLOCK_SAMPLES = 4_096    # cylinder samples handed to the sensor path at once (cache-sized)
@@ -54,8 +54,8 @@ class BagResult:
     joints: dict = field(default_factory=dict)
     phases: dict = field(default_factory=dict)
     cycles: List[dict] = field(default_factory=list)
-    gaits: List[dict] = field(default_factory=list)   # per gait segment (bag/gaits.py)
-    hydraulics: dict = field(default_factory=dict)    # the supply used (bag/supply_report.py)
+    gaits: List[dict] = field(default_factory=list)   # per gait segment (analysis/gaits.py)
+    hydraulics: dict = field(default_factory=dict)    # the supply used (analysis/supply_report.py)
     prediction: dict = field(default_factory=dict)
     monitor: dict = field(default_factory=dict)
     gait: dict = field(default_factory=dict)
@@ -496,7 +496,7 @@ def _joint_state_topic(bag, topic: Optional[str]) -> Optional[str]:
 
 
 def _known(info) -> bool:
-    from .typestore import is_known
+    from ..bag.typestore import is_known
     return bool(info.msgtype) and is_known(info.msgtype)
 
 
@@ -565,7 +565,7 @@ def _fill(result: BagResult, robot, acc: EnergyAccumulator, counts, rejections, 
     supply_prediction = None
     if sched is not None and acc.last_time is not None:
         seg = sched.segment_at(acc.last_time)
-        # one integration for both sides (bag/supply_report.py takes the supply's)
+        # one integration for both sides (analysis/supply_report.py takes the supply's)
         pred = predict_energy(robot, seg.gait, seg.support_model, supply=robot.hydraulics)
         supply_prediction = pred.supply
         d = pred.as_dict()

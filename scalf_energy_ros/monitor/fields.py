@@ -8,9 +8,9 @@ From this table come:
   fields, and the node copies them in this order;
 * the report's summary keys (:data:`SUMMARY`), with their units, and which estimate field each
   one measures offline; the summary of an analysis has exactly these keys (tested), and the
-  CSV and Markdown tables take their columns from here (``bag/report.py``);
+  CSV and Markdown tables take their columns from here (``analysis/report.py``);
 * the tables of docs/nodes.md and docs/bags.md
-  (``python -m scalf_energy_ros.live.fields --write``; a test keeps them equal).
+  (``python -m scalf_energy_ros.monitor.fields --write``; a test keeps them equal).
 
 **The naming rule.** A report key is the message field plus its unit: ``energy`` (J) is
 ``energy_j``, ``energy_cost_since_start`` (J/m) is ``energy_cost_since_start_j_per_m``. Four
@@ -211,8 +211,8 @@ def summary_columns() -> Tuple[str, ...]:
 
 def render_msg() -> str:
     """msg_defs/msg/EnergyEstimate.msg."""
-    lines = [f"# {MSG_TITLE}", "# Generated from scalf_energy_ros/live/fields.py (python -m "
-             "scalf_energy_ros.live.fields --write): edit the table there.", "",
+    lines = [f"# {MSG_TITLE}", "# Generated from scalf_energy_ros/monitor/fields.py (python -m "
+             "scalf_energy_ros.monitor.fields --write): edit the table there.", "",
              "std_msgs/Header header"]
     for f in ESTIMATE:
         if f.section:
@@ -279,7 +279,7 @@ def write(root) -> None:
         path.write_text(render(path.read_text(), name, make))
 
 
-if __name__ == "__main__":      # python -m scalf_energy_ros.live.fields --write [ROOT]
+if __name__ == "__main__":      # python -m scalf_energy_ros.monitor.fields --write [ROOT]
     if len(sys.argv) >= 2 and sys.argv[1] == "--write":
         write(sys.argv[2] if len(sys.argv) > 2 else ".")
     else:
