@@ -17,7 +17,7 @@ import signal
 import subprocess
 import sys
 import time
-from typing import List
+from typing import List, Optional
 
 from .. import topics
 from .common import (add_config_option, add_out_option, integer, maybe, number_in,
@@ -106,15 +106,19 @@ def _end_with_parent() -> None:
 
 class TwinProcess:
     """scalf_physics_sim as a child process on the demo's domain, its output in ``log``; ended
-    by its PID (SIGINT, then SIGKILL after 10 s)."""
+    by its PID (SIGINT, then SIGKILL after 10 s). ``params_file``: the robot's config, given as
+    ``ros2 run`` gives it (``--params-file``)."""
 
-    def __init__(self, domain: int, log: pathlib.Path, real_time_factor: float = 1.0) -> None:
+    def __init__(self, domain: int, log: pathlib.Path, real_time_factor: float = 1.0,
+                 params_file: Optional[pathlib.Path] = None) -> None:
         self.log = log
         self._file = open(log, "w")
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+        ros_args = ["--ros-args", "-p", f"real_time_factor:={real_time_factor!r}"]
+        if params_file is not None:
+            ros_args += ["--params-file", str(params_file)]
         self.proc = subprocess.Popen([sys.executable, "-m", "scalf_energy_ros.nodes.physics_sim",
-                                      "--ros-args", "-p",
-                                      f"real_time_factor:={real_time_factor!r}"],
+                                      *ros_args],
                                      env=env, stdout=self._file, stderr=subprocess.STDOUT,
                                      preexec_fn=_end_with_parent)
         print(f"scalf_physics_sim: PID {self.proc.pid}, log {log}")
@@ -140,6 +144,134 @@ class TwinProcess:
         return ""
 
 
+class DemoNodes:
+    """The demo's robot on the bus: the nodes of this process (each kept by its role) and the
+    twin's process; a context manager that ends them all, the recorder's bag finished first."""
+
+    def __init__(self, args, domain: int, out: pathlib.Path, bag_dir: pathlib.Path) -> None:
+        import rclpy
+        from rclpy.parameter import Parameter
+        from ..model.config import load_params
+        from ..nodes.energy_monitor import EnergyMonitor
+        from ..nodes.scalf_sim import ScalfSim
+        from ..nodes.trajectory_publisher import TrajectoryPublisher
+        config = load_params(args.config)          # the robot, as the tools load it
+        # on the twin every node follows its /clock (a busy machine slows it, never skips)
+        kw = ({"parameter_overrides": [Parameter("use_sim_time", value=True)]}
+              if args.robot == "physics" else {})
+        self.recorder = self.optimizer = self.twin = None
+        self.monitor = EnergyMonitor(config=config, **kw)
+        self.nodes = [self.monitor, TrajectoryPublisher(config=config, **kw)]
+        if args.robot == "physics":
+            self.twin = TwinProcess(domain, out / "scalf_physics_sim.log", args.real_time_factor,
+                                    pathlib.Path(args.config).resolve() if args.config else None)
+        else:
+            self.nodes.append(ScalfSim(config=config))
+        if not args.no_record:
+            from ..nodes.bag_recorder import BagRecorder
+            self.recorder = BagRecorder(out=str(bag_dir), **kw)
+            self.nodes.append(self.recorder)
+        if args.optimize:
+            from ..nodes.energy_optimizer import EnergyOptimizer
+            self.optimizer = EnergyOptimizer(config=config, **kw)
+            self.nodes.append(self.optimizer)
+        self.viewer = rclpy.create_node("scalf_demo_viewer", **kw)   # on the robot's clock
+        self.nodes.append(self.viewer)
+
+    def __enter__(self) -> "DemoNodes":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Stop the twin, finish the bag, destroy the nodes (once)."""
+        import rclpy
+        if self.twin is not None:
+            failed = self.twin.stop()
+            if failed:
+                print(f"scalf_physics_sim ended early: {failed}")
+        if self.recorder is not None:
+            self.recorder.close()
+        for node in self.nodes:
+            node.destroy_node()
+        self.nodes = []
+        rclpy.try_shutdown()
+
+    def recorded_samples(self) -> Optional[int]:
+        """Cylinder samples in the bag (None: no recorder)."""
+        if self.recorder is None:
+            return None
+        return sum(n for t, n in self.recorder.writer.counts.items()
+                   if t.endswith("/" + topics.CYLINDER_STATES))
+
+
+class Viewer:
+    """What the demo prints and plots: the latest estimate and gait, a trace of the estimates,
+    and a row per second of the robot's clock."""
+
+    def __init__(self, node) -> None:
+        from scalf_energy_msgs.msg import EnergyEstimate, GaitParameters
+        from ..nodes.qos import qos_for
+        self.latest: dict = {}
+        self.history: list = []
+        self.trace: list = []
+        node.create_subscription(EnergyEstimate, topics.ENERGY, self._on_energy,
+                                 qos_for(topics.ENERGY))
+        node.create_subscription(GaitParameters, topics.GAIT_PARAMETERS,
+                                 lambda m: self.latest.__setitem__("gait", m),
+                                 qos_for(topics.GAIT_PARAMETERS))
+
+    def _on_energy(self, m) -> None:
+        self.latest["energy"] = m
+        self.trace.append((m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec, m.total_power,
+                           list(m.leg_total_power), m.energy_cost if m.cycles_completed else None,
+                           m.predicted_energy_cost,
+                           m.supply_energy_cost if m.cycles_completed else None,
+                           m.predicted_supply_energy_cost))
+
+    @staticmethod
+    def header(simulated: bool) -> None:
+        print("t: the robot's clock, s (" + ("the twin's simulation time" if simulated
+                                               else "the wall clock") + "); power and pump: "
+              "the mean over the row's second; E_cost: over the last whole cycles", flush=True)
+        print(f"{'t (s)':>6} | {'gait S/T/H/H0/beta':<26} | {'power W':>8} | {'energy J':>9} | "
+              f"{'E_cost J/m':>10} | {'predicted':>9} | {'pump kW':>7} | {'pump J/m':>8} | "
+              f"{'hydr. eff.':>10}", flush=True)
+
+    def row(self, t: float) -> None:
+        row = _line(t, self.latest)
+        if row:
+            self.history.append(row)
+
+
+def _domain(args) -> int:
+    """--domain-id, else $ROS_DOMAIN_ID, else a free domain of three near a random start."""
+    if args.domain_id is not None:
+        return args.domain_id
+    if os.environ.get("ROS_DOMAIN_ID"):
+        return int(os.environ["ROS_DOMAIN_ID"])
+    start = random.Random(os.getpid()).randrange(100, 200)
+    return free_domain([start, start + 1, start + 2])
+
+
+def _watch(executor, clock, stop, robot: DemoNodes, viewer: Viewer, duration: float) -> None:
+    """Spin until the robot's clock reaches ``duration`` (or a signal, the twin's end, a
+    stalled clock), a row each second of it."""
+    next_print = 1.0
+    while clock() < duration and not stop.stopped:
+        executor.spin_once(timeout_sec=0.01)
+        if robot.twin is not None and robot.twin.exited():
+            break
+        if clock.stalled():
+            print(f"the robot's clock stood still for {STALL_S:g} s of wall time: ending "
+                  "the demo", flush=True)
+            break
+        if clock() >= next_print:
+            next_print += 1.0
+            viewer.row(clock())
+
+
 def run(args) -> int:
     """Run the demo; returns 0 when energy was measured (and the offline analysis of its bag
     ran, or the run was stopped by a signal before the recorder wrote a cylinder sample), 1
@@ -149,19 +281,10 @@ def run(args) -> int:
     ensure_ament_prefix()
     from .. import loopback
     loopback.apply()                     # DDS on 127.0.0.1 only (config/fastdds_loopback.xml)
-    if args.config:
-        os.environ["SCALF_ENERGY_CONFIG"] = str(pathlib.Path(args.config).resolve())
     import rclpy
-    from scalf_energy_msgs.msg import EnergyEstimate, GaitParameters
-
-    from rclpy.parameter import Parameter
+    from rclpy.experimental import EventsExecutor
     from rclpy.signals import SignalHandlerOptions
-
     from ..nodes.process import StopSignals, settle_gc
-    from ..nodes.qos import qos_for
-    from ..nodes.energy_monitor import EnergyMonitor
-    from ..nodes.scalf_sim import ScalfSim
-    from ..nodes.trajectory_publisher import TrajectoryPublisher
 
     import tempfile
     if args.out:
@@ -170,104 +293,37 @@ def run(args) -> int:
         out = pathlib.Path(tempfile.mkdtemp(prefix="scalf_demo_"))
     args.out = str(out)
     bag_dir = out / time.strftime("bag_%Y%m%d_%H%M%S")
-    if args.domain_id is not None:
-        domain = args.domain_id
-    elif os.environ.get("ROS_DOMAIN_ID"):
-        domain = int(os.environ["ROS_DOMAIN_ID"])
-    else:
-        start = random.Random(os.getpid()).randrange(100, 200)
-        domain = free_domain([start, start + 1, start + 2])
+    domain = _domain(args)
     robot_name = ("physics twin (MuJoCo, scalf_physics_sim)" if args.robot == "physics"
                   else "kinematic replay of the model (scalf_sim)")
     print(f"scalf-energy demo: SCalf as a {robot_name} on ROS domain {domain} (loopback only), "
           f"{args.duration:g} s")
-    stop = StopSignals().__enter__()     # SIGINT/SIGTERM end the run; the summary follows
     t0 = time.monotonic()
-    rclpy.init(domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
-    nodes = []
-    history = []
-    latest = {}
-    trace = []
-    twin = None
-    try:
-        # on the twin every node follows its /clock (a busy machine slows it, never skips)
-        sim = ({"parameter_overrides": [Parameter("use_sim_time", value=True)]}
-               if args.robot == "physics" else {})
-        nodes = [EnergyMonitor(**sim), TrajectoryPublisher(**sim)]
-        if args.robot == "physics":
-            twin = TwinProcess(domain, out / "scalf_physics_sim.log", args.real_time_factor)
-        else:
-            nodes.append(ScalfSim())
-        if not args.no_record:
-            from ..nodes.bag_recorder import BagRecorder
-            nodes.append(BagRecorder(out=str(bag_dir), **sim))
-        if args.optimize:
-            from ..nodes.energy_optimizer import EnergyOptimizer
-            nodes.append(EnergyOptimizer(**sim))
-        viewer = rclpy.create_node("scalf_demo_viewer", **sim)   # on the robot's clock
-        nodes.append(viewer)
-        trace = []
-
-        def on_energy(m):
-            latest["energy"] = m
-            trace.append((m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec, m.total_power,
-                          list(m.leg_total_power), m.energy_cost if m.cycles_completed else None,
-                          m.predicted_energy_cost,
-                          m.supply_energy_cost if m.cycles_completed else None,
-                          m.predicted_supply_energy_cost))
-
-        viewer.create_subscription(EnergyEstimate, topics.ENERGY, on_energy,
-                                   qos_for(topics.ENERGY))
-        viewer.create_subscription(GaitParameters, topics.GAIT_PARAMETERS,
-                                   lambda m: latest.__setitem__("gait", m),
-                                   qos_for(topics.GAIT_PARAMETERS))
-        from rclpy.experimental import EventsExecutor
-        executor = EventsExecutor()    # dispatches every queued message: 1 kHz on a busy machine
-        for node in nodes:
-            executor.add_node(node)
-        settle_gc()
-        t0 = time.monotonic()
-        clock = RobotTime(viewer, simulated=twin is not None)
-        next_print = 1.0
-        print("t: the robot's clock, s (" + ("the twin's simulation time" if twin is not None
-                                               else "the wall clock") + "); power and pump: "
-              "the mean over the row's second; E_cost: over the last whole cycles", flush=True)
-        print(f"{'t (s)':>6} | {'gait S/T/H/H0/beta':<26} | {'power W':>8} | {'energy J':>9} | "
-              f"{'E_cost J/m':>10} | {'predicted':>9} | {'pump kW':>7} | {'pump J/m':>8} | "
-              f"{'hydr. eff.':>10}", flush=True)
-        while clock() < args.duration and not stop.stopped:
-            executor.spin_once(timeout_sec=0.01)
-            if twin is not None and twin.exited():
-                break
-            if clock.stalled():
-                print(f"the robot's clock stood still for {STALL_S:g} s of wall time: ending "
-                      "the demo", flush=True)
-                break
-            if clock() >= next_print:
-                next_print += 1.0
-                row = _line(clock(), latest)
-                if row:
-                    history.append(row)
-    finally:
-        if twin is not None:
-            failed = twin.stop()
-            if failed:
-                print(f"scalf_physics_sim ended early: {failed}")
-        stop.__exit__()
-        if stop.stopped:
-            print(f"stopped by signal {stop.signal} after {time.monotonic() - t0:.1f} s")
-        monitor = next((n for n in nodes if isinstance(n, EnergyMonitor)), None)
-        summary = monitor.core.snapshot() if monitor is not None else {}
-        seeker = next((n.loop.seeker for n in nodes if hasattr(n, "loop")), None)
-        recorded = None                  # cylinder samples in the bag (None: no recorder)
-        for node in nodes:
-            if hasattr(node, "close"):
-                node.close()       # the recorder: finish the bag
-                recorded = sum(n for t, n in node.writer.counts.items()
-                               if t.endswith("/" + topics.CYLINDER_STATES))
-            node.destroy_node()
-        rclpy.try_shutdown()
-    status = _summary(summary, history, trace, args)
+    with StopSignals() as stop:          # SIGINT/SIGTERM end the run; the summary follows
+        rclpy.init(domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
+        robot = None
+        try:
+            robot = DemoNodes(args, domain, out, bag_dir)
+            viewer = Viewer(robot.viewer)
+            executor = EventsExecutor()  # dispatches every queued message: 1 kHz on a busy machine
+            for node in robot.nodes:
+                executor.add_node(node)
+            settle_gc()
+            t0 = time.monotonic()
+            clock = RobotTime(robot.viewer, simulated=robot.twin is not None)
+            Viewer.header(robot.twin is not None)
+            _watch(executor, clock, stop, robot, viewer, args.duration)
+        finally:
+            summary = robot.monitor.core.snapshot() if robot is not None else {}
+            seeker = robot.optimizer.loop.seeker if robot and robot.optimizer else None
+            recorded = robot.recorded_samples() if robot is not None else None
+            if robot is not None:
+                robot.close()
+            else:
+                rclpy.try_shutdown()
+    if stop.stopped:
+        print(f"stopped by signal {stop.signal} after {time.monotonic() - t0:.1f} s")
+    status = _summary(summary, viewer.history, viewer.trace, args)
     if args.optimize:
         _search_summary(seeker)
     if status == 0 and recorded == 0 and stop.stopped:
