@@ -20,11 +20,11 @@ from ..errors import ScalfError
 from ..monitor.monitor import EnergyAccumulator, EnergyMonitorCore, MonitorConfig
 from ..monitor.names import NameMap, NameTally, SampleError
 from ..monitor.schedule import segment_from_message
-from ..model.energy import predict_energy
 from ..model.params import RobotParameters
 from ..model.sensors import BlockSensorPath
 from ..model.supply_path import SupplyIntegrator
-from .supply_report import cycle_supply_keys, fill_supply
+from . import results
+from .supply_report import fill_supply
 from ..bag import cdr, reader
 from .bounded import Decimator, EnergyAtStamp
 from .gaits import by_gait
@@ -434,8 +434,21 @@ class BagAnalysis:
         counts = {"samples_used": sensor.samples_used + jcore.samples_used,
                   "gaps": sensor.gaps + jcore.path.gaps,
                   "clock_jumps": sensor.clock.jumps + jcore.joint_clock.jumps}
-        _fill(result, self.robot, acc, counts, self.rejections, self.unknown_names,
-              self.joint_mech, self.joint_fric, self.decim, self.monitor, self.at_monitor)
+        robot = self.robot
+        result.summary = results.summary(robot, acc, counts, self.rejections, self.unknown_names)
+        result.phases = {"stance": {"energy_j": acc.stance_energy},
+                         "swing": {"energy_j": acc.swing_energy}}
+        result.legs, result.joints = results.legs_and_joints(robot, acc, self.joint_mech,
+                                                             self.joint_fric)
+        result.cycles = results.cycles(robot, acc)
+        result.gaits = by_gait(robot, acc)
+        result.prediction, supply_prediction = results.prediction(
+            robot, acc, result.summary["energy_cost_j_per_m"])
+        fill_supply(result, robot, acc, supply_prediction)
+        if self.monitor["count"]:
+            # what the analysis integrated up to the monitor's stamp (None if not found)
+            result.monitor = dict(self.monitor, offline_energy=self.at_monitor.value)
+        result.series = self.decim.series()
         if self.name_problem is not None:
             result.summary["actuator_name_problem"] = self.name_problem
         if self.t0 is not None and math.isfinite(self.t_last):
@@ -498,94 +511,3 @@ def _joint_state_topic(bag, topic: Optional[str]) -> Optional[str]:
 def _known(info) -> bool:
     from ..bag.typestore import is_known
     return bool(info.msgtype) and is_known(info.msgtype)
-
-
-def _fill(result: BagResult, robot, acc: EnergyAccumulator, counts, rejections, unknown_names,
-          joint_mech, joint_fric, decim, monitor, at_monitor) -> None:
-    duration = acc.integrated_time
-    distance, source = acc.distance()
-    energy = acc.energy
-    cycles = list(acc.cycles)
-    whole_e = sum(c.total_energy for c in cycles)
-    whole_d = sum(c.distance for c in cycles)
-    cost_all = whole_e / whole_d if cycles and whole_d > 0 else float("nan")
-    cost_since = energy / distance if distance > 0 else float("nan")
-    weight = robot.weight
-    result.summary = {
-        "samples_used": counts["samples_used"],
-        "samples_rejected": int(sum(rejections.values())),
-        "rejections": dict(sorted(rejections.items())),
-        "unknown_actuator_names": unknown_names.sorted(),
-        "unknown_actuator_names_not_remembered": unknown_names.not_remembered,
-        "gaps": counts["gaps"],
-        "clock_jumps": counts["clock_jumps"],
-        "first_time": acc.first_time, "last_time": acc.last_time,
-        "integrated_time_s": duration,
-        "energy_j": energy,
-        "distance_m": distance, "distance_source": source,
-        "mean_power_w": energy / duration if duration > 0 else float("nan"),
-        "whole_cycles": len(cycles),
-        "cycles_without_odometry": acc.cycles_without_odometry,
-        "energy_cost_j_per_m": cost_all,
-        "energy_cost_last_cycles_j_per_m": acc.energy_cost_recent() or float("nan"),
-        "energy_cost_since_start_j_per_m": cost_since,
-        "cost_of_transport": cost_all / weight if math.isfinite(cost_all) else float("nan"),
-        "stance_energy_j": acc.stance_energy, "swing_energy_j": acc.swing_energy,
-        "unknown_phase_energy_j": acc.unknown_phase_energy,
-    }
-    result.phases = {"stance": {"energy_j": acc.stance_energy},
-                     "swing": {"energy_j": acc.swing_energy}}
-    leg_e = acc.energy_actuator.sum(-1)
-    for i, leg in enumerate(robot.leg_names):
-        st = sum(c.leg_energy[i] for c in cycles) if cycles else 0.0
-        result.legs[leg] = {"energy_j": float(leg_e[i]),
-                            "mean_power_w": float(leg_e[i] / duration) if duration > 0 else 0.0,
-                            "whole_cycle_energy_j": float(st)}
-        for j, joint in enumerate(robot.joint_names):
-            e_m, e_f = float(joint_mech[i, j]), float(joint_fric[i, j])
-            result.joints[f"{leg}_{joint}"] = {
-                "mechanical_energy_j": e_m, "friction_energy_j": e_f,
-                "energy_j": e_m + e_f,
-                "mean_power_w": (e_m + e_f) / duration if duration > 0 else 0.0}
-    for c in cycles:
-        result.cycles.append({"start": c.start, "end": c.end,
-                              "stance_energy_j": c.stance_energy,
-                              "swing_energy_j": c.swing_energy,
-                              "total_energy_j": c.total_energy, "distance_m": c.distance,
-                              "energy_cost_j_per_m": c.total_energy / c.distance
-                              if c.distance > 0 else float("nan"),
-                              "cost_of_transport": c.total_energy / c.distance / weight
-                              if c.distance > 0 else float("nan"),
-                              "samples": c.samples, "distance_source": c.distance_source,
-                              "legs": {leg: float(c.leg_energy[i])
-                                       for i, leg in enumerate(robot.leg_names)},
-                              **cycle_supply_keys(robot, acc, c)})
-    result.gaits = by_gait(robot, acc)
-    sched = acc.schedule
-    supply_prediction = None
-    if sched is not None and acc.last_time is not None:
-        seg = sched.segment_at(acc.last_time)
-        # one integration for both sides (analysis/supply_report.py takes the supply's)
-        pred = predict_energy(robot, seg.gait, seg.support_model, supply=robot.hydraulics)
-        supply_prediction = pred.supply
-        d = pred.as_dict()
-        per_cycle = float(pred.leg_energy.sum())
-        result.prediction = {
-            "support_model": seg.support_model,
-            "energy_cost_j_per_m": d["energy_cost_j_per_m"],
-            "robot_energy_per_cycle_j": d["total_energy_j"],
-            "sum_of_legs_energy_per_cycle_j": per_cycle,
-            "stance_energy_per_cycle_j": float(pred.leg_stance_energy.sum()),
-            "swing_energy_per_cycle_j": float(pred.leg_swing_energy.sum()),
-            "mean_power_w": d["mean_power_w"],
-            "velocity_m_s": d["velocity_m_s"],
-            "legs": {leg: float(pred.leg_energy[i]) for i, leg in enumerate(robot.leg_names)},
-        }
-        if math.isfinite(cost_all):
-            result.prediction["measured_over_predicted"] = cost_all / d["energy_cost_j_per_m"]
-    fill_supply(result, robot, acc, supply_prediction)
-    if monitor["count"]:
-        result.monitor = dict(monitor)
-        # what the analysis integrated up to the monitor's stamp (None if not found)
-        result.monitor["offline_energy"] = at_monitor.value
-    result.series = decim.series()
