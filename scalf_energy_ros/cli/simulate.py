@@ -2,7 +2,6 @@
 time, into a rosbag2 bag and a report of measured against predicted energy."""
 from __future__ import annotations
 
-import pathlib
 import sys
 import time
 

@@ -25,6 +25,7 @@ import numpy as np
 
 from ..model.energy import predict_energy
 from ..model.errors import ModelError
+from .odometry import OdometryTrack
 from ..model.integration import trapezoid_step
 from ..model.rules import SensorPathConfig
 from ..model.streaming import EmittedSample, StreamingSensorPath
@@ -95,14 +96,12 @@ class EnergyAccumulator:
             maxlen=max(config.keep_cycles, config.cost_window_cycles))
         self.cycles_completed = 0
         self.cycles_without_odometry = 0             # whole cycles whose odometry never came
-        self.odometry_seen = False                   # any odometry sample ever
         # closed cycles and gap-free runs whose distance waits for odometry: (t0, t1, cycle or
         # None for a run), in time order
         self._waiting: Deque[Tuple[float, float, Optional[CycleRecord]]] = deque()
         self._cycle: Optional[CycleRecord] = None
         self._cycle_key = None
-        self._odom_t: Deque[float] = deque()
-        self._odom_x: Deque[float] = deque()
+        self.odometry = OdometryTrack(config.odometry_history)
         self._run_start: Optional[float] = None      # gap-free run of integrated steps
         self._last_t: Optional[float] = None
         self._last_segment: Optional[int] = None
@@ -130,53 +129,31 @@ class EnergyAccumulator:
 
     def add_odometry_block(self, t: np.ndarray, x: np.ndarray) -> None:
         """Body forward positions x (m) at times t (s), in receive order: the same as one
-        :meth:`add_odometry` each. A non-finite pair, or a time not after every time before
-        it, is ignored; what is older than ``odometry_history`` before the newest is dropped."""
-        t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
-        fin = np.isfinite(t) & np.isfinite(x)
-        t, x = t[fin], x[fin]
-        if t.size == 0:
-            return
-        before = self._odom_t[-1] if self._odom_t else -math.inf
-        ahead = np.maximum.accumulate(np.concatenate([[before], t]))[:-1]
-        keep = t > ahead
-        if not keep.any():
-            return
-        t, x = t[keep], x[keep]
-        self.odometry_seen = True
-        self._odom_t.extend(t.tolist())
-        self._odom_x.extend(x.tolist())
-        self._settle()
-        oldest = t[-1] - self.config.odometry_history
-        while self._odom_t and self._odom_t[0] < oldest:
-            self._odom_t.popleft()
-            self._odom_x.popleft()
+        :meth:`add_odometry` each (:meth:`.odometry.OdometryTrack.add_block`)."""
+        if self.odometry.add_block(t, x):
+            self._settle()
+            self.odometry.trim()
+
+    @property
+    def odometry_seen(self) -> bool:
+        """Whether any odometry sample ever came."""
+        return self.odometry.seen
 
     # -- distance ------------------------------------------------------------------------------
     def odometry_covers(self, t0: float, t1: float) -> bool:
-        """Whether odometry starts by t0 and reaches to within 0.2 s of t1 (the rest is
-        extrapolated at the odometry's last velocity)."""
-        return (self.config.use_odometry and len(self._odom_t) >= 2
-                and self._odom_t[0] <= t0 and self._odom_t[-1] >= t1 - 0.2)
-
-    def odometry_position(self, t: float) -> float:
-        """Odometry x at time t: interpolated, or extrapolated with the last two samples'
-        velocity beyond the newest one (the odometry lags the cylinder samples a little)."""
-        ts, xs = self._odom_t, self._odom_x
-        if t > ts[-1]:
-            v = (xs[-1] - xs[-2]) / (ts[-1] - ts[-2])
-            return xs[-1] + v * (t - ts[-1])
-        return float(np.interp(t, np.asarray(ts), np.asarray(xs)))
+        """Whether distances in [t0, t1] come from odometry (in use, and covering it)."""
+        return self.config.use_odometry and self.odometry.covers(t0, t1)
 
     def travel(self, t0: float, t1: float) -> Tuple[float, str]:
         """Distance travelled in [t0, t1] and its source: odometry where it covers the
         interval, the gait's velocity before the odometry began."""
+        track = self.odometry
         if self.odometry_covers(t0, t1):
-            return self.odometry_position(t1) - self.odometry_position(t0), SOURCE_ODOMETRY
-        if self._odom_t and t0 < self._odom_t[0] < t1 and self.odometry_covers(self._odom_t[0], t1):
-            first = self._odom_t[0]
-            return (self._gait_travel(t0, first) + self.odometry_position(t1)
-                    - self.odometry_position(first)), SOURCE_ODOMETRY
+            return track.position(t1) - track.position(t0), SOURCE_ODOMETRY
+        first = track.first
+        if t0 < first < t1 and self.odometry_covers(first, t1):
+            return (self._gait_travel(t0, first) + track.position(t1)
+                    - track.position(first)), SOURCE_ODOMETRY
         return self._gait_travel(t0, t1), SOURCE_GAIT
 
     def _gait_travel(self, t0: float, t1: float) -> float:
@@ -198,7 +175,7 @@ class EnergyAccumulator:
         """Give the waiting cycles and runs their distance, oldest first: once odometry
         reaches their end, once the samples are ``odometry_wait`` past it, or at the end of
         the data (``final``)."""
-        odom_end = self._odom_t[-1] if self._odom_t else -math.inf
+        odom_end = self.odometry.last
         now = self._last_t if self._last_t is not None else -math.inf
         while self._waiting:
             t0, t1, cycle = self._waiting[0]
