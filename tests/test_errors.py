@@ -53,6 +53,6 @@ def test_a_bug_in_the_prediction_is_not_swallowed(robot, gait, monkeypatch):
 
     def broken(*args, **kwargs):
         raise ValueError("operands could not be broadcast together")
-    monkeypatch.setattr(monitor, "predict_energy", broken)
+    monkeypatch.setattr(monitor, "judged", broken)
     with pytest.raises(ValueError, match="broadcast"):
         core.predicted_energy_cost()

@@ -241,7 +241,7 @@ class BagAnalysis:
 
     def gait_message(self, topic: str, msg) -> None:
         try:
-            self.acc.set_gait(segment_from_message(msg, self.robot))
+            self.acc.set_gait(segment_from_message(msg, self.robot, supply=True))
         except ScalfError as exc:
             self.problems.append(BagProblem(f"invalid gait in {topic}: {exc}",
                                             self.bag.path, fatal=False))

@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 from typing import Dict, List, Optional, Tuple
 
-from ..model.energy import predict_energy
+from ..model.feasibility import judged
 from ..model.params import RobotParameters
 from ..monitor.monitor import EnergyAccumulator
 from .supply_report import cycle_supply_keys
@@ -95,8 +95,9 @@ def prediction(robot: RobotParameters, acc: EnergyAccumulator, measured_cost: fl
     if sched is None or acc.last_time is None:
         return {}, None
     seg = sched.segment_at(acc.last_time)
-    # one integration for both sides (analysis/supply_report.py takes the supply's)
-    pred = predict_energy(robot, seg.gait, seg.support_model, supply=robot.hydraulics)
+    # the integration that judged the gait as it came, for both sides (supply_report.py
+    # takes the supply's)
+    pred = judged(robot, seg.gait, seg.support_model, supply=True)
     d = pred.as_dict()
     out = {
         "support_model": seg.support_model,

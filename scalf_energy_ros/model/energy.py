@@ -166,6 +166,17 @@ def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "pap
     """
     validate_gait(gait)
     validate_support_model(support_model)
+    return predict_valid(robot, gait, support_model, samples_per_cycle=samples_per_cycle,
+                         check=check, progress=progress, rate=rate, supply=supply)
+
+
+def predict_valid(robot: RobotParameters, gait: Gait, support_model: str, *,
+                  samples_per_cycle: int = DEFAULT_SAMPLES_PER_CYCLE, check: bool = True,
+                  progress=None, rate=None,
+                  supply: Optional[SupplyParameters] = None) -> EnergyPrediction:
+    """:func:`predict_energy` of a gait already validated where it entered the program
+    (:func:`.params.validate_gait`, :func:`.params.validate_support_model`): the rest of the
+    one integration, without validating again."""
     if samples_per_cycle < 8:
         from .errors import InvalidParameterError
         raise InvalidParameterError("samples_per_cycle", samples_per_cycle, "must be >= 8")

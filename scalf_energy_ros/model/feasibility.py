@@ -16,7 +16,7 @@ from __future__ import annotations
 import functools
 from typing import Optional
 
-from .energy import predict_energy
+from .energy import EnergyPrediction, predict_valid
 from .errors import ModelError
 from .params import Gait, RobotParameters, validate_gait, validate_support_model
 
@@ -26,28 +26,44 @@ def check_feasible(robot: RobotParameters, gait: Gait, support_model: str = "pap
     """Raise if any gait of the set is out of range or breaks a limit of the robot.
 
     Single gaits are remembered (a parameter service or a topic that repeats a gait costs a
-    dictionary look-up).
+    dictionary look-up: :func:`judged`).
+
+    Raises:
+        InvalidParameterError, UnreachableError, StrokeLimitError, GaitLimitError.
+    """
+    if gait.shape == ():
+        judged(robot, gait, support_model, rate=rate)
+        return
+    validate_gait(gait)
+    validate_support_model(support_model)
+    predict_valid(robot, gait, support_model, rate=rate)   # raises with the first
+
+
+def judged(robot: RobotParameters, gait: Gait, support_model: str = "paper", *,
+           rate: Optional[float] = None, supply: bool = False) -> EnergyPrediction:
+    """The prediction of one gait that is feasible (with the supply side: ``supply``),
+    validated once and integrated once, and remembered: a gait entering the monitor is judged
+    by the same integration that gives its predicted cost.
 
     Raises:
         InvalidParameterError, UnreachableError, StrokeLimitError, GaitLimitError.
     """
     validate_gait(gait)
     validate_support_model(support_model)
-    if gait.shape != ():
-        predict_energy(robot, gait, support_model, rate=rate)   # raises with the first
-        return
     key = tuple(float(v) for v in gait.as_dict().values())
-    error = _check_one(robot, key, support_model, None if rate is None else float(rate))
+    pred, error = _judge_one(robot, key, support_model, None if rate is None else float(rate),
+                             bool(supply))
     if error is not None:
         raise error
+    return pred
 
 
 @functools.lru_cache(maxsize=256)
-def _check_one(robot: RobotParameters, values: tuple, support_model: str,
-               rate: Optional[float]) -> Optional[Exception]:
-    """The error one gait raises (None when feasible), remembered."""
+def _judge_one(robot: RobotParameters, values: tuple, support_model: str,
+               rate: Optional[float], supply: bool):
+    """(prediction, None) of one feasible gait, or (None, the error it raises), remembered."""
     try:
-        predict_energy(robot, Gait(*values), support_model, rate=rate)
+        return predict_valid(robot, Gait(*values), support_model, rate=rate,
+                             supply=robot.hydraulics if supply else None), None
     except ModelError as exc:
-        return exc
-    return None
+        return None, exc

@@ -23,7 +23,7 @@ from typing import Deque, Dict, List, Optional, Tuple
 
 import numpy as np
 
-from ..model.energy import predict_energy
+from ..model.feasibility import judged
 from ..model.errors import ModelError
 from .odometry import OdometryTrack
 from ..model.integration import trapezoid_step
@@ -118,8 +118,7 @@ class EnergyAccumulator:
     def set_gait(self, segment: GaitSegment) -> None:
         """A gait segment from /scalf/gait_parameters (or the bag)."""
         if self.schedule is None:
-            self.schedule = GaitSchedule(self.robot, segment.gait, segment.support_model,
-                                         segment.begin, history=1024)
+            self.schedule = GaitSchedule.of_segment(self.robot, segment, history=1024)
         else:
             self.schedule.add(segment)
 
@@ -461,9 +460,8 @@ class EnergyMonitorCore:
         seg = sched.segment_at(t if t is not None else (self.last_sample_time or 0.0))
         key = (tuple(seg.gait.as_dict().values()), seg.support_model)
         if key not in self._predicted:
-            try:
-                pred = predict_energy(self.robot, seg.gait, seg.support_model,
-                                      supply=self.robot.hydraulics)
+            try:                         # the integration that judged the gait as it came
+                pred = judged(self.robot, seg.gait, seg.support_model, supply=True)
                 self._predicted[key] = (float(pred.energy_cost),
                                         float(pred.supply.energy_cost), None)
             except ModelError as exc:    # an infeasible gait has no prediction; a bug raises

@@ -14,7 +14,7 @@ from typing import List, Optional
 
 import numpy as np
 
-from ..model.feasibility import check_feasible
+from ..model.feasibility import judged
 from ..model.params import Gait, RobotParameters, validate_gait, validate_support_model
 from ..model.robot_model import RobotState, leg_state, support_state
 from ..model.support import distance_per_cycle
@@ -40,22 +40,26 @@ class GaitSegment:
         return (np.asarray(t, dtype=float) - self.begin) / self.gait.gait_cycle
 
 
-def segment_from_message(msg, robot: Optional[RobotParameters] = None) -> GaitSegment:
+def segment_from_message(msg, robot: Optional[RobotParameters] = None, *,
+                         supply: bool = False) -> GaitSegment:
     """The gait segment a GaitParameters message announces: an rclpy message live, a rosbags
     one offline (same fields).
 
     With ``robot``, the gait must also be feasible for it (the one rule of
-    :mod:`model.feasibility`: a published gait of T = 1e-9 s is refused, not integrated).
+    :mod:`model.feasibility`: a gait whose swing lasts 1 ms is refused, not integrated), judged
+    by the integration that also gives its prediction (``supply``: with the pump's side, as the
+    monitor and the analysis want it), so the gait is validated and integrated once.
 
     Raises:
         ModelError: an invalid or infeasible gait, an unknown support model.
     """
     gait = Gait(float(msg.step_length), float(msg.gait_cycle), float(msg.step_height),
                 float(msg.standing_height), float(msg.duty_cycle))
-    validate_gait(gait)
-    validate_support_model(msg.support_model)
     if robot is not None:
-        check_feasible(robot, gait, msg.support_model)
+        judged(robot, gait, msg.support_model, supply=supply)
+    else:
+        validate_gait(gait)
+        validate_support_model(msg.support_model)
     begin = msg.cycle_start.sec + 1e-9 * msg.cycle_start.nanosec
     return GaitSegment(gait, msg.support_model, begin, max(0.0, float(msg.blend_duration)))
 
@@ -79,6 +83,15 @@ class GaitSchedule:
         self.robot = robot
         self.history = history
         self.segments: List[GaitSegment] = [GaitSegment(gait, support_model, float(start), 0.0)]
+
+    @classmethod
+    def of_segment(cls, robot: RobotParameters, segment: GaitSegment, *,
+                   history: int = 64) -> "GaitSchedule":
+        """A schedule that begins with ``segment``: valid already (a segment is made by
+        :func:`segment_from_message` or :meth:`request`, which validate where it enters)."""
+        schedule = cls.__new__(cls)
+        schedule.robot, schedule.history, schedule.segments = robot, history, [segment]
+        return schedule
 
     @property
     def current(self) -> GaitSegment:

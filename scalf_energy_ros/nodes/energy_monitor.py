@@ -141,7 +141,7 @@ class EnergyMonitor(ScalfNode):
 
     def _on_gait(self, msg: GaitParameters) -> None:
         try:
-            self.core.set_gait(msg_to_segment(msg, self.robot))
+            self.core.set_gait(msg_to_segment(msg, self.robot, supply=True))
         except ScalfError as exc:
             self.get_logger().error(f"ignoring invalid GaitParameters: {exc}")
 

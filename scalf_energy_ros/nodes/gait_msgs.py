@@ -26,7 +26,8 @@ def segment_to_msg(seg: GaitSegment, stamp_t: float, frame_id: str = "base_link"
     return msg
 
 
-def msg_to_segment(msg: GaitParameters, robot=None) -> GaitSegment:
+def msg_to_segment(msg: GaitParameters, robot=None, *, supply: bool = False) -> GaitSegment:
     """The gait segment a message announces; with ``robot`` it must be feasible for it
-    (raises ValueError, with the reason, on an invalid or infeasible gait)."""
-    return segment_from_message(msg, robot)
+    (raises a ModelError, with the reason, on an invalid or infeasible gait; ``supply``: judged
+    with the pump's side, as the monitor predicts it)."""
+    return segment_from_message(msg, robot, supply=supply)
