@@ -18,13 +18,14 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Deque, Dict, List, Optional, Tuple
 
 import numpy as np
 
 from ..model.feasibility import judged
 from ..model.errors import ModelError
+from .cycles import CycleRecord, CycleTracker
 from .odometry import OdometryTrack
 from ..model.integration import trapezoid_step
 from ..model.rules import SensorPathConfig
@@ -50,35 +51,6 @@ class MonitorConfig:
     odometry_wait: float = 1.0         # s of samples past a cycle's end it waits for odometry
 
 
-@dataclass
-class CycleRecord:
-    """Energy of one gait cycle (robot = sum over all actuators)."""
-
-    start: float
-    end: float
-    stance_energy: float = 0.0
-    swing_energy: float = 0.0
-    leg_energy: np.ndarray = field(default_factory=lambda: np.zeros(0))   # per leg, J
-    samples: int = 0
-    whole: bool = True
-    distance: float = 0.0
-    distance_source: str = ""
-    # the supply side over the same steps: per leg (n_legs,) J by channel, the pump's J
-    supply: Dict[str, np.ndarray] = field(default_factory=dict)
-    pump: Dict[str, float] = field(default_factory=dict)
-    beyond_supply: int = 0
-
-    @property
-    def total_energy(self) -> float:
-        """J."""
-        return self.stance_energy + self.swing_energy
-
-    @property
-    def supply_energy(self) -> float:
-        """What the pump delivered over the cycle (hydraulic), J; 0 without cylinders."""
-        return float(self.pump.get("pump", 0.0))
-
-
 class EnergyAccumulator:
     """Adds up step energies: totals, per leg, per phase, per cycle, and distance."""
 
@@ -99,8 +71,7 @@ class EnergyAccumulator:
         # closed cycles and gap-free runs whose distance waits for odometry: (t0, t1, cycle or
         # None for a run), in time order
         self._waiting: Deque[Tuple[float, float, Optional[CycleRecord]]] = deque()
-        self._cycle: Optional[CycleRecord] = None
-        self._cycle_key = None
+        self.tracker = CycleTracker()               # the cycle under way
         self.odometry = OdometryTrack(config.odometry_history)
         self._run_start: Optional[float] = None      # gap-free run of integrated steps
         self._last_t: Optional[float] = None
@@ -235,34 +206,8 @@ class EnergyAccumulator:
         sw_e = (leg_step * ~stance).sum(-1)
         self.stance_energy += float(st_e.sum())
         self.swing_energy += float(sw_e.sum())
-        k, num, c0, c1 = self.schedule.cycle_of(t)
-        begins = np.array([sg.begin for sg in self.schedule.segments])[k]
-        change = np.flatnonzero(np.r_[True, (num[1:] != num[:-1]) | (begins[1:] != begins[:-1])])
-        for a, b in zip(change, np.r_[change[1:], n]):            # one group per cycle
-            key = (float(begins[a]), int(num[a]))
-            if key != self._cycle_key:
-                if new_run[a] and self._cycle is not None:
-                    self._cycle.whole = False                     # it ended in a gap
-                self._close_cycle()
-                whole = self._cycle_key is not None and not new_run[a]
-                self._cycle = CycleRecord(start=float(c0[a]), end=float(c1[a]),
-                                          leg_energy=np.zeros(leg_step.shape[1]), whole=whole)
-                self._cycle_key = key
-            elif new_run[a]:
-                self._cycle.whole = False
-            if new_run[a + 1:b].any():
-                self._cycle.whole = False                         # a gap inside the cycle
-            c = self._cycle
-            c.stance_energy += float(st_e[a:b].sum())
-            c.swing_energy += float(sw_e[a:b].sum())
-            c.leg_energy = c.leg_energy + leg_step[a:b].sum(0)
-            c.samples += int(b - a)
-            if supply is not None:
-                for ch, v in supply.actuator.items():
-                    c.supply[ch] = c.supply.get(ch, 0.0) + v[a:b].sum((0, 2))
-                for ch, v in supply.pump.items():
-                    c.pump[ch] = c.pump.get(ch, 0.0) + float(v[a:b].sum())
-                c.beyond_supply += int(supply.beyond[a:b].sum())
+        closed = self.tracker.account(self.schedule, t, new_run, st_e, sw_e, leg_step, supply)
+        self._waiting.extend((c.start, c.end, c) for c in closed)
         self._settle()
 
     def _add_supply(self, supply: SupplySteps) -> None:
@@ -276,16 +221,8 @@ class EnergyAccumulator:
     def discard_open_cycle(self) -> None:
         """End of data: the cycle under way is not whole (its end was never seen); the
         waiting ones get their distance from what odometry there is."""
-        self._cycle = None
+        self.tracker.discard()
         self._settle(final=True)
-
-    def _close_cycle(self) -> None:
-        c = self._cycle
-        if c is None:
-            return
-        if c.whole:
-            self._waiting.append((c.start, c.end, c))
-        self._cycle = None
 
     @property
     def last_time(self) -> Optional[float]:
