@@ -117,10 +117,10 @@ def test_fixed_displacement_does_not_depend_on_the_forces(robot, twin_bag):
     light = Gait(0.1, 0.5, 0.04, 0.6, 0.5)
     heavy = Gait(0.3, 0.5, 0.12, 0.6, 0.5)
     for g in (light, heavy):
-        sup = predict_energy(fixed, g, "paper", supply=h).supply
+        sup = predict_energy(fixed, g, "paper", supply=True).supply
         assert float(sup.supply_energy) == pytest.approx(h.supply_pressure * h.pump_flow * 0.5,
                                                          rel=1e-12)
-    a, b = (predict_energy(fixed, g, "paper", supply=h) for g in (light, heavy))
+    a, b = (predict_energy(fixed, g, "paper", supply=True) for g in (light, heavy))
     assert float(b.total_energy) > 3 * float(a.total_energy)   # the forces differ a lot
     assert float(b.supply.relief_loss) < float(a.supply.relief_loss)
 
@@ -131,10 +131,10 @@ def test_load_sensing_never_costs_more_than_pressure_compensated(robot, gait, ta
     name, values, _ = TABLES[table]
     gaits = gait.replace(**{name: np.asarray(values, dtype=float)})
     for support in ("paper", "physical"):
-        pc = predict_energy(robot, gaits, support, check=False,
-                            supply=_mode(robot, "pressure_compensated").hydraulics).supply
-        ls = predict_energy(robot, gaits, support, check=False,
-                            supply=_mode(robot, "load_sensing").hydraulics).supply
+        pc = predict_energy(_mode(robot, "pressure_compensated"), gaits, support, check=False,
+                            supply=True).supply
+        ls = predict_energy(_mode(robot, "load_sensing"), gaits, support, check=False,
+                            supply=True).supply
         ok = np.isfinite(pc.supply_energy)
         assert ok.any()
         assert np.all(ls.supply_energy[ok] < pc.supply_energy[ok]), (table, support)
@@ -216,7 +216,7 @@ def test_optimize_for_the_pump(capsys):
     robot = robot_from_params(load_params())
     gait = Gait(*(supply[k] for k in ("step_length", "gait_cycle", "step_height",
                                       "standing_height", "duty_cycle")))
-    pred = predict_energy(robot, gait, "paper", supply=robot.hydraulics)   # raises if not
+    pred = predict_energy(robot, gait, "paper", supply=True)   # raises if not
     assert float(pred.supply.energy_cost) == pytest.approx(supply["supply_energy_cost_j_per_m"])
     assert supply["supply_energy_cost_j_per_m"] < 0.95 * joint["supply_energy_cost_j_per_m"]
     assert supply["energy_cost_j_per_m"] > joint["energy_cost_j_per_m"]

@@ -55,7 +55,7 @@ def run(args) -> int:
     finally:
         close()
     rec_gait = Gait(**paper_data.RECOMMENDED_GAIT)
-    rec_pred = predict_energy(robot, rec_gait, support, supply=robot.hydraulics)
+    rec_pred = predict_energy(robot, rec_gait, support, supply=True)
     rec = {**rec_pred.as_dict(), "supply": rec_pred.supply.as_dict()}
     rec["supply_energy_cost_j_per_m"] = rec["supply"]["supply_energy_cost_j_per_m"]
     best = dict(opt.prediction)

@@ -26,7 +26,7 @@ def run(args) -> int:
     robot, gait, support = load(args)
     check_feasible(robot, gait, support)
     pred = predict_energy(robot, gait, support, samples_per_cycle=args.samples,
-                          supply=robot.hydraulics)
+                          supply=True)
     out = pred.as_dict()
     out["supply"] = pred.supply.as_dict()
     if args.json:

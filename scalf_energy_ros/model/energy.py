@@ -144,7 +144,7 @@ CHUNK_SAMPLES = 8_000  # gait-samples evaluated at once: bounds memory, keeps ar
 def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "paper", *,
                    samples_per_cycle: int = DEFAULT_SAMPLES_PER_CYCLE,
                    check: bool = True, progress=None, rate=None,
-                   supply: Optional[SupplyParameters] = None) -> EnergyPrediction:
+                   supply: bool = False) -> EnergyPrediction:
     """Energy per cycle of the trot (Eq. 34), its split and the energy cost (Eq. 37).
 
     One call handles a whole set of gaits: every field of ``gait`` may be an array (the set is
@@ -155,8 +155,9 @@ def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "pap
     ``extras["peak_pull"]``/``["peak_push"]`` the largest tension/compression per joint
     (..., 2), N (``peak_force`` the larger of the two).
     ``progress(done, total)`` is called after every chunk of gaits; ``rate`` is the setpoint
-    rate the swing must span (see :func:`.feasibility.feasibility`). With ``supply`` (the
-    hydraulic supply, e.g. ``robot.hydraulics``) the result's ``supply`` holds what the pump
+    rate the swing must span (see :func:`.feasibility.feasibility`). With ``supply`` the result's
+    ``supply`` holds what the robot's pump (``robot.hydraulics``: the supply travels inside the
+    robot; another supply is another robot, ``dataclasses.replace(robot, hydraulics=...)``)
     pays per cycle (:mod:`.supply_energy`; about twice the time: every leg is evaluated).
 
     Raises:
@@ -173,10 +174,13 @@ def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "pap
 def predict_valid(robot: RobotParameters, gait: Gait, support_model: str, *,
                   samples_per_cycle: int = DEFAULT_SAMPLES_PER_CYCLE, check: bool = True,
                   progress=None, rate=None,
-                  supply: Optional[SupplyParameters] = None) -> EnergyPrediction:
+                  supply: bool = False) -> EnergyPrediction:
     """:func:`predict_energy` of a gait already validated where it entered the program
     (:func:`.params.validate_gait`, :func:`.params.validate_support_model`): the rest of the
     one integration, without validating again."""
+    if not isinstance(supply, (bool, np.bool_)):
+        raise TypeError("supply is true or false: the pump is the robot's (robot.hydraulics)")
+    hydraulics = robot.hydraulics if supply else None
     if samples_per_cycle < 8:
         from .errors import InvalidParameterError
         raise InvalidParameterError("samples_per_cycle", samples_per_cycle, "must be >= 8")
@@ -191,7 +195,7 @@ def predict_valid(robot: RobotParameters, gait: Gait, support_model: str, *,
     parts = []
     for i in range(0, n, step):
         parts.append(_integrate(robot, Gait(*(v[i:i + step] for v in flat.as_dict().values())),
-                                support_model, samples_per_cycle, supply))
+                                support_model, samples_per_cycle, hydraulics))
         if progress is not None:
             progress(min(n, i + step), n)
     merged = {k: np.concatenate([p[k] for p in parts], axis=0).reshape(shape + parts[0][k].shape[1:])
@@ -215,9 +219,9 @@ def predict_valid(robot: RobotParameters, gait: Gait, support_model: str, *,
     else:
         stance_e, swing_e = leg_stance.sum(-1), leg_swing.sum(-1)
     supply_pred = None
-    if supply is not None:
+    if hydraulics is not None:
         supply_pred = SupplyPrediction(
-            supply_mode=supply.supply_mode, supply_energy=merged["s_supply"],
+            supply_mode=hydraulics.supply_mode, supply_energy=merged["s_supply"],
             leg_supply_energy=merged["s_leg_supply"], valve_loss=merged["s_valve"],
             leakage_energy=merged["s_leakage"], relief_loss=merged["s_relief"],
             shaft_energy=merged["s_shaft"], load_energy=merged["s_load"],

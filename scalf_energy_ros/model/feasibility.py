@@ -64,6 +64,6 @@ def _judge_one(robot: RobotParameters, values: tuple, support_model: str,
     """(prediction, None) of one feasible gait, or (None, the error it raises), remembered."""
     try:
         return predict_valid(robot, Gait(*values), support_model, rate=rate,
-                             supply=robot.hydraulics if supply else None), None
+                             supply=supply), None
     except ModelError as exc:
         return None, exc

@@ -93,7 +93,7 @@ def energy_cost_of(robot, x: np.ndarray, velocity: float, bounds, support_model:
     with np.errstate(invalid="ignore"):
         pred = predict_energy(robot, gait, support_model, samples_per_cycle=samples_per_cycle,
                               check=False,
-                              supply=robot.hydraulics if objective == "supply" else None)
+                              supply=objective == "supply")
     cost = np.asarray(pred.energy_cost if objective == "joint" else pred.supply.energy_cost,
                       dtype=float)
     out_of_box = (s < lo) | (s > hi)
@@ -165,7 +165,7 @@ def optimize_gait(robot: RobotParameters, velocity: float,
     period, height, h0, beta = (float(v) for v in x)
     gait = Gait(float(step_length_for(velocity, period, beta, support_model)), period, height,
                 h0, beta)
-    full = predict_energy(robot, gait, support_model, supply=robot.hydraulics)
+    full = predict_energy(robot, gait, support_model, supply=True)
     pred = {**full.as_dict(), "supply": full.supply.as_dict()}
     return Optimum(gait=gait, prediction=pred, evaluations=calls["n"], generations=generations,
                    converged=converged, interrupted=interrupted)

@@ -118,5 +118,5 @@ def sweep(robot: RobotParameters, base: Gait, grid: Dict[str, Sequence[float]],
     gaits = base.replace(**changes)
     pred = predict_energy(robot, gaits, support_model, samples_per_cycle=samples_per_cycle,
                           check=False, progress=progress,
-                          supply=robot.hydraulics if supply else None)
+                          supply=bool(supply))
     return Sweep(params, values, pred)
