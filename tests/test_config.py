@@ -64,7 +64,7 @@ def test_each_robot_value_is_written_once_in_the_config():
     from scalf_energy_ros.model.errors import ConfigError
     from scalf_energy_ros.model.params import (ActuatorGeometry, MotionLimits,
                                                RobotParameters)
-    from scalf_energy_ros.model.supply import SupplyParameters
+    from scalf_energy_ros.model.supply_params import SupplyParameters
     from scalf_energy_ros.physics.params import PhysicsParameters
     optional = {"hind_leg", "hind_actuator", "knees"}      # absent: the hind legs are the front's
     for cls in (RobotParameters, MotionLimits, ActuatorGeometry, SupplyParameters,

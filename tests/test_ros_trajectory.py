@@ -83,7 +83,7 @@ def test_trajectory_topics_equal_the_model(robot, domain, probe):
     # (`paper` support: each diagonal pair in stance carries the whole M g, Eq. 20-22; at a tick
     # exactly on the switch both pairs are in stance and each carries it)
     stance = js.motion.stance
-    from scalf_energy_ros.model.support import trot_pairs
+    from scalf_energy_ros.model.params import trot_pairs
     for a, b in trot_pairs(robot):
         on = stance[:, a] & stance[:, b]
         assert on.any()

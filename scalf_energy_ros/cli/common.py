@@ -13,7 +13,7 @@ from ..model.config import load_params, robot_from_params, gait_from_params, sup
 from ..jsontext import dumps
 from ..model.params import SUPPORT_MODELS, Gait, RobotParameters, validate_gait
 from ..model.ranges import RANGES
-from ..model.supply import SUPPLY_MODES
+from ..model.supply_params import SUPPLY_MODES
 
 EXIT_USAGE = 2
 

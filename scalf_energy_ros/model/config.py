@@ -16,10 +16,10 @@ from typing import Any, Dict, Mapping, Optional
 import yaml
 
 from .errors import ConfigError, InvalidParameterError
-from .supply import SupplyParameters
-from .support import trot_pairs
+from .supply_params import SupplyParameters
 from .params import (KNEES, ActuatorGeometry, FrictionParameters, Gait, LegParameters,
-                     MotionLimits, RobotParameters, degrees_or_radians, validate_gait, validate_support_model)
+                     MotionLimits, RobotParameters, degrees_or_radians, trot_pairs, validate_gait,
+                     validate_support_model)
 
 PACKAGE = "scalf_energy_ros"
 DEFAULT_CONFIG_NAME = "scalf.yaml"
@@ -236,7 +236,7 @@ def supply_from_params(params: Mapping[str, Any],
 
     Raises:
         ConfigError: a parameter is missing or not a number; InvalidParameterError: a value
-            breaks a rule of :func:`.supply.validate_supply`.
+            breaks a rule of :func:`.supply_params.validate_supply`.
     """
     if "robot.actuator.max_force" in params:
         raise ConfigError("robot.actuator.max_force is no longer a parameter: the force limits "

@@ -21,7 +21,7 @@ from .params import Gait, RobotParameters, validate_gait, validate_support_model
 from .robot_model import RobotState, robot_state
 from .limits import FORCE, feasibility, force_within_limits, limit_error
 from .support import distance_per_cycle, equivalent_legs
-from .supply import SupplyParameters
+from .supply_params import SupplyParameters
 from .supply_energy import SupplyPrediction, cycle_supply
 
 DEFAULT_SAMPLES_PER_CYCLE = 2000

@@ -14,9 +14,9 @@ from typing import Optional, Tuple
 import numpy as np
 
 from . import kernels
-from .errors import InvalidParameterError
+from .errors import ConfigError, InvalidParameterError
 from .ranges import GAIT_RANGES
-from .supply import SupplyParameters
+from .supply_params import SupplyParameters
 
 SUPPORT_MODELS = ("paper", "physical")
 GAIT_PARAMETER_NAMES = ("step_length", "gait_cycle", "step_height", "standing_height",
@@ -325,3 +325,16 @@ def degrees_or_radians(values, unit: str) -> Tuple[float, ...]:
         return tuple(float(v) for v in values)
     raise InvalidParameterError("robot.actuator.angle_unit", unit,
                                 'must be "degrees" or "radians"')
+
+
+def trot_pairs(robot: RobotParameters):
+    """Leg index pairs that share a phase offset (RF with LH, LF with RH)."""
+    offsets = np.mod(np.asarray(robot.phase_offsets, dtype=float), 1.0)
+    pairs = []
+    for value in np.unique(np.round(offsets, 12)):
+        members = np.flatnonzero(np.isclose(offsets, value))
+        if members.size != 2:
+            raise ConfigError(f"robot.phase_offsets: a trot needs the legs in pairs of equal "
+                              f"phase offset; offset {value:g} has {members.size} leg(s)")
+        pairs.append(tuple(int(m) for m in members))
+    return pairs

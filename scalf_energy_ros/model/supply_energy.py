@@ -15,7 +15,8 @@ import numpy as np
 
 from .hydraulics import friction_force
 from .params import RobotParameters
-from .supply import SupplyParameters, supply_chain
+from .supply_params import SupplyParameters
+from .supply import supply_chain
 
 
 @dataclass(frozen=True)

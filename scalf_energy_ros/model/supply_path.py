@@ -20,7 +20,8 @@ import numpy as np
 from .hydraulics import friction_force
 from .integration import trapezoid
 from .params import RobotParameters
-from .supply import SupplyParameters, supply_chain
+from .supply_params import SupplyParameters
+from .supply import supply_chain
 
 # per actuator (n, n_legs, 2) and per sample (n,) powers, integrated as energies
 # (load = load_positive - braking: the work done on the load, and the work the load did on a

@@ -13,22 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import ConfigError
 from .forces import body_wrench, minimum_norm_forces, two_leg_forces
-from .params import Gait, RobotParameters, validate_support_model
-
-
-def trot_pairs(robot: RobotParameters):
-    """Leg index pairs that share a phase offset (RF with LH, LF with RH)."""
-    offsets = np.mod(np.asarray(robot.phase_offsets, dtype=float), 1.0)
-    pairs = []
-    for value in np.unique(np.round(offsets, 12)):
-        members = np.flatnonzero(np.isclose(offsets, value))
-        if members.size != 2:
-            raise ConfigError(f"robot.phase_offsets: a trot needs the legs in pairs of equal "
-                              f"phase offset; offset {value:g} has {members.size} leg(s)")
-        pairs.append(tuple(int(m) for m in members))
-    return pairs
+from .params import Gait, RobotParameters, trot_pairs, validate_support_model
 
 
 def load_factor(support_model: str, duty_cycle) -> np.ndarray:
