@@ -39,7 +39,7 @@ def write_bag(path: pathlib.Path, n: int, storage: str, odometry: float = 0.0) -
     from scalf_energy_ros.bag.typestore import CYLINDER_STATE, typestore
     from scalf_energy_ros.bag.writer import DurableBagWriter
     from scalf_energy_ros.model import load_config
-    from scalf_energy_ros.model.sensors import simulate_sensors
+    from scalf_energy_ros.model.sensing.sensors import simulate_sensors
     robot, gait, _ = load_config()
     st = typestore()
     T = st.types

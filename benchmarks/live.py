@@ -34,7 +34,7 @@ def publisher(rate: float, seconds: float) -> None:
     from scalf_energy_msgs.msg import CylinderState
 
     from scalf_energy_ros.model import load_config
-    from scalf_energy_ros.model.sensors import simulate_sensors
+    from scalf_energy_ros.model.sensing.sensors import simulate_sensors
     from scalf_energy_ros import topics
     from scalf_energy_ros.nodes.qos import rclpy_qos
     from scalf_energy_ros.nodes.stamps import to_stamp

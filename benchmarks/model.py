@@ -17,9 +17,9 @@ import time
 import numpy as np
 
 from scalf_energy_ros.model import load_config, predict_energy
-from scalf_energy_ros.model.energy import cycle_quadrature
-from scalf_energy_ros.model.limits import feasibility
-from scalf_energy_ros.model.robot_model import robot_state
+from scalf_energy_ros.model.prediction.energy import cycle_quadrature
+from scalf_energy_ros.model.equations.limits import feasibility
+from scalf_energy_ros.model.prediction.robot_model import robot_state
 
 
 def median_time(fn, repeat: int) -> float:

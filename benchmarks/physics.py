@@ -22,7 +22,7 @@ import time
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
-from scalf_energy_ros.model.config import gait_from_params, load_params, robot_from_params  # noqa: E402
+from scalf_energy_ros.model.description.config import gait_from_params, load_params, robot_from_params  # noqa: E402
 from scalf_energy_ros.physics.offline import run_twin  # noqa: E402
 from scalf_energy_ros.physics.params import physics_from_params  # noqa: E402
 from scalf_energy_ros.physics.recording import write_run_bag  # noqa: E402

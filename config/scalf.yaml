@@ -1,7 +1,7 @@
 # SCalf robot constants and the default trot gait, in the `ros2 param` format.
 # One source of truth: the nodes get these as ROS parameters (--params-file), the command-line
 # tools and the bag analyser load this same file; both build the model from the same flat
-# parameter names (scalf_energy_ros/model/config.py). SI units (REP-103) everywhere; the
+# parameter names (scalf_energy_ros/model/description/config.py). SI units (REP-103) everywhere; the
 # paper's millimetres are converted here, once, with the printed value beside each number.
 /**:
   ros__parameters:

@@ -24,13 +24,13 @@ def truthy(text: str) -> bool:
 
 def default_params_file() -> str:
     """The installed config/scalf.yaml (or $SCALF_ENERGY_CONFIG)."""
-    from .model.config import default_config_path
+    from .model.description.config import default_config_path
     return str(default_config_path())
 
 
 def robot_description(params_file: str) -> str:
     """The URDF of the robot that ``params_file`` describes (physics/urdf.py)."""
-    from .model.config import load_params, robot_from_params
+    from .model.description.config import load_params, robot_from_params
     from .physics.params import physics_from_params
     from .physics.urdf import build_urdf
     params = load_params(pathlib.Path(params_file))

@@ -20,7 +20,7 @@ PROFILE_ENV = "FASTRTPS_DEFAULT_PROFILES_FILE"   # the name Fast DDS 2.14 (Jazzy
 
 def profile_path() -> Optional[pathlib.Path]:
     """The shipped profile: next to the installed config/scalf.yaml, or in the repository."""
-    from .model.config import default_config_path
+    from .model.description.config import default_config_path
     try:
         here = default_config_path().parent / PROFILE_NAME
     except Exception:  # noqa: BLE001 - no config found: try the repository copy

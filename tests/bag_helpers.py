@@ -6,7 +6,7 @@ import numpy as np
 from scalf_energy_ros.bag.typestore import CYLINDER_STATE, GAIT_PARAMETERS, typestore
 from scalf_energy_ros.bag.writer import write_messages
 from scalf_energy_ros.monitor.schedule import GaitSegment
-from scalf_energy_ros.model.sensors import simulate_sensors
+from scalf_energy_ros.model.sensing.sensors import simulate_sensors
 
 T0 = 1_700_000_000.0
 

@@ -6,7 +6,7 @@ import signal
 
 import pytest
 
-from scalf_energy_ros.model.config import load_config
+from scalf_energy_ros.model.description.config import load_config
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 CONFIG = REPO / "config" / "scalf.yaml"

@@ -159,7 +159,7 @@ def test_joint_state_bag_is_analysed_as_the_live_path(tmp_path, robot, gait):
     from bag_helpers import stamp
     from scalf_energy_ros.bag.typestore import typestore
     from scalf_energy_ros.monitor.monitor import EnergyMonitorCore
-    from scalf_energy_ros.model.sensors import simulate_sensors
+    from scalf_energy_ros.model.sensing.sensors import simulate_sensors
     T = typestore().types
     t = np.arange(0.0, 3.0, 0.002)
     _, _, state = simulate_sensors(robot, gait, t)

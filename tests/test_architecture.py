@@ -18,7 +18,7 @@ sys.meta_path.insert(0, Block())
 
 
 def test_no_ros_import_in_model_sources():
-    for path in MODEL.glob("*.py"):
+    for path in MODEL.rglob("*.py"):
         text = path.read_text()
         assert "rclpy" not in text.replace("no rclpy import", ""), path
 

@@ -13,7 +13,7 @@ from scalf_energy_ros.bag.writer import DurableBagWriter, write_messages
 from scalf_energy_ros.cli.main import main
 from scalf_energy_ros.monitor.monitor import EnergyMonitorCore
 from scalf_energy_ros.monitor.schedule import GaitSegment
-from scalf_energy_ros.model.energy import predict_energy
+from scalf_energy_ros.model.prediction.energy import predict_energy
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 
@@ -86,7 +86,7 @@ def test_reader_needs_no_ros(mcap_bag):
 @pytest.mark.slow
 def test_cli_reports_and_plots(tmp_path, mcap_bag, capsys):
     other = tmp_path / "beta04"
-    from scalf_energy_ros.model.config import load_config
+    from scalf_energy_ros.model.description.config import load_config
     robot, gait, _ = load_config()
     make_bag(other, robot, gait.replace(duty_cycle=0.4), "sqlite3")
     out = tmp_path / "report"

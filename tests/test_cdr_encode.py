@@ -4,7 +4,7 @@ import pytest
 
 from scalf_energy_ros.bag.cdr_encode import TemplateEncoder
 from scalf_energy_ros.bag.typestore import CYLINDER_STATE, JOINT_STATE, typestore
-from scalf_energy_ros.model.config import load_params
+from scalf_energy_ros.model.description.config import load_params
 from scalf_energy_ros.physics.offline import run_twin
 from scalf_energy_ros.physics.params import physics_from_params
 from scalf_energy_ros.physics.recording import run_messages, run_records

@@ -1,7 +1,7 @@
 """config/ YAML in the ros2-param format: loading, flattening, and clear errors."""
 import pytest
 
-from scalf_energy_ros.model.config import load_config, load_params, robot_from_params
+from scalf_energy_ros.model.description.config import load_config, load_params, robot_from_params
 from scalf_energy_ros.model.errors import ConfigError
 
 
@@ -60,11 +60,11 @@ def test_each_robot_value_is_written_once_in_the_config():
     is refused with one line, never completed by a number hidden in the code."""
     import dataclasses
 
-    from scalf_energy_ros.model.config import load_params, robot_from_params
+    from scalf_energy_ros.model.description.config import load_params, robot_from_params
     from scalf_energy_ros.model.errors import ConfigError
-    from scalf_energy_ros.model.params import (ActuatorGeometry, MotionLimits,
+    from scalf_energy_ros.model.description.params import (ActuatorGeometry, MotionLimits,
                                                RobotParameters)
-    from scalf_energy_ros.model.supply_params import SupplyParameters
+    from scalf_energy_ros.model.description.supply import SupplyParameters
     from scalf_energy_ros.physics.params import PhysicsParameters
     optional = {"hind_leg", "hind_actuator", "knees"}      # absent: the hind legs are the front's
     for cls in (RobotParameters, MotionLimits, ActuatorGeometry, SupplyParameters,

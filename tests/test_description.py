@@ -9,8 +9,8 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from scalf_energy_ros.model.config import load_params, robot_from_params
-from scalf_energy_ros.model.kinematics import forward_kinematics
+from scalf_energy_ros.model.description.config import load_params, robot_from_params
+from scalf_energy_ros.model.equations.kinematics import forward_kinematics
 from scalf_energy_ros.physics.params import physics_from_params
 from scalf_energy_ros.physics.twin import joint_limits
 from scalf_energy_ros.physics.urdf import build_urdf
@@ -67,7 +67,7 @@ def test_the_cylinder_mount_frames_are_eq36_apart(described):
     """The distance between a cylinder's two mount frames is its length c(theta) of Eq. 36."""
     robot, urdf = described
     pin = pytest.importorskip("pinocchio")
-    from scalf_energy_ros.model import legs
+    from scalf_energy_ros.model.equations import legs
     model = pin.buildModelFromXML(urdf)
     data = model.createData()
     rng = np.random.default_rng(3)

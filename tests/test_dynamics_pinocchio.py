@@ -10,7 +10,7 @@ import pytest
 
 pin = pytest.importorskip("pinocchio")
 
-from scalf_energy_ros.model import dynamics, kinematics  # noqa: E402
+from scalf_energy_ros.model.equations import dynamics, kinematics  # noqa: E402
 from pinocchio_leg import build_leg, rnea  # noqa: E402
 
 
@@ -23,7 +23,7 @@ def test_the_variants_hind_leg_matches_rnea_on_both_knee_branches(robot):
     """The hind leg of config/variant.yaml (other links and masses, the knee bent backward):
     Eq. 5-16 with the foot force against Pinocchio's RNEA of that leg, on its own branch."""
     from conftest import REPO
-    from scalf_energy_ros.model.config import load_params, robot_from_params
+    from scalf_energy_ros.model.description.config import load_params, robot_from_params
     variant = robot_from_params(load_params(REPO / "config" / "variant.yaml"))
     hind = variant.leg_kinds[variant.leg_names.index("hl")]
     assert hind.knee == -1.0 and hind.leg != robot.leg

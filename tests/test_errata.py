@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from scalf_energy_ros.model import dynamics, hydraulics, kinematics
-from scalf_energy_ros.model.trajectory import foot_motion
+from scalf_energy_ros.model.equations import dynamics, hydraulics, kinematics
+from scalf_energy_ros.model.equations.trajectory import foot_motion
 
 
 def test_table1_inertias_are_about_the_com(robot):
@@ -94,7 +94,7 @@ def test_table3_stance_z_is_minus_h0(gait):
 
 
 def test_table2_angles_read_in_degrees(robot, config_path):
-    from scalf_energy_ros.model.config import load_params, robot_from_params
+    from scalf_energy_ros.model.description.config import load_params, robot_from_params
     params = load_params(config_path)
     assert params["robot.actuator.angle_unit"] == "degrees"
     assert robot.actuator.angles[1] == pytest.approx(np.radians(0.96))

@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from scalf_energy_ros.model.forces import (balance_matrix, body_wrench, minimum_norm_forces,
+from scalf_energy_ros.model.equations.forces import (balance_matrix, body_wrench, minimum_norm_forces,
                                            two_leg_forces)
-from scalf_energy_ros.model.support import equivalent_legs, foot_forces
+from scalf_energy_ros.model.equations.support import equivalent_legs, foot_forces
 
 
 def test_closed_form_eq23_32_equals_pseudo_inverse():
@@ -41,8 +41,8 @@ def test_forces_balance_the_body(robot):
 @pytest.mark.parametrize("beta", [0.3, 0.5, 0.65])
 def test_symmetric_legs_have_equal_energy(robot, gait, support, beta):
     """The predictor evaluates RF and LH only; the full four-leg evaluation agrees."""
-    from scalf_energy_ros.model.energy import cycle_quadrature, joint_power
-    from scalf_energy_ros.model.robot_model import robot_state
+    from scalf_energy_ros.model.prediction.energy import cycle_quadrature, joint_power
+    from scalf_energy_ros.model.prediction.robot_model import robot_state
     g = gait.replace(duty_cycle=beta)
     phase, weight = cycle_quadrature(robot, g, 4000)
     state = robot_state(robot, g, phase, support)
@@ -56,8 +56,8 @@ def test_symmetric_legs_have_equal_energy(robot, gait, support, beta):
 
 def test_physical_support_carries_the_weight_on_average(robot, gait):
     """Vertical impulse over a cycle is M g T for every beta (flight phases included)."""
-    from scalf_energy_ros.model.energy import cycle_quadrature
-    from scalf_energy_ros.model.robot_model import robot_state
+    from scalf_energy_ros.model.prediction.energy import cycle_quadrature
+    from scalf_energy_ros.model.prediction.robot_model import robot_state
     for beta in (0.25, 0.5, 0.7):
         g = gait.replace(duty_cycle=beta)
         phase, weight = cycle_quadrature(robot, g, 4000)

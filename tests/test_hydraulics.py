@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from scalf_energy_ros.model import hydraulics
+from scalf_energy_ros.model.equations import hydraulics
 from scalf_energy_ros.model.errors import StrokeLimitError
 
 GOLDEN = [(0.01, 67.60251357097776), (-0.002, -65.38954586150572), (0.2, 94.00004858790376),

@@ -1,8 +1,8 @@
-"""The one integration (model/integration.py): the array and per-sample forms of the trapezoid
+"""The one integration (model/sensing/integration.py): the array and per-sample forms of the trapezoid
 agree to the bit, block by block as one, and never across a segment change."""
 import numpy as np
 
-from scalf_energy_ros.model.integration import trapezoid, trapezoid_step
+from scalf_energy_ros.model.sensing.integration import trapezoid, trapezoid_step
 
 
 def _rows(rng, n=500):

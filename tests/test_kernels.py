@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from scalf_energy_ros.model import hydraulics, kernels
+from scalf_energy_ros.model.equations import hydraulics
+from scalf_energy_ros.model import kernels
 
 
 def _lengths(robot, n=2000, seed=4):

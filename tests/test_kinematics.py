@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from scalf_energy_ros.model import kinematics
+from scalf_energy_ros.model.equations import kinematics
 from scalf_energy_ros.model.errors import UnreachableError
 
 

@@ -6,8 +6,8 @@ import pytest
 
 from scalf_energy_ros.monitor.monitor import EnergyMonitorCore, MonitorConfig
 from scalf_energy_ros.monitor.schedule import GaitSegment
-from scalf_energy_ros.model.energy import predict_energy
-from scalf_energy_ros.model.sensors import SensorPathConfig, simulate_sensors
+from scalf_energy_ros.model.prediction.energy import predict_energy
+from scalf_energy_ros.model.sensing.sensors import SensorPathConfig, simulate_sensors
 
 
 def feed(core, robot, t, length, force, names=None):
@@ -191,7 +191,7 @@ def test_joint_state_path(robot, gait):
 def test_blocks_equal_rows(robot, gait, stream):
     """The accountant gives the same numbers for rows fed one by one or in blocks."""
     from scalf_energy_ros.monitor.monitor import EnergyAccumulator
-    from scalf_energy_ros.model.sensors import process_batch
+    from scalf_energy_ros.model.sensing.sensors import process_batch
     t, length, force = stream
     keep = (t < 2.0) | (t > 2.3)
     batch = process_batch(robot, t[keep], length[keep], force[keep])

@@ -31,7 +31,7 @@ def test_invalid_values_named_with_their_limit(node, name, value, words):
 
 
 def test_defaults_pass_their_own_checks(config_path):
-    from scalf_energy_ros.model.config import load_params
+    from scalf_energy_ros.model.description.config import load_params
     config = load_params(config_path)
     for schema in P.SCHEMAS.values():
         P.validate(schema, {p.name: p.default_from(config) for p in schema})
@@ -39,7 +39,7 @@ def test_defaults_pass_their_own_checks(config_path):
 
 def test_monitor_defaults_are_the_model_cores():
     """One source for the sensor path's defaults: SensorPathConfig, not a copy."""
-    from scalf_energy_ros.model.rules import SensorPathConfig
+    from scalf_energy_ros.model.sensing.rules import SensorPathConfig
     table = P.by_name(P.ENERGY_MONITOR)
     cfg = SensorPathConfig()
     for name in ("max_gap", "max_future", "clock_jump_samples", "derivative_half_window"):

@@ -13,8 +13,8 @@ import pytest
 mujoco = pytest.importorskip("mujoco")
 
 from conftest import REPO  # noqa: E402
-from scalf_energy_ros.model import legs  # noqa: E402
-from scalf_energy_ros.model.config import load_params, robot_from_params  # noqa: E402
+from scalf_energy_ros.model.equations import legs  # noqa: E402
+from scalf_energy_ros.model.description.config import load_params, robot_from_params  # noqa: E402
 from scalf_energy_ros.physics.controller import JointCommand  # noqa: E402
 from scalf_energy_ros.physics.mjcf import trunk_inertia  # noqa: E402
 from scalf_energy_ros.physics.offline import run_twin  # noqa: E402

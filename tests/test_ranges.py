@@ -12,11 +12,11 @@ import pytest
 
 from scalf_energy_ros.bag.writer import DurableBagWriter
 from scalf_energy_ros.cli.main import build_parser
-from scalf_energy_ros.model.config import default_config_path, gait_from_params, load_params
+from scalf_energy_ros.model.description.config import default_config_path, gait_from_params, load_params
 from scalf_energy_ros.model.errors import InvalidParameterError
-from scalf_energy_ros.model.params import validate_gait
+from scalf_energy_ros.model.description.params import validate_gait
 from scalf_energy_ros.model.ranges import GAIT_RANGES, RANGES
-from scalf_energy_ros.model.rules import SensorPathConfig
+from scalf_energy_ros.model.sensing.rules import SensorPathConfig
 from scalf_energy_ros.nodes.parameters import SCHEMAS
 
 SENSOR = ("max_gap", "max_future", "min_interval", "derivative_half_window",

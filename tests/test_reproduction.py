@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from scalf_energy_ros.model.energy import predict_energy
+from scalf_energy_ros.model.prediction.energy import predict_energy
 from scalf_energy_ros.studies import paper_data
 from scalf_energy_ros.studies.reproduce import reproduce, table_error_summary
 

@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 from conftest import REPO
-from scalf_energy_ros.model import kinematics, legs
-from scalf_energy_ros.model.config import load_params, robot_from_params
-from scalf_energy_ros.model.energy import predict_energy
+from scalf_energy_ros.model.equations import kinematics, legs
+from scalf_energy_ros.model.description.config import load_params, robot_from_params
+from scalf_energy_ros.model.prediction.energy import predict_energy
 from scalf_energy_ros.model.errors import ConfigError
-from scalf_energy_ros.model.robot_model import robot_state
-from scalf_energy_ros.model.energy import cycle_quadrature
+from scalf_energy_ros.model.prediction.robot_model import robot_state
+from scalf_energy_ros.model.prediction.energy import cycle_quadrature
 
 VARIANT = REPO / "config" / "variant.yaml"
 

@@ -18,8 +18,8 @@ from scalf_energy_msgs.msg import CylinderState, EnergyEstimate, GaitParameters 
 
 from ros_harness import NodeProcess  # noqa: E402
 from scalf_energy_ros.monitor.schedule import GaitSegment  # noqa: E402
-from scalf_energy_ros.model.energy import predict_energy  # noqa: E402
-from scalf_energy_ros.model.sensors import simulate_sensors  # noqa: E402
+from scalf_energy_ros.model.prediction.energy import predict_energy  # noqa: E402
+from scalf_energy_ros.model.sensing.sensors import simulate_sensors  # noqa: E402
 from scalf_energy_ros.nodes.qos import qos_for  # noqa: E402
 from scalf_energy_ros.nodes.stamps import to_stamp  # noqa: E402
 from scalf_energy_ros.nodes.gait_msgs import msg_to_segment, segment_to_msg  # noqa: E402

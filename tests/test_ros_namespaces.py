@@ -8,7 +8,7 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from scalf_energy_msgs.msg import EnergyEstimate  # noqa: E402
 
 from ros_harness import NodeProcess  # noqa: E402
-from scalf_energy_ros.model.energy import predict_energy  # noqa: E402
+from scalf_energy_ros.model.prediction.energy import predict_energy  # noqa: E402
 
 pytestmark = pytest.mark.ros
 

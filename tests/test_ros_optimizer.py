@@ -14,8 +14,8 @@ from rclpy.parameter import Parameter  # noqa: E402
 from scalf_energy_msgs.msg import GaitParameters, OptimizerState  # noqa: E402
 
 from ros_harness import NodeProcess  # noqa: E402
-from scalf_energy_ros.model.feasibility import check_feasible  # noqa: E402
-from scalf_energy_ros.model.params import GAIT_PARAMETER_NAMES, Gait  # noqa: E402
+from scalf_energy_ros.model.prediction.feasibility import check_feasible  # noqa: E402
+from scalf_energy_ros.model.description.params import GAIT_PARAMETER_NAMES, Gait  # noqa: E402
 from scalf_energy_ros.nodes.qos import qos_for  # noqa: E402
 
 pytestmark = pytest.mark.ros

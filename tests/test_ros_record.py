@@ -18,7 +18,7 @@ from scalf_energy_msgs.msg import CylinderState  # noqa: E402
 
 from ros_harness import ros_env  # noqa: E402
 from scalf_energy_ros.analysis.analyze import analyze_bag  # noqa: E402
-from scalf_energy_ros.model.config import load_params, robot_from_params  # noqa: E402
+from scalf_energy_ros.model.description.config import load_params, robot_from_params  # noqa: E402
 from scalf_energy_ros.nodes.qos import qos_for  # noqa: E402
 from scalf_energy_ros.nodes.stamps import to_stamp  # noqa: E402
 

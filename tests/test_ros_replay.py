@@ -16,7 +16,7 @@ from scalf_energy_msgs.msg import EnergyEstimate  # noqa: E402
 import numpy as np  # noqa: E402
 
 from bag_helpers import make_bag  # noqa: E402
-from scalf_energy_ros.model.sensors import process_batch  # noqa: E402
+from scalf_energy_ros.model.sensing.sensors import process_batch  # noqa: E402
 from ros_harness import NodeProcess  # noqa: E402
 from scalf_energy_ros.analysis.analyze import analyze_bag  # noqa: E402
 from scalf_energy_ros.nodes.bag_recorder import ros_type  # noqa: E402

@@ -83,7 +83,7 @@ def test_trajectory_topics_equal_the_model(robot, domain, probe):
     # (`paper` support: each diagonal pair in stance carries the whole M g, Eq. 20-22; at a tick
     # exactly on the switch both pairs are in stance and each carries it)
     stance = js.motion.stance
-    from scalf_energy_ros.model.params import trot_pairs
+    from scalf_energy_ros.model.description.params import trot_pairs
     for a, b in trot_pairs(robot):
         on = stance[:, a] & stance[:, b]
         assert on.any()
@@ -196,7 +196,7 @@ def test_cmd_vel_sets_the_step_length(robot, domain, probe):
         probe.wait_for(lambda: len(gaits) >= 3, 20, "the clamped gait", [pub])
         clamped = msg_to_segment(gaits[-1][1]).gait
         assert 0.3 < clamped.step_length <= 1.0
-        from scalf_energy_ros.model.feasibility import check_feasible
+        from scalf_energy_ros.model.prediction.feasibility import check_feasible
         check_feasible(robot, clamped, "paper", rate=50.0)
 
 

@@ -1,4 +1,4 @@
-"""The one rule set of the sensor path (model/rules.py): float and array forms agree, time rules
+"""The one rule set of the sensor path (model/sensing/rules.py): float and array forms agree, time rules
 do what docs/nodes.md says, and random hostile streams never give NaN, inf, a falling energy or
 unbounded state."""
 import math
@@ -10,11 +10,11 @@ from hypothesis import strategies as st
 
 from scalf_energy_ros.monitor.monitor import EnergyMonitorCore, MonitorConfig
 from scalf_energy_ros.monitor.names import MAX_NAMES, NameMap, NameTally, SampleError
-from scalf_energy_ros.model import rules as R
-from scalf_energy_ros.model.rules import SampleRules, SensorPathConfig
-from scalf_energy_ros.model.sensors import BlockSensorPath, process_batch, simulate_sensors
-from scalf_energy_ros.model.energy import predict_energy
-from scalf_energy_ros.model.streaming import StreamingSensorPath
+from scalf_energy_ros.model.sensing import rules as R
+from scalf_energy_ros.model.sensing.rules import SampleRules, SensorPathConfig
+from scalf_energy_ros.model.sensing.sensors import BlockSensorPath, process_batch, simulate_sensors
+from scalf_energy_ros.model.prediction.energy import predict_energy
+from scalf_energy_ros.model.sensing.streaming import StreamingSensorPath
 
 
 @pytest.fixture(scope="module")
@@ -262,8 +262,8 @@ def test_a_swing_exactly_at_its_limit_is_allowed(robot, gait):
     """beta 0.8 at T 0.5 s swings (1 - 0.8) 0.5 = 0.09999999999999998 s in floating point: it is
     at the 0.1 s limit, not below it (it was refused with 'a swing of 0.1000 s, shorter than
     0.1000 s'); a swing really below the limit still is not."""
-    from scalf_energy_ros.model.feasibility import check_feasible
-    from scalf_energy_ros.model.limits import swing_time_ok
+    from scalf_energy_ros.model.prediction.feasibility import check_feasible
+    from scalf_energy_ros.model.equations.limits import swing_time_ok
     at = gait.replace(duty_cycle=0.8)
     assert (1 - 0.8) * 0.5 < 0.1 and swing_time_ok(robot, at)
     check_feasible(robot, at, "paper")
@@ -276,9 +276,9 @@ def test_an_infeasible_gait_set_is_integrated_once(robot, gait, monkeypatch):
     kinematic limit raises before anything is integrated."""
     import dataclasses
 
-    import scalf_energy_ros.model.energy as energy
+    import scalf_energy_ros.model.prediction.energy as energy
     from scalf_energy_ros.model.errors import GaitLimitError, UnreachableError
-    from scalf_energy_ros.model.feasibility import check_feasible
+    from scalf_energy_ros.model.prediction.feasibility import check_feasible
     integrated = []
     real = energy._integrate
 

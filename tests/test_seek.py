@@ -9,13 +9,13 @@ import sys
 import numpy as np
 import pytest
 
-from scalf_energy_ros.model.feasibility import check_feasible
+from scalf_energy_ros.model.prediction.feasibility import check_feasible
 from scalf_energy_ros.model.errors import InvalidParameterError
 from scalf_energy_ros.seek.evaluation import Cycle, Evaluation, EvaluationRule, judge
 from scalf_energy_ros.seek.seeker import EnergySeeker, SeekError
 from scalf_energy_ros.seek.space import SearchSpace, parse_params
 from scalf_energy_ros.studies.optimize import bounds_from_params
-from scalf_energy_ros.model.config import load_params
+from scalf_energy_ros.model.description.config import load_params
 
 pytest.importorskip("optuna")
 CLI = [sys.executable, "-m", "scalf_energy_ros.cli"]
@@ -157,7 +157,7 @@ def test_tune_on_the_twin_is_no_worse_than_where_it_started(tmp_path):
                                         "standing_height", "duty_cycle"}
     for name in ("trials.csv", "convergence.png", "measured_vs_predicted.png", "best_gait.yaml"):
         assert (tmp_path / name).stat().st_size > 0
-    from scalf_energy_ros.model.config import gait_from_params, load_params
+    from scalf_energy_ros.model.description.config import gait_from_params, load_params
     loaded = gait_from_params(load_params(tmp_path / "best_gait.yaml", "trajectory_publisher"))
     assert loaded.as_dict() == pytest.approx(result["best_gait"])
     assert not (tmp_path / "bags").exists()

@@ -4,7 +4,7 @@ candidate's cycles after its blend are measured; the robot is never left on an u
 a quiet monitor; a refused candidate is a failed trial."""
 import pytest
 
-from scalf_energy_ros.model.config import load_params
+from scalf_energy_ros.model.description.config import load_params
 from scalf_energy_ros.seek.evaluation import EvaluationRule
 from scalf_energy_ros.seek.loop import Estimate, SeekLoop, same_gait
 from scalf_energy_ros.seek.seeker import EnergySeeker

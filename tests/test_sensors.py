@@ -2,11 +2,11 @@
 import numpy as np
 import pytest
 
-from scalf_energy_ros.model.energy import predict_energy
-from scalf_energy_ros.model.sensors import (REJECT_NONFINITE, REJECT_RANGE, REJECT_TIME,
+from scalf_energy_ros.model.prediction.energy import predict_energy
+from scalf_energy_ros.model.sensing.sensors import (REJECT_NONFINITE, REJECT_RANGE, REJECT_TIME,
                                             SensorPathConfig, local_slope, process_batch,
                                             simulate_sensors)
-from scalf_energy_ros.model.streaming import StreamingSensorPath
+from scalf_energy_ros.model.sensing.streaming import StreamingSensorPath
 
 
 def model_energy(robot, g, cycles, support="paper"):
@@ -119,7 +119,7 @@ def test_backwards_time_rejected_not_integrated(robot, gait):
 @pytest.mark.parametrize("k, block", [(1, 333), (3, 50), (1, 100_000)])
 def test_block_path_equals_batch(robot, gait, k, block):
     """The bag analyser's block form gives the rows of the batch form, whatever the blocks."""
-    from scalf_energy_ros.model.sensors import BlockSensorPath
+    from scalf_energy_ros.model.sensing.sensors import BlockSensorPath
     rng = np.random.default_rng(3)
     t = np.cumsum(rng.uniform(1e-3, 3e-3, 2000))
     t[1000:] += 0.5

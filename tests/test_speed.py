@@ -4,7 +4,7 @@ import pytest
 
 from scalf_energy_ros.monitor.speed import GRID_STEP, StepLengthForSpeed
 from scalf_energy_ros.model.errors import ModelError
-from scalf_energy_ros.model.feasibility import check_feasible
+from scalf_energy_ros.model.prediction.feasibility import check_feasible
 
 
 @pytest.mark.slow

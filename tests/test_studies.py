@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from scalf_energy_ros.cli.main import main
-from scalf_energy_ros.model.config import load_params
-from scalf_energy_ros.model.energy import predict_energy
+from scalf_energy_ros.model.description.config import load_params
+from scalf_energy_ros.model.prediction.energy import predict_energy
 from scalf_energy_ros.model.errors import InvalidParameterError
 from scalf_energy_ros.studies.optimize import (bounds_from_params, energy_cost_of,
                                                optimize_gait, parse_bounds)

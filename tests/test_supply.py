@@ -9,10 +9,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import CONFIG
-from scalf_energy_ros.model.config import load_params, supply_from_params
+from scalf_energy_ros.model.description.config import load_params, supply_from_params
 from scalf_energy_ros.model.errors import InvalidParameterError
-from scalf_energy_ros.model.hydraulics import friction_force
-from scalf_energy_ros.model.supply import supply_chain
+from scalf_energy_ros.model.equations.hydraulics import friction_force
+from scalf_energy_ros.model.supply.chain import supply_chain
 
 BASE = supply_from_params(load_params(CONFIG))     # the config's supply (its values live there)
 P = replace(BASE, rod_diameter=(0.025, 0.025))     # the hand calculations' rod

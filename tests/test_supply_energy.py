@@ -13,10 +13,10 @@ import pytest
 from scalf_energy_ros.analysis.analyze import analyze_bag
 from scalf_energy_ros.monitor.monitor import EnergyMonitorCore, MonitorConfig
 from scalf_energy_ros.monitor.schedule import segment_from_message
-from scalf_energy_ros.model.config import load_params, robot_from_params
-from scalf_energy_ros.model.energy import predict_energy
+from scalf_energy_ros.model.description.config import load_params, robot_from_params
+from scalf_energy_ros.model.prediction.energy import predict_energy
 from scalf_energy_ros.model.errors import ConfigError, InvalidParameterError
-from scalf_energy_ros.model.params import Gait
+from scalf_energy_ros.model.description.params import Gait
 from scalf_energy_ros.physics.offline import run_twin
 from scalf_energy_ros.physics.params import physics_from_params
 from scalf_energy_ros.physics.recording import run_messages, write_run_bag
@@ -191,7 +191,7 @@ def _cli(*args):
 
 
 def test_bad_hydraulics_in_a_config_file_is_one_line_and_exit_2(tmp_path):
-    from scalf_energy_ros.model.config import default_config_path
+    from scalf_energy_ros.model.description.config import default_config_path
     src = default_config_path().read_text()
     bad = tmp_path / "bad.yaml"
     bad.write_text(src.replace("rod_diameter: [0.022, 0.022]", "rod_diameter: [0.045, 0.022]"))
@@ -231,7 +231,7 @@ def test_a_node_refuses_bad_hydraulics_at_start(tmp_path, node):
     checked) from the node's read-only parameters."""
     pytest.importorskip("rclpy")
     from ros_harness import next_domain, ros_env
-    from scalf_energy_ros.model.config import default_config_path
+    from scalf_energy_ros.model.description.config import default_config_path
     bad = tmp_path / "bad.yaml"
     bad.write_text(default_config_path().read_text().replace(
         "return_pressure: 500000.0", "return_pressure: 30000000.0"))

@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from scalf_energy_ros.model.params import Gait
-from scalf_energy_ros.model.trajectory import body_velocity, foot_motion, leg_phases
+from scalf_energy_ros.model.description.params import Gait
+from scalf_energy_ros.model.equations.trajectory import body_velocity, foot_motion, leg_phases
 
 
 def gaits():

@@ -20,9 +20,9 @@ from ..errors import ScalfError
 from ..monitor.monitor import EnergyAccumulator, EnergyMonitorCore, MonitorConfig
 from ..monitor.names import NameMap, NameTally, SampleError
 from ..monitor.schedule import segment_from_message
-from ..model.params import RobotParameters
-from ..model.sensors import BlockSensorPath
-from ..model.supply_path import SupplyIntegrator
+from ..model.description.params import RobotParameters
+from ..model.sensing.sensors import BlockSensorPath
+from ..model.sensing.supply_path import SupplyIntegrator
 from . import results
 from .supply_report import fill_supply
 from ..bag import cdr, reader

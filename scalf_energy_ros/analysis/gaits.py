@@ -10,9 +10,9 @@ from __future__ import annotations
 import math
 from typing import List
 
-from ..model.energy import predict_energy
+from ..model.prediction.energy import predict_energy
 from ..model.errors import ModelError
-from ..model.params import GAIT_PARAMETER_NAMES, RobotParameters
+from ..model.description.params import GAIT_PARAMETER_NAMES, RobotParameters
 
 
 def by_gait(robot: RobotParameters, acc) -> List[dict]:

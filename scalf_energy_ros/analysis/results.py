@@ -7,8 +7,8 @@ from __future__ import annotations
 import math
 from typing import Dict, List, Optional, Tuple
 
-from ..model.feasibility import judged
-from ..model.params import RobotParameters
+from ..model.prediction.feasibility import judged
+from ..model.description.params import RobotParameters
 from ..monitor.monitor import EnergyAccumulator
 from .supply_report import cycle_supply_keys
 

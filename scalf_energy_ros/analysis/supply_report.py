@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 
-from ..model.params import RobotParameters
+from ..model.description.params import RobotParameters
 
 NAN = float("nan")
 

@@ -77,7 +77,7 @@ def analyze_and_report(args):
     from ..fleet.inputs import InputError, expand
     from ..fleet.table import GROUP_KEYS, PathPattern
     from ..fleet.task import Window
-    from ..model.config import load_params, robot_from_params
+    from ..model.description.config import load_params, robot_from_params
     robot = robot_from_params(load_params(args.config))
     group_by = [k.strip() for k in (getattr(args, "group_by", None) or "robot,date").split(",")
                 if k.strip()]

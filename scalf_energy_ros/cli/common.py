@@ -9,11 +9,11 @@ import sys
 from typing import Optional, Tuple
 
 from ..errors import ScalfError
-from ..model.config import load_params, robot_from_params, gait_from_params, support_from_params
+from ..model.description.config import load_params, robot_from_params, gait_from_params, support_from_params
 from ..jsontext import dumps
-from ..model.params import SUPPORT_MODELS, Gait, RobotParameters, validate_gait
+from ..model.description.params import SUPPORT_MODELS, Gait, RobotParameters, validate_gait
 from ..model.ranges import RANGES
-from ..model.supply_params import SUPPLY_MODES
+from ..model.description.supply import SUPPLY_MODES
 
 EXIT_USAGE = 2
 

@@ -151,7 +151,7 @@ class DemoNodes:
     def __init__(self, args, domain: int, out: pathlib.Path, bag_dir: pathlib.Path) -> None:
         import rclpy
         from rclpy.parameter import Parameter
-        from ..model.config import load_params
+        from ..model.description.config import load_params
         from ..nodes.energy_monitor import EnergyMonitor
         from ..nodes.scalf_sim import ScalfSim
         from ..nodes.trajectory_publisher import TrajectoryPublisher

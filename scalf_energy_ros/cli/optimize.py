@@ -38,9 +38,9 @@ def register(sub) -> None:
 
 def run(args) -> int:
     """Optimise and print beside the paper's recommended gait."""
-    from ..model.config import load_params, robot_from_params, support_from_params
-    from ..model.energy import predict_energy
-    from ..model.params import Gait
+    from ..model.description.config import load_params, robot_from_params, support_from_params
+    from ..model.prediction.energy import predict_energy
+    from ..model.description.params import Gait
     from ..studies import paper_data
     from ..studies.optimize import bounds_from_params, optimize_gait, parse_bounds
     params = load_params(args.config)

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import argparse
 
-from ..model.energy import predict_energy
-from ..model.feasibility import check_feasible
+from ..model.prediction.energy import predict_energy
+from ..model.prediction.feasibility import check_feasible
 from .common import add_config_option, add_gait_options, add_supply_option, dump_json, integer, load
 
 

@@ -36,7 +36,7 @@ def register(sub) -> None:
 def run(args) -> int:
     """Simulate, record, analyse; 0 when the robot walked the whole duration, 1 when it fell
     (the report says when), 2 for invalid input."""
-    from ..model.feasibility import check_feasible
+    from ..model.prediction.feasibility import check_feasible
     robot, gait, support = load(args)
     check_feasible(robot, gait, support)
     physics, start, why = twin_setup(args)
@@ -87,7 +87,7 @@ def add_twin_options(p) -> None:
 def twin_setup(args):
     """(physics parameters, start stamp, None) from the options, or (None, None, why)."""
     from ..nodes.parameters import SCALF_PHYSICS_SIM, by_name
-    from ..model.config import load_params
+    from ..model.description.config import load_params
     from ..physics.params import physics_from_params
     physics = physics_from_params(load_params(args.config))
     if args.free_base:

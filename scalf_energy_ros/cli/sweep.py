@@ -61,8 +61,8 @@ def _grid(args):
 
 def run(args) -> int:
     """Sweep, print, plot."""
-    from ..model.params import GAIT_PARAMETER_NAMES
-    from ..model.energy import DEFAULT_SAMPLES_PER_CYCLE
+    from ..model.description.params import GAIT_PARAMETER_NAMES
+    from ..model.prediction.energy import DEFAULT_SAMPLES_PER_CYCLE
     from ..studies.sweep import sweep
     for _, dest, _ in GAIT_OPTIONS:
         setattr(args, dest, None)

@@ -64,7 +64,7 @@ def register(sub) -> None:
 
 def run(args) -> int:
     """Search, write the results, print the best gait."""
-    from ..model.config import gait_from_params, load_params, robot_from_params
+    from ..model.description.config import gait_from_params, load_params, robot_from_params
     from ..physics.params import physics_from_params
     from ..seek import report
     from ..seek.evaluation import EvaluationRule

@@ -16,7 +16,7 @@ def register(sub) -> None:
 
 def run(args) -> int:
     """Build and print."""
-    from ..model.config import load_params, robot_from_params
+    from ..model.description.config import load_params, robot_from_params
     from ..physics.params import physics_from_params
     from ..physics.urdf import build_urdf
     params = load_params(args.config)

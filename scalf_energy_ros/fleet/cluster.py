@@ -13,7 +13,7 @@ import time
 from typing import Callable, List, Optional
 
 from ..errors import ScalfError
-from ..model.params import RobotParameters
+from ..model.description.params import RobotParameters
 from .inputs import BagRef
 from .task import Outcome, Window, analyze_one
 

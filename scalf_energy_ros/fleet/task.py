@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 from typing import Callable, List, Optional, Tuple
 
 from ..analysis.analyze import BagResult
-from ..model.params import RobotParameters
+from ..model.description.params import RobotParameters
 from .inputs import BagRef
 
 

@@ -5,11 +5,11 @@ Modules follow the paper: ``kinematics`` (Eq. 1-4), ``dynamics`` (Eq. 5-16), ``f
 (the two support models), ``robot_model`` (the forward path), ``energy`` (Eq. 34, 37),
 ``feasibility`` and ``sensors`` (the sensor path from cylinder samples to energy).
 """
-from .config import load_config, load_params, robot_from_params, gait_from_params
-from .energy import EnergyPrediction, predict_energy
+from .description.config import load_config, load_params, robot_from_params, gait_from_params
+from .prediction.energy import EnergyPrediction, predict_energy
 from .errors import (ConfigError, InvalidParameterError, ModelError, StrokeLimitError,
                      UnreachableError)
-from .params import (GAIT_PARAMETER_NAMES, SUPPORT_MODELS, Gait, RobotParameters,
+from .description.params import (GAIT_PARAMETER_NAMES, SUPPORT_MODELS, Gait, RobotParameters,
                      validate_gait, validate_support_model)
 
 __all__ = [

@@ -70,7 +70,7 @@ RANGES: Dict[str, Range] = {r.name: r for r in (
     Range("step_height", float, "m", 0.0, 0.4, "H, step height"),
     Range("standing_height", float, "m", 0.2, 0.95, "H0, standing height"),
     Range("duty_cycle", float, "", 0.01, 0.99, "β, duty cycle"),
-    # the sensor path (model/rules.py)
+    # the sensor path (model/sensing/rules.py)
     Range("max_gap", float, "s", 1e-4, 10.0,
           "a longer step between samples is a gap, never integrated"),
     Range("max_future", float, "s", 1e-3, 60.0,

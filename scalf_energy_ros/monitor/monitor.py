@@ -23,15 +23,15 @@ from typing import Deque, Dict, List, Optional, Tuple
 
 import numpy as np
 
-from ..model.feasibility import judged
+from ..model.prediction.feasibility import judged
 from ..model.errors import ModelError
 from .cycles import CycleRecord, CycleTracker
 from .odometry import OdometryTrack
-from ..model.integration import trapezoid_step
-from ..model.rules import SensorPathConfig
-from ..model.streaming import EmittedSample, StreamingSensorPath
-from ..model.supply_path import ACTUATOR_CHANNELS, PUMP_CHANNELS, SupplyIntegrator, SupplySteps
-from ..model.params import RobotParameters
+from ..model.sensing.integration import trapezoid_step
+from ..model.sensing.rules import SensorPathConfig
+from ..model.sensing.streaming import EmittedSample, StreamingSensorPath
+from ..model.sensing.supply_path import ACTUATOR_CHANNELS, PUMP_CHANNELS, SupplyIntegrator, SupplySteps
+from ..model.description.params import RobotParameters
 from .names import NameMap, NameTally, SampleError
 from .schedule import GaitSchedule, GaitSegment
 
@@ -79,7 +79,7 @@ class EnergyAccumulator:
         self.distance_done = 0.0                     # m over closed runs
         self.first_time: Optional[float] = None
         self.last_row: Optional[EmittedSample] = None
-        # the supply side (model/supply_path.py) over the same steps, J since start
+        # the supply side (model/sensing/supply_path.py) over the same steps, J since start
         self.supply = {ch: np.zeros((n, 2)) for ch in ACTUATOR_CHANNELS}
         self.pump = {ch: 0.0 for ch in PUMP_CHANNELS}
         self.supply_samples = 0                      # rows with a supply side

@@ -14,11 +14,11 @@ from typing import List, Optional
 
 import numpy as np
 
-from ..model.feasibility import judged
-from ..model.params import Gait, RobotParameters, validate_gait, validate_support_model
-from ..model.robot_model import RobotState, leg_state, support_state
-from ..model.support import distance_per_cycle
-from ..model.trajectory import FootMotion
+from ..model.prediction.feasibility import judged
+from ..model.description.params import Gait, RobotParameters, validate_gait, validate_support_model
+from ..model.prediction.robot_model import RobotState, leg_state, support_state
+from ..model.equations.support import distance_per_cycle
+from ..model.equations.trajectory import FootMotion
 
 
 @dataclass(frozen=True)

@@ -13,9 +13,9 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from ..model.energy import predict_energy
-from ..model.params import Gait, RobotParameters
-from ..model.support import distance_per_cycle
+from ..model.prediction.energy import predict_energy
+from ..model.description.params import Gait, RobotParameters
+from ..model.equations.support import distance_per_cycle
 
 GRID_STEP = 0.005   # m
 

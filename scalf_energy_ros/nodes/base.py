@@ -9,7 +9,7 @@ from typing import Callable, Dict, Optional, Sequence
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 
-from ..model.params import RobotParameters
+from ..model.description.params import RobotParameters
 from .declare import (config_defaults, declare_robot_parameters, declare_schema, result,
                       schema_check)
 from .parameters import Param

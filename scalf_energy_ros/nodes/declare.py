@@ -9,8 +9,8 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from ..model.config import load_params, robot_from_params
-from ..model.params import RobotParameters
+from ..model.description.config import load_params, robot_from_params
+from ..model.description.params import RobotParameters
 from .parameters import Param, ParameterError, by_name
 
 

@@ -22,7 +22,7 @@ from ..monitor.fields import NAMES as FIELD_NAMES
 from ..monitor.monitor import EnergyMonitorCore, MonitorConfig
 from ..monitor.names import SampleError
 from ..monitor.wire import CylinderStateReader
-from ..model.rules import SensorPathConfig
+from ..model.sensing.rules import SensorPathConfig
 from .parameters import ENERGY_MONITOR
 from .qos import qos_for
 from .base import ScalfNode

@@ -18,7 +18,7 @@ from scalf_energy_msgs.msg import EnergyEstimate, GaitParameters, OptimizerState
 
 from .. import topics
 from .parameters import ENERGY_OPTIMIZER
-from ..model.params import GAIT_PARAMETER_NAMES, Gait
+from ..model.description.params import GAIT_PARAMETER_NAMES, Gait
 from ..seek.evaluation import EvaluationRule
 from ..seek.loop import DONE, PAUSED, Estimate, SeekLoop, same_gait
 from ..seek.seeker import EnergySeeker, SeekError

@@ -17,9 +17,9 @@ from dataclasses import dataclass
 from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
 
 from ..errors import ScalfError
-from ..model.params import SUPPORT_MODELS
+from ..model.description.params import SUPPORT_MODELS
 from ..model.ranges import RANGES, Range
-from ..model.rules import SensorPathConfig
+from ..model.sensing.rules import SensorPathConfig
 from ..seek.evaluation import EvaluationRule
 from ..seek.seeker import DEFAULT_BUDGET
 from ..seek.space import DEFAULT_PARAMS

@@ -38,7 +38,7 @@ from .parameters import SCALF_PHYSICS_SIM
 from ..physics.controller import JointCommand
 from ..physics.params import physics_from_params
 from ..physics.params import ticks_per
-from ..model.sensors import add_sensor_noise
+from ..model.sensing.sensors import add_sensor_noise
 from ..physics.twin import Twin, command_problem, in_contact
 from ..physics.urdf import build_urdf
 from .base import ScalfNode
@@ -113,7 +113,7 @@ class PhysicsSim(ScalfNode):
     def _stand(self, params, h0: float) -> None:
         """Stand on the gait's first pose: the default gait at t = 0 (as the publisher starts)."""
         from ..monitor.schedule import GaitSchedule
-        from ..model.config import gait_from_params, support_from_params
+        from ..model.description.config import gait_from_params, support_from_params
         gait = gait_from_params(params).replace(standing_height=h0)
         state = GaitSchedule(self.robot, gait, support_from_params(params), 0.0).state_at(
             np.array([0.0]))

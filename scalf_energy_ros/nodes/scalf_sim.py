@@ -17,7 +17,7 @@ from .. import topics
 from ..errors import ScalfError
 from ..monitor.schedule import GaitSchedule
 from .parameters import SCALF_SIM
-from ..model.sensors import add_sensor_noise
+from ..model.sensing.sensors import add_sensor_noise
 from .base import ScalfNode
 from .process import spin_nodes
 from .stamps import now_sec, to_stamp

@@ -20,8 +20,8 @@ from .. import topics
 from ..monitor.schedule import GaitSchedule
 from ..monitor.speed import StepLengthForSpeed
 from ..model.errors import ModelError
-from ..model.feasibility import check_feasible
-from ..model.params import GAIT_PARAMETER_NAMES, Gait
+from ..model.prediction.feasibility import check_feasible
+from ..model.description.params import GAIT_PARAMETER_NAMES, Gait
 from .parameters import TRAJECTORY_PUBLISHER, by_name
 from .base import ScalfNode
 from .declare import result

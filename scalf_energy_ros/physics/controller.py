@@ -15,7 +15,7 @@ from typing import Deque, NamedTuple, Optional
 
 import numpy as np
 
-from ..model.params import RobotParameters
+from ..model.description.params import RobotParameters
 from .params import PhysicsParameters
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import pathlib
 from typing import Callable, Optional, Tuple
 
-from ..model.params import Gait, RobotParameters
+from ..model.description.params import Gait, RobotParameters
 from .offline import TwinRun, run_twin
 from .params import PhysicsParameters
 from .recording import write_run_bag

@@ -25,7 +25,7 @@ from typing import Tuple
 
 import numpy as np
 
-from ..model.params import LegKind, RobotParameters
+from ..model.description.params import LegKind, RobotParameters
 from .params import PhysicsParameters
 
 # Direction of angle phi in the sagittal plane: R_y(phi) (0, 0, -1) = (-sin phi, 0, -cos phi).

@@ -14,9 +14,9 @@ from typing import Callable, Optional
 import numpy as np
 
 from ..monitor.schedule import GaitSchedule
-from ..model.params import Gait, RobotParameters
+from ..model.description.params import Gait, RobotParameters
 from .controller import JointCommand
-from ..model.sensors import add_sensor_noise
+from ..model.sensing.sensors import add_sensor_noise
 from .params import PhysicsParameters, ticks_per
 from .twin import Twin
 

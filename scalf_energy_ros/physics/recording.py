@@ -21,7 +21,7 @@ from ..bag.typestore import (CYLINDER_STATE, FOOT_CONTACTS, GAIT_PARAMETERS, JOI
 from ..bag.cdr_encode import TemplateEncoder
 from ..bag.writer import DurableBagWriter
 from ..monitor.schedule import GaitSegment
-from ..model.params import RobotParameters
+from ..model.description.params import RobotParameters
 from .offline import TwinRun
 from .twin import in_contact
 

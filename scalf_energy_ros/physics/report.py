@@ -12,9 +12,9 @@ from typing import Optional
 import numpy as np
 
 from ..analysis.analyze import analyze_bag
-from ..model.energy import joint_power
-from ..model.params import RobotParameters
-from ..model.sensors import process_batch
+from ..model.prediction.energy import joint_power
+from ..model.description.params import RobotParameters
+from ..model.sensing.sensors import process_batch
 from ..monitor.schedule import GaitSchedule
 from .offline import TwinRun
 from .twin import roll_pitch

@@ -15,8 +15,8 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
-from ..model import legs
-from ..model.params import RobotParameters
+from ..model.equations import legs
+from ..model.description.params import RobotParameters
 from .controller import JointCommand, JointController, SetpointBuffer, finite_command
 from .mjcf import build_mjcf
 from .params import PhysicsParameters

@@ -23,7 +23,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from ..model.params import RobotParameters
+from ..model.description.params import RobotParameters
 from .mjcf import com_offset, direction, leg_side, mount_directions, trunk_inertia
 from .params import PhysicsParameters
 
@@ -71,7 +71,7 @@ def _joint(robot_el, name: str, kind: str, parent: str, child: str, xyz, limit=N
 def joint_effort_limits(robot: RobotParameters) -> np.ndarray:
     """(n_legs, 2) the largest |torque| each joint's cylinder can give: the larger of the supply's
     push and pull limits times the largest moment arm over the stroke (Eq. 44), N m."""
-    from ..model import legs
+    from ..model.equations import legs
     return legs.largest_moment_arm(robot) * np.maximum(robot.push_force_limit,
                                                        robot.pull_force_limit)
 

@@ -22,7 +22,7 @@ def plot_bag(result, robot, out: pathlib.Path, stem: str, seconds: float = 2.0) 
         model = None
         if acc is not None and acc.schedule is not None:
             state = acc.schedule.state_at(t)
-            from ..model.energy import joint_power
+            from ..model.prediction.energy import joint_power
             mech, fric = joint_power(robot, state)
             model = (state.theta[:, rf], state.torque[:, rf], (mech + fric)[:, rf].sum(-1))
         rel = t - t[0]

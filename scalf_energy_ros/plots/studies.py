@@ -68,7 +68,7 @@ def plot_sweep_2d(sweep, path: pathlib.Path, title: str = "") -> None:
 
 def plot_foot_trajectory(robot, gait, path: pathlib.Path) -> None:
     """Fig. 8: x(t), z(t) and the path in the hip frame for one cycle."""
-    from ..model.trajectory import foot_motion
+    from ..model.equations.trajectory import foot_motion
     phase = np.linspace(0.0, 1.0, 801)
     m = foot_motion(gait, phase)
     t = phase * gait.gait_cycle

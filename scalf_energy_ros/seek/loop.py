@@ -20,7 +20,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable, List, Optional
 
-from ..model.params import GAIT_PARAMETER_NAMES, Gait
+from ..model.description.params import GAIT_PARAMETER_NAMES, Gait
 from .evaluation import Cycle, EvaluationRule, judge
 from .seeker import EnergySeeker, SeekError, Trial
 

@@ -9,7 +9,7 @@ from typing import List, Optional
 import yaml
 
 from ..jsontext import dumps
-from ..model.params import GAIT_PARAMETER_NAMES
+from ..model.description.params import GAIT_PARAMETER_NAMES
 from .seeker import EnergySeeker
 
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Sequence, Tuple
 
 from ..errors import ScalfError
-from ..model.params import Gait
+from ..model.description.params import Gait
 from .evaluation import Evaluation
 from .space import SearchSpace, nearest_ratio
 

@@ -15,10 +15,10 @@ from typing import Dict, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
-from ..model import support
+from ..model.equations import support
 from ..model.errors import InvalidParameterError, ModelError
-from ..model.feasibility import check_feasible
-from ..model.params import Gait, RobotParameters
+from ..model.prediction.feasibility import check_feasible
+from ..model.description.params import Gait, RobotParameters
 
 SEARCHABLE = ("gait_cycle", "duty_cycle", "step_height", "standing_height")
 ALIASES = {"T": "gait_cycle", "beta": "duty_cycle", "H": "step_height", "H0": "standing_height"}

@@ -11,7 +11,7 @@ import pathlib
 import shutil
 from typing import Optional
 
-from ..model.params import RobotParameters
+from ..model.description.params import RobotParameters
 from ..physics.params import PhysicsParameters
 from .evaluation import Cycle, Evaluation, EvaluationRule, judge
 from .seeker import Trial

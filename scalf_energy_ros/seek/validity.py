@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import List
 
-from ..model.params import Gait
+from ..model.description.params import Gait
 
 BETA_TOLERANCE = 0.02        # |beta - 0.5| within this is the two-feet trot the model describes
 SWING_OVER_STANCE = 2.0      # a swing this many times longer than the stance

@@ -14,11 +14,11 @@ from typing import Dict, Mapping, Tuple
 import numpy as np
 from scipy.optimize import differential_evolution
 
-from ..model import support
-from ..model.energy import predict_energy
+from ..model.equations import support
+from ..model.prediction.energy import predict_energy
 from ..model.errors import ConfigError, InvalidParameterError
 from ..model.ranges import RANGES
-from ..model.params import GAIT_PARAMETER_NAMES, Gait, RobotParameters, validate_support_model
+from ..model.description.params import GAIT_PARAMETER_NAMES, Gait, RobotParameters, validate_support_model
 
 SEARCHED = ("gait_cycle", "step_height", "standing_height", "duty_cycle")
 PENALTY = 1e7

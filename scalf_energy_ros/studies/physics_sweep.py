@@ -10,7 +10,7 @@ from typing import Callable, Dict, List, Optional, Sequence
 import numpy as np
 
 from ..model.errors import InvalidParameterError
-from ..model.params import Gait, RobotParameters
+from ..model.description.params import Gait, RobotParameters
 from .sweep import Sweep, sweep
 
 MAX_GAITS = 100          # each gait is a simulation of its own (~1 s of wall time per 10 s)

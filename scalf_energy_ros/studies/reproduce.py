@@ -6,9 +6,9 @@ from typing import List, Optional
 
 import numpy as np
 
-from ..model.energy import predict_energy
-from ..model.params import Gait, RobotParameters
-from ..model.sensors import process_batch, simulate_sensors
+from ..model.prediction.energy import predict_energy
+from ..model.description.params import Gait, RobotParameters
+from ..model.sensing.sensors import process_batch, simulate_sensors
 from . import paper_data
 
 REPRODUCE_SAMPLES = 4000

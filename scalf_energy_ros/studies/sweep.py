@@ -6,9 +6,9 @@ from typing import Dict, List, Sequence
 
 import numpy as np
 
-from ..model.energy import EnergyPrediction, predict_energy
+from ..model.prediction.energy import EnergyPrediction, predict_energy
 from ..model.errors import InvalidParameterError
-from ..model.params import GAIT_PARAMETER_NAMES, Gait, RobotParameters
+from ..model.description.params import GAIT_PARAMETER_NAMES, Gait, RobotParameters
 
 
 @dataclass

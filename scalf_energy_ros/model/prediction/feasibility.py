@@ -17,8 +17,8 @@ import functools
 from typing import Optional
 
 from .energy import EnergyPrediction, predict_valid
-from .errors import ModelError
-from .params import Gait, RobotParameters, validate_gait, validate_support_model
+from ..errors import ModelError
+from ..description.params import Gait, RobotParameters, validate_gait, validate_support_model
 
 
 def check_feasible(robot: RobotParameters, gait: Gait, support_model: str = "paper", *,

@@ -16,10 +16,10 @@ from typing import List, Optional, Sequence
 
 import numpy as np
 
-from . import kernels
-from .errors import InvalidParameterError
+from .. import kernels
+from ..errors import InvalidParameterError
 from .integration import trapezoid_step
-from .params import RobotParameters
+from ..description.params import RobotParameters
 from .rules import SampleRules, SensorPathConfig
 from .sensors import slope_coefficients_row
 

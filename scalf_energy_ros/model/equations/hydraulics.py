@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import StrokeLimitError
-from .params import ActuatorGeometry, FrictionParameters
+from ..errors import StrokeLimitError
+from ..description.params import ActuatorGeometry, FrictionParameters
 
 # Eq. 36 / 42: the triangle angle alpha_i between a_i and b_i is
 #   alpha_1 = pi/2 - theta1 - (e1 + e2),  alpha_2 = pi - theta2 - (e3 - e4)

@@ -17,11 +17,11 @@ from typing import Dict, Optional
 
 import numpy as np
 
-from .hydraulics import friction_force
+from ..equations.hydraulics import friction_force
 from .integration import trapezoid
-from .params import RobotParameters
-from .supply_params import SupplyParameters
-from .supply import supply_chain
+from ..description.params import RobotParameters
+from ..description.supply import SupplyParameters
+from ..supply.chain import supply_chain
 
 # per actuator (n, n_legs, 2) and per sample (n,) powers, integrated as energies
 # (load = load_positive - braking: the work done on the load, and the work the load did on a

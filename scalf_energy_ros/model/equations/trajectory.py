@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .params import Gait
+from ..description.params import Gait
 
 
 @dataclass(frozen=True)

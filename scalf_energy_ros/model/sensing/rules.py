@@ -33,9 +33,9 @@ from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
-from .errors import InvalidParameterError
-from .params import RobotParameters
-from .ranges import RANGES
+from ..errors import InvalidParameterError
+from ..description.params import RobotParameters
+from ..ranges import RANGES
 
 REJECT_NONFINITE = "non-finite value"
 REJECT_RANGE = "cylinder length out of range"
@@ -191,7 +191,7 @@ class SampleRules:
                  ) -> None:
         self.robot = robot
         self.config = config
-        from . import legs
+        from ..equations import legs
         n_legs = len(robot.leg_names)
         self.shape = (n_legs, 2)
         # per actuator (n_legs, 2): each leg's cylinders by its kind

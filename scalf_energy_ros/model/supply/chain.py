@@ -48,8 +48,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InvalidParameterError
-from .supply_params import SupplyParameters
+from ..errors import InvalidParameterError
+from ..description.supply import SupplyParameters
 
 @dataclass
 class SupplyChain:

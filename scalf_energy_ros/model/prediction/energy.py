@@ -16,13 +16,13 @@ from typing import Dict, Optional
 
 import numpy as np
 
-from . import hydraulics
-from .params import Gait, RobotParameters, validate_gait, validate_support_model
+from ..equations import hydraulics
+from ..description.params import Gait, RobotParameters, validate_gait, validate_support_model
 from .robot_model import RobotState, robot_state
-from .limits import FORCE, feasibility, force_within_limits, limit_error
-from .support import distance_per_cycle, equivalent_legs
-from .supply_params import SupplyParameters
-from .supply_energy import SupplyPrediction, cycle_supply
+from ..equations.limits import FORCE, feasibility, force_within_limits, limit_error
+from ..equations.support import distance_per_cycle, equivalent_legs
+from ..description.supply import SupplyParameters
+from ..supply.energy import SupplyPrediction, cycle_supply
 
 DEFAULT_SAMPLES_PER_CYCLE = 2000
 
@@ -182,7 +182,7 @@ def predict_valid(robot: RobotParameters, gait: Gait, support_model: str, *,
         raise TypeError("supply is true or false: the pump is the robot's (robot.hydraulics)")
     hydraulics = robot.hydraulics if supply else None
     if samples_per_cycle < 8:
-        from .errors import InvalidParameterError
+        from ..errors import InvalidParameterError
         raise InvalidParameterError("samples_per_cycle", samples_per_cycle, "must be >= 8")
     gait = gait.arrays()
     feasible, reason = feasibility(robot, gait, rate=rate)

@@ -8,7 +8,7 @@ from typing import Tuple
 
 import numpy as np
 
-from .errors import InvalidParameterError
+from ..errors import InvalidParameterError
 
 SUPPLY_MODES = ("pressure_compensated", "fixed_displacement", "load_sensing")
 

@@ -8,8 +8,8 @@ from typing import Tuple
 
 import numpy as np
 
-from .errors import UnreachableError
-from .params import LegParameters
+from ..errors import UnreachableError
+from ..description.params import LegParameters
 
 
 def forward_kinematics(leg: LegParameters, theta1, theta2) -> Tuple[np.ndarray, np.ndarray]:

@@ -13,7 +13,7 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from . import hydraulics
-from .params import LegKind, RobotParameters
+from ..description.params import LegKind, RobotParameters
 
 
 def by_kind(robot: RobotParameters, fn: Callable[..., np.ndarray], arrays: Sequence,

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .kinematics import matTvec, matvec
-from .params import LegParameters
+from ..description.params import LegParameters
 
 
 def inertia_matrix(leg: LegParameters, theta) -> np.ndarray:

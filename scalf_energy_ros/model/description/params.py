@@ -13,10 +13,10 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from . import kernels
-from .errors import ConfigError, InvalidParameterError
-from .ranges import GAIT_RANGES
-from .supply_params import SupplyParameters
+from .. import kernels
+from ..errors import ConfigError, InvalidParameterError
+from ..ranges import GAIT_RANGES
+from .supply import SupplyParameters
 
 SUPPORT_MODELS = ("paper", "physical")
 GAIT_PARAMETER_NAMES = ("step_length", "gait_cycle", "step_height", "standing_height",

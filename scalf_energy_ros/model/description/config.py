@@ -15,8 +15,8 @@ from typing import Any, Dict, Mapping, Optional
 
 import yaml
 
-from .errors import ConfigError, InvalidParameterError
-from .supply_params import SupplyParameters
+from ..errors import ConfigError, InvalidParameterError
+from .supply import SupplyParameters
 from .params import (KNEES, ActuatorGeometry, FrictionParameters, Gait, LegParameters,
                      MotionLimits, RobotParameters, degrees_or_radians, trot_pairs, validate_gait,
                      validate_support_model)

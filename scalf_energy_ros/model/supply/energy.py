@@ -13,10 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .hydraulics import friction_force
-from .params import RobotParameters
-from .supply_params import SupplyParameters
-from .supply import supply_chain
+from ..equations.hydraulics import friction_force
+from ..description.params import RobotParameters
+from ..description.supply import SupplyParameters
+from .chain import supply_chain
 
 
 @dataclass(frozen=True)

@@ -21,8 +21,8 @@ from typing import Optional
 import numpy as np
 
 from . import hydraulics, kinematics, legs
-from .errors import GaitLimitError, StrokeLimitError, UnreachableError
-from .params import Gait, RobotParameters
+from ..errors import GaitLimitError, StrokeLimitError, UnreachableError
+from ..description.params import Gait, RobotParameters
 from .trajectory import foot_motion
 
 FEASIBILITY_SAMPLES = 400

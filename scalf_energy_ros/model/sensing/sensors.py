@@ -23,9 +23,9 @@ from typing import Optional
 
 import numpy as np
 
-from . import hydraulics, legs
+from ..equations import hydraulics, legs
 from .integration import trapezoid
-from .params import RobotParameters
+from ..description.params import RobotParameters
 from .rules import (REJECT_NONFINITE, REJECT_RANGE, REJECT_TIME,  # noqa: F401 (re-exported)
                     SampleRules, SensorClock, SensorPathConfig, count_reasons)
 
@@ -259,7 +259,7 @@ def simulate_sensors(robot: RobotParameters, gait, t, support_model: str = "pape
     Returns:
         ``(length, force, state)`` with arrays of shape (N, n_legs, 2).
     """
-    from .robot_model import robot_state  # local: keep the sensor path import-light
+    from ..prediction.robot_model import robot_state  # local: keep the sensor path import-light
     t = np.asarray(t, dtype=float)
     state = robot_state(robot, gait, t / float(gait.gait_cycle), support_model)
     length = state.cylinder_length.copy()

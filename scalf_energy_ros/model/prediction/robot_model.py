@@ -10,11 +10,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import dynamics, hydraulics, kinematics, legs
-from .errors import UnreachableError
-from .params import Gait, RobotParameters, validate_gait, validate_support_model
-from .support import foot_forces
-from .trajectory import FootMotion, foot_motion, leg_phases
+from ..equations import dynamics, hydraulics, kinematics, legs
+from ..errors import UnreachableError
+from ..description.params import Gait, RobotParameters, validate_gait, validate_support_model
+from ..equations.support import foot_forces
+from ..equations.trajectory import FootMotion, foot_motion, leg_phases
 
 
 @dataclass(frozen=True)

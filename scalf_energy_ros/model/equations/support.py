@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from .forces import body_wrench, minimum_norm_forces, two_leg_forces
-from .params import Gait, RobotParameters, trot_pairs, validate_support_model
+from ..description.params import Gait, RobotParameters, trot_pairs, validate_support_model
 
 
 def load_factor(support_model: str, duty_cycle) -> np.ndarray:
