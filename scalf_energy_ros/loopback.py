@@ -14,6 +14,8 @@ import os
 import pathlib
 from typing import Dict, MutableMapping, Optional
 
+from .shipped import shipped
+
 PROFILE_NAME = "fastdds_loopback.xml"
 PROFILE_ENV = "FASTRTPS_DEFAULT_PROFILES_FILE"   # the name Fast DDS 2.14 (Jazzy) reads
 
@@ -25,9 +27,9 @@ def profile_path() -> Optional[pathlib.Path]:
         here = default_config_path().parent / PROFILE_NAME
     except Exception:  # noqa: BLE001 - no config found: try the repository copy
         here = None
-    for path in (here, pathlib.Path(__file__).resolve().parents[1] / "config" / PROFILE_NAME):
-        if path is not None and path.is_file():
-            return path
+    if here is not None and here.is_file():      # beside the config in use
+        return here
+    return shipped("config", PROFILE_NAME)
     return None
 
 

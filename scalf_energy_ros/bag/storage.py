@@ -7,6 +7,7 @@ from typing import Callable, Iterator, Optional
 
 from .batch import RawBatch
 
+STORAGES = ("mcap", "sqlite3")                     # rosbag2's storage plugins read and written
 Wanted = Optional[Callable[[str, str], bool]]      # (topic, msgtype) -> read it?
 Progress = Optional[Callable[[int], None]]         # told the bytes read so far
 

@@ -3,11 +3,11 @@ from __future__ import annotations
 
 import functools
 import pathlib
-import sys
 
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 
 from .. import topics
+from ..shipped import candidates, shipped
 
 PACKAGE_MSGS = "scalf_energy_msgs"
 # the types of the package's topics, from the one table (topics.TABLE)
@@ -22,19 +22,12 @@ FOOT_CONTACTS = topics.TABLE[topics.FOOT_CONTACTS].type
 
 def msg_dir() -> pathlib.Path:
     """Where the .msg files are: the install's share/ or the repository's msg_defs/msg."""
-    candidates = [pathlib.Path(sys.prefix, "share", "scalf_energy_ros", "msg_defs", "msg"),
-                  pathlib.Path(__file__).resolve().parents[2] / "msg_defs" / "msg"]
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        candidates.insert(0, pathlib.Path(get_package_share_directory("scalf_energy_ros"),
-                                          "msg_defs", "msg"))
-    except Exception:  # noqa: BLE001 - no ament index: use the other places
-        pass
-    for path in candidates:
-        if (path / "CylinderState.msg").is_file():
-            return path
-    raise FileNotFoundError("scalf_energy_msgs .msg files not found in "
-                            + ", ".join(str(c) for c in candidates))
+    found = shipped("msg_defs", "msg", "CylinderState.msg")
+    if found is None:
+        raise FileNotFoundError("scalf_energy_msgs .msg files not found in "
+                                + ", ".join(str(c.parent) for c in
+                                            candidates("msg_defs", "msg", "CylinderState.msg")))
+    return found.parent
 
 
 @functools.lru_cache(maxsize=1)

@@ -23,9 +23,9 @@ import yaml
 from ..model.errors import InvalidParameterError
 from ..model.ranges import RANGES
 from . import qos as Q
+from .storage import STORAGES
 from .typestore import typestore
 
-STORAGES = ("mcap", "sqlite3")
 DISTRO = "jazzy"
 CHUNK_BYTES = 1 << 20     # rosbag2's MCAP default chunk size is about this
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 import os
 import pathlib
 
+from ..bag.storage import STORAGES
 from ..model.ranges import RANGES
 from .common import ruled, seconds
 
@@ -19,7 +20,7 @@ def register(sub) -> None:
                    help="topics (default: the package's; give none for every known type)")
     p.add_argument("--duration", type=seconds(0.0, 1e7, open_low=True), default=None,
                    metavar="S", help="seconds to record, > 0 (default: until Ctrl-C or SIGTERM)")
-    p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap",
+    p.add_argument("--storage", choices=STORAGES, default="mcap",
                    help="storage plugin (default mcap)")
     p.add_argument("--flush-interval", type=ruled("flush_interval"), default=0.5,
                    metavar="S",

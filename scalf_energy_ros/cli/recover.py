@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import pathlib
 
+from ..bag.storage import STORAGES
 from .common import fail
 
 
@@ -14,7 +15,7 @@ def register(sub) -> None:
                                    "mid-chunk, uncommitted sqlite3) and write a new bag.")
     p.add_argument("bag", metavar="BAG", help="the damaged bag (directory or file)")
     p.add_argument("--out", required=True, metavar="DIR", help="new bag directory")
-    p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap",
+    p.add_argument("--storage", choices=STORAGES, default="mcap",
                    help="storage of the recovered bag (default mcap)")
     p.set_defaults(func=run)
 

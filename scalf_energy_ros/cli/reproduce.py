@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import pathlib
 
+from ..studies.paper_data import FIGURE_SWEEPS
 from ..studies.reproduce import reproduce, table_error_summary
 from .common import add_config_option, add_out_option, dump_json, load, output_directory
 
@@ -31,13 +32,6 @@ def _table(rows) -> str:
     return "\n".join(lines)
 
 
-FIGURE_SWEEPS = (  # (figure, parameter, values) of Sec. 5.2
-    ("Fig. 13", "step_length", (0.15, 0.20, 0.25, 0.30, 0.35, 0.40, 0.45, 0.50)),
-    ("Fig. 14", "step_height", (0.04, 0.08, 0.12, 0.16, 0.20)),
-    ("Fig. 15", "standing_height", (0.50, 0.55, 0.60, 0.65, 0.70)),
-    ("Fig. 16", "gait_cycle", (0.5, 0.6, 0.7, 0.8, 0.9, 1.0)),
-    ("Fig. 17", "duty_cycle", (0.2, 0.3, 0.4, 0.5, 0.6, 0.7)),
-)
 
 
 def render_study_figures(robot, gait, out: pathlib.Path) -> dict:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 import time
 
+from ..bag.storage import STORAGES
 from .common import (add_config_option, add_gait_options, add_out_option, add_supply_option,
                      dump_json, fail, integer, json_text, load, maybe, number, output_directory,
                      seconds)
@@ -27,7 +28,7 @@ def register(sub) -> None:
     add_out_option(p, "directory for the bag, simulate.json and simulate_power.png",
                    required=True)
     add_twin_options(p)
-    p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap",
+    p.add_argument("--storage", choices=STORAGES, default="mcap",
                    help="storage of the bag (default mcap)")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=run)

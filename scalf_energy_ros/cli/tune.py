@@ -10,6 +10,7 @@ import sys
 import time
 
 from ..errors import ScalfError
+from ..model.description.params import SUPPORT_MODELS
 from ..seek.evaluation import EvaluationRule
 from ..seek.seeker import DEFAULT_BUDGET
 from ..seek.space import DEFAULT_PARAMS
@@ -41,7 +42,7 @@ def register(sub) -> None:
                         "others stay at the configured gait)")
     p.add_argument("--seed", type=integer(0, 2 ** 31 - 1), default=1,
                    help="seed of the search (default 1)")
-    p.add_argument("--support", choices=("paper", "physical"), default="physical",
+    p.add_argument("--support", choices=SUPPORT_MODELS, default="physical",
                    help="the velocity law that turns the speed into S (default physical, "
                         "S/(beta T): the twin's stance feet move at it)")
     p.add_argument("--settle-cycles", type=integer(0, 100), default=_RULE.settle_cycles,

@@ -13,11 +13,12 @@ import re
 from typing import Dict, List, Optional
 
 from ..analysis.report import summary_row
+from ..model.description.params import GAIT_PARAMETER_NAMES
 from ..topics import namespace_of
 from .inputs import InputError
 from .task import Outcome
 
-GAIT_FIELDS = ("step_length", "gait_cycle", "step_height", "standing_height", "duty_cycle")
+GAIT_FIELDS = GAIT_PARAMETER_NAMES
 GROUP_KEYS = ("robot", "date", "gait")
 # (column, pyarrow type name) in the file's order
 COLUMNS = [("bag", "string"), ("robot", "string"), ("date", "string"), ("gait", "string"),

@@ -16,6 +16,7 @@ import sys
 from dataclasses import dataclass
 from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
 
+from ..bag.storage import STORAGES
 from ..errors import ScalfError
 from ..model.description.params import SUPPORT_MODELS
 from ..model.ranges import RANGES, Range
@@ -197,7 +198,7 @@ BAG_RECORDER = (
     Param("topics", list, [], "topics to record, relative ones in the node's namespace ([]: the "
           "package's ten, `topics.RECORDED`; ['']: every topic of a known type); requested "
           "topics not seen after `report_missing_after` are warned about, the defaults are not"),
-    Param("storage", str, "mcap", "storage plugin", choices=("mcap", "sqlite3")),
+    Param("storage", str, "mcap", "storage plugin", choices=STORAGES),
     Param.ruled("flush_interval", 0.5, live=True),
     Param("discovery_period", float, 0.5, "s between looks for new topics", 0.05, 60.0,
           live=True),

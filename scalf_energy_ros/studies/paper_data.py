@@ -25,6 +25,11 @@ SEC51 = {"cycles": 5, "simulation_energy_j": 421.80, "simulation_mean_power_w": 
 # Sec. 5.2.1, Fig. 13: step lengths studied (E and E_cost grow with S, E_cost more slowly).
 FIG13_STEP_LENGTHS = (0.15, 0.20, 0.25, 0.30, 0.35, 0.40, 0.45, 0.50)
 
+# Sec. 5.2, Figs. 13-17: each parameter's sweep (the tables' values, and Fig. 13's step lengths).
+FIGURE_SWEEPS = (("Fig. 13", "step_length", FIG13_STEP_LENGTHS),
+                 *((f"Fig. {n}", TABLES[t][0], TABLES[t][1])
+                   for n, t in ((14, "Table 5"), (15, "Table 6"), (16, "Table 7"), (17, "Table 8"))))
+
 # Sec. 5.3 / 6: the recommended gait.
 RECOMMENDED_GAIT = {"step_length": 0.25, "gait_cycle": 0.5, "step_height": 0.08,
                     "standing_height": 0.6, "duty_cycle": 0.4}

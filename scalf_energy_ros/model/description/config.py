@@ -10,11 +10,11 @@ import math
 import os
 import pathlib
 import stat
-import sys
 from typing import Any, Dict, Mapping, Optional
 
 import yaml
 
+from ...shipped import candidates, shipped
 from ..errors import ConfigError, InvalidParameterError
 from .supply import SupplyParameters
 from .params import (KNEES, ActuatorGeometry, FrictionParameters, Gait, LegParameters,
@@ -38,19 +38,12 @@ def default_config_path() -> pathlib.Path:
     env = os.environ.get(CONFIG_ENV)
     if env:
         return pathlib.Path(env)
-    candidates = [pathlib.Path(sys.prefix, "share", PACKAGE, "config", DEFAULT_CONFIG_NAME),
-                  pathlib.Path(__file__).resolve().parents[2] / "config" / DEFAULT_CONFIG_NAME]
-    try:  # a real ROS install: the ament index knows the share directory
-        from ament_index_python.packages import get_package_share_directory
-        candidates.insert(0, pathlib.Path(get_package_share_directory(PACKAGE), "config",
-                                          DEFAULT_CONFIG_NAME))
-    except Exception:  # noqa: BLE001 - not installed through ament, or no ament index at all
-        pass
-    for path in candidates:
-        if path.is_file():
-            return path
-    raise ConfigError(f"no {DEFAULT_CONFIG_NAME} found (looked in "
-                      + ", ".join(str(c) for c in candidates) + f"); set {CONFIG_ENV}")
+    path = shipped("config", DEFAULT_CONFIG_NAME)
+    if path is None:
+        raise ConfigError(f"no {DEFAULT_CONFIG_NAME} found (looked in "
+                          + ", ".join(map(str, candidates("config", DEFAULT_CONFIG_NAME)))
+                          + f"); set {CONFIG_ENV}")
+    return path
 
 
 def flatten(tree: Mapping[str, Any], prefix: str = "") -> Dict[str, Any]:
