@@ -75,3 +75,14 @@ def test_the_tables_take_their_columns_from_the_declaration(result):
             unit = next(k.unit for k in fields.SUMMARY if k.key == column)
             assert kind == ("float64" if unit else kind), column
     assert {"energy_j", "energy_cost_j_per_m", "whole_cycles"} <= set(fleet)
+
+
+def test_what_the_reports_read_of_a_summary_is_declared():
+    """The Markdown report and the twin's report read summary keys by name (``s`` is the
+    summary there): each must be a declared key, or a typo would print '-' for ever."""
+    import re
+    package = ROOT / "scalf_energy_ros"
+    for path in (package / "analysis" / "report.py", package / "physics" / "report.py"):
+        keys = set(re.findall(r"\bs(?:\.get\(|\[)[\"'](\w+)[\"']", path.read_text()))
+        assert keys, path
+        assert keys <= set(fields.SUMMARY_KEYS), (path.name, keys - set(fields.SUMMARY_KEYS))
