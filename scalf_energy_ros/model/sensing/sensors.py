@@ -291,7 +291,19 @@ class Block:
     friction_steps: np.ndarray    # (n, n_legs, 2) J, the same steps of f_f x_p'
 
 
-class BlockSensorPath:
+class SensorPathBase:
+    """What every form of the sensor path is made of: the robot, the options, the one rule set
+    (:class:`.rules.SampleRules`) with its clock, and the derivative's half window k."""
+
+    def __init__(self, robot: RobotParameters, config: SensorPathConfig = SensorPathConfig()):
+        self.robot = robot
+        self.config = config
+        self.rules = SampleRules(robot, config)
+        self.clock = self.rules.clock()
+        self.k = int(config.derivative_half_window)
+
+
+class BlockSensorPath(SensorPathBase):
     """The batch sensor path over a recording fed in blocks, with bounded memory.
 
     Feeding a recording block by block and calling :meth:`finish` gives exactly the rows of
@@ -301,11 +313,7 @@ class BlockSensorPath:
     """
 
     def __init__(self, robot: RobotParameters, config: SensorPathConfig = SensorPathConfig()):
-        self.robot = robot
-        self.config = config
-        self.rules = SampleRules(robot, config)
-        self.clock = self.rules.clock()
-        self.k = int(config.derivative_half_window)
+        super().__init__(robot, config)
         self._t = np.empty(0)
         self._length = np.empty((0, len(robot.leg_names), 2))
         self._force = np.empty((0, len(robot.leg_names), 2))

@@ -20,8 +20,8 @@ from .. import kernels
 from ..errors import InvalidParameterError
 from .integration import trapezoid_step
 from ..description.params import RobotParameters
-from .rules import SampleRules, SensorPathConfig
-from .sensors import slope_coefficients_row
+from .rules import SensorPathConfig
+from .sensors import SensorPathBase, slope_coefficients_row
 
 _M = kernels.MATH
 
@@ -74,7 +74,7 @@ class EmittedSample:
         return self.mechanical_power + self.friction_power
 
 
-class StreamingSensorPath:
+class StreamingSensorPath(SensorPathBase):
     """Sample-by-sample form of :func:`sensors.process_batch` with the same numbers.
 
     Feed samples with :meth:`push`; each accepted sample is emitted once its derivative window
@@ -82,11 +82,7 @@ class StreamingSensorPath:
     """
 
     def __init__(self, robot: RobotParameters, config: SensorPathConfig = SensorPathConfig()):
-        self.robot = robot
-        self.config = config
-        self.rules = SampleRules(robot, config)
-        self.clock = self.rules.clock()
-        self.k = int(config.derivative_half_window)
+        super().__init__(robot, config)
         self.shape = (len(robot.leg_names), 2)
         n = self.shape[0] * 2
         self.size = n
