@@ -121,9 +121,8 @@ class BagAnalysis:
         # ... and at its first estimate inside the bag's samples: a recorder that subscribed
         # after the monitor lacks the samples before, so the two compare over [base, last]
         self.at_base = EnergyAtStamp()
-        n_legs = len(robot.leg_names)
-        self.joint_mech = np.zeros((n_legs, 2))
-        self.joint_fric = np.zeros((n_legs, 2))
+        self.joint_mech = np.zeros(robot.actuator_shape)
+        self.joint_fric = np.zeros(robot.actuator_shape)
         self.monitor: Dict[str, object] = {"count": 0}   # the latest scalf/energy, how many
         self.chosen: Optional[str] = topic
         self.t0: Optional[float] = None     # the first sample's stamp, in receive order
@@ -303,7 +302,6 @@ class BagAnalysis:
             g, bad = cdr.decode_cylinder_states(piece, self.layouts)
             groups += g
             self.undecodable += bad
-        n_legs = len(self.robot.leg_names)
         order = []
         for g in groups:
             if len(g.stamp) == 0:
@@ -320,8 +318,9 @@ class BagAnalysis:
                                          "bag_names": [str(n)[:64] for n in g.names[:16]]}
                 continue
             self.unknown_names.update(unknown)
-            order.append((g.log_time, g.stamp, g.length[:, idx].reshape(-1, n_legs, 2),
-                          g.force[:, idx].reshape(-1, n_legs, 2)))
+            shape = (-1,) + self.robot.actuator_shape
+            order.append((g.log_time, g.stamp, g.length[:, idx].reshape(shape),
+                          g.force[:, idx].reshape(shape)))
         if not order:
             return
         log = np.concatenate([o[0] for o in order])

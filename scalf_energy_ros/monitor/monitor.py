@@ -57,9 +57,8 @@ class EnergyAccumulator:
     def __init__(self, robot: RobotParameters, config: MonitorConfig = MonitorConfig()) -> None:
         self.robot = robot
         self.config = config
-        n = len(robot.leg_names)
         self.schedule: Optional[GaitSchedule] = None
-        self.energy_actuator = np.zeros((n, 2))      # J since start
+        self.energy_actuator = np.zeros(robot.actuator_shape)   # J since start
         self.stance_energy = 0.0
         self.swing_energy = 0.0
         self.unknown_phase_energy = 0.0
@@ -80,7 +79,7 @@ class EnergyAccumulator:
         self.first_time: Optional[float] = None
         self.last_row: Optional[EmittedSample] = None
         # the supply side (model/sensing/supply_path.py) over the same steps, J since start
-        self.supply = {ch: np.zeros((n, 2)) for ch in ACTUATOR_CHANNELS}
+        self.supply = {ch: np.zeros(robot.actuator_shape) for ch in ACTUATOR_CHANNELS}
         self.pump = {ch: 0.0 for ch in PUMP_CHANNELS}
         self.supply_samples = 0                      # rows with a supply side
         self.beyond_supply_samples = 0               # ... of which some force beyond supply
@@ -421,8 +420,7 @@ class EnergyMonitorCore:
         self._account()
         acc = self.acc
         row = acc.last_row
-        n_legs = len(self.robot.leg_names)
-        zeros = np.zeros((n_legs, 2))
+        zeros = np.zeros(self.robot.actuator_shape)
         mech = row.mechanical_power if row is not None else zeros
         fric = row.friction_power if row is not None else zeros
         distance, source = acc.distance()
@@ -471,9 +469,8 @@ class EnergyMonitorCore:
     def _supply_fields(self, last: Optional[CycleRecord]) -> dict:
         """The supply side of EnergyEstimate (docs/hydraulics.md)."""
         acc, clean = self.acc, _finite
-        n_legs = len(self.robot.leg_names)
         power = self.supply.last_power
-        zeros = np.zeros((n_legs, 2))
+        zeros = np.zeros(self.robot.actuator_shape)
         act = {ch: np.asarray(power.get(ch, zeros), dtype=float) for ch in ACTUATOR_CHANNELS}
         pump = {ch: float(power.get(ch, 0.0)) for ch in PUMP_CHANNELS}
         supply_cost = acc.supply_energy_cost_recent()

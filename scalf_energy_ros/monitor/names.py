@@ -75,10 +75,10 @@ class NameMap:
         return idx, unknown
 
     def pick(self, names: Sequence[str], *arrays):
-        """The arrays reordered to the robot's order, shaped (n_legs, 2) each."""
+        """The arrays reordered to the robot's order, shaped (n_legs, actuators per leg) each."""
         _check_sizes(names, arrays)
         idx, unknown = self.order(names)
-        out = [np.asarray(a, dtype=float)[idx].reshape(self.n_legs, 2) for a in arrays]
+        out = [np.asarray(a, dtype=float)[idx].reshape(self.n_legs, -1) for a in arrays]
         return out, unknown
 
     def pick_flat(self, names: Sequence[str], *arrays):

@@ -247,6 +247,12 @@ class RobotParameters:
         return tuple(f"{leg}_{a}" for leg in self.leg_names for a in self.actuator_suffixes)
 
     @property
+    def actuator_shape(self) -> Tuple[int, int]:
+        """(legs, actuators per leg): the shape of every per-actuator array of the measuring
+        side (the sensor path, the monitor, the analysis), from the description."""
+        return (len(self.leg_names), len(self.joint_names))
+
+    @property
     def weight(self) -> float:
         """M g, N."""
         return self.body_mass * self.gravity

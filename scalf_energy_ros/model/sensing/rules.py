@@ -192,8 +192,7 @@ class SampleRules:
         self.robot = robot
         self.config = config
         from ..equations import legs
-        n_legs = len(robot.leg_names)
-        self.shape = (n_legs, 2)
+        self.shape = robot.actuator_shape
         # per actuator (n_legs, 2): each leg's cylinders by its kind
         self.length_lo, self.length_hi = legs.stroke_bounds(robot, stroke=config.check_stroke)
         self.force_max = np.stack([np.asarray(k.actuator.force_sensor_range, dtype=float)

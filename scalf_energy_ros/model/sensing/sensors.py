@@ -315,8 +315,8 @@ class BlockSensorPath(SensorPathBase):
     def __init__(self, robot: RobotParameters, config: SensorPathConfig = SensorPathConfig()):
         super().__init__(robot, config)
         self._t = np.empty(0)
-        self._length = np.empty((0, len(robot.leg_names), 2))
-        self._force = np.empty((0, len(robot.leg_names), 2))
+        self._length = np.empty((0,) + robot.actuator_shape)
+        self._force = np.empty((0,) + robot.actuator_shape)
         self._seg = np.empty(0, dtype=np.int64)
         self._n_context = 0          # leading rows of the buffers that were emitted already
         self._last_seg = 0

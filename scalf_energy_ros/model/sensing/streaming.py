@@ -83,16 +83,17 @@ class StreamingSensorPath(SensorPathBase):
 
     def __init__(self, robot: RobotParameters, config: SensorPathConfig = SensorPathConfig()):
         super().__init__(robot, config)
-        self.shape = (len(robot.leg_names), 2)
-        n = self.shape[0] * 2
+        self.shape = robot.actuator_shape
+        per_leg = self.shape[1]
+        n = self.shape[0] * per_leg
         self.size = n
         # the kernels bound to each actuator's constants (its leg's kind), on floats; a
         # mirrored knee reads its angle and moment arm with the opposite sign
         kinds = [robot.leg_kinds[i // 2] for i in range(n)]
-        self._theta = [_signed(kernels.joint_angle_of(k.actuator.joint_constants[i % 2], _M),
-                               float(k.mirror[i % 2])) for i, k in enumerate(kinds)]
-        self._arm = [_signed(kernels.moment_arm_of(k.actuator.joint_constants[i % 2], _M),
-                             float(k.mirror[i % 2])) for i, k in enumerate(kinds)]
+        self._theta = [_signed(kernels.joint_angle_of(k.actuator.joint_constants[i % per_leg], _M),
+                               float(k.mirror[i % per_leg])) for i, k in enumerate(kinds)]
+        self._arm = [_signed(kernels.moment_arm_of(k.actuator.joint_constants[i % per_leg], _M),
+                             float(k.mirror[i % per_leg])) for i, k in enumerate(kinds)]
         self._friction = kernels.friction_power_of(robot.friction.constants, _M)
         self._all_inside = [True] * (2 * self.k + 1)
         # recent accepted samples: (t, segment, seq, theta, theta + length, torque), floats
