@@ -18,7 +18,7 @@ from typing import Callable, List, Tuple
 import numpy as np
 
 GROUP_BYTES = 1 << 20     # records of one group before it is parsed
-_HEAD = struct.Struct("<QII")        # a chunk's uncompressed size, CRC, compression length
+CHUNK_HEAD = struct.Struct("<QII")   # a chunk's uncompressed size, CRC, compression length
 _U64 = struct.Struct("<Q")
 _HEADER = np.arange(23)              # opcode, length, channel, sequence, log time
 DECOMPRESSED = "decompressed"        # a group of chunks decompressed into bytes of their own
@@ -59,7 +59,7 @@ class ChunkGroup:
         ``(compression, uncompressed size, crc, start, stop)`` of the records in ``data``, or
         None where the header does not add up (the caller reads it the careful way)."""
         try:
-            usize, crc, n = _HEAD.unpack_from(data, p + 16)
+            usize, crc, n = CHUNK_HEAD.unpack_from(data, p + 16)
             q = p + 32 + n
             compression = bytes(data[p + 32:q]).decode("ascii") if n else ""
             rlen, = _U64.unpack_from(data, q)

@@ -16,13 +16,12 @@ import numpy as np
 
 from .compression import CompressionError, decompress_bounded
 from .errors import BagError, BagProblem
-from .mcap_group import DECOMPRESSED, GROUP_BYTES, ChunkGroup
+from .mcap_group import CHUNK_HEAD, DECOMPRESSED, GROUP_BYTES, ChunkGroup
 
 MAGIC = b"\x89MCAP0\r\n"
 OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK, OP_FOOTER, OP_DATA_END = 0x03, 0x04, 0x05, 0x06, 0x02, 0x0F
 OP_MESSAGE_INDEX = 0x07
 _U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
-_CHUNK_HEAD = struct.Struct("<QII")   # a chunk's uncompressed size, CRC, compression length
 _INDEX = struct.Struct("<HI")         # a message index record's channel and byte count
 
 # Largest chunk or record read into memory (rosbag2 writes chunks of about 1 MiB): a chunk that
@@ -198,7 +197,7 @@ def _records(f, size: int, state: McapScan, progress) -> Iterator[tuple]:
             pos = end
             continue
         if op == OP_CHUNK and small:
-            usize, crc, n = _CHUNK_HEAD.unpack_from(data, o + 25)
+            usize, crc, n = CHUNK_HEAD.unpack_from(data, o + 25)
             if n == 0 and length >= 40:
                 rlen, = _U64.unpack_from(data, o + 41)
                 rs = o + 49
