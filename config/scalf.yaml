@@ -27,7 +27,11 @@
       # The leg whose energy the `paper` support model counts four times and the reports show
       # (Sec. 5 reports the RF leg): any name of leg_names.
       reference_leg: rf
-      joint_names: [hip_pitch, knee_pitch]
+      # SCalf's 3-DoF leg (Sec. 2): the rolling hip, then hip and knee pitch, one cylinder
+      # each. The paper's model covers the last two (precondition (a): the rolling hip held
+      # at 0); the monitor measures all three. A 2-joint description (the paper's planar leg,
+      # config/variant.yaml) drops the rolling hip's entry from every per-joint list.
+      joint_names: [hip_roll, hip_pitch, knee_pitch]
 
       leg:                           # Table 1 (inertias about each link's COM, see docs/errata.md)
         hip_length: 0.045            # l0, m (45 mm)
@@ -42,25 +46,31 @@
         thigh_inertia: 0.178         # I1 about the thigh COM, kg m^2
         shank_inertia: 0.057         # I2 about the shank COM, kg m^2
 
-      actuator:                      # Table 2, Fig. 5; index 0 = hip pitch, 1 = knee pitch
-        mount_a: [0.28926, 0.28926]  # a_i, m (289.26 mm, 289.26 mm)
-        mount_b: [0.05687, 0.05689]  # b_i, m (56.87 mm, 56.89 mm)
+      # One value per joint of joint_names. Hip and knee pitch: Table 2, Fig. 5. The rolling
+      # hip's cylinder is not in the paper: its values are chosen in docs/robots.md.
+      actuator:
+        mount_a: [0.200, 0.28926, 0.28926]  # a_i, m (roll: 200 mm; 289.26 mm, 289.26 mm)
+        mount_b: [0.060, 0.05687, 0.05689]  # b_i, m (roll: 60 mm; 56.87 mm, 56.89 mm)
         # e1..e4 as printed in Table 2, in the unit of `angle_unit` ("degrees" as its header
         # says, which fits the published tables; "radians" is the other reading).
         angles: [0.094, 0.96, 0.14, 0.041]
         angle_unit: degrees
+        # The angle between the rolling hip's mounts at theta0 = 0 (unit of angle_unit): the
+        # cylinder lies across the trunk, at right angles to the hip link.
+        roll_mount_angle: 90.0
         # Cylinder stroke, m (not in the paper: chosen to hold every gait of Sec. 5 with a margin,
-        # inside the geometric range |a - b| .. a + b of Eq. 36).
-        stroke_min: [0.300, 0.245]
-        stroke_max: [0.345, 0.320]
-        names: [hip_cylinder, knee_cylinder]   # actuator name = "<leg>_<name>"
+        # inside the geometric range |a - b| .. a + b of Eq. 36; the rolling hip's gives
+        # about -28..+29 degrees of roll).
+        stroke_min: [0.180, 0.300, 0.245]
+        stroke_max: [0.235, 0.345, 0.320]
+        names: [roll_cylinder, hip_cylinder, knee_cylinder]   # actuator name = "<leg>_<name>"
         # The load cell's full scale (not in the paper): a reading beyond it is not a force and
         # is rejected. What a cylinder can push or pull follows from robot.hydraulics below
         # (p_s A_A - p_t A_B and p_s A_B - p_t A_A); a sample beyond that but inside the range
         # is analysed and counted as "force beyond supply" (docs/hydraulics.md).
-        force_sensor_range: [50000.0, 50000.0]   # N
+        force_sensor_range: [50000.0, 50000.0, 50000.0]   # N
         # The largest piston speed the servo valve gives (docs/limits.md).
-        max_velocity: [1.0, 1.0]         # m/s
+        max_velocity: [1.0, 1.0, 1.0]    # m/s
 
       # The hydraulic supply and the cylinders' chambers (not in the paper; docs/hydraulics.md
       # gives the reasons). They set the force limits of every cylinder and the supply side of
@@ -69,9 +79,9 @@
         supply_mode: pressure_compensated   # or fixed_displacement, load_sensing
         supply_pressure: 21000000.0  # p_s, Pa (21 MPa)
         return_pressure: 500000.0    # p_t, Pa (0.5 MPa)
-        piston_diameter: [0.040, 0.040]      # bore, m (hip, knee): A_A
-        rod_diameter: [0.022, 0.022]         # m: A_B = pi/4 (bore^2 - rod^2)
-        leakage_flow: [5.0e-06, 5.0e-06]     # each servo valve's internal leakage at p_s, m^3/s
+        piston_diameter: [0.032, 0.040, 0.040]   # bore, m (roll, hip, knee): A_A
+        rod_diameter: [0.018, 0.022, 0.022]      # m: A_B = pi/4 (bore^2 - rod^2)
+        leakage_flow: [5.0e-06, 5.0e-06, 5.0e-06]  # each servo valve's leakage at p_s, m^3/s
         pump_flow: 0.001             # fixed_displacement: the pump's constant flow, m^3/s (60 L/min)
         load_sensing_margin: 2000000.0       # load_sensing: p_s(t) above the highest load, Pa
         load_sensing_min_pressure: 5000000.0 # load_sensing: never below, Pa
@@ -100,13 +110,16 @@
       control_rate: 1000.0           # controller and sensor rate, Hz (a multiple of 1/timestep)
       body_size: [1.50, 0.40, 0.20]  # trunk box (x, y, z), m: its inertia is a uniform box of body_mass
       hip_offset_y: 0.20             # |y| of each hip (left legs +y, REP-103), m
+      # The rolling hip's link l0 (a 3-DoF leg): MuJoCo needs a mass on every moving body. The
+      # paper counts the hip in the trunk; this much of body_mass moves with the roll, kg.
+      hip_link_mass: 0.5
       left_legs: [lf, lh]            # legs on the +y side
       foot_radius: 0.02              # sphere at the foot point, m
       foot_friction: 0.8             # Coulomb coefficient foot-ground
       contact_time_constant: 0.004   # contact softness (MuJoCo solref), s
       contact_damping_ratio: 1.0     # (MuJoCo solref)
-      kp: [3000.0, 3000.0]           # joint PD stiffness (hip, knee), N m/rad
-      kd: [100.0, 100.0]             # joint PD damping (hip, knee), N m s/rad: ~critical for the leg
+      kp: [3000.0, 3000.0, 3000.0]   # joint PD stiffness (roll, hip, knee), N m/rad
+      kd: [100.0, 100.0, 100.0]      # joint PD damping, N m s/rad: ~critical for the leg
       setpoint_hold: 0.05            # a setpoint is extrapolated this long, then held, s
       setpoint_delay: 0.01           # setpoints are played back this late (a jitter buffer), s
       fall_height: 0.35              # trunk below this height (m) ...

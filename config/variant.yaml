@@ -116,6 +116,9 @@
       control_rate: 1000.0           # controller and sensor rate, Hz (a multiple of 1/timestep)
       body_size: [1.50, 0.40, 0.20]  # trunk box (x, y, z), m: its inertia is a uniform box of body_mass
       hip_offset_y: 0.20             # |y| of each hip (left legs +y, REP-103), m
+      # The rolling hip's link l0 (a 3-DoF leg): MuJoCo needs a mass on every moving body. The
+      # paper counts the hip in the trunk; this much of body_mass moves with the roll, kg.
+      hip_link_mass: 0.5
       left_legs: [fl, hl]            # legs on the +y side
       foot_radius: 0.02              # sphere at the foot point, m
       foot_friction: 0.8             # Coulomb coefficient foot-ground

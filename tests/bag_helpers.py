@@ -107,8 +107,11 @@ def make_long_bag(path, robot, gait, messages, storage="mcap", *, rate=1000.0, s
         rows[:, 4:8] = (ns_ // 1_000_000_000).astype("<i4").view(np.uint8).reshape(-1, 4)
         rows[:, 8:12] = (ns_ % 1_000_000_000).astype("<u4").view(np.uint8).reshape(-1, 4)
         k = (idx + 1) % period        # the sample's phase: (stamp - start) * rate
-        rows[:, lay.length_at:lay.length_at + 64] = length[k].reshape(-1, 8).view(np.uint8)
-        rows[:, lay.force_at:lay.force_at + 64] = force[k].reshape(-1, 8).view(np.uint8)
+        width = 8 * lay.count          # the float64 array's bytes
+        rows[:, lay.length_at:lay.length_at + width] = \
+            length[k].reshape(-1, lay.count).view(np.uint8)
+        rows[:, lay.force_at:lay.force_at + width] = \
+            force[k].reshape(-1, lay.count).view(np.uint8)
         for stamp_ns, row in zip(ns_, rows):
             w.write(f"{ns}/scalf/cylinder_states", int(stamp_ns), row.tobytes())
     w.close()

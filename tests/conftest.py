@@ -34,6 +34,13 @@ def robot(loaded):
 
 
 @pytest.fixture(scope="session")
+def planar_robot(robot):
+    """SCalf with the paper's planar leg (hip and knee pitch only): for the paper's equations
+    on its two joints."""
+    return robot.planar()
+
+
+@pytest.fixture(scope="session")
 def gait(loaded):
     return loaded[1]
 

@@ -189,3 +189,29 @@ def test_joint_state_bag_is_analysed_as_the_live_path(tmp_path, robot, gait):
     core.flush()
     assert report["summary"]["samples_used"] == t.size
     assert report["summary"]["energy_j"] == pytest.approx(core.snapshot()["energy"], rel=1e-12)
+
+
+def test_cylinders_silent_for_a_while_are_a_note_never_zero(tmp_path, robot, gait):
+    """The rolling hips' cylinders drop out of 100 messages (a sensor board rebooting): those
+    samples are rejected whole, the report names the cylinders, and the energy is that of the
+    samples that had all twelve."""
+    msgs, *_ = simulated_messages(robot, gait, seconds=2.0, odom=False)
+    cyl = [i for i, m in enumerate(msgs) if m[0] == "/scalf/cylinder_states"]
+    roll = [n for n in robot.actuator_names if n.endswith("roll_cylinder")]
+    for i in cyl[300:400]:
+        msg = msgs[i][3]
+        keep = [k for k, n in enumerate(msg.name) if n not in roll]
+        msg.name = [msg.name[k] for k in keep]
+        msg.length, msg.force = msg.length[keep], msg.force[keep]
+    path = tmp_path / "silent"
+    write_messages(path, msgs, "mcap")
+    r = analyze(path, "--json")
+    assert r.returncode == 0, r.stderr
+    summary = json.loads(r.stdout)["summary"]
+    assert summary["rejections"] == {"missing actuator": 100}
+    assert summary["silent_actuator_names"] == sorted(roll) and len(roll) == 4
+    assert summary["gaps"] == 1                 # the 0.1 s without them is not integrated
+    text = analyze(path, "--out", tmp_path / "report")
+    assert text.returncode == 0, text.stderr
+    assert "note: silent cylinders " + ", ".join(sorted(roll)) in text.stdout
+    assert "absent from 100 sample(s)" in (tmp_path / "report" / "report.md").read_text()

@@ -36,7 +36,7 @@ def test_sqlite_bulk_equals_row_by_row(tmp_path, robot, gait, monkeypatch):
     assert len(sizes) > 1                      # the mixed-size path was exercised
     st = typestore()
     first = next(m for m in bulk if m[0] == "/scalf/cylinder_states")
-    assert len(st.deserialize_cdr(first[2], "scalf_energy_msgs/msg/CylinderState").length) == 8
+    assert len(st.deserialize_cdr(first[2], "scalf_energy_msgs/msg/CylinderState").length) == len(robot.actuator_names)
 
 
 def test_sqlite_uniform_sizes_in_one_range(tmp_path, robot, gait):

@@ -9,7 +9,7 @@ def test_flat_ros2_param_names(config_path):
     params = load_params(config_path)
     assert params["step_length"] == 0.25
     assert params["robot.leg.thigh_length"] == 0.451
-    assert params["robot.actuator.mount_a"] == [0.28926, 0.28926]
+    assert params["robot.actuator.mount_a"] == [0.200, 0.28926, 0.28926]
 
 
 def test_si_units_and_table_values(robot, gait):
@@ -17,8 +17,9 @@ def test_si_units_and_table_values(robot, gait):
     assert robot.body_mass == 200.0 and robot.hip_offset_x == 0.68
     assert (gait.step_length, gait.gait_cycle, gait.step_height, gait.standing_height,
             gait.duty_cycle) == (0.25, 0.5, 0.08, 0.6, 0.5)
-    assert robot.joint_names_full[:2] == ("rf_hip_pitch", "rf_knee_pitch")
-    assert robot.actuator_names[:2] == ("rf_hip_cylinder", "rf_knee_cylinder")
+    assert robot.joint_names_full[:3] == ("rf_hip_roll", "rf_hip_pitch", "rf_knee_pitch")
+    assert robot.actuator_names[:3] == ("rf_roll_cylinder", "rf_hip_cylinder", "rf_knee_cylinder")
+    assert len(robot.actuator_names) == 12 and robot.sagittal == slice(1, 3)
 
 
 def test_robot_is_frozen(robot):
@@ -37,15 +38,30 @@ def test_node_section_overrides(tmp_path, config_path):
 
 @pytest.mark.parametrize("mutate, message", [
     (lambda p: p.pop("robot.leg.thigh_mass"), "robot.leg.thigh_mass' is missing"),
-    (lambda p: p.update({"robot.actuator.mount_a": [0.3]}), "must have 2 values"),
-    (lambda p: p.update({"robot.actuator.stroke_max": [0.5, 0.32]}), "geometric range"),
+    (lambda p: p.update({"robot.actuator.mount_a": [0.3]}), "must have 3 values, one per joint"),
+    (lambda p: p.update({"robot.actuator.stroke_max": [0.235, 0.5, 0.32]}), "geometric range"),
+    (lambda p: p.update({"robot.hydraulics.piston_diameter": [0.04, 0.04]}),
+     "piston_diameter' must have 3 values, one per joint"),
+    (lambda p: p.update({"robot.actuator.names": ["hip_cylinder", "knee_cylinder"]}),
+     "must name 3 distinct cylinders, one per joint"),
+    (lambda p: p.update({"robot.joint_names": ["hip_roll", "hip_pitch", "knee_pitch", "x"]}),
+     "must name 2 or 3 distinct joints"),
+    (lambda p: p.update({"robot.joint_names": ["hip_pitch", "hip_pitch", "knee_pitch"]}),
+     "must name 2 or 3 distinct joints"),
+    (lambda p: p.pop("robot.actuator.roll_mount_angle"), "roll_mount_angle' is missing"),
+    (lambda p: p.update({"robot.actuator.roll_mount_angle": 200.0}), r"must lie in \(0, pi\)"),
+    (lambda p: p.update({"robot.actuator.roll_mount_angle": 30.0}),
+     "rolling hip's cylinder is 0.1510 m long at theta0 = 0"),
+    (lambda p: p.update({"physics.kp": [3000.0, 3000.0]}),
+     "physics.kp' must have 3 values, one per joint"),
     (lambda p: p.update({"robot.leg.shank_mass": "heavy"}), "not a number"),
 ])
 def test_bad_robot_parameters(config_path, mutate, message):
     params = load_params(config_path)
     mutate(params)
+    from scalf_energy_ros.physics.params import check_against, physics_from_params
     with pytest.raises(ConfigError, match=message):
-        robot_from_params(params)
+        check_against(robot_from_params(params), physics_from_params(params))   # twin's gains
 
 
 def test_not_ros2_param_layout(tmp_path):
@@ -66,7 +82,8 @@ def test_each_robot_value_is_written_once_in_the_config():
                                                RobotParameters)
     from scalf_energy_ros.model.description.supply import SupplyParameters
     from scalf_energy_ros.physics.params import PhysicsParameters
-    optional = {"hind_leg", "hind_actuator", "knees"}      # absent: the hind legs are the front's
+    # absent: the hind legs are the front's; no rolling hip (a 2-joint leg)
+    optional = {"hind_leg", "hind_actuator", "knees", "roll_mount_angle"}
     for cls in (RobotParameters, MotionLimits, ActuatorGeometry, SupplyParameters,
                 PhysicsParameters):
         defaulted = {f.name for f in dataclasses.fields(cls)

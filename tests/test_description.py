@@ -2,6 +2,7 @@
 Pinocchio's URDF loader and MuJoCo's, against the model (Eq. 1) and the config; and the shipped
 Foxglove and PlotJuggler layouts against the message definitions."""
 import json
+import math
 import pathlib
 import re
 import xml.etree.ElementTree as ET
@@ -41,18 +42,23 @@ def test_pinocchio_gives_the_models_feet_masses_and_inertias(described):
         q = rng.uniform(-1.5, 1.5, model.nq)
         pin.framesForwardKinematics(model, data, q)
         for leg, kind in zip(robot.leg_names, robot.leg_kinds):
-            t1, t2 = (q[model.joints[model.getJointId(f"{leg}_{j}")].idx_q]
-                      for j in robot.joint_names)
+            angle = {j: q[model.joints[model.getJointId(f"{leg}_{j}")].idx_q]
+                     for j in robot.joint_names}
+            t1, t2 = (angle[j] for j in robot.joint_names[robot.sagittal])
             hip = data.oMf[model.getFrameId(f"{leg}_hip")].translation
             foot = data.oMf[model.getFrameId(f"{leg}_foot")].translation
             x, z = (float(np.ravel(v)[0]) for v in forward_kinematics(kind.leg, t1, t2))
-            worst = max(worst, abs(foot[0] - hip[0] - x), abs(foot[2] - hip[2] - z),
-                        abs(foot[1] - hip[1]))
+            # a rolling hip turns the leg's plane about x, abduction positive on either side
+            side = 1.0 if hip[1] > 0 else -1.0
+            roll = side * angle[robot.joint_names[0]] if robot.rolling_hip else 0.0
+            want = np.array([x, -math.sin(roll) * z, math.cos(roll) * z])
+            worst = max(worst, float(np.abs(foot - hip - want).max()))
     assert worst < 1e-9
     for name, kind in zip(robot.leg_names, robot.leg_kinds):
         leg = kind.leg
-        thigh = model.inertias[model.getJointId(f"{name}_{robot.joint_names[0]}")]
-        shank = model.inertias[model.getJointId(f"{name}_{robot.joint_names[1]}")]
+        hip_pitch, knee_pitch = robot.joint_names[robot.sagittal]
+        thigh = model.inertias[model.getJointId(f"{name}_{hip_pitch}")]
+        shank = model.inertias[model.getJointId(f"{name}_{knee_pitch}")]
         assert thigh.mass == pytest.approx(leg.thigh_mass, rel=1e-12)
         assert shank.mass == pytest.approx(leg.shank_mass, rel=1e-12)
         assert np.allclose(np.diag(thigh.inertia), leg.thigh_inertia, rtol=1e-12)
@@ -81,7 +87,8 @@ def test_the_cylinder_mount_frames_are_eq36_apart(described):
                 q[model.joints[model.getJointId(f"{leg}_{joint}")].idx_q] = value
                 theta[leg, j] = value
         pin.framesForwardKinematics(model, data, q)
-        every = np.array([[theta[leg, 0], theta[leg, 1]] for leg in robot.leg_names])
+        every = np.array([[theta[leg, j] for j in range(robot.n_joints)]
+                          for leg in robot.leg_names])
         lengths = legs.cylinder_lengths(robot, every)
         for i, leg in enumerate(robot.leg_names):
             c = lengths[i]

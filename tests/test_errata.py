@@ -74,10 +74,10 @@ def test_eq40_swing_period_is_one_minus_beta_times_t(gait):
     assert abs(printed - before.z) > 0.03
 
 
-def test_eq44_moment_arm_is_a_sin_psi(robot):
+def test_eq44_moment_arm_is_a_sin_psi(planar_robot):
     """tau = f a sin(psi) equals the virtual-work arm |dc/dtheta|; printed sqrt(1 - cos psi) is
     ~0.19 m, beyond the mount distance b."""
-    act = robot.actuator
+    act = planar_robot.actuator
     theta = np.array([-0.8, 1.8])
     eps = 1e-7
     dc = (hydraulics.cylinder_lengths(act, theta + eps) - hydraulics.cylinder_lengths(act, theta - eps)) / (2 * eps)
@@ -99,4 +99,5 @@ def test_table2_angles_read_in_degrees(robot, config_path):
     assert params["robot.actuator.angle_unit"] == "degrees"
     assert robot.actuator.angles[1] == pytest.approx(np.radians(0.96))
     params["robot.actuator.angle_unit"] = "radians"
+    params["robot.actuator.roll_mount_angle"] = np.radians(params["robot.actuator.roll_mount_angle"])
     assert robot_from_params(params).actuator.angles[1] == pytest.approx(0.96)

@@ -75,7 +75,7 @@ def test_reordered_names_give_the_same_numbers(robot, gait, stream):
     feed(a, robot, *stream)
     b = make_core(robot, gait)
     names = list(robot.actuator_names)
-    perm = np.random.default_rng(0).permutation(8)
+    perm = np.random.default_rng(0).permutation(len(names))
     t, length, force = stream
     for i in range(len(t)):
         b.add_cylinder_state(t[i], [names[j] for j in perm], length[i].ravel()[perm],
@@ -100,7 +100,7 @@ def test_unknown_extra_names_are_ignored_and_reported(robot, gait, stream):
     (lambda n, l, f: (n, [math.nan] + l[1:], f), "non-finite value"),
     (lambda n, l, f: (n, l, [math.inf] + f[1:]), "non-finite value"),
     (lambda n, l, f: (n, [0.5] + l[1:], f), "cylinder length out of range"),
-    (lambda n, l, f: (n, [0.2] + l[1:], f), "cylinder length out of range"),
+    (lambda n, l, f: (n, [0.1] + l[1:], f), "cylinder length out of range"),
 ])
 def test_bad_samples_rejected_counted_never_nan(robot, gait, stream, corrupt, reason):
     core = make_core(robot, gait)
@@ -182,8 +182,8 @@ def test_joint_state_path(robot, gait):
     names = list(robot.joint_names_full)
     for i in range(len(t)):
         core.add_joint_state(t[i], names, state.theta_dot[i].ravel(), state.torque[i].ravel())
-    assert core.add_joint_state(t[-1], names, [0.0] * 8, [0.0] * 8) == "time stamp not increasing"
-    assert core.add_joint_state(t[-1] + 1, names, [math.nan] * 8, [0.0] * 8) == "non-finite value"
+    assert core.add_joint_state(t[-1], names, [0.0] * len(names), [0.0] * len(names)) == "time stamp not increasing"
+    assert core.add_joint_state(t[-1] + 1, names, [math.nan] * len(names), [0.0] * len(names)) == "non-finite value"
     mech = float(predict_energy(robot, gait).joint_mechanical_energy.sum())
     assert core.snapshot()["energy"] == pytest.approx(mech * (t[-1] - t[0]) / 0.5, rel=1e-2)
 
@@ -273,3 +273,21 @@ def test_a_cycle_waits_a_bounded_time_then_says_it_had_no_odometry(robot, gait, 
     assert [c.distance_source for c in cycles[:3]] == ["odometry"] * 3
     assert all(c.distance_source == "gait_velocity" for c in cycles[3:])
     assert snap["cycles_without_odometry"] == len(cycles) - 3 > 0
+
+
+def test_a_cylinder_the_bus_does_not_give_is_named_never_counted_as_zero(robot, gait):
+    """The paper's planar leg on the bus of a 3-DoF description: every sample lacks the four
+    rolling hips' cylinders. Each is rejected whole, the cylinders are named, no energy."""
+    planar = robot.planar()
+    t = np.arange(0.0, 1.0, 0.002)
+    length, force, _ = simulate_sensors(planar, gait, t)
+    core = make_core(robot, gait)
+    names = list(planar.actuator_names)
+    for i in range(len(t)):
+        assert core.add_cylinder_state(t[i], names, length[i].ravel(), force[i].ravel()) \
+            == "missing actuator"
+    roll = sorted(n for n in robot.actuator_names if n not in names)
+    assert len(roll) == 4 and core.silent_names.sorted() == roll
+    snap = core.snapshot()
+    assert snap["samples_used"] == 0 and snap["samples_rejected"] == len(t)
+    assert snap["energy"] == 0.0

@@ -16,7 +16,7 @@ from conftest import REPO  # noqa: E402
 from scalf_energy_ros.model.equations import legs  # noqa: E402
 from scalf_energy_ros.model.description.config import load_params, robot_from_params  # noqa: E402
 from scalf_energy_ros.physics.controller import JointCommand  # noqa: E402
-from scalf_energy_ros.physics.mjcf import trunk_inertia  # noqa: E402
+from scalf_energy_ros.physics.mjcf import trunk_inertia, trunk_mass  # noqa: E402
 from scalf_energy_ros.physics.offline import run_twin  # noqa: E402
 from scalf_energy_ros.physics.params import physics_from_params  # noqa: E402
 from scalf_energy_ros.physics.twin import Twin, command_problem, joint_limits  # noqa: E402
@@ -46,7 +46,7 @@ def built(request):
 def random_configurations(robot, n, seed=0):
     lim = joint_limits(robot)
     rng = np.random.default_rng(seed)
-    return rng.uniform(lim[..., 0], lim[..., 1], size=(n, len(robot.leg_names), 2))
+    return rng.uniform(lim[..., 0], lim[..., 1], size=(n,) + robot.actuator_shape)
 
 
 def test_joint_angle_from_mujoco_length_is_eq42(built):
@@ -70,7 +70,7 @@ def test_joint_torque_from_mujoco_tendon_is_eq44(built):
     worst = 0.0
     for theta in random_configurations(robot, 1000, seed=2):
         twin.set_joint_angles(theta)
-        f = rng.uniform(-15000.0, 15000.0, size=theta.shape)   # inside the pull limit
+        f = rng.uniform(-0.9, 0.9, size=theta.shape) * robot.pull_force_limit  # inside it
         f[np.abs(f) < 100.0] = 100.0                 # relative error of a near-zero torque
         twin.data.ctrl[twin.actuator_index] = -f
         mujoco.mj_forward(twin.model, twin.data)
@@ -105,7 +105,12 @@ def test_masses_coms_and_inertias_are_the_config(built):
     physics = physics_from_params(load_params(REPO / "config" / (
         "scalf.yaml" if "rf" in robot.leg_names else "variant.yaml")))
     body = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, i): i for i in range(m.nbody)}
-    assert m.body_mass[body["trunk"]] == robot.body_mass
+    assert m.body_mass[body["trunk"]] == trunk_mass(robot, physics)
+    if robot.rolling_hip:           # the hip links that roll are taken from the trunk
+        assert trunk_mass(robot, physics) == robot.body_mass - 4 * physics.hip_link_mass
+        assert all(m.body_mass[body[f"{n}_hip"]] == physics.hip_link_mass for n in robot.leg_names)
+    else:
+        assert trunk_mass(robot, physics) == robot.body_mass
     np.testing.assert_allclose(m.body_inertia[body["trunk"]],
                                np.sort(trunk_inertia(robot, physics)), rtol=1e-12)
     for name, kind in zip(robot.leg_names, robot.leg_kinds):
@@ -199,7 +204,8 @@ def test_forces_saturate_at_what_the_supply_gives(robot, gait, physics):
     weak = dataclasses.replace(robot, hydraulics=dataclasses.replace(
         robot.hydraulics, supply_pressure=1.5e6))
     push, pull = weak.push_force_limit, weak.pull_force_limit
-    assert push[0] == pytest.approx(1446.7, abs=1.0) and pull[0] == pytest.approx(686.3, abs=1.0)
+    hip = robot.sagittal.start
+    assert push[hip] == pytest.approx(1446.7, abs=1.0) and pull[hip] == pytest.approx(686.3, abs=1.0)
     run = run_twin(weak, physics, gait, "paper", 1.0, stop_on_fall=False)
     assert run.saturated_ticks > 0
     assert run.force.max() <= pull.max() + 1e-9            # tension positive: the pull
@@ -208,17 +214,21 @@ def test_forces_saturate_at_what_the_supply_gives(robot, gait, physics):
 
 
 def test_command_rules(robot, gait):
-    theta = np.tile([-0.8, 1.6], (4, 1))
-    zero = np.zeros((4, 2))
+    theta = robot.with_all_joints(np.tile([-0.8, 1.6], (4, 1)))
+    zero = np.zeros(robot.actuator_shape)
+    hip = robot.sagittal.start
     assert command_problem(robot, JointCommand(0.0, theta, zero, zero)) is None
     bad = theta.copy()
     bad[0, 0] = np.nan
     assert command_problem(robot, JointCommand(0.0, bad, zero, zero)) == "non-finite setpoint"
     bad = theta.copy()
-    bad[2, 1] = 3.0
+    bad[2, hip + 1] = 3.0
+    assert "joint range" in command_problem(robot, JointCommand(0.0, bad, zero, zero))
+    bad = theta.copy()
+    bad[1, 0] = 0.6                                   # the rolling hip beyond its stroke
     assert "joint range" in command_problem(robot, JointCommand(0.0, bad, zero, zero))
     fast = zero.copy()
-    fast[1, 0] = robot.limits.max_joint_speed * 1.01
+    fast[1, hip] = robot.limits.max_joint_speed * 1.01
     assert "speed" in command_problem(robot, JointCommand(0.0, theta, fast, zero))
 
 
@@ -228,9 +238,10 @@ def test_physics_config_is_checked():
     with pytest.raises(ConfigError, match="control_rate"):
         physics_from_params(params)
     params = dict(load_params())
-    params["physics.kp"] = [1.0]
-    with pytest.raises(ConfigError, match="physics.kp"):
-        physics_from_params(params)
+    params["physics.kp"] = [1.0]                        # one gain for three joints
+    from scalf_energy_ros.physics.params import check_against
+    with pytest.raises(ConfigError, match="physics.kp' must have 3 values, one per joint"):
+        check_against(robot_from_params(params), physics_from_params(params))
     params = dict(load_params())
     params["physics.base"] = "ceiling"
     with pytest.raises(ConfigError, match="physics.base"):
@@ -298,14 +309,15 @@ def test_controller_extrapolates_then_holds(robot, physics):
 
 def test_feed_forward_beyond_the_cylinders_is_refused(robot):
     act = robot.actuator
-    theta = np.tile([-0.8, 1.6], (4, 1))
-    zero = np.zeros((4, 2))
+    theta = robot.with_all_joints(np.tile([-0.8, 1.6], (4, 1)))
+    zero = np.zeros(robot.actuator_shape)
     strongest = np.maximum(robot.push_force_limit, robot.pull_force_limit)
     most = strongest * np.minimum(act.a, act.b)                     # the largest moment arm
     assert command_problem(robot, JointCommand(0.0, theta, zero, zero + 0.99 * most)) is None
-    over = zero.copy()
-    over[3, 1] = 1.01 * most[1]
-    assert "feed-forward" in command_problem(robot, JointCommand(0.0, theta, zero, over))
+    for joint in range(robot.n_joints):
+        over = zero.copy()
+        over[3, joint] = 1.01 * most[joint]
+        assert "feed-forward" in command_problem(robot, JointCommand(0.0, theta, zero, over))
 
 
 def test_rates_must_divide_the_control_rate(robot, gait, physics):

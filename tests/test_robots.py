@@ -110,7 +110,8 @@ def test_predict_sweep_and_optimize_run_on_the_variant(capsys, monkeypatch):
 @pytest.mark.parametrize("edit, words", [
     ({"robot.leg_names": ["a", "b", "c", "d", "e", "f"],
       "robot.phase_offsets": [0.0] * 6}, "6 legs"),
-    ({"robot.joint_names": ["hip_roll", "hip_pitch", "knee_pitch"]}, "three joints per leg"),
+    ({"robot.joint_names": ["hip_roll", "hip_pitch", "knee_pitch"]},
+     "must have 3 values, one per joint of robot.joint_names"),
     ({"robot.reference_leg": "rf"}, "reference_leg 'rf' is not one of"),
     ({"robot.knees": ["forward", "sideways", "forward", "forward"]}, "robot.knees"),
     ({"robot.hind.leg.foot_length": 0.1}, "robot.hind.leg.foot_length: no such parameter"),

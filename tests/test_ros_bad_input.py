@@ -51,7 +51,7 @@ def test_bad_inputs_over_dds(robot, gait, domain, probe):
         if i == 340:
             add(i, n=names[:-1], ln=L[:-1], fc=F[:-1], stamp=t[i] + 1e-4, reason="missing actuator")
             add(i, n=names[:-1] + names[:1], stamp=t[i] + 2e-4, reason="duplicate actuator name")
-            perm = list(reversed(range(8)))     # reordered: accepted
+            perm = list(reversed(range(len(names))))     # reordered: accepted
             add(i, n=[names[j] for j in perm], ln=[L[j] for j in perm], fc=[F[j] for j in perm],
                 stamp=t[i] + 3e-4)
         if i == 360:
@@ -104,6 +104,11 @@ def test_bad_inputs_over_dds(robot, gait, domain, probe):
     power = last.energy / (4.0 - 0.5)
     assert last.mean_power == pytest.approx(power, rel=0.02)
     assert "rejected CylinderState" in mon.output()
+    # the cylinder the message without it lacked is named, as a warning of its own
+    silent = [s for _, d in diags for s in d.status if s.name.endswith("silent cylinders")]
+    assert silent and silent[-1].level == DiagnosticStatus.WARN
+    assert silent[-1].message.endswith(names[-1])
+    assert {kv.key: kv.value for kv in silent[-1].values} == {"missing actuator samples": "1"}
 
 
 def _reasons(diags) -> dict:
@@ -127,12 +132,12 @@ def _until_the_monitor_hears_us(probe, pub, energy, diags, names, expected, mon)
         m = CylinderState()
         m.header.stamp = to_stamp(999.0)
         m.name = list(names)
-        m.length, m.force = length, [0.0] * 8
+        m.length, m.force = length, [0.0] * len(names)
         return m
-    warm = bad([0.3] * 7)
+    warm = bad([0.3] * (len(names) - 1))
     probe.wait_for(lambda: pub.publish(warm) or (energy and energy[-1][1].samples_rejected > 0),
                    30, "a first message to reach the monitor", [mon])
-    pub.publish(bad([0.9] + [0.3] * 7))
+    pub.publish(bad([0.9] + [0.3] * (len(names) - 1)))
     probe.wait_for(lambda: _reasons(diags).get("cylinder length out of range") == 1, 30,
                    "the sentinel to be counted", [mon])
     reasons = _reasons(diags)

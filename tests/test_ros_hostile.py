@@ -64,8 +64,8 @@ def test_hostile_sensor_stream(robot, gait, domain, probe):
             m = CylinderState()
             m.header.stamp = to_stamp(time.time() + shift)
             m.name = names_ or names
-            m.length = length[k].ravel().tolist() + [0.3] * (len(m.name) - 8)
-            m.force = (fc or force[k].ravel().tolist()) + [0.0] * (len(m.name) - 8)
+            m.length = length[k].ravel().tolist() + [0.3] * (len(m.name) - len(names))
+            m.force = (fc or force[k].ravel().tolist()) + [0.0] * (len(m.name) - len(names))
             pub.publish(m)
             time.sleep(0.002)
             probe.executor.spin_once(timeout_sec=0)
@@ -103,7 +103,7 @@ def test_hostile_sensor_stream(robot, gait, domain, probe):
                        20, "a WARN about the clock jump of about -50 s", [mon])
         # 2. forces of 1e308 with in-range lengths
         e_before = energy[-1][1].energy
-        send(20, shift=-50.0, fc=[1e308] * 8)
+        send(20, shift=-50.0, fc=[1e308] * len(names))
         # 3./4. endless names, unknown names, a huge message
         send(40, shift=-50.0, names_=names + [f"junk{j}_{'x' * 30}" for j in range(5000)])  # 280 kB
         send(40, shift=-50.0, names_=names + [f"n{j}" for j in range(100)])       # 108 names

@@ -66,13 +66,13 @@ def test_twin_walks_on_the_bus_and_the_monitor_measures_it(domain, probe):
     assert sorted(b - a for a, b in zip(ticks, ticks[1:]))[len(ticks) // 2] == 10_000_000
     assert all((t - stamps[0]) % 1_000_000 == 0 for t in ticks)     # on the 1 ms sample grid
     assert list(cyl[-1][1].name) == [f"{leg}_{c}" for leg in ("rf", "lf", "rh", "lh")
-                                     for c in ("hip_cylinder", "knee_cylinder")]
+                                     for c in ("roll_cylinder", "hip_cylinder", "knee_cylinder")]
     # the feet touch the ground in turns (a trot): some in contact, not all, in most samples
     touching = [sum(m.contact) for _, m in feet[len(feet) // 2:]]
     assert 1 <= sorted(touching)[len(touching) // 2] <= 3
     assert any(m.force[0].z > 100.0 for _, m in feet)
     j = joints[-1][1]
-    assert len(j.position) == len(j.velocity) == len(j.effort) == 8
+    assert len(j.position) == len(j.velocity) == len(j.effort) == 12      # three joints a leg
     m = energy[-1][1]
     assert m.distance_source == "odometry" and m.samples_used > 1000
     ratio = m.energy_cost / m.predicted_energy_cost
@@ -94,8 +94,8 @@ def test_bad_setpoints_are_rejected_counted_and_the_twin_keeps_walking(domain, p
     odom = probe.collect(Odometry, "/scalf/odom", qos_for("/scalf/odom"))
     diags = probe.collect(DiagnosticArray, "/diagnostics")
     bad = probe.node.create_publisher(JointState, "/scalf/joint_setpoints", qos_for("/scalf/joint_setpoints"))
-    names = [f"{leg}_{j}" for leg in ("rf", "lf", "rh", "lh") for j in ("hip_pitch",
-                                                                        "knee_pitch")]
+    names = [f"{leg}_{j}" for leg in ("rf", "lf", "rh", "lh")
+             for j in ("hip_roll", "hip_pitch", "knee_pitch")]
 
     def setpoint(position, name=names):
         msg = JointState()
@@ -106,10 +106,10 @@ def test_bad_setpoints_are_rejected_counted_and_the_twin_keeps_walking(domain, p
         msg.effort = [0.0] * len(position)
         return msg
 
-    good = [-0.8, 1.6] * 4
+    good = [0.0, -0.8, 1.6] * 4
     hostile = [setpoint([math.nan] + good[1:]),                      # not finite
                setpoint(good, names[:-1] + ["rf_ankle"]),            # unknown name
-               setpoint([-0.8, 3.1] * 4),                            # outside the stroke
+               setpoint([0.0, -0.8, 3.1] * 4),                       # outside the stroke
                setpoint(good[:-1], names[:-1])]                      # a joint missing
     with NodeProcess("scalf_physics_sim", domain) as sim, \
             NodeProcess("trajectory_publisher", domain, SIM_TIME) as pub:

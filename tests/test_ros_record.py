@@ -32,6 +32,12 @@ def start_recorder(domain, out, *extra):
                             stderr=subprocess.STDOUT, text=True)
 
 
+def mid_stroke(robot):
+    """Every cylinder at the middle of its stroke, in actuator order."""
+    act = robot.actuator
+    return [(lo + hi) / 2 for lo, hi in zip(act.stroke_min, act.stroke_max)] * len(robot.leg_names)
+
+
 def publish(probe, robot, pub, n, rate=400.0, first=0):
     period = 1.0 / rate
     start = time.monotonic()
@@ -40,8 +46,8 @@ def publish(probe, robot, pub, n, rate=400.0, first=0):
         m.header.stamp = to_stamp(1000.0 + i * period)
         m.header.frame_id = str(i)
         m.name = list(robot.actuator_names)
-        m.length = [0.32, 0.28] * 4
-        m.force = [float(i)] * 8
+        m.length = mid_stroke(robot)
+        m.force = [float(i)] * len(m.name)
         pub.publish(m)
         probe.executor.spin_once(timeout_sec=0)
         delay = start + (i - first + 1) * period - time.monotonic()

@@ -89,9 +89,11 @@ def test_trajectory_topics_equal_the_model(robot, domain, probe):
         assert on.any()
         pair = js.foot_force[on][:, [a, b], 1].sum(-1)
         np.testing.assert_allclose(pair, robot.body_mass * robot.gravity, rtol=1e-9)
-    assert np.abs(js.torque[..., 1][stance]).max() > 100.0
-    assert np.abs(js.torque[..., 1][~stance]).max() < 100.0
-    assert len(commands[0][1].data) == 8
+    knee = robot.n_joints - 1
+    assert np.abs(js.torque[..., knee][stance]).max() > 100.0
+    assert np.abs(js.torque[..., knee][~stance]).max() < 100.0
+    assert np.all(js.torque[..., 0] == 0.0) and np.all(js.theta[..., 0] == 0.0)   # rolling hip
+    assert len(commands[0][1].data) == len(robot.joint_names_full) == 12
 
 
 def test_live_change_at_cycle_boundary_without_jump(robot, domain, probe):
@@ -150,9 +152,9 @@ def test_live_change_at_cycle_boundary_without_jump(robot, domain, probe):
     # after the blend the setpoints are the new gait's
     sched = schedule_from(robot, gaits)
     late = t > new.begin + new.blend_duration
-    np.testing.assert_allclose(pos[late], sched.state_at(t[late]).theta.reshape(-1, 8), atol=1e-12)
+    np.testing.assert_allclose(pos[late], sched.state_at(t[late]).theta.reshape(-1, 12), atol=1e-12)
     pure = GaitSchedule(robot, new.gait, new.support_model, new.begin)
-    np.testing.assert_allclose(pos[late], pure.state_at(t[late]).theta.reshape(-1, 8), atol=1e-12)
+    np.testing.assert_allclose(pos[late], pure.state_at(t[late]).theta.reshape(-1, 12), atol=1e-12)
 
 
 @pytest.mark.parametrize("name, value, reason", [

@@ -166,7 +166,7 @@ def test_duplicate_check_is_linear_and_names_capped(robot):
     with pytest.raises(SampleError, match="too many names"):
         names.order([f"n{i}" for i in range(MAX_NAMES + 1)])
     dup = list(robot.actuator_names) + ["x"] * 40 + [robot.actuator_names[0]]
-    with pytest.raises(SampleError, match="duplicate actuator name: rf_hip_cylinder, x"):
+    with pytest.raises(SampleError, match=f"duplicate actuator name: {robot.actuator_names[0]}, x"):
         names.order(dup)
 
 
@@ -254,7 +254,8 @@ def _floats(snap):
 def test_no_samples_is_no_reasons(robot):
     """An empty block (a window that ends before a block's first sample) has no reasons."""
     rules = SampleRules(robot, SensorPathConfig())
-    out = rules.cylinder_reasons(np.empty(0), np.empty((0, 4, 2)), np.empty((0, 4, 2)))
+    empty = np.empty((0,) + robot.actuator_shape)
+    out = rules.cylinder_reasons(np.empty(0), empty, empty)
     assert out.shape == (0,)
 
 

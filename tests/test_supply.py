@@ -9,12 +9,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import CONFIG
-from scalf_energy_ros.model.description.config import load_params, supply_from_params
+from scalf_energy_ros.model.description.config import load_params, robot_from_params
 from scalf_energy_ros.model.errors import InvalidParameterError
 from scalf_energy_ros.model.equations.hydraulics import friction_force
 from scalf_energy_ros.model.supply.chain import supply_chain
 
-BASE = supply_from_params(load_params(CONFIG))     # the config's supply (its values live there)
+# the config's supply (its values live there), for the two pitch cylinders of the hand sums
+BASE = robot_from_params(load_params(CONFIG)).planar().hydraulics
 P = replace(BASE, rod_diameter=(0.025, 0.025))     # the hand calculations' rod
 A_A = math.pi / 4 * 0.040 ** 2                     # 1.2566e-3 m^2
 A_B = math.pi / 4 * (0.040 ** 2 - 0.025 ** 2)      # 7.6576e-4 m^2

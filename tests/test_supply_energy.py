@@ -147,13 +147,13 @@ def _params(**changes):
 
 
 @pytest.mark.parametrize("name,value,words", [
-    ("robot.hydraulics.rod_diameter", [0.040, 0.025], "narrower than the piston"),
-    ("robot.hydraulics.rod_diameter", [0.05, 0.025], "narrower than the piston"),
+    ("robot.hydraulics.rod_diameter", [0.018, 0.040, 0.025], "narrower than the piston"),
+    ("robot.hydraulics.rod_diameter", [0.05, 0.022, 0.025], "narrower than the piston"),
     ("robot.hydraulics.supply_pressure", 0.0, "pressure > 0"),
     ("robot.hydraulics.supply_pressure", -1e6, "pressure > 0"),
     ("robot.hydraulics.return_pressure", 0.0, "pressure > 0"),
     ("robot.hydraulics.return_pressure", 21e6, "below the supply pressure"),
-    ("robot.hydraulics.leakage_flow", [-1e-6, 5e-6], ">= 0"),
+    ("robot.hydraulics.leakage_flow", [5e-6, -1e-6, 5e-6], ">= 0"),
     ("robot.hydraulics.pump_efficiency", -0.1, "(0, 1]"),
     ("robot.hydraulics.pump_efficiency", 1.2, "(0, 1]"),
     ("robot.hydraulics.supply_mode", "magic", "must be one of"),
@@ -174,8 +174,11 @@ def test_the_force_rule_follows_from_the_supply(robot):
     """Push p_s A_A - p_t A_B, pull p_s A_B - p_t A_A (40/22 mm, 21/0.5 MPa: 26.0/17.8 kN); at
     6 MPa the pull limit is 4.63 kN, below the 5.04 kN the default gait's hip needs."""
     a_a, a_b = math.pi / 4 * 0.04 ** 2, math.pi / 4 * (0.04 ** 2 - 0.022 ** 2)
-    assert robot.push_force_limit == pytest.approx([21e6 * a_a - 0.5e6 * a_b] * 2)
-    assert robot.pull_force_limit == pytest.approx([21e6 * a_b - 0.5e6 * a_a] * 2)
+    assert robot.push_force_limit[1:] == pytest.approx([21e6 * a_a - 0.5e6 * a_b] * 2)
+    assert robot.pull_force_limit[1:] == pytest.approx([21e6 * a_b - 0.5e6 * a_a] * 2)
+    r_a, r_b = math.pi / 4 * 0.032 ** 2, math.pi / 4 * (0.032 ** 2 - 0.018 ** 2)   # rolling hip
+    assert robot.push_force_limit[0] == pytest.approx(21e6 * r_a - 0.5e6 * r_b)
+    assert robot.pull_force_limit[0] == pytest.approx(21e6 * r_b - 0.5e6 * r_a)
     weak = dataclasses.replace(robot, hydraulics=dataclasses.replace(robot.hydraulics,
                                                                      supply_pressure=6e6))
     gait = Gait(0.25, 0.5, 0.08, 0.6, 0.5)
@@ -194,7 +197,8 @@ def test_bad_hydraulics_in_a_config_file_is_one_line_and_exit_2(tmp_path):
     from scalf_energy_ros.model.description.config import default_config_path
     src = default_config_path().read_text()
     bad = tmp_path / "bad.yaml"
-    bad.write_text(src.replace("rod_diameter: [0.022, 0.022]", "rod_diameter: [0.045, 0.022]"))
+    bad.write_text(src.replace("rod_diameter: [0.018, 0.022, 0.022]",
+                                "rod_diameter: [0.018, 0.045, 0.022]"))
     r = _cli("predict", "--config", str(bad))
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert "rod_diameter" in r.stderr and "narrower than the piston" in r.stderr

@@ -23,8 +23,8 @@ def test_reads_what_rosbags_wrote_with_and_without_its_cache(robot):
     names = list(robot.actuator_names)
     cached, uncached = CylinderStateReader(), CylinderStateReader(limit=0)
     for i, fid in enumerate(["", "7", "base_link", "a" * 13, "base_link", "7", ""] * 3):
-        length = 0.3 + 0.001 * np.arange(8) + i
-        force = -50.0 * np.arange(8) + i
+        length = 0.3 + 0.001 * np.arange(len(names)) + i
+        force = -50.0 * np.arange(len(names)) + i
         data = _bytes(names, length, force, fid)
         stamp, got_names, got_l, got_f = cached.read(data)
         assert (stamp, got_names, got_l, got_f) == uncached.read(data)
@@ -37,12 +37,12 @@ def test_reads_what_rosbags_wrote_with_and_without_its_cache(robot):
 def test_other_names_or_sizes_are_never_read_from_a_cached_layout(robot):
     names = list(robot.actuator_names)
     reader = CylinderStateReader()
-    reader.read(_bytes(names, np.full(8, 0.31), np.zeros(8)))
+    reader.read(_bytes(names, np.full(len(names), 0.31), np.zeros(len(names))))
     swapped = names[1:2] + names[:1] + names[2:]    # same sizes, other order
-    _, got, _, _ = reader.read(_bytes(swapped, np.full(8, 0.31), np.zeros(8)))
+    _, got, _, _ = reader.read(_bytes(swapped, np.full(len(names), 0.31), np.zeros(len(names))))
     assert list(got) == swapped                     # re-parsed: matched by name downstream
-    assert reader.read(_bytes(names, np.full(8, 0.31), np.zeros(7))) is None   # sizes differ
-    nan = reader.read(_bytes(names, [math.nan] * 8, np.zeros(8)))
+    assert reader.read(_bytes(names, np.full(len(names), 0.31), np.zeros(len(names) - 1))) is None   # sizes differ
+    nan = reader.read(_bytes(names, [math.nan] * len(names), np.zeros(len(names))))
     assert all(math.isnan(x) for x in nan[2])       # read as is; the sensor path rejects it
 
 
@@ -53,7 +53,8 @@ def test_unreadable_bytes_give_none(data):
 
 
 def test_truncated_message_gives_none(robot):
-    data = _bytes(robot.actuator_names, np.full(8, 0.31), np.zeros(8))
+    names = robot.actuator_names
+    data = _bytes(names, np.full(len(names), 0.31), np.zeros(len(names)))
     for cut in (20, 100, len(data) - 8):
         assert CylinderStateReader().read(data[:cut]) is None
     assert struct.unpack_from("<I", data, 12)[0] == len("base_link") + 1

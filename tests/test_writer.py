@@ -39,7 +39,7 @@ def test_mcap_reader_validates_every_crc(bag):
         chunks = [r for r in StreamReader(f, emit_chunks=True).records if isinstance(r, Chunk)]
     assert chunks and all(c.uncompressed_crc != 0 for c in chunks)
     cyl = [m for _, ch, _, m in decoded if ch.topic == "/scalf/cylinder_states"]
-    assert len(cyl[0].name) == 8 and cyl[0].length[0] > 0.2
+    assert len(cyl[0].name) == 12 and cyl[0].length[0] > 0.2
     channels = {ch.topic: ch for ch in summary.channels.values()}
     gait_qos = Q.parse(channels["/scalf/gait_parameters"].metadata["offered_qos_profiles"])
     assert gait_qos == [topics.LATCHED]

@@ -17,6 +17,7 @@ float64[] joint_velocity  # theta_dot (Eq. 43), rad/s
 float64[] joint_torque  # tau (Eq. 44), N m
 float64[] cylinder_velocity  # x_p', m/s
 float64[] actuator_power  # |tau * theta_dot| + f_f * x_p', W
+float64[] actuator_energy  # energy of each actuator since start, J
 float64 total_power  # robot, the latest sample, W
 float64 energy  # robot energy since start (every actuator), J
 float64 distance  # body travel since start, m
@@ -48,6 +49,7 @@ float64[] leg_supply_power  # per leg: p_s x the oil its cylinders draw (+ leaka
 float64[] leg_valve_loss_power  # per leg: throttling in its servo valves, W
 float64[] leg_supply_energy  # per leg, since start, J
 float64[] actuator_supply_power  # per actuator (actuator_name order), W
+float64[] actuator_supply_energy  # per actuator, since start (its valve's leakage included), J
 float64 supply_power  # the pump's hydraulic output (fixed displacement: with the relief), W
 float64 shaft_power  # supply_power / pump_efficiency, W
 float64 valve_loss_power  # robot, W

@@ -115,6 +115,7 @@ class BagAnalysis:
         self.names = NameMap(robot.actuator_names, len(robot.leg_names))
         self.rejections: Dict[str, int] = {}
         self.unknown_names = NameTally()
+        self.silent_names = NameTally()        # the description's cylinders samples lacked
         self.name_problem: Optional[dict] = None   # the first names that did not fit the robot
         self.decim = Decimator()
         self.at_monitor = EnergyAtStamp()   # offline energy at the monitor's last estimate
@@ -313,6 +314,7 @@ class BagAnalysis:
                 idx, unknown = self.names.order(g.names)
             except SampleError as exc:
                 self.reject(exc.reason, len(g.stamp))
+                self.silent_names.update(exc.names)
                 if self.name_problem is None:
                     self.name_problem = {"reason": exc.reason, "detail": exc.detail[:300],
                                          "bag_names": [str(n)[:64] for n in g.names[:16]]}
@@ -434,7 +436,8 @@ class BagAnalysis:
                   "gaps": sensor.gaps + jcore.path.gaps,
                   "clock_jumps": sensor.clock.jumps + jcore.joint_clock.jumps}
         robot = self.robot
-        result.summary = results.summary(robot, acc, counts, self.rejections, self.unknown_names)
+        result.summary = results.summary(robot, acc, counts, self.rejections, self.unknown_names,
+                                         self.silent_names)
         result.phases = {"stance": {"energy_j": acc.stance_energy},
                          "swing": {"energy_j": acc.swing_energy}}
         result.legs, result.joints = results.legs_and_joints(robot, acc, self.joint_mech,

@@ -76,6 +76,14 @@ def _fmt_row(row: dict) -> dict:
                 (f"{v:.12g}" if isinstance(v, float) else v)) for k, v in row.items()}
 
 
+def silent_note(summary: dict) -> str:
+    """The report's note on cylinders the description names that samples lacked."""
+    missing = summary.get("rejections", {}).get("missing actuator", 0)
+    return (f"silent cylinders {', '.join(summary['silent_actuator_names'])}: named in the robot "
+            f"description but absent from {missing} sample(s), which were rejected whole (a "
+            "silent cylinder is never counted as 0 J)")
+
+
 def _f(v, fmt="{:.2f}") -> str:
     return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else fmt.format(v)
 
@@ -99,6 +107,8 @@ def markdown(results: List[BagResult], figures: dict) -> str:
         lines += ["", f"## {r.path}", ""]
         if r.problems:
             lines += ["Problems:", ""] + [f"- {p.problem}" for p in r.problems] + [""]
+        if r.summary.get("silent_actuator_names"):
+            lines += [f"Note: {silent_note(r.summary)}", ""]
         if r.gait:
             g = r.gait
             lines.append(f"Gait found in the bag: S={g['step_length']:g} m, T={g['gait_cycle']:g} "

@@ -18,7 +18,7 @@ def _per(value: float, duration: float, empty: float = float("nan")) -> float:
 
 
 def summary(robot: RobotParameters, acc: EnergyAccumulator, counts: Dict[str, int],
-            rejections: Dict[str, int], unknown_names) -> dict:
+            rejections: Dict[str, int], unknown_names, silent_names) -> dict:
     """The summary's energy, distance, cost and sample counts (the supply side is added by
     :func:`.supply_report.fill_supply`)."""
     duration = acc.integrated_time
@@ -34,6 +34,7 @@ def summary(robot: RobotParameters, acc: EnergyAccumulator, counts: Dict[str, in
         "rejections": dict(sorted(rejections.items())),
         "unknown_actuator_names": unknown_names.sorted(),
         "unknown_actuator_names_not_remembered": unknown_names.not_remembered,
+        "silent_actuator_names": silent_names.sorted(),
         "gaps": counts["gaps"],
         "clock_jumps": counts["clock_jumps"],
         "first_time": acc.first_time, "last_time": acc.last_time,

@@ -200,11 +200,13 @@ def _fleet_bar(total: int):
 
 
 def _print(r) -> None:
-    from ..analysis.report import _f
+    from ..analysis.report import _f, silent_note
     s, p = r.summary, r.prediction
     print(f"{r.path} ({r.storage}, topic {r.topic}):")
     print(f"  samples {s['samples_used']} used, {s['samples_rejected']} rejected, "
           f"{s['gaps']} gaps, {_f(s['integrated_time_s'])} s integrated")
+    if s.get("silent_actuator_names"):
+        print(f"  note: {silent_note(s)}")
     print(f"  energy {_f(s['energy_j'], '{:.1f}')} J (stance {_f(s['stance_energy_j'], '{:.1f}')}, "
           f"swing {_f(s['swing_energy_j'], '{:.1f}')}), mean power {_f(s['mean_power_w'], '{:.1f}')} W")
     print(f"  distance {_f(s['distance_m'])} m ({s['distance_source']}), {s['whole_cycles']} "

@@ -68,6 +68,7 @@ ESTIMATE: Tuple[Field, ...] = (
     Field("joint_torque", "float64[]", "N m", "tau (Eq. 44)"),
     Field("cylinder_velocity", "float64[]", "m/s", "x_p'"),
     Field("actuator_power", "float64[]", "W", "|tau * theta_dot| + f_f * x_p'"),
+    Field("actuator_energy", "float64[]", "J", "energy of each actuator since start"),
     Field("total_power", "float64", "W", "robot, the latest sample"),
     Field("energy", "float64", "J", "robot energy since start (every actuator)"),
     Field("distance", "float64", "m", "body travel since start"),
@@ -107,6 +108,8 @@ ESTIMATE: Tuple[Field, ...] = (
     Field("leg_valve_loss_power", "float64[]", "W", "per leg: throttling in its servo valves"),
     Field("leg_supply_energy", "float64[]", "J", "per leg, since start"),
     Field("actuator_supply_power", "float64[]", "W", "per actuator (actuator_name order)"),
+    Field("actuator_supply_energy", "float64[]", "J", "per actuator, since start (its valve's "
+          "leakage included)"),
     Field("supply_power", "float64", "W", "the pump's hydraulic output (fixed displacement: "
           "with the relief)"),
     Field("shaft_power", "float64", "W", "supply_power / pump_efficiency"),
@@ -138,6 +141,9 @@ SUMMARY: Tuple[SummaryKey, ...] = (
     SummaryKey("unknown_actuator_names", "", "extra names seen (up to 32)", table=False),
     SummaryKey("unknown_actuator_names_not_remembered", "", "how many more were not "
                "remembered", table=False),
+    SummaryKey("silent_actuator_names", "", "cylinders the description names that samples "
+               "lacked: those samples are rejected (\"missing actuator\"), never counted as "
+               "0 J", table=False),
     SummaryKey("gaps", "", "steps longer than max_gap, never integrated", live="gaps"),
     SummaryKey("clock_jumps", "", "sensor clock jumps, after which the stream re-based",
                table=False),

@@ -171,7 +171,7 @@ class EnergyAccumulator:
     # -- accounting ----------------------------------------------------------------------------
     def add_rows(self, t, seg, energy_step, supply: Optional[SupplySteps] = None) -> None:
         """Account a block of final samples: times (n,), segment ids (n,), step energies
-        (n, n_legs, 2) J, and the supply side's steps of the same rows (None: a JointState
+        (n, n_legs, n_joints) J, and the supply side's steps of the same rows (None: a JointState
         robot, no cylinders). Blocks of any size give the same result as one row at a time."""
         t = np.asarray(t, dtype=float)
         n = t.size
@@ -285,6 +285,9 @@ class EnergyMonitorCore:
         self.rejections: Dict[str, int] = {}
         self.samples_rejected = 0
         self.unknown_names = NameTally()
+        # the description's cylinders that samples lacked (those samples are rejected whole:
+        # a silent cylinder is never counted as 0 J)
+        self.silent_names = NameTally()
         self.last_sample_time: Optional[float] = None
         self._predicted: Dict[Tuple, Tuple[float, float, Optional[str]]] = {}
         self.prediction_problem: Optional[str] = None   # why the model has no prediction
@@ -305,6 +308,8 @@ class EnergyMonitorCore:
         try:
             (length, force), unknown = self.names.pick_flat(names, length, force)
         except SampleError as exc:
+            if exc.names:
+                self.silent_names.update(exc.names)
             return self.reject(exc.reason)
         if unknown:
             self.unknown_names.update(unknown)
@@ -441,6 +446,7 @@ class EnergyMonitorCore:
             "joint_torque": [clean(v) for v in (row.torque.ravel() if row is not None else zeros.ravel())],
             "cylinder_velocity": [clean(v) for v in (row.cylinder_velocity.ravel() if row is not None else zeros.ravel())],
             "actuator_power": [clean(v) for v in (mech + fric).ravel()],
+            "actuator_energy": [clean(v) for v in acc.energy_actuator.ravel()],
             "total_power": clean(float((mech + fric).sum())),
             "energy": clean(acc.energy),
             "distance": clean(distance),
@@ -481,6 +487,7 @@ class EnergyMonitorCore:
             "leg_valve_loss_power": [clean(v) for v in act["valve"].sum(-1)],
             "leg_supply_energy": [clean(v) for v in acc.supply["supply"].sum(-1)],
             "actuator_supply_power": [clean(v) for v in act["supply"].ravel()],
+            "actuator_supply_energy": [clean(v) for v in acc.supply["supply"].ravel()],
             "supply_power": clean(pump["pump"]),
             "shaft_power": clean(pump["shaft"]),
             "valve_loss_power": clean(act["valve"].sum()),

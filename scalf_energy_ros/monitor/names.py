@@ -24,11 +24,13 @@ MAX_NAME_SHOWN = 64     # characters of a name kept for reports
 
 
 class SampleError(ScalfError):
-    """A message that cannot be used; ``reason`` is a short category for counting."""
+    """A message that cannot be used; ``reason`` is a short category for counting, ``names``
+    the description's cylinders it lacks (``missing actuator``)."""
 
-    def __init__(self, reason: str, detail: str = "") -> None:
+    def __init__(self, reason: str, detail: str = "", names: Tuple[str, ...] = ()) -> None:
         self.reason = reason
         self.detail = detail
+        self.names = names
         super().__init__(f"{reason}: {detail}" if detail else reason)
 
 
@@ -66,7 +68,7 @@ class NameMap:
             raise SampleError(REJECT_DUPLICATE, ", ".join(_shown(n) for n in dup[:8]))
         missing = [n for n in self.expected if n not in where]
         if missing:
-            raise SampleError(REJECT_MISSING, ", ".join(missing))
+            raise SampleError(REJECT_MISSING, ", ".join(missing), tuple(missing))
         idx = np.array([where[n] for n in self.expected], dtype=np.intp)
         expected = set(self.expected)
         unknown = tuple(n for n in key if n not in expected)
@@ -111,7 +113,8 @@ def _shown(name: str) -> str:
 
 
 class NameTally:
-    """Unknown names seen: up to ``limit`` distinct ones remembered, the rest counted."""
+    """Names seen (unknown ones, or the description's silent ones): up to ``limit`` distinct
+    ones remembered, the rest counted."""
 
     def __init__(self, limit: int = 32) -> None:
         self.limit = limit
@@ -119,7 +122,7 @@ class NameTally:
         self.not_remembered = 0       # occurrences of names beyond the bound
 
     def update(self, names: Iterable[str]) -> None:
-        """Add the unknown names of one message."""
+        """Add the names of one message."""
         for name in names:
             key = name if len(name) <= MAX_NAME_SHOWN else name[:MAX_NAME_SHOWN] + "..."
             if key in self._names:

@@ -207,6 +207,15 @@ class EnergyMonitor(ScalfNode):
             rej.values.append(KeyValue(key="unknown actuator names (ignored)",
                                        value=core.unknown_names.describe()))
         statuses.append(rej)
+        if core.silent_names:        # the description's cylinders the bus does not give
+            silent = DiagnosticStatus(
+                name=f"{self._diag_prefix}: silent cylinders", level=DiagnosticStatus.WARN,
+                message=("cylinders of the robot description absent from the samples (those "
+                         "samples are rejected, never counted as 0 J): "
+                         + core.silent_names.describe())[:400])
+            silent.values = [KeyValue(key="missing actuator samples",
+                                      value=str(core.rejections.get("missing actuator", 0)))]
+            statuses.append(silent)
 
         snap = core.snapshot()
         tol = float(self.get_parameter("cost_tolerance").value)

@@ -20,7 +20,7 @@ from .params import PhysicsParameters
 
 
 class JointCommand(NamedTuple):
-    """One joint setpoint of all legs: time, theta_d, theta_dot_d, tau_ff, shape (n_legs, 2).
+    """One joint setpoint of all legs: time, theta_d, theta_dot_d, tau_ff, shape (n_legs, n_joints).
     (A named tuple: one is made every control tick, and it is the cheapest immutable record.)"""
 
     t: float

@@ -16,6 +16,13 @@ actuator on each tendon with unit gain applies the commanded force along it: MuJ
 positive pushes, i.e. lengthens; the package's sign is the opposite, see ``twin``), and the
 joint torque comes from MuJoCo's own tendon geometry. The stroke is a tendon limit; the force
 limit the actuator's force range.
+
+A 3-DoF leg (SCalf's) has its rolling hip at the hip frame: a hinge about the trunk's x axis,
+turned so that a positive angle abducts the leg on either side (+x on the left legs, -x on the
+right), carrying the hip link l0 (``hip_link_mass``, taken from the trunk) down to the pitch
+axis, with the hip pitch cylinder's base on it. The rolling hip's cylinder runs from the trunk,
+at a_0 towards the midline, to the hip link at b_0 below the roll axis: the angle between them
+is alpha0 + theta0 (:attr:`.LegKind.mirror`).
 """
 from __future__ import annotations
 
@@ -26,7 +33,7 @@ from typing import Tuple
 import numpy as np
 
 from ..model.description.params import LegKind, RobotParameters
-from .params import PhysicsParameters
+from .params import PhysicsParameters, check_against
 
 # Direction of angle phi in the sagittal plane: R_y(phi) (0, 0, -1) = (-sin phi, 0, -cos phi).
 
@@ -54,6 +61,19 @@ def mount_directions(kind: LegKind) -> Tuple[Tuple[float, float], Tuple[float, f
     return (s * (math.pi / 2 - k_hip), 0.0), (s * math.pi, s * k_knee)
 
 
+def roll_direction(phi: float, side: float) -> np.ndarray:
+    """Unit vector in a hip's y-z plane at angle ``phi`` from straight down, positive away from
+    the trunk's midline on the leg's ``side`` (+1 left, -1 right): as the rolling hip turns."""
+    return np.array([0.0, side * math.sin(phi), -math.cos(phi)])
+
+
+def roll_mounts(kind: LegKind) -> Tuple[float, float]:
+    """(parent, child) mount angles of the rolling hip's cylinder in :func:`roll_direction`'s
+    measure, rad: the rod end straight down the hip link (0), the base at -alpha0 (towards the
+    midline), so the angle between them is alpha0 + theta0."""
+    return -float(kind.actuator.mount_angle_zero[0]), 0.0
+
+
 def leg_side(physics: PhysicsParameters, leg: str) -> float:
     """+1 for a left leg (+y, REP-103), -1 for a right one."""
     return 1.0 if leg in physics.left_legs else -1.0
@@ -69,6 +89,12 @@ def trunk_inertia(robot: RobotParameters, physics: PhysicsParameters) -> np.ndar
 def com_offset(distance: float, angle: float) -> np.ndarray:
     """A link's COM in its joint frame: ``distance`` along the link turned by ``angle``."""
     return distance * direction(angle)
+
+
+def trunk_mass(robot: RobotParameters, physics: PhysicsParameters) -> float:
+    """The trunk's own mass: ``body_mass`` less the rolling hips' links that move apart from it."""
+    return robot.body_mass - (len(robot.leg_names) * physics.hip_link_mass
+                              if robot.rolling_hip else 0.0)
 
 
 def standing_height(robot: RobotParameters, physics: PhysicsParameters, h0: float) -> float:
@@ -92,6 +118,7 @@ def build_mjcf(robot: RobotParameters, physics: PhysicsParameters, *,
                standing: float = 0.6) -> str:
     """The MJCF text of the robot on its rig (or free), trunk at the height of ``standing`` =
     H0; every leg by its own kind (links, masses, mounts, knee)."""
+    check_against(robot, physics)
     root = ET.Element("mujoco", model="scalf")
     ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
     ET.SubElement(root, "option", timestep=repr(physics.timestep), gravity=f"0 0 {-robot.gravity!r}",
@@ -111,7 +138,7 @@ def build_mjcf(robot: RobotParameters, physics: PhysicsParameters, *,
         ET.SubElement(trunk, "joint", name="rig_x", type="slide", axis="1 0 0")
         ET.SubElement(trunk, "joint", name="rig_z", type="slide", axis="0 0 1")
         ET.SubElement(trunk, "joint", name="rig_pitch", type="hinge", axis="0 1 0")
-    ET.SubElement(trunk, "inertial", pos="0 0 0", mass=repr(robot.body_mass),
+    ET.SubElement(trunk, "inertial", pos="0 0 0", mass=repr(trunk_mass(robot, physics)),
                   diaginertia=_fmt(trunk_inertia(robot, physics)))
     ET.SubElement(trunk, "geom", name="trunk", type="box",
                   size=_fmt(np.asarray(physics.body_size) / 2), contype="1", conaffinity="0",
@@ -122,25 +149,41 @@ def build_mjcf(robot: RobotParameters, physics: PhysicsParameters, *,
     for name, hip_x, kind in zip(robot.leg_names, robot.hip_x, robot.leg_kinds):
         leg, act = kind.leg, kind.actuator
         (hip_parent, hip_child), (knee_parent, knee_child) = mount_directions(kind)
-        y = leg_side(physics, name) * physics.hip_offset_y
-        hip_axis = np.array([hip_x, y, robot.hip_offset_z - leg.hip_length])
-        hip_cyl, knee_cyl = (f"{name}_{s}" for s in robot.actuator_suffixes)
-        hip_joint, knee_joint = (f"{name}_{j}" for j in robot.joint_names)
-        ET.SubElement(trunk, "site", name=f"{name}_hip", pos=_fmt(hip_axis + [0, 0, leg.hip_length]))
-        ET.SubElement(trunk, "site", name=f"{hip_cyl}_base",
-                      pos=_fmt(hip_axis + act.a[0] * direction(hip_parent)))
-        thigh = _link(trunk, f"{name}_thigh", hip_axis, hip_joint, leg.thigh_mass,
+        side = leg_side(physics, name)
+        hip_frame = np.array([hip_x, side * physics.hip_offset_y, robot.hip_offset_z])
+        cylinders = [f"{name}_{s}" for s in robot.actuator_suffixes]
+        joints = [f"{name}_{j}" for j in robot.joint_names]
+        ET.SubElement(trunk, "site", name=f"{name}_hip", pos=_fmt(hip_frame))
+        if robot.rolling_hip:               # the hip link turns about x; the pitch joints on it
+            roll_parent, roll_child = roll_mounts(kind)
+            ET.SubElement(trunk, "site", name=f"{cylinders[0]}_base",
+                          pos=_fmt(hip_frame + act.a[0] * roll_direction(roll_parent, side)))
+            hip = ET.SubElement(trunk, "body", name=f"{name}_hip", pos=_fmt(hip_frame))
+            ET.SubElement(hip, "joint", name=joints[0], type="hinge", axis=_fmt([side, 0, 0]))
+            ET.SubElement(hip, "inertial", mass=repr(physics.hip_link_mass),
+                          pos=_fmt([0, 0, -leg.hip_length / 2]),
+                          diaginertia=_fmt([physics.hip_link_mass * leg.hip_length ** 2 / 12] * 3))
+            ET.SubElement(hip, "site", name=f"{cylinders[0]}_rod",
+                          pos=_fmt(act.b[0] * roll_direction(roll_child, side)))
+            hip_body, hip_axis = hip, np.array([0.0, 0.0, -leg.hip_length])
+        else:
+            hip_body, hip_axis = trunk, hip_frame - [0, 0, leg.hip_length]
+        j = robot.sagittal.start            # the hip pitch joint's index
+        hip_cyl, knee_cyl = cylinders[j:]
+        ET.SubElement(hip_body, "site", name=f"{hip_cyl}_base",
+                      pos=_fmt(hip_axis + act.a[j] * direction(hip_parent)))
+        thigh = _link(hip_body, f"{name}_thigh", hip_axis, joints[j], leg.thigh_mass,
                       leg.thigh_com_distance, leg.thigh_com_angle, leg.thigh_inertia,
                       leg.thigh_length, 0.025)
-        ET.SubElement(thigh, "site", name=f"{hip_cyl}_rod", pos=_fmt(act.b[0] * direction(hip_child)))
+        ET.SubElement(thigh, "site", name=f"{hip_cyl}_rod", pos=_fmt(act.b[j] * direction(hip_child)))
         knee_axis = np.array([0.0, 0.0, -leg.thigh_length])
         ET.SubElement(thigh, "site", name=f"{knee_cyl}_base",
-                      pos=_fmt(knee_axis + act.a[1] * direction(knee_parent)))
-        shank = _link(thigh, f"{name}_shank", knee_axis, knee_joint, leg.shank_mass,
+                      pos=_fmt(knee_axis + act.a[j + 1] * direction(knee_parent)))
+        shank = _link(thigh, f"{name}_shank", knee_axis, joints[j + 1], leg.shank_mass,
                       leg.shank_com_distance, leg.shank_com_angle, leg.shank_inertia,
                       leg.shank_length, 0.02)
         ET.SubElement(shank, "site", name=f"{knee_cyl}_rod",
-                      pos=_fmt(act.b[1] * direction(knee_child)))
+                      pos=_fmt(act.b[j + 1] * direction(knee_child)))
         foot = _fmt([0, 0, -leg.shank_length])
         ET.SubElement(shank, "geom", name=f"{name}_foot", type="sphere", pos=foot,
                       size=repr(physics.foot_radius), contype="1", conaffinity="0",
@@ -148,7 +191,7 @@ def build_mjcf(robot: RobotParameters, physics: PhysicsParameters, *,
                       condim="3")
         ET.SubElement(shank, "site", name=f"{name}_foot", pos=foot,
                       size=repr(physics.foot_radius))
-        for i, cyl in enumerate((hip_cyl, knee_cyl)):
+        for i, cyl in enumerate(cylinders):
             spatial = ET.SubElement(tendon, "spatial", name=cyl,
                                     range=_fmt([act.stroke_min[i], act.stroke_max[i]]))
             ET.SubElement(spatial, "site", site=f"{cyl}_base")

@@ -30,13 +30,13 @@ class TwinRun:
     gait: Gait
     support_model: str
     t: np.ndarray                 # (N,) sample times
-    length: np.ndarray            # (N, n_legs, 2) m, as the sensors report them (noise added)
-    force: np.ndarray             # (N, n_legs, 2) N, package sign, as reported
-    theta: np.ndarray             # (N, n_legs, 2) rad, measured
-    theta_dot: np.ndarray         # (N, n_legs, 2) rad/s
-    effort: np.ndarray            # (N, n_legs, 2) N m, MuJoCo's joint torque of the cylinders
+    length: np.ndarray            # (N, n_legs, n_joints) m, as the sensors report them (noise added)
+    force: np.ndarray             # (N, n_legs, n_joints) N, package sign, as reported
+    theta: np.ndarray             # (N, n_legs, n_joints) rad, measured
+    theta_dot: np.ndarray         # (N, n_legs, n_joints) rad/s
+    effort: np.ndarray            # (N, n_legs, n_joints) N m, MuJoCo's joint torque of the cylinders
     setpoint_t: np.ndarray        # (P,) setpoint stamps
-    setpoint: dict                # theta, theta_dot, torque: (P, n_legs, 2)
+    setpoint: dict                # theta, theta_dot, torque: (P, n_legs, n_joints)
     body_t: np.ndarray            # (M,) body samples (every ``state_every`` control ticks)
     body_position: np.ndarray     # (M, 3) m
     body_quaternion: np.ndarray   # (M, 4) w x y z
@@ -74,11 +74,11 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
     twin = Twin(robot, physics, standing=gait.standing_height)
     twin.reset(schedule.state_at(np.array([0.0])).theta[0])
     rng = np.random.default_rng(seed)
-    shape = (n, n_legs, 2)
+    shape = (n,) + robot.actuator_shape
     out = {k: np.empty(shape) for k in ("length", "force", "theta", "theta_dot", "effort")}
     n_sp = (n + every - 1) // every
     sp_t = np.arange(n_sp) * (every / rate)
-    sp = {k: np.empty((n_sp, n_legs, 2)) for k in ("theta", "theta_dot", "torque")}
+    sp = {k: np.empty((n_sp,) + robot.actuator_shape) for k in ("theta", "theta_dot", "torque")}
     n_body = (n + state_every - 1) // state_every
     body = {"t": np.empty(n_body), "p": np.empty((n_body, 3)), "q": np.empty((n_body, 4)),
             "v": np.empty((n_body, 3)), "w": np.empty((n_body, 3)),

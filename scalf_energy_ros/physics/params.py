@@ -24,13 +24,14 @@ class PhysicsParameters:
     control_rate: float  # Hz
     body_size: Tuple[float, float, float]  # trunk box, m
     hip_offset_y: float  # m
+    hip_link_mass: float  # kg, a rolling hip's link (taken from the trunk's body_mass)
     left_legs: Tuple[str, ...]
     foot_radius: float  # m
     foot_friction: float
     contact_time_constant: float  # s
     contact_damping_ratio: float
-    kp: Tuple[float, float]  # N m/rad
-    kd: Tuple[float, float]  # N m s/rad
+    kp: Tuple[float, ...]  # per joint, N m/rad
+    kd: Tuple[float, ...]  # per joint, N m s/rad
     setpoint_hold: float  # s
     setpoint_delay: float  # s
     fall_height: float  # m
@@ -49,7 +50,7 @@ class PhysicsParameters:
         return out
 
 
-_FLOATS = ("timestep", "control_rate", "hip_offset_y", "foot_radius", "foot_friction",
+_FLOATS = ("timestep", "control_rate", "hip_offset_y", "hip_link_mass", "foot_radius", "foot_friction",
            "contact_time_constant", "contact_damping_ratio", "setpoint_hold", "setpoint_delay",
            "fall_height",
            "fall_pitch")
@@ -72,10 +73,10 @@ def physics_from_params(params: Mapping[str, Any]) -> PhysicsParameters:
         for name in _FLOATS:
             kw[name] = float(get(name))
         kw["base"] = str(get("base"))
-        for name, size in (("body_size", 3), ("kp", 2), ("kd", 2)):
+        for name in ("body_size", "kp", "kd"):
             values = tuple(float(v) for v in get(name))
-            if len(values) != size:
-                raise ConfigError(f"parameter 'physics.{name}' must have {size} values, "
+            if name == "body_size" and len(values) != 3:
+                raise ConfigError(f"parameter 'physics.body_size' must have 3 values, "
                                   f"not {len(values)}")
             kw[name] = values
         kw["left_legs"] = tuple(str(v) for v in get("left_legs"))
@@ -86,6 +87,21 @@ def physics_from_params(params: Mapping[str, Any]) -> PhysicsParameters:
     return out
 
 
+def check_against(robot, p: PhysicsParameters) -> None:
+    """The twin's per-joint options agree with the robot description's joints (one place:
+    every twin path builds its model through :func:`.mjcf.build_mjcf`, which calls this).
+
+    Raises:
+        ConfigError: physics.kp or physics.kd without one value per joint.
+    """
+    for name in ("kp", "kd"):
+        values = getattr(p, name)
+        if len(values) != robot.n_joints:
+            raise ConfigError(f"parameter 'physics.{name}' must have {robot.n_joints} values, "
+                              f"one per joint of robot.joint_names {list(robot.joint_names)}, "
+                              f"not {len(values)}")
+
+
 def check_physics(p: PhysicsParameters) -> None:
     """The ranges of the twin's constants (one place; config and command line both call it)."""
     if p.base not in BASES:
@@ -94,7 +110,7 @@ def check_physics(p: PhysicsParameters) -> None:
                 "foot_radius": p.foot_radius, "foot_friction": p.foot_friction,
                 "contact_time_constant": p.contact_time_constant,
                 "contact_damping_ratio": p.contact_damping_ratio,
-                "setpoint_hold": p.setpoint_hold, "fall_height": p.fall_height,
+                "setpoint_hold": p.setpoint_hold, "hip_link_mass": p.hip_link_mass, "fall_height": p.fall_height,
                 "fall_pitch": p.fall_pitch, "hip_offset_y": p.hip_offset_y}
     for name, value in positive.items():
         if not (math.isfinite(value) and value > 0):

@@ -4,7 +4,7 @@ Everything a reading holds is MuJoCo's: the cylinder lengths and velocities are 
 ``actuator_length`` and ``actuator_velocity``, the forces ``actuator_force`` (negated: the
 package's sign is positive for tension, docs/errata.md), the joint effort is the torque MuJoCo's
 tendon geometry makes of those forces, the body's motion and the foot contact forces come from
-the integration and the contact solver. Arrays are (n_legs, 2) in the config's leg and joint
+the integration and the contact solver. Arrays are (n_legs, n_joints) in the config's leg and joint
 order, matched to MuJoCo's objects by name once, at start.
 """
 from __future__ import annotations
@@ -29,11 +29,11 @@ class TwinSample(NamedTuple):
     """What the sensors read over one control period starting at time t (a named tuple: one
     is made every control tick)."""
 
-    length: np.ndarray       # (n_legs, 2) cylinder lengths at t, m
-    theta: np.ndarray        # (n_legs, 2) joint angles at t, rad
-    theta_dot: np.ndarray    # (n_legs, 2) rad/s
-    force: np.ndarray        # (n_legs, 2) cylinder forces over the period, N (package sign)
-    effort: np.ndarray       # (n_legs, 2) their joint torques (MuJoCo's tendon geometry), N m
+    length: np.ndarray       # (n_legs, n_joints) cylinder lengths at t, m
+    theta: np.ndarray        # (n_legs, n_joints) joint angles at t, rad
+    theta_dot: np.ndarray    # (n_legs, n_joints) rad/s
+    force: np.ndarray        # (n_legs, n_joints) cylinder forces over the period, N (package sign)
+    effort: np.ndarray       # (n_legs, n_joints) their joint torques (MuJoCo's tendon geometry), N m
 
 
 def roll_pitch(quaternion):
@@ -65,10 +65,10 @@ class BodyState:
 
 
 def joint_limits(robot: RobotParameters) -> np.ndarray:
-    """(n_legs, 2, 2): per leg [[hip min, hip max], [knee min, knee max]], the joint angles its
-    cylinders' strokes allow (Eq. 42, the knee's direction included)."""
+    """(n_legs, n_joints, 2): per leg and joint [min, max], the joint angles its cylinders'
+    strokes allow (Eq. 42, each joint's sign included)."""
     lo, hi = legs.stroke_bounds(robot)
-    ends = legs.joint_angles(robot, np.stack([lo, hi]))        # (2 ends, n_legs, 2)
+    ends = legs.joint_angles(robot, np.stack([lo, hi]))        # (2 ends, n_legs, n_joints)
     return np.moveaxis(np.sort(ends, axis=0), 0, -1)
 
 
@@ -103,13 +103,13 @@ class Twin:
         self.controller = JointController(robot, physics)
         self.substeps = physics.substeps
         self.dt = 1.0 / physics.control_rate
-        n = len(robot.leg_names)
         name = lambda kind, s: mujoco.mj_name2id(self.model, kind, s)  # noqa: E731
         joints = [name(mujoco.mjtObj.mjOBJ_JOINT, j) for j in robot.joint_names_full]
-        self.qpos_index = self.model.jnt_qposadr[joints].reshape(n, 2)
-        self.dof_index = self.model.jnt_dofadr[joints].reshape(n, 2)
+        shape = robot.actuator_shape
+        self.qpos_index = self.model.jnt_qposadr[joints].reshape(shape)
+        self.dof_index = self.model.jnt_dofadr[joints].reshape(shape)
         self.actuator_index = np.array([name(mujoco.mjtObj.mjOBJ_ACTUATOR, a)
-                                        for a in robot.actuator_names]).reshape(n, 2)
+                                        for a in robot.actuator_names]).reshape(shape)
         self._leg_of_geom = {name(mujoco.mjtObj.mjOBJ_GEOM, f"{leg}_foot"): i
                              for i, leg in enumerate(robot.leg_names)}
         self.trunk = name(mujoco.mjtObj.mjOBJ_BODY, "trunk")
@@ -133,7 +133,7 @@ class Twin:
 
     # -- state ---------------------------------------------------------------------------
     def reset(self, theta) -> None:
-        """Joints at ``theta`` (n_legs, 2), everything at rest, the trunk at standing height."""
+        """Joints at ``theta`` (n_legs, n_joints), everything at rest, the trunk at standing height."""
         d = self.data
         self._mj.mj_resetData(self.model, d)
         d.qpos[self.qpos_index] = np.asarray(theta, dtype=float)

@@ -108,14 +108,19 @@ def _get(params: Mapping[str, Any], name: str) -> Any:
         raise ConfigError(f"parameter {name!r} is missing from the configuration") from None
 
 
-def _floats(params: Mapping[str, Any], name: str, count: int) -> tuple:
+def _floats(params: Mapping[str, Any], name: str, count: int, per: str = "") -> tuple:
+    """``count`` numbers; ``per`` "joint": one per joint of robot.joint_names (the message
+    says so: the description's joints and its lists do not agree)."""
     value = _get(params, name)
     try:
         values = tuple(float(v) for v in value)
     except (TypeError, ValueError):
         raise ConfigError(f"parameter {name!r} must be a list of {count} numbers") from None
     if len(values) != count:
-        raise ConfigError(f"parameter {name!r} must have {count} values, not {len(values)}")
+        why = (f", one per joint of robot.joint_names {list(params['robot.joint_names'])}"
+               if per == "joint" else "")
+        raise ConfigError(f"parameter {name!r} must have {count} values{why}, not "
+                          f"{len(values)}")
     return values
 
 
@@ -141,18 +146,32 @@ def _leg_of(params: Mapping[str, Any], prefix: str) -> LegParameters:
         raise ConfigError(f"robot parameter is not a number: {exc}") from None
 
 
+def n_joints_of(params: Mapping[str, Any]) -> int:
+    """Joints per leg the description names (``robot.joint_names``): every per-joint list of
+    the description has this many values."""
+    return len(_get(params, "robot.joint_names"))
+
+
 def _actuator_of(params: Mapping[str, Any], prefix: str) -> ActuatorGeometry:
-    """Table 2's cylinder mounts and limits under ``prefix`` (``robot.actuator.``)."""
-    angles = degrees_or_radians(_floats(params, prefix + "angles", 4),
-                                str(_get(params, prefix + "angle_unit")))
-    return ActuatorGeometry(
-        mount_a=_floats(params, prefix + "mount_a", 2),
-        mount_b=_floats(params, prefix + "mount_b", 2),
-        angles=angles,
-        stroke_min=_floats(params, prefix + "stroke_min", 2),
-        stroke_max=_floats(params, prefix + "stroke_max", 2),
-        force_sensor_range=_floats(params, prefix + "force_sensor_range", 2),
-        max_velocity=_floats(params, prefix + "max_velocity", 2))
+    """The cylinder mounts and limits under ``prefix`` (``robot.actuator.``), one value per
+    joint (Table 2 for the pitch joints; ``roll_mount_angle`` for a rolling hip)."""
+    unit = str(_get(params, prefix + "angle_unit"))
+    angles = degrees_or_radians(_floats(params, prefix + "angles", 4), unit)
+    n = n_joints_of(params)
+    per_joint = {f: _floats(params, prefix + f, n, "joint") for f in
+                 ("mount_a", "mount_b", "stroke_min", "stroke_max", "force_sensor_range",
+                  "max_velocity")}
+    roll = None       # read only for a rolling hip (a node declares it for every robot)
+    if n == 3:
+        roll = degrees_or_radians([_float(params, prefix + "roll_mount_angle")], unit)[0]
+    return ActuatorGeometry(angles=angles, roll_mount_angle=roll, **per_joint)
+
+
+def _float(params: Mapping[str, Any], name: str) -> float:
+    try:
+        return float(_get(params, name))
+    except (TypeError, ValueError):
+        raise ConfigError(f"parameter {name!r} must be a number") from None
 
 
 def _hind(params: Mapping[str, Any], part: str, build):
@@ -185,6 +204,8 @@ def _knees(params: Mapping[str, Any], n_legs: int) -> tuple:
 
 
 def _robot_from_params(params: Mapping[str, Any]) -> RobotParameters:
+    leg_names = tuple(str(n) for n in _get(params, "robot.leg_names"))
+    _check_shape(leg_names, _get(params, "robot.joint_names"))
     leg = _leg_of(params, "robot.leg.")
     try:
         friction = FrictionParameters(
@@ -199,8 +220,6 @@ def _robot_from_params(params: Mapping[str, Any]) -> RobotParameters:
             min_swing_setpoints=int(_get(params, "robot.limits.min_swing_setpoints")))
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"robot.limits parameter is not a number: {exc}") from None
-    leg_names = tuple(str(n) for n in _get(params, "robot.leg_names"))
-    _check_shape(leg_names, _get(params, "robot.joint_names"))
     hydraulics = supply_from_params(params)
     robot = RobotParameters(
         leg=leg, actuator=actuator, friction=friction,
@@ -241,23 +260,28 @@ def supply_from_params(params: Mapping[str, Any],
         values = {name: float(_get(params, prefix + name)) for name in _SUPPLY_SCALARS}
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"robot.hydraulics parameter is not a number: {exc}") from None
-    values.update({name: _floats(params, prefix + name, 2) for name in _SUPPLY_PAIRS})
+    n = n_joints_of(params)
+    values.update({name: _floats(params, prefix + name, n, "joint") for name in _SUPPLY_PAIRS})
     mode = supply_mode if supply_mode is not None else str(_get(params, prefix + "supply_mode"))
     return SupplyParameters(supply_mode=mode, **values)
 
 
 def _check_shape(leg_names, joint_names) -> None:
-    """What the paper's model covers: four legs of two sagittal joints each; the rest is
-    refused with one line, before any other parameter is read."""
+    """What the package covers: four legs of two sagittal joints each (the paper's leg), with a
+    rolling hip before them or not (SCalf's); the rest is refused with one line, before any
+    other parameter is read."""
     if len(leg_names) != 4:
         raise ConfigError(f"robot.leg_names names {len(leg_names)} legs: the model (the "
                           "paper's) is a quadruped trot, four legs in two diagonal pairs; other "
                           "leg counts (a hexapod, a biped) are not supported")
-    if len(joint_names) != 2:
-        raise ConfigError(f"robot.joint_names has {len(joint_names)} joints per leg: the model "
-                          "(the paper's) is a planar leg of two sagittal joints (hip and knee "
-                          "pitch), each driven by one cylinder; three joints per leg (hip "
-                          "abduction) are not supported")
+    if isinstance(joint_names, (str, bytes)) or not isinstance(joint_names, (list, tuple)):
+        raise ConfigError("robot.joint_names must be a list of joint names")
+    if len(joint_names) not in (2, 3) or len(set(map(str, joint_names))) != len(joint_names) \
+            or not all(str(j) for j in joint_names):
+        raise ConfigError(f"robot.joint_names {list(joint_names)} must name 2 or 3 distinct "
+                          "joints per leg: [hip_roll,] hip_pitch, knee_pitch (a rolling hip "
+                          "first, then the two pitch joints of the paper's planar leg), each "
+                          "driven by one cylinder")
 
 
 def _check_robot(robot: RobotParameters) -> None:
@@ -267,9 +291,11 @@ def _check_robot(robot: RobotParameters) -> None:
     if robot.reference_leg not in robot.leg_names:
         raise ConfigError(f"robot.reference_leg {robot.reference_leg!r} is not one of "
                           f"robot.leg_names {list(robot.leg_names)}")
-    if len(robot.actuator_suffixes) != 2:
-        raise ConfigError(f"robot.actuator.names has {len(robot.actuator_suffixes)} cylinders: "
-                          "one per joint, hip and knee")
+    if len(robot.actuator_suffixes) != robot.n_joints or len(set(robot.actuator_suffixes)) \
+            != robot.n_joints:
+        raise ConfigError(f"robot.actuator.names {list(robot.actuator_suffixes)} must name "
+                          f"{robot.n_joints} distinct cylinders, one per joint of "
+                          f"robot.joint_names {list(robot.joint_names)}")
     if not set(robot.front_legs) <= set(robot.leg_names) or len(robot.front_legs) != 2:
         raise ConfigError(f"robot.front_legs {list(robot.front_legs)} must name two of "
                           f"robot.leg_names {list(robot.leg_names)}")
@@ -279,6 +305,8 @@ def _check_robot(robot: RobotParameters) -> None:
             if not gmin < lo < hi < gmax:
                 raise ConfigError(f"cylinder stroke [{lo}, {hi}] m must lie inside the "
                                   f"geometric range ({gmin:.5f}, {gmax:.5f}) m of Eq. 42")
+        if act.rolling_hip:
+            _check_rolling_hip(act)
     if robot.body_mass <= 0 or robot.gravity <= 0:
         raise ConfigError("robot.body_mass and robot.gravity must be > 0")
     hind = robot.hind_actuator or robot.actuator
@@ -292,6 +320,20 @@ def _check_robot(robot: RobotParameters) -> None:
     for name, values in positive.items():
         if not all(math.isfinite(v) and v > 0 for v in values):
             raise ConfigError(f"{name} must be finite and > 0, not {list(values)}")
+
+
+def _check_rolling_hip(act: ActuatorGeometry) -> None:
+    """The rolling hip's cylinder must hold the paper's position (theta0 = 0) inside its stroke,
+    with its triangle open (0 < alpha0 < pi): the trajectory holds it there."""
+    alpha0 = float(act.mount_angle_zero[0])
+    if not 0.0 < alpha0 < math.pi:
+        raise ConfigError(f"robot.actuator.roll_mount_angle {alpha0:.4f} rad must lie in "
+                          "(0, pi): the angle between the rolling hip's mounts at theta0 = 0")
+    c0 = math.sqrt(act.a[0] ** 2 + act.b[0] ** 2 - 2 * act.a[0] * act.b[0] * math.cos(alpha0))
+    if not act.stroke_min[0] < c0 < act.stroke_max[0]:
+        raise ConfigError(f"the rolling hip's cylinder is {c0:.4f} m long at theta0 = 0 (its "
+                          f"mounts and roll_mount_angle), outside its stroke "
+                          f"[{act.stroke_min[0]}, {act.stroke_max[0]}] m")
 
 
 def gait_from_params(params: Mapping[str, Any]) -> Gait:

@@ -42,18 +42,39 @@ class LegParameters:
 
 @dataclass(frozen=True)
 class ActuatorGeometry:
-    """Cylinder mounts of Fig. 5 and Table 2, index 0 = hip pitch, 1 = knee pitch.
+    """The cylinder mounts of one kind of leg, one entry per joint in ``joint_names`` order:
+    the rolling hip's first when the leg has one (SCalf's 3-DoF leg, docs/robots.md), then hip
+    pitch and knee pitch (Fig. 5 and Table 2).
 
+    Every cylinder is the triangle of Eq. 36/42: mounts a_i and b_i from the joint, the angle
+    alpha_i between them, alpha_i = alpha0_i - theta_i. For the pitch joints alpha0 follows from
+    Table 2's e-angles (:attr:`mount_angle_zero`); the rolling hip's is ``roll_mount_angle``.
     ``angles`` are e1..e4 in radians (converted from the config's unit at load time).
     """
 
-    mount_a: Tuple[float, float]      # a_i, m
-    mount_b: Tuple[float, float]      # b_i, m
+    mount_a: Tuple[float, ...]        # a_i, m
+    mount_b: Tuple[float, ...]        # b_i, m
     angles: Tuple[float, float, float, float]  # e1, e2, e3, e4, rad
-    stroke_min: Tuple[float, float]   # m
-    stroke_max: Tuple[float, float]   # m
-    force_sensor_range: Tuple[float, float]   # |f_i| the load cell reads, N
-    max_velocity: Tuple[float, float]         # |x_p'| its valve allows, m/s
+    stroke_min: Tuple[float, ...]     # m
+    stroke_max: Tuple[float, ...]     # m
+    force_sensor_range: Tuple[float, ...]     # |f_i| the load cell reads, N
+    max_velocity: Tuple[float, ...]           # |x_p'| its valve allows, m/s
+    roll_mount_angle: Optional[float] = None  # the rolling hip's alpha at theta = 0, rad
+
+    @property
+    def n_joints(self) -> int:
+        """Cylinders (= joints) per leg: 2 (the paper's leg) or 3 (with the rolling hip)."""
+        return len(self.mount_a)
+
+    @property
+    def rolling_hip(self) -> bool:
+        """Whether the leg has a rolling hip (its joint 0)."""
+        return self.roll_mount_angle is not None
+
+    @property
+    def cylinder_labels(self) -> Tuple[str, ...]:
+        """What messages call each cylinder: "rolling hip", "hip", "knee"."""
+        return (("rolling hip",) if self.rolling_hip else ()) + ("hip", "knee")
 
     @functools.cached_property
     def a(self) -> np.ndarray:
@@ -67,9 +88,29 @@ class ActuatorGeometry:
 
     @functools.cached_property
     def angle_offsets(self) -> np.ndarray:
-        """The constant angle offsets of Eq. 36/42: [e1 + e2, e3 - e4], rad."""
+        """The constant angle offsets of the pitch joints in Eq. 36/42: [e1 + e2, e3 - e4], rad."""
         e1, e2, e3, e4 = self.angles
         return np.array([e1 + e2, e3 - e4])
+
+    @functools.cached_property
+    def mount_angle_zero(self) -> np.ndarray:
+        """alpha0_i, the angle between the mounts at theta_i = 0, per joint, rad (Eq. 36:
+        alpha_1 = pi/2 - theta1 - (e1 + e2), alpha_2 = pi - theta2 - (e3 - e4); the rolling
+        hip's own ``roll_mount_angle`` first when there is one)."""
+        pitch = np.array([np.pi / 2, np.pi]) - self.angle_offsets
+        if self.rolling_hip:
+            return np.concatenate([[float(self.roll_mount_angle)], pitch])
+        return pitch
+
+    def planar(self) -> "ActuatorGeometry":
+        """The same cylinders without the rolling hip's (the paper's planar leg; itself when
+        there is none)."""
+        if not self.rolling_hip:
+            return self
+        per_joint = ("mount_a", "mount_b", "stroke_min", "stroke_max", "force_sensor_range",
+                     "max_velocity")
+        return dataclasses.replace(self, roll_mount_angle=None,
+                                   **{f: tuple(getattr(self, f)[1:]) for f in per_joint})
 
     @functools.cached_property
     def geometric_min(self) -> np.ndarray:
@@ -84,8 +125,8 @@ class ActuatorGeometry:
     @functools.cached_property
     def joint_constants(self) -> Tuple["kernels.JointConstants", ...]:
         """Per joint, the constants of :func:`kernels.joint_angle_of`/:func:`kernels.moment_arm_of`."""
-        base = np.array([np.pi / 2, np.pi]) - self.angle_offsets   # alpha_i = base_i - theta_i
-        return tuple(kernels.JointConstants.of(a, b, c) for a, b, c in zip(self.a, self.b, base))
+        return tuple(kernels.JointConstants.of(a, b, c)
+                     for a, b, c in zip(self.a, self.b, self.mount_angle_zero))
 
     @functools.cached_property
     def angle_kernels(self):
@@ -135,7 +176,11 @@ class LegKind:
     """What one leg is made of: links and masses, cylinder mounts, and which way its knee
     bends (``knee`` +1: Eq. 2's branch theta2 in [0, pi], the knee pointing forward; -1: the
     leg is the mirror image of that one about its hip's vertical: theta2 in [-pi, 0], the knee
-    pointing backward, and both cylinders mounted mirrored, so Eq. 36 and 42 hold for -theta)."""
+    pointing backward, and both cylinders mounted mirrored, so Eq. 36 and 42 hold for -theta).
+
+    A rolling hip's angle is abduction-positive on every leg (the foot away from the trunk's
+    midline); its cylinder lies inside the trunk and lengthens as the leg abducts, so its
+    triangle angle is alpha0 + theta: mirror -1 on that joint, whichever way the knee bends."""
 
     leg: LegParameters
     actuator: ActuatorGeometry
@@ -143,9 +188,26 @@ class LegKind:
 
     @functools.cached_property
     def mirror(self) -> np.ndarray:
-        """[knee, knee]: the joint angles in the paper's convention are ``mirror * theta``,
-        and the signed moment arm is ``mirror * arm``."""
-        return np.array([self.knee, self.knee])
+        """Per joint, the sign s_i with the triangle of Eq. 36/42 taking ``s_i * theta_i``
+        (alpha_i = alpha0_i - s_i theta_i) and the signed moment arm ``s_i * arm_i``:
+        [knee, knee] for the pitch joints, -1 for a rolling hip before them."""
+        pitch = [self.knee, self.knee]
+        return np.array(([-1.0] if self.actuator.rolling_hip else []) + pitch)
+
+    def with_all_joints(self, sagittal) -> np.ndarray:
+        """Per-joint values of the paper's two joints (..., 2) as values of every joint of this
+        leg (..., n_joints): a rolling hip's 0 (precondition (a): its position is 0)."""
+        sagittal = np.asarray(sagittal, dtype=float)
+        if not self.actuator.rolling_hip:
+            return sagittal
+        out = np.zeros(sagittal.shape[:-1] + (3,))
+        out[..., 1:] = sagittal
+        return out
+
+    @functools.cached_property
+    def mirrored(self) -> bool:
+        """Whether any joint's sign is -1 (else ``mirror * x`` is ``x``)."""
+        return bool(np.any(self.mirror != 1.0))
 
 
 @dataclass(frozen=True)
@@ -176,8 +238,8 @@ class RobotParameters:
     front_legs: Tuple[str, ...]
     phase_offsets: Tuple[float, ...]
     reference_leg: str               # the leg the paper's tables report
-    joint_names: Tuple[str, str]
-    actuator_suffixes: Tuple[str, str]
+    joint_names: Tuple[str, ...]     # per leg: [rolling hip,] hip pitch, knee pitch
+    actuator_suffixes: Tuple[str, ...]
     limits: MotionLimits
     hydraulics: SupplyParameters
     # hind legs that differ from the front ones (config robot.hind.*; None: as the front's)
@@ -251,6 +313,41 @@ class RobotParameters:
         """(legs, actuators per leg): the shape of every per-actuator array of the measuring
         side (the sensor path, the monitor, the analysis), from the description."""
         return (len(self.leg_names), len(self.joint_names))
+
+    @property
+    def n_joints(self) -> int:
+        """Joints (= cylinders) per leg: 2 (the paper's planar leg) or 3 (SCalf's, with the
+        rolling hip first)."""
+        return len(self.joint_names)
+
+    @property
+    def rolling_hip(self) -> bool:
+        """Whether each leg has a rolling hip, joint 0 (the paper's model holds it at 0)."""
+        return self.n_joints == 3
+
+    @property
+    def sagittal(self) -> slice:
+        """The joints the paper's model covers (hip and knee pitch, Sec. 3): the last two."""
+        return slice(self.n_joints - 2, self.n_joints)
+
+    def planar(self) -> "RobotParameters":
+        """This robot with the paper's planar leg: the rolling hips and their cylinders left
+        out (precondition (a)); itself when it has none. Its joint energy is the 3-DoF robot's
+        (the model holds the rolling hips at 0), its supply has four valves fewer."""
+        if not self.rolling_hip:
+            return self
+        h = self.hydraulics
+        supply = dataclasses.replace(h, **{f: tuple(getattr(h, f)[1:]) for f in
+                                           ("piston_diameter", "rod_diameter", "leakage_flow")})
+        hind = None if self.hind_actuator is None else self.hind_actuator.planar()
+        return dataclasses.replace(self, actuator=self.actuator.planar(), hind_actuator=hind,
+                                   joint_names=self.joint_names[1:],
+                                   actuator_suffixes=self.actuator_suffixes[1:],
+                                   hydraulics=supply)
+
+    def with_all_joints(self, sagittal) -> np.ndarray:
+        """:meth:`LegKind.with_all_joints` (every kind of a robot has the same joints)."""
+        return self.leg_kinds[0].with_all_joints(sagittal)
 
     @property
     def weight(self) -> float:

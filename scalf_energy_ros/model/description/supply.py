@@ -21,9 +21,9 @@ class SupplyParameters:
     supply_mode: str
     supply_pressure: float                          # p_s, Pa
     return_pressure: float                          # p_t, Pa
-    piston_diameter: Tuple[float, float]            # bore, m (hip, knee)
-    rod_diameter: Tuple[float, float]               # m
-    leakage_flow: Tuple[float, float]               # per valve at p_s, m^3/s
+    piston_diameter: Tuple[float, ...]              # bore per joint's cylinder, m
+    rod_diameter: Tuple[float, ...]                 # m
+    leakage_flow: Tuple[float, ...]                 # per valve at p_s, m^3/s
     pump_flow: float                                # fixed_displacement, m^3/s
     load_sensing_margin: float                      # Pa
     load_sensing_min_pressure: float                # Pa
@@ -77,9 +77,10 @@ def validate_supply(p: SupplyParameters) -> None:
         raise InvalidParameterError("robot.hydraulics.load_sensing_margin", p.load_sensing_margin,
                                     "must be a pressure >= 0 Pa")
     bore, rod = (np.asarray(v, dtype=float) for v in (p.piston_diameter, p.rod_diameter))
-    if bore.shape != (2,) or rod.shape != (2,) or np.shape(p.leakage_flow) != (2,):
+    if bore.ndim != 1 or not bore.size or rod.shape != bore.shape \
+            or np.shape(p.leakage_flow) != bore.shape:
         raise InvalidParameterError("robot.hydraulics", "", "piston_diameter, rod_diameter and "
-                                    "leakage_flow need one value per joint (hip, knee)")
+                                    "leakage_flow need one value per joint")
     if not (np.all(np.isfinite(bore)) and np.all(bore > 0)):
         raise InvalidParameterError("robot.hydraulics.piston_diameter", [float(x) for x in bore], "must be > 0 m")
     if not (np.all(np.isfinite(rod)) and np.all(rod >= 0) and np.all(rod < bore)):

@@ -1,8 +1,8 @@
 """Hydraulic actuators: friction (Eq. 35), cylinder lengths (Eq. 36), joint angles from
 lengths (Eq. 42) and joint torque from force (Eq. 44, corrected).
 
-Index 0 of the actuator axis is the hip pitch cylinder, 1 the knee pitch cylinder; arrays
-broadcast with that axis last. Lengths in m, forces in N, angles in rad.
+The actuator axis is last: the rolling hip's cylinder first when the leg has one, then hip pitch
+and knee pitch (:class:`.params.ActuatorGeometry`). Lengths in m, forces in N, angles in rad.
 """
 from __future__ import annotations
 
@@ -10,10 +10,6 @@ import numpy as np
 
 from ..errors import StrokeLimitError
 from ..description.params import ActuatorGeometry, FrictionParameters
-
-# Eq. 36 / 42: the triangle angle alpha_i between a_i and b_i is
-#   alpha_1 = pi/2 - theta1 - (e1 + e2),  alpha_2 = pi - theta2 - (e3 - e4)
-_ALPHA_BASE = np.array([np.pi / 2, np.pi])
 
 
 def friction_force(friction: FrictionParameters, piston_velocity) -> np.ndarray:
@@ -28,12 +24,14 @@ def friction_power(friction: FrictionParameters, piston_velocity) -> np.ndarray:
 
 
 def mount_angle(actuator: ActuatorGeometry, theta) -> np.ndarray:
-    """Triangle angle alpha_i between the mounts a_i and b_i for joint angles theta, rad."""
-    return _ALPHA_BASE - np.asarray(theta, dtype=float) - actuator.angle_offsets
+    """Triangle angle alpha_i between the mounts a_i and b_i for joint angles theta, rad
+    (Eq. 36/42: alpha_1 = pi/2 - theta1 - (e1 + e2), alpha_2 = pi - theta2 - (e3 - e4);
+    :attr:`.ActuatorGeometry.mount_angle_zero`)."""
+    return actuator.mount_angle_zero - np.asarray(theta, dtype=float)
 
 
 def cylinder_lengths(actuator: ActuatorGeometry, theta) -> np.ndarray:
-    """Cylinder lengths c_i from joint angles (Eq. 36), shape (..., 2), m."""
+    """Cylinder lengths c_i from joint angles (Eq. 36), shape (..., n_joints), m."""
     a, b = actuator.a, actuator.b
     return np.sqrt(a ** 2 + b ** 2 - 2 * a * b * np.cos(mount_angle(actuator, theta)))
 
@@ -66,7 +64,7 @@ def check_stroke(actuator: ActuatorGeometry, length, what: str = "trajectory") -
         StrokeLimitError: naming the cylinder, the worst length and the limit.
     """
     length = np.asarray(length, dtype=float)
-    for i, name in enumerate(("hip", "knee")):
+    for i, name in enumerate(actuator.cylinder_labels):
         col = length[..., i]
         lo, hi = actuator.stroke_min[i], actuator.stroke_max[i]
         if np.any(col < lo) or np.any(col > hi) or not np.all(np.isfinite(col)):

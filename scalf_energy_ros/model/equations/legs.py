@@ -1,7 +1,7 @@
 """The leg-axis forms of the per-leg formulas: each leg with its own kind (links, cylinder
 mounts, knee direction, :class:`.params.LegKind`).
 
-Arrays carry the leg axis second to last: (..., n_legs, 2). Every function evaluates each kind
+Arrays carry the leg axis second to last: (..., n_legs, n_joints). Every function evaluates each kind
 of leg once on its slice of the leg axis (a loop over kinds, at most one per leg, never over
 samples); a robot whose legs are all of one kind (SCalf) takes one call, the numbers of the
 one-kind formulas exactly.
@@ -19,7 +19,7 @@ from ..description.params import LegKind, RobotParameters
 def by_kind(robot: RobotParameters, fn: Callable[..., np.ndarray], arrays: Sequence,
             legs: Optional[Sequence[int]] = None, dtype=float) -> np.ndarray:
     """``fn(kind, *slices)`` on each kind's slice of the leg axis of ``arrays`` (each shaped
-    (..., n, 2) for the legs ``legs``, default all), assembled in leg order."""
+    (..., n, n_joints) for the legs ``legs``, default all), assembled in leg order."""
     groups = robot.kind_groups(legs)
     if len(groups) == 1:
         return fn(groups[0][0], *arrays)
@@ -32,12 +32,12 @@ def by_kind(robot: RobotParameters, fn: Callable[..., np.ndarray], arrays: Seque
 
 
 def mirrored(kind: LegKind, values):
-    """``values`` (..., 2) in Eq. 2's convention for legs of ``kind`` (the knee's sign)."""
-    return values if kind.knee == 1.0 else values * kind.mirror
+    """``values`` (..., n_joints) in the convention of Eq. 36/42 for legs of ``kind`` (each joint's sign, :attr:`.LegKind.mirror`)."""
+    return values * kind.mirror if kind.mirrored else values
 
 
 def cylinder_lengths(robot: RobotParameters, theta, legs=None) -> np.ndarray:
-    """Eq. 36 for every leg: lengths (..., n, 2) from joint angles, m."""
+    """Eq. 36 for every leg: lengths (..., n, n_joints) from joint angles, m."""
     return by_kind(robot, lambda k, th: hydraulics.cylinder_lengths(k.actuator, mirrored(k, th)),
                    [theta], legs)
 
@@ -58,7 +58,7 @@ def joint_angles(robot: RobotParameters, length, legs=None, *, in_range: bool = 
 
 
 def largest_moment_arm(robot: RobotParameters) -> np.ndarray:
-    """(n_legs, 2): each cylinder's largest moment arm over its stroke (Eq. 44), m; times a
+    """(n_legs, n_joints): each cylinder's largest moment arm over its stroke (Eq. 44), m; times a
     force limit, the largest torque it can stand for at its joint."""
     return np.stack([hydraulics.moment_arm(k.actuator, np.linspace(k.actuator.stroke_min,
                                                                    k.actuator.stroke_max,
@@ -67,7 +67,7 @@ def largest_moment_arm(robot: RobotParameters) -> np.ndarray:
 
 
 def stroke_bounds(robot: RobotParameters, stroke: bool = True):
-    """(lo, hi), each (n_legs, 2): the stroke (or only the geometric range) of every cylinder."""
+    """(lo, hi), each (n_legs, n_joints): the stroke (or only the geometric range) of every cylinder."""
     def pick(kind: LegKind):
         act = kind.actuator
         return (np.asarray(act.stroke_min if stroke else act.geometric_min, dtype=float),
@@ -78,6 +78,6 @@ def stroke_bounds(robot: RobotParameters, stroke: bool = True):
 
 def length_in_range(robot: RobotParameters, length, legs=None, *, stroke: bool = True
                     ) -> np.ndarray:
-    """Whether each length of (..., n, 2) is finite and inside its cylinder's stroke."""
+    """Whether each length of (..., n, n_joints) is finite and inside its cylinder's stroke."""
     return by_kind(robot, lambda k, c: hydraulics.length_in_range(k.actuator, c, stroke=stroke),
                    [length], legs, dtype=bool)

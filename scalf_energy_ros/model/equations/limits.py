@@ -122,13 +122,14 @@ def _kind_rates(kind, motion):
         theta, theta_dot, _, _ = kinematics.joint_rates(kind.leg, motion.position,
                                                         motion.velocity, check=False,
                                                         knee=kind.knee)
+        theta, theta_dot = kind.with_all_joints(theta), kind.with_all_joints(theta_dot)
         length = hydraulics.cylinder_lengths(kind.actuator, legs.mirrored(kind, theta))
         piston = hydraulics.moment_arm(kind.actuator, length) * np.abs(theta_dot)
     return theta, theta_dot, length, piston
 
 
 def force_within_limits(robot: RobotParameters, peak_pull, peak_push) -> np.ndarray:
-    """Whether the largest tension and compression per joint, (..., 2) N (>= 0; NaN or inf for
+    """Whether the largest tension and compression per joint, (..., n_joints) N (>= 0; NaN or inf for
     an unknown force), are within what the supply can pull and push."""
     return ((np.asarray(peak_pull) <= robot.pull_force_limit)
             & (np.asarray(peak_push) <= robot.push_force_limit)).all(-1)
@@ -139,7 +140,7 @@ def force_limit_excess(robot: RobotParameters, peak_pull, peak_push):
     limit)``, for the error message."""
     pull = np.asarray(peak_pull, dtype=float) / robot.pull_force_limit
     push = np.asarray(peak_push, dtype=float) / robot.push_force_limit
-    ratios = np.stack([pull, push])                               # (2 kinds, 2 joints)
+    ratios = np.stack([pull, push])                               # (pull|push, joints)
     kind, joint = np.unravel_index(int(np.argmax(np.where(np.isnan(ratios), np.inf, ratios))),
                                    ratios.shape)
     force = (peak_pull, peak_push)[kind][joint]
@@ -158,7 +159,7 @@ def limit_error(robot: RobotParameters, values: tuple, reason: str, support_mode
         _, j, kind, force, limit = force_limit_excess(robot, peak_pull, peak_push)
         return GaitLimitError(
             f"gait ({desc}, {support_model} support) needs {force:.0f} N of {kind} of the "
-            f"{('hip', 'knee')[j]} cylinder, beyond the {limit:.0f} N the supply gives it "
+            f"{robot.actuator.cylinder_labels[j]} cylinder, beyond the {limit:.0f} N the supply gives it "
             "(robot.hydraulics: supply pressure and areas)", parameter="step_length")
     samples = np.linspace(0.0, 1.0, FEASIBILITY_SAMPLES, endpoint=False)
     motion = foot_motion(one, samples)
@@ -205,8 +206,9 @@ def limit_error(robot: RobotParameters, values: tuple, reason: str, support_mode
         return GaitLimitError(f"gait ({desc}) turns a joint at {w:.2f} rad/s, faster than "
                               f"max_joint_speed {robot.limits.max_joint_speed:g} rad/s "
                               "(robot.limits.max_joint_speed)", parameter="gait_cycle")
-    j = int(np.nanargmax(np.nanmax(piston.reshape(-1, 2), 0) / np.asarray(act.max_velocity)))
-    return GaitLimitError(f"gait ({desc}) moves the {('hip', 'knee')[j]} piston at "
+    per_joint = np.nanmax(piston.reshape(-1, piston.shape[-1]), 0)
+    j = int(np.nanargmax(per_joint / np.asarray(act.max_velocity)))
+    return GaitLimitError(f"gait ({desc}) moves the {act.cylinder_labels[j]} piston at "
                           f"{np.nanmax(piston[..., j]):.3f} m/s, faster than its max_velocity "
                           f"{act.max_velocity[j]:g} m/s (robot.actuator.max_velocity)",
                           parameter="gait_cycle")

@@ -64,8 +64,8 @@ class EnergyPrediction:
     support_model: str
     leg_names: tuple
     reference_leg: str                    # the leg the paper's support model counts n_legs times
-    joint_mechanical_energy: np.ndarray   # (..., n_legs, 2), J per cycle
-    joint_friction_energy: np.ndarray     # (..., n_legs, 2), J per cycle
+    joint_mechanical_energy: np.ndarray   # (..., n_legs, n_joints), J per cycle
+    joint_friction_energy: np.ndarray     # (..., n_legs, n_joints), J per cycle
     leg_stance_energy: np.ndarray         # (..., n_legs), J per cycle
     leg_swing_energy: np.ndarray          # (..., n_legs), J per cycle
     stance_energy: np.ndarray             # robot, J per cycle
@@ -153,7 +153,7 @@ def predict_energy(robot: RobotParameters, gait: Gait, support_model: str = "pap
     judged on this integration's own states) are not raised but come out as NaN, with
     ``extras["feasible"]`` and ``extras["reason"]`` saying which and why, and
     ``extras["peak_pull"]``/``["peak_push"]`` the largest tension/compression per joint
-    (..., 2), N (``peak_force`` the larger of the two).
+    (..., n_joints), N (``peak_force`` the larger of the two).
     ``progress(done, total)`` is called after every chunk of gaits; ``rate`` is the setpoint
     rate the swing must span (see :func:`.feasibility.feasibility`). With ``supply`` the result's
     ``supply`` holds what the robot's pump (``robot.hydraulics``: the supply travels inside the
@@ -270,7 +270,7 @@ def _integrate(robot: RobotParameters, gait: Gait, support_model: str, samples_p
     out = {k: v[:, mapping] for k, v in out.items()}
     force = state.cylinder_force                       # tension positive; NaN: beyond the limit
     unknown = np.isnan(force)
-    out["peak_pull"] = np.where(unknown, np.inf, force).max(axis=(-3, -2))    # (G, 2)
+    out["peak_pull"] = np.where(unknown, np.inf, force).max(axis=(-3, -2))    # (G, n_joints)
     out["peak_push"] = np.where(unknown, np.inf, -force).max(axis=(-3, -2))
     if supply is not None:
         with np.errstate(invalid="ignore", divide="ignore"):

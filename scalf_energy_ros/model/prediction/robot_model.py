@@ -22,14 +22,14 @@ class RobotState:
     """Everything the model knows about the robot at a set of instants."""
 
     motion: FootMotion           # foot targets, fields of shape (..., N, n_legs)
-    theta: np.ndarray            # joint angles, (..., N, n_legs, 2), rad
+    theta: np.ndarray            # joint angles, (..., N, n_legs, n_joints), rad
     theta_dot: np.ndarray        # rad/s
     theta_ddot: np.ndarray       # rad/s^2
-    foot_force: np.ndarray       # ground force on each foot, (..., N, n_legs, 2), N
-    torque: np.ndarray           # joint torques, (..., N, n_legs, 2), N m
-    cylinder_length: np.ndarray  # (..., N, n_legs, 2), m
-    cylinder_velocity: np.ndarray  # (..., N, n_legs, 2), m/s
-    cylinder_force: np.ndarray   # (..., N, n_legs, 2), N (Eq. 44 inverted)
+    foot_force: np.ndarray       # ground force on each foot (x, z), (..., N, n_legs, 2), N
+    torque: np.ndarray           # joint torques, (..., N, n_legs, n_joints), N m
+    cylinder_length: np.ndarray  # (..., N, n_legs, n_joints), m
+    cylinder_velocity: np.ndarray  # (..., N, n_legs, n_joints), m/s
+    cylinder_force: np.ndarray   # (..., N, n_legs, n_joints), N (Eq. 44 inverted)
 
     @property
     def stance(self) -> np.ndarray:
@@ -94,7 +94,7 @@ def leg_state(robot: RobotParameters, motion: FootMotion, force: np.ndarray,
                             motion.acceleration, force)
     else:
         position, velocity, acceleration = motion.position, motion.velocity, motion.acceleration
-        shape = np.broadcast_shapes(position.shape, np.shape(force))
+        shape = np.broadcast_shapes(position.shape, np.shape(force))[:-1] + (robot.n_joints,)
         parts = tuple(np.empty(shape) for _ in range(6))
         for kind, pos in groups:
             one = _kind_state(robot, kind, position[..., pos, :], velocity[..., pos, :],
@@ -109,11 +109,14 @@ def leg_state(robot: RobotParameters, motion: FootMotion, force: np.ndarray,
 
 def _kind_state(robot: RobotParameters, kind, position, velocity, acceleration, force):
     """(theta, theta_dot, theta_ddot, torque, cylinder length, signed moment arm) of legs of
-    one kind: Eq. 1-4 on its knee's branch, Eq. 5-16, Eq. 36 and 44 on its mounts."""
+    one kind, per joint: Eq. 1-4 on its knee's branch, Eq. 5-16, Eq. 36 and 44 on its mounts."""
     theta, theta_dot, theta_ddot, jac = kinematics.joint_motion(
         kind.leg, position, velocity, acceleration, check=False, knee=kind.knee)
     torque = dynamics.joint_torques(kind.leg, theta, theta_dot, theta_ddot, robot.gravity,
                                     jac=jac, foot_force=force)
+    # the rolling hip, when the leg has one, at 0 and free of load (precondition (a))
+    theta, theta_dot, theta_ddot, torque = (kind.with_all_joints(v) for v in
+                                            (theta, theta_dot, theta_ddot, torque))
     length = hydraulics.cylinder_lengths(kind.actuator, legs.mirrored(kind, theta))
     arm = legs.mirrored(kind, hydraulics.moment_arm(kind.actuator, length))
     return theta, theta_dot, theta_ddot, torque, length, arm

@@ -193,7 +193,7 @@ class SampleRules:
         self.config = config
         from ..equations import legs
         self.shape = robot.actuator_shape
-        # per actuator (n_legs, 2): each leg's cylinders by its kind
+        # per actuator (n_legs, n_joints): each leg's cylinders by its kind
         self.length_lo, self.length_hi = legs.stroke_bounds(robot, stroke=config.check_stroke)
         self.force_max = np.stack([np.asarray(k.actuator.force_sensor_range, dtype=float)
                                    for k in robot.leg_kinds])
@@ -231,7 +231,7 @@ class SampleRules:
         """:meth:`cylinder_reason` of every sample: (N,) object array, "" where usable.
 
         Args:
-            t: (N,) s; length, force: (N, n_legs, 2) m and N.
+            t: (N,) s; length, force: (N, n_legs, n_joints) m and N.
         """
         t = np.asarray(t, dtype=float)
         length = np.asarray(length, dtype=float)

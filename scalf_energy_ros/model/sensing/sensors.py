@@ -46,7 +46,7 @@ def validate_samples(rules: SampleRules, clock: SensorClock, t, length, force,
 
     Args:
         t: Time stamps (N,), s. receive: (N,) receive times, s, or None (no future check).
-        length, force: (N, n_legs, 2) lengths (m) and forces (N).
+        length, force: (N, n_legs, n_joints) lengths (m) and forces (N).
     """
     reason = rules.cylinder_reasons(t, length, force)
     ok = reason == ""
@@ -172,7 +172,7 @@ class SensorEstimate:
 
     t: np.ndarray                   # (N,) s
     segment: np.ndarray             # (N,) segment id
-    theta: np.ndarray               # (N, n_legs, 2) rad
+    theta: np.ndarray               # (N, n_legs, n_joints) rad
     theta_dot: np.ndarray           # rad/s (NaN where no derivative)
     torque: np.ndarray              # N m
     cylinder_velocity: np.ndarray   # m/s
@@ -182,11 +182,11 @@ class SensorEstimate:
 
     @property
     def power(self) -> np.ndarray:
-        """Total power per actuator, (N, n_legs, 2), W."""
+        """Total power per actuator, (N, n_legs, n_joints), W."""
         return self.mechanical_power + self.friction_power
 
     def interval_energy(self) -> np.ndarray:
-        """Trapezoid energy of each step i-1 -> i per actuator, (N, n_legs, 2), J (0 across gaps)."""
+        """Trapezoid energy of each step i-1 -> i per actuator, (N, n_legs, n_joints), J (0 across gaps)."""
         return interval_energy(self.t, self.segment, self.power)
 
 
@@ -217,7 +217,7 @@ class BatchResult:
 
     check: SampleCheck
     estimate: SensorEstimate
-    energy_steps: np.ndarray   # (N_valid, n_legs, 2) J per step
+    energy_steps: np.ndarray   # (N_valid, n_legs, n_joints) J per step
     gaps: int
 
     @property
@@ -257,7 +257,7 @@ def simulate_sensors(robot: RobotParameters, gait, t, support_model: str = "pape
         noise_length, noise_force: standard deviations of added Gaussian noise (m, N).
 
     Returns:
-        ``(length, force, state)`` with arrays of shape (N, n_legs, 2).
+        ``(length, force, state)`` with arrays of shape (N, n_legs, n_joints).
     """
     from ..prediction.robot_model import robot_state  # local: keep the sensor path import-light
     t = np.asarray(t, dtype=float)
@@ -286,9 +286,9 @@ class Block:
     """Final rows of :class:`BlockSensorPath` (accepted samples only)."""
 
     estimate: SensorEstimate
-    energy_steps: np.ndarray      # (n, n_legs, 2) J, trapezoid of the total power
-    mechanical_steps: np.ndarray  # (n, n_legs, 2) J, the same steps of |tau theta_dot|
-    friction_steps: np.ndarray    # (n, n_legs, 2) J, the same steps of f_f x_p'
+    energy_steps: np.ndarray      # (n, n_legs, n_joints) J, trapezoid of the total power
+    mechanical_steps: np.ndarray  # (n, n_legs, n_joints) J, the same steps of |tau theta_dot|
+    friction_steps: np.ndarray    # (n, n_legs, n_joints) J, the same steps of f_f x_p'
 
 
 class SensorPathBase:

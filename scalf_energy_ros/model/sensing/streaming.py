@@ -38,7 +38,7 @@ class EmittedSample:
     """One final row of the streaming sensor path.
 
     Values are kept as flat tuples in the robot's actuator order (``*_flat``); the array
-    properties give them shaped (n_legs, 2).
+    properties give them shaped (n_legs, n_joints).
     """
 
     __slots__ = ("t", "segment", "shape", "theta_flat", "theta_dot_flat", "torque_flat",
@@ -89,7 +89,7 @@ class StreamingSensorPath(SensorPathBase):
         self.size = n
         # the kernels bound to each actuator's constants (its leg's kind), on floats; a
         # mirrored knee reads its angle and moment arm with the opposite sign
-        kinds = [robot.leg_kinds[i // 2] for i in range(n)]
+        kinds = [robot.leg_kinds[i // per_leg] for i in range(n)]
         self._theta = [_signed(kernels.joint_angle_of(k.actuator.joint_constants[i % per_leg], _M),
                                float(k.mirror[i % per_leg])) for i, k in enumerate(kinds)]
         self._arm = [_signed(kernels.moment_arm_of(k.actuator.joint_constants[i % per_leg], _M),
@@ -124,7 +124,7 @@ class StreamingSensorPath(SensorPathBase):
         return values
 
     def push(self, t: float, length, force, receive: Optional[float] = None):
-        """Offer one sample (flat sequences of floats in actuator order, or (n_legs, 2) arrays)
+        """Offer one sample (flat sequences of floats in actuator order, or (n_legs, n_joints)
         received at ``receive`` (s; None: unknown).
 
         Returns ``(rejection_reason_or_None, emitted_rows)``.

@@ -23,7 +23,7 @@ from ..description.params import RobotParameters
 from ..description.supply import SupplyParameters
 from ..supply.chain import supply_chain
 
-# per actuator (n, n_legs, 2) and per sample (n,) powers, integrated as energies
+# per actuator (n, n_legs, n_joints) and per sample (n,) powers, integrated as energies
 # (load = load_positive - braking: the work done on the load, and the work the load did on a
 # cylinder that brakes it, which the supply paid for and never got back)
 ACTUATOR_CHANNELS = ("supply", "valve", "leakage", "load", "load_positive", "braking",
@@ -35,7 +35,7 @@ PUMP_CHANNELS = ("pump", "relief", "shaft")
 class SupplySteps:
     """Trapezoid energy of each step (i-1, i] of a block of rows, J, and what was beyond."""
 
-    actuator: Dict[str, np.ndarray]     # channel -> (n, n_legs, 2)
+    actuator: Dict[str, np.ndarray]     # channel -> (n, n_legs, n_joints)
     pump: Dict[str, np.ndarray]         # channel -> (n,)
     beyond: np.ndarray                  # (n,) bool: some cylinder's force beyond the supply
     power: Dict[str, np.ndarray] = field(default_factory=dict)   # the block's powers, W
@@ -55,7 +55,7 @@ class SupplyIntegrator:
         self.last_power: Dict[str, np.ndarray] = {}
 
     def steps(self, t, segment, cylinder_velocity, force) -> SupplySteps:
-        """The steps of a block: t (n,), segment (n,), velocity and force (n, n_legs, 2)."""
+        """The steps of a block: t (n,), segment (n,), velocity and force (n, n_legs, n_joints)."""
         t = np.asarray(t, dtype=float)
         seg = np.asarray(segment)
         v = np.asarray(cylinder_velocity, dtype=float)

@@ -80,18 +80,20 @@ class SupplyChain:
 
 
 def supply_chain(p: SupplyParameters, piston_velocity, force, friction_force) -> SupplyChain:
-    """The chain for arrays of shape (..., n_legs, 2): the leading axes are samples (or gaits),
-    the last two the robot's cylinders, which one pump feeds; see the module's doc.
+    """The chain for arrays of shape (..., n_legs, n_joints): the leading axes are samples (or
+    gaits), the last two the robot's cylinders, which one pump feeds; see the module's doc.
 
     Raises:
-        InvalidParameterError: arrays with fewer than two axes or a last axis other than 2.
+        InvalidParameterError: arrays with fewer than two axes or a last axis other than the
+            supply's cylinders per leg.
     """
     v = np.asarray(piston_velocity, dtype=float)
     f = np.asarray(force, dtype=float)
     ff = np.asarray(friction_force, dtype=float)
-    if v.ndim < 2 or v.shape[-1] != 2:
+    per_leg = len(p.piston_diameter)
+    if v.ndim < 2 or v.shape[-1] != per_leg:
         raise InvalidParameterError("piston_velocity", list(v.shape),
-                                    "must have the shape (..., n_legs, 2)")
+                                    f"must have the shape (..., n_legs, {per_leg})")
     a, b, alpha = p.piston_area, p.rod_side_area, p.area_ratio
     pt = p.return_pressure
     hydraulic = -f + ff                                   # F_h, pushing positive

@@ -68,7 +68,7 @@ class SupplyPrediction:
 
 
 def cycle_supply(robot: RobotParameters, params: SupplyParameters, velocity, force, dt) -> dict:
-    """Per-cycle sums of the chain over quadrature nodes: velocity and force (G, N, n_legs, 2)
+    """Per-cycle sums of the chain over quadrature nodes: velocity and force (G, N, n_legs, n_joints)
     for every leg, dt (G, N) s. Returns arrays (G,) and ``leg_supply`` (G, n_legs)."""
     v = np.where(np.isfinite(velocity), velocity, 0.0)
     f = np.where(np.isfinite(force), force, 0.0)
