@@ -130,6 +130,15 @@
       setpoint_delay: 0.01           # setpoints are played back this late (a jitter buffer), s
       fall_height: 0.35              # trunk below this height (m) ...
       fall_pitch: 0.6                # ... or pitched/rolled more than this (rad) is a fall
+      # The free base's balance controller (physics/balance.py, docs/physics.md): the robot's
+      # reactive layer on its rolling hips, under the bus's trot. Read only with base: free.
+      balance:
+        roll_stiffness: 8000.0       # N m/rad: the trunk's roll spring, shared by the stance legs
+        roll_damping: 800.0          # N m s/rad
+        lateral_velocity_gain: 0.2   # s: Raibert's foot placement, y = v_y T_st / 2 + this v_y
+        yaw_gain: 0.2                # m of lateral foot offset (front vs hind) per rad of heading
+        yaw_rate_gain: 0.04          # m per rad/s
+        stance_damping: 20.0         # N m s/rad: a stance rolling hip's own damping
 
     # Parameter studies (scalf-energy optimize): the search box of the gait. step_height's lower
     # bound is the obstacle clearance the robot must keep.

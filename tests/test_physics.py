@@ -170,16 +170,6 @@ def test_rig_walks_60_s_without_falling(robot, gait, physics, beta):
 
 
 @pytest.mark.slow
-def test_free_base_falls_sideways_in_open_loop(robot, gait, physics):
-    """An open-loop trot has nothing against roll: the free base goes over within seconds
-    (how long is reported; docs/physics.md)."""
-    run = run_twin(robot, physics.replace(base="free"), gait, "paper", 10.0)
-    print(f"free base: fell at {run.fall_time} s: {run.fell}")
-    assert run.fell is not None and "roll" in run.fell
-    assert 0.2 < run.fall_time < 10.0
-
-
-@pytest.mark.slow
 def test_same_seed_same_energy(robot, gait, physics, tmp_path):
     from scalf_energy_ros.physics.recording import write_run_bag
     from scalf_energy_ros.physics.report import summarize
@@ -373,3 +363,105 @@ def test_physics_sweep_refuses_before_simulating(args, words):
 def test_twin_options_need_measure_physics():
     r = cli("sweep", "--param", "duty_cycle", "--values", "0.5", "--duration", "5", timeout=60)
     assert r.returncode == 2 and "--duration is for --measure physics" in r.stderr
+
+
+# -- the free base ------------------------------------------------------------------------------
+def test_the_free_base_walks_straight_at_the_velocity_law_and_takes_a_push(robot, gait, physics):
+    """Under its balance controller the free trunk walks the default trot for 12 s, holds its
+    roll, keeps its heading, walks at S/(beta T) within 10 %; a 30 N s sideways push at mid-run
+    (+0.13 m/s on 225 kg) is taken and recovered."""
+    from scalf_energy_ros.physics.twin import roll_pitch
+    free = physics.replace(base="free")
+    calm = run_twin(robot, free, gait, "paper", 12.0)
+    pushed = run_twin(robot, free, gait, "paper", 12.0, push_lateral=30.0)
+    for run in (calm, pushed):
+        assert run.fell is None
+        x = run.body_position[:, 0]
+        assert (x[-1] - x[0]) / run.duration == pytest.approx(float(gait.stance_velocity()), rel=0.1)
+        roll = np.array([roll_pitch(q)[0] for q in run.body_quaternion])
+        assert np.abs(roll).max() < 0.3
+        assert abs(run.body_position[-1, 1]) < 1.5          # no circle: the heading is held
+    t, vy = pushed.body_t, pushed.body_velocity[:, 1]
+    after = (t > 6.1) & (t < 6.3)
+    before = (t > 5.8) & (t < 6.0)
+    gained = vy[after].mean() - calm.body_velocity[after, 1].mean()
+    assert 0.08 < gained < 0.25, gained                    # the push was felt: ~30/225 m/s
+    assert vy[before].mean() == pytest.approx(calm.body_velocity[before, 1].mean(), abs=1e-9)
+    assert pushed.meta["push_lateral_n_s"] == 30.0 and pushed.meta["push_time_s"] == 6.0
+
+
+def test_without_its_balance_the_free_base_falls_sideways(robot, gait, physics, monkeypatch):
+    """The balance controller is what holds it: the bus's trot alone (the rolling hips held at
+    0 by their position loops) rolls the free trunk over within seconds (1.1 s before it)."""
+    import scalf_energy_ros.physics.twin as twin_module
+
+    class Off:                           # the reactive layer taken out: the bus's trot as sent
+        def __init__(self, *args, **kw):
+            pass
+
+        def command(self, t, trunk, contact, theta, cmd):
+            return cmd
+
+        def stance_torque(self, trunk, contact, theta_dot, torque):
+            pass
+
+    monkeypatch.setattr(twin_module, "BalanceController", Off)
+    run = run_twin(robot, physics.replace(base="free"), gait, "paper", 8.0)
+    assert run.fell is not None and "roll" in run.fell and run.fall_time < 5.0
+
+
+def test_the_stance_legs_share_the_roll_moment_with_the_trunk_s_sign(robot, physics):
+    """The stance rolling hips apply -M about x to the trunk (a joint on a left leg turns about
+    +x, on a right one about -x; the trunk gets the reaction), M = k phi + d phi_dot; the swing
+    legs' feet are placed by the lateral velocity, through the trunk's roll."""
+    import math
+    from scalf_energy_ros.physics.balance import BalanceController, TrunkState
+    g = physics.balance
+    side = np.array([-1.0, 1.0, -1.0, 1.0])                       # rf, lf, rh, lh
+    ctl = BalanceController(g, side, [1, 1, -1, -1], [k.leg for k in robot.leg_kinds])
+    roll = 0.01
+    rot = np.array([[1, 0, 0], [0, math.cos(roll), -math.sin(roll)],
+                    [0, math.sin(roll), math.cos(roll)]])
+    trunk = TrunkState(rot, [1.0, 0.1, 0.0], [0.2, 0.0, 0.0])
+    assert trunk.roll == pytest.approx(roll) and trunk.lateral_velocity == pytest.approx(0.1)
+    contact = np.array([True, False, False, True])                # RF and LH in stance
+    theta = robot.with_all_joints(np.tile([-0.6, 1.2], (4, 1)))
+    cmd = JointCommand(0.0, theta.copy(), np.zeros_like(theta), np.zeros_like(theta))
+    placed = ctl.command(0.0, trunk, contact, theta, cmd)
+    tau = np.zeros_like(theta)
+    ctl.stance_torque(trunk, contact, np.zeros_like(theta), tau)
+    moment = g.roll_stiffness * roll + g.roll_damping * 0.2
+    on_trunk = -(side * tau[:, 0])[contact].sum()
+    assert on_trunk == pytest.approx(-moment)
+    assert np.all(tau[~contact, 0] == 0.0)
+    # swing feet placed towards the lateral velocity (+y): the left leg abducts, the right one
+    # adducts, both less the trunk's roll
+    assert placed.position[1, 0] > 0 > placed.position[2, 0]
+    np.testing.assert_array_equal(placed.position[contact], theta[contact])
+    np.testing.assert_array_equal(placed.position[:, 1:], theta[:, 1:])
+
+
+def test_push_and_free_base_rules_are_one_line_and_exit_2():
+    for args, words in ((["--push-lateral", "30"], "the rig holds it"),
+                        (["--free-base", "--push-lateral", "nan"], "finite impulse"),
+                        (["--free-base", "--push-lateral", "1e9"], "at most 1000 N s"),
+                        (["--free-base", "--config", str(REPO / "config" / "variant.yaml")],
+                         "needs a rolling hip")):
+        r = cli("simulate", "--duration", "1", "--out", "/nonexistent/never", *args)
+        assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, (args, r.stderr)
+        assert words in r.stderr, (args, r.stderr)
+
+
+def test_the_twin_s_contacts_are_its_feet_on_the_ground(robot, physics, gait):
+    from scalf_energy_ros.monitor.schedule import GaitSchedule
+    free = Twin(robot, physics.replace(base="free"), standing=gait.standing_height)
+    theta = GaitSchedule(robot, gait, "paper", 0.0).state_at(np.array([0.0])).theta[0]
+    free.reset(theta)                                 # the feet at z = -H0: on the ground
+    free.command = JointCommand(0.0, theta, np.zeros_like(theta), np.zeros_like(theta))
+    for k in range(300):                              # 0.3 s standing on its four feet
+        free.tick(k / physics.control_rate)
+    assert free.contacts().all()
+    assert np.all(free.foot_forces()[:, 2] > 100.0)
+    free.data.qpos[2] += 0.5                          # lifted clear of the ground
+    mujoco.mj_forward(free.model, free.data)
+    assert not free.contacts().any()

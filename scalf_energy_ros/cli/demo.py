@@ -46,6 +46,9 @@ def register(sub) -> None:
     p.add_argument("--robot", choices=("physics", "kinematic"), default="physics",
                    help="the robot on the bus: the MuJoCo physics twin (default) or the "
                         "kinematic replay of the model (scalf_sim)")
+    p.add_argument("--free-base", action="store_true",
+                   help="the twin walks free under its balance controller instead of on the "
+                        "sagittal rig (docs/physics.md)")
     p.add_argument("--real-time-factor", type=number_in(0.01, 100.0), default=1.0, metavar="X",
                    help="the twin's simulated seconds per wall second (default 1); every node "
                         "follows its /clock, so a busy machine slows it instead of skipping")
@@ -110,13 +113,15 @@ class TwinProcess:
     ``ros2 run`` gives it (``--params-file``)."""
 
     def __init__(self, domain: int, log: pathlib.Path, real_time_factor: float = 1.0,
-                 params_file: Optional[pathlib.Path] = None) -> None:
+                 params_file: Optional[pathlib.Path] = None, free_base: bool = False) -> None:
         self.log = log
         self._file = open(log, "w")
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
         ros_args = ["--ros-args", "-p", f"real_time_factor:={real_time_factor!r}"]
         if params_file is not None:
             ros_args += ["--params-file", str(params_file)]
+        if free_base:                      # after the file: the command line's value wins
+            ros_args += ["-p", "physics.base:=free"]
         self.proc = subprocess.Popen([sys.executable, "-m", "scalf_energy_ros.nodes.physics_sim",
                                       *ros_args],
                                      env=env, stdout=self._file, stderr=subprocess.STDOUT,
@@ -164,7 +169,8 @@ class DemoNodes:
         self.nodes = [self.monitor, TrajectoryPublisher(config=config, **kw)]
         if args.robot == "physics":
             self.twin = TwinProcess(domain, out / "scalf_physics_sim.log", args.real_time_factor,
-                                    pathlib.Path(args.config).resolve() if args.config else None)
+                                    pathlib.Path(args.config).resolve() if args.config else None,
+                                    free_base=args.free_base)
         else:
             self.nodes.append(ScalfSim(config=config))
         if not args.no_record:

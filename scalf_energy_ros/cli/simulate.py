@@ -2,6 +2,7 @@
 time, into a rosbag2 bag and a report of measured against predicted energy."""
 from __future__ import annotations
 
+import math
 import sys
 import time
 
@@ -10,6 +11,7 @@ from .common import (add_config_option, add_gait_options, add_out_option, add_su
                      dump_json, fail, integer, json_text, load, maybe, number, output_directory,
                      seconds)
 
+MAX_PUSH = 1000.0     # N s: a 225 kg robot at 4.4 m/s sideways; beyond it is no push but a crash
 OWN = ("bag", "simulate.json", "simulate_power.png")     # what --overwrite replaces
 
 
@@ -30,6 +32,9 @@ def register(sub) -> None:
     add_twin_options(p)
     p.add_argument("--storage", choices=STORAGES, default="mcap",
                    help="storage of the bag (default mcap)")
+    p.add_argument("--push-lateral", type=number, default=0.0, metavar="IMPULSE",
+                   help="push the trunk sideways at mid-run with this impulse, N s (+: to "
+                        "its left; spread over 0.1 s; --free-base only)")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=run)
 
@@ -51,7 +56,8 @@ def run(args) -> int:
         result, summary = measure_gait(robot, physics, gait, support, args.duration, out / "bag",
                                        start=start, length_noise=args.length_noise,
                                        force_noise=args.force_noise, seed=args.seed,
-                                       storage=args.storage, progress=progress)
+                                       storage=args.storage, progress=progress,
+                                       push_lateral=args.push_lateral)
     except KeyboardInterrupt:            # Ctrl-C: no half-written bag left behind
         close()
         import shutil
@@ -93,6 +99,13 @@ def twin_setup(args):
     physics = physics_from_params(load_params(args.config))
     if args.free_base:
         physics = physics.replace(base="free")
+    push = getattr(args, "push_lateral", 0.0)
+    if not math.isfinite(push) or abs(push) > MAX_PUSH:
+        return None, None, (f"--push-lateral must be a finite impulse of at most {MAX_PUSH:g} "
+                            f"N s, not {push}")
+    if push and physics.base != "free":
+        return None, None, ("--push-lateral pushes a free trunk sideways: the rig holds it "
+                            "(add --free-base)")
     for name in ("length_noise", "force_noise"):     # the node's ranges, stated once
         why = by_name(SCALF_PHYSICS_SIM)[name].check(getattr(args, name))
         if why is not None:

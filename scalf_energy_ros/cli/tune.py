@@ -52,6 +52,9 @@ def register(sub) -> None:
                    metavar="N", help=f"whole cycles measured (default {_RULE.eval_cycles})")
     p.add_argument("--no-model-prior", action="store_true",
                    help="do not start from the model's optimum (only the configured gait)")
+    p.add_argument("--free-base", action="store_true",
+                   help="tune on the twin walking free under its balance controller instead of "
+                        "on the sagittal rig (a fall is a failed trial, never the best)")
     p.add_argument("--keep-bags", action="store_true",
                    help="keep every trial's bag in OUT/bags (default: removed once measured)")
     add_out_option(p, "directory for trials.csv, trials.json, best_gait.yaml, convergence.png, "
@@ -75,6 +78,11 @@ def run(args) -> int:
     from ..studies.optimize import bounds_from_params
     params = load_params(args.config)
     robot, base = robot_from_params(params), gait_from_params(params)
+    physics = physics_from_params(params)
+    if args.free_base:
+        physics = physics.replace(base="free")
+    from ..physics.params import check_against
+    check_against(robot, physics)                 # before any trial: one line, exit 2
     space = SearchSpace(robot, base, bounds_from_params(params), args.velocity, args.support,
                         parse_params(args.params))
     if not space.reachable():
@@ -91,7 +99,7 @@ def run(args) -> int:
     seeker = EnergySeeker(space, args.budget, seed=args.seed, priors=priors,
                           objective=args.objective)
     rule = EvaluationRule(settle_cycles=args.settle_cycles, eval_cycles=args.eval_cycles)
-    twin = TwinEvaluator(robot, physics_from_params(params), space, rule, out / "bags",
+    twin = TwinEvaluator(robot, physics, space, rule, out / "bags",
                          start=float(int(time.time())), keep_bags=args.keep_bags)
     interrupted, stopped = False, None
     bar, close = _bar(args.budget)

@@ -58,9 +58,12 @@ class TwinRun:
 def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
              support_model: str, duration: float, *, publish_rate: float = 500.0,
              state_rate: float = 100.0, length_noise: float = 0.0, force_noise: float = 0.0,
-             seed: int = 1, stop_on_fall: bool = True,
+             seed: int = 1, stop_on_fall: bool = True, push_lateral: float = 0.0,
              progress: Optional[Callable[[float], None]] = None) -> TwinRun:
     """Walk ``gait`` for ``duration`` s on the twin; see :class:`TwinRun`.
+
+    ``push_lateral`` (N s, +y: to the robot's left) pushes the trunk sideways at mid-run,
+    spread over 0.1 s (``simulate --push-lateral``; the free base only).
 
     Raises:
         InvalidParameterError: rates that do not divide the control rate (``ticks_per``).
@@ -86,8 +89,11 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
     block = max(1, int(BLOCK_SECONDS * publish_rate))
     fell, fall_time, stop = None, None, n
     wall = time.perf_counter()
+    push_at = n // 2 if push_lateral else -1
     for k in range(n):
         t = k / rate
+        if k == push_at:
+            twin.push(t, (0.0, push_lateral, 0.0))
         if k % every == 0:
             j = k // every
             if j % block == 0:
@@ -135,5 +141,7 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
         wall_seconds=wall,
         meta={"control_rate": rate, "publish_rate": publish_rate, "state_rate": state_rate,
               "base": physics.base, "kp": list(physics.kp), "kd": list(physics.kd),
-              "length_noise": length_noise, "force_noise": force_noise, "seed": seed})
+              "length_noise": length_noise, "force_noise": force_noise, "seed": seed,
+              "push_lateral_n_s": push_lateral, "push_time_s": push_at / rate if push_lateral
+              else None})
 

@@ -15,6 +15,18 @@ BASES = ("rig", "free")
 
 
 @dataclass(frozen=True)
+class BalanceGains:
+    """The free base's balance controller (config ``physics.balance.*``; docs/physics.md)."""
+
+    roll_stiffness: float         # k_roll, N m/rad (the whole trunk's)
+    roll_damping: float           # d_roll, N m s/rad
+    lateral_velocity_gain: float  # k_v, s (Raibert's velocity feedback)
+    yaw_gain: float               # m of foot offset per rad of heading error
+    yaw_rate_gain: float          # m per rad/s of yaw rate
+    stance_damping: float         # a stance rolling hip's own joint damping, N m s/rad
+
+
+@dataclass(frozen=True)
 class PhysicsParameters:
     """MuJoCo model, contact, controller and fall criteria of the twin (config ``physics.*``;
     the values live there only)."""
@@ -36,6 +48,7 @@ class PhysicsParameters:
     setpoint_delay: float  # s
     fall_height: float  # m
     fall_pitch: float  # rad
+    balance: BalanceGains  # the free base's balance controller
 
     @property
     def substeps(self) -> int:
@@ -80,6 +93,8 @@ def physics_from_params(params: Mapping[str, Any]) -> PhysicsParameters:
                                   f"not {len(values)}")
             kw[name] = values
         kw["left_legs"] = tuple(str(v) for v in get("left_legs"))
+        kw["balance"] = BalanceGains(**{f: float(get(f"balance.{f}"))
+                                        for f in BalanceGains.__dataclass_fields__})
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"physics parameter is malformed: {exc}") from None
     out = PhysicsParameters(**kw)
@@ -94,6 +109,10 @@ def check_against(robot, p: PhysicsParameters) -> None:
     Raises:
         ConfigError: physics.kp or physics.kd without one value per joint.
     """
+    if p.base == "free" and not robot.rolling_hip:
+        raise ConfigError(f"physics.base free needs a rolling hip to balance the trunk: "
+                          f"robot.joint_names {list(robot.joint_names)} is the paper's planar "
+                          "leg (use the rig, physics.base: rig)")
     for name in ("kp", "kd"):
         values = getattr(p, name)
         if len(values) != robot.n_joints:
@@ -130,6 +149,9 @@ def check_physics(p: PhysicsParameters) -> None:
     if p.contact_time_constant < 2 * p.timestep:
         raise ConfigError("physics.contact_time_constant must be at least two timesteps "
                           "(MuJoCo's stability rule for solref)")
+    for name, value in vars(p.balance).items():
+        if not (math.isfinite(value) and value >= 0):
+            raise ConfigError(f"physics.balance.{name} must be finite and >= 0, not {value}")
 
 
 def ticks_per(control_rate: float, rate: float, name: str) -> int:

@@ -30,7 +30,11 @@ def summarize(robot: RobotParameters, run: TwinRun, bag: pathlib.Path) -> dict:
     measured = s.get("energy_cost_j_per_m", float("nan"))
     predicted = pred.get("energy_cost_j_per_m", float("nan"))
     z = run.body_position[:, 2]
-    pitch = np.array([roll_pitch(q)[1] for q in run.body_quaternion])
+    tilt = np.array([roll_pitch(q) for q in run.body_quaternion]).reshape(-1, 2)
+    roll, pitch = tilt[:, 0], tilt[:, 1]
+    by_joint = {j: float(sum(result.joints.get(f"{leg}_{j}", {}).get("energy_j", 0.0)
+                             for leg in robot.leg_names)) for j in robot.joint_names}
+    every = sum(by_joint.values())
     return {
         "gait": g.as_dict(), "support_model": run.support_model, "twin": dict(run.meta),
         "simulated_s": duration, "wall_s": run.wall_seconds,
@@ -42,6 +46,14 @@ def summarize(robot: RobotParameters, run: TwinRun, bag: pathlib.Path) -> dict:
         "velocity_physical_m_s": float(g.stance_velocity()),
         "body_height_m": [float(z.min()), float(z.max())] if z.size else None,
         "body_pitch_rad": [float(pitch.min()), float(pitch.max())] if pitch.size else None,
+        "body_roll_rad": [float(roll.min()), float(roll.max())] if roll.size else None,
+        "lateral_drift_m": float(run.body_position[-1, 1] - run.body_position[0, 1])
+        if run.body_t.size else 0.0,
+        # per joint over the four legs; the rolling hips' share is the balance's work (the
+        # bus's trot holds them at 0)
+        "joint_energy_j": by_joint,
+        "rolling_hip_share": by_joint[robot.joint_names[0]] / every
+        if robot.rolling_hip and every > 0 else None,
         "saturated_ticks": run.saturated_ticks,
         "measured_energy_j": s.get("energy_j"),
         "measured_energy_cost_j_per_m": measured,

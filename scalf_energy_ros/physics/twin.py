@@ -17,8 +17,9 @@ import numpy as np
 
 from ..model.equations import legs
 from ..model.description.params import RobotParameters
+from .balance import BalanceController, TrunkState
 from .controller import JointCommand, JointController, SetpointBuffer, finite_command
-from .mjcf import build_mjcf
+from .mjcf import build_mjcf, leg_side
 from .params import PhysicsParameters
 
 
@@ -116,6 +117,14 @@ class Twin:
         mujoco.mj_forward(self.model, self.data)
         self._moment_index = self._moment_positions()
         self.command: Optional[JointCommand] = None     # used until a setpoint is buffered
+        self.balance: Optional[BalanceController] = None   # the free base's reactive layer
+        if physics.base == "free":
+            self.balance = BalanceController(
+                physics.balance, [leg_side(physics, n) for n in robot.leg_names],
+                [1.0 if n in robot.front_legs else -1.0 for n in robot.leg_names],
+                [k.leg for k in robot.leg_kinds])
+        self.push_force = np.zeros(3)        # a push on the trunk, N (world frame)
+        self.push_until = -1.0
         self.setpoints = SetpointBuffer(physics.setpoint_delay)
 
     def _moment_positions(self) -> np.ndarray:
@@ -194,8 +203,39 @@ class Twin:
             return
         reading_theta = np.asarray(self.data.qpos)[self.qpos_index]
         reading_rate = np.asarray(self.data.qvel)[self.dof_index]
+        balance = self.balance
+        if balance is not None:
+            trunk, contact = self.trunk_state(), self.contacts()
+            cmd = balance.command(t, trunk, contact, reading_theta, cmd)
         tau = self.controller.torque(cmd, when, reading_theta, reading_rate)
+        if balance is not None:
+            balance.stance_torque(trunk, contact, reading_rate, tau)
         self.data.ctrl[self.actuator_index] = self.controller.cylinder_force(tau, self.moment())
+        self.data.xfrc_applied[self.trunk, :3] = self.push_force if t < self.push_until else 0.0
+
+    def push(self, t: float, impulse, duration: float = 0.1) -> None:
+        """Push the trunk from control time ``t``: ``impulse`` (N s, world frame, 3 values)
+        spread over ``duration`` s, at the trunk's centre."""
+        self.push_force = np.asarray(impulse, dtype=float) / duration
+        self.push_until = t + duration
+
+    def trunk_state(self) -> TrunkState:
+        """The trunk's roll, heading and velocities for the balance controller."""
+        body = self.body()
+        return TrunkState(self.data.xmat[self.trunk], body.linear_velocity,
+                          body.angular_velocity)
+
+    def contacts(self) -> np.ndarray:
+        """Which feet touch the ground (a contact of the foot's geom), (n_legs,) bool."""
+        out = np.zeros(len(self._leg_of_geom), dtype=bool)
+        d = self.data
+        for k in range(d.ncon):
+            c = d.contact[k]
+            for geom in (c.geom1, c.geom2):
+                leg = self._leg_of_geom.get(int(geom))
+                if leg is not None:
+                    out[leg] = True
+        return out
 
     def step(self) -> None:
         """Advance one control period (``substeps`` MuJoCo steps under the held forces)."""

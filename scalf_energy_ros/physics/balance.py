@@ -1,0 +1,114 @@
+"""The twin's balance controller on the free base: the robot's own reactive layer, under the
+bus's trot (pure numpy; the twin hands it the trunk's state and the feet's contacts).
+
+The trajectory publisher sends the paper's trot, whose rolling hips stay at 0. Walking free,
+nothing in that trot holds the trunk's roll: on a diagonal pair of point feet the trunk is an
+inverted pendulum about the line between them (it falls sideways in about 1.1 s). Like the
+reactive layers of legged robots' controllers (Raibert's hopping machines, HyQ's), this one
+adds what the robot needs, on the rolling hips only; the pitch joints follow the bus:
+
+* **stance legs** (foot in contact): the rolling hip is let free of its position loop (its
+  joint damping only) and carries the trunk's roll moment M = k_roll phi + d_roll phi_dot,
+  shared among the legs on the ground: a virtual roll spring-damper between trunk and ground,
+  mapped to the joints through their axes (the transpose of the roll axis' Jacobian);
+* **swing legs**: the rolling hip places the foot laterally, by the Raibert heuristic in the
+  trunk's heading frame: y = v_y T_st / 2 + k_v v_y, plus a yaw term (front feet one way, hind
+  feet the other) that turns the robot back to its heading: the trot has no yaw joint;
+  the foot is placed in the world (the leg's angle from the vertical), whatever the trunk's roll.
+
+T_st is the last stance's measured duration, the leg height the hip-to-foot distance of the
+leg's own kinematics (Eq. 1): the controller knows no gait, as a robot's would not.
+"""
+from __future__ import annotations
+
+import math
+import numpy as np
+
+from ..model.equations.kinematics import forward_kinematics
+from .params import BalanceGains
+
+
+class TrunkState:
+    """What the balance controller reads of the trunk: roll, the heading, and the velocities
+    in the heading frame (x forward, y left, z up, the trunk's yaw taken out)."""
+
+    __slots__ = ("roll", "yaw", "roll_rate", "yaw_rate", "lateral_velocity")
+
+    def __init__(self, rotation, linear_velocity, angular_velocity) -> None:
+        r = np.asarray(rotation, dtype=float).reshape(3, 3)
+        self.yaw = math.atan2(r[1, 0], r[0, 0])
+        self.roll = math.atan2(r[2, 1], r[2, 2])
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        w, v = angular_velocity, linear_velocity
+        self.roll_rate = c * float(w[0]) + s * float(w[1])
+        self.yaw_rate = float(w[2])
+        self.lateral_velocity = -s * float(v[0]) + c * float(v[1])
+
+
+class BalanceController:
+    """Rolling-hip targets and torques for the free base (see the module's doc).
+
+    Args:
+        side: per leg +1 (left, +y) or -1 (right).
+        front: per leg +1 (front) or -1 (hind).
+        legs: per leg its :class:`.LegParameters` (for the leg height).
+    """
+
+    def __init__(self, gains: BalanceGains, side, front, legs, *, stance_time: float = 0.25):
+        self.gains = gains
+        self.side = np.asarray(side, dtype=float)
+        self.front = np.asarray(front, dtype=float)
+        self.legs = list(legs)
+        self.stance_time = float(stance_time)     # the last stance's duration, s
+        self._touchdown = np.full(len(self.legs), np.nan)
+        self._was = np.zeros(len(self.legs), dtype=bool)
+        self.heading = None                       # the yaw held, rad (the first one seen)
+
+    def _track_stance(self, t: float, contact) -> None:
+        """The stance duration: touchdown to lift-off, the last one seen."""
+        down = contact & ~self._was
+        up = ~contact & self._was
+        self._touchdown[down] = t
+        ended = up & np.isfinite(self._touchdown)
+        if ended.any():
+            lasted = t - self._touchdown[ended]
+            self.stance_time = float(np.clip(lasted.max(), 0.05, 2.0))
+        self._was = contact.copy()
+
+    def leg_heights(self, theta) -> np.ndarray:
+        """Each leg's hip-to-foot height from its pitch joints (Eq. 1), m (> 0)."""
+        return np.array([max(0.1, -float(forward_kinematics(leg, th[-2], th[-1])[1]))
+                         for leg, th in zip(self.legs, theta)])
+
+    def command(self, t: float, trunk: TrunkState, contact, theta, cmd):
+        """The bus's command with the swing legs' rolling hips placing their feet (a new
+        :class:`.JointCommand`; the stance legs' rolling hips are :meth:`stance_torque`'s)."""
+        g = self.gains
+        contact = np.asarray(contact, dtype=bool)
+        self._track_stance(t, contact)
+        if self.heading is None:
+            self.heading = trunk.yaw
+        yaw_error = math.remainder(trunk.yaw - self.heading, 2 * math.pi)
+        v_y = trunk.lateral_velocity
+        lateral = v_y * self.stance_time / 2 + g.lateral_velocity_gain * v_y
+        turn = g.yaw_gain * yaw_error + g.yaw_rate_gain * trunk.yaw_rate
+        height = self.leg_heights(theta)
+        position, velocity = cmd.position.copy(), cmd.velocity.copy()
+        for i in np.flatnonzero(~contact):
+            # the leg's angle from the vertical in the world, through the trunk's roll
+            lean = math.asin(max(-0.5, min(0.5, (lateral + self.front[i] * turn) / height[i])))
+            position[i, 0] = self.side[i] * (lean - trunk.roll)
+            velocity[i, 0] = 0.0
+        return type(cmd)(cmd.t, position, velocity, cmd.effort)
+
+    def stance_torque(self, trunk: TrunkState, contact, theta_dot, torque) -> None:
+        """Replace the stance legs' rolling-hip torques (in ``torque``, in place) by their
+        share of the trunk's roll moment and their joint damping (no position loop)."""
+        g = self.gains
+        contact = np.asarray(contact, dtype=bool)
+        on = int(contact.sum())
+        if not on:
+            return
+        moment = g.roll_stiffness * trunk.roll + g.roll_damping * trunk.roll_rate
+        for i in np.flatnonzero(contact):
+            torque[i, 0] = self.side[i] * moment / on - g.stance_damping * float(theta_dot[i, 0])
