@@ -441,15 +441,16 @@ def test_the_stance_legs_share_the_roll_moment_with_the_trunk_s_sign(robot, phys
     np.testing.assert_array_equal(placed.position[:, 1:], theta[:, 1:])
 
 
-def test_push_and_free_base_rules_are_one_line_and_exit_2():
+def test_push_and_free_base_rules_are_one_line_and_exit_2(tmp_path):
     for args, words in ((["--push-lateral", "30"], "the rig holds it"),
                         (["--free-base", "--push-lateral", "nan"], "finite impulse"),
                         (["--free-base", "--push-lateral", "1e9"], "at most 1000 N s"),
                         (["--free-base", "--config", str(REPO / "config" / "variant.yaml")],
                          "needs a rolling hip")):
-        r = cli("simulate", "--duration", "1", "--out", "/nonexistent/never", *args)
+        r = cli("simulate", "--duration", "1", "--out", tmp_path / "out", *args)
         assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, (args, r.stderr)
         assert words in r.stderr, (args, r.stderr)
+        assert not (tmp_path / "out").exists()          # refused before anything is written
 
 
 def test_the_twin_s_contacts_are_its_feet_on_the_ground(robot, physics, gait):

@@ -160,3 +160,39 @@ def test_monitor_launch_remaps_onto_the_robots_own_topics(tmp_path):
             log.close()
     _, alive = psutil.wait_procs(started, timeout=20)
     assert not alive, f"left behind: {[c.pid for c in alive]}"
+
+
+def test_twin_launch_walks_free_under_the_trajectory(tmp_path):
+    """`twin.launch.py base:=free` under a trajectory publisher of the same namespace: the free
+    trunk walks 3 m on the bus, level, and the node says its base is free."""
+    import math
+
+    from nav_msgs.msg import Odometry
+    from ros_harness import NodeProcess
+    from scalf_energy_ros.nodes.qos import qos_for
+    exe = _ros2()
+    domain = next_domain()
+    env = _env(domain, tmp_path)
+    log = open(tmp_path / "launch.log", "w")
+    proc = subprocess.Popen([exe, "launch", "scalf_energy_ros", "twin.launch.py",
+                             "namespace:=robot2", "base:=free"], env=env, stdout=log,
+                            stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+    probe = ProbeNode(domain)
+    try:
+        odom = probe.collect(Odometry, "/robot2/scalf/odom", qos_for("/scalf/odom"))
+        with NodeProcess("trajectory_publisher", domain, {"use_sim_time": True},
+                         namespace="/robot2") as pub:
+            probe.wait_for(lambda: odom and odom[-1][1].pose.pose.position.x > 3.0, 120,
+                           "the free twin to walk 3 m", [pub])
+            code, out = _tool(exe, env, "param", "get", "--no-daemon",
+                              "/robot2/scalf_physics_sim", "physics.base")
+            assert code == 0 and "free" in out, out
+        assert proc.poll() is None, (tmp_path / "launch.log").read_text()[-3000:]
+        for _, m in odom[len(odom) // 2:]:
+            q = m.pose.pose.orientation
+            roll = math.atan2(2 * (q.w * q.x + q.y * q.z), 1 - 2 * (q.x * q.x + q.y * q.y))
+            assert abs(roll) < 0.3 and m.pose.pose.position.z > 0.5
+    finally:
+        probe.close()
+        stop_all([proc])
+        log.close()

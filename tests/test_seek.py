@@ -9,6 +9,7 @@ import sys
 import numpy as np
 import pytest
 
+from conftest import REPO
 from scalf_energy_ros.model.prediction.feasibility import check_feasible
 from scalf_energy_ros.model.errors import InvalidParameterError
 from scalf_energy_ros.seek.evaluation import Cycle, Evaluation, EvaluationRule, judge
@@ -131,12 +132,32 @@ def _cli(*args, timeout=300):
     (["--velocity", "1", "--params", "T,speed"], "--params"),
     (["--velocity", "-1"], "-1 is not a speed"),
     (["--velocity", "nan"], "nan is not a speed"),
+    (["--velocity", "1", "--free-base", "--config", REPO / "config" / "variant.yaml"],
+     "needs a rolling hip"),
 ])
 def test_bad_input_is_one_error_line(tmp_path, args, message):
     r = _cli(*args, "--out", tmp_path / "o")
     lines = [line for line in r.stderr.splitlines() if line.strip()]
     assert r.returncode == 2 and len(lines) == 1 and message in lines[0], r.stderr
     assert lines[0].startswith("scalf-energy: error:")
+
+
+@pytest.mark.slow
+def test_tune_on_the_free_base_measures_the_free_twin(tmp_path):
+    """`tune --free-base`: the trials walk the free twin (its bag's energy is the free base's,
+    above the rig's 1.2 x the model), and a trial that falls is a failed one, never the best."""
+    r = _cli("--velocity", "1.0", "--budget", "3", "--settle-cycles", "2", "--eval-cycles", "3",
+             "--no-model-prior", "--free-base", "--json", "--out", tmp_path)
+    assert r.returncode == 0, r.stderr
+    result = json.loads(r.stdout)
+    trials = json.loads((tmp_path / "trials.json").read_text())["trials"]
+    start = trials[0]
+    assert start["source"] == "config" and start["counts"]
+    assert start["measured_energy_cost_j_per_m"] > 1.3 * start["predicted_energy_cost_j_per_m"]
+    best = min((t for t in trials if t["counts"]), key=lambda t: t["measured_energy_cost_j_per_m"])
+    assert result["measured_energy_cost_j_per_m"] == pytest.approx(
+        best["measured_energy_cost_j_per_m"])
+    assert all(t["status"] != "ok" for t in trials if not t["counts"])
 
 
 @pytest.mark.slow

@@ -48,6 +48,8 @@ def run(args) -> int:
     physics, start, why = twin_setup(args)
     if why:
         return fail(why)
+    from ..physics.params import check_against
+    check_against(robot, physics)          # the twin's options and the robot agree, before output
     out = output_directory(args.out, args.overwrite, OWN)
     from ..physics.measure import measure_gait
     from ..physics.report import plot_leg_power

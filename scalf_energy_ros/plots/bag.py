@@ -27,14 +27,17 @@ def plot_bag(result, robot, out: pathlib.Path, stem: str, seconds: float = 2.0) 
             model = (state.theta[:, rf], state.torque[:, rf], (mech + fric)[:, rf].sum(-1))
         rel = t - t[0]
         fig, axes = plt.subplots(3, 1, figsize=(8, 8), dpi=110, sharex=True)
-        labels = ("hip pitch", "knee pitch")
-        for j in range(2):
-            axes[0].plot(rel, theta[:, 2 * rf + j], lw=1.2, label=f"{labels[j]} (sensors)")
-            axes[1].plot(rel, torque[:, 2 * rf + j], lw=1.2, label=f"{labels[j]} (sensors)")
+        per_leg = robot.n_joints                # every joint of the leg, the rolling hip's too
+        first = per_leg * rf
+        for j, name in enumerate(robot.joint_names):
+            label = name.replace("_", " ")
+            axes[0].plot(rel, theta[:, first + j], lw=1.2, label=f"{label} (sensors)")
+            axes[1].plot(rel, torque[:, first + j], lw=1.2, label=f"{label} (sensors)")
             if model is not None:
-                axes[0].plot(rel, model[0][:, j], "--", lw=1, label=f"{labels[j]} (model)")
-                axes[1].plot(rel, model[1][:, j], "--", lw=1, label=f"{labels[j]} (model)")
-        axes[2].plot(rel, power[:, 2 * rf:2 * rf + 2].sum(-1), lw=1.2, label=f"{ref.upper()} leg (sensors)")
+                axes[0].plot(rel, model[0][:, j], "--", lw=1, label=f"{label} (model)")
+                axes[1].plot(rel, model[1][:, j], "--", lw=1, label=f"{label} (model)")
+        axes[2].plot(rel, power[:, first:first + per_leg].sum(-1), lw=1.2,
+                     label=f"{ref.upper()} leg (sensors)")
         if model is not None:
             axes[2].plot(rel, model[2], "--", lw=1, label=f"{ref.upper()} leg (model)")
         axes[0].set_ylabel("joint angle (rad)")
