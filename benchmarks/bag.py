@@ -65,8 +65,11 @@ def write_bag(path: pathlib.Path, n: int, storage: str, odometry: float = 0.0) -
         rows[:, 4:8] = (stamp_ns // 1_000_000_000).astype("<i4").view(np.uint8).reshape(-1, 4)
         rows[:, 8:12] = (stamp_ns % 1_000_000_000).astype("<u4").view(np.uint8).reshape(-1, 4)
         k = idx % period
-        rows[:, lay.length_at:lay.length_at + 64] = length[k].reshape(-1, 8).view(np.uint8)
-        rows[:, lay.force_at:lay.force_at + 64] = force[k].reshape(-1, 8).view(np.uint8)
+        width = 8 * lay.count                  # float64 per cylinder: 12 on SCalf
+        rows[:, lay.length_at:lay.length_at + width] = \
+            length[k].reshape(-1, lay.count).view(np.uint8)
+        rows[:, lay.force_at:lay.force_at + width] = \
+            force[k].reshape(-1, lay.count).view(np.uint8)
         for j, (i, row) in zip(idx, zip(stamp_ns, rows)):
             w.write("/scalf/cylinder_states", int(i), row.tobytes())
             written += 1

@@ -1,6 +1,7 @@
 """Live monitoring speed: energy_monitor vs a bare rclpy relay, fed from another process.
 
-A publisher process sends CylinderState messages (eight cylinders, simulated SCalf values,
+A publisher process sends CylinderState messages (every cylinder of SCalf's description, twelve,
+simulated values,
 a sequence number in header.frame_id, stamped at send time) at 1 kHz and then at higher rates.
 In this process, first a bare relay node (subscribe, republish) and then the real
 energy_monitor node (its own raw subscription, remapped) receive them with the same sensor-data
@@ -221,6 +222,7 @@ def three_nodes(rate: float, seconds: float, env: dict) -> dict:
 
 
 def main() -> None:
+    from scalf_energy_ros.model import load_config
     if len(sys.argv) > 1 and sys.argv[1] == ROLE_PUBLISHER:
         publisher(float(sys.argv[2]), float(sys.argv[3]))
         return
@@ -263,7 +265,8 @@ def main() -> None:
         return
     kinds = ["relay", "monitor"] + (["idle"] if args.idle_monitor else [])
     print(f"domain {env['ROS_DOMAIN_ID']}, {args.executor} executor, {args.seconds:g} s per run, {args.repeat} runs of each "
-          "node per rate (alternating), 8 cylinders per message; medians over the runs")
+          f"node per rate (alternating), {len(load_config()[0].actuator_names)} cylinders per "
+          "message; medians over the runs")
     print(f"{'rate Hz':>8} | {'node':<8} | {'sent':>6} | {'lost':>6} | {'p50 us':>8} | "
           f"{'p99 us':>8} | {'CPU %':>6} | latency vs relay (monitor callback median)")
     for rate in (float(r) for r in args.rates.split(",")):

@@ -36,9 +36,10 @@ def pinocchio_loop(robot, state, n_samples: int) -> float:
     sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
     from pinocchio_leg import build_leg, rnea   # the tests' independent reference
     model, data, knee = build_leg(robot.leg, robot.gravity)
-    theta = state.theta.reshape(-1, 2)[:n_samples]
-    qd = state.theta_dot.reshape(-1, 2)[:n_samples]
-    qdd = state.theta_ddot.reshape(-1, 2)[:n_samples]
+    pitch = robot.sagittal                      # the joints the paper's dynamics covers
+    theta = state.theta[..., pitch].reshape(-1, 2)[:n_samples]
+    qd = state.theta_dot[..., pitch].reshape(-1, 2)[:n_samples]
+    qdd = state.theta_ddot[..., pitch].reshape(-1, 2)[:n_samples]
     force = state.foot_force.reshape(-1, 2)[:n_samples]
     start = time.perf_counter()
     for i in range(n_samples):
@@ -59,7 +60,7 @@ def main() -> None:
                                                  samples_per_cycle=n_cycle), repeat * 5)
     phase, _ = cycle_quadrature(robot, gait, n_cycle)
     state = robot_state(robot, gait, phase, support)
-    n_leg_samples = state.theta.reshape(-1, 2).shape[0]
+    n_leg_samples = state.foot_force.reshape(-1, 2).shape[0]
     t_pin_cycle = statistics.median(pinocchio_loop(robot, state, n_leg_samples)
                                     for _ in range(repeat))
     print(f"one gait cycle at 1 kHz ({n_cycle} samples x 4 legs)")
@@ -75,7 +76,7 @@ def main() -> None:
     sub = gait.replace(step_length=np.linspace(0.15, 0.5, 20))
     phase, _ = cycle_quadrature(robot, sub, spc)
     sub_state = robot_state(robot, sub, phase, support)
-    n_sub = sub_state.theta.reshape(-1, 2).shape[0]
+    n_sub = sub_state.foot_force.reshape(-1, 2).shape[0]
     t_pin_sub = pinocchio_loop(robot, sub_state, n_sub)
     per_sample = t_pin_sub / n_sub
     total_leg_samples = n_gaits * phase.shape[-1] * 4
