@@ -466,3 +466,27 @@ def test_the_twin_s_contacts_are_its_feet_on_the_ground(robot, physics, gait):
     free.data.qpos[2] += 0.5                          # lifted clear of the ground
     mujoco.mj_forward(free.model, free.data)
     assert not free.contacts().any()
+
+
+def test_a_fallen_twin_is_set_on_its_feet_where_it_lies(robot, gait, physics):
+    """stand_up: upright on its heading, at rest, its position over the ground kept (the
+    odometry does not jump), its joints at the setpoint; it then stands."""
+    from scalf_energy_ros.monitor.schedule import GaitSchedule
+    from scalf_energy_ros.physics.twin import roll_pitch
+    free = Twin(robot, physics.replace(base="free"), standing=gait.standing_height)
+    theta = GaitSchedule(robot, gait, "paper", 0.0).state_at(np.array([0.0])).theta[0]
+    free.reset(theta)
+    d = free.data
+    d.qpos[0:3] = (2.0, -1.0, 0.3)                     # lying on its side, 2 m on
+    d.qpos[3:7] = (math.cos(0.7), math.sin(0.7), 0.0, 0.0)
+    mujoco.mj_forward(free.model, free.data)
+    assert free.fallen() is not None
+    free.stand_up(theta)
+    body = free.body()
+    assert body.position[:2] == pytest.approx([2.0, -1.0]) and free.fallen() is None
+    assert max(map(abs, roll_pitch(body.quaternion))) < 1e-12
+    assert np.all(d.qvel == 0.0)
+    free.command = JointCommand(0.0, theta, np.zeros_like(theta), np.zeros_like(theta))
+    for k in range(500):
+        free.tick(k / physics.control_rate)
+    assert free.fallen() is None

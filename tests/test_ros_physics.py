@@ -136,3 +136,38 @@ def test_bad_setpoints_are_rejected_counted_and_the_twin_keeps_walking(domain, p
     assert int(status["missing joints"]) == 25
     assert int(status["accepted"]) > 100
     assert 0.65 < odom[-1][1].pose.pose.position.z < 0.85              # still standing
+
+
+def test_a_fall_on_the_bus_is_counted_said_and_the_twin_stands_again(domain, probe):
+    """Setpoints that fold every leg (inside the strokes) drop the free trunk below fall_height:
+    the twin counts the fall on /diagnostics (the energy_optimizer fails a trial on it), sets
+    itself on its feet again where it lay, and goes on; good setpoints then walk it."""
+    diags = probe.collect(DiagnosticArray, "/diagnostics")
+    odom = probe.collect(Odometry, "/scalf/odom", qos_for("/scalf/odom"))
+    pub = probe.node.create_publisher(JointState, "/scalf/joint_setpoints",
+                                      qos_for("/scalf/joint_setpoints"))
+    names = [f"{leg}_{j}" for leg in ("rf", "lf", "rh", "lh")
+             for j in ("hip_roll", "hip_pitch", "knee_pitch")]
+
+    def send(position):
+        msg = JointState()
+        msg.header.stamp = probe.node.get_clock().now().to_msg()
+        msg.name = names
+        msg.position = [float(v) for v in position]
+        msg.velocity = [0.0] * len(names)
+        msg.effort = [0.0] * len(names)
+        pub.publish(msg)
+
+    stand, fold = [0.0, -0.6, 1.2] * 4, [0.0, -1.3, 2.4] * 4
+    with NodeProcess("scalf_physics_sim", domain, {"physics.base": "free"}) as sim:
+        probe.wait_for(lambda: pub.get_subscription_count() > 0, 60, "the twin to subscribe",
+                       [sim])
+        probe.wait_for(lambda: int((twin_status(diags) or {}).get("falls", 0)) >= 1, 60,
+                       "the folded twin to fall", [sim], tick=lambda: send(fold))
+        status = twin_status(diags)
+        assert status["message"].startswith("fell ") and "time(s), last: trunk" in status["message"]
+        z = lambda: odom[-1][1].pose.pose.position.z  # noqa: E731
+        probe.wait_for(lambda: odom and z() > 0.6, 30, "the twin on its feet again", [sim],
+                       tick=lambda: send(stand))
+        assert sim.proc.poll() is None
+    assert "set on its feet again (fall 1)" in sim.output()

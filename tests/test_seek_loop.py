@@ -128,6 +128,32 @@ def test_a_spoilt_measurement_pauses_on_the_best_gait(make, gait):
     assert loop.phase == "paused" and "gap" in loop.reason and same_gait(bus.gait, best)
 
 
+def test_a_fall_fails_the_trial_and_the_best_gait_is_held(make, gait):
+    """The robot falls in the second trial (the twin's "falls" count grew): that trial fails,
+    never becomes the best, the robot goes back to the best gait measured, and the search goes
+    on after resume_after."""
+    loop = make(budget=10)
+    bus = Robot(loop, gait)
+    bus.tick()
+    for _ in range(4):
+        bus.cycle()                                         # the first trial measured
+    best = loop.seeker.best.gait
+    assert loop.trial is not None and loop.trial.number == 1
+    loop.on_fall("trunk tilted (roll 0.62, pitch 0.10 rad) beyond fall_pitch")
+    bus.t += 0.05
+    bus.tick()
+    assert loop.phase == "paused" and "the robot fell" in loop.reason
+    assert same_gait(bus.gait, best) and same_gait(bus.commands[-1], best)
+    failed = loop.seeker.trials[1].evaluation
+    assert failed.status.startswith("fell: trunk tilted") and not failed.valid
+    assert loop.seeker.best.number == 0
+    bus.cycle()
+    for _ in range(22):
+        bus.t += 0.05
+        bus.tick()
+    assert loop.phase == "settling" and loop.trial.number == 2
+
+
 def test_a_refused_candidate_is_a_failed_trial_and_the_next_goes_out(make, gait):
     loop = make(budget=4)
     bus = Robot(loop, gait)

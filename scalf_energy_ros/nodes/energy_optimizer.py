@@ -59,6 +59,9 @@ class EnergyOptimizer(ScalfNode):
         self.subscribe(EnergyEstimate, topics.ENERGY, self._on_energy)
         self.subscribe(GaitParameters, topics.GAIT_PARAMETERS, self._on_gait)
         self.subscribe(Twist, topics.CMD_VEL, self._on_cmd_vel)
+        # the robot's falls: a status of this robot's namespace whose "falls" count grows
+        self.subscribe(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics)
+        self._falls: dict = {}
         self.create_timer(0.05, self._tick)
         self.create_timer(1.0 / float(v["state_rate"]), self._publish_state)
 
@@ -145,6 +148,26 @@ class EnergyOptimizer(ScalfNode):
     def _on_gait(self, msg: GaitParameters) -> None:
         gait = Gait(*(float(getattr(msg, n)) for n in GAIT_PARAMETER_NAMES))
         self.loop.on_gait(gait, _seconds(msg.cycle_start), float(msg.blend_duration))
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        ns = self.get_namespace().strip("/")
+        for status in msg.status:
+            node = status.name.split(":", 1)[0]
+            if (node.rsplit("/", 1)[0] if "/" in node else "") != ns:
+                continue                       # another robot's, on the shared /diagnostics
+            count = next((kv.value for kv in status.values if kv.key == "falls"), None)
+            try:
+                falls = int(count) if count is not None else None
+            except ValueError:
+                continue
+            if falls is None:
+                continue
+            seen = self._falls.get(status.name)
+            self._falls[status.name] = falls
+            if seen is not None and falls > seen:
+                self.get_logger().warn(f"the robot fell ({status.message[:200]}): the trial "
+                                       "fails, the best gait measured is held")
+                self.loop.on_fall(status.message[:200])
 
     def _on_cmd_vel(self, msg: Twist) -> None:
         v = float(msg.linear.x)

@@ -82,7 +82,8 @@ class PhysicsSim(ScalfNode):
         self._latency: list = []              # arrival - stamp of the setpoints since the last report
         self.accepted = 0
         self.lag_skipped = 0.0                # s of stamps skipped (wall-clock stamps only)
-        self.fell = None
+        self.fell = None                      # the last fall's reason (None: never fell)
+        self.falls = 0                        # falls so far (the twin is set up again each time)
         self.pub_cyl = self.publisher(CylinderState, topics.CYLINDER_STATES)
         self.pub_odom = self.publisher(Odometry, topics.ODOM)
         self.pub_joints = self.publisher(JointState, topics.JOINT_STATES)
@@ -261,11 +262,16 @@ class PhysicsSim(ScalfNode):
         self.pub_feet.publish(feet)
         if self.pub_tf is not None:
             self._publish_tf(odom)
-        if self.fell is None:
-            why = twin.fallen()
-            if why:
-                self.fell = why
-                self.get_logger().error(f"the twin fell at {self._k * twin.dt:.2f} s: {why}")
+        why = twin.fallen()
+        if why:
+            # a fall: counted and said (the energy_optimizer fails the trial on it), and the
+            # robot set back on its feet under the setpoint in force, as a person would
+            self.fell, self.falls = why, self.falls + 1
+            self.get_logger().error(f"the twin fell at {self._k * twin.dt:.2f} s: {why}; set "
+                                    f"on its feet again (fall {self.falls})")
+            cmd = twin.setpoints.at(self._k * twin.dt) or twin.command
+            if cmd is not None:
+                twin.stand_up(cmd.position)
 
     def _publish_tf(self, odom: Odometry) -> None:
         from geometry_msgs.msg import TransformStamped
@@ -281,12 +287,14 @@ class PhysicsSim(ScalfNode):
         status = DiagnosticStatus(name=self._diag_name, hardware_id="mujoco")
         total = sum(self.rejected.values())
         status.level = DiagnosticStatus.WARN if total or self.fell else DiagnosticStatus.OK
-        status.message = (self.fell or (f"{total} setpoints rejected" if total else "tracking"))
+        status.message = (f"fell {self.falls} time(s), last: {self.fell}" if self.fell else
+                          (f"{total} setpoints rejected" if total else "tracking"))
         status.values = [KeyValue(key="accepted", value=str(self.accepted)),
                          KeyValue(key="rejected", value=str(total)),
                          KeyValue(key="simulated_s", value=f"{self._k * self.twin.dt:.3f}"),
                          KeyValue(key="lag_skipped_s", value=f"{self.lag_skipped:.3f}"),
-                         KeyValue(key="setpoint_waits_given_up", value=str(self.waited_out))]
+                         KeyValue(key="setpoint_waits_given_up", value=str(self.waited_out)),
+                         KeyValue(key="falls", value=str(self.falls))]
         if self._latency:
             lat = np.asarray(self._latency)
             status.values += [KeyValue(key="setpoint_latency_median_s", value=f"{np.median(lat):.4f}"),

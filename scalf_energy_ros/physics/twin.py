@@ -148,6 +148,26 @@ class Twin:
         d.qpos[self.qpos_index] = np.asarray(theta, dtype=float)
         self._mj.mj_forward(self.model, d)
 
+    def stand_up(self, theta) -> None:
+        """After a fall: the robot set back on its feet where it lies (a person lifting it),
+        its joints at ``theta``, upright on its heading, at rest; the balance layer starts
+        afresh. Its position over the ground is kept, so the odometry does not jump."""
+        m, d = self.model, self.data
+        x, y = (float(v) for v in d.xpos[self.trunk][:2])
+        r = np.asarray(d.xmat[self.trunk]).reshape(3, 3)
+        yaw = math.atan2(r[1, 0], r[0, 0])
+        self._mj.mj_resetData(m, d)                 # the standing pose, at the origin
+        if self.physics.base == "free":
+            d.qpos[0:2] = (x, y)
+            d.qpos[3:7] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+        else:                                        # the rig: its x slide
+            d.qpos[m.jnt_qposadr[self._mj.mj_name2id(m, self._mj.mjtObj.mjOBJ_JOINT,
+                                                     "rig_x")]] = x
+        d.qpos[self.qpos_index] = np.asarray(theta, dtype=float)
+        self._mj.mj_forward(m, d)
+        if self.balance is not None:
+            self.balance.heading = None
+
     def set_joint_angles(self, theta) -> None:
         """Place the joints (kinematics only: lengths, moments, sites) without stepping."""
         self.data.qpos[self.qpos_index] = np.asarray(theta, dtype=float)

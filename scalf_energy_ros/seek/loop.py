@@ -2,7 +2,7 @@
 
 The ``energy_optimizer`` node feeds it the monitor's estimates (``on_estimate``), the gait the
 trajectory publisher put in force (``on_gait``) and the answer to a gait command
-(``on_refused``), and calls ``tick`` on a timer; ``tick`` returns the gait to command, if any.
+(``on_refused``), the robot's falls (``on_fall``), and calls ``tick`` on a timer; ``tick`` returns the gait to command, if any.
 
 A trial: the candidate is commanded; the publisher applies it at its next cycle boundary and
 blends over ``blend_duration``; cycles that start after the blend belong to the candidate; the
@@ -72,6 +72,7 @@ class SeekLoop:
         self._paused_at = -math.inf
         self._command: Optional[Gait] = None
         self._samples0 = (0, 0)
+        self._fell: Optional[str] = None           # a fall not yet answered by a hold
 
     # -- inputs -----------------------------------------------------------------------------
     def on_gait(self, gait: Gait, begin: float, blend: float) -> None:
@@ -106,6 +107,15 @@ class SeekLoop:
             self.seeker.refuse(self.trial, why)
             self.trial, self.phase, self.reason = None, WAITING, f"refused: {why}"
 
+    def on_fall(self, why: str) -> None:
+        """The robot fell: the trial under way fails (a fall is never the best) and the robot
+        goes back to the best gait measured; the search goes on after ``resume_after``."""
+        if self.phase in (COMMANDING, SETTLING, MEASURING) and self.trial is not None:
+            self._fail(f"fell: {why}")
+        if self.phase != DONE:
+            self._fell = why                     # held at the next tick
+
+
     # -- control ----------------------------------------------------------------------------
     def restart(self) -> None:
         """A new search (a new target speed): from the gait in force now."""
@@ -135,6 +145,10 @@ class SeekLoop:
         quiet = self._last is not None and now - self._last_seen > self.monitor_timeout
         if self.phase == DONE:
             return None
+        if self._fell is not None:
+            self._hold(PAUSED, f"the robot fell: {self._fell}", now)
+            self._fell = None
+            return self._command
         if self.user_paused or quiet:
             if self.phase != PAUSED:
                 if self.phase in (COMMANDING, SETTLING, MEASURING) and self.trial is not None:
