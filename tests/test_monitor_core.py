@@ -291,3 +291,24 @@ def test_a_cylinder_the_bus_does_not_give_is_named_never_counted_as_zero(robot, 
     snap = core.snapshot()
     assert snap["samples_used"] == 0 and snap["samples_rejected"] == len(t)
     assert snap["energy"] == 0.0
+
+
+def test_every_cylinder_has_its_energy_and_its_supply_side(robot, gait, stream):
+    """Per actuator (the twelve of SCalf's description): energy since start, the pump's power
+    and energy, the valve's throttling and leakage; they sum to the robot's and legs' figures."""
+    core = make_core(robot, gait)
+    feed(core, robot, *stream)
+    snap = core.snapshot()
+    n = len(robot.actuator_names)
+    assert n == 12 and snap["actuator_name"] == list(robot.actuator_names)
+    for key in ("actuator_energy", "actuator_supply_energy", "actuator_supply_power",
+                "actuator_valve_loss_power", "actuator_leakage_power"):
+        assert len(snap[key]) == n, key
+    per_leg = np.reshape(snap["actuator_energy"], robot.actuator_shape).sum(-1)
+    assert per_leg == pytest.approx(snap["leg_energy"], rel=1e-12)
+    assert sum(snap["actuator_energy"]) == pytest.approx(snap["energy"], rel=1e-12)
+    assert sum(snap["actuator_leakage_power"]) == pytest.approx(snap["leakage_power"], rel=1e-12)
+    assert sum(snap["actuator_valve_loss_power"]) == pytest.approx(snap["valve_loss_power"],
+                                                                   rel=1e-12)
+    h = robot.hydraulics
+    assert snap["actuator_leakage_power"][0] == pytest.approx(h.supply_pressure * h.leakage_flow[0])

@@ -490,3 +490,21 @@ def test_a_fallen_twin_is_set_on_its_feet_where_it_lies(robot, gait, physics):
     for k in range(500):
         free.tick(k / physics.control_rate)
     assert free.fallen() is None
+
+
+@pytest.mark.slow
+def test_physics_sweep_on_the_free_base_measures_the_free_twin(tmp_path):
+    """``sweep --measure physics --free-base``: each gait walked free, as ``simulate
+    --free-base`` walks it (same seed, same duration: the same energy to 1e-9)."""
+    r = cli("sweep", "--param", "duty_cycle", "--values", "0.5", "--measure", "physics",
+            "--free-base", "--duration", "4", "--start-time", "1700000000", "--json")
+    assert r.returncode == 0, r.stderr
+    row, = json.loads(r.stdout)
+    assert row["feasible"] and row["fell"] is None
+    s = cli("simulate", "--free-base", "--duration", "4", "--start-time", "1700000000",
+            "--out", str(tmp_path / "one"), "--json")
+    assert s.returncode == 0, s.stderr
+    one = json.loads(s.stdout)
+    assert one["twin"]["base"] == "free" and one["rolling_hip_share"] > 0.05
+    assert row["measured_energy_cost_j_per_m"] == pytest.approx(
+        one["measured_energy_cost_j_per_m"], rel=1e-9)

@@ -161,12 +161,13 @@ def _demo_stalled_mid_run(exe, env, stall=0.5):
         proc.stdout.close()
 
 
-@pytest.mark.parametrize("kind", ["kinematic", "physics", "variant"])
+@pytest.mark.parametrize("kind", ["kinematic", "physics", "variant", "free"])
 def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain, kind):
     """The demo records a bag whose offline analysis equals what the live monitor published,
     on the kinematic robot (500 Hz, its process stalled 0.5 s mid-run: the gap is the same on
     both sides), on the physics twin (1 kHz, a process of its own), and on the twin of the
-    second robot (config/variant.yaml: fl/fr/hl/hr, hind knees backward).
+    second robot (config/variant.yaml: fl/fr/hl/hr, hind knees backward), and on the twin
+    walking free under its balance controller (`demo --free-base`), twelve cylinders each.
 
     The demo spins rclpy's EventsExecutor: with the wait-set executor a busy machine (two busy
     loops beside it) made the demo process fall behind the twin's 1 kHz, and the monitor's and
@@ -178,6 +179,8 @@ def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain
         config = pathlib.Path(__file__).resolve().parents[1] / "config" / "variant.yaml"
         exe += ["--config", str(config)]
         robot = robot_from_params(load_params(config))
+    if kind == "free":
+        exe += ["--free-base"]
     if kind == "kinematic":
         returncode, stdout = _demo_stalled_mid_run(exe, ros_env(domain))
     else:
@@ -228,6 +231,11 @@ def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain
         assert offline_cost == pytest.approx(live["energy_cost"], rel=1e-3)
     report = json.loads((tmp_path / "report" / "report.json").read_text())
     assert report["summary"]["samples_used"] > 3000
+    assert len(report["hydraulics"]["actuators"]) == len(robot.actuator_names)
+    if kind == "free":             # it walked: the rolling hips did the balance's work
+        roll = [v["energy_j"] for k, v in report["joints"].items() if k.endswith("hip_roll")]
+        assert len(roll) == 4 and sum(roll) > 0.05 * report["summary"]["energy_j"]
+        assert "fell" not in stdout
 
 
 def test_full_disk_while_recording_is_one_error_line(tmp_path, robot, domain, probe):

@@ -50,6 +50,8 @@ float64[] leg_valve_loss_power  # per leg: throttling in its servo valves, W
 float64[] leg_supply_energy  # per leg, since start, J
 float64[] actuator_supply_power  # per actuator (actuator_name order), W
 float64[] actuator_supply_energy  # per actuator, since start (its valve's leakage included), J
+float64[] actuator_valve_loss_power  # per actuator: throttling in its servo valve, the latest sample, W
+float64[] actuator_leakage_power  # per actuator: its valve's leakage at the supply pressure, W
 float64 supply_power  # the pump's hydraulic output (fixed displacement: with the relief), W
 float64 shaft_power  # supply_power / pump_efficiency, W
 float64 valve_loss_power  # robot, W

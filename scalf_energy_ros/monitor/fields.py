@@ -110,6 +110,10 @@ ESTIMATE: Tuple[Field, ...] = (
     Field("actuator_supply_power", "float64[]", "W", "per actuator (actuator_name order)"),
     Field("actuator_supply_energy", "float64[]", "J", "per actuator, since start (its valve's "
           "leakage included)"),
+    Field("actuator_valve_loss_power", "float64[]", "W", "per actuator: throttling in its servo "
+          "valve, the latest sample"),
+    Field("actuator_leakage_power", "float64[]", "W", "per actuator: its valve's leakage at the "
+          "supply pressure"),
     Field("supply_power", "float64", "W", "the pump's hydraulic output (fixed displacement: "
           "with the relief)"),
     Field("shaft_power", "float64", "W", "supply_power / pump_efficiency"),

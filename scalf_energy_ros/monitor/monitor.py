@@ -488,6 +488,8 @@ class EnergyMonitorCore:
             "leg_supply_energy": [clean(v) for v in acc.supply["supply"].sum(-1)],
             "actuator_supply_power": [clean(v) for v in act["supply"].ravel()],
             "actuator_supply_energy": [clean(v) for v in acc.supply["supply"].ravel()],
+            "actuator_valve_loss_power": [clean(v) for v in act["valve"].ravel()],
+            "actuator_leakage_power": [clean(v) for v in act["leakage"].ravel()],
             "supply_power": clean(pump["pump"]),
             "shaft_power": clean(pump["shaft"]),
             "valve_loss_power": clean(act["valve"].sum()),
