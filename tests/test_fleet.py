@@ -10,6 +10,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 pytest.importorskip("distributed")
@@ -84,7 +85,9 @@ def test_fleet_parquet_reads_back(fleet, tmp_path):
     assert r.returncode == 0, r.stderr
     import pandas as pd
     df = pd.read_parquet(tmp_path / "fleet.parquet")
-    assert list(df.columns) == [c for c, _ in COLUMNS] and len(df) == 6
+    joints = ["hip_roll_energy_j", "hip_pitch_energy_j", "knee_pitch_energy_j"]   # SCalf's
+    assert list(df.columns) == [c for c, _ in COLUMNS] + joints and len(df) == 6
+    np.testing.assert_allclose(df[joints].sum(axis=1), df["energy_j"], rtol=1e-9)
     assert df["robot"].tolist() == [f[0] for f in FLEET]
     assert df["date"].tolist() == [time.strftime("%Y-%m-%d", time.gmtime(T0 + f[1] * DAY))
                                    for f in FLEET]

@@ -111,7 +111,7 @@ def analyze_and_report(args):
             results.append(o.result)
             figures[o.result.path] = o.figures
     if results:
-        _report(args, results, outcomes, figures, out, pattern, group_by)
+        _report(args, results, outcomes, figures, out, pattern, group_by, robot.joint_names)
     for text in errors:
         fail(text)
     stopped = getattr(args, "interrupted", None)
@@ -124,7 +124,7 @@ def analyze_and_report(args):
     return (status if results else 2), results
 
 
-def _report(args, results, outcomes, figures, out, pattern, group_by) -> None:
+def _report(args, results, outcomes, figures, out, pattern, group_by, joints=()) -> None:
     """Print the bags' results and write the report files."""
     from ..analysis import report
     if args.json:
@@ -137,8 +137,8 @@ def _report(args, results, outcomes, figures, out, pattern, group_by) -> None:
     if out is not None:
         from ..fleet import report as fleet_report
         from ..fleet.table import fleet_rows, write_parquet
-        rows = fleet_rows(outcomes, pattern)
-        write_parquet(rows, out / "fleet.parquet")
+        rows = fleet_rows(outcomes, pattern, joints)
+        write_parquet(rows, out / "fleet.parquet", joints)
         fleet_figures = fleet_report.plot_fleet(rows, out)
         (out / "report.json").write_text(report.to_json(results))
         (out / "summary.csv").write_text(report.summary_csv(results))

@@ -66,12 +66,19 @@ class PathPattern:
         return {k: v for k, v in m.groupdict().items() if v} if m else {}
 
 
-def fleet_rows(outcomes: List[Outcome], pattern: Optional[PathPattern] = None) -> List[dict]:
-    """One row per bag in the order given (see COLUMNS); a bag that could not be analysed
-    has its error and whatever its path says."""
+def joint_columns(joint_names) -> List[tuple]:
+    """The per-joint columns after COLUMNS: each joint of the description (``hip_roll``,
+    ``hip_pitch``, ``knee_pitch`` on SCalf) summed over the legs, J."""
+    return [(f"{j}_energy_j", "float64") for j in joint_names]
+
+
+def fleet_rows(outcomes: List[Outcome], pattern: Optional[PathPattern] = None,
+               joint_names=()) -> List[dict]:
+    """One row per bag in the order given (see COLUMNS, then :func:`joint_columns`); a bag
+    that could not be analysed has its error and whatever its path says."""
     rows = []
     for o in outcomes:
-        row = {name: None for name, _ in COLUMNS}
+        row = {name: None for name, _ in COLUMNS + joint_columns(joint_names)}
         row["bag"] = o.bag.name
         row["analysed"] = o.result is not None
         row["error"] = o.error or None
@@ -89,6 +96,10 @@ def fleet_rows(outcomes: List[Outcome], pattern: Optional[PathPattern] = None) -
             if first is not None and math.isfinite(first):
                 row["date"] = datetime.datetime.fromtimestamp(
                     first, datetime.timezone.utc).date().isoformat()
+            joints = getattr(r, "joints", None) or {}
+            for j in joint_names:
+                row[f"{j}_energy_j"] = float(sum(joints.get(f"{leg}_{j}", {}).get("energy_j", 0.0)
+                                                 for leg in (r.legs or {})))
             if r.gait:
                 for f in GAIT_FIELDS:
                     row[f] = r.gait.get(f)
@@ -112,10 +123,12 @@ def _plain(v):
     return v
 
 
-def write_parquet(rows: List[dict], path) -> None:
-    """The rows as a Parquet file with COLUMNS' types (null where a value is absent)."""
+def write_parquet(rows: List[dict], path, joint_names=()) -> None:
+    """The rows as a Parquet file with COLUMNS' types, then the per-joint columns (null where
+    a value is absent)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
-    schema = pa.schema([(name, getattr(pa, kind)()) for name, kind in COLUMNS])
+    schema = pa.schema([(name, getattr(pa, kind)())
+                        for name, kind in COLUMNS + joint_columns(joint_names)])
     table = pa.Table.from_pylist(rows, schema=schema)
     pq.write_table(table, str(path))
