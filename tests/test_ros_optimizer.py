@@ -130,3 +130,36 @@ def test_stopping_the_optimizer_leaves_the_best_gait_in_force(domain, probe):
         assert opt.proc.returncode == 0, opt.output()[-2000:]
         assert "left the robot on the best gait" in opt.output()
         assert close(publisher_gait(probe), best)
+
+
+def test_its_robots_fall_on_the_diagnostics_pauses_the_search_another_robots_does_not(
+        domain, probe):
+    """The optimizer of /r3 reads falls from /diagnostics: a status of a node in its own
+    namespace whose ``falls`` count grows holds the best gait (a paused search, the reason
+    said); the same from another robot's node on the shared topic changes nothing."""
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    states = probe.collect(OptimizerState, "/r3/scalf/optimizer_state",
+                           qos_for("/scalf/optimizer_state"))
+    pub = probe.node.create_publisher(DiagnosticArray, "/diagnostics", qos_for("/diagnostics"))
+
+    def report(node: str, falls: int) -> None:
+        status = DiagnosticStatus(name=f"{node}: setpoints", level=DiagnosticStatus.WARN,
+                                  message=f"fell {falls} time(s), last: trunk tilted",
+                                  values=[KeyValue(key="falls", value=str(falls))])
+        pub.publish(DiagnosticArray(status=[status]))
+
+    with NodeProcess("energy_optimizer", domain, {**FAST, "use_sim_time": False},
+                     namespace="/r3") as opt:
+        probe.wait_for(lambda: states and pub.get_subscription_count() > 0, 60,
+                       "the optimizer's state and its diagnostics subscription", [opt])
+        for falls in (0, 3, 4, 9):                     # another robot falling, again and again
+            report("r4/scalf_physics_sim", falls)
+            probe.spin_for(0.2)
+        report("r3/scalf_physics_sim", 0)              # its own robot, standing
+        probe.spin_for(0.5)
+        assert all("fell" not in m.reason for _, m in states), [m.reason for _, m in states]
+        probe.wait_for(lambda: "the robot fell: fell 1 time(s)" in states[-1][1].reason, 20,
+                       "the optimizer to hold on its robot's fall", [opt],
+                       tick=lambda: report("r3/scalf_physics_sim", 1))
+        assert states[-1][1].phase == "paused"
+        assert "the robot fell" in opt.output()
