@@ -65,6 +65,7 @@ CASES = [  # (arguments, words the one error line must contain)
     (["recover", "{d}/bag", "--out", "/proc/x"], "/proc/x"),
     (["demo", "--duration", "0"], "--duration"),
     (["demo", "--domain-id", "500"], "--domain-id"),
+    (["demo", "--free-base", "--robot", "kinematic"], "--free-base is the physics twin's"),
     (["fly"], "invalid choice"),
 ]
 

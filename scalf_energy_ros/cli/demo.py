@@ -20,7 +20,7 @@ import time
 from typing import List, Optional
 
 from .. import topics
-from .common import (add_config_option, add_out_option, integer, maybe, number_in,
+from .common import (add_config_option, add_out_option, fail, integer, maybe, number_in,
                      output_directory, seconds)
 
 
@@ -283,6 +283,9 @@ def run(args) -> int:
     ran, or the run was stopped by a signal before the recorder wrote a cylinder sample), 1
     when no cylinder sample arrived, 2 when the bag could not be analysed. Closeness to
     the model is reported (measured/model), not a condition: the model is what is checked."""
+    if args.free_base and args.robot != "physics":
+        return fail("--free-base is the physics twin's: the kinematic robot replays the model "
+                    "and has no base to balance")
     from ..nodes.process import ensure_ament_prefix
     ensure_ament_prefix()
     from .. import loopback
