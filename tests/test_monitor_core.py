@@ -302,7 +302,7 @@ def test_every_cylinder_has_its_energy_and_its_supply_side(robot, gait, stream):
     n = len(robot.actuator_names)
     assert n == 12 and snap["actuator_name"] == list(robot.actuator_names)
     for key in ("actuator_energy", "actuator_supply_energy", "actuator_supply_power",
-                "actuator_valve_loss_power", "actuator_leakage_power"):
+                "actuator_valve_loss_power", "actuator_leakage_power", "actuator_supply_flow"):
         assert len(snap[key]) == n, key
     per_leg = np.reshape(snap["actuator_energy"], robot.actuator_shape).sum(-1)
     assert per_leg == pytest.approx(snap["leg_energy"], rel=1e-12)
@@ -312,3 +312,7 @@ def test_every_cylinder_has_its_energy_and_its_supply_side(robot, gait, stream):
                                                                    rel=1e-12)
     h = robot.hydraulics
     assert snap["actuator_leakage_power"][0] == pytest.approx(h.supply_pressure * h.leakage_flow[0])
+    # the oil each valve draws: p_s Q is its supply power; a still cylinder draws its leakage
+    flow = np.asarray(snap["actuator_supply_flow"])
+    np.testing.assert_allclose(flow * h.supply_pressure, snap["actuator_supply_power"], rtol=1e-12)
+    assert np.all(flow >= np.tile(h.leakage_flow, len(robot.leg_names)) * (1 - 1e-12))

@@ -52,6 +52,7 @@ float64[] actuator_supply_power  # per actuator (actuator_name order), W
 float64[] actuator_supply_energy  # per actuator, since start (its valve's leakage included), J
 float64[] actuator_valve_loss_power  # per actuator: throttling in its servo valve, the latest sample, W
 float64[] actuator_leakage_power  # per actuator: its valve's leakage at the supply pressure, W
+float64[] actuator_supply_flow  # per actuator: the oil its valve draws from the pressure line (leakage included), the latest sample, m^3/s
 float64 supply_power  # the pump's hydraulic output (fixed displacement: with the relief), W
 float64 shaft_power  # supply_power / pump_efficiency, W
 float64 valve_loss_power  # robot, W

@@ -114,6 +114,8 @@ ESTIMATE: Tuple[Field, ...] = (
           "valve, the latest sample"),
     Field("actuator_leakage_power", "float64[]", "W", "per actuator: its valve's leakage at the "
           "supply pressure"),
+    Field("actuator_supply_flow", "float64[]", "m^3/s", "per actuator: the oil its valve draws "
+          "from the pressure line (leakage included), the latest sample"),
     Field("supply_power", "float64", "W", "the pump's hydraulic output (fixed displacement: "
           "with the relief)"),
     Field("shaft_power", "float64", "W", "supply_power / pump_efficiency"),

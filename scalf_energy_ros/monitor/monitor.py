@@ -490,6 +490,8 @@ class EnergyMonitorCore:
             "actuator_supply_energy": [clean(v) for v in acc.supply["supply"].ravel()],
             "actuator_valve_loss_power": [clean(v) for v in act["valve"].ravel()],
             "actuator_leakage_power": [clean(v) for v in act["leakage"].ravel()],
+            "actuator_supply_flow": [clean(v) for v in
+                                     (act["supply"] / self.supply.last_pressure).ravel()],
             "supply_power": clean(pump["pump"]),
             "shaft_power": clean(pump["shaft"]),
             "valve_loss_power": clean(act["valve"].sum()),

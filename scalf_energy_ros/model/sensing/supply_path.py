@@ -53,6 +53,7 @@ class SupplyIntegrator:
         self.params = params if params is not None else robot.hydraulics
         self._prev = None            # (t, segment, {channel: power}) of the last row
         self.last_power: Dict[str, np.ndarray] = {}
+        self.last_pressure = float(self.params.supply_pressure)   # p_s of the last row, Pa
 
     def steps(self, t, segment, cylinder_velocity, force) -> SupplySteps:
         """The steps of a block: t (n,), segment (n,), velocity and force (n, n_legs, n_joints)."""
@@ -79,6 +80,7 @@ class SupplyIntegrator:
                  for key, p in power.items()}
         self._prev = (float(t[-1]), seg[-1], {k: p[-1] for k, p in power.items()})
         self.last_power = self._prev[2]
+        self.last_pressure = float(np.ravel(chain.supply_pressure)[-1])   # load sensing: p_s(t)
         beyond = chain.beyond_supply.reshape(n, -1).any(-1)
         return SupplySteps({k: steps[k] for k in ACTUATOR_CHANNELS},
                            {k: steps[k] for k in PUMP_CHANNELS}, beyond, power)
