@@ -269,7 +269,7 @@ class PhysicsSim(ScalfNode):
             self.fell, self.falls = why, self.falls + 1
             self.get_logger().error(f"the twin fell at {self._k * twin.dt:.2f} s: {why}; set "
                                     f"on its feet again (fall {self.falls})")
-            cmd = twin.setpoints.at(self._k * twin.dt) or twin.command
+            cmd = twin.setpoints.at(self.sim_now()) or twin.command      # the control clock
             if cmd is not None:
                 twin.stand_up(cmd.position)
 

@@ -59,6 +59,11 @@ class BalanceController:
         self.side = np.asarray(side, dtype=float)
         self.front = np.asarray(front, dtype=float)
         self.legs = list(legs)
+        # the legs of each kind of link (one kind on SCalf): Eq. 1 once per kind, on arrays
+        groups: dict = {}
+        for i, leg in enumerate(self.legs):
+            groups.setdefault(id(leg), (leg, []))[1].append(i)
+        self._kinds = [(leg, np.array(idx)) for leg, idx in groups.values()]
         self.stance_time = float(stance_time)     # the last stance's duration, s
         self._touchdown = np.full(len(self.legs), np.nan)
         self._was = np.zeros(len(self.legs), dtype=bool)
@@ -77,8 +82,11 @@ class BalanceController:
 
     def leg_heights(self, theta) -> np.ndarray:
         """Each leg's hip-to-foot height from its pitch joints (Eq. 1), m (> 0)."""
-        return np.array([max(0.1, -float(forward_kinematics(leg, th[-2], th[-1])[1]))
-                         for leg, th in zip(self.legs, theta)])
+        theta = np.asarray(theta, dtype=float)
+        height = np.empty(len(self.legs))
+        for leg, idx in self._kinds:
+            height[idx] = -forward_kinematics(leg, theta[idx, -2], theta[idx, -1])[1]
+        return np.maximum(height, 0.1)
 
     def command(self, t: float, trunk: TrunkState, contact, theta, cmd):
         """The bus's command with the swing legs' rolling hips placing their feet (a new

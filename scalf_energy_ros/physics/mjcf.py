@@ -91,6 +91,13 @@ def com_offset(distance: float, angle: float) -> np.ndarray:
     return distance * direction(angle)
 
 
+def hip_link_inertial(leg, physics: PhysicsParameters):
+    """(mass, COM, diagonal inertia) of a rolling hip's link l0 in its joint frame: a rod of
+    ``hip_link_mass`` from the roll axis down to the pitch axis (the MJCF's and the URDF's)."""
+    m, length = physics.hip_link_mass, leg.hip_length
+    return m, np.array([0.0, 0.0, -length / 2]), np.full(3, m * length ** 2 / 12)
+
+
 def trunk_mass(robot: RobotParameters, physics: PhysicsParameters) -> float:
     """The trunk's own mass: ``body_mass`` less the rolling hips' links that move apart from it."""
     return robot.body_mass - (len(robot.leg_names) * physics.hip_link_mass
@@ -160,9 +167,9 @@ def build_mjcf(robot: RobotParameters, physics: PhysicsParameters, *,
                           pos=_fmt(hip_frame + act.a[0] * roll_direction(roll_parent, side)))
             hip = ET.SubElement(trunk, "body", name=f"{name}_hip", pos=_fmt(hip_frame))
             ET.SubElement(hip, "joint", name=joints[0], type="hinge", axis=_fmt([side, 0, 0]))
-            ET.SubElement(hip, "inertial", mass=repr(physics.hip_link_mass),
-                          pos=_fmt([0, 0, -leg.hip_length / 2]),
-                          diaginertia=_fmt([physics.hip_link_mass * leg.hip_length ** 2 / 12] * 3))
+            mass, com, inertia = hip_link_inertial(leg, physics)
+            ET.SubElement(hip, "inertial", mass=repr(mass), pos=_fmt(com),
+                          diaginertia=_fmt(inertia))
             ET.SubElement(hip, "site", name=f"{cylinders[0]}_rod",
                           pos=_fmt(act.b[0] * roll_direction(roll_child, side)))
             hip_body, hip_axis = hip, np.array([0.0, 0.0, -leg.hip_length])

@@ -63,7 +63,8 @@ class PhysicsParameters:
         return out
 
 
-_FLOATS = ("timestep", "control_rate", "hip_offset_y", "hip_link_mass", "foot_radius", "foot_friction",
+_FLOATS = ("timestep", "control_rate", "hip_offset_y", "hip_link_mass", "foot_radius",
+           "foot_friction",
            "contact_time_constant", "contact_damping_ratio", "setpoint_hold", "setpoint_delay",
            "fall_height",
            "fall_pitch")
@@ -129,7 +130,8 @@ def check_physics(p: PhysicsParameters) -> None:
                 "foot_radius": p.foot_radius, "foot_friction": p.foot_friction,
                 "contact_time_constant": p.contact_time_constant,
                 "contact_damping_ratio": p.contact_damping_ratio,
-                "setpoint_hold": p.setpoint_hold, "hip_link_mass": p.hip_link_mass, "fall_height": p.fall_height,
+                "setpoint_hold": p.setpoint_hold, "hip_link_mass": p.hip_link_mass,
+                "fall_height": p.fall_height,
                 "fall_pitch": p.fall_pitch, "hip_offset_y": p.hip_offset_y}
     for name, value in positive.items():
         if not (math.isfinite(value) and value > 0):

@@ -26,8 +26,8 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 from ..model.description.params import RobotParameters
-from .mjcf import (com_offset, direction, leg_side, mount_directions, roll_direction, roll_mounts,
-                   trunk_inertia, trunk_mass)
+from .mjcf import (com_offset, direction, hip_link_inertial, leg_side, mount_directions,
+                   roll_direction, roll_mounts, trunk_inertia, trunk_mass)
 from .params import PhysicsParameters
 
 BASE_LINK = "base_link"
@@ -59,7 +59,8 @@ def _link(robot_el, name: str, mass: float = 0.0, com=None, inertia=None, box=No
                           radius=repr(float(cylinder[1])))
 
 
-def _joint(robot_el, name: str, kind: str, parent: str, child: str, xyz, limit=None, axis=(0, 1, 0)) -> None:
+def _joint(robot_el, name: str, kind: str, parent: str, child: str, xyz, limit=None,
+           axis=(0, 1, 0)) -> None:
     joint = ET.SubElement(robot_el, "joint", name=name, type=kind)
     ET.SubElement(joint, "origin", xyz=_xyz(xyz), rpy="0 0 0")
     ET.SubElement(joint, "parent", link=parent)
@@ -101,8 +102,7 @@ def build_urdf(robot: RobotParameters, physics: PhysicsParameters) -> str:
         cylinders = [f"{name}_{s}" for s in robot.actuator_suffixes]
         mounts = []
         if robot.rolling_hip:               # the hip link turns about x (abduction positive)
-            m = physics.hip_link_mass
-            _link(root, hip, m, [0, 0, -leg.hip_length / 2], [m * leg.hip_length ** 2 / 12] * 3)
+            _link(root, hip, *hip_link_inertial(leg, physics))
             _joint(root, joints[0], "revolute", BASE_LINK, hip, hip_frame,
                    (limits[i, 0, 0], limits[i, 0, 1], effort[i, 0], speed), axis=(side, 0, 0))
             roll_parent, roll_child = roll_mounts(kind)

@@ -12,14 +12,16 @@ import pathlib
 import stat
 from typing import Any, Dict, Mapping, Optional
 
+import numpy as np
 import yaml
 
 from ...shipped import candidates, shipped
 from ..errors import ConfigError, InvalidParameterError
-from .supply import SupplyParameters
-from .params import (KNEES, ActuatorGeometry, FrictionParameters, Gait, LegParameters,
-                     MotionLimits, RobotParameters, degrees_or_radians, trot_pairs, validate_gait,
-                     validate_support_model)
+from ..equations.hydraulics import cylinder_lengths
+from .supply import PER_JOINT_FIELDS as SUPPLY_PER_JOINT, SupplyParameters
+from .params import (KNEES, PER_JOINT_FIELDS, ActuatorGeometry, FrictionParameters, Gait,
+                     LegParameters, MotionLimits, RobotParameters, degrees_or_radians, trot_pairs,
+                     validate_gait, validate_support_model)
 
 PACKAGE = "scalf_energy_ros"
 DEFAULT_CONFIG_NAME = "scalf.yaml"
@@ -28,9 +30,8 @@ MAX_CONFIG_BYTES = 4 << 20
 
 _LEG_FIELDS = [f.name for f in LegParameters.__dataclass_fields__.values()]
 _FRICTION_FIELDS = [f.name for f in FrictionParameters.__dataclass_fields__.values()]
-_SUPPLY_PAIRS = ("piston_diameter", "rod_diameter", "leakage_flow")
 _SUPPLY_SCALARS = tuple(f for f in SupplyParameters.__dataclass_fields__
-                        if f not in _SUPPLY_PAIRS and f != "supply_mode")
+                        if f not in SUPPLY_PER_JOINT and f != "supply_mode")
 
 
 def default_config_path() -> pathlib.Path:
@@ -158,9 +159,7 @@ def _actuator_of(params: Mapping[str, Any], prefix: str) -> ActuatorGeometry:
     unit = str(_get(params, prefix + "angle_unit"))
     angles = degrees_or_radians(_floats(params, prefix + "angles", 4), unit)
     n = n_joints_of(params)
-    per_joint = {f: _floats(params, prefix + f, n, "joint") for f in
-                 ("mount_a", "mount_b", "stroke_min", "stroke_max", "force_sensor_range",
-                  "max_velocity")}
+    per_joint = {f: _floats(params, prefix + f, n, "joint") for f in PER_JOINT_FIELDS}
     roll = None       # read only for a rolling hip (a node declares it for every robot)
     if n == 3:
         roll = degrees_or_radians([_float(params, prefix + "roll_mount_angle")], unit)[0]
@@ -261,7 +260,8 @@ def supply_from_params(params: Mapping[str, Any],
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"robot.hydraulics parameter is not a number: {exc}") from None
     n = n_joints_of(params)
-    values.update({name: _floats(params, prefix + name, n, "joint") for name in _SUPPLY_PAIRS})
+    values.update({name: _floats(params, prefix + name, n, "joint")
+                   for name in SUPPLY_PER_JOINT})
     mode = supply_mode if supply_mode is not None else str(_get(params, prefix + "supply_mode"))
     return SupplyParameters(supply_mode=mode, **values)
 
@@ -329,7 +329,7 @@ def _check_rolling_hip(act: ActuatorGeometry) -> None:
     if not 0.0 < alpha0 < math.pi:
         raise ConfigError(f"robot.actuator.roll_mount_angle {alpha0:.4f} rad must lie in "
                           "(0, pi): the angle between the rolling hip's mounts at theta0 = 0")
-    c0 = math.sqrt(act.a[0] ** 2 + act.b[0] ** 2 - 2 * act.a[0] * act.b[0] * math.cos(alpha0))
+    c0 = float(cylinder_lengths(act, np.zeros(act.n_joints))[0])      # Eq. 36 at theta = 0
     if not act.stroke_min[0] < c0 < act.stroke_max[0]:
         raise ConfigError(f"the rolling hip's cylinder is {c0:.4f} m long at theta0 = 0 (its "
                           f"mounts and roll_mount_angle), outside its stroke "

@@ -16,7 +16,7 @@ import numpy as np
 from .. import kernels
 from ..errors import ConfigError, InvalidParameterError
 from ..ranges import GAIT_RANGES
-from .supply import SupplyParameters
+from .supply import PER_JOINT_FIELDS as SUPPLY_PER_JOINT, SupplyParameters
 
 SUPPORT_MODELS = ("paper", "physical")
 GAIT_PARAMETER_NAMES = ("step_length", "gait_cycle", "step_height", "standing_height",
@@ -38,6 +38,11 @@ class LegParameters:
     shank_com_angle: float     # epsilon2, rad
     thigh_inertia: float       # I1 about the thigh COM, kg m^2
     shank_inertia: float       # I2 about the shank COM, kg m^2
+
+
+# the fields of ActuatorGeometry with one value per joint (the config's per-joint lists)
+PER_JOINT_FIELDS = ("mount_a", "mount_b", "stroke_min", "stroke_max", "force_sensor_range",
+                    "max_velocity")
 
 
 @dataclass(frozen=True)
@@ -107,10 +112,8 @@ class ActuatorGeometry:
         there is none)."""
         if not self.rolling_hip:
             return self
-        per_joint = ("mount_a", "mount_b", "stroke_min", "stroke_max", "force_sensor_range",
-                     "max_velocity")
         return dataclasses.replace(self, roll_mount_angle=None,
-                                   **{f: tuple(getattr(self, f)[1:]) for f in per_joint})
+                                   **{f: tuple(getattr(self, f)[1:]) for f in PER_JOINT_FIELDS})
 
     @functools.cached_property
     def geometric_min(self) -> np.ndarray:
@@ -200,7 +203,7 @@ class LegKind:
         sagittal = np.asarray(sagittal, dtype=float)
         if not self.actuator.rolling_hip:
             return sagittal
-        out = np.zeros(sagittal.shape[:-1] + (3,))
+        out = np.zeros(sagittal.shape[:-1] + (self.actuator.n_joints,))
         out[..., 1:] = sagittal
         return out
 
@@ -322,8 +325,9 @@ class RobotParameters:
 
     @property
     def rolling_hip(self) -> bool:
-        """Whether each leg has a rolling hip, joint 0 (the paper's model holds it at 0)."""
-        return self.n_joints == 3
+        """Whether each leg has a rolling hip, joint 0 (the paper's model holds it at 0): as
+        its cylinders say (:attr:`ActuatorGeometry.rolling_hip`)."""
+        return self.actuator.rolling_hip
 
     @property
     def sagittal(self) -> slice:
@@ -337,8 +341,8 @@ class RobotParameters:
         if not self.rolling_hip:
             return self
         h = self.hydraulics
-        supply = dataclasses.replace(h, **{f: tuple(getattr(h, f)[1:]) for f in
-                                           ("piston_diameter", "rod_diameter", "leakage_flow")})
+        supply = dataclasses.replace(h, **{f: tuple(getattr(h, f)[1:])
+                                           for f in SUPPLY_PER_JOINT})
         hind = None if self.hind_actuator is None else self.hind_actuator.planar()
         return dataclasses.replace(self, actuator=self.actuator.planar(), hind_actuator=hind,
                                    joint_names=self.joint_names[1:],

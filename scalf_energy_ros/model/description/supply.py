@@ -10,6 +10,8 @@ import numpy as np
 
 from ..errors import InvalidParameterError
 
+# the fields with one value per joint's cylinder (the rest: the one pump's)
+PER_JOINT_FIELDS = ("piston_diameter", "rod_diameter", "leakage_flow")
 SUPPLY_MODES = ("pressure_compensated", "fixed_displacement", "load_sensing")
 
 

@@ -32,7 +32,8 @@ def by_kind(robot: RobotParameters, fn: Callable[..., np.ndarray], arrays: Seque
 
 
 def mirrored(kind: LegKind, values):
-    """``values`` (..., n_joints) in the convention of Eq. 36/42 for legs of ``kind`` (each joint's sign, :attr:`.LegKind.mirror`)."""
+    """``values`` (..., n_joints) in the convention of Eq. 36/42 for legs of ``kind`` (each
+    joint's sign, :attr:`.LegKind.mirror`)."""
     return values * kind.mirror if kind.mirrored else values
 
 
