@@ -63,3 +63,54 @@ def interrupt_on_lines(argv, lines, timeout: float = 120.0, stop_timeout: float 
 def _read(f) -> str:
     f.seek(0)
     return f.read()
+
+
+def interrupt_at_terminal(argv, pattern: str, timeout: float = 120.0,
+                          stop_timeout: float = 120.0):
+    """Start ``argv`` with its standard error on a pseudo-terminal, as a user's shell gives it
+    (so its progress bar draws), send SIGINT once the terminal shows ``pattern`` (a regular
+    expression); returns ``(status, stdout, stderr)``, the terminal's text as stderr."""
+    import os
+    import pty
+    import re
+    import select
+    import tempfile
+    import time
+    import fcntl
+    import struct
+    import termios
+    master, slave = pty.openpty()
+    # a terminal's size (80 x 24): a new pseudo-terminal has 0 columns, and a progress bar
+    # cut to 0 columns draws nothing
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 80, 0, 0))
+    shown = []
+    with tempfile.TemporaryFile("w+") as out_file:
+        proc = subprocess.Popen(argv, stdout=out_file, stderr=slave, stdin=subprocess.DEVNULL)
+        os.close(slave)
+
+        def drain(wait: float) -> bool:
+            """Read what the terminal shows; False once it is closed."""
+            if not select.select([master], [], [], wait)[0]:
+                return True
+            try:
+                chunk = os.read(master, 65536)
+            except OSError:                          # EIO: every writer closed it
+                return False
+            shown.append(chunk.decode(errors="replace"))
+            return bool(chunk)
+        try:
+            deadline = time.monotonic() + timeout
+            while not re.search(pattern, "".join(shown)):
+                assert proc.poll() is None, f"ended before {pattern!r}: {''.join(shown)}"
+                assert time.monotonic() < deadline, f"no {pattern!r} in {timeout} s"
+                drain(0.05)                          # waiting on a condition, not a result
+            proc.send_signal(signal.SIGINT)
+            deadline = time.monotonic() + stop_timeout
+            while drain(0.05) and time.monotonic() < deadline:
+                if proc.poll() is not None and not select.select([master], [], [], 0)[0]:
+                    break
+            proc.wait(timeout=max(1.0, deadline - time.monotonic()))
+        finally:
+            stop_all([proc], signal.SIGKILL, 10.0)
+            os.close(master)
+        return proc.returncode, _read(out_file), "".join(shown)

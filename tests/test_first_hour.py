@@ -6,7 +6,7 @@ import sys
 import pytest
 
 from bag_helpers import make_bag
-from proc_helpers import interrupt_when
+from proc_helpers import interrupt_at_terminal, interrupt_when
 from scalf_energy_ros.cli.main import main
 
 CLI = [sys.executable, "-m", "scalf_energy_ros.cli"]
@@ -96,10 +96,11 @@ def _interrupt_when(args, ready):
 
 @pytest.mark.slow
 def test_ctrl_c_in_optimize_prints_the_best_so_far():
-    """After some generations (4 s of CPU: imports take ~2, the whole search on the physical
-    support ~10), the best gait so far, said to be that and not the optimum, exit 130."""
-    status, out, err = _interrupt_when(["optimize", "--velocity", "1.0", "--support", "physical"],
-                                       lambda p: sum(p.cpu_times()[:2]) > 4.0)
+    """Ctrl-C at a terminal once its progress bar shows a finished generation (a CI run's
+    Ctrl-C at 4 s of CPU came during the imports): the best gait so far, said to be that and
+    not the optimum, exit 130."""
+    status, out, err = interrupt_at_terminal(
+        CLI + ["optimize", "--velocity", "1.0", "--support", "physical"], r"\b[1-9]\d*/300\b")
     assert status == 130, err
     assert "energy cost J/m" in out and "interrupted after" in err and "best found so far" in err
 
@@ -139,9 +140,9 @@ def test_ctrl_c_in_analyze_reports_the_bags_that_finished(tmp_path, robot, gait)
 @pytest.mark.slow
 def test_ctrl_c_in_simulate_leaves_no_half_bag(tmp_path):
     out = tmp_path / "sim"
-    # Ctrl-C while the twin walks (after 6 s of CPU: the imports take ~2)
-    status, _, err = _interrupt_when(["simulate", "--duration", "600", "--out", str(out)],
-                                     lambda p: sum(p.cpu_times()[:2]) > 6.0)
+    # Ctrl-C while the twin walks: once the terminal's progress bar shows its simulated seconds
+    status, _, err = interrupt_at_terminal(CLI + ["simulate", "--duration", "600", "--out",
+                                                  str(out)], r"[1-9][0-9.]*/600")
     assert status == 130 and "interrupted (simulate)" in err, err
     assert not (out / "bag").exists() and "Traceback" not in err
 
