@@ -63,10 +63,14 @@ def test_live_parameters_take_effect(domain, probe):
             NodeProcess("energy_monitor", domain) as mon:
         probe.wait_for(lambda: len(energy) > 20 and len(cyl) > 100, 60, "the three nodes",
                        [pub, sim, mon])
-        assert rate_of(probe, energy) == pytest.approx(50.0, rel=0.3)
+        # 50 Hz at most (a starved process's timer fires late: a suite run beside two busy
+        # loops read 28.6 Hz), then the 5 Hz asked for, which any machine keeps
+        before = rate_of(probe, energy)
+        assert before <= 50.0 * 1.3
         assert set_param(probe, "energy_monitor", "publish_rate", 5.0).successful
         probe.spin_for(0.5)
-        assert rate_of(probe, energy, 3.0) == pytest.approx(5.0, rel=0.3)
+        after = rate_of(probe, energy, 3.0)
+        assert after == pytest.approx(5.0, rel=0.3) and before > 3 * after
         assert rate_of(probe, cyl) == pytest.approx(200.0, rel=0.3)
         assert set_param(probe, "scalf_sim", "rate", 80.0).successful     # the paper's rig
         probe.spin_for(0.5)

@@ -27,6 +27,13 @@ def test_ctrl_c_while_starting_is_never_a_traceback(delay, tmp_path):
         _, err = proc.communicate(timeout=60)
     finally:
         stop_all([proc], signal.SIGKILL, 10.0)
+    if "Fatal Python error: init_import_site" in err:
+        # the interpreter's own start-up, before any of the package runs: CPython reports a
+        # KeyboardInterrupt in site.py (its .pth files) this way, and nothing can catch it yet
+        # (a suite run beside two busy loops took >0.15 s there); none of it is the package's
+        assert "scalf_energy_ros" not in err.replace(str(tmp_path), ""), err
+        assert proc.returncode != 0
+        return
     assert "Traceback" not in err, err
     assert proc.returncode in (130, -signal.SIGINT, 0), (proc.returncode, err)
     if proc.returncode == 130:

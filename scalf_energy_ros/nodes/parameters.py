@@ -104,6 +104,8 @@ def _num(v) -> str:
     return f"{v:g}" if isinstance(v, float) else str(v)
 
 
+# what a sensor subscription queues while the executor is busy: 4 s at 500 Hz, 2 s at 1 kHz
+SENSOR_QUEUE_DEPTH = 2000
 _S = SensorPathConfig()
 _E = EvaluationRule()
 _M = MonitorConfig()
@@ -177,7 +179,8 @@ ENERGY_MONITOR = (
     Param.ruled("clock_jump_samples", _S.clock_jump_samples),
     Param.ruled("derivative_half_window", _S.derivative_half_window),
     Param("cost_window_cycles", int, _M.cost_window_cycles, "whole cycles in `energy_cost`", 1, 1000),
-    Param("sensor_queue_depth", int, 2000, "samples the cylinder subscription queues while "
+    Param("sensor_queue_depth", int, SENSOR_QUEUE_DEPTH, "samples the cylinder subscription "
+          "queues while "
           "the executor is busy (2000: 4 s at 500 Hz; a shallower queue drops a burst as a gap)",
           10, 100_000),
     Param("use_odometry", bool, _M.use_odometry, "distance from `scalf/odom` when it covers the interval",
@@ -195,6 +198,9 @@ ENERGY_MONITOR = (
 
 BAG_RECORDER = (
     Param("out", str, "", "bag directory to create (must not exist; '': `scalf_<date>_<time>`)"),
+    Param("queue_depth", int, SENSOR_QUEUE_DEPTH, "messages each subscription queues while the "
+          "executor is busy (the monitor's `sensor_queue_depth`: a burst that overflows one "
+          "queue and not the other is a gap in the bag only)", 10, 100_000),
     Param("topics", list, [], "topics to record, relative ones in the node's namespace ([]: the "
           "package's ten, `topics.RECORDED`; ['']: every topic of a known type); requested "
           "topics not seen after `report_missing_after` are warned about, the defaults are not"),
