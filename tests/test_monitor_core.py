@@ -40,7 +40,10 @@ def assert_no_nan(snap):
 
 
 def test_energy_cost_and_cycles_match_the_model(robot, gait, stream):
-    core = make_core(robot, gait)
+    # the central difference and each sample's own torque: the model's torque and velocity step
+    # at the phase switches, and a wider line fit spreads a step across the stance/swing
+    # boundary (the defaults' cycle total is the next test's)
+    core = make_core(robot, gait, derivative_half_window=1, torque_half_window=0)
     assert all(r is None for r in feed(core, robot, *stream))
     snap = core.snapshot()
     pred = predict_energy(robot, gait)
@@ -57,6 +60,15 @@ def test_energy_cost_and_cycles_match_the_model(robot, gait, stream):
     assert_no_nan(snap)
 
 
+def test_the_default_line_fits_keep_the_models_cycle_energy(robot, gait, stream):
+    """The defaults (+-2 samples for the derivative, +-1 for the torque at this 500 Hz) on the
+    model's stepped phase switches: the cycle's energy within 1 %."""
+    core = make_core(robot, gait)
+    feed(core, robot, *stream)
+    per_cycle = float(predict_energy(robot, gait).leg_energy.sum())
+    assert core.snapshot()["cycle_total_energy"] == pytest.approx(per_cycle, rel=1e-2)
+
+
 def test_odometry_distance(robot, gait, stream):
     core = make_core(robot, gait)
     t = stream[0]
@@ -65,7 +77,9 @@ def test_odometry_distance(robot, gait, stream):
     feed(core, robot, *stream)
     snap = core.snapshot()
     assert snap["distance_source"] == "odometry"
-    assert snap["distance"] == pytest.approx(0.9 * (t[-2] - t[0]), rel=1e-3)
+    # up to the last row emitted: k samples before the last (its derivative waits for them)
+    k = core.config.sensor.derivative_half_window
+    assert snap["distance"] == pytest.approx(0.9 * (t[-1 - k] - t[0]), rel=1e-3)
     per_cycle = core.acc.whole_cycles(1)[0].total_energy
     assert snap["energy_cost"] == pytest.approx(per_cycle / 0.45, rel=1e-6)
 

@@ -20,7 +20,7 @@ from scalf_energy_ros.model.sensing.rules import SensorPathConfig
 from scalf_energy_ros.nodes.parameters import SCHEMAS
 
 SENSOR = ("max_gap", "max_future", "min_interval", "derivative_half_window",
-          "clock_jump_samples")
+          "torque_half_window", "fit_half_width", "torque_half_width", "clock_jump_samples")
 
 
 def _values(rule):
@@ -122,14 +122,20 @@ def test_the_sensor_path_follows_the_table(name):
     for value, ok in _values(rule):
         if name == "min_interval" and value >= SensorPathConfig().max_gap:
             continue
+        # the torque's window within the derivative's (a row waits for k samples)
+        other = {"torque_half_window": 0} if name == "derivative_half_window" else {}
+        if name == "torque_half_window":
+            other = {"derivative_half_window": RANGES["derivative_half_window"].hi}
         if ok:
-            SensorPathConfig(**{name: value})
+            SensorPathConfig(**{name: value}, **other)
         else:
             with pytest.raises(InvalidParameterError) as exc:
-                SensorPathConfig(**{name: value})
+                SensorPathConfig(**{name: value}, **other)
             assert str(exc.value) == rule.why_not(value)
     with pytest.raises(InvalidParameterError, match="below max_gap"):
         SensorPathConfig(max_gap=1e-3, min_interval=1e-3)
+    with pytest.raises(InvalidParameterError, match="must not exceed derivative_half_window"):
+        SensorPathConfig(derivative_half_window=2, torque_half_window=3)
 
 
 def test_the_writer_follows_the_table(tmp_path):

@@ -17,6 +17,7 @@ import numpy as np  # noqa: E402
 
 from bag_helpers import make_bag  # noqa: E402
 from scalf_energy_ros.model.sensing.sensors import process_batch  # noqa: E402
+from scalf_energy_ros.model.sensing.rules import SensorPathConfig  # noqa: E402
 from ros_harness import NodeProcess  # noqa: E402
 from scalf_energy_ros.analysis.analyze import analyze_bag  # noqa: E402
 from scalf_energy_ros.nodes.bag_recorder import ros_type  # noqa: E402
@@ -77,7 +78,8 @@ def test_replay_with_recorded_qos_gives_the_analysed_energy(tmp_path, robot, gai
     stamp = live.header.stamp.sec + 1e-9 * live.header.stamp.nanosec
     i = int(np.searchsorted(batch.estimate.t, stamp + 1e-5)) - 1   # float64 at 1.7e9 s: 2.4e-7
     assert batch.energy == pytest.approx(offline["energy_j"], rel=1e-12)
-    assert i >= n - 3
+    # the live path emits a row once the k samples after it arrived (the derivative's window)
+    assert i >= n - 2 - SensorPathConfig().derivative_half_window
     assert live.energy == pytest.approx(cum[i], rel=1e-9)
     assert live.cycles_completed == offline["whole_cycles"]
     assert live.distance_source == "odometry"

@@ -35,9 +35,15 @@ def test_sensor_path_energy_at_80hz_within_one_and_a_half_percent(robot, gait, b
 def test_sensor_path_recovers_model_angles_rates_torques(robot, gait):
     t = np.arange(0, 1.0, 1e-3)
     length, force, state = simulate_sensors(robot, gait, t)
+    # each sample's own torque (Eq. 44) is the model's exactly
+    own = process_batch(robot, t, length, force, SensorPathConfig(torque_half_window=0))
+    np.testing.assert_allclose(own.estimate.torque, state.torque, atol=1e-8)
     r = process_batch(robot, t, length, force)
     np.testing.assert_allclose(r.estimate.theta, state.theta, atol=1e-10)
-    np.testing.assert_allclose(r.estimate.torque, state.torque, atol=1e-8)
+    # the line fit's torque (+-3 ms) follows it: exact where the torque is a line, and away
+    # from the model's steps at the phase switches within a fraction of a per cent
+    err = np.abs(r.estimate.torque - state.torque)
+    assert np.median(err) < 1e-3 * np.abs(state.torque).max()
     inner = slice(5, -5)
     err = np.abs(r.estimate.theta_dot[inner] - state.theta_dot[inner])
     assert np.median(err) < 1e-3  # rad/s, away from the phase switches
@@ -59,8 +65,14 @@ def test_local_slope_exact_on_lines_with_irregular_stamps():
     np.testing.assert_allclose(local_slope(t, y, np.zeros(5, dtype=np.int64), 2), 3.0)
 
 
-@pytest.mark.parametrize("k", [1, 3])
-def test_streaming_equals_batch(robot, gait, k):
+FITS = {"central": dict(derivative_half_window=1, torque_half_window=0),
+        "3/2": dict(derivative_half_window=3, torque_half_window=2),
+        # the defaults on stamps 1-3 ms apart: the half widths cut windows of every size
+        "default": {}}
+
+
+@pytest.mark.parametrize("fit", FITS)
+def test_streaming_equals_batch(robot, gait, fit):
     rng = np.random.default_rng(9)
     t = np.cumsum(rng.uniform(1e-3, 3e-3, 600))
     t[300:] += 0.5  # a gap
@@ -69,7 +81,7 @@ def test_streaming_equals_batch(robot, gait, k):
     length[50, 0, 1] = np.nan       # rejected: non-finite
     length[60, 1, 0] = 0.5          # rejected: out of range
     t[70] = t[69]                   # rejected: duplicate stamp
-    cfg = SensorPathConfig(derivative_half_window=k, max_gap=0.1)
+    cfg = SensorPathConfig(max_gap=0.1, **FITS[fit])
     batch = process_batch(robot, t, length, force, cfg)
     stream = StreamingSensorPath(robot, cfg)
     rows, reasons = [], []
@@ -84,6 +96,8 @@ def test_streaming_equals_batch(robot, gait, k):
     assert reasons[70] == REJECT_TIME
     np.testing.assert_allclose(np.array([r.theta_dot for r in rows]), batch.estimate.theta_dot,
                                rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(np.array([r.torque for r in rows]), batch.estimate.torque,
+                               rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(np.array([r.energy_step for r in rows]), batch.energy_steps,
                                rtol=1e-12, atol=1e-12)
     assert sum(r.energy_step.sum() for r in rows) == pytest.approx(batch.energy, rel=1e-12)
@@ -116,8 +130,9 @@ def test_backwards_time_rejected_not_integrated(robot, gait):
     assert np.all(np.diff(r.estimate.t) > 0)
 
 
-@pytest.mark.parametrize("k, block", [(1, 333), (3, 50), (1, 100_000)])
-def test_block_path_equals_batch(robot, gait, k, block):
+@pytest.mark.parametrize("fit, block", [("central", 333), ("3/2", 50), ("default", 77),
+                                        ("default", 100_000)])
+def test_block_path_equals_batch(robot, gait, fit, block):
     """The bag analyser's block form gives the rows of the batch form, whatever the blocks."""
     from scalf_energy_ros.model.sensing.sensors import BlockSensorPath
     rng = np.random.default_rng(3)
@@ -126,7 +141,7 @@ def test_block_path_equals_batch(robot, gait, k, block):
     length, force, _ = simulate_sensors(robot, gait, t, noise_length=1e-5, rng=rng)
     length[100, 0, 0] = np.nan
     t[200] = t[199]
-    cfg = SensorPathConfig(derivative_half_window=k)
+    cfg = SensorPathConfig(**FITS[fit])
     batch = process_batch(robot, t, length, force, cfg)
     path = BlockSensorPath(robot, cfg)
     out = [path.push(t[i:i + block], length[i:i + block], force[i:i + block])
@@ -135,6 +150,8 @@ def test_block_path_equals_batch(robot, gait, k, block):
     np.testing.assert_allclose(steps, batch.energy_steps, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(np.concatenate([o.estimate.theta_dot for o in out]),
                                batch.estimate.theta_dot, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(np.concatenate([o.estimate.torque for o in out]),
+                               batch.estimate.torque, rtol=1e-12, atol=1e-9)
     split = sum(o.mechanical_steps.sum() + o.friction_steps.sum() for o in out)
     assert split == pytest.approx(batch.energy, rel=1e-12)
     assert path.gaps == batch.gaps == 1 and path.samples_rejected == 2

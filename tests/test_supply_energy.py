@@ -90,8 +90,17 @@ def test_pressure_compensated_supply_is_the_closed_form(robot, twin, twin_bag):
     (Eq. 43); the closed form sums the length increments of the samples themselves. On smooth,
     noise-free lengths the two differ only where the piston reverses: the slope is a local
     average, so around a reversal it cancels a little travel that the raw increments keep. The
-    test bounds that at 0.2 % of the travel term (measured: 0.026 %); leakage is exact."""
-    res = analyze_bag(twin_bag, robot)
+    test bounds that at 0.2 % of the travel term for the central difference (measured:
+    0.026 %) and at 0.5 % for the default +-5 ms fit (measured: 0.36 %, the price of reading
+    noisy lengths without bias, docs/sensing.md); leakage is exact."""
+    from scalf_energy_ros.model.sensing.rules import SensorPathConfig
+    central = MonitorConfig(keep_cycles=1_000_000, sensor=SensorPathConfig(
+        derivative_half_window=1, torque_half_window=0))
+    for config, bound in ((central, 2e-3), (MonitorConfig(keep_cycles=1_000_000), 5e-3)):
+        _closed_form_holds(analyze_bag(twin_bag, robot, config=config), robot, twin, bound)
+
+
+def _closed_form_holds(res, robot, twin, bound):
     h = robot.hydraulics
     dc = np.diff(twin.length, axis=0)                          # (N-1, legs, 2), m
     extension = np.clip(dc, 0, None).sum(0)
@@ -102,7 +111,7 @@ def test_pressure_compensated_supply_is_the_closed_form(robot, twin, twin_bag):
     leakage = h.supply_pressure * float(np.sum(h.leakage_flow)) * len(robot.leg_names) * duration
     assert res.summary["leakage_energy_j"] == pytest.approx(leakage, rel=1e-12)
     measured_travel = res.summary["supply_energy_j"] - res.summary["leakage_energy_j"]
-    assert measured_travel == pytest.approx(travel, rel=2e-3)
+    assert measured_travel == pytest.approx(travel, rel=bound)
     assert measured_travel < travel                            # the filter only ever cancels
 
 

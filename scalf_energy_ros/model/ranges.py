@@ -79,6 +79,14 @@ RANGES: Dict[str, Range] = {r.name: r for r in (
           "stamps closer than this to the last one are rejected"),
     Range("derivative_half_window", int, "", 1, 50,
           "k: samples each side of the least-squares derivative (Eq. 43)"),
+    Range("torque_half_window", int, "", 0, 50,
+          "samples each side of the least-squares torque the power uses (0: each sample's "
+          "own force, Eq. 44); at most derivative_half_window"),
+    Range("fit_half_width", float, "s", 1e-4, 1.0,
+          "the derivative's line fit uses the samples within this time of the centre (and "
+          "always its nearest neighbours)"),
+    Range("torque_half_width", float, "s", 0.0, 1.0,
+          "the torque's line fit uses the samples within this time of the centre"),
     Range("clock_jump_samples", int, "", 2, 10_000,
           "consistent samples behind the time base after which the sensor clock is taken to "
           "have jumped"),

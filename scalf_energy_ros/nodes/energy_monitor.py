@@ -42,6 +42,9 @@ class EnergyMonitor(ScalfNode):
         v = self.values
         config = MonitorConfig(
             sensor=SensorPathConfig(derivative_half_window=int(v["derivative_half_window"]),
+                                    torque_half_window=int(v["torque_half_window"]),
+                                    fit_half_width=float(v["fit_half_width"]),
+                                    torque_half_width=float(v["torque_half_width"]),
                                     max_gap=float(v["max_gap"]),
                                     max_future=float(v["max_future"]),
                                     clock_jump_samples=int(v["clock_jump_samples"])),

@@ -178,6 +178,9 @@ ENERGY_MONITOR = (
     Param.ruled("max_future", _S.max_future),
     Param.ruled("clock_jump_samples", _S.clock_jump_samples),
     Param.ruled("derivative_half_window", _S.derivative_half_window),
+    Param.ruled("torque_half_window", _S.torque_half_window),
+    Param.ruled("fit_half_width", _S.fit_half_width),
+    Param.ruled("torque_half_width", _S.torque_half_width),
     Param("cost_window_cycles", int, _M.cost_window_cycles, "whole cycles in `energy_cost`", 1, 1000),
     Param("sensor_queue_depth", int, SENSOR_QUEUE_DEPTH, "samples the cylinder subscription "
           "queues while "

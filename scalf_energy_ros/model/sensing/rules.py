@@ -53,7 +53,14 @@ _le = operator.le
 class SensorPathConfig:
     """Options of the sensor path (the energy_monitor's parameters of the same names)."""
 
-    derivative_half_window: int = 1   # k: samples on each side of the derivative fit
+    # samples on each side of the derivative's line fit (k) and of the torque's, and how far
+    # from the centre each reaches: +-5 and +-3 samples at SCalf's 1 kHz, +-2 and +-1 at
+    # 500 Hz, the central difference and each sample's own torque at 100 Hz. Noise that the
+    # power rectifies reads high; the fits' averaging keeps that bias small (docs/sensing.md)
+    derivative_half_window: int = 5
+    torque_half_window: int = 3
+    fit_half_width: float = 0.0055    # s, the derivative's
+    torque_half_width: float = 0.0035  # s, the torque's
     max_gap: float = 0.1              # s: a longer step between samples is a gap
     check_stroke: bool = True         # reject lengths outside the stroke (else only geometry)
     max_future: float = 0.5           # s: a stamp further ahead of the receive time is rejected
@@ -61,12 +68,19 @@ class SensorPathConfig:
     clock_jump_samples: int = 10      # consistent samples behind the time base that re-base it
 
     def __post_init__(self) -> None:
-        for name in ("derivative_half_window", "max_gap", "max_future", "min_interval",
-                     "clock_jump_samples"):
+        for name in ("derivative_half_window", "torque_half_window", "fit_half_width",
+                     "torque_half_width",
+                     "max_gap", "max_future", "min_interval", "clock_jump_samples"):
             value = getattr(self, name)
             why = RANGES[name].why_not(value)
             if why is not None:
                 raise InvalidParameterError.plain(name, value, why)
+        if self.torque_half_window > self.derivative_half_window:
+            raise InvalidParameterError.plain(
+                "torque_half_window", self.torque_half_window,
+                f"torque_half_window={self.torque_half_window!r} must not exceed "
+                f"derivative_half_window={self.derivative_half_window!r} (the samples a row "
+                "waits for)")
         if not self.min_interval < self.max_gap:
             raise InvalidParameterError.plain(
                 "min_interval", self.min_interval,

@@ -4,9 +4,14 @@ Shared by the live energy monitor (streaming, sample by sample) and the bag anal
 both call the same kernels, so their numbers agree by construction.
 
 * theta from lengths (Eq. 42), tau from forces (corrected Eq. 44);
-* theta_dot and the piston velocity x_p' by a local linear least-squares fit over a window of
-  +-k samples on the real (irregular) time stamps (Eq. 43); k = 1 is the central difference on a
-  uniform grid; the window never crosses a gap;
+* local linear least-squares fits on the real (irregular) time stamps (first-order
+  Savitzky-Golay filters): the slope over +-k samples is theta_dot and the piston velocity x_p'
+  (Eq. 43), the value over +-k_torque samples the torque the power uses; each keeps to the
+  samples within its half width of the centre (``fit_half_width``, ``torque_half_width``; the
+  derivative always has its nearest neighbours: k = 1 is the central difference), and never
+  crosses a gap. Power rectifies noise
+  (|tau theta_dot| of a noisy tau or theta_dot reads high); the fits' averaging keeps that bias
+  small (docs/sensing.md);
 * mechanical power |tau theta_dot| and friction power f_f(x_p') x_p' (Eq. 34, 35) per actuator;
 * energy by the trapezoidal rule on the real time stamps, never across a gap.
 
@@ -80,6 +85,18 @@ def slope_coefficients(dt, inside) -> np.ndarray:
         (W, N) weights; NaN columns where fewer than two samples are inside. The sums run
         over w in window order, as in :func:`slope_coefficients_row`.
     """
+    return fit_coefficients(dt, inside)[0]
+
+
+def fit_coefficients(dt, inside):
+    """The weights of the window's least-squares line: ``(slope, value)``, each (W, N), with
+    dy/dt = sum_w slope_w y_w and y(centre) = sum_w value_w y_w.
+
+    ``value_w = 1 / count - mean_t slope_w`` (the line through the window's mean, at its centre
+    sample: on a whole uniform window, the plain mean). Where fewer than two samples are inside
+    the slope is NaN and the value the centre sample's own; see :func:`slope_coefficients` for
+    the arguments.
+    """
     inside = np.asarray(inside, dtype=bool)
     dt = np.where(inside, dt, 0.0)
     w = inside.astype(float)
@@ -95,44 +112,80 @@ def slope_coefficients(dt, inside) -> np.ndarray:
         for j in range(1, w.shape[0]):
             sxx += dtc[j] ** 2
         coef = dtc / sxx
-    return np.where(count >= 2, coef, np.nan)
+        value = w / count - mean_t * coef
+    enough = count >= 2
+    return np.where(enough, coef, np.nan), np.where(enough, value, w)
 
 
-def slope_coefficients_row(dt, inside):
-    """:func:`slope_coefficients` for one window, in Python floats (the streaming form).
+def fit_coefficients_row(dt, inside):
+    """:func:`fit_coefficients` for one window, in Python floats (the streaming form):
+    ``(slope, value)`` lists.
 
     The same operations in the same order as the array form (IEEE double arithmetic either
     way), without numpy's per-call overhead on a handful of numbers.
     """
     count = float(sum(1 for i in inside if i))
-    if count < 2:
-        return [math.nan] * len(dt)
+    if count < 2:                           # the centre sample alone: its own value
+        return [math.nan] * len(dt), [1.0 if i else 0.0 for i in inside]
     mean_t = 0.0
     if count == len(dt):                    # the whole window (1.0 * d is d exactly)
         for d in dt:
             mean_t += d
         mean_t /= count
         dtc = [d - mean_t for d in dt]
+        share = [1.0 / count] * len(dt)
     else:
         for d, i in zip(dt, inside):
             mean_t += (1.0 if i else 0.0) * (d if i else 0.0)
         mean_t /= count
         dtc = [(d - mean_t) if i else 0.0 for d, i in zip(dt, inside)]
+        share = [(1.0 if i else 0.0) / count for i in inside]
     sxx = 0.0
     for c in dtc:
         sxx += c * c                        # as numpy's square
-    return [c / sxx for c in dtc]
+    slope = [c / sxx for c in dtc]
+    return slope, [a - mean_t * c for a, c in zip(share, slope)]
 
 
-def local_slope(t, y, seg, k: int) -> np.ndarray:
+def slope_coefficients_row(dt, inside):
+    """:func:`slope_coefficients` for one window, in Python floats."""
+    return fit_coefficients_row(dt, inside)[0]
+
+
+def local_slope(t, y, seg, k: int, half_width: float = math.inf) -> np.ndarray:
     """Derivative dy/dt at every sample by a least-squares line over +-k samples (Eq. 43).
 
-    The window is cut at the ends of each segment (never crosses a gap). A segment of one
-    sample has no derivative (NaN).
+    The window is cut at the ends of each segment (never crosses a gap) and to the samples
+    within ``half_width`` s of the centre, beyond the two nearest neighbours (which the
+    central difference always has). A segment of one sample has no derivative (NaN).
 
     Args:
         t: (N,) time stamps, s; y: (N, ...) values; seg: (N,) segment ids.
     """
+    return _local_fit(t, y, seg, k, half_width, 1, 0)
+
+
+def local_value(t, y, seg, k: int, half_width: float = math.inf) -> np.ndarray:
+    """The least-squares line's value at every sample, over the +-k samples of its segment
+    within ``half_width`` s (the sample itself always): a smoothing of ``y`` (N, ...) that
+    follows its slope, as :func:`local_slope`'s."""
+    return _local_fit(t, y, seg, k, half_width, 0, 1)
+
+
+def window_inside(dt, same_segment, k: int, half_width: float, nearest: int) -> np.ndarray:
+    """Which samples of each window the fit uses: (W, N) bool, from ``dt`` (W, N) (time from
+    the centre, s) and ``same_segment``: in the centre's segment, and offset at most
+    ``nearest`` samples or within ``half_width`` s (the rule :mod:`.streaming` applies too)."""
+    inside = np.asarray(same_segment, dtype=bool).copy()
+    if half_width != math.inf:
+        for j in range(2 * k + 1):
+            if abs(j - k) > nearest:
+                inside[j] &= np.abs(dt[j]) <= half_width
+    return inside
+
+
+def _local_fit(t, y, seg, k: int, half_width: float, nearest: int, part: int) -> np.ndarray:
+    """Slope (``part`` 0) or centre value (1) of the windows' least-squares lines."""
     t = np.asarray(t, dtype=float)
     y = np.asarray(y, dtype=float)
     n = t.shape[0]
@@ -143,14 +196,19 @@ def local_slope(t, y, seg, k: int) -> np.ndarray:
     # window sample j of row i is row i + j - k: a shifted slice of the padded arrays
     pad_t = np.concatenate([np.zeros(k), t, np.zeros(k)])
     pad_seg = np.concatenate([np.full(k, -1), seg, np.full(k, -1)])   # segment ids are >= 0
-    pad_y = np.concatenate([np.zeros((k, flat.shape[1])), flat, np.zeros((k, flat.shape[1]))])
-    inside = np.stack([pad_seg[j:j + n] == seg for j in range(width)])     # (W, N)
+    same = np.stack([pad_seg[j:j + n] == seg for j in range(width)])     # (W, N)
     dt = np.stack([pad_t[j:j + n] for j in range(width)]) - t
-    coef = slope_coefficients(dt, inside)    # 0 outside the window, NaN where < 2 inside
-    slope = coef[0, :, None] * pad_y[0:n]
+    coef = fit_coefficients(dt, window_inside(dt, same, k, half_width, nearest))[part]
+    pad = np.zeros((k, flat.shape[1]))
+    pad_y = np.concatenate([pad, flat, pad])
+    # a slope sums the weights times the values less the centre's (the weights sum to 0): a
+    # constant is exactly 0 in any order of summation, so the streaming form's agrees to the bit
+    # where a sign decides (a rolling hip at rest on the rig: which cylinders move)
+    centre = flat if part == 0 else 0.0
+    acc = coef[0, :, None] * (pad_y[0:n] - centre)
     for j in range(1, width):
-        slope += coef[j, :, None] * pad_y[j:j + n]
-    return slope.reshape(y.shape)
+        acc += coef[j, :, None] * (pad_y[j:j + n] - centre)
+    return acc.reshape(y.shape)
 
 
 def sample_powers(robot: RobotParameters, torque, theta_dot, cylinder_velocity):
@@ -190,13 +248,19 @@ class SensorEstimate:
         return interval_energy(self.t, self.segment, self.power)
 
 
-def estimate(robot: RobotParameters, t, length, force, seg, k: int) -> SensorEstimate:
-    """theta, theta_dot, tau, x_p', powers for valid samples (Eq. 42-44, 34, 35)."""
+def estimate(robot: RobotParameters, t, length, force, seg, k: int, k_torque: int = 0,
+             half_width: float = math.inf, torque_width: float = math.inf) -> SensorEstimate:
+    """theta, theta_dot, tau, x_p', powers for valid samples (Eq. 42-44, 34, 35): the
+    derivatives over +-k samples within ``half_width`` s of the centre, the torque over
+    +-``k_torque`` (0: each sample's own) within ``torque_width`` s (:func:`local_slope`,
+    :func:`local_value`)."""
     length = np.asarray(length, dtype=float)
     with np.errstate(invalid="ignore", divide="ignore"):       # validated samples only
         theta = legs.joint_angles(robot, length, in_range=True)
         torque = np.asarray(force, dtype=float) * legs.signed_moment_arm(robot, length)
-    slopes = local_slope(t, np.stack([theta, length], axis=1), seg, k)
+    slopes = local_slope(t, np.stack([theta, length], axis=1), seg, k, half_width)
+    if k_torque:
+        torque = local_value(t, torque, seg, k_torque, torque_width)
     theta_dot, cyl_vel = slopes[:, 0], slopes[:, 1]
     mech, fric = sample_powers(robot, torque, theta_dot, cyl_vel)
     return SensorEstimate(t=np.asarray(t, float), segment=seg, theta=theta, theta_dot=theta_dot,
@@ -240,7 +304,9 @@ def process_batch(robot: RobotParameters, t, length, force,
     v = check.valid
     tv = t[v]
     seg = segment_ids(check.new_segment[v])
-    est = estimate(robot, tv, length[v], force[v], seg, int(config.derivative_half_window))
+    est = estimate(robot, tv, length[v], force[v], seg, int(config.derivative_half_window),
+                   int(config.torque_half_window), float(config.fit_half_width),
+                   float(config.torque_half_width))
     gaps = int(seg[-1]) if seg.size else 0
     return BatchResult(check=check, estimate=est, energy_steps=est.interval_energy(), gaps=gaps)
 
@@ -301,6 +367,9 @@ class SensorPathBase:
         self.rules = SampleRules(robot, config)
         self.clock = self.rules.clock()
         self.k = int(config.derivative_half_window)
+        self.k_torque = int(config.torque_half_window)
+        self.half_width = float(config.fit_half_width)
+        self.torque_width = float(config.torque_half_width)
 
 
 class BlockSensorPath(SensorPathBase):
@@ -357,7 +426,8 @@ class BlockSensorPath(SensorPathBase):
     def _emit(self, final: bool) -> Block:
         n = self._t.size
         stop = n if final else max(self._n_context, n - self.k)
-        est = estimate(self.robot, self._t, self._length, self._force, self._seg, self.k)
+        est = estimate(self.robot, self._t, self._length, self._force, self._seg, self.k,
+                       self.k_torque, self.half_width, self.torque_width)
         first = self._n_context
         sel = slice(first, stop)
         powers = {"total": est.power, "mech": est.mechanical_power, "fric": est.friction_power}

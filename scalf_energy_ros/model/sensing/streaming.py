@@ -3,7 +3,8 @@
 The same rules and formulas as :func:`sensors.process_batch`: validation by the same
 :class:`rules.SampleRules` (its float form), theta / tau / friction by the element-wise formulas of
 :mod:`.kernels` (the batch form evaluates the very same expressions on numpy columns), the
-derivative by :func:`sensors.slope_coefficients_row` on the same window, the trapezoid as
+line fit (derivative and torque) by :func:`sensors.fit_coefficients_row` on the same window,
+the trapezoid as
 ``(p_i + p_i-1) * (dt / 2)``. The emitted rows equal the batch form's to rounding (tested to
 1e-12). One sample of eight actuators costs ~15 us: eight numbers are cheaper as floats than
 as numpy arrays, whose per-call overhead (~1 us a call) would dominate.
@@ -21,7 +22,7 @@ from ..errors import InvalidParameterError
 from .integration import trapezoid_step
 from ..description.params import RobotParameters
 from .rules import SensorPathConfig
-from .sensors import SensorPathBase, slope_coefficients_row
+from .sensors import SensorPathBase, fit_coefficients_row
 
 _M = kernels.MATH
 
@@ -96,6 +97,11 @@ class StreamingSensorPath(SensorPathBase):
                              float(k.mirror[i % per_leg])) for i, k in enumerate(kinds)]
         self._friction = kernels.friction_power_of(robot.friction.constants, _M)
         self._all_inside = [True] * (2 * self.k + 1)
+        self._all_inside_t = [True] * (2 * self.k_torque + 1)
+        # the same values in a numpy ring, each row twice (at seq % cap and cap further): a
+        # whole window is one contiguous slice, and its weighted sum one dot product
+        self._cap = 2 * self.k + 2
+        self._ring = np.zeros((2 * self._cap, 3 * n))
         # recent accepted samples: (t, segment, seq, theta, theta + length, torque), floats
         self._buf: deque = deque()
         self._emitted_upto = -1
@@ -150,8 +156,10 @@ class StreamingSensorPath(SensorPathBase):
         theta = [angle(c) for angle, c in zip(self._theta, length)]
         torque = [f * arm(c) for arm, c, f in zip(self._arm, length, force)]
         # the values whose slopes are needed, theta then length, in one list
-        self._buf.append((t, self._segment, self._seq, theta, theta + list(length), torque,
-                          force))
+        values = theta + list(length)
+        self._buf.append((t, self._segment, self._seq, theta, values, torque, force))
+        row = self._seq % self._cap
+        self._ring[row] = self._ring[row + self._cap] = values + torque
         out += self._emit_through(self._seq - self.k)
         return None, out
 
@@ -159,9 +167,31 @@ class StreamingSensorPath(SensorPathBase):
         """Emit every sample still waiting for future neighbours (end of data)."""
         return self._emit_through(self._seq)
 
+    def _ring_sum(self, coef, first: int, lo: int, hi: int, slope: bool) -> List[float]:
+        """sum_w c_w y_w over the whole window of samples ``first``.. (sequence numbers),
+        columns lo:hi of the ring (theta and length 0:2n, torque 2n:3n); a ``slope`` sums
+        c_w (y_w - y_centre), as the batch form."""
+        start = first % self._cap
+        rows = self._ring[start:start + len(coef), lo:hi]
+        if slope:
+            rows = rows - rows[len(coef) // 2]
+        return np.dot(np.array(coef), rows).tolist()
+
+    def _fit(self, window, dts, nearest: int, part: int, h: float):
+        """The window without the samples the fit leaves out (None: another segment, beyond
+        the record, or further than the half width from the centre beyond ``nearest``
+        samples; :func:`.sensors.window_inside`'s rule) and its slope (``part`` 0) or value
+        (1) weights."""
+        mid = len(window) // 2
+        kept = [w if w is not None and (abs(j - mid) <= nearest or abs(d) <= h) else None
+                for j, (w, d) in enumerate(zip(window, dts))]
+        coef = fit_coefficients_row([d if w is not None else 0.0 for w, d in zip(kept, dts)],
+                                    [w is not None for w in kept])[part]
+        return kept, coef
+
     def _emit_through(self, target: int):
         rows = []
-        k = self.k
+        k, kt, h, ht = self.k, self.k_torque, self.half_width, self.torque_width
         n = self.size
         buf = self._buf
         friction = self._friction
@@ -172,17 +202,30 @@ class StreamingSensorPath(SensorPathBase):
             lo, hi = centre - k, centre + k
             if lo >= 0 and hi < len(buf) and buf[lo][1] == seg_c == buf[hi][1]:
                 window = [buf[j] for j in range(lo, hi + 1)]     # whole: segments only grow
-                coef = slope_coefficients_row([w[0] - t_c for w in window], self._all_inside)
+                dts = [w[0] - t_c for w in window]
+                if -dts[0] <= h and dts[-1] <= h:               # stamps increase: all within
+                    coef = fit_coefficients_row(dts, self._all_inside)[0]
+                    slope_window = None                          # the ring's rows
+                else:
+                    slope_window, coef = self._fit(window, dts, 1, 0, h)
             else:
                 window = [buf[j] if 0 <= j < len(buf) and buf[j][1] == seg_c else None
                           for j in range(lo, hi + 1)]
-                coef = slope_coefficients_row([w[0] - t_c if w is not None else 0.0
-                                               for w in window],
-                                              [w is not None for w in window])
+                dts = [w[0] - t_c if w is not None else 0.0 for w in window]
+                slope_window, coef = self._fit(window, dts, 1, 0, h)
+            if kt:                              # the torque of the line fit over +-kt
+                sub, sub_dts = window[k - kt:k + kt + 1], dts[k - kt:k + kt + 1]
+                if None not in sub and -sub_dts[0] <= ht and sub_dts[-1] <= ht:
+                    share = fit_coefficients_row(sub_dts, self._all_inside_t)[1]
+                    torque = self._ring_sum(share, seq - kt, 2 * n, 3 * n, False)
+                else:
+                    sub, share = self._fit(sub, sub_dts, 0, 1, ht)
+                    torque = _weighted_sum(share, sub, 5, None)
             if coef[0] != coef[0]:              # fewer than two samples: no derivative
                 slope = [math.nan] * (2 * n)
             else:
-                slope = _weighted_sum(coef, window)
+                slope = (self._ring_sum(coef, seq - k, 0, 2 * n, True) if slope_window is None
+                         else _weighted_sum(coef, slope_window, 4, buf[centre][4]))
             theta_dot, vel = slope[:n], slope[n:]
             if all(map(_isfinite, theta_dot)):
                 mech = [abs(tau * w) for tau, w in zip(torque, theta_dot)]
@@ -205,13 +248,15 @@ class StreamingSensorPath(SensorPathBase):
         return rows
 
 
-def _weighted_sum(coef, window) -> List[float]:
+def _weighted_sum(coef, window, field: int, centre) -> List[float]:
     """sum_w c_w y_w over the window samples present, in window order (as the batch form's
-    sum, where an absent sample adds an exact 0); y = theta and length of each sample."""
-    if len(window) == 3 and None not in window:
-        (c0, c1, c2), (y0, y1, y2) = coef, (w[4] for w in window)
-        return [c0 * a + c1 * b + c2 * d for a, b, d in zip(y0, y1, y2)]
-    present = [(c, w[4]) for c, w in zip(coef, window) if w is not None]
+    sum, where an absent sample adds an exact 0); y the buffered ``field`` of each sample
+    (4: theta and length, 5: torque), less ``centre``'s values when given (a slope)."""
+    if centre is not None:
+        window = [None if w is None else (None,) * field + ([a - c for a, c in
+                                                             zip(w[field], centre)],)
+                  for w in window]
+    present = [(c, w[field]) for c, w in zip(coef, window) if w is not None]
     (c0, y0), rest = present[0], present[1:]
     out = [c0 * a for a in y0]
     for c, y in rest:
