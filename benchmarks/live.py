@@ -113,7 +113,7 @@ def measure(kind: str, rate: float, seconds: float, env: dict, executor_kind: st
 
             def _on_cylinder_bytes(self, data):
                 start = time.perf_counter()
-                if kind == "monitor":
+                if kind != "idle":
                     super()._on_cylinder_bytes(data)
                 compute.append(time.perf_counter() - start)
                 stamp = stamp_of.read(data)[0]      # for the latency only, after the timing
@@ -121,8 +121,10 @@ def measure(kind: str, rate: float, seconds: float, env: dict, executor_kind: st
                 n, = struct.unpack_from("<I", data, 12)         # header.frame_id: the sequence
                 seqs.append(int(data[16:16 + n - 1]))
         # the node's own subscription (raw, sensor-data QoS), remapped to the bench topic
+        central = ["-p", "derivative_half_window:=1", "-p", "torque_half_window:=0"]
         node = Instrumented(context=ctx, cli_args=[
-            "--ros-args", "-r", "/scalf/cylinder_states:=/bench/cylinder_states"])
+            "--ros-args", "-r", "/scalf/cylinder_states:=/bench/cylinder_states",
+            *(central if kind == "central" else [])])
     if executor_kind == "events":
         from rclpy.experimental import EventsExecutor
         executor = EventsExecutor(context=ctx)
@@ -232,6 +234,10 @@ def main() -> None:
     parser.add_argument("--idle-monitor", action="store_true",
                         help="also run the energy_monitor node with its callback emptied "
                              "(separates rclpy's cost from the model's)")
+    parser.add_argument("--central", action="store_true",
+                        help="also run the energy_monitor with the central difference and each "
+                             "sample's own torque (derivative_half_window 1, torque_half_window "
+                             "0): what the default line fits cost")
     parser.add_argument("--repeat", type=int, default=3,
                         help="runs of each node per rate, alternating relay and monitor so "
                              "that the machine's drift hits both; medians are compared")
@@ -263,7 +269,8 @@ def main() -> None:
                       f"{r['used']:8d} | {r['lost_pct']:7.3f} | {r['rejected']:8d} | "
                       f"{r['gaps']:4d}", flush=True)
         return
-    kinds = ["relay", "monitor"] + (["idle"] if args.idle_monitor else [])
+    kinds = (["relay", "monitor"] + (["central"] if args.central else [])
+             + (["idle"] if args.idle_monitor else []))
     print(f"domain {env['ROS_DOMAIN_ID']}, {args.executor} executor, {args.seconds:g} s per run, {args.repeat} runs of each "
           f"node per rate (alternating), {len(load_config()[0].actuator_names)} cylinders per "
           "message; medians over the runs")
