@@ -115,7 +115,8 @@ def test_every_node_stops_cleanly(tmp_path, domain, probe, sig):
              NodeProcess("energy_monitor", domain, {"publish_rate": 200.0}),
              NodeProcess("bag_recorder", domain, {"out": str(tmp_path / "bag")})]
     try:
-        probe.wait_for(lambda: gaits and len(energy) > 50, 60, "the nodes to run", nodes)
+        # four node processes starting at once: a suite run beside two busy loops took > 60 s
+        probe.wait_for(lambda: gaits and len(energy) > 50, 180, "the nodes to run", nodes)
         for n in nodes:                           # mid-flight: timers and callbacks running
             n.proc.send_signal(sig)
         for n in nodes:

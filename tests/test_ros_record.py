@@ -210,8 +210,15 @@ def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain
     # process stalled, then skips ahead. The kinematic run is stalled on purpose (a suite run
     # once stalled it 0.33 s by load alone: a 0.234 s step in the stamps, heard by both); the
     # energy comparisons below hold across such a gap, and would not across a burst one lost
-    assert live["gaps"] == res.summary["gaps"], (
-        f"gaps: {live['gaps']} live, {res.summary['gaps']} in the bag")
+    # Gaps heard after the monitor's last estimate are the bag's only (a suite run beside two
+    # busy loops: 13 live, 14 in the bag, whose tail ran on after the last estimate): the bag's
+    # gaps up to that estimate are the monitor's, give or take the one its derivative window
+    # had heard and not yet emitted. A burst lost by one side inside the window would show in
+    # the energies compared below.
+    upto = analyze_bag(bag, robot, end=live["stamp"] - res.summary["first_time"]).summary["gaps"]
+    assert upto <= live["gaps"] <= min(upto + 1, res.summary["gaps"]), (
+        f"gaps: {live['gaps']} live, {upto} in the bag up to its last estimate, "
+        f"{res.summary['gaps']} in all of it")
     assert kind != "kinematic" or live["gaps"] >= 1, "the 0.5 s stall left no gap"
     # The recorder subscribes when discovery shows it the topic, up to a discovery period after
     # the monitor: the bag may lack the first samples the monitor integrated (two runs under load

@@ -34,7 +34,7 @@ def register(sub) -> None:
     add_config_option(p)
     p.add_argument("--duration", type=seconds(0.0, 86400.0, open_low=True), default=20.0,
                    help="seconds of the robot's time to run: the twin's simulation clock, or the "
-                        "wall clock for --robot kinematic (default 20)")
+                        "wall clock from its first sample for --robot kinematic (default 20)")
     add_out_option(p, "output directory: the bag (bag_<date>_<time>), demo_summary.json, "
                       "demo_power.png, scalf_physics_sim.log and the offline report (report/) "
                       "(default: a new scalf_demo_* in the temporary directory)")
@@ -319,7 +319,8 @@ def run(args) -> int:
                 executor.add_node(node)
             settle_gc()
             t0 = time.monotonic()
-            clock = RobotTime(robot.viewer, simulated=robot.twin is not None)
+            clock = RobotTime(robot.viewer, simulated=robot.twin is not None,
+                              walking=lambda: robot.monitor.core.path.samples_used > 0)
             Viewer.header(robot.twin is not None)
             _watch(executor, clock, stop, robot, viewer, args.duration)
         finally:
@@ -357,17 +358,23 @@ STALL_S = 60.0     # wall seconds without the robot's clock moving that end the 
 class RobotTime:
     """Seconds of the robot's time since the demo began: the twin's simulation clock (/clock;
     on a slow machine it runs slower than the wall, and ``--duration`` counts its seconds, so
-    a run walks as far on any machine), or the wall clock for the in-process robot."""
+    a run walks as far on any machine), or for the in-process robot the wall clock since the
+    monitor's first sample (``walking()``: a slow start-up does not eat the walk)."""
 
-    def __init__(self, node, simulated: bool) -> None:
-        self.node, self.simulated = node, simulated
+    def __init__(self, node, simulated: bool, walking=lambda: True) -> None:
+        self.node, self.simulated, self.walking = node, simulated, walking
         self.t0 = time.monotonic()
         self.start: "float | None" = None        # the first /clock time seen
         self.last, self.moved = 0.0, self.t0
+        self.walk_start: "float | None" = None    # the in-process robot's first sample, wall
 
     def __call__(self) -> float:
         if not self.simulated:
-            return time.monotonic() - self.t0
+            if self.walk_start is None:
+                if not self.walking():
+                    return 0.0
+                self.walk_start = time.monotonic()
+            return time.monotonic() - self.walk_start
         now = self.node.get_clock().now().nanoseconds * 1e-9
         if now <= 0.0:                           # no /clock yet
             return 0.0
@@ -380,7 +387,9 @@ class RobotTime:
 
     def stalled(self) -> bool:
         """No progress of the robot's clock for STALL_S of wall time (start-up included)."""
-        return self.simulated and time.monotonic() - self.moved > STALL_S
+        if not self.simulated:
+            return self.walk_start is None and time.monotonic() - self.t0 > STALL_S
+        return time.monotonic() - self.moved > STALL_S
 
 
 def _search_summary(seeker) -> None:
