@@ -15,7 +15,7 @@ export AMENT_PREFIX_PATH := $(VENV)
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 
 PKG_SOURCES := setup.py setup.cfg package.xml resource/scalf_energy_ros \
-               $(shell find scalf_energy_ros config launch -type f \( -name '*.py' -o -name '*.yaml' -o -name '*.xml' -o -name '*.json' \) 2>/dev/null) \
+               $(shell find scalf_energy_ros config launch -type f \( -name '*.py' -o -name '*.yaml' -o -name '*.xml' -o -name '*.json' -o -name '*.html' -o -name '*.js' -o -name '*.css' \) 2>/dev/null) \
                $(wildcard msg_defs/msg/*.msg)
 MSG_SOURCES := msg_defs/CMakeLists.txt msg_defs/package.xml $(wildcard msg_defs/msg/*.msg)
 
@@ -49,8 +49,10 @@ $(STAMPS)/package: $(STAMPS)/msgs $(PKG_SOURCES)
 	@echo "scalf_energy_ros installed into $(VENV)"
 	@touch $@
 
+# the live dashboard beside it: DASHBOARD_PORT=0 takes any free port (the demo prints the URL)
+DASHBOARD_PORT ?= 0
 demo: setup
-	$(VENV)/bin/scalf-energy demo --out out/demo --overwrite
+	$(VENV)/bin/scalf-energy demo --out out/demo --overwrite --dashboard $(DASHBOARD_PORT)
 
 # the suite runs on TEST_WORKERS pytest-xdist workers (a DDS domain block each, a test file's
 # tests on one worker, so a module's twin or bag is built once, the longest files first)

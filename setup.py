@@ -9,6 +9,8 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["tests", "tests.*", "benchmarks"]),
+    # the dashboard's page, script and the pinned uPlot with its licence
+    package_data={"scalf_energy_ros.dashboard": ["static/*.*", "static/vendor/*/*"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
@@ -20,7 +22,7 @@ setup(
     # the package's Python dependencies: package.xml names them by rosdep key,
     # requirements.lock pins them (tests/test_dependencies.py keeps the three equal)
     install_requires=["setuptools", "numpy", "PyYAML", "scipy", "matplotlib", "tqdm",
-                      "rosbags", "mcap", "zstandard", "lz4", "mujoco"],
+                      "rosbags", "mcap", "zstandard", "lz4", "mujoco", "tornado"],
     zip_safe=True,
     maintainer="scalf_energy_ros developers",
     maintainer_email="scalf-energy@example.org",
@@ -40,6 +42,7 @@ setup(
             "energy_monitor = scalf_energy_ros.nodes.energy_monitor:main",
             "bag_recorder = scalf_energy_ros.nodes.bag_recorder:main",
             "energy_optimizer = scalf_energy_ros.nodes.energy_optimizer:main",
+            "energy_dashboard = scalf_energy_ros.nodes.energy_dashboard:main",
         ],
     },
 )

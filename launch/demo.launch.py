@@ -6,7 +6,8 @@ the energy monitor and the bag recorder, in a namespace, on simulation time.
 Arguments: ``namespace`` (default: none), ``use_sim_time`` (true: every node follows the twin's
 ``/clock``), ``robot`` (``physics``: the MuJoCo twin, ``kinematic``: the model's own replay),
 ``params_file`` (the robot and gait config; default the installed config/scalf.yaml), ``record``
-(true: a bag under ``bag_dir``, default ``scalf_<date>_<time>`` in the working directory). Where
+(true: a bag under ``bag_dir``, default ``scalf_<date>_<time>`` in the working directory),
+``dashboard`` (a port: the live energy dashboard on http://127.0.0.1:PORT/; '': none). Where
 Jazzy's robot_state_publisher is installed it runs on the robot's URDF (docs/ros.md).
 """
 from launch import LaunchDescription
@@ -43,6 +44,12 @@ def _nodes(context):
         actions.append(Node(package=PACKAGE, executable="bag_recorder", output="screen",
                             parameters=common + [{"out": LaunchConfiguration("bag_dir")
                                                   .perform(context)}]))
+    port = LaunchConfiguration("dashboard").perform(context).strip()
+    if port:
+        if not port.isdigit() or not 0 <= int(port) <= 65535:
+            raise RuntimeError(f"dashboard:={port}: must be a TCP port, 0-65535 ('': none)")
+        actions.append(Node(package=PACKAGE, executable="energy_dashboard", output="screen",
+                            parameters=[{"port": int(port), "use_sim_time": sim_time}]))
     if rsp:
         actions.append(Node(package="robot_state_publisher", executable="robot_state_publisher",
                             output="screen",
@@ -60,5 +67,8 @@ def generate_launch_description():
         DeclareLaunchArgument("record", default_value="true", description="record a bag"),
         DeclareLaunchArgument("bag_dir", default_value="",
                               description="bag directory to create ('': scalf_<date>_<time>)"),
+        DeclareLaunchArgument("dashboard", default_value="",
+                              description="a port: serve the live energy dashboard on "
+                                          "http://127.0.0.1:PORT/ ('': none)"),
         OpaqueFunction(function=_nodes),
     ])

@@ -109,3 +109,10 @@ def namespace_of(topic: str, relative: str = CYLINDER_STATES) -> Optional[str]:
     if not topic.endswith(suffix):
         return None
     return topic[:-len(suffix)] or "/"
+
+
+def diagnostic_in_namespace(status_name: str, namespace: str) -> bool:
+    """Whether a /diagnostics status (named ``<node's full name>: ...`` by the package's nodes)
+    comes from a node in ``namespace``: /diagnostics is shared by every robot on the bus."""
+    node = status_name.split(":", 1)[0]
+    return (node.rsplit("/", 1)[0] if "/" in node else "") == namespace.strip("/")

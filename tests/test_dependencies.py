@@ -14,6 +14,7 @@ ROSDEP_TO_PIP = {
     "python3-rosbags-pip": {"rosbags"},
     "mcap-ros2-support": {"mcap", "zstandard", "lz4"},
     "python3-mujoco-pip": {"mujoco"},
+    "python3-tornado": {"tornado"},
 }
 ROS_PACKAGES = {"rclpy", "scalf_energy_msgs", "std_msgs", "sensor_msgs", "geometry_msgs",
                 "nav_msgs", "diagnostic_msgs", "builtin_interfaces", "rcl_interfaces"}

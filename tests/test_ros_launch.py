@@ -55,7 +55,7 @@ def test_demo_launch_in_a_namespace_on_simulation_time(tmp_path):
     env = _env(domain, tmp_path)
     log = open(tmp_path / "launch.log", "w")
     proc = subprocess.Popen([exe, "launch", "scalf_energy_ros", "demo.launch.py",
-                             "namespace:=robot1", "use_sim_time:=true",
+                             "namespace:=robot1", "use_sim_time:=true", "dashboard:=0",
                              f"bag_dir:={tmp_path / 'bag'}"], env=env, stdout=log,
                             stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
     probe = ProbeNode(domain)
@@ -72,7 +72,7 @@ def test_demo_launch_in_a_namespace_on_simulation_time(tmp_path):
         m = energy[-1][1]
         assert m.samples_rejected == 0 and m.gaps == 0 and m.supply_energy > 10 * m.energy
         nodes = ("/robot1/scalf_physics_sim", "/robot1/trajectory_publisher",
-                 "/robot1/energy_monitor", "/robot1/bag_recorder")
+                 "/robot1/energy_monitor", "/robot1/bag_recorder", "/robot1/energy_dashboard")
         sim_nodes = ("trajectory_publisher", "energy_monitor", "bag_recorder")
         # the tools run side by side: the launched robot (a 1 kHz twin, its monitor and
         # recorder) keeps two cores busy for as long as they take, one after the other ~15 s
@@ -101,6 +101,16 @@ def test_demo_launch_in_a_namespace_on_simulation_time(tmp_path):
         assert code == 0 and "<robot name=\"scalf\">" in out and "rf_knee_pitch" in out, out
         code, out = results["topics"]
         assert "/clock" in out and "/robot1/scalf/cylinder_states" in out, out
+        # the dashboard of dashboard:=0 (a free port, in the log) shows robot1's estimates
+        import json
+        import re
+        import urllib.request
+        url = re.search(r"the dashboard is at (http://\S+/)", (tmp_path / "launch.log")
+                        .read_text()).group(1)
+        with urllib.request.urlopen(url + "events", timeout=30) as stream:
+            line = next(ln for ln in stream if ln.startswith(b"data: "))
+        frame = json.loads(line[6:])
+        assert frame["namespace"] == "/robot1" and frame["estimate"]["samples_used"] > 0
     finally:
         probe.close()
         stop_all([proc])

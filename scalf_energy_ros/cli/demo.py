@@ -52,6 +52,9 @@ def register(sub) -> None:
     p.add_argument("--real-time-factor", type=number_in(0.01, 100.0), default=1.0, metavar="X",
                    help="the twin's simulated seconds per wall second (default 1); every node "
                         "follows its /clock, so a busy machine slows it instead of skipping")
+    p.add_argument("--dashboard", type=integer(0, 65535), default=None, metavar="PORT",
+                   help="also serve the live energy dashboard on http://127.0.0.1:PORT/ "
+                        "(docs/dashboard.md; 0: any free port)")
     p.add_argument("--domain-id", type=integer(0, 232), default=None, metavar="ID",
                    help="ROS domain (default: $ROS_DOMAIN_ID, else a free one)")
     p.set_defaults(func=run)
@@ -164,9 +167,15 @@ class DemoNodes:
         # on the twin every node follows its /clock (a busy machine slows it, never skips)
         kw = ({"parameter_overrides": [Parameter("use_sim_time", value=True)]}
               if args.robot == "physics" else {})
-        self.recorder = self.optimizer = self.twin = None
+        self.recorder = self.optimizer = self.twin = self.dashboard = None
+        self.nodes = []
+        if args.dashboard is not None:    # first: a port in use fails before anything starts
+            from ..nodes.energy_dashboard import EnergyDashboard
+            self.dashboard = EnergyDashboard(parameter_overrides=[
+                *kw.get("parameter_overrides", []), Parameter("port", value=args.dashboard)])
+            self.nodes.append(self.dashboard)
         self.monitor = EnergyMonitor(config=config, **kw)
-        self.nodes = [self.monitor, TrajectoryPublisher(config=config, **kw)]
+        self.nodes += [self.monitor, TrajectoryPublisher(config=config, **kw)]
         if args.robot == "physics":
             self.twin = TwinProcess(domain, out / "scalf_physics_sim.log", args.real_time_factor,
                                     pathlib.Path(args.config).resolve() if args.config else None,
@@ -313,6 +322,9 @@ def run(args) -> int:
         robot = None
         try:
             robot = DemoNodes(args, domain, out, bag_dir)
+            if robot.dashboard is not None:
+                print(f"the energy dashboard: open {robot.dashboard.url} in a browser "
+                      "(read-only; it ends with the demo)", flush=True)
             viewer = Viewer(robot.viewer)
             executor = EventsExecutor()  # dispatches every queued message: 1 kHz on a busy machine
             for node in robot.nodes:

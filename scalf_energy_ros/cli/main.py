@@ -43,8 +43,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _register_optional(sub) -> None:
     """Sub-commands that need ROS or bag libraries register themselves lazily."""
-    from . import analyze, demo, record, recover, simulate, tune
-    for module in (simulate, tune, demo, record, analyze, recover):
+    from . import analyze, dashboard, demo, record, recover, simulate, tune
+    for module in (simulate, tune, demo, record, dashboard, analyze, recover):
         module.register(sub)
 
 

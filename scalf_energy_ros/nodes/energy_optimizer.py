@@ -150,10 +150,9 @@ class EnergyOptimizer(ScalfNode):
         self.loop.on_gait(gait, _seconds(msg.cycle_start), float(msg.blend_duration))
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
-        ns = self.get_namespace().strip("/")
+        ns = self.get_namespace()
         for status in msg.status:
-            node = status.name.split(":", 1)[0]
-            if (node.rsplit("/", 1)[0] if "/" in node else "") != ns:
+            if not topics.diagnostic_in_namespace(status.name, ns):
                 continue                       # another robot's, on the shared /diagnostics
             count = next((kv.value for kv in status.values if kv.key == "falls"), None)
             try:

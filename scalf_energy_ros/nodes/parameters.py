@@ -242,11 +242,18 @@ ENERGY_OPTIMIZER = (
           0.1, 50.0),
 ) + FRAMES
 
+ENERGY_DASHBOARD = (
+    Param("port", int, 8080, "TCP port of the page (0: any free port, logged)", 0, 65535),
+    Param("bind", str, "127.0.0.1", "address to listen on: 127.0.0.1 (this machine only, the "
+          "default), or e.g. 0.0.0.0 for a tablet on the robot's network (warned about)"),
+    Param("update_rate", float, 10.0, "updates a second sent to each browser", 1.0, 60.0),
+)
+
 SCHEMAS: Dict[str, Sequence[Param]] = {
     "trajectory_publisher": TRAJECTORY_PUBLISHER, "scalf_sim": SCALF_SIM,
     "scalf_physics_sim": SCALF_PHYSICS_SIM,
     "energy_monitor": ENERGY_MONITOR, "bag_recorder": BAG_RECORDER,
-    "energy_optimizer": ENERGY_OPTIMIZER,
+    "energy_optimizer": ENERGY_OPTIMIZER, "energy_dashboard": ENERGY_DASHBOARD,
 }
 
 
@@ -291,7 +298,7 @@ def table(node: str) -> str:
     rows.append("| `robot.*` | (config) | config/scalf.yaml | | read-only | robot constants "
                 "(trajectory_publisher, scalf_sim, scalf_physics_sim, energy_monitor; the physics "
                 "node also `physics.*`) |"
-                if node != "bag_recorder" else "")
+                if node not in ("bag_recorder", "energy_dashboard") else "")
     return "\n".join(r for r in rows if r)
 
 
