@@ -91,6 +91,16 @@ def test_live_parameters_take_effect(domain, probe):
         assert not res.successful and "paper, physical" in res.reason
 
 
+def test_an_invalid_ros_argument_is_an_error_not_a_traceback(domain):
+    """A namespace without its leading slash: rcl refuses the command line; exit 2, no
+    traceback (it used to be rclpy.init's)."""
+    with NodeProcess("trajectory_publisher", domain, namespace="robot1") as p:
+        p.proc.wait(timeout=60)
+        out = p.output()
+    assert p.proc.returncode == 2 and "Traceback" not in out, out
+    assert "trajectory_publisher: error: invalid ROS arguments" in out, out
+
+
 @pytest.mark.parametrize("node, params, words", [
     ("trajectory_publisher", {"step_length": 5.0}, "step_length"),
     ("energy_monitor", {"derivative_half_window": 0}, "derivative_half_window"),

@@ -101,7 +101,13 @@ def spin_nodes(factories: Iterable[Callable[[], Node]], args=None, events: bool 
     nodes: List[Node] = []
     status = 0
     with StopSignals(STOP_DEADLINE) as stop:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        try:
+            rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        except Exception as exc:  # noqa: BLE001 - rcl's parser refused the command line
+            # (a remap such as `-r __ns:=robot1` without its slash): rcl has logged why
+            print(f"{_name(factories)}: error: invalid ROS arguments: "
+                  f"{str(exc).splitlines()[0][:300]}", file=sys.stderr)
+            return 2
         executor = _events_executor() if events else SingleThreadedExecutor()
         try:
             for make in factories:
