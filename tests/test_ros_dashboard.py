@@ -6,6 +6,7 @@ import re
 import socket
 import subprocess
 import sys
+import threading
 import time
 import urllib.request
 
@@ -123,8 +124,7 @@ def test_the_page_in_a_browser_shows_the_monitors_numbers(domain, probe, tmp_pat
                              "--out", str(tmp_path / "demo")], env=ros_env(domain),
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     printed = []
-    reader = __import__("threading").Thread(target=lambda: printed.extend(demo.stdout),
-                                            daemon=True)
+    reader = threading.Thread(target=lambda: printed.extend(demo.stdout), daemon=True)
     reader.start()
     stalled = None
     try:

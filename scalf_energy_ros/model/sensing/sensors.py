@@ -73,29 +73,20 @@ def segment_ids(new_segment, first: int = 0) -> np.ndarray:
     return first + np.cumsum(np.asarray(new_segment, dtype=np.int64))
 
 
-def slope_coefficients(dt, inside) -> np.ndarray:
-    """Least-squares slope weights c_w with dy/dt = sum_w c_w y_w (Eq. 43's derivative).
+def fit_coefficients(dt, inside):
+    """The weights of the window's least-squares line: ``(slope, value)``, each (W, N), with
+    dy/dt = sum_w slope_w y_w (Eq. 43's derivative) and y(centre) = sum_w value_w y_w.
+
+    ``value_w = 1 / count - mean_t slope_w`` (the line through the window's mean, at its centre
+    sample: on a whole uniform window, the plain mean). Where fewer than two samples are inside
+    the slope is NaN and the value the centre sample's own. The sums run over w in window
+    order, as in :func:`fit_coefficients_row`.
 
     Args:
         dt: (W, N) time of each window sample relative to the window's centre sample, s
             (window-major: each of the W rows is one long contiguous column of samples).
-        inside: (W, N) which window samples exist (same segment, inside the record).
-
-    Returns:
-        (W, N) weights; NaN columns where fewer than two samples are inside. The sums run
-        over w in window order, as in :func:`slope_coefficients_row`.
-    """
-    return fit_coefficients(dt, inside)[0]
-
-
-def fit_coefficients(dt, inside):
-    """The weights of the window's least-squares line: ``(slope, value)``, each (W, N), with
-    dy/dt = sum_w slope_w y_w and y(centre) = sum_w value_w y_w.
-
-    ``value_w = 1 / count - mean_t slope_w`` (the line through the window's mean, at its centre
-    sample: on a whole uniform window, the plain mean). Where fewer than two samples are inside
-    the slope is NaN and the value the centre sample's own; see :func:`slope_coefficients` for
-    the arguments.
+        inside: (W, N) which window samples the fit uses (same segment, inside the record,
+            within the half width).
     """
     inside = np.asarray(inside, dtype=bool)
     dt = np.where(inside, dt, 0.0)
@@ -145,11 +136,6 @@ def fit_coefficients_row(dt, inside):
         sxx += c * c                        # as numpy's square
     slope = [c / sxx for c in dtc]
     return slope, [a - mean_t * c for a, c in zip(share, slope)]
-
-
-def slope_coefficients_row(dt, inside):
-    """:func:`slope_coefficients` for one window, in Python floats."""
-    return fit_coefficients_row(dt, inside)[0]
 
 
 def local_slope(t, y, seg, k: int, half_width: float = math.inf) -> np.ndarray:
