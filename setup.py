@@ -31,7 +31,9 @@ setup(
     # fleet analysis (analyze --workers/--scheduler, fleet.parquet): no rosdep keys exist for
     # these (rosdistro's python.yaml, Aug 2026), so they are an extra, pinned in requirements.lock
     # the energy seeker's search (tune, energy_optimizer): optuna, likewise without a rosdep key
-    extras_require={"fleet": ["dask[distributed]", "pandas", "pyarrow"], "seek": ["optuna"]},
+    # the dashboard's Foxglove WebSocket protocol (energy_dashboard foxglove_port): no rosdep key
+    extras_require={"fleet": ["dask[distributed]", "pandas", "pyarrow"], "seek": ["optuna"],
+                    "foxglove": ["foxglove-sdk"]},
     tests_require=["pytest", "hypothesis", "mcap-ros2-support", "pin"],
     entry_points={
         "console_scripts": [

@@ -7,7 +7,8 @@ Arguments: ``namespace`` (default: none), ``use_sim_time`` (true: every node fol
 ``/clock``), ``robot`` (``physics``: the MuJoCo twin, ``kinematic``: the model's own replay),
 ``params_file`` (the robot and gait config; default the installed config/scalf.yaml), ``record``
 (true: a bag under ``bag_dir``, default ``scalf_<date>_<time>`` in the working directory),
-``dashboard`` (a port: the live energy dashboard on http://127.0.0.1:PORT/; '': none). Where
+``dashboard`` (a port: the live energy dashboard on http://127.0.0.1:PORT/; '': none),
+``foxglove`` (a port: with ``dashboard``, the Foxglove WebSocket protocol beside it). Where
 Jazzy's robot_state_publisher is installed it runs on the robot's URDF (docs/ros.md).
 """
 from launch import LaunchDescription
@@ -19,6 +20,16 @@ from scalf_energy_ros.launching import (common_arguments, has_robot_state_publis
                                         robot_description, scope, truthy)
 
 PACKAGE = "scalf_energy_ros"
+
+
+def _port(context, name):
+    """The TCP port the launch argument ``name`` gives, None for ''."""
+    text = LaunchConfiguration(name).perform(context).strip()
+    if not text:
+        return None
+    if not text.isdigit() or not 0 <= int(text) <= 65535:
+        raise RuntimeError(f"{name}:={text}: must be a TCP port, 0-65535 ('': none)")
+    return int(text)
 
 
 def _nodes(context):
@@ -44,12 +55,15 @@ def _nodes(context):
         actions.append(Node(package=PACKAGE, executable="bag_recorder", output="screen",
                             parameters=common + [{"out": LaunchConfiguration("bag_dir")
                                                   .perform(context)}]))
-    port = LaunchConfiguration("dashboard").perform(context).strip()
-    if port:
-        if not port.isdigit() or not 0 <= int(port) <= 65535:
-            raise RuntimeError(f"dashboard:={port}: must be a TCP port, 0-65535 ('': none)")
+    port = _port(context, "dashboard")
+    foxglove = _port(context, "foxglove")
+    if foxglove is not None and port is None:
+        raise RuntimeError(f"foxglove:={foxglove} serves beside the dashboard: give dashboard:=PORT")
+    if port is not None:
         actions.append(Node(package=PACKAGE, executable="energy_dashboard", output="screen",
-                            parameters=[{"port": int(port), "use_sim_time": sim_time}]))
+                            parameters=[{"port": port, "use_sim_time": sim_time,
+                                         "foxglove_port": -1 if foxglove is None
+                                         else foxglove}]))
     if rsp:
         actions.append(Node(package="robot_state_publisher", executable="robot_state_publisher",
                             output="screen",
@@ -70,5 +84,8 @@ def generate_launch_description():
         DeclareLaunchArgument("dashboard", default_value="",
                               description="a port: serve the live energy dashboard on "
                                           "http://127.0.0.1:PORT/ ('': none)"),
+        DeclareLaunchArgument("foxglove", default_value="",
+                              description="a port: with dashboard, also serve the Foxglove "
+                                          "WebSocket protocol on ws://127.0.0.1:PORT ('': none)"),
         OpaqueFunction(function=_nodes),
     ])

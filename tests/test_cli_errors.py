@@ -66,6 +66,9 @@ CASES = [  # (arguments, words the one error line must contain)
     (["demo", "--duration", "0"], "--duration"),
     (["demo", "--domain-id", "500"], "--domain-id"),
     (["demo", "--free-base", "--robot", "kinematic"], "--free-base is the physics twin's"),
+    (["demo", "--foxglove", "0"], "give --dashboard PORT too"),
+    (["demo", "--dashboard", "0", "--foxglove", "70000"], "--foxglove"),
+    (["dashboard", "--foxglove", "70000"], "--foxglove 70000: must be a TCP port"),
     (["fly"], "invalid choice"),
 ]
 

@@ -46,7 +46,8 @@ def test_the_fleet_extra_is_pinned_and_optional():
     tree = ast.parse((REPO / "setup.py").read_text())
     extras = next(ast.literal_eval(n.value) for n in ast.walk(tree)
                   if isinstance(n, ast.keyword) and n.arg == "extras_require")
-    names = {re.split(r"[\[=<>]", e)[0].lower() for e in extras["fleet"] + extras["seek"]}
+    names = {re.split(r"[\[=<>]", e)[0].lower()
+             for e in extras["fleet"] + extras["seek"] + extras["foxglove"]}
     pinned = {re.split(r"[=<>\[ ]", line)[0].lower() for line in
               (REPO / "requirements.lock").read_text().splitlines()
               if line and not line.startswith("#")}

@@ -85,8 +85,63 @@ def test_the_node_serves_its_namespaces_topics(domain, probe):
     assert list(f["diagnostics"]) == ["r1/energy_monitor: cylinder sensors"]   # not r2's
 
 
+FOXGLOVE_URL = re.compile(r"(ws://127\.0\.0\.1:\d+)")
+
+
+def test_foxglove_viewers_get_the_namespaces_topics_as_published(domain, probe):
+    """foxglove_port: a protocol client sees /r1's topics advertised with their ROS types, and
+    the EnergyEstimate it gets is, byte for byte and field for field, the one published."""
+    pytest.importorskip("foxglove")
+    from rclpy.serialization import deserialize_message
+    from rosbags.typesys import Stores, get_typestore
+    from foxglove_client import FoxgloveClient
+    from scalf_energy_ros.bag.typestore import register_embedded
+    energy = probe.node.create_publisher(EnergyEstimate, "/r1/scalf/energy",
+                                         qos_for("scalf/energy"))
+    msg = EnergyEstimate(leg_name=["rf", "lf", "rh", "lh"], energy_cost=712.5,
+                         leg_total_power=[1.0, 2.0, 3.0, 4.0], supply_mode="load_sensing",
+                         samples_used=4000, predicted_energy_cost=660.06)
+    msg.header.stamp.sec = 100
+    with NodeProcess("energy_dashboard", domain, {"port": 0, "foxglove_port": 0},
+                     namespace="/r1") as dash:
+        wait_url(dash.output, [dash.proc])
+        probe.wait_for(lambda: FOXGLOVE_URL.search(dash.output()), 60, "the Foxglove URL",
+                       [dash])
+        url = FOXGLOVE_URL.search(dash.output()).group(1)
+        with FoxgloveClient(url, ["/r1/scalf/energy"]) as client:
+            client.wait_subscribed()
+            advertised = {t: c["schemaName"] for t, c in client.channels.items()}
+
+            def heard():
+                energy.publish(msg)
+                probe.spin_for(0.1)
+                return client.count("/r1/scalf/energy") > 0
+            probe.wait_for(heard, 60, "the estimate through Foxglove", [dash])
+            schema = client.channels["/r1/scalf/energy"]["schema"]
+        _, payload = client.received["/r1/scalf/energy"][0]
+    assert advertised == {
+        "/r1/scalf/energy": "scalf_energy_msgs/msg/EnergyEstimate",
+        "/r1/scalf/cylinder_states": "scalf_energy_msgs/msg/CylinderState",
+        "/r1/scalf/gait_parameters": "scalf_energy_msgs/msg/GaitParameters",
+        "/r1/scalf/optimizer_state": "scalf_energy_msgs/msg/OptimizerState",
+        "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray"}
+    assert deserialize_message(payload, EnergyEstimate) == msg
+    store = get_typestore(Stores.EMPTY)       # the advertised schema alone decodes it
+    assert register_embedded(store, "scalf_energy_msgs/msg/EnergyEstimate", schema)
+    got = store.deserialize_cdr(payload, "scalf_energy_msgs/msg/EnergyEstimate")
+    for field, kind in EnergyEstimate.get_fields_and_field_types().items():
+        ours, theirs = getattr(msg, field), getattr(got, field)
+        if field == "header":
+            assert (theirs.stamp.sec, theirs.frame_id) == (ours.stamp.sec, ours.frame_id)
+        elif kind.startswith("sequence"):
+            assert list(theirs) == list(ours), field
+        else:
+            assert theirs == ours, field
+
+
 @pytest.mark.parametrize("params, words", [({"port": 70000}, "port"),
                                             ({"update_rate": 0.0}, "update_rate"),
+                                            ({"foxglove_port": -2}, "foxglove_port"),
                                             ({"bind": "not-an-address"}, "cannot listen")])
 def test_a_bad_port_or_address_is_one_line(domain, params, words):
     with NodeProcess("energy_dashboard", domain, params) as p:
@@ -117,18 +172,29 @@ def test_the_page_in_a_browser_shows_the_monitors_numbers(domain, probe, tmp_pat
     energy cost it shows is the EnergyEstimate of the stamp it shows. Meanwhile a second client
     stalls (never reads), a third comes and goes and the page reloads: the demo's monitor still
     loses no sample (the twin follows its own clock and never skips one, so a gap would be a
-    sample the monitor's queue lost)."""
+    sample the monitor's queue lost). With --foxglove, a Foxglove viewer gets the monitor's
+    estimates as published and the 1 kHz cylinder states, beside one that stalls."""
+    from contextlib import ExitStack
+    from rclpy.serialization import deserialize_message
     estimates = probe.collect(EnergyEstimate, "scalf/energy")
+    foxglove = pytest.importorskip("foxglove") and ["--foxglove", "0"]
     demo = subprocess.Popen([sys.executable, "-m", "scalf_energy_ros.cli", "demo",
-                             "--duration", "10", "--no-record", "--dashboard", "0",
+                             "--duration", "10", "--no-record", "--dashboard", "0", *foxglove,
                              "--out", str(tmp_path / "demo")], env=ros_env(domain),
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     printed = []
     reader = threading.Thread(target=lambda: printed.extend(demo.stdout), daemon=True)
     reader.start()
     stalled = None
+    viewers = ExitStack()
     try:
         url = wait_url(lambda: "".join(printed), [demo])
+        probe.wait_for(lambda: FOXGLOVE_URL.search("".join(printed)), 60, "the Foxglove URL", [])
+        ws = FOXGLOVE_URL.search("".join(printed)).group(1)
+        from foxglove_client import FoxgloveClient
+        viewer = viewers.enter_context(FoxgloveClient(ws, ["/scalf/energy",
+                                                           "/scalf/cylinder_states"]))
+        viewers.enter_context(FoxgloveClient(ws, ["/scalf/cylinder_states"], stall=True))
         port = int(url.rsplit(":", 1)[1].strip("/"))
         stalled = socket.create_connection(("127.0.0.1", port))
         stalled.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
@@ -155,8 +221,11 @@ def test_the_page_in_a_browser_shows_the_monitors_numbers(domain, probe, tmp_pat
             page.wait_for("document.getElementById('status').textContent === 'live'", 60,
                           "the page live again after a reload")
             page.screenshot(tmp_path / "dashboard.png")
+            probe.wait_for(lambda: viewer.count("/scalf/energy") > 2, 60,
+                           "estimates through Foxglove", [])
         assert demo.wait(timeout=120) == 0, "".join(printed)
     finally:
+        viewers.close()
         if stalled is not None:
             stalled.close()
         if demo.poll() is None:
@@ -168,6 +237,12 @@ def test_the_page_in_a_browser_shows_the_monitors_numbers(domain, probe, tmp_pat
     summary = json.loads((tmp_path / "demo" / "demo_summary.json").read_text())["summary"]
     assert summary["samples_rejected"] == 0 and summary["gaps"] == 0, out[-3000:]
     assert (tmp_path / "dashboard.png").stat().st_size > 10_000
+    # what Foxglove got is what the monitor published, byte for byte (matched by stamp)
+    by_stamp = {_stamp(m): m for _, m in estimates}
+    relayed = [deserialize_message(p, EnergyEstimate) for _, p in viewer.received["/scalf/energy"]]
+    assert relayed and all(by_stamp[_stamp(r)] == r for r in relayed if _stamp(r) in by_stamp)
+    assert sum(_stamp(r) in by_stamp for r in relayed) >= 2
+    assert viewer.count("/scalf/cylinder_states") > 100, "the 1 kHz stream through Foxglove"
 
 
 def _stamp(m) -> float:

@@ -15,6 +15,12 @@ pytest.importorskip("rclpy")
 from proc_helpers import stop_all  # noqa: E402
 from ros_harness import ProbeNode, executable, next_domain, ros_env  # noqa: E402
 
+try:
+    import foxglove  # noqa: F401
+    FOXGLOVE = True          # the 'foxglove' extra: make setup installs it
+except ImportError:
+    FOXGLOVE = False
+
 pytestmark = pytest.mark.ros
 
 
@@ -56,6 +62,7 @@ def test_demo_launch_in_a_namespace_on_simulation_time(tmp_path):
     log = open(tmp_path / "launch.log", "w")
     proc = subprocess.Popen([exe, "launch", "scalf_energy_ros", "demo.launch.py",
                              "namespace:=robot1", "use_sim_time:=true", "dashboard:=0",
+                             *(["foxglove:=0"] if FOXGLOVE else []),
                              f"bag_dir:={tmp_path / 'bag'}"], env=env, stdout=log,
                             stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
     probe = ProbeNode(domain)
@@ -111,6 +118,14 @@ def test_demo_launch_in_a_namespace_on_simulation_time(tmp_path):
             line = next(ln for ln in stream if ln.startswith(b"data: "))
         frame = json.loads(line[6:])
         assert frame["namespace"] == "/robot1" and frame["estimate"]["samples_used"] > 0
+        if FOXGLOVE:       # and foxglove:=0 serves robot1's topics to a Foxglove viewer
+            from foxglove_client import FoxgloveClient
+            ws = re.search(r"Foxglove: open (ws://\S+) ", (tmp_path / "launch.log")
+                           .read_text()).group(1)
+            with FoxgloveClient(ws, ["/robot1/scalf/energy"]) as viewer:
+                viewer.wait_subscribed()
+                probe.wait_for(lambda: viewer.count("/robot1/scalf/energy") > 0, 60,
+                               "robot1's estimate through Foxglove", [])
     finally:
         probe.close()
         stop_all([proc])

@@ -20,7 +20,7 @@ from scalf_energy_ros.model.sensing.sensors import process_batch  # noqa: E402
 from scalf_energy_ros.model.sensing.rules import SensorPathConfig  # noqa: E402
 from ros_harness import NodeProcess  # noqa: E402
 from scalf_energy_ros.analysis.analyze import analyze_bag  # noqa: E402
-from scalf_energy_ros.nodes.bag_recorder import ros_type  # noqa: E402
+from scalf_energy_ros.nodes.msg_types import ros_type  # noqa: E402
 
 pytestmark = pytest.mark.ros
 

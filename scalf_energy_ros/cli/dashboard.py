@@ -25,12 +25,17 @@ def register(sub) -> None:
     p.add_argument("--update-rate", type=float, default=params["update_rate"].default,
                    metavar="HZ", help=f"updates a second to each browser (default "
                                       f"{params['update_rate'].default:g})")
+    p.add_argument("--foxglove", type=int, default=None, metavar="PORT",
+                   help="also serve the Foxglove WebSocket protocol on PORT, same address "
+                        "(the Foxglove app opens the topics live; 0: any free port)")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     """Serve until Ctrl-C or SIGTERM."""
     from .common import fail
+    if args.foxglove is not None and not 0 <= args.foxglove <= 65535:
+        return fail(f"--foxglove {args.foxglove}: must be a TCP port, 0-65535")
     if not NAMESPACE.match(args.namespace) or len(args.namespace) > 200:
         return fail(f"--namespace {args.namespace[:80]!r} is not a ROS namespace (e.g. /robot1)")
     from ..nodes.energy_dashboard import EnergyDashboard
@@ -40,10 +45,14 @@ def run(args) -> int:
     ros_args = ["scalf-energy", "--ros-args", "-r", f"__ns:={ns}",
                 "-p", f"port:={args.port}", "-p", f"bind:={args.bind}",
                 "-p", f"update_rate:={float(args.update_rate)!r}"]
+    if args.foxglove is not None:
+        ros_args += ["-p", f"foxglove_port:={args.foxglove}"]
 
     def make():
         node = EnergyDashboard()
         print(f"energy dashboard of {ns} at {node.url} (Ctrl-C stops it)", flush=True)
+        if node.foxglove_url:
+            print(f"Foxglove WebSocket at {node.foxglove_url}", flush=True)
         return node
     make.NODE_NAME = EnergyDashboard.NODE_NAME
     return spin_nodes([make], args=ros_args)

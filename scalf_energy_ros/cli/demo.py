@@ -55,6 +55,9 @@ def register(sub) -> None:
     p.add_argument("--dashboard", type=integer(0, 65535), default=None, metavar="PORT",
                    help="also serve the live energy dashboard on http://127.0.0.1:PORT/ "
                         "(docs/dashboard.md; 0: any free port)")
+    p.add_argument("--foxglove", type=integer(0, 65535), default=None, metavar="PORT",
+                   help="with --dashboard: also serve the Foxglove WebSocket protocol on "
+                        "ws://127.0.0.1:PORT (docs/dashboard.md; 0: any free port)")
     p.add_argument("--domain-id", type=integer(0, 232), default=None, metavar="ID",
                    help="ROS domain (default: $ROS_DOMAIN_ID, else a free one)")
     p.set_defaults(func=run)
@@ -171,8 +174,10 @@ class DemoNodes:
         self.nodes = []
         if args.dashboard is not None:    # first: a port in use fails before anything starts
             from ..nodes.energy_dashboard import EnergyDashboard
+            foxglove = -1 if args.foxglove is None else args.foxglove
             self.dashboard = EnergyDashboard(parameter_overrides=[
-                *kw.get("parameter_overrides", []), Parameter("port", value=args.dashboard)])
+                *kw.get("parameter_overrides", []), Parameter("port", value=args.dashboard),
+                Parameter("foxglove_port", value=foxglove)])
             self.nodes.append(self.dashboard)
         self.monitor = EnergyMonitor(config=config, **kw)
         self.nodes += [self.monitor, TrajectoryPublisher(config=config, **kw)]
@@ -295,6 +300,8 @@ def run(args) -> int:
     if args.free_base and args.robot != "physics":
         return fail("--free-base is the physics twin's: the kinematic robot replays the model "
                     "and has no base to balance")
+    if args.foxglove is not None and args.dashboard is None:
+        return fail("--foxglove serves beside the dashboard: give --dashboard PORT too")
     from ..nodes.process import ensure_ament_prefix
     ensure_ament_prefix()
     from .. import loopback
@@ -325,6 +332,9 @@ def run(args) -> int:
             if robot.dashboard is not None:
                 print(f"the energy dashboard: open {robot.dashboard.url} in a browser "
                       "(read-only; it ends with the demo)", flush=True)
+                if robot.dashboard.foxglove_url:
+                    print(f"Foxglove: open {robot.dashboard.foxglove_url} in the Foxglove app "
+                          "(Foxglove WebSocket)", flush=True)
             viewer = Viewer(robot.viewer)
             executor = EventsExecutor()  # dispatches every queued message: 1 kHz on a busy machine
             for node in robot.nodes:

@@ -11,7 +11,6 @@ The writer is made durable every ``flush_interval`` s, so a hard kill loses at m
 """
 from __future__ import annotations
 
-import importlib
 import signal
 import time
 from typing import Dict, List, Optional
@@ -25,18 +24,10 @@ from ..bag.writer import DurableBagWriter
 from ..errors import ScalfError
 from .parameters import BAG_RECORDER
 from .base import ScalfNode
+from .msg_types import ros_type
 from .stamps import now_sec
 
 DEFAULT_TOPICS = list(RECORDED)   # relative: resolved in the recorder's namespace
-
-
-def ros_type(msgtype: str):
-    """The rclpy message class of 'pkg/msg/Type', or None."""
-    try:
-        pkg, _, name = msgtype.split("/")
-        return getattr(importlib.import_module(f"{pkg}.msg"), name)
-    except (ValueError, ImportError, AttributeError):
-        return None
 
 
 class BagRecorder(ScalfNode):

@@ -247,6 +247,9 @@ ENERGY_DASHBOARD = (
     Param("bind", str, "127.0.0.1", "address to listen on: 127.0.0.1 (this machine only, the "
           "default), or e.g. 0.0.0.0 for a tablet on the robot's network (warned about)"),
     Param("update_rate", float, 10.0, "updates a second sent to each browser", 1.0, 60.0),
+    Param("foxglove_port", int, -1, "TCP port of the Foxglove WebSocket protocol beside the "
+          "page, on the same bind address (-1: off, the default; 0: any free port, logged)",
+          -1, 65535),
 )
 
 SCHEMAS: Dict[str, Sequence[Param]] = {
