@@ -150,3 +150,11 @@ def test_a_reader_owns_what_it_finds_and_its_type_store(tmp_path, robot, gait):
         assert not hasattr(one.bag, "topics")                # the description holds no state
     with pytest.raises(RuntimeError, match="outside its 'with' block"):
         reader.BagReader(tmp_path / "a").batches()
+
+
+def test_the_topic_tables_types_are_known_without_asking_the_store():
+    """is_known answers the package's topics' types without building the store: each of them
+    is in the store (Jazzy's types and the package's), so the shortcut never says more."""
+    from scalf_energy_ros.bag.typestore import TABLE_TYPES, base_types, is_known
+    assert TABLE_TYPES and TABLE_TYPES <= base_types()
+    assert is_known("nav_msgs/msg/Odometry") and not is_known("vendor_msgs/msg/Thing")

@@ -92,8 +92,9 @@ def decode_cylinder_states(batch: RawBatch, cache: "LayoutCache | None" = None
             groups.append(CylinderArrays(stamp, batch.log_time[idx], first.names,
                                          length.reshape(-1, m), force.reshape(-1, m)))
     bad = 0
-    store = typestore()
-    for i in np.flatnonzero(~fast):                 # other layouts: one by one
+    slow = np.flatnonzero(~fast)
+    store = typestore() if slow.size else None      # built only when a message needs it
+    for i in slow:                                  # other layouts: one by one
         try:
             msg = store.deserialize_cdr(batch.message(int(i)), CYLINDER_STATE)
         except Exception:  # noqa: BLE001 - corrupted bytes: count, go on

@@ -18,8 +18,7 @@ import re
 from dataclasses import dataclass, field
 from typing import Dict, List, Optional
 
-import yaml
-
+from ..yamlio import safe_load
 from .errors import BagProblem
 
 MAX_METADATA_BYTES = 16 << 20   # a metadata.yaml larger than this is not read
@@ -47,7 +46,7 @@ def read_metadata(path: pathlib.Path, meta: pathlib.Path, problems: List[BagProb
     """
     if meta.stat().st_size > MAX_METADATA_BYTES:
         raise ValueError(f"larger than {MAX_METADATA_BYTES >> 20} MiB")
-    doc = yaml.safe_load(meta.read_text(errors="replace"))
+    doc = safe_load(meta.read_text(errors="replace"))
     info = doc.get("rosbag2_bagfile_information") if isinstance(doc, dict) else None
     if not isinstance(info, dict):
         raise ValueError("no rosbag2_bagfile_information mapping")

@@ -14,6 +14,7 @@ from typing import List, Sequence
 import yaml
 
 from ..topics import Profile, qos_of
+from ..yamlio import safe_load
 
 # rosbag2's encoding of "infinite" durations (rmw's RMW_DURATION_INFINITE as sec/nsec)
 INFINITE = {"sec": 9223372036, "nsec": 854775807}
@@ -58,7 +59,7 @@ def parse(value) -> List[Profile]:
     """Profiles from metadata.yaml's list or an MCAP channel's YAML text ([] if unreadable)."""
     if isinstance(value, str):
         try:
-            value = yaml.safe_load(value)
+            value = safe_load(value)
         except yaml.YAMLError:
             return []
     if not isinstance(value, list):

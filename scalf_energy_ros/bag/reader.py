@@ -80,9 +80,6 @@ class BagReader:
     def __enter__(self) -> "BagReader":
         self.bag = open_bag(self._path)
         self.problems = list(self.bag.problems)
-        if self._store is None:
-            from .typestore import fresh_typestore
-            self._store = fresh_typestore()
         return self
 
     def __exit__(self, *exc) -> None:
@@ -95,7 +92,11 @@ class BagReader:
 
     @property
     def store(self):
-        """The reader's own type store."""
+        """The reader's own type store, made when first asked for: the analysis decodes with
+        the shared store of known types and never needs it (a store costs ~50 ms to build)."""
+        if self._store is None:
+            from .typestore import fresh_typestore
+            self._store = fresh_typestore()
         return self._store
 
     # the bag's description, read-only

@@ -17,7 +17,9 @@ from .batch import RawBatch, TopicInfo
 from .errors import BagProblem
 from .storage import Progress, StorageReader, Wanted
 
-SQL_BATCH = 10_000          # messages of one id range at most (cache-sized pieces)
+SQL_BATCH = 2_000           # messages of one id range at most (cache-sized pieces: at 10,000
+                            # twelve-cylinder messages the analysis peaked at 186 MiB, at 2,000
+                            # at 111 MiB, in no more CPU; benchmarks/bag.py)
 SQL_BATCH_BYTES = 32 << 20  # and about this many bytes
 
 

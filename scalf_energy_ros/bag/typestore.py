@@ -60,9 +60,14 @@ def base_types() -> frozenset:
     return frozenset(typestore().types)
 
 
+# the package's own topics' types: known without building the store (which imports rosbags'
+# chain of distributions' stores, ~0.15 s); tests/test_bag_reader.py holds them in base_types()
+TABLE_TYPES = frozenset(t.type for t in topics.TABLE.values())
+
+
 def is_known(msgtype: str) -> bool:
     """Whether a type is one this package knows (not only from a bag's embedded schema)."""
-    return msgtype in base_types()
+    return msgtype in TABLE_TYPES or msgtype in base_types()
 
 
 def register_embedded(store, msgtype: str, msgdef: str) -> bool:

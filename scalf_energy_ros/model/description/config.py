@@ -16,6 +16,7 @@ import numpy as np
 import yaml
 
 from ...shipped import candidates, shipped
+from ...yamlio import safe_load
 from ..errors import ConfigError, InvalidParameterError
 from ..equations.hydraulics import cylinder_lengths
 from .supply import PER_JOINT_FIELDS as SUPPLY_PER_JOINT, SupplyParameters
@@ -76,7 +77,7 @@ def load_params(path: str | os.PathLike | None = None, node_name: str | None = N
             raise ConfigError(f"config {path} is not a regular file")
         if info.st_size > MAX_CONFIG_BYTES:
             raise ConfigError(f"config {path} is larger than {MAX_CONFIG_BYTES >> 20} MiB")
-        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+        doc = safe_load(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise ConfigError(f"cannot read config {path}: {exc.strerror}") from None
     except UnicodeDecodeError:
