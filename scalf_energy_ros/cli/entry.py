@@ -9,10 +9,17 @@ def main(argv=None) -> int:
     """Import the command line, then run it (cli/main.py); both under one Ctrl-C rule."""
     try:
         from .main import main as run
-        return run(argv)
+        status = run(argv)
     except KeyboardInterrupt:          # before main() could take it: nothing started yet
         print("scalf-energy: interrupted: nothing finished to report", file=sys.stderr)
-        return INTERRUPTED
+        status = INTERRUPTED
+    if status == INTERRUPTED and argv is None:
+        # the process' own command line, interrupted and said so: its way out takes no second
+        # KeyboardInterrupt (a fresh clone's suite saw one exit die of SIGINT, status -2, after
+        # its one line was printed; the cause is not proven, this closes the way)
+        import signal
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    return status
 
 
 if __name__ == "__main__":
