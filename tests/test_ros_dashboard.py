@@ -65,12 +65,15 @@ def test_the_node_serves_its_namespaces_topics(domain, probe):
                              supply_power=18440.0, hydraulic_efficiency=0.061,
                              supply_mode="pressure_compensated", samples_used=4000)
         msg.header.stamp.sec = 100
-        diags.publish(DiagnosticArray(status=[
+        statuses = DiagnosticArray(status=[
             DiagnosticStatus(name="r1/energy_monitor: cylinder sensors", message="receiving"),
-            DiagnosticStatus(name="r2/energy_monitor: cylinder sensors", message="another's")]))
+            DiagnosticStatus(name="r2/energy_monitor: cylinder sensors", message="another's")])
 
         def shown():
+            # both again each time: /diagnostics is volatile, and the node's subscription to it
+            # may match after the estimate's (a busy machine's discovery lost the one publish)
             energy.publish(msg)
+            diags.publish(statuses)
             probe.spin_for(0.1)
             f = frames(url, 1)[0]
             return f if f["estimate"] and f["gait"] and f["diagnostics"] else None
