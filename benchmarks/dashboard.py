@@ -38,8 +38,8 @@ def run(duration: float, browsers: int, stalled: bool, domain: int, viewers: int
     env.setdefault("AMENT_PREFIX_PATH", sys.prefix)
     demo = subprocess.Popen([sys.executable, "-m", "scalf_energy_ros.cli", "demo", "--duration",
                              str(duration), "--no-record", "--dashboard", "0", "--out",
-                             str(out), *(["--foxglove", "0"] if viewers else [])], env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
+                             str(out), *(["--foxglove", "0"] if viewers else [])],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     lines = []
     threading.Thread(target=lambda: lines.extend(demo.stdout), daemon=True).start()
     pages, sock, rates, clients = [], None, [], []

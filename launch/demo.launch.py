@@ -58,7 +58,8 @@ def _nodes(context):
     port = _port(context, "dashboard")
     foxglove = _port(context, "foxglove")
     if foxglove is not None and port is None:
-        raise RuntimeError(f"foxglove:={foxglove} serves beside the dashboard: give dashboard:=PORT")
+        raise RuntimeError(f"foxglove:={foxglove} serves beside the dashboard: "
+                           "give dashboard:=PORT")
     if port is not None:
         actions.append(Node(package=PACKAGE, executable="energy_dashboard", output="screen",
                             parameters=[{"port": port, "use_sim_time": sim_time,

@@ -93,7 +93,7 @@ class BagReader:
     @property
     def store(self):
         """The reader's own type store, made when first asked for: the analysis decodes with
-        the shared store of known types and never needs it (a store costs ~50 ms to build)."""
+        the shared store of known types and never needs it (a second store costs ~8 ms to build)."""
         if self._store is None:
             from .typestore import fresh_typestore
             self._store = fresh_typestore()
