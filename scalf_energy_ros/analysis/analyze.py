@@ -81,7 +81,7 @@ class BagResult:
 def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
                 start: Optional[float] = None, end: Optional[float] = None,
                 config: MonitorConfig = MonitorConfig(keep_cycles=1_000_000),
-                progress=None) -> BagResult:
+                progress=None, observers=()) -> BagResult:
     """Analyse one bag; problems are collected, partial results always returned.
 
     Args:
@@ -92,12 +92,16 @@ def analyze_bag(path, robot: RobotParameters, *, topic: Optional[str] = None,
             (``joint_states`` first; never the package's setpoints).
         start, end: Window in seconds from the first cylinder sample.
         progress: ``callable(bytes_done, bytes_total)`` for a progress bar.
+        observers: each is told every block of the sensor path's estimates, in time order,
+            with the gait schedule (``observer.add(estimate, schedule)``): what ``calibrate``
+            reads the foot forces by (calibration/carried.py).
 
     Raises:
         BagError: the path is not a bag at all.
     """
     with reader.BagReader(path) as bag:
-        return BagAnalysis(bag, robot, topic, start, end, config).run(path, progress)
+        return BagAnalysis(bag, robot, topic, start, end, config,
+                           observers).run(path, progress)
 
 
 class BagAnalysis:
@@ -106,8 +110,9 @@ class BagAnalysis:
     :meth:`ancillary`), and :meth:`result`, the :class:`BagResult`."""
 
     def __init__(self, bag, robot: RobotParameters, topic, start, end,
-                 config: MonitorConfig) -> None:
+                 config: MonitorConfig, observers=()) -> None:
         self.bag, self.robot, self.topic, self.start, self.end = bag, robot, topic, start, end
+        self.observers = tuple(observers)
         self.where = bag.files[0] if len(bag.files) == 1 else bag.path   # named in problems
         self.acc = EnergyAccumulator(robot, config)
         self.sensor = BlockSensorPath(robot, config.sensor)
@@ -391,6 +396,8 @@ class BagAnalysis:
         n = len(est.t)
         self.decim.add(t=est.t, theta=est.theta.reshape(n, -1), torque=est.torque.reshape(n, -1),
                        power=(est.mechanical_power + est.friction_power).reshape(n, -1))
+        for observer in self.observers:
+            observer.add(est, self.acc.schedule)
 
     # -- the result ------------------------------------------------------------------------------
     def result(self, path) -> BagResult:

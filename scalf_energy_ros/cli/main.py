@@ -28,7 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="scalf-energy",
         description="Energy model of the hydraulic quadruped SCalf (Yang et al., 2019). "
                     "The model: predict, sweep, optimize, reproduce; the twin: simulate, tune; "
-                    "the bus: demo, record; bags: analyze, recover; the robot: urdf.",
+                    "the bus: demo, record; bags: analyze, recover, calibrate; the robot: urdf.",
         epilog="Each command's --help gives its options; the README and docs/ (model.md, "
                "bags.md, nodes.md, seek.md, physics.md) say what the numbers mean.")
     from .. import __version__
@@ -43,8 +43,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _register_optional(sub) -> None:
     """Sub-commands that need ROS or bag libraries register themselves lazily."""
-    from . import analyze, dashboard, demo, record, recover, simulate, tune
-    for module in (simulate, tune, demo, record, dashboard, analyze, recover):
+    from . import analyze, calibrate, dashboard, demo, record, recover, simulate, tune
+    for module in (simulate, tune, demo, record, dashboard, analyze, recover, calibrate):
         module.register(sub)
 
 

@@ -58,10 +58,13 @@ class Outcome:
 
 def analyze_one(bag: BagRef, robot: RobotParameters, window: Window = Window(), *,
                 figures_to: Optional[str] = None, stem: str = "bag",
-                progress: Optional[Callable[[int, int], None]] = None) -> Outcome:
+                progress: Optional[Callable[[int, int], None]] = None,
+                observers=(), keep_bookkeeping: bool = False) -> Outcome:
     """Analyse one bag (every expected failure becomes an error line, never an exception);
     with ``figures_to`` also draw its figures there, named ``stem_*.png`` (on the worker,
-    beside the analysis: the directory must be the same path there)."""
+    beside the analysis: the directory must be the same path there). ``observers`` see the
+    sensor blocks (:func:`analysis.analyze.analyze_bag`); ``keep_bookkeeping`` keeps the
+    result's accumulator (its gait schedule: ``calibrate``)."""
     from ..analysis.analyze import analyze_bag
     from ..bag.errors import BagError
     from ..model.errors import ModelError
@@ -71,7 +74,7 @@ def analyze_one(bag: BagRef, robot: RobotParameters, window: Window = Window(), 
     t0 = time.perf_counter()
     try:
         res = analyze_bag(bag.path, robot, topic=window.topic, start=window.start,
-                          end=window.end, progress=progress)
+                          end=window.end, progress=progress, observers=observers)
     except BagError as exc:
         out.lines.append(("error", _named(str(exc), bag)))
         out.failed = True
@@ -101,7 +104,8 @@ def analyze_one(bag: BagRef, robot: RobotParameters, window: Window = Window(), 
         import pathlib
         from ..plots.bag import plot_bag
         out.figures = plot_bag(res, robot, pathlib.Path(figures_to), stem)
-    res.acc = None                      # the live bookkeeping and the decimated series (up to
+    if not keep_bookkeeping:
+        res.acc = None                  # the live bookkeeping and the decimated series (up to
     res.series = {}                     # ~8 MB a bag): only the figures need them, drawn above
     out.result = res
     return _timed(out, t0)

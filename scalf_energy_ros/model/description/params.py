@@ -358,6 +358,11 @@ class RobotParameters:
         """M g, N."""
         return self.body_mass * self.gravity
 
+    @property
+    def legs_mass(self) -> float:
+        """The four legs' links (Table 1), kg."""
+        return float(sum(k.leg.thigh_mass + k.leg.shank_mass for k in self.leg_kinds))
+
 
 @dataclass(frozen=True)
 class Gait:

@@ -1,0 +1,101 @@
+"""``scalf-energy calibrate``: the parameters a robot's own bags identify, fitted and written as a
+config every command and node takes (docs/calibration.md)."""
+from __future__ import annotations
+
+import pathlib
+import sys
+
+from .common import (add_config_option, add_out_option, check_output_directory, dump_json,
+                     fail, integer, output_directory, sigint_deferred)
+
+
+def register(sub) -> None:
+    """Add the sub-command."""
+    p = sub.add_parser(
+        "calibrate", help="fit the robot's parameters to its own bags; write a config",
+        description="Fit what a robot's bags identify (the trunk's mass with its payload, from "
+                    "the feet's forces that the measured torques give) and check the model "
+                    "against every whole cycle before and after. Writes calibrated.yaml (a "
+                    "complete config: --config / --params-file), calibration.json, report.md "
+                    "and two figures.")
+    p.add_argument("bags", nargs="+", metavar="BAG",
+                   help="bag directory, .mcap or .db3 file, a directory of bags, a glob, or "
+                        "@FILE (one BAG per line); all of one robot")
+    add_config_option(p)
+    add_out_option(p, "write calibrated.yaml, calibration.json, report.md, "
+                      "calibration_fit.png and calibration_mass.png there", required=True)
+    p.add_argument("--skip-cycles", type=integer(0, 1000), default=2, metavar="N",
+                   help="leave out each bag's first N whole cycles, the start-up (default 2)")
+    p.add_argument("--topic", default=None, metavar="NAME",
+                   help="the CylinderState topic (default: each bag's one such topic)")
+    p.add_argument("--json", action="store_true", help="print calibration.json's object")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    """Fit and write. Exit 0 when the fit converged; 2 on bad input, and when the fit did not
+    converge (said in one line; the files are written with the starting config kept)."""
+    from ..calibration.carried import CarriedLoad
+    from ..calibration.files import OWN, write_all
+    from ..calibration.fit import CalibrationError, bag_rows, fit
+    from ..fleet.inputs import InputError, expand
+    from ..fleet.task import Window, analyze_one
+    from ..model.description.config import default_config_path, load_params, robot_from_params
+    from ..plots.calibration import plot_calibration
+    from .analyze import _progress_bar
+    start_config = str(args.config or default_config_path())
+    params = load_params(args.config)
+    robot = robot_from_params(params)
+    try:
+        inputs = expand(args.bags)
+    except InputError as exc:
+        return fail(str(exc))
+    for note in inputs.notes:
+        print(f"scalf-energy: note: {note}", file=sys.stderr)
+    check_output_directory(args.out, args.overwrite)       # before the long part
+    fits = []
+    for i, bag in enumerate(inputs.bags):
+        carried = CarriedLoad(robot)
+        update, close = _progress_bar(f"bag {i + 1}/{len(inputs.bags)}")
+        try:
+            outcome = analyze_one(bag, robot, Window(topic=args.topic), progress=update,
+                                  observers=[carried], keep_bookkeeping=True)
+        finally:
+            close()
+        for kind, text in outcome.lines:
+            if kind != "error":
+                print(f"scalf-energy: note: {text}", file=sys.stderr)
+        if outcome.failed or outcome.result is None:
+            return fail(outcome.error or f"{bag.name}: nothing analysed")
+        if outcome.result.summary.get("samples_used", 0) and carried.samples_used == 0:
+            return fail(f"{bag.name}: no cylinder sample with a gait in force "
+                        "(scalf/gait_parameters): calibrate needs the CylinderState topic "
+                        "and the gait the robot walked")
+        try:
+            fits.append(bag_rows(robot, outcome.result, carried, args.skip_cycles))
+        except CalibrationError as exc:
+            return fail(str(exc))
+        print(f"scalf-energy: {bag.name}: {len(fits[-1].rows)} cycles, the feet carry a trunk "
+              f"of {fits[-1].mass_kg:.2f} kg", file=sys.stderr)
+    try:
+        cal = fit(robot, params, fits)
+    except CalibrationError as exc:
+        return fail(str(exc))
+    with sigint_deferred() as late:          # a Ctrl-C now waits for the files to be whole
+        out = output_directory(args.out, args.overwrite, OWN)
+        figures = plot_calibration(cal, pathlib.Path(out))
+        write_all(cal, pathlib.Path(out), start_config, figures)
+    if late.pending:
+        print(f"scalf-energy: interrupted after writing {out}", file=sys.stderr)
+        return 130
+    if args.json:
+        dump_json(cal.as_dict())
+    if not cal.converged:
+        return fail(f"the fit did not converge: {cal.reason}; {out}/calibrated.yaml keeps the "
+                    "starting config")
+    d = cal.as_dict()["energy"]
+    print(f"robot.body_mass: {cal.start_value:g} -> {cal.value:.2f} +- "
+          f"{cal.standard_error:.2f} kg from {len(cal.rows)} whole cycles; measured/model "
+          f"{d['measured_over_predicted_start']:.3f} -> {d['measured_over_predicted']:.3f}; "
+          f"wrote {out}/calibrated.yaml", file=sys.stderr if args.json else sys.stdout)
+    return 0

@@ -1,0 +1,1 @@
+"""What a robot's own measurements identify about it (``scalf-energy calibrate``)."""

@@ -1,0 +1,222 @@
+"""``scalf-energy calibrate``: the trunk's mass from the foot forces of the twin's own bags.
+
+The twin's bags are what the robot would record (its cylinder lengths and forces come out of
+MuJoCo, not of the model); the payload twin carries 30 kg more than the config says.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from scalf_energy_ros.cli.main import main
+from scalf_energy_ros.model.description.config import (gait_from_params, load_params,
+                                                         robot_from_params)
+from scalf_energy_ros.model.identification.ground_forces import ground_forces
+from scalf_energy_ros.model.prediction.energy import cycle_quadrature
+from scalf_energy_ros.model.prediction.robot_model import robot_state
+from scalf_energy_ros.physics.measure import measure_gait
+from scalf_energy_ros.physics.params import physics_from_params
+
+PAYLOAD = 30.0
+START = 1.8e9
+
+
+@pytest.mark.parametrize("support", ["paper", "physical"])
+def test_ground_forces_invert_eq16_on_the_models_own_motion(robot, gait, support):
+    """Eq. 16 solved for F_G gives back the support model's foot forces from the model's own
+    joint motion and torques, on every leg (swing legs: zero)."""
+    for beta in (0.35, 0.5, 0.65):
+        g = gait.replace(duty_cycle=beta)
+        phase, _ = cycle_quadrature(robot, g, 600)
+        s = robot_state(robot, g, phase, support)
+        f = ground_forces(robot, s.theta, s.theta_dot, s.theta_ddot, s.torque)
+        np.testing.assert_allclose(f, s.foot_force, atol=1e-6 * robot.weight)
+
+
+def test_ground_forces_on_the_variant_robot(config_path):
+    """The variant's hind knees bend the other way and its legs are of two kinds."""
+    params = load_params(config_path.parent / "variant.yaml")
+    robot, gait = robot_from_params(params), gait_from_params(params)
+    phase, _ = cycle_quadrature(robot, gait, 600)
+    s = robot_state(robot, gait, phase, "physical")
+    f = ground_forces(robot, s.theta, s.theta_dot, s.theta_ddot, s.torque)
+    np.testing.assert_allclose(f, s.foot_force, atol=1e-6 * robot.weight)
+
+
+@pytest.fixture(scope="module")
+def bags(tmp_path_factory):
+    """Twin walks: the config's robot at two gaits, and the robot with a payload."""
+    params = load_params()
+    robot = robot_from_params(params)
+    gait = gait_from_params(params)
+    physics = physics_from_params(params)
+    root = tmp_path_factory.mktemp("calibrate")
+    out = {}
+    loaded = dataclasses.replace(robot, body_mass=robot.body_mass + PAYLOAD)
+    walks = {"nominal": (robot, gait, "/"),
+             "nominal_b04": (robot, gait.replace(duty_cycle=0.4), "/"),
+             "payload": (loaded, gait, "/"),
+             "other_robot": (robot, gait, "/scalf2"), "short": (robot, gait, "/")}
+    for name, (twin, g, ns) in walks.items():
+        duration = 1.6 if name == "short" else 6.0
+        run, _ = measure_gait(twin, physics, g, "paper", duration, root / name, start=START,
+                              length_noise=1e-5, force_noise=20.0, seed=3)
+        if ns != "/":
+            import shutil
+            from scalf_energy_ros.physics.recording import write_run_bag
+            shutil.rmtree(root / name)
+            write_run_bag(root / name, twin, run, START, namespace=ns)
+        out[name] = root / name
+    # the robot hung up: the same walk with the cylinders' forces read as nothing
+    run, _ = measure_gait(robot, physics, gait, "paper", 6.0, root / "tmp", start=START)
+    from scalf_energy_ros.physics.recording import write_run_bag
+    write_run_bag(root / "hanging", robot, dataclasses.replace(run, force=np.zeros_like(run.force)),
+                  START)
+    out["hanging"] = root / "hanging"
+    return out
+
+
+def _calibrate(capsys, *args):
+    code = main(["calibrate", *map(str, args)])
+    cap = capsys.readouterr()
+    return code, cap.out, cap.err
+
+
+@pytest.mark.slow
+def test_calibrate_finds_the_payload_and_writes_a_config(bags, tmp_path, capsys, robot):
+    out = tmp_path / "cal"
+    code, stdout, err = _calibrate(capsys, bags["payload"], "--out", out, "--json")
+    assert code == 0, err
+    d = json.loads(stdout)
+    fitted = d["parameters"]["robot.body_mass"]
+    assert fitted["start"] == robot.body_mass
+    assert fitted["fitted"] == pytest.approx(robot.body_mass + PAYLOAD, abs=0.5)
+    assert fitted["payload_kg"] == pytest.approx(PAYLOAD, abs=0.5)
+    assert 0 < fitted["standard_error"] < 0.5
+    assert set(d["not_identified"]) == {"robot.friction", "robot.hydraulics.leakage_flow",
+                                        "support_model"}
+    assert d["bags"][0]["cycles_used"] == d["bags"][0]["whole_cycles"] - 2 >= 8
+    # the calibrated model is heavier: it predicts more, so measured/predicted falls
+    assert d["energy"]["measured_over_predicted"] < d["energy"]["measured_over_predicted_start"]
+    for name in ("calibrated.yaml", "calibration.json", "report.md", "calibration_fit.png",
+                 "calibration_mass.png"):
+        assert (out / name).stat().st_size > 0, name
+    # a complete config: the starting one with the fitted value changed, and said so
+    start, cal = load_params(None), load_params(out / "calibrated.yaml")
+    assert set(start) == set(cal)
+    assert {k for k in start if start[k] != cal[k]} == {"robot.body_mass"}
+    text = (out / "calibrated.yaml").read_text()
+    line = next(l for l in text.splitlines() if l.strip().startswith("body_mass:"))
+    assert "# fitted:" in line and "kg" in line
+    assert "Not identified" in text and "robot.friction" in text
+    report = (out / "report.md").read_text()
+    assert "robot.body_mass" in report and "calibration_fit.png" in report
+    # every command takes the calibrated file
+    code = main(["predict", "--config", str(out / "calibrated.yaml"), "--json"])
+    pred = json.loads(capsys.readouterr().out)
+    assert code == 0 and pred["total_energy_j"] > 0
+
+
+@pytest.mark.slow
+def test_calibrate_on_the_configs_robot_changes_nothing_that_matters(bags, tmp_path, capsys,
+                                                                     robot):
+    """Two bags at two duty cycles of the config's robot agree and give its own trunk back."""
+    code, stdout, err = _calibrate(capsys, bags["nominal"], bags["nominal_b04"], "--out",
+                                   tmp_path / "c", "--json")
+    assert code == 0, err
+    d = json.loads(stdout)
+    assert d["parameters"]["robot.body_mass"]["fitted"] == pytest.approx(robot.body_mass,
+                                                                          abs=0.3)
+    assert [b["cycles_used"] for b in d["bags"]] and len(d["cycles"]) == sum(
+        b["cycles_used"] for b in d["bags"])
+    gaits = {c["gait"]["duty_cycle"] for c in d["cycles"]}
+    assert gaits == {0.5, 0.4}                     # each cycle predicted at its own gait
+    assert all(math.isfinite(c["predicted_j"]) for c in d["cycles"])
+
+
+@pytest.mark.slow
+def test_bags_of_different_robots_are_one_line(bags, tmp_path, capsys):
+    code, _, err = _calibrate(capsys, bags["nominal"], bags["other_robot"], "--out",
+                              tmp_path / "c")
+    assert code == 2 and len(err.strip().splitlines()) <= 3
+    assert "different robots" in err.strip().splitlines()[-1]
+    assert not (tmp_path / "c").exists()
+
+
+@pytest.mark.slow
+def test_bags_whose_loads_disagree_are_one_line(bags, tmp_path, capsys):
+    code, _, err = _calibrate(capsys, bags["nominal"], bags["payload"], "--out", tmp_path / "c")
+    last = err.strip().splitlines()[-1]
+    assert code == 2 and "different robot or payload" in last, err
+
+
+@pytest.mark.slow
+def test_too_few_whole_cycles_is_one_line(bags, tmp_path, capsys):
+    code, _, err = _calibrate(capsys, bags["short"], "--out", tmp_path / "c")
+    last = err.strip().splitlines()[-1]
+    assert code == 2 and "whole cycle(s)" in last and "at least 3" in last, err
+    assert not (tmp_path / "c").exists()
+
+
+@pytest.mark.slow
+def test_a_fit_that_does_not_converge_keeps_the_starting_config(bags, tmp_path, capsys):
+    """The feet carry nothing (a robot on a crane, or dead force sensors): no trunk mass fits;
+    the files are written with the starting config, and the command says so."""
+    out = tmp_path / "c"
+    code, _, err = _calibrate(capsys, bags["hanging"], "--out", out)
+    last = err.strip().splitlines()[-1]
+    assert code == 2 and "did not converge" in last and "starting config" in last, err
+    assert load_params(out / "calibrated.yaml") == load_params(None)
+    assert "did not converge" in (out / "calibrated.yaml").read_text()
+
+
+@pytest.mark.slow
+def test_bad_paths_are_one_line(bags, tmp_path, capsys):
+    code, _, err = _calibrate(capsys, tmp_path / "missing", "--out", tmp_path / "c")
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    code, _, err = _calibrate(capsys, bags["nominal"], "--out", blocker)
+    assert code == 2 and "not a directory" in err.strip().splitlines()[-1]
+
+
+@pytest.mark.slow
+def test_calibrated_yaml_is_ros2_param_layout(bags, tmp_path, capsys):
+    out = tmp_path / "c"
+    assert _calibrate(capsys, bags["nominal"], "--out", out)[0] == 0
+    doc = yaml.safe_load((out / "calibrated.yaml").read_text())
+    assert list(doc) == ["/**"] and list(doc["/**"]) == ["ros__parameters"]
+
+
+@pytest.mark.slow
+def test_ctrl_c_stops_calibrate_with_nothing_half_written(bags, tmp_path):
+    """SIGINT once the first bag is read: exit 130 and one line; the directory is either not
+    made (still analysing) or whole (the files are written under a deferred SIGINT)."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    out = tmp_path / "c"
+    cmd = [sys.executable, "-m", "scalf_energy_ros.cli", "calibrate", str(bags["nominal"]),
+           str(bags["nominal_b04"]), str(bags["nominal"].parent / "tmp"), "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        first = proc.stderr.readline()              # the first bag's line
+        assert "cycles, the feet carry" in first, first
+        proc.send_signal(signal.SIGINT)
+        rest = proc.communicate(timeout=max(1.0, deadline - time.monotonic()))[1]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, rest
+    lines = [line for line in rest.splitlines() if "interrupted" in line]
+    assert len(lines) == 1, rest
+    if out.exists():
+        assert load_params(out / "calibrated.yaml")["robot.body_mass"] > 0
