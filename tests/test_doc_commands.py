@@ -101,7 +101,9 @@ def test_every_option_named_in_prose_exists(capsys):
 PLACEHOLDERS = {"BAG...": "{bag}", "BAG": "{bag}", "walk_bag_fixed": "{tmp}/fixed",
                 "walk_bag": "{bag}", "fleet/": "{bag}", "FLEET": "{bag}", "out/sim/bag": "{bag}", "DIR": "{tmp}/out", "a,b": "0.2,0.3", "NAME": "step_length",
                 "beta.png": "{tmp}/beta.png", "heat.png": "{tmp}/heat.png",
-                "config/variant.yaml": str(REPO / "config" / "variant.yaml")}
+                "config/variant.yaml": str(REPO / "config" / "variant.yaml"),
+                # a calibrated config is a complete config (test_calibrate.py loads its own)
+                "cal/calibrated.yaml": str(REPO / "config" / "scalf.yaml")}
 EXPECT = {"predict": "energy cost", "reproduce": "Tables 5-8", "sweep": "",
           "analyze": "energy", "recover": "recovered", "optimize": "energy cost J/m"}
 
