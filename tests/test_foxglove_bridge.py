@@ -88,8 +88,13 @@ def test_a_stalled_viewer_never_holds_the_forwarding_up(bridge):
         _until(lambda: live.received["/diagnostics"]
                and live.received["/diagnostics"][-1][0] == 19_999, 60, "the last message")
         assert bridge.forwarded == 20_000 and stalled.count("/diagnostics") == 0
-        # nor the shutdown (the SDK's own stop waits for it forever)
-        assert not bridge.stop(timeout=1.0), "the stalled viewer was expected to hold it"
+        # nor the shutdown: the SDK's own stop may wait for the stalled viewer forever, or
+        # drop it when its queue is full (which of the two is the SDK's, and timing); the
+        # bridge's stop returns by its timeout either way (bounded generously: a hang, not
+        # a speed, is what fails here)
+        began = time.monotonic()
+        bridge.stop(timeout=1.0)
+        assert time.monotonic() - began < 15.0, "stop() waited for a stalled viewer"
     assert bridge.stop(timeout=30.0)          # once it has gone, the server stops
 
 
