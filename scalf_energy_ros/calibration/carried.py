@@ -17,7 +17,7 @@ import numpy as np
 from ..model.description.params import RobotParameters
 from ..model.identification.ground_forces import ground_forces
 
-MAX_CYCLES = 1_000_000        # cycle sums kept (the analysis keeps as many whole cycles)
+MAX_CYCLES = 100_000   # cycle sums kept, the newest (14 h at T = 0.5 s; about 20 MB at most)
 
 
 @dataclass

@@ -4,7 +4,8 @@ from __future__ import annotations
 import pathlib
 import sys
 
-from .common import add_config_option, add_out_option, fail, finite, integer, output_directory
+from .common import (BAGS_HELP, add_config_option, add_out_option, fail, finite, integer,
+                     output_directory)
 
 OWN = ("report.json", "summary.csv", "cycles.csv", "report.md", "fleet.parquet", "*_leg.png",
        "*_cycles.png", "*_energy_flow.png", "fleet_*.png")   # what --overwrite replaces
@@ -16,8 +17,7 @@ def register(sub) -> None:
                        description="Analyse bags with the live monitor's model code; several "
                                    "bags give one comparison table.")
     p.add_argument("bags", nargs="+", metavar="BAG",
-                   help="bag directory, .mcap or .db3 file, a directory of bags, a glob, or "
-                        "@FILE (one BAG per line)")
+                   help=BAGS_HELP)
     p.add_argument("--start", type=finite, default=None, metavar="T",
                    help="analyse from T seconds after the bag's first sample (a window that "
                         "misses the bag's samples is one error line with the bag's span)")

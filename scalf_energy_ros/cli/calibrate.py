@@ -5,7 +5,7 @@ from __future__ import annotations
 import pathlib
 import sys
 
-from .common import (add_config_option, add_out_option, check_output_directory, dump_json,
+from .common import (BAGS_HELP, add_config_option, add_out_option, check_output_directory, dump_json,
                      fail, integer, output_directory, sigint_deferred)
 
 
@@ -19,8 +19,7 @@ def register(sub) -> None:
                     "complete config: --config / --params-file), calibration.json, report.md "
                     "and two figures.")
     p.add_argument("bags", nargs="+", metavar="BAG",
-                   help="bag directory, .mcap or .db3 file, a directory of bags, a glob, or "
-                        "@FILE (one BAG per line); all of one robot")
+                   help=BAGS_HELP + "; all of one robot")
     add_config_option(p)
     add_out_option(p, "write calibrated.yaml, calibration.json, report.md, "
                       "calibration_fit.png and calibration_mass.png there", required=True)

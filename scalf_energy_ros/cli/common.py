@@ -224,6 +224,10 @@ class sigint_deferred:
             signal.signal(signal.SIGINT, self._previous)
 
 
+BAGS_HELP = ("bag directory, .mcap or .db3 file, a directory of bags, a glob, or @FILE (one BAG "
+             "per line)")    # what fleet/inputs.py expands
+
+
 OVERWRITE_HELP = ("write into a non-empty --out: what this command writes there (named in "
                   "--out's help) is replaced, every other file is left")
 
