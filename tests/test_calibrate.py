@@ -220,3 +220,18 @@ def test_ctrl_c_stops_calibrate_with_nothing_half_written(bags, tmp_path):
     assert len(lines) == 1, rest
     if out.exists():
         assert load_params(out / "calibrated.yaml")["robot.body_mass"] > 0
+
+
+@pytest.mark.slow
+def test_a_bag_converted_by_rosbags_calibrates_the_same(bags, tmp_path, capsys):
+    """The twin's MCAP bag and its sqlite3 copy by rosbags-convert (another writer's layout)
+    give the same fit, to rounding."""
+    from bag_helpers import convert_sqlite3
+    sqlite = convert_sqlite3(bags["nominal"], tmp_path / "sqlite3")
+    fits = []
+    for i, bag in enumerate((bags["nominal"], sqlite)):
+        code, stdout, err = _calibrate(capsys, bag, "--out", tmp_path / f"c{i}", "--json")
+        assert code == 0, err
+        fits.append(json.loads(stdout)["parameters"]["robot.body_mass"])
+    assert fits[0]["fitted"] == pytest.approx(fits[1]["fitted"], rel=1e-12)
+    assert fits[0]["cycles"] == fits[1]["cycles"] > 0

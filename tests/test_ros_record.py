@@ -257,6 +257,17 @@ def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain
         roll = [v["energy_j"] for k, v in report["joints"].items() if k.endswith("hip_roll")]
         assert len(roll) == 4 and sum(roll) > 0.05 * report["summary"]["energy_j"]
         assert "fell" not in stdout
+    if kind != "kinematic":        # the recorder's own bag calibrates to the twin's trunk (the
+        # kinematic robot replays the model, whose feet carry the trunk alone: no twin to find)
+        from scalf_energy_ros.cli.main import main
+        argv = ["calibrate", str(bag), "--out", str(tmp_path / "cal"), "--json"]
+        if kind == "variant":
+            argv += ["--config", str(config)]
+        assert main(argv) == 0
+        fitted = json.loads((tmp_path / "cal" / "calibration.json").read_text())
+        mass = fitted["parameters"]["robot.body_mass"]["fitted"]
+        # the free trunk heaves and rolls: its cycles scatter more (200.2 +- 1.6 kg in 12)
+        assert mass == pytest.approx(robot.body_mass, rel=0.03 if kind == "free" else 0.005)
 
 
 def test_full_disk_while_recording_is_one_error_line(tmp_path, robot, domain, probe):

@@ -42,31 +42,42 @@ class CarriedLoad:
         self.cycles: "OrderedDict[float, CycleLoad]" = OrderedDict()
         self.samples_used = 0
         self.samples_skipped = 0        # no derivative yet, a gap, or before the first gait
+        self._carry = None               # the last two rows of the previous block
 
     def add(self, estimate, schedule) -> None:
-        """One block of :class:`model.sensing.sensors.SensorEstimate` rows, in time order."""
-        t = estimate.t
-        if t.size == 0:
+        """One block of :class:`model.sensing.sensors.SensorEstimate` rows, in time order.
+
+        q'' is the central difference of q' (np.gradient's second-order form on uneven steps),
+        so a row needs its two neighbours: the last two rows of a block are carried into the
+        next one, and the blocks' boundaries (which differ between storages and chunk sizes)
+        never change a number."""
+        if estimate.t.size == 0:
             return
-        if schedule is None or t.size < 3:
-            self.samples_skipped += int(t.size)
+        rows = [estimate.t, estimate.segment, estimate.theta, estimate.theta_dot, estimate.torque]
+        if self._carry is not None:
+            rows = [np.concatenate([c, r]) for c, r in zip(self._carry, rows)]
+        t, seg, theta, theta_dot, torque = rows
+        self._carry = tuple(r[-2:] for r in rows)
+        if t.size < 3:
+            self._carry = tuple(rows)      # too few to differentiate yet: wait for more
             return
-        theta_dot = estimate.theta_dot
+        inner = slice(1, t.size - 1)        # rows with both neighbours here
+        n_inner = t.size - 2
+        if schedule is None:
+            self.samples_skipped += n_inner
+            return
         with np.errstate(invalid="ignore", divide="ignore"):
-            theta_ddot = np.gradient(theta_dot, t, axis=0)
-            force = ground_forces(self.robot, estimate.theta, theta_dot, theta_ddot,
-                                  estimate.torque)
+            theta_ddot = np.gradient(theta_dot, t, axis=0)[inner]
+            force = ground_forces(self.robot, theta[inner], theta_dot[inner], theta_ddot,
+                                  torque[inner])
         fz = force[..., 1]                                    # (n, n_legs)
-        seg = np.asarray(estimate.segment)
-        same = np.ones(t.size, dtype=bool)                    # the gradient's neighbours
-        same[1:-1] = (seg[:-2] == seg[1:-1]) & (seg[2:] == seg[1:-1])
-        same[0] &= seg[0] == seg[1]
-        same[-1] &= seg[-1] == seg[-2]
+        seg = np.asarray(seg)
+        same = (seg[:-2] == seg[1:-1]) & (seg[2:] == seg[1:-1])   # no gap beside the row
         ok = same & np.all(np.isfinite(fz), axis=-1)
         self.samples_skipped += int((~ok).sum())
         if not ok.any():
             return
-        t, fz = t[ok], fz[ok]
+        t, fz = t[inner][ok], fz[ok]
         _, _, c0, _ = schedule.cycle_of(t)
         starts, first = np.unique(c0, return_index=True)
         order = np.argsort(first)                              # time order of the cycles
