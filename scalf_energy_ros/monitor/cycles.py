@@ -54,7 +54,18 @@ class CycleTracker:
         k, num, c0, c1 = schedule.cycle_of(t)
         begins = np.array([sg.begin for sg in schedule.segments])[k]
         change = np.flatnonzero(np.r_[True, (num[1:] != num[:-1]) | (begins[1:] != begins[:-1])])
-        for a, b in zip(change, np.r_[change[1:], n]):            # one group per cycle
+        # every group's sums in one pass a quantity (a sum a group and channel was a third of
+        # the cycle bookkeeping of a bag's analysis)
+        st_g = np.add.reduceat(stance_energy, change)
+        sw_g = np.add.reduceat(swing_energy, change)
+        leg_g = np.add.reduceat(leg_step, change, axis=0)
+        gaps_g = np.add.reduceat(new_run.astype(np.int64), change)   # gaps in each group
+        if supply is not None:
+            act_g = {ch: np.add.reduceat(v, change, axis=0).sum(2)
+                     for ch, v in supply.actuator.items()}
+            pump_g = {ch: np.add.reduceat(v, change) for ch, v in supply.pump.items()}
+            beyond_g = np.add.reduceat(supply.beyond.astype(np.int64), change)
+        for g, (a, b) in enumerate(zip(change, np.r_[change[1:], n])):   # one group per cycle
             key = (float(begins[a]), int(num[a]))
             if key != self._key:
                 if new_run[a] and self.cycle is not None:
@@ -66,19 +77,19 @@ class CycleTracker:
                 self._key = key
             elif new_run[a]:
                 self.cycle.whole = False
-            if new_run[a + 1:b].any():
+            if gaps_g[g] - int(new_run[a]):
                 self.cycle.whole = False                          # a gap inside the cycle
             c = self.cycle
-            c.stance_energy += float(stance_energy[a:b].sum())
-            c.swing_energy += float(swing_energy[a:b].sum())
-            c.leg_energy = c.leg_energy + leg_step[a:b].sum(0)
+            c.stance_energy += float(st_g[g])
+            c.swing_energy += float(sw_g[g])
+            c.leg_energy = c.leg_energy + leg_g[g]
             c.samples += int(b - a)
             if supply is not None:
-                for ch, v in supply.actuator.items():
-                    c.supply[ch] = c.supply.get(ch, 0.0) + v[a:b].sum((0, 2))
-                for ch, v in supply.pump.items():
-                    c.pump[ch] = c.pump.get(ch, 0.0) + float(v[a:b].sum())
-                c.beyond_supply += int(supply.beyond[a:b].sum())
+                for ch, v in act_g.items():
+                    c.supply[ch] = c.supply.get(ch, 0.0) + v[g]
+                for ch, v in pump_g.items():
+                    c.pump[ch] = c.pump.get(ch, 0.0) + float(v[g])
+                c.beyond_supply += int(beyond_g[g])
         return closed
 
     def _close(self) -> List[CycleRecord]:

@@ -3,6 +3,7 @@ covers an interval, and how far the body went in it (interpolated inside, extrap
 last velocity past the newest sample: odometry lags the cylinder samples a little)."""
 from __future__ import annotations
 
+import bisect
 import math
 from collections import deque
 from typing import Deque
@@ -68,4 +69,12 @@ class OdometryTrack:
         if t > ts[-1]:
             v = (xs[-1] - xs[-2]) / (ts[-1] - ts[-2])
             return xs[-1] + v * (t - ts[-1])
-        return float(np.interp(t, np.asarray(ts), np.asarray(xs)))
+        # np.interp's own arithmetic at one point, found by bisection on the deque (turning
+        # the whole history into arrays at every call was 8 % of a bag's analysis)
+        if t <= ts[0]:
+            return float(xs[0])
+        j = bisect.bisect_right(ts, t) - 1          # ts[j] <= t < ts[j + 1]
+        if ts[j] == t:
+            return float(xs[j])
+        slope = (xs[j + 1] - xs[j]) / (ts[j + 1] - ts[j])
+        return float(slope * (t - ts[j]) + xs[j])
