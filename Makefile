@@ -13,6 +13,10 @@ PYTEST_ARGS ?=
 
 export AMENT_PREFIX_PATH := $(VENV)
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+# Python caches its bytecode here even where the environment says not to: the suite starts
+# hundreds of processes (CLI runs, nodes, Dask workers, pytest's workers), each of which would
+# otherwise compile every module it imports again (make check: 117 -> 93 s of CPU)
+unexport PYTHONDONTWRITEBYTECODE
 
 PKG_SOURCES := setup.py setup.cfg package.xml resource/scalf_energy_ros \
                $(shell find scalf_energy_ros config launch -type f \( -name '*.py' -o -name '*.yaml' -o -name '*.xml' -o -name '*.json' -o -name '*.html' -o -name '*.js' -o -name '*.css' \) 2>/dev/null) \

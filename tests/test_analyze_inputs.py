@@ -191,6 +191,7 @@ def test_joint_state_bag_is_analysed_as_the_live_path(tmp_path, robot, gait):
     assert report["summary"]["energy_j"] == pytest.approx(core.snapshot()["energy"], rel=1e-12)
 
 
+@pytest.mark.slow    # a twin walk or a long stream: over the fast lane's 2 s
 def test_cylinders_silent_for_a_while_are_a_note_never_zero(tmp_path, robot, gait):
     """The rolling hips' cylinders drop out of 100 messages (a sensor board rebooting): those
     samples are rejected whole, the report names the cylinders, and the energy is that of the

@@ -366,6 +366,7 @@ def test_twin_options_need_measure_physics():
 
 
 # -- the free base ------------------------------------------------------------------------------
+@pytest.mark.slow    # a twin walk or a long stream: over the fast lane's 2 s
 def test_the_free_base_walks_straight_at_the_velocity_law_and_takes_a_push(robot, gait, physics):
     """Under its balance controller the free trunk walks the default trot for 12 s, holds its
     roll, keeps its heading, walks at S/(beta T) within 10 %; a 30 N s sideways push at mid-run
