@@ -235,3 +235,32 @@ def test_a_bag_converted_by_rosbags_calibrates_the_same(bags, tmp_path, capsys):
         fits.append(json.loads(stdout)["parameters"]["robot.body_mass"])
     assert fits[0]["fitted"] == pytest.approx(fits[1]["fitted"], rel=1e-12)
     assert fits[0]["cycles"] == fits[1]["cycles"] > 0
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_a_node_takes_the_calibrated_config(bags, tmp_path, capsys, domain, probe, gait):
+    """`--params-file calibrated.yaml`: the energy monitor predicts with the fitted trunk (the
+    payload's), not the installed config's."""
+    pytest.importorskip("rclpy")
+    from ros_harness import NodeProcess
+    from scalf_energy_msgs.msg import EnergyEstimate, GaitParameters
+    from scalf_energy_ros.model.prediction.energy import predict_energy
+    from scalf_energy_ros.monitor.schedule import GaitSegment
+    from scalf_energy_ros.nodes.gait_msgs import segment_to_msg
+    from scalf_energy_ros.nodes.qos import qos_for
+    out = tmp_path / "cal"
+    assert _calibrate(capsys, bags["payload"], "--out", out)[0] == 0
+    calibrated = robot_from_params(load_params(out / "calibrated.yaml"))
+    expected = float(predict_energy(calibrated, gait, "physical").energy_cost)
+    start = float(predict_energy(robot_from_params(load_params()), gait, "physical").energy_cost)
+    assert expected > 1.05 * start                       # the payload shows in the model
+    energy = probe.collect(EnergyEstimate, "scalf/energy")
+    pub = probe.node.create_publisher(GaitParameters, "scalf/gait_parameters",
+                                      qos_for("scalf/gait_parameters"))
+    with NodeProcess("energy_monitor", domain, params_file=out / "calibrated.yaml") as mon:
+        pub.publish(segment_to_msg(GaitSegment(gait, "physical", 0.0, 0.0), 0.0))
+        probe.wait_for(lambda: any(m.predicted_energy_cost > 0 for _, m in energy), 60,
+                       "an estimate with the gait's prediction", [mon])
+    last = [m for _, m in energy if m.predicted_energy_cost > 0][-1]
+    assert last.predicted_energy_cost == pytest.approx(expected, rel=1e-9)
