@@ -13,6 +13,48 @@ CLI = [sys.executable, "-m", "scalf_energy_ros.cli"]
 
 
 # -- Ctrl-C ------------------------------------------------------------------------------------
+def test_ctrl_c_inside_an_extensions_import_is_the_interrupt(monkeypatch, capsys):
+    """A Ctrl-C while an extension module imports (numpy's C core, importing ``datetime``)
+    comes out of the import as an ImportError ("PyCapsule_Import could not import module"): the
+    console script takes it for the interrupt it was, one line and 130, no traceback. Here a
+    finder stands in for the C code: it takes the signal and raises what the C code raises."""
+    import os
+    from scalf_energy_ros.cli import entry
+
+    class InterruptedImport:
+        def find_spec(self, name, path=None, target=None):
+            if name != "scalf_energy_ros.cli.main":
+                return None
+            try:
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(5)                   # the handler raises during the sleep
+            except KeyboardInterrupt:
+                raise ImportError('PyCapsule_Import could not import module "datetime"')
+            raise AssertionError("no SIGINT came")
+
+    monkeypatch.delitem(sys.modules, "scalf_energy_ros.cli.main", raising=False)
+    monkeypatch.setattr(sys, "meta_path", [InterruptedImport()] + sys.meta_path)
+    assert entry.main(["predict"]) == 130
+    err = capsys.readouterr().err
+    assert err.strip() == "scalf-energy: interrupted: nothing finished to report"
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler   # given back
+
+
+def test_a_real_import_error_is_not_taken_for_an_interrupt(monkeypatch):
+    from scalf_energy_ros.cli import entry
+
+    class Missing:
+        def find_spec(self, name, path=None, target=None):
+            if name == "scalf_energy_ros.cli.main":
+                raise ImportError("no module")
+            return None
+
+    monkeypatch.delitem(sys.modules, "scalf_energy_ros.cli.main", raising=False)
+    monkeypatch.setattr(sys, "meta_path", [Missing()] + sys.meta_path)
+    with pytest.raises(ImportError):
+        entry.main(["predict"])
+
+
 @pytest.mark.parametrize("delay", [0.0, 0.15, 0.4, 0.8])
 def test_ctrl_c_while_starting_is_never_a_traceback(delay, tmp_path):
     """SIGINT at moments of the start-up (the interpreter, the package's imports, the model):
