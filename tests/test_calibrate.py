@@ -137,6 +137,11 @@ def test_calibrate_on_the_configs_robot_changes_nothing_that_matters(bags, tmp_p
     gaits = {c["gait"]["duty_cycle"] for c in d["cycles"]}
     assert gaits == {0.5, 0.4}                     # each cycle predicted at its own gait
     assert all(math.isfinite(c["predicted_j"]) for c in d["cycles"])
+    # and summed per gait, in the JSON and the report
+    assert [g["duty_cycle"] for g in d["gaits"]] == [0.5, 0.4]
+    assert sum(g["cycles"] for g in d["gaits"]) == len(d["cycles"])
+    report = (tmp_path / "c" / "report.md").read_text()
+    assert "per gait" in report and "| 0.4 | paper |" in report
 
 
 @pytest.mark.slow

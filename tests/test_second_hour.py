@@ -40,6 +40,26 @@ def test_ctrl_c_inside_an_extensions_import_is_the_interrupt(monkeypatch, capsys
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler   # given back
 
 
+def test_ctrl_c_wrapped_by_a_libraries_class_body_is_the_interrupt(monkeypatch, capsys):
+    """Python 3.11 wraps what ``__set_name__`` raises in a RuntimeError: a Ctrl-C while
+    matplotlib builds its Axes class came out as one, with a traceback."""
+    import os
+    from scalf_energy_ros.cli import main as cli_main
+    from scalf_energy_ros.cli import entry
+
+    def interrupted_run(argv):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(5)                       # the handler raises during the sleep
+        except KeyboardInterrupt as exc:
+            raise RuntimeError("Error calling __set_name__ on '_axis_method_wrapper'") from exc
+        raise AssertionError("no SIGINT came")
+
+    monkeypatch.setattr(cli_main, "main", interrupted_run)
+    assert entry.main(["reproduce"]) == 130
+    assert capsys.readouterr().err.strip() == "scalf-energy: interrupted: nothing finished to report"
+
+
 def test_a_real_import_error_is_not_taken_for_an_interrupt(monkeypatch):
     from scalf_energy_ros.cli import entry
 

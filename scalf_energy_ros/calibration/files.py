@@ -74,7 +74,7 @@ def calibrated_yaml(cal: Calibration, start_config: str) -> str:
                      sort_keys=False, default_flow_style=False, width=100)
     comments = {}
     if cal.converged:
-        comments[FITTED] = (f"fitted: {cal.value:.2f} +- {_se(cal):.2f} kg (the trunk and its "
+        comments[FITTED] = (f"fitted: {cal.value:.2f} +- {_kg(_se(cal))} (the trunk and its "
                             f"payload; start {cal.start_value:g}), from the foot forces of "
                             f"{len(cal.rows)} whole cycles of {len(bags)} bag(s)")
     return "\n".join(head) + "\n" + annotate(body, comments)
@@ -82,6 +82,11 @@ def calibrated_yaml(cal: Calibration, start_config: str) -> str:
 
 def _se(cal: Calibration) -> float:
     return cal.standard_error if math.isfinite(cal.standard_error) else 0.0
+
+
+def _kg(value: float) -> str:
+    """A standard error in kg with two significant digits (0.0042 kg, 0.31 kg, 1.6 kg)."""
+    return f"{value:.2g} kg" if 0 < value < 1 else f"{value:.2f} kg"
 
 
 def _pct(v) -> str:
@@ -98,7 +103,7 @@ def report_md(cal: Calibration, start_config: str, figures: Dict[str, pathlib.Pa
     if cal.converged:
         lines += ["| parameter | start | fitted | standard error | from |", "|---|---|---|---|---|",
                   f"| `{FITTED}` | {p['start']:.2f} kg | **{p['fitted']:.2f} kg** "
-                  f"({p['payload_kg']:+.2f}) | {_se(cal):.2f} kg | {p['from']} |", ""]
+                  f"({p['payload_kg']:+.2f}) | {_kg(_se(cal))} | {p['from']} |", ""]
     else:
         lines += [f"**The fit did not converge**: {cal.reason}. `calibrated.yaml` keeps the "
                   "starting config.", ""]
@@ -116,6 +121,14 @@ def report_md(cal: Calibration, start_config: str, figures: Dict[str, pathlib.Pa
                      f" | {_pct(b['measured_over_predicted_start'])} | "
                      f"{_pct(b['measured_over_predicted'])} | "
                      f"{'-' if rms is None else f'{100 * rms:.1f} %'} |")
+    lines += ["", "## The model against the bags, per gait", "",
+              "| S (m) | T (s) | H (m) | H0 (m) | beta | support | cycles | measured / starting "
+              "model | measured / calibrated |", "|---|---|---|---|---|---|---|---|---|"]
+    for g in d["gaits"]:
+        lines.append(f"| {g['step_length']:g} | {g['gait_cycle']:g} | {g['step_height']:g} | "
+                     f"{g['standing_height']:g} | {g['duty_cycle']:g} | {g['support_model']} | "
+                     f"{g['cycles']} | {_pct(g['measured_over_predicted_start'])} | "
+                     f"{_pct(g['measured_over_predicted'])} |")
     lines += ["", "A residual the calibration leaves is the model's: the support models' foot "
               "forces, flights, overlaps and touchdowns (docs/physics.md), not a parameter these "
               "bags identify.", ""]

@@ -132,8 +132,9 @@ class Calibration:
             "bags": [{"path": b.path, "robot": b.robot, "whole_cycles": b.whole_cycles,
                       "cycles_used": len(b.rows), "mass_kg": b.mass_kg,
                       "mass_standard_error_kg": b.mass_standard_error_kg,
-                      **_energy_summary(b.rows)} for b in self.bags],
-            "energy": _energy_summary(rows),
+                      **energy_summary(b.rows)} for b in self.bags],
+            "energy": energy_summary(rows),
+            "gaits": by_gait(rows),
             "cycles": [r.as_dict() for r in rows],
         }
 
@@ -151,7 +152,7 @@ def _weighted_mean(rows: Sequence[CycleRow]):
     return mean, spread / math.sqrt(m.size)
 
 
-def _energy_summary(rows: Sequence[CycleRow]) -> dict:
+def energy_summary(rows: Sequence[CycleRow]) -> dict:
     """Measured against predicted over the rows: sums, and the per-cycle residuals' spread."""
     def ratio(pred):
         got = [(r.energy_j, getattr(r, pred)) for r in rows if math.isfinite(getattr(r, pred))]
@@ -165,6 +166,21 @@ def _energy_summary(rows: Sequence[CycleRow]) -> dict:
     res = [r.energy_j / r.predicted_j - 1 for r in rows
            if math.isfinite(r.predicted_j) and r.predicted_j]
     out["cycle_residual_rms"] = float(np.sqrt(np.mean(np.square(res)))) if res else None
+    return out
+
+
+def by_gait(rows) -> List[dict]:
+    """The rows grouped by gait and support model, in order of first appearance: how many
+    cycles, and measured over predicted (sums) before and after."""
+    groups: Dict[tuple, list] = {}
+    for r in rows:
+        groups.setdefault((tuple(r.gait.items()), r.support_model), []).append(r)
+    out = []
+    for (gait, support), members in groups.items():
+        summary = energy_summary(members)
+        out.append({**dict(gait), "support_model": support, "cycles": len(members),
+                    "measured_over_predicted_start": summary["measured_over_predicted_start"],
+                    "measured_over_predicted": summary["measured_over_predicted"]})
     return out
 
 

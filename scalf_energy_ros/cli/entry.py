@@ -5,41 +5,47 @@ import sys
 INTERRUPTED = 130
 
 
-def _import_run():
-    """``cli.main.main``, imported with Ctrl-C noted: a KeyboardInterrupt raised inside an
-    extension module's own import comes out as an ImportError (numpy's C core, interrupted while
-    it imports ``datetime``: "PyCapsule_Import could not import module", seen in a suite run
-    beside two busy loops), which is then the interrupt it was."""
-    import signal
-    import threading
-    noted = []
+class _NotedInterrupts:
+    """SIGINT raises KeyboardInterrupt as Python's own handler does, and is noted: code that
+    turns the KeyboardInterrupt into another exception still reads as interrupted. Two such
+    were seen in suite runs beside two busy loops: numpy's C core, interrupted while it
+    imported ``datetime``, raised ImportError ("PyCapsule_Import could not import module"), and
+    matplotlib, interrupted in a class body's ``__set_name__``, a RuntimeError (Python 3.11
+    wraps what ``__set_name__`` raises)."""
 
-    def note(signum, frame):
-        noted.append(signum)
+    def __init__(self) -> None:
+        self.count = 0
+        self._previous = None
+
+    def _note(self, signum, frame):
+        self.count += 1
         raise KeyboardInterrupt
 
-    main_thread = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGINT, note) if main_thread else None
-    try:
-        from .main import main as run
-    except ImportError:
-        if noted:
-            raise KeyboardInterrupt from None
-        raise
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGINT, previous)
-    return run
+    def __enter__(self) -> "_NotedInterrupts":
+        import signal
+        import threading
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._note)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        import signal
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
 
 
 def main(argv=None) -> int:
     """Import the command line, then run it (cli/main.py); both under one Ctrl-C rule."""
-    try:
-        run = _import_run()
-        status = run(argv)
-    except KeyboardInterrupt:          # before main() could take it: nothing started yet
-        print("scalf-energy: interrupted: nothing finished to report", file=sys.stderr)
-        status = INTERRUPTED
+    with _NotedInterrupts() as noted:
+        try:
+            from .main import main as run
+            status = run(argv)
+        except KeyboardInterrupt:      # before main() could take it: nothing started yet
+            status = _interrupted()
+        except Exception:              # noqa: BLE001 - only when a Ctrl-C became it
+            if not noted.count:
+                raise
+            status = _interrupted()
     if status == INTERRUPTED and argv is None:
         # the process' own command line, interrupted and said so: its way out takes no second
         # KeyboardInterrupt (a fresh clone's suite saw one exit die of SIGINT, status -2, after
@@ -47,6 +53,11 @@ def main(argv=None) -> int:
         import signal
         signal.signal(signal.SIGINT, signal.SIG_IGN)
     return status
+
+
+def _interrupted() -> int:
+    print("scalf-energy: interrupted: nothing finished to report", file=sys.stderr)
+    return INTERRUPTED
 
 
 if __name__ == "__main__":
