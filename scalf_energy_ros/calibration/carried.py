@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections import OrderedDict
 from dataclasses import dataclass
-from typing import Dict, Optional
+from typing import Optional
 
 import numpy as np
 
@@ -100,6 +100,3 @@ class CarriedLoad:
     def of_cycle(self, start: float) -> Optional[CycleLoad]:
         """The sums of the cycle that starts at ``start`` (a whole cycle's ``start``)."""
         return self.cycles.get(float(start))
-
-    def as_dict(self) -> Dict[str, int]:
-        return {"samples_used": self.samples_used, "samples_skipped": self.samples_skipped}

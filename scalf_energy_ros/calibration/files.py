@@ -74,7 +74,7 @@ def calibrated_yaml(cal: Calibration, start_config: str) -> str:
                      sort_keys=False, default_flow_style=False, width=100)
     comments = {}
     if cal.converged:
-        comments[FITTED] = (f"fitted: {cal.value:.2f} +- {_kg(_se(cal))} (the trunk and its "
+        comments[FITTED] = (f"fitted: {cal.value:.2f} +- {format_kg(_se(cal))} (the trunk and its "
                             f"payload; start {cal.start_value:g}), from the foot forces of "
                             f"{len(cal.rows)} whole cycles of {len(bags)} bag(s)")
     return "\n".join(head) + "\n" + annotate(body, comments)
@@ -84,7 +84,7 @@ def _se(cal: Calibration) -> float:
     return cal.standard_error if math.isfinite(cal.standard_error) else 0.0
 
 
-def _kg(value: float) -> str:
+def format_kg(value: float) -> str:
     """A standard error in kg with two significant digits (0.0042 kg, 0.31 kg, 1.6 kg)."""
     return f"{value:.2g} kg" if 0 < value < 1 else f"{value:.2f} kg"
 
@@ -103,7 +103,7 @@ def report_md(cal: Calibration, start_config: str, figures: Dict[str, pathlib.Pa
     if cal.converged:
         lines += ["| parameter | start | fitted | standard error | from |", "|---|---|---|---|---|",
                   f"| `{FITTED}` | {p['start']:.2f} kg | **{p['fitted']:.2f} kg** "
-                  f"({p['payload_kg']:+.2f}) | {_kg(_se(cal))} | {p['from']} |", ""]
+                  f"({p['payload_kg']:+.2f}) | {format_kg(_se(cal))} | {p['from']} |", ""]
     else:
         lines += [f"**The fit did not converge**: {cal.reason}. `calibrated.yaml` keeps the "
                   "starting config.", ""]

@@ -21,7 +21,7 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 
 from ..errors import ScalfError
-from ..model.description.params import GAIT_PARAMETER_NAMES, RobotParameters
+from ..model.description.params import GAIT_PARAMETER_NAMES, Gait, RobotParameters
 from ..model.errors import ModelError
 from ..model.identification.ground_forces import trunk_mass_from_load
 from ..model.prediction.energy import predict_energy
@@ -266,14 +266,16 @@ def _predict(start: RobotParameters, calibrated: RobotParameters, rows: List[Cyc
     for r in rows:
         key = (tuple(r.gait.values()), r.support_model)
         if key not in cache:
-            cache[key] = tuple(_per_cycle(robot, r) for robot in (start, calibrated))
+            cache[key] = (_per_cycle(start, r, supply=False), _per_cycle(calibrated, r))
         (r.predicted_start_j, _), (r.predicted_j, r.predicted_supply_j) = cache[key]
 
 
-def _per_cycle(robot: RobotParameters, row: CycleRow):
-    from ..model.description.params import Gait
+def _per_cycle(robot: RobotParameters, row: CycleRow, supply: bool = True):
+    """(joint energy, supply energy) of the row's gait per cycle, J (NaN: infeasible or not
+    asked for)."""
     try:
-        pred = predict_energy(robot, Gait(**row.gait), row.support_model, supply=True)
+        pred = predict_energy(robot, Gait(**row.gait), row.support_model, supply=supply)
     except ModelError:              # an infeasible gait has no prediction
         return math.nan, math.nan
-    return float(pred.leg_energy.sum(-1)), float(pred.supply.supply_energy)
+    return (float(pred.leg_energy.sum(-1)),
+            float(pred.supply.supply_energy) if supply else math.nan)

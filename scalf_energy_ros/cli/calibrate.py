@@ -35,7 +35,7 @@ def run(args) -> int:
     """Fit and write. Exit 0 when the fit converged; 2 on bad input, and when the fit did not
     converge (said in one line; the files are written with the starting config kept)."""
     from ..calibration.carried import CarriedLoad
-    from ..calibration.files import OWN, write_all
+    from ..calibration.files import OWN, format_kg, write_all
     from ..calibration.fit import CalibrationError, bag_rows, fit
     from ..fleet.inputs import InputError, expand
     from ..fleet.task import Window, analyze_one
@@ -94,7 +94,7 @@ def run(args) -> int:
                     "starting config")
     d = cal.as_dict()["energy"]
     print(f"robot.body_mass: {cal.start_value:g} -> {cal.value:.2f} +- "
-          f"{cal.standard_error:.2f} kg from {len(cal.rows)} whole cycles; measured/model "
+          f"{format_kg(cal.standard_error)} from {len(cal.rows)} whole cycles; measured/model "
           f"{d['measured_over_predicted_start']:.3f} -> {d['measured_over_predicted']:.3f}; "
           f"wrote {out}/calibrated.yaml", file=sys.stderr if args.json else sys.stdout)
     return 0
