@@ -469,6 +469,38 @@ def test_the_twin_s_contacts_are_its_feet_on_the_ground(robot, physics, gait):
     assert not free.contacts().any()
 
 
+@pytest.mark.slow    # a twin walk: over the fast lane's 2 s
+def test_the_free_base_stands_until_the_bus_commands_then_walks(robot, gait, physics):
+    """As scalf_physics_sim runs it: standing on the gait's first pose until the first setpoint
+    (2 s here; the demo's twin waits as long for its publisher), then the bus's trot. It stands
+    on its joints' position loops, four feet down (under the balance controller's free stance
+    hips the legs splayed and the trunk fell sideways at 0.9 s, in every demo --free-base run),
+    and the balance controller takes over with the walk."""
+    from scalf_energy_ros.monitor.schedule import GaitSchedule
+    free = Twin(robot, physics.replace(base="free"), standing=gait.standing_height)
+    schedule = GaitSchedule(robot, gait, "paper", 0.0)
+    first = schedule.state_at(np.array([0.0]))
+    free.reset(first.theta[0])
+    free.command = JointCommand(-math.inf, first.theta[0], np.zeros_like(first.theta[0]),
+                                first.torque[0])
+    rate, wait = physics.control_rate, 2.0
+    for k in range(int(wait * rate)):
+        free.tick(k / rate)
+        assert free.contacts().all() and free.fallen() is None, k
+    assert abs(free.trunk_state().roll) < 0.1
+    x0 = free.body().position[0]
+    n = int(3.0 * rate)
+    t = wait + np.arange(n) / rate
+    walk = schedule.state_at(t - wait)
+    for k in range(n):
+        if k % 2 == 0:                                   # the publisher's 500 Hz
+            free.setpoints.add(JointCommand(float(t[k]), walk.theta[k], walk.theta_dot[k],
+                                            walk.torque[k]))
+        free.tick(float(t[k]))
+        assert free.fallen() is None, t[k]
+    assert (free.body().position[0] - x0) / 3.0 > 0.5 * float(gait.stance_velocity())
+
+
 def test_a_fallen_twin_is_set_on_its_feet_where_it_lies(robot, gait, physics):
     """stand_up: upright on its heading, at rest, its position over the ground kept (the
     odometry does not jump), its joints at the setpoint; it then stands."""

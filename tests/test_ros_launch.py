@@ -221,3 +221,5 @@ def test_twin_launch_walks_free_under_the_trajectory(tmp_path):
         probe.close()
         stop_all([proc])
         log.close()
+    # it stood on its feet while the publisher started, and walked without a fall
+    assert "the twin fell" not in (tmp_path / "launch.log").read_text()

@@ -196,6 +196,9 @@ def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain
         returncode, stdout = r.returncode, r.stdout + r.stderr
     assert returncode == 0, stdout
     assert "offline analysis of the recorded bag" in stdout
+    if kind != "kinematic":          # standing for its first setpoint included (--free-base)
+        log = (tmp_path / "scalf_physics_sim.log").read_text()
+        assert "the twin fell" not in log, log
     bag = next(tmp_path.glob("bag_*"))
     res = analyze_bag(bag, robot)
     assert res.ok, res.problems

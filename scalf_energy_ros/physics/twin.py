@@ -217,13 +217,16 @@ class Twin:
         t - setpoint_delay (else the standing command), PD + feed-forward to forces."""
         cmd = self.setpoints.at(t)
         when = t - self.setpoints.delay
+        # the balance controller is the walking layer: before the bus's first setpoint the
+        # twin stands on its joints' position loops (free of them, the stance legs' rolling
+        # hips let the legs splay, and the trunk fell sideways in 0.9 s of standing)
+        balance = self.balance if cmd is not None else None
         if cmd is None:
             cmd, when = self.command, t
         if cmd is None:
             return
         reading_theta = np.asarray(self.data.qpos)[self.qpos_index]
         reading_rate = np.asarray(self.data.qvel)[self.dof_index]
-        balance = self.balance
         if balance is not None:
             trunk, contact = self.trunk_state(), self.contacts()
             cmd = balance.command(t, trunk, contact, reading_theta, cmd)
