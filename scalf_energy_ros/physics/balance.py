@@ -35,9 +35,10 @@ class TrunkState:
     __slots__ = ("roll", "yaw", "roll_rate", "yaw_rate", "lateral_velocity")
 
     def __init__(self, rotation, linear_velocity, angular_velocity) -> None:
-        r = np.asarray(rotation, dtype=float).reshape(3, 3)
-        self.yaw = math.atan2(r[1, 0], r[0, 0])
-        self.roll = math.atan2(r[2, 1], r[2, 2])
+        # plain floats: the twin makes one of these every control tick
+        r = np.asarray(rotation, dtype=float).ravel().tolist()      # row-major 3 x 3
+        self.yaw = math.atan2(r[3], r[0])
+        self.roll = math.atan2(r[7], r[8])
         c, s = math.cos(self.yaw), math.sin(self.yaw)
         w, v = angular_velocity, linear_velocity
         self.roll_rate = c * float(w[0]) + s * float(w[1])
@@ -58,6 +59,9 @@ class BalanceController:
         self.gains = gains
         self.side = np.asarray(side, dtype=float)
         self.front = np.asarray(front, dtype=float)
+        # the per-tick work runs on plain Python floats and bools: four legs' worth of numpy
+        # calls cost more than MuJoCo's step (the free twin ran at 0.3 of the rig's speed)
+        self._side, self._front = self.side.tolist(), self.front.tolist()
         self.legs = list(legs)
         # the legs of each kind of link (one kind on SCalf): Eq. 1 once per kind, on arrays
         groups: dict = {}
@@ -65,20 +69,23 @@ class BalanceController:
             groups.setdefault(id(leg), (leg, []))[1].append(i)
         self._kinds = [(leg, np.array(idx)) for leg, idx in groups.values()]
         self.stance_time = float(stance_time)     # the last stance's duration, s
-        self._touchdown = np.full(len(self.legs), np.nan)
-        self._was = np.zeros(len(self.legs), dtype=bool)
+        self._touchdown = [math.nan] * len(self.legs)
+        self._was = [False] * len(self.legs)
         self.heading = None                       # the yaw held, rad (the first one seen)
 
     def _track_stance(self, t: float, contact) -> None:
-        """The stance duration: touchdown to lift-off, the last one seen."""
-        down = contact & ~self._was
-        up = ~contact & self._was
-        self._touchdown[down] = t
-        ended = up & np.isfinite(self._touchdown)
-        if ended.any():
-            lasted = t - self._touchdown[ended]
-            self.stance_time = float(np.clip(lasted.max(), 0.05, 2.0))
-        self._was = contact.copy()
+        """The stance duration: touchdown to lift-off, the last one seen (``contact``: a list
+        of bools, one a leg)."""
+        touchdown, lasted = self._touchdown, None
+        for i, (now, was) in enumerate(zip(contact, self._was)):
+            if now and not was:
+                touchdown[i] = t
+            elif was and not now and math.isfinite(touchdown[i]):
+                took = t - touchdown[i]
+                lasted = took if lasted is None else max(lasted, took)
+        if lasted is not None:
+            self.stance_time = min(max(lasted, 0.05), 2.0)
+        self._was = list(contact)
 
     def leg_heights(self, theta) -> np.ndarray:
         """Each leg's hip-to-foot height from its pitch joints (Eq. 1), m (> 0)."""
@@ -92,7 +99,7 @@ class BalanceController:
         """The bus's command with the swing legs' rolling hips placing their feet (a new
         :class:`.JointCommand`; the stance legs' rolling hips are :meth:`stance_torque`'s)."""
         g = self.gains
-        contact = np.asarray(contact, dtype=bool)
+        contact = [bool(c) for c in contact]
         self._track_stance(t, contact)
         if self.heading is None:
             self.heading = trunk.yaw
@@ -100,12 +107,15 @@ class BalanceController:
         v_y = trunk.lateral_velocity
         lateral = v_y * self.stance_time / 2 + g.lateral_velocity_gain * v_y
         turn = g.yaw_gain * yaw_error + g.yaw_rate_gain * trunk.yaw_rate
-        height = self.leg_heights(theta)
+        swing = [i for i, down in enumerate(contact) if not down]
+        if not swing:
+            return cmd
+        height = self.leg_heights(theta).tolist()
         position, velocity = cmd.position.copy(), cmd.velocity.copy()
-        for i in np.flatnonzero(~contact):
+        for i in swing:
             # the leg's angle from the vertical in the world, through the trunk's roll
-            lean = math.asin(max(-0.5, min(0.5, (lateral + self.front[i] * turn) / height[i])))
-            position[i, 0] = self.side[i] * (lean - trunk.roll)
+            lean = math.asin(max(-0.5, min(0.5, (lateral + self._front[i] * turn) / height[i])))
+            position[i, 0] = self._side[i] * (lean - trunk.roll)
             velocity[i, 0] = 0.0
         return type(cmd)(cmd.t, position, velocity, cmd.effort)
 
@@ -113,10 +123,10 @@ class BalanceController:
         """Replace the stance legs' rolling-hip torques (in ``torque``, in place) by their
         share of the trunk's roll moment and their joint damping (no position loop)."""
         g = self.gains
-        contact = np.asarray(contact, dtype=bool)
-        on = int(contact.sum())
+        stance = [i for i, down in enumerate(contact) if down]
+        on = len(stance)
         if not on:
             return
         moment = g.roll_stiffness * trunk.roll + g.roll_damping * trunk.roll_rate
-        for i in np.flatnonzero(contact):
-            torque[i, 0] = self.side[i] * moment / on - g.stance_damping * float(theta_dot[i, 0])
+        for i in stance:
+            torque[i, 0] = self._side[i] * moment / on - g.stance_damping * float(theta_dot[i, 0])

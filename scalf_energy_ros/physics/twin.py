@@ -114,6 +114,11 @@ class Twin:
         self._leg_of_geom = {name(mujoco.mjtObj.mjOBJ_GEOM, f"{leg}_foot"): i
                              for i, leg in enumerate(robot.leg_names)}
         self.trunk = name(mujoco.mjtObj.mjOBJ_BODY, "trunk")
+        # each geom's leg (-1: not a foot), for the contacts read every control tick
+        self._foot_leg = [-1] * self.model.ngeom
+        for geom, leg in self._leg_of_geom.items():
+            self._foot_leg[geom] = leg
+        self._velocity = np.zeros(6)         # mj_objectVelocity's output, reused
         mujoco.mj_forward(self.model, self.data)
         self._moment_index = self._moment_positions()
         self.command: Optional[JointCommand] = None     # used until a setpoint is buffered
@@ -228,7 +233,7 @@ class Twin:
         reading_theta = np.asarray(self.data.qpos)[self.qpos_index]
         reading_rate = np.asarray(self.data.qvel)[self.dof_index]
         if balance is not None:
-            trunk, contact = self.trunk_state(), self.contacts()
+            trunk, contact = self.trunk_state(), self._touching()
             cmd = balance.command(t, trunk, contact, reading_theta, cmd)
         tau = self.controller.torque(cmd, when, reading_theta, reading_rate)
         if balance is not None:
@@ -243,21 +248,25 @@ class Twin:
         self.push_until = t + duration
 
     def trunk_state(self) -> TrunkState:
-        """The trunk's roll, heading and velocities for the balance controller."""
-        body = self.body()
-        return TrunkState(self.data.xmat[self.trunk], body.linear_velocity,
-                          body.angular_velocity)
+        """The trunk's roll, heading and velocities for the balance controller (the values
+        :meth:`body` gives, without its copies: this runs every control tick)."""
+        d, vel = self.data, self._velocity
+        self._mj.mj_objectVelocity(self.model, d, self._mj.mjtObj.mjOBJ_BODY, self.trunk, vel, 0)
+        return TrunkState(d.xmat[self.trunk], vel[3:], vel[:3])
 
     def contacts(self) -> np.ndarray:
         """Which feet touch the ground (a contact of the foot's geom), (n_legs,) bool."""
-        out = np.zeros(len(self._leg_of_geom), dtype=bool)
-        d = self.data
-        for k in range(d.ncon):
-            c = d.contact[k]
-            for geom in (c.geom1, c.geom2):
-                leg = self._leg_of_geom.get(int(geom))
-                if leg is not None:
-                    out[leg] = True
+        return np.array(self._touching())
+
+    def _touching(self) -> list:
+        """:meth:`contacts` as a list of bools (every control tick on the free base: MuJoCo's
+        contact pairs read as one array, not contact by contact)."""
+        out = [False] * len(self._leg_of_geom)
+        foot_leg = self._foot_leg
+        for geom in self.data.contact.geom.ravel().tolist():
+            leg = foot_leg[geom]
+            if leg >= 0:
+                out[leg] = True
         return out
 
     def step(self) -> None:
