@@ -142,8 +142,9 @@ def test_demo_launch_in_a_namespace_on_simulation_time(tmp_path):
 
 def test_monitor_launch_remaps_onto_the_robots_own_topics(tmp_path):
     """A robot whose cylinders publish on hydraulics/cylinders (the twin, remapped), watched by
-    monitor.launch.py with one remapping: the monitor counts its samples; every process this
-    test started is gone afterwards."""
+    monitor.launch.py with one remapping and the monitor under ``nice -n 5`` (monitor_prefix;
+    a raised priority needs privileges a test should not take): the monitor counts its samples
+    at that niceness; every process this test started is gone afterwards."""
     exe = _ros2()
     domain = next_domain()
     env = _env(domain, tmp_path)
@@ -162,7 +163,8 @@ def test_monitor_launch_remaps_onto_the_robots_own_topics(tmp_path):
     start(*executable("trajectory_publisher"), "--ros-args", "-r", "__ns:=/r2",
           "-p", "use_sim_time:=true")
     start(exe, "launch", "scalf_energy_ros", "monitor.launch.py", "namespace:=r2",
-          "record:=false", "use_sim_time:=true", "cylinder_states:=/r2/hydraulics/cylinders")
+          "record:=false", "use_sim_time:=true", "cylinder_states:=/r2/hydraulics/cylinders",
+          "monitor_prefix:=nice -n 5")
     probe = ProbeNode(domain)
     try:
         from scalf_energy_msgs.msg import EnergyEstimate
@@ -175,6 +177,11 @@ def test_monitor_launch_remaps_onto_the_robots_own_topics(tmp_path):
         text = "\n".join((tmp_path / f"{i}.log").read_text()[-1500:] for i in range(3))
         assert energy and energy[-1][1].cycles_completed >= 2, text
         assert energy[-1][1].samples_used > 500 and energy[-1][1].samples_rejected == 0
+        import psutil
+        monitors = [c for c in psutil.Process(procs[2].pid).children(recursive=True)
+                    if "energy_monitor" in " ".join(c.cmdline())]
+        assert monitors and all(c.nice() == os.nice(0) + 5 for c in monitors), \
+            [(c.cmdline(), c.nice()) for c in monitors]
     finally:
         probe.close()
         import psutil
