@@ -541,3 +541,28 @@ def test_physics_sweep_on_the_free_base_measures_the_free_twin(tmp_path):
     assert one["twin"]["base"] == "free" and one["rolling_hip_share"] > 0.05
     assert row["measured_energy_cost_j_per_m"] == pytest.approx(
         one["measured_energy_cost_j_per_m"], rel=1e-9)
+
+
+@pytest.mark.slow    # a twin walk
+def test_the_twin_energy_tool_splits_the_reference_leg_as_the_model_does():
+    """tools/twin_energy.py (docs/physics.md): the split by phase and by tenth adds up to the
+    total, on both sides, and the trunk's mass reaches the model."""
+    import re
+    out = {}
+    for mass in ("200", "174.64"):
+        r = subprocess.run([sys.executable, str(REPO / "tools" / "twin_energy.py"), "--seconds",
+                            "2.5", "--cycles", "2", "--trunk-mass", mass],
+                           capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        total = re.search(r"twin ([\d.]+) J .* model ([\d.]+) J", r.stdout)
+        parts = [tuple(map(float, m)) for m in re.findall(r"per cycle, twin/model J: ([\d.]+)/([\d.]+)",
+                                                          r.stdout)]
+        tenths = [tuple(map(float, m)) for m in re.findall(r"\d\.\d-\d\.\d:\s+([\d.]+) /\s+([\d.]+)",
+                                                           r.stdout)]
+        twin, model = float(total[1]), float(total[2])
+        assert len(parts) == 2 and len(tenths) == 10, r.stdout
+        for side, value in ((0, twin), (1, model)):      # each part printed to 0.1 J a cycle
+            assert sum(p[side] for p in parts) * 2 == pytest.approx(value, abs=2 * 2 * 0.05 + 0.05)
+            assert sum(p[side] for p in tenths) * 2 == pytest.approx(value, abs=10 * 2 * 0.05 + 0.05)
+        out[mass] = model
+    assert out["174.64"] < out["200"]

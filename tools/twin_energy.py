@@ -1,0 +1,112 @@
+"""Where the twin's reference-leg energy goes, against the model, at one gait (issue: a twin true
+to the real robot's one measurement, Sec. 5.1: the RF leg's 393.69 J in 5 cycles).
+
+    python tools/twin_energy.py [--config C] [--seconds 8] [--cycles 5] [--support paper]
+                                [--trunk-mass KG] [--kp NM_PER_RAD] [--kd NMS_PER_RAD]
+                                [--contact-time-constant S]
+
+Walks the config's gait on the twin (rig, the default sensor noise), reads the last ``--cycles``
+whole cycles through the package's sensor path (what ``analyze`` measures), and prints for the
+reference leg: its energy against the model's (the same gait, the schedule's torques and
+velocities through Eq. 34-35), split by stance and swing and by joint, then by tenths of the
+leg's cycle; and the feet's ground forces (mean x and z) by tenths. The options change the twin
+(and, for the trunk's mass, the model with it): a sensitivity study, nothing is written.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import pathlib
+import sys
+
+import numpy as np
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+
+from scalf_energy_ros.model.description.config import (gait_from_params, load_params,  # noqa: E402
+                                                       robot_from_params)
+from scalf_energy_ros.model.prediction.energy import joint_power  # noqa: E402
+from scalf_energy_ros.model.sensing.sensors import process_batch  # noqa: E402
+from scalf_energy_ros.monitor.schedule import GaitSchedule  # noqa: E402
+from scalf_energy_ros.physics.offline import run_twin  # noqa: E402
+from scalf_energy_ros.physics.params import physics_from_params  # noqa: E402
+
+LENGTH_NOISE, FORCE_NOISE = 1e-5, 20.0     # the twin's default sensor noise (simulate's)
+
+
+def _energy(power, dt, mask):
+    """Energy per cycle of each joint over the samples in ``mask``."""
+    return (power[mask] * dt[mask, None]).sum(0)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--config", type=pathlib.Path)
+    ap.add_argument("--seconds", type=float, default=8.0)
+    ap.add_argument("--cycles", type=int, default=5)
+    ap.add_argument("--support", default="paper")
+    ap.add_argument("--trunk-mass", type=float, help="kg (the twin's and the model's)")
+    ap.add_argument("--kp", type=float, help="N m/rad, every joint")
+    ap.add_argument("--kd", type=float, help="N m s/rad, every joint")
+    ap.add_argument("--contact-time-constant", type=float, help="s")
+    args = ap.parse_args(argv)
+    params = load_params(args.config)
+    robot, gait = robot_from_params(params), gait_from_params(params)
+    physics = physics_from_params(params)
+    if args.trunk_mass is not None:
+        robot = dataclasses.replace(robot, body_mass=args.trunk_mass)
+    changes = {k: v for k, v in (("kp", args.kp), ("kd", args.kd)) if v is not None}
+    changes = {k: (v,) * len(physics.kp) for k, v in changes.items()}
+    if args.contact_time_constant is not None:
+        changes["contact_time_constant"] = args.contact_time_constant
+    physics = physics.replace(**changes)
+    run = run_twin(robot, physics, gait, args.support, args.seconds,
+                   length_noise=LENGTH_NOISE, force_noise=FORCE_NOISE)
+    if run.fell:
+        print(f"the twin fell at {run.fall_time:.2f} s: {run.fell}")
+        return 1
+    period, n = gait.gait_cycle, args.cycles
+    end = np.floor((run.duration + 1e-9) / period) * period      # whole cycles of the RF leg
+    start = end - n * period
+    keep = (run.t >= start - 1e-9) & (run.t <= end + 1e-9)
+    est = process_batch(robot, run.t[keep], run.length[keep], run.force[keep]).estimate
+    t, dt = est.t, np.gradient(est.t)
+    leg = robot.reference_index
+    twin = est.power[:, leg, :]
+    mech, fric = joint_power(robot, GaitSchedule(robot, gait, args.support, 0.0).state_at(t))
+    model = (mech + fric)[:, leg, :]
+    phase = np.mod(t / period, 1.0)            # the reference leg's phase (offset 0)
+    stance = phase <= gait.duty_cycle
+    names = robot.joint_names
+    x = run.body_position[:, 0]
+    print(f"{robot.reference_leg.upper()} leg, {n} cycles of {gait} on the twin "
+          f"(trunk {robot.body_mass:g} kg, kp {physics.kp}, kd {physics.kd}, contact "
+          f"{physics.contact_time_constant:g} s; {(x[-1] - x[0]) / run.duration:.3f} m/s)")
+    total_twin = float(_energy(twin, dt, np.ones_like(stance)).sum())
+    total_model = float(_energy(model, dt, np.ones_like(stance)).sum())
+    print(f"  energy: twin {total_twin:.1f} J ({total_twin / (n * period):.1f} W), model "
+          f"{total_model:.1f} J; the real robot 393.69 J over 5 cycles (Sec. 5.1)")
+    for label, mask in (("stance", stance), ("swing", ~stance)):
+        a, b = _energy(twin, dt, mask) / n, _energy(model, dt, mask) / n
+        joints = ", ".join(f"{j} {u:.1f}/{v:.1f}" for j, u, v in zip(names, a, b))
+        print(f"  {label} per cycle, twin/model J: {a.sum():.1f}/{b.sum():.1f} ({joints})")
+    print("  by tenth of the cycle, twin/model J per cycle:")
+    tenth = np.minimum((phase * 10).astype(int), 9)
+    for k in range(10):
+        mask = tenth == k
+        a, b = _energy(twin, dt, mask).sum() / n, _energy(model, dt, mask).sum() / n
+        print(f"    {k / 10:.1f}-{(k + 1) / 10:.1f}: {a:6.1f} / {b:6.1f}")
+    body = (run.body_t >= start - 1e-9) & (run.body_t < end - 1e-9)
+    tenth = np.minimum((np.mod(run.body_t[body] / period, 1.0) * 10).astype(int), 9)
+    feet = run.foot_force[body]
+    print("  ground force on each foot by tenth, mean x / z N (" + ", ".join(robot.leg_names)
+          + "):")
+    for k in range(10):
+        f = feet[tenth == k].mean(0)
+        print(f"    {k / 10:.1f}-{(k + 1) / 10:.1f}: "
+              + "  ".join(f"{fx:6.0f}/{fz:5.0f}" for fx, fz in f[:, [0, 2]]))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
