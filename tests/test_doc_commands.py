@@ -66,9 +66,12 @@ NOT_OURS = {"--ros-args": "ros2 run", "--params-file": "ros2 run", "--help": "ar
 
 
 def benchmark_options() -> set:
-    """The options the benchmarks' own --help lists (docs/performance.md names them)."""
+    """The options the benchmarks' and the docs' tools' own --help lists (docs/performance.md
+    and docs/physics.md name them)."""
     found = set()
-    for script in sorted((REPO / "benchmarks").glob("*.py")):
+    scripts = sorted((REPO / "benchmarks").glob("*.py")) + [REPO / "tools" / "twin_energy.py",
+                                                           REPO / "tools" / "make_docs.py"]
+    for script in scripts:
         r = subprocess.run([sys.executable, str(script), "--help"], capture_output=True,
                            text=True, timeout=120, cwd=REPO)
         assert r.returncode == 0, f"{script.name} --help: {r.stderr[-500:]}"
