@@ -96,3 +96,52 @@ def test_each_robot_value_is_written_once_in_the_config():
         del params[name]
         with pytest.raises(ConfigError, match=name.replace(".", r"\.")):
             robot_from_params(params)
+
+
+def _numeric_keys():
+    import numbers
+    out = []
+    for key, value in load_params().items():
+        if not key.startswith(("robot.", "physics.", "optimize.")) or isinstance(value, bool):
+            continue
+        if isinstance(value, numbers.Real) or (
+                isinstance(value, list) and value
+                and all(isinstance(v, numbers.Real) and not isinstance(v, bool) for v in value)):
+            out.append(key)
+    return out
+
+
+NUMERIC_KEYS = _numeric_keys()
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf"), float("-inf")])
+def test_no_number_of_the_description_may_be_nan_or_infinite(bad):
+    """YAML's .nan and .inf are floats, and a range check such as `mass <= 0` lets NaN through:
+    every number under robot., physics. and optimize. is refused unless finite, naming its
+    parameter (51 of them passed before, and an infinite min_swing_setpoints was a traceback)."""
+    from scalf_energy_ros.physics.params import physics_from_params
+    from scalf_energy_ros.studies.optimize import bounds_from_params
+    assert len(NUMERIC_KEYS) > 60
+    loader = {"robot.": robot_from_params, "physics.": physics_from_params,
+              "optimize.": bounds_from_params}
+    for key in NUMERIC_KEYS:
+        params = load_params()
+        value = params[key]
+        params[key] = [bad] + list(value[1:]) if isinstance(value, list) else bad
+        load = next(f for prefix, f in loader.items() if key.startswith(prefix))
+        with pytest.raises(ConfigError, match=f"'{key}' must be finite"):
+            load(params)
+
+
+def test_a_nan_mass_in_a_config_file_is_one_line(tmp_path, config_path):
+    import subprocess
+    import sys
+    text = config_path.read_text()
+    assert "      body_mass: 200.0" in text
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("      body_mass: 200.0", "      body_mass: .nan", 1))
+    r = subprocess.run([sys.executable, "-m", "scalf_energy_ros.cli", "predict", "--config",
+                        str(bad)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.strip().splitlines() == [
+        "scalf-energy: error: parameter 'robot.body_mass' must be finite, not nan"], r.stderr

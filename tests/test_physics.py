@@ -566,3 +566,16 @@ def test_the_twin_energy_tool_splits_the_reference_leg_as_the_model_does():
             assert sum(p[side] for p in tenths) * 2 == pytest.approx(value, abs=10 * 2 * 0.05 + 0.05)
         out[mass] = model
     assert out["174.64"] < out["200"]
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--trunk-mass", "nan"], "'robot.body_mass' must be finite"),
+    (["--kd", "-1"], "physics.kp and physics.kd must be finite and >= 0"),
+    (["--support", "bogus"], "must be one of"),
+    (["--cycles", "40"], "do not fit in --seconds"),
+])
+def test_the_twin_energy_tool_refuses_bad_input(args, words):
+    r = subprocess.run([sys.executable, str(REPO / "tools" / "twin_energy.py"), *args],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and words in r.stderr, r.stderr

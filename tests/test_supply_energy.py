@@ -166,10 +166,11 @@ def _params(**changes):
     ("robot.hydraulics.pump_efficiency", -0.1, "(0, 1]"),
     ("robot.hydraulics.pump_efficiency", 1.2, "(0, 1]"),
     ("robot.hydraulics.supply_mode", "magic", "must be one of"),
-    ("robot.hydraulics.supply_pressure", float("nan"), "pressure > 0"),
+    # NaN is the description's one finiteness rule's (config.check_finite), before any range
+    ("robot.hydraulics.supply_pressure", float("nan"), "must be finite"),
 ])
 def test_bad_hydraulics_are_refused(name, value, words):
-    with pytest.raises(InvalidParameterError, match=None) as info:
+    with pytest.raises((InvalidParameterError, ConfigError), match=None) as info:
         robot_from_params(_params(**{name: value}))
     assert words in str(info.value) and name in str(info.value)
 

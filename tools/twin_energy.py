@@ -15,7 +15,6 @@ leg's cycle; and the feet's ground forces (mean x and z) by tenths. The options 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import pathlib
 import sys
 
@@ -25,6 +24,8 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
 from scalf_energy_ros.model.description.config import (gait_from_params, load_params,  # noqa: E402
                                                        robot_from_params)
+from scalf_energy_ros.model.description.params import validate_support_model  # noqa: E402
+from scalf_energy_ros.model.errors import ScalfError  # noqa: E402
 from scalf_energy_ros.model.prediction.energy import joint_power  # noqa: E402
 from scalf_energy_ros.model.sensing.sensors import process_batch  # noqa: E402
 from scalf_energy_ros.monitor.schedule import GaitSchedule  # noqa: E402
@@ -50,16 +51,25 @@ def main(argv=None) -> int:
     ap.add_argument("--kd", type=float, help="N m s/rad, every joint")
     ap.add_argument("--contact-time-constant", type=float, help="s")
     args = ap.parse_args(argv)
-    params = load_params(args.config)
-    robot, gait = robot_from_params(params), gait_from_params(params)
-    physics = physics_from_params(params)
-    if args.trunk_mass is not None:
-        robot = dataclasses.replace(robot, body_mass=args.trunk_mass)
-    changes = {k: v for k, v in (("kp", args.kp), ("kd", args.kd)) if v is not None}
-    changes = {k: (v,) * len(physics.kp) for k, v in changes.items()}
-    if args.contact_time_constant is not None:
-        changes["contact_time_constant"] = args.contact_time_constant
-    physics = physics.replace(**changes)
+    try:
+        params = dict(load_params(args.config))
+        # the changes go into the config's parameters, so its own rules check them
+        for key, value in (("robot.body_mass", args.trunk_mass),
+                           ("physics.contact_time_constant", args.contact_time_constant)):
+            if value is not None:
+                params[key] = value
+        for key, value in (("physics.kp", args.kp), ("physics.kd", args.kd)):
+            if value is not None:
+                params[key] = [value] * len(params[key])
+        robot, gait = robot_from_params(params), gait_from_params(params)
+        physics = physics_from_params(params)
+        validate_support_model(args.support)
+        if not 0.0 < args.seconds <= 600.0 or not 1 <= args.cycles <= args.seconds / gait.gait_cycle - 1:
+            raise ScalfError(f"--cycles {args.cycles} whole cycles of {gait.gait_cycle:g} s do not "
+                             f"fit in --seconds {args.seconds:g} (at most 600) after the first")
+    except ScalfError as exc:
+        print(f"twin_energy: error: {exc}", file=sys.stderr)
+        return 2
     run = run_twin(robot, physics, gait, args.support, args.seconds,
                    length_noise=LENGTH_NOISE, force_noise=FORCE_NOISE)
     if run.fell:

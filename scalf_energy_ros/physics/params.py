@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from typing import Any, Mapping, Tuple
 
 from ..model.errors import ConfigError, InvalidParameterError
+from ..model.description.config import check_finite
 
 BASES = ("rig", "free")
 
@@ -74,8 +75,10 @@ def physics_from_params(params: Mapping[str, Any]) -> PhysicsParameters:
     """Build the twin's constants from flat ``physics.*`` parameters (every one is needed).
 
     Raises:
-        ConfigError: a value of the wrong type, size or range.
+        ConfigError: a value of the wrong type, size or range, or not finite.
     """
+    check_finite(params, "physics.")
+
     def get(name):
         try:
             return params[f"physics.{name}"]

@@ -18,6 +18,7 @@ from ..model.equations import support
 from ..model.prediction.energy import predict_energy
 from ..model.errors import ConfigError, InvalidParameterError
 from ..model.ranges import RANGES
+from ..model.description.config import check_finite
 from ..model.description.params import GAIT_PARAMETER_NAMES, Gait, RobotParameters, validate_support_model
 
 SEARCHED = ("gait_cycle", "step_height", "standing_height", "duty_cycle")
@@ -31,13 +32,21 @@ TOLERANCE = 1e-4
 
 
 def bounds_from_params(params: Mapping[str, object]) -> Dict[str, Tuple[float, float]]:
-    """``optimize.<name>: [lo, hi]`` of the config."""
+    """``optimize.<name>: [lo, hi]`` of the config (finite, lo < hi)."""
+    check_finite(params, "optimize.")
     out = {}
     for name in GAIT_PARAMETER_NAMES:
         value = params.get(f"optimize.{name}")
         if value is None:
             raise ConfigError(f"parameter 'optimize.{name}' is missing from the configuration")
-        lo, hi = (float(v) for v in value)
+        try:
+            lo, hi = (float(v) for v in value)
+        except (TypeError, ValueError):
+            raise ConfigError(f"parameter 'optimize.{name}' must be [lo, hi], not {value!r}") \
+                from None
+        if not lo < hi:
+            raise ConfigError(f"parameter 'optimize.{name}' must be [lo, hi] with lo < hi, "
+                              f"not {value!r}")
         out[name] = (lo, hi)
     return out
 

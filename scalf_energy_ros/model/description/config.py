@@ -126,12 +126,30 @@ def _floats(params: Mapping[str, Any], name: str, count: int, per: str = "") -> 
     return values
 
 
+def check_finite(params: Mapping[str, Any], prefix: str) -> None:
+    """Every number under ``prefix`` (``robot.``, ``physics.``) is finite: the one rule that a
+    description holds no NaN or infinity (YAML's ``.nan`` and ``.inf`` are floats, and a range
+    check such as ``mass <= 0`` lets NaN through).
+
+    Raises:
+        ConfigError: naming the first parameter that is not.
+    """
+    for name, value in params.items():
+        if not str(name).startswith(prefix) or isinstance(value, (str, bool)):
+            continue
+        values = value if isinstance(value, (list, tuple)) else [value]
+        for v in values:
+            if isinstance(v, (int, float)) and not isinstance(v, bool) and not math.isfinite(v):
+                raise ConfigError(f"parameter {name!r} must be finite, not {value!r}")
+
+
 def robot_from_params(params: Mapping[str, Any]) -> RobotParameters:
     """Build the robot description from flat ``robot.*`` parameters (config file or node).
 
     Raises:
-        ConfigError: a parameter is missing, of the wrong type or out of range.
+        ConfigError: a parameter is missing, of the wrong type, not finite or out of range.
     """
+    check_finite(params, "robot.")
     try:
         return _robot_from_params(params)
     except (TypeError, ValueError, AttributeError) as exc:
