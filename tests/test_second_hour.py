@@ -60,6 +60,35 @@ def test_ctrl_c_wrapped_by_a_libraries_class_body_is_the_interrupt(monkeypatch, 
     assert capsys.readouterr().err.strip() == "scalf-energy: interrupted: nothing finished to report"
 
 
+def test_ctrl_c_inside_a_finalizer_is_neither_printed_nor_lost(monkeypatch, capsys):
+    """A SIGINT that lands in a finalizer is one Python can only print ("Exception ignored in",
+    a traceback) and drop: a suite run saw it in tqdm's ``__del__`` as calibrate's progress
+    bar was collected, and the Ctrl-C was lost. The console script's hook does not print it and
+    sends the interrupt again, to land in the code that runs: one line, 130."""
+    import os
+    from scalf_energy_ros.cli import main as cli_main
+    from scalf_energy_ros.cli import entry
+    unraisable, reached = [], []
+
+    class Bar:
+        def __del__(self):
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(2)                  # the handler raises here, inside the finalizer
+
+    def run(argv):
+        Bar()                              # collected at once
+        time.sleep(5)                      # the interrupt, sent again, lands here
+        reached.append(True)
+        return 0
+
+    monkeypatch.setattr(cli_main, "main", run)
+    monkeypatch.setattr(sys, "unraisablehook", unraisable.append)
+    assert entry.main(["reproduce"]) == 130
+    assert not reached, "the Ctrl-C was lost in the finalizer"
+    assert not unraisable and "Exception ignored" not in capsys.readouterr().err
+    assert sys.unraisablehook == unraisable.append          # given back
+
+
 def test_a_real_import_error_is_not_taken_for_an_interrupt(monkeypatch):
     from scalf_energy_ros.cli import entry
 

@@ -11,27 +11,44 @@ class _NotedInterrupts:
     were seen in suite runs beside two busy loops: numpy's C core, interrupted while it
     imported ``datetime``, raised ImportError ("PyCapsule_Import could not import module"), and
     matplotlib, interrupted in a class body's ``__set_name__``, a RuntimeError (Python 3.11
-    wraps what ``__set_name__`` raises)."""
+    wraps what ``__set_name__`` raises).
+
+    A KeyboardInterrupt raised inside a finalizer (``__del__``: a suite run saw one in tqdm's,
+    while a progress bar was collected) is one Python can only print, as "Exception ignored in"
+    and a traceback, and drop: the Ctrl-C would be lost. It is not printed, and the interrupt is
+    sent again a moment later, to land in the code that runs."""
 
     def __init__(self) -> None:
         self.count = 0
         self._previous = None
+        self._hook = None
 
     def _note(self, signum, frame):
         self.count += 1
         raise KeyboardInterrupt
+
+    def _unraisable(self, unraisable) -> None:
+        if isinstance(unraisable.exc_value, KeyboardInterrupt):
+            import os
+            import signal
+            import threading
+            threading.Timer(0.01, os.kill, (os.getpid(), signal.SIGINT)).start()
+            return
+        self._hook(unraisable)
 
     def __enter__(self) -> "_NotedInterrupts":
         import signal
         import threading
         if threading.current_thread() is threading.main_thread():
             self._previous = signal.signal(signal.SIGINT, self._note)
+            self._hook, sys.unraisablehook = sys.unraisablehook, self._unraisable
         return self
 
     def __exit__(self, *exc) -> None:
         import signal
         if self._previous is not None:
             signal.signal(signal.SIGINT, self._previous)
+            sys.unraisablehook = self._hook
 
 
 def main(argv=None) -> int:
