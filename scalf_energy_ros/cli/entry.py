@@ -22,6 +22,7 @@ class _NotedInterrupts:
         self.count = 0
         self._previous = None
         self._hook = None
+        self._resend = None                 # the timer that sends a swallowed SIGINT again
 
     def _note(self, signum, frame):
         self.count += 1
@@ -32,7 +33,8 @@ class _NotedInterrupts:
             import os
             import signal
             import threading
-            threading.Timer(0.01, os.kill, (os.getpid(), signal.SIGINT)).start()
+            self._resend = threading.Timer(0.01, os.kill, (os.getpid(), signal.SIGINT))
+            self._resend.start()
             return
         self._hook(unraisable)
 
@@ -46,6 +48,8 @@ class _NotedInterrupts:
 
     def __exit__(self, *exc) -> None:
         import signal
+        if self._resend is not None:        # never into the handler given back
+            self._resend.cancel()
         if self._previous is not None:
             signal.signal(signal.SIGINT, self._previous)
             sys.unraisablehook = self._hook

@@ -111,13 +111,12 @@ class Twin:
         self.dof_index = self.model.jnt_dofadr[joints].reshape(shape)
         self.actuator_index = np.array([name(mujoco.mjtObj.mjOBJ_ACTUATOR, a)
                                         for a in robot.actuator_names]).reshape(shape)
-        self._leg_of_geom = {name(mujoco.mjtObj.mjOBJ_GEOM, f"{leg}_foot"): i
-                             for i, leg in enumerate(robot.leg_names)}
         self.trunk = name(mujoco.mjtObj.mjOBJ_BODY, "trunk")
         # each geom's leg (-1: not a foot), for the contacts read every control tick
+        self._n_legs = len(robot.leg_names)
         self._foot_leg = [-1] * self.model.ngeom
-        for geom, leg in self._leg_of_geom.items():
-            self._foot_leg[geom] = leg
+        for i, leg in enumerate(robot.leg_names):
+            self._foot_leg[name(mujoco.mjtObj.mjOBJ_GEOM, f"{leg}_foot")] = i
         self._velocity = np.zeros(6)         # mj_objectVelocity's output, reused
         mujoco.mj_forward(self.model, self.data)
         self._moment_index = self._moment_positions()
@@ -204,13 +203,13 @@ class Twin:
     def foot_forces(self) -> np.ndarray:
         """Ground force on each foot in the world frame, (n_legs, 3) N (zero in the air)."""
         m, d = self.model, self.data
-        out = np.zeros((len(self._leg_of_geom), 3))
+        out = np.zeros((self._n_legs, 3))
         f6 = np.zeros(6)
         for k in range(d.ncon):
             c = d.contact[k]
             for geom, sign in ((c.geom2, 1.0), (c.geom1, -1.0)):
-                leg = self._leg_of_geom.get(int(geom))
-                if leg is not None:
+                leg = self._foot_leg[int(geom)]
+                if leg >= 0:
                     self._mj.mj_contactForce(m, d, k, f6)
                     # geom1's force on geom2, along the normal from geom1 to geom2
                     out[leg] += sign * (np.asarray(c.frame).reshape(3, 3).T @ f6[:3])
@@ -261,7 +260,7 @@ class Twin:
     def _touching(self) -> list:
         """:meth:`contacts` as a list of bools (every control tick on the free base: MuJoCo's
         contact pairs read as one array, not contact by contact)."""
-        out = [False] * len(self._leg_of_geom)
+        out = [False] * self._n_legs
         foot_leg = self._foot_leg
         for geom in self.data.contact.geom.ravel().tolist():
             leg = foot_leg[geom]

@@ -127,9 +127,9 @@ def _floats(params: Mapping[str, Any], name: str, count: int, per: str = "") -> 
 
 
 def check_finite(params: Mapping[str, Any], prefix: str) -> None:
-    """Every number under ``prefix`` (``robot.``, ``physics.``) is finite: the one rule that a
-    description holds no NaN or infinity (YAML's ``.nan`` and ``.inf`` are floats, and a range
-    check such as ``mass <= 0`` lets NaN through).
+    """Every number under ``prefix`` (``robot.``, ``physics.``, ``optimize.``) is finite: the
+    one rule that a description holds no NaN or infinity (YAML's ``.nan`` and ``.inf`` are
+    floats, and a range check such as ``mass <= 0`` lets NaN through).
 
     Raises:
         ConfigError: naming the first parameter that is not.
