@@ -4,6 +4,7 @@ from __future__ import annotations
 import pathlib
 import sys
 
+from .progress import terminal_bar
 from .common import (BAGS_HELP, add_config_option, add_out_option, fail, finite, integer,
                      output_directory)
 
@@ -49,12 +50,7 @@ def register(sub) -> None:
 
 
 def _progress_bar(name: str):
-    try:
-        from tqdm import tqdm
-    except ImportError:  # pragma: no cover - tqdm is a dependency
-        return None, lambda: None
-    bar = tqdm(total=None, unit="B", unit_scale=True, desc=name, disable=None, leave=False,
-               file=sys.stderr)
+    bar = terminal_bar(total=None, unit="B", unit_scale=True, desc=name)
 
     def update(done, total):
         if bar.total != total:
@@ -186,9 +182,7 @@ def _run_tasks(args, bags, robot, window, figures_to):
 def _fleet_bar(total: int):
     """Bags done / total and messages per second across the cluster."""
     import time
-    from tqdm import tqdm
-    bar = tqdm(total=total, unit="bag", desc="fleet", disable=None, leave=False,
-               file=sys.stderr)
+    bar = terminal_bar(total=total, unit="bag", desc="fleet")
     t0 = time.monotonic()
 
     def update(done, _total, messages):

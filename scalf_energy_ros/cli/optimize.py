@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import sys
 
+from .progress import terminal_bar
 from .common import (add_config_option, add_supply_option, add_support_option, dump_json,
                      integer, maybe, speed, with_supply_mode)
 
@@ -119,8 +120,7 @@ def run(args) -> int:
 
 def _bar():
     """Generations done of the differential evolution."""
-    from tqdm import tqdm
-    bar = tqdm(unit="generation", desc="optimize", disable=None, leave=False, file=sys.stderr)
+    bar = terminal_bar(unit="generation", desc="optimize")
 
     def update(generation: int, total: int) -> None:
         bar.total = total

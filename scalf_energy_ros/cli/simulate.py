@@ -7,6 +7,7 @@ import sys
 import time
 
 from ..bag.storage import STORAGES
+from .progress import terminal_bar
 from .common import (add_config_option, add_gait_options, add_out_option, add_supply_option,
                      dump_json, fail, integer, json_text, load, maybe, number, output_directory,
                      seconds)
@@ -119,12 +120,8 @@ def twin_setup(args):
 
 
 def _progress(total: float):
-    try:
-        from tqdm import tqdm
-    except ImportError:  # pragma: no cover - tqdm is a dependency
-        return None, lambda: None
-    bar = tqdm(total=round(total, 1), unit="sim s", desc="twin", disable=None, leave=False,
-               file=sys.stderr, bar_format="{desc}: {n:.1f}/{total:.1f} sim s {rate_fmt}")
+    bar = terminal_bar(total=round(total, 1), unit="sim s", desc="twin",
+                       bar_format="{desc}: {n:.1f}/{total:.1f} sim s {rate_fmt}")
 
     def update(t: float) -> None:
         bar.n = round(t, 1)

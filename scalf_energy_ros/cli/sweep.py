@@ -4,6 +4,7 @@ from __future__ import annotations
 import csv
 import sys
 
+from .progress import terminal_bar
 from .common import (GAIT_OPTIONS, add_config_option, add_supply_option, add_support_option,
                      dump_json, fail, integer, load, maybe, seconds)
 from .simulate import add_twin_options, twin_setup
@@ -145,8 +146,7 @@ def _run_physics(args, robot, base, support, grid) -> int:
             keep.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             return fail(f"--bags {keep}: {exc.strerror or exc}")
-    from tqdm import tqdm
-    bar = tqdm(total=1, unit="gait", disable=None, leave=False, file=sys.stderr)
+    bar = terminal_bar(total=1, unit="gait")
 
     def progress(done, total, label):
         bar.total = total
@@ -201,9 +201,7 @@ def _writable(path) -> str:
 
 
 def _bar(total: int):
-    from tqdm import tqdm
-    bar = tqdm(total=total, unit="gait", disable=None if total > 2000 else True, leave=False,
-               file=sys.stderr)
+    bar = terminal_bar(total=total, unit="gait", disable=total <= 2000)
 
     def update(done, _total):
         bar.update(done - bar.n)

@@ -14,6 +14,7 @@ from ..model.description.params import SUPPORT_MODELS
 from ..seek.evaluation import EvaluationRule
 from ..seek.seeker import DEFAULT_BUDGET
 from ..seek.space import DEFAULT_PARAMS
+from .progress import terminal_bar
 from .common import (add_config_option, add_out_option, check_output_directory, dump_json,
                      fail, integer, output_directory, sigint_deferred, speed)
 
@@ -157,7 +158,6 @@ def _model_optimum(robot, space) -> dict:
 def _bar(total: int):
     """Trial k/N and the best measured cost so far: a bar on a terminal, else a line a trial
     (a log, CI, ``nohup``: long work shows progress there too)."""
-    from tqdm import tqdm
     if not sys.stderr.isatty():
         def line(seeker) -> None:
             best = seeker.best
@@ -165,7 +165,7 @@ def _bar(total: int):
             print(f"tune: trial {seeker.evaluations}/{total} measured{tail}", file=sys.stderr,
                   flush=True)
         return line, lambda: None
-    bar = tqdm(total=total, unit="trial", desc="tune", leave=False, file=sys.stderr)
+    bar = terminal_bar(total=total, unit="trial", desc="tune")
 
     def update(seeker) -> None:
         best = seeker.best
