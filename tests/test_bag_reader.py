@@ -158,3 +158,31 @@ def test_the_topic_tables_types_are_known_without_asking_the_store():
     from scalf_energy_ros.bag.typestore import TABLE_TYPES, base_types, is_known
     assert TABLE_TYPES and TABLE_TYPES <= base_types()
     assert is_known("nav_msgs/msg/Odometry") and not is_known("vendor_msgs/msg/Thing")
+
+
+def test_the_package_store_is_jazzys_for_the_package_messages():
+    """The package's messages decode from a store of their own (no Jazzy store at an analysis'
+    start): its standard types are defined as Jazzy defines them, every package message has
+    Jazzy's store's fields, and a message of each decodes to the same values."""
+    from scalf_energy_ros.bag.typestore import (PACKAGE_MSGS, STANDARD_MSGS, fresh_typestore,
+                                                package_typestore, store_for, typestore)
+    small, jazzy = package_typestore(), fresh_typestore()
+    ours = {t for t in small.types if t.startswith(PACKAGE_MSGS + "/")}
+    assert len(ours) == 6 and set(STANDARD_MSGS) <= set(small.types)
+    for msgtype in ours | set(STANDARD_MSGS) | {"builtin_interfaces/msg/Time"}:
+        assert small.fielddefs[msgtype] == jazzy.fielddefs[msgtype], msgtype
+    assert store_for("scalf_energy_msgs/msg/GaitParameters") is small
+    assert store_for("nav_msgs/msg/Odometry") is typestore()
+    T = jazzy.types
+    stamp = T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=7, nanosec=9),
+                                     frame_id="base_link")
+    gait = T["scalf_energy_msgs/msg/GaitParameters"](
+        header=stamp, step_length=0.25, gait_cycle=0.5, step_height=0.08, standing_height=0.6,
+        duty_cycle=0.5, velocity=1.0, support_model="paper",
+        cycle_start=T["builtin_interfaces/msg/Time"](sec=8, nanosec=0), blend_duration=0.0)
+    raw = jazzy.serialize_cdr(gait, "scalf_energy_msgs/msg/GaitParameters")
+    back = small.deserialize_cdr(raw, "scalf_energy_msgs/msg/GaitParameters")
+    assert (back.header.stamp.sec, back.header.stamp.nanosec, back.header.frame_id) == \
+        (7, 9, "base_link")
+    assert (back.step_length, back.duty_cycle, back.support_model) == (0.25, 0.5, "paper")
+    assert bytes(small.serialize_cdr(back, "scalf_energy_msgs/msg/GaitParameters")) == bytes(raw)

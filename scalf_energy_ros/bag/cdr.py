@@ -16,7 +16,7 @@ import numpy as np
 from ..monitor.names import SampleError
 from ..monitor.wire import MAX_MESSAGE_BYTES, REJECT_TOO_LARGE, align, layout_of
 from .batch import RawBatch
-from .typestore import CYLINDER_STATE, typestore
+from .typestore import CYLINDER_STATE, store_for
 
 @dataclass
 class CylinderArrays:
@@ -93,7 +93,7 @@ def decode_cylinder_states(batch: RawBatch, cache: "LayoutCache | None" = None
                                          length.reshape(-1, m), force.reshape(-1, m)))
     bad = 0
     slow = np.flatnonzero(~fast)
-    store = typestore() if slow.size else None      # built only when a message needs it
+    store = store_for(batch.msgtype) if slow.size else None   # only when a message needs it
     for i in slow:                                  # other layouts: one by one
         try:
             msg = store.deserialize_cdr(batch.message(int(i)), CYLINDER_STATE)
@@ -131,7 +131,7 @@ def _rows(buf: np.ndarray, offsets: np.ndarray, size: int) -> np.ndarray:
 
 def deserialize(batch: RawBatch, i: int):
     """One message of any type known to the type store."""
-    return typestore().deserialize_cdr(batch.message(i), batch.msgtype)
+    return store_for(batch.msgtype).deserialize_cdr(batch.message(i), batch.msgtype)
 
 
 def decode_all(batch: RawBatch) -> Tuple[List[Tuple[int, object]], int]:

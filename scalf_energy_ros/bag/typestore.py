@@ -47,6 +47,33 @@ def fresh_typestore():
     return store
 
 
+# The standard types the package's messages use, as ROS 2 defines them (rosbags' empty store
+# has builtin_interfaces' two); tests/test_bag_reader.py holds them equal to Jazzy's
+STANDARD_MSGS = {
+    "std_msgs/msg/Header": "builtin_interfaces/Time stamp\nstring frame_id\n",
+    "geometry_msgs/msg/Point": "float64 x\nfloat64 y\nfloat64 z\n",
+    "geometry_msgs/msg/Vector3": "float64 x\nfloat64 y\nfloat64 z\n",
+}
+
+
+@functools.lru_cache(maxsize=1)
+def package_typestore():
+    """A store of this package's messages alone (and the standard types they use), for decoding
+    them: built in about 5 ms, where Jazzy's store imports rosbags' chain of distributions'
+    stores (0.1-0.16 s), a cost every analysis of a recorded bag (its gait and estimate
+    messages) paid at its start."""
+    store = get_typestore(Stores.EMPTY)
+    for msgtype, text in STANDARD_MSGS.items():
+        store.register(get_types_from_msg(text, msgtype))
+    store.register(_package_types())
+    return store
+
+
+def store_for(msgtype: str):
+    """The smallest shared store that decodes ``msgtype``: the package's own, else Jazzy's."""
+    return package_typestore() if msgtype in _package_types() else typestore()
+
+
 @functools.lru_cache(maxsize=1)
 def typestore():
     """The shared store of the known types only (Jazzy's and this package's): for writing and
