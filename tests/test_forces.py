@@ -52,6 +52,15 @@ def test_symmetric_legs_have_equal_energy(robot, gait, support, beta):
     assert reps == [0, 2] and mapping == [0, 0, 1, 1]
     np.testing.assert_allclose(per_leg[0], per_leg[1], rtol=1e-3)
     np.testing.assert_allclose(per_leg[2], per_leg[3], rtol=1e-3)
+    # the predictor takes the representatives from the four-leg state when it evaluates the
+    # pump's side too: the same as evaluating them alone
+    alone, taken = robot_state(robot, g, phase, support, legs=reps), state.of_legs(reps)
+    for name in ("theta", "theta_dot", "theta_ddot", "foot_force", "torque", "cylinder_length",
+                 "cylinder_velocity", "cylinder_force"):
+        np.testing.assert_allclose(getattr(taken, name), getattr(alone, name), rtol=1e-13,
+                                   atol=1e-9, err_msg=name)
+    np.testing.assert_array_equal(taken.stance, alone.stance)
+    np.testing.assert_array_equal(taken.motion.x, alone.motion.x)
 
 
 def test_physical_support_carries_the_weight_on_average(robot, gait):

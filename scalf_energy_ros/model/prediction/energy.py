@@ -257,7 +257,12 @@ def _integrate(robot: RobotParameters, gait: Gait, support_model: str, samples_p
     phase, weight = cycle_quadrature(robot, gait, samples_per_cycle)
     reps, mapping = equivalent_legs(robot)
     with np.errstate(invalid="ignore", divide="ignore"):
-        state = robot_state(robot, gait, phase, support_model, legs=reps, check=False)
+        # the pump's side needs every leg at its own phase: evaluated once, the
+        # representatives taken from it
+        every = (robot_state(robot, gait, phase, support_model, check=False)
+                 if supply is not None else None)
+        state = (every.of_legs(reps) if every is not None else
+                 robot_state(robot, gait, phase, support_model, legs=reps, check=False))
         mechanical, friction = joint_power(robot, state)
     dt = weight[..., None] * np.asarray(gait.gait_cycle)[..., None, None]   # (G, N, 1), s
     stance = state.stance
@@ -272,9 +277,7 @@ def _integrate(robot: RobotParameters, gait: Gait, support_model: str, samples_p
     unknown = np.isnan(force)
     out["peak_pull"] = np.where(unknown, np.inf, force).max(axis=(-3, -2))    # (G, n_joints)
     out["peak_push"] = np.where(unknown, np.inf, -force).max(axis=(-3, -2))
-    if supply is not None:
-        with np.errstate(invalid="ignore", divide="ignore"):
-            every = robot_state(robot, gait, phase, support_model, check=False)
+    if every is not None:
         sums = cycle_supply(robot, supply, every.cylinder_velocity, every.cylinder_force,
                             dt[..., 0])
         out.update({f"s_{k}": v for k, v in sums.items()})

@@ -36,6 +36,16 @@ class RobotState:
         """Stance flags, (..., N, n_legs)."""
         return self.motion.stance
 
+    def of_legs(self, legs) -> "RobotState":
+        """The same state for a subset of legs (leg axis in ``legs`` order): what
+        ``robot_state(..., legs=legs)`` gives, without evaluating the legs again."""
+        legs = list(legs)
+        motion, force = select_legs(self.motion, self.foot_force, legs)
+        return RobotState(motion=motion, foot_force=force, **{
+            name: getattr(self, name)[..., legs, :] for name in
+            ("theta", "theta_dot", "theta_ddot", "torque", "cylinder_length",
+             "cylinder_velocity", "cylinder_force")})
+
 
 def _expand(gait: Gait, extra_dims: int) -> Gait:
     g = gait.arrays()
