@@ -4,9 +4,9 @@ from __future__ import annotations
 import pathlib
 import sys
 
-from .progress import terminal_bar
 from .common import (BAGS_HELP, add_config_option, add_out_option, fail, finite, integer,
                      output_directory)
+from .progress import terminal_bar
 
 OWN = ("report.json", "summary.csv", "cycles.csv", "report.md", "fleet.parquet", "*_leg.png",
        "*_cycles.png", "*_energy_flow.png", "fleet_*.png")   # what --overwrite replaces

@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import sys
 
-from .progress import terminal_bar
 from .common import (add_config_option, add_supply_option, add_support_option, dump_json,
                      integer, maybe, speed, with_supply_mode)
+from .progress import terminal_bar
 
 
 def register(sub) -> None:

@@ -7,10 +7,10 @@ import sys
 import time
 
 from ..bag.storage import STORAGES
-from .progress import terminal_bar
 from .common import (add_config_option, add_gait_options, add_out_option, add_supply_option,
                      dump_json, fail, integer, json_text, load, maybe, number, output_directory,
                      seconds)
+from .progress import terminal_bar
 
 MAX_PUSH = 1000.0     # N s: a 225 kg robot at 4.4 m/s sideways; beyond it is no push but a crash
 OWN = ("bag", "simulate.json", "simulate_power.png")     # what --overwrite replaces

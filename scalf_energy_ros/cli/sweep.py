@@ -4,9 +4,9 @@ from __future__ import annotations
 import csv
 import sys
 
-from .progress import terminal_bar
 from .common import (GAIT_OPTIONS, add_config_option, add_supply_option, add_support_option,
                      dump_json, fail, integer, load, maybe, seconds)
+from .progress import terminal_bar
 from .simulate import add_twin_options, twin_setup
 
 TWIN_SECONDS = 10.0      # default simulated time a gait with --measure physics

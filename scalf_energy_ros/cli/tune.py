@@ -14,9 +14,9 @@ from ..model.description.params import SUPPORT_MODELS
 from ..seek.evaluation import EvaluationRule
 from ..seek.seeker import DEFAULT_BUDGET
 from ..seek.space import DEFAULT_PARAMS
-from .progress import terminal_bar
 from .common import (add_config_option, add_out_option, check_output_directory, dump_json,
                      fail, integer, output_directory, sigint_deferred, speed)
+from .progress import terminal_bar
 
 OWN = ("trials.csv", "trials.json", "best_gait.yaml", "convergence.png",
        "measured_vs_predicted.png", "bags")                # what --overwrite replaces
