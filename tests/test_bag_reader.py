@@ -161,18 +161,20 @@ def test_the_topic_tables_types_are_known_without_asking_the_store():
 
 
 def test_the_package_store_is_jazzys_for_the_package_messages():
-    """The package's messages decode from a store of their own (no Jazzy store at an analysis'
-    start): its standard types are defined as Jazzy defines them, every package message has
-    Jazzy's store's fields, and a message of each decodes to the same values."""
+    """The package's messages and odometry decode from a store of their own (no Jazzy store at
+    an analysis' start): its standard types are defined as Jazzy defines them, every package
+    message has Jazzy's store's fields, and a message decodes to the same values."""
     from scalf_energy_ros.bag.typestore import (PACKAGE_MSGS, STANDARD_MSGS, fresh_typestore,
                                                 package_typestore, store_for, typestore)
     small, jazzy = package_typestore(), fresh_typestore()
     ours = {t for t in small.types if t.startswith(PACKAGE_MSGS + "/")}
     assert len(ours) == 6 and set(STANDARD_MSGS) <= set(small.types)
+    assert "nav_msgs/msg/Odometry" in STANDARD_MSGS       # the odometry distances' first check
     for msgtype in ours | set(STANDARD_MSGS) | {"builtin_interfaces/msg/Time"}:
         assert small.fielddefs[msgtype] == jazzy.fielddefs[msgtype], msgtype
     assert store_for("scalf_energy_msgs/msg/GaitParameters") is small
-    assert store_for("nav_msgs/msg/Odometry") is typestore()
+    assert store_for("nav_msgs/msg/Odometry") is small
+    assert store_for("sensor_msgs/msg/JointState") is typestore()
     T = jazzy.types
     stamp = T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=7, nanosec=9),
                                      frame_id="base_link")
@@ -186,3 +188,21 @@ def test_the_package_store_is_jazzys_for_the_package_messages():
         (7, 9, "base_link")
     assert (back.step_length, back.duty_cycle, back.support_model) == (0.25, 0.5, "paper")
     assert bytes(small.serialize_cdr(back, "scalf_energy_msgs/msg/GaitParameters")) == bytes(raw)
+    odom = T["nav_msgs/msg/Odometry"](
+        header=stamp, child_frame_id="base_link",
+        pose=T["geometry_msgs/msg/PoseWithCovariance"](
+            pose=T["geometry_msgs/msg/Pose"](
+                position=T["geometry_msgs/msg/Point"](x=1.5, y=-2.0, z=0.6),
+                orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.1, w=0.995)),
+            covariance=np.arange(36.0)),
+        twist=T["geometry_msgs/msg/TwistWithCovariance"](
+            twist=T["geometry_msgs/msg/Twist"](
+                linear=T["geometry_msgs/msg/Vector3"](x=1.0, y=0.0, z=0.0),
+                angular=T["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.2)),
+            covariance=np.zeros(36)))
+    raw = jazzy.serialize_cdr(odom, "nav_msgs/msg/Odometry")
+    back = small.deserialize_cdr(raw, "nav_msgs/msg/Odometry")
+    assert (back.pose.pose.position.x, back.pose.pose.orientation.w, back.twist.twist.angular.z) \
+        == (1.5, 0.995, 0.2)
+    assert back.pose.covariance.tolist() == list(range(36))
+    assert bytes(small.serialize_cdr(back, "nav_msgs/msg/Odometry")) == bytes(raw)

@@ -47,31 +47,43 @@ def fresh_typestore():
     return store
 
 
-# The standard types the package's messages use, as ROS 2 defines them (rosbags' empty store
-# has builtin_interfaces' two); tests/test_bag_reader.py holds them equal to Jazzy's
+# The standard types the analysis decodes besides the package's messages, as ROS 2 defines
+# them: those the package's messages use, and odometry (rosbags' empty store has
+# builtin_interfaces' two); tests/test_bag_reader.py holds them equal to Jazzy's
 STANDARD_MSGS = {
     "std_msgs/msg/Header": "builtin_interfaces/Time stamp\nstring frame_id\n",
     "geometry_msgs/msg/Point": "float64 x\nfloat64 y\nfloat64 z\n",
     "geometry_msgs/msg/Vector3": "float64 x\nfloat64 y\nfloat64 z\n",
+    "geometry_msgs/msg/Quaternion": "float64 x\nfloat64 y\nfloat64 z\nfloat64 w\n",
+    "geometry_msgs/msg/Pose": "geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation\n",
+    "geometry_msgs/msg/PoseWithCovariance": "geometry_msgs/Pose pose\nfloat64[36] covariance\n",
+    "geometry_msgs/msg/Twist": "geometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular\n",
+    "geometry_msgs/msg/TwistWithCovariance": "geometry_msgs/Twist twist\nfloat64[36] covariance\n",
+    ODOMETRY: ("std_msgs/Header header\nstring child_frame_id\n"
+               "geometry_msgs/PoseWithCovariance pose\ngeometry_msgs/TwistWithCovariance twist\n"),
 }
 
 
 @functools.lru_cache(maxsize=1)
 def package_typestore():
-    """A store of this package's messages alone (and the standard types they use), for decoding
-    them: built in about 5 ms, where Jazzy's store imports rosbags' chain of distributions'
-    stores (0.1-0.16 s), a cost every analysis of a recorded bag (its gait and estimate
-    messages) paid at its start."""
+    """A store of this package's messages and the standard types of :data:`STANDARD_MSGS`, for
+    decoding what the analysis reads: built in a few ms, where Jazzy's store imports rosbags'
+    chain of distributions' stores (0.1-0.16 s), a cost every analysis of a recorded bag (its
+    gait and estimate messages, its odometry's first message) paid at its start."""
     store = get_typestore(Stores.EMPTY)
+    types = {}
     for msgtype, text in STANDARD_MSGS.items():
-        store.register(get_types_from_msg(text, msgtype))
+        types.update(get_types_from_msg(text, msgtype))
+    store.register(types)
     store.register(_package_types())
     return store
 
 
 def store_for(msgtype: str):
-    """The smallest shared store that decodes ``msgtype``: the package's own, else Jazzy's."""
-    return package_typestore() if msgtype in _package_types() else typestore()
+    """The smallest shared store that decodes ``msgtype``: :func:`package_typestore` for the
+    types it holds, else Jazzy's."""
+    small = package_typestore()
+    return small if msgtype in small.types else typestore()
 
 
 @functools.lru_cache(maxsize=1)
