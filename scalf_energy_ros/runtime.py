@@ -2,7 +2,7 @@
 
 **BLAS threads.** numpy's OpenBLAS starts a pool of threads, one per core, when numpy is
 imported. The package's linear algebra is many tiny matrices (2x2 and 3x3 Jacobians, batched
-least squares), which BLAS runs on one thread anyway, so the pool only costs CPU: 70-130 ms
+least squares), which BLAS runs on one thread anyway, so the pool only costs CPU: 65-90 ms
 at every process start on this project's 2-core machine (docs/performance.md).
 :func:`single_threaded_blas` asks for one thread (``OPENBLAS_NUM_THREADS``, and
 ``MKL_NUM_THREADS`` for an MKL numpy, where not already set): it must run before numpy is
