@@ -93,7 +93,7 @@ def decode_cylinder_states(batch: RawBatch, cache: "LayoutCache | None" = None
                                          length.reshape(-1, m), force.reshape(-1, m)))
     bad = 0
     slow = np.flatnonzero(~fast)
-    store = store_for(batch.msgtype) if slow.size else None   # only when a message needs it
+    store = store_for(CYLINDER_STATE) if slow.size else None  # only when a message needs it
     for i in slow:                                  # other layouts: one by one
         try:
             msg = store.deserialize_cdr(batch.message(int(i)), CYLINDER_STATE)

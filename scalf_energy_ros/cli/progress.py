@@ -32,10 +32,15 @@ class _NoBar:
         pass
 
 
+def on_terminal() -> bool:
+    """Whether standard error is a terminal, where a bar is drawn: the one test of it."""
+    return sys.stderr.isatty()
+
+
 def terminal_bar(*, disable=None, **kw):
     """A ``tqdm`` bar on standard error (``leave=False``) when it is a terminal and ``disable``
     is not true; otherwise an object with the same methods that draws nothing."""
-    if disable or not sys.stderr.isatty():
+    if disable or not on_terminal():
         return _NoBar(kw.get("total"))
     from tqdm import tqdm
     return tqdm(leave=False, file=sys.stderr, **kw)

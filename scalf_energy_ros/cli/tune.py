@@ -16,7 +16,7 @@ from ..seek.seeker import DEFAULT_BUDGET
 from ..seek.space import DEFAULT_PARAMS
 from .common import (add_config_option, add_out_option, check_output_directory, dump_json,
                      fail, integer, output_directory, sigint_deferred, speed)
-from .progress import terminal_bar
+from .progress import on_terminal, terminal_bar
 
 OWN = ("trials.csv", "trials.json", "best_gait.yaml", "convergence.png",
        "measured_vs_predicted.png", "bags")                # what --overwrite replaces
@@ -158,7 +158,7 @@ def _model_optimum(robot, space) -> dict:
 def _bar(total: int):
     """Trial k/N and the best measured cost so far: a bar on a terminal, else a line a trial
     (a log, CI, ``nohup``: long work shows progress there too)."""
-    if not sys.stderr.isatty():
+    if not on_terminal():
         def line(seeker) -> None:
             best = seeker.best
             tail = f", best {best.evaluation.energy_cost:.1f} J/m" if best is not None else ""
