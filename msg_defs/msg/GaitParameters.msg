@@ -9,7 +9,7 @@ float64 standing_height             # H0, m
 float64 duty_cycle                  # beta, dimensionless, 0 < beta < 1
 float64 velocity                    # body velocity the energy cost divides by, m/s
                                     # (paper: 2S/T, Eq. 38; physical: S/(beta*T))
-string support_model                # "paper" or "physical"
+string support_model                # "trunk", "physical" or "paper" (docs/model.md)
 
 builtin_interfaces/Time cycle_start # when this gait begins: its phase 0, the RF/LH touchdown
 float64 blend_duration              # s over which the trajectory blends from the previous gait

@@ -18,7 +18,7 @@ from ..errors import ConfigError, InvalidParameterError
 from ..ranges import GAIT_RANGES
 from .supply import PER_JOINT_FIELDS as SUPPLY_PER_JOINT, SupplyParameters
 
-SUPPORT_MODELS = ("paper", "physical")
+SUPPORT_MODELS = ("paper", "physical", "trunk")
 GAIT_PARAMETER_NAMES = ("step_length", "gait_cycle", "step_height", "standing_height",
                         "duty_cycle")
 

@@ -23,7 +23,7 @@ import numpy as np
 from . import hydraulics, kinematics, legs
 from ..errors import GaitLimitError, StrokeLimitError, UnreachableError
 from ..description.params import Gait, RobotParameters
-from .trajectory import foot_motion
+from .support import body_foot_motion
 
 FEASIBILITY_SAMPLES = 400
 OK = ""
@@ -39,7 +39,7 @@ CHUNK_GAITS = 64  # gaits checked at once: small arrays stay in cache and in reu
 
 
 def feasibility(robot: RobotParameters, gait: Gait, samples: int = FEASIBILITY_SAMPLES, *,
-                rate: Optional[float] = None):
+                rate: Optional[float] = None, support_model: str = "paper"):
     """The kinematic limits of every gait of a set (all but the force limit).
 
     The trajectory of one leg over a cycle is checked (all legs follow the same trajectory in
@@ -48,6 +48,8 @@ def feasibility(robot: RobotParameters, gait: Gait, samples: int = FEASIBILITY_S
     Args:
         rate: The setpoint rate, Hz, the swing must span ``min_swing_setpoints`` of (None:
             only ``min_swing_time`` applies).
+        support_model: The feet move as its trunk does (:func:`.support.body_foot_motion`:
+            the ``trunk`` model's bounce).
 
     Returns:
         ``(ok, reason)``: bool array of shape ``gait.shape`` and an object array of reasons
@@ -61,7 +63,7 @@ def feasibility(robot: RobotParameters, gait: Gait, samples: int = FEASIBILITY_S
     for i in range(0, n, CHUNK_GAITS):
         chunk = Gait(*(v[i:i + CHUNK_GAITS] for v in flat))
         ok[i:i + CHUNK_GAITS], reason[i:i + CHUNK_GAITS] = _feasibility(robot, chunk, samples,
-                                                                        rate)
+                                                                        rate, support_model)
     return ok.reshape(g.shape), reason.reshape(g.shape)
 
 
@@ -79,13 +81,14 @@ def swing_time_ok(robot: RobotParameters, gait: Gait, rate: Optional[float] = No
     return swing >= need * (1.0 - LIMIT_ROUNDING)
 
 
-def _feasibility(robot: RobotParameters, g: Gait, samples: int, rate: Optional[float]):
+def _feasibility(robot: RobotParameters, g: Gait, samples: int, rate: Optional[float],
+                 support_model: str):
     beta = np.asarray(g.duty_cycle)[..., None]
     phase = np.concatenate([np.broadcast_to(np.linspace(0.0, 1.0, samples, endpoint=False),
                                             beta.shape[:-1] + (samples,)),
                             0.5 * beta, beta, 0.5 * (1.0 + beta)], axis=-1)
     expanded = Gait(*(np.asarray(v)[..., None] for v in g.as_dict().values()))
-    motion = foot_motion(expanded, phase)
+    motion, _ = body_foot_motion(support_model, expanded, phase, robot.gravity)
     reach = stroke = speed = velocity = True
     for kind in _distinct(robot.leg_kinds):      # every leg walks the same foot trajectory
         r, s, w, v = _kind_limits(robot, kind, motion)
@@ -162,15 +165,16 @@ def limit_error(robot: RobotParameters, values: tuple, reason: str, support_mode
             f"{robot.actuator.cylinder_labels[j]} cylinder, beyond the {limit:.0f} N the supply gives it "
             "(robot.hydraulics: supply pressure and areas)", parameter="step_length")
     samples = np.linspace(0.0, 1.0, FEASIBILITY_SAMPLES, endpoint=False)
-    motion = foot_motion(one, samples)
+    motion, _ = body_foot_motion(support_model, one, samples, robot.gravity)
     kinds = _distinct(robot.leg_kinds)
     column = {UNREACHABLE: 0, STROKE: 1, SPEED: 2, VELOCITY: 3}.get(reason)
     kind = kinds[0]
     if column is not None:          # the kind of leg that breaks it (the front one first)
         key = Gait(*(np.asarray(v)[..., None] for v in one.as_dict().values()))
-        key_motion = foot_motion(key, np.concatenate([samples, [0.5 * one.duty_cycle,
-                                                                one.duty_cycle,
-                                                                0.5 * (1 + one.duty_cycle)]]))
+        key_motion, _ = body_foot_motion(
+            support_model, key, np.concatenate([samples, [0.5 * one.duty_cycle, one.duty_cycle,
+                                                          0.5 * (1 + one.duty_cycle)]]),
+            robot.gravity)
         kind = next((k for k in kinds
                      if not bool(_kind_limits(robot, k, key_motion)[column])), kinds[0])
     leg, act = kind.leg, kind.actuator

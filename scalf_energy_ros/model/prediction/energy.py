@@ -185,7 +185,7 @@ def predict_valid(robot: RobotParameters, gait: Gait, support_model: str, *,
         from ..errors import InvalidParameterError
         raise InvalidParameterError("samples_per_cycle", samples_per_cycle, "must be >= 8")
     gait = gait.arrays()
-    feasible, reason = feasibility(robot, gait, rate=rate)
+    feasible, reason = feasibility(robot, gait, rate=rate, support_model=support_model)
     if check and not np.all(feasible):                 # a kinematic limit: no integration
         raise _first_error(robot, gait, support_model, rate, feasible, reason)
     shape = gait.shape

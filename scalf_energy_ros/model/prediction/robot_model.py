@@ -13,8 +13,8 @@ import numpy as np
 from ..equations import dynamics, hydraulics, kinematics, legs
 from ..errors import UnreachableError
 from ..description.params import Gait, RobotParameters, validate_gait, validate_support_model
-from ..equations.support import foot_forces
-from ..equations.trajectory import FootMotion, foot_motion, leg_phases
+from ..equations.support import body_foot_motion, foot_forces
+from ..equations.trajectory import FootMotion, leg_phases
 
 
 @dataclass(frozen=True)
@@ -66,7 +66,7 @@ def support_state(robot: RobotParameters, gait: Gait, cycle_phase, support_model
     validate_support_model(support_model)
     g2 = _expand(gait, 2)                       # fields (G..., 1, 1)
     phases = leg_phases(robot.phase_offsets, cycle_phase)   # (..., N, n_legs)
-    motion = foot_motion(g2, phases)
+    motion, load = body_foot_motion(support_model, g2, phases, robot.gravity)
     if check:
         ok = np.ones(np.shape(motion.x), dtype=bool)
         for kind, which in robot.kind_groups():
@@ -82,7 +82,8 @@ def support_state(robot: RobotParameters, gait: Gait, cycle_phase, support_model
                 f"{leg.thigh_length + leg.shank_length:.3f}] m)", parameter="standing_height")
     force = foot_forces(robot, support_model, robot.hip_x + motion.x,
                         robot.hip_offset_z + motion.z, motion.stance,
-                        np.asarray(gait.duty_cycle)[(...,) + (None,)])
+                        np.asarray(gait.duty_cycle)[(...,) + (None,)],
+                        None if load is None else load[..., 0])   # one bounce for every leg
     return motion, force
 
 
@@ -140,7 +141,7 @@ def robot_state(robot: RobotParameters, gait: Gait, cycle_phase, support_model: 
         robot: The robot description.
         gait: A gait or a set of gaits of shape G.
         cycle_phase: Phases of shape (N,) or G + (N,).
-        support_model: "paper" or "physical".
+        support_model: one of ``SUPPORT_MODELS`` (:mod:`.support`).
         check: Raise on unreachable foot positions (else NaN propagates).
         legs: Indices of the legs to evaluate (default all); the support forces still see
             every foot. The leg axis of the result follows this order.

@@ -1,0 +1,114 @@
+"""The ``trunk`` support model: the trunk's bounce over a trot with flight phases, the feet
+following it, the whole robot's weight on the ground, and the twin walking it as predicted."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scalf_energy_ros.model.description.params import Gait
+from scalf_energy_ros.model.equations.trunk import vertical_motion
+from scalf_energy_ros.model.prediction.energy import predict_energy
+from scalf_energy_ros.model.prediction.robot_model import robot_state
+
+G = 9.80665
+
+
+@pytest.mark.parametrize("beta,period", [(0.35, 1.0), (0.45, 0.45), (0.2, 0.6), (0.49, 0.8)])
+def test_the_bounce_is_the_trunks_equation_of_motion(beta, period):
+    """Periodic every half cycle, zero height at touchdown and lift-off, the velocity the
+    derivative of the height and the acceleration that of the velocity, the ground's impulse
+    over a half cycle the robot's weight for it, no pull and a free fall in flight."""
+    n = 200_001
+    phase = np.linspace(0.0, 1.0, n)
+    m = vertical_motion(beta, period, phase, G)
+    t = phase * period
+    np.testing.assert_allclose(np.gradient(m.dz, t), m.dz_dot, atol=2e-4)
+    inner = slice(1, -1)
+    dd = np.gradient(m.dz_dot, t)
+    smooth = np.abs(np.mod(phase, 0.5) - beta) > 1e-3       # away from the force's kinks
+    np.testing.assert_allclose(dd[inner][smooth[inner]], m.dz_ddot[inner][smooth[inner]],
+                               atol=5e-3)
+    for switch in (0.0, beta, 0.5, 0.5 + beta):            # the feet meet the ground at -H0
+        one = vertical_motion(beta, period, switch, G)
+        assert abs(float(one.dz)) < 1e-12
+    half = phase <= 0.5
+    impulse = np.trapezoid(m.load[half], t[half])           # in units of M g
+    assert impulse == pytest.approx(period / 2, rel=1e-6)
+    assert m.load.min() >= -1e-12
+    flight = (np.mod(phase, 0.5) > beta + 1e-9)
+    np.testing.assert_allclose(m.dz_ddot[flight], -G)
+    assert m.dz[np.mod(phase, 0.5) < beta].max() <= 1e-12   # the legs shorten in stance
+    np.testing.assert_allclose(vertical_motion(beta, period, phase + 0.5, G).dz, m.dz,
+                               atol=1e-12)
+
+
+@pytest.mark.parametrize("beta", [0.5, 0.6, 0.75])
+def test_without_flight_it_is_the_physical_model_carrying_the_whole_robot(robot, gait, beta):
+    """At beta >= 0.5 a foot is always down: no bounce, and the feet carry the whole robot's
+    weight (trunk and legs) where ``physical`` carries the trunk's."""
+    g = gait.replace(duty_cycle=beta)
+    phase = np.linspace(0.0, 1.0, 97, endpoint=False)
+    trunk = robot_state(robot, g, phase, "trunk")
+    physical = robot_state(robot, g, phase, "physical")
+    np.testing.assert_array_equal(trunk.theta, physical.theta)
+    ratio = (robot.body_mass + robot.legs_mass) / robot.body_mass
+    np.testing.assert_allclose(trunk.foot_force, ratio * physical.foot_force, atol=1e-9)
+    total = trunk.foot_force[..., 1].sum(-1)
+    np.testing.assert_allclose(total, (robot.body_mass + robot.legs_mass) * robot.gravity)
+
+
+def test_the_feet_follow_the_bounce_and_carry_its_force(robot, gait):
+    """beta 0.35: the stance feet's vertical forces sum to M (g + z''), every foot's height in
+    the hip frame is the trajectory's minus the bounce, and none carries force in flight."""
+    g = gait.replace(duty_cycle=0.35, gait_cycle=0.8, step_length=0.6 * 0.35 * 0.8)
+    phase = np.linspace(0.0, 1.0, 400, endpoint=False)
+    state = robot_state(robot, g, phase, "trunk")
+    level = robot_state(robot, g, phase, "physical")
+    bounce = vertical_motion(0.35, 0.8, phase, robot.gravity)
+    np.testing.assert_allclose(state.motion.z, level.motion.z - bounce.dz[:, None], atol=1e-12)
+    np.testing.assert_allclose(state.motion.z_dot, level.motion.z_dot - bounce.dz_dot[:, None],
+                               atol=1e-12)
+    mass = robot.body_mass + robot.legs_mass
+    np.testing.assert_allclose(state.foot_force[..., 1].sum(-1),
+                               mass * (robot.gravity + bounce.dz_ddot), atol=1e-6)
+    flight = ~state.stance.any(-1)
+    assert flight.sum() > 40
+    assert np.all(state.foot_force[flight] == 0.0)
+
+
+def test_the_bounce_costs_energy_and_the_distance_is_the_stance_speeds(robot, gait):
+    """Below beta 0.5 the legs absorb and give back the trunk's fall every stance: the trunk
+    model's energy is well above the level models'; its distance per cycle is S / beta."""
+    g = gait.replace(duty_cycle=0.35, gait_cycle=0.8, step_length=0.6 * 0.35 * 0.8)
+    trunk, physical = predict_energy(robot, g, "trunk"), predict_energy(robot, g, "physical")
+    assert float(trunk.total_energy) > 2.0 * float(physical.total_energy)
+    assert float(trunk.distance) == pytest.approx(float(g.step_length) / 0.35)
+    assert float(trunk.velocity) == pytest.approx(0.6)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("beta,period", [(0.35, 0.8), (0.45, 1.0)])
+def test_the_twin_walks_the_bounce_the_model_predicts(robot, beta, period):
+    """The twin (rig, default gains and noise) walking the trunk model's setpoints at 0.6 m/s
+    uses the energy the model predicts within 10 % and walks within 5 % of the speed (the
+    level models were 1.5-5x off the twin below beta 0.5)."""
+    from scalf_energy_ros.model.description.config import load_params
+    from scalf_energy_ros.model.sensing.sensors import process_batch
+    from scalf_energy_ros.physics.offline import run_twin
+    from scalf_energy_ros.physics.params import physics_from_params
+    physics = physics_from_params(dict(load_params(None)))
+    g = Gait(step_length=0.6 * beta * period, gait_cycle=period, step_height=0.08,
+             standing_height=0.6, duty_cycle=beta)
+    run = run_twin(robot, physics, g, "trunk", 7 * period, length_noise=1e-5, force_noise=20.0)
+    assert run.fell is None
+    start, end = 2 * period, 7 * period - 1e-9               # five whole cycles after two
+    keep = (run.t >= start - 1e-9) & (run.t <= end)
+    est = process_batch(robot, run.t[keep], run.length[keep], run.force[keep]).estimate
+    energy = float((est.power * np.gradient(est.t)[:, None, None]).sum()) / 5
+    body = (run.body_t >= start) & (run.body_t <= end)
+    x, tb = run.body_position[body, 0], run.body_t[body]
+    velocity = (x[-1] - x[0]) / (tb[-1] - tb[0])
+    assert velocity == pytest.approx(0.6, rel=0.05)
+    measured_cost = energy / (velocity * period)
+    predicted = float(predict_energy(robot, g, "trunk").energy_cost)
+    assert measured_cost == pytest.approx(predicted, rel=0.10)
