@@ -25,14 +25,15 @@ def test_the_bounce_is_the_trunks_equation_of_motion(beta, period):
     np.testing.assert_allclose(np.gradient(m.dz, t), m.dz_dot, atol=2e-4)
     inner = slice(1, -1)
     dd = np.gradient(m.dz_dot, t)
-    smooth = np.abs(np.mod(phase, 0.5) - beta) > 1e-3       # away from the force's kinks
+    u = np.mod(phase, 0.5)
+    smooth = (np.abs(u - beta) > 1e-3) & (u > 1e-3) & (u < 0.5 - 1e-3)   # away from the switches
     np.testing.assert_allclose(dd[inner][smooth[inner]], m.dz_ddot[inner][smooth[inner]],
                                atol=5e-3)
     for switch in (0.0, beta, 0.5, 0.5 + beta):            # the feet meet the ground at -H0
         one = vertical_motion(beta, period, switch, G)
         assert abs(float(one.dz)) < 1e-12
-    half = phase <= 0.5
-    impulse = np.trapezoid(m.load[half], t[half])           # in units of M g
+    mid = (np.arange(100_000) + 0.5) / 100_000 * 0.5         # midpoints of a half cycle
+    impulse = vertical_motion(beta, period, mid, G).load.mean() * period / 2   # in M g s
     assert impulse == pytest.approx(period / 2, rel=1e-6)
     assert m.load.min() >= -1e-12
     flight = (np.mod(phase, 0.5) > beta + 1e-9)
@@ -40,6 +41,19 @@ def test_the_bounce_is_the_trunks_equation_of_motion(beta, period):
     assert m.dz[np.mod(phase, 0.5) < beta].max() <= 1e-12   # the legs shorten in stance
     np.testing.assert_allclose(vertical_motion(beta, period, phase + 0.5, G).dz, m.dz,
                                atol=1e-12)
+
+
+def test_the_bounce_vanishes_with_the_flight(robot, gait):
+    """As beta rises to 0.5 the flight and the bounce vanish: the energy tends to the level
+    stance's, with no jump at beta = 0.5."""
+    betas = np.array([0.49, 0.499, 0.4999, 0.5])
+    cost = predict_energy(robot, gait.replace(duty_cycle=betas, step_length=betas * 0.5),
+                          "trunk").energy_cost
+    jumps = np.abs(np.diff(cost)) / cost[-1]
+    assert jumps[0] > jumps[1] > jumps[2] and jumps[2] < 1e-3
+    near, nearer = (vertical_motion(b, 0.5, np.linspace(0, 1, 1001), G) for b in (0.499, 0.4999))
+    assert np.abs(nearer.dz).max() < 0.11 * np.abs(near.dz).max() < 1e-3   # linear in the flight
+    assert np.abs(nearer.load - 1.0).max() < 1e-3
 
 
 @pytest.mark.parametrize("beta", [0.5, 0.6, 0.75])

@@ -10,10 +10,12 @@ loops (docs/physics.md, "Why measured and predicted differ").
 This module gives the bounce a robot can walk without that fight. Over one half cycle
 (duration T/2, the stance of one diagonal pair then the flight before the other lands):
 
-- stance, 0 <= tau <= beta T: the ground pushes with a half sine,
-  F(tau) = F_peak sin(pi tau / (beta T)), F_peak = pi M g / (4 beta), the impulse M g T / 2 that
-  the whole half cycle's weight needs (zero at touchdown and lift-off: a leg that lands without
-  an impact, as a compliant leg's force rises);
+- stance, 0 <= tau <= beta T: the ground pushes with the impulse M g T / 2 that the whole half
+  cycle's weight needs, as a blend of a constant force and a half sine,
+  F(tau) = M g / (2 beta) [(1 - w) + w (pi / 2) sin(pi tau / (beta T))], w = 1 - 2 beta the
+  flight's share of the half cycle. A long flight lands on the half sine, whose force rises from
+  zero as a compliant leg's does; as the flight vanishes the force tends to the level stance's
+  constant M g, so the model is continuous at beta = 0.5;
 - flight, beta T < tau < T/2: z'' = -g.
 
 The motion is periodic and symmetric: the trunk leaves the ground at +v0 and lands at -v0,
@@ -57,17 +59,21 @@ def vertical_motion(duty_cycle, gait_cycle, phase, gravity: float) -> VerticalMo
     shape = np.broadcast_shapes(beta.shape, period.shape, u.shape)
     flight_time = np.maximum(0.0, 0.5 - beta) * period
     v0 = 0.5 * gravity * flight_time
-    stance_time = np.minimum(beta, 0.5) * period
+    b = np.minimum(beta, 0.5)
+    stance_time = b * period
     omega = np.pi / stance_time
-    peak = gravity * np.pi / (4.0 * np.minimum(beta, 0.5))      # F_peak / M
+    w = 1.0 - 2.0 * b                                   # the flight's share of a half cycle
+    level = (1.0 - w) * gravity / (2.0 * b)             # F / M: constant part
+    peak = w * gravity * np.pi / (4.0 * b)              # F / M: half-sine part
     bouncing = beta < 0.5
     tau = u * period
     in_stance = tau <= stance_time
-    # stance: z'' = peak sin(omega tau) - g, from z = 0, z' = -v0
+    # stance: z'' = level + peak sin(omega tau) - g, from z = 0, z' = -v0
     s, c = np.sin(omega * tau), np.cos(omega * tau)
-    a_st = peak * s - gravity
-    v_st = -v0 + peak / omega * (1.0 - c) - gravity * tau
-    z_st = -v0 * tau + peak / omega * (tau - s / omega) - 0.5 * gravity * tau ** 2
+    a_st = level + peak * s - gravity
+    v_st = -v0 + (level - gravity) * tau + peak / omega * (1.0 - c)
+    z_st = (-v0 * tau + 0.5 * (level - gravity) * tau ** 2
+            + peak / omega * (tau - s / omega))
     # flight: z'' = -g from z = 0, z' = +v0 at lift-off
     tf = tau - stance_time
     a_fl = np.full(shape, -gravity)
