@@ -11,7 +11,7 @@
     step_height: 0.08        # H, m
     standing_height: 0.6     # H0, m
     duty_cycle: 0.5          # beta (the table's "gait cycle beta" is a typo)
-    support_model: paper     # "paper" (reproduces Tables 5-8) or "physical"
+    support_model: trunk     # "trunk" (the trunk's motion, docs/model.md), "physical", or "paper" (Tables 5-8)
 
     robot:
       gravity: 9.81                  # m/s^2

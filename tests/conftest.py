@@ -45,6 +45,12 @@ def gait(loaded):
     return loaded[1]
 
 
+@pytest.fixture(scope="session")
+def support(loaded):
+    """The config's support model: what the nodes and the commands use by default."""
+    return loaded[2]
+
+
 from ros_harness import domain, probe  # noqa: E402,F401  (fixtures for the DDS tests)
 
 

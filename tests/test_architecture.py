@@ -27,7 +27,7 @@ def test_model_and_cli_run_without_rclpy():
     code = BLOCK_ROS + """
 from scalf_energy_ros.model import load_config, predict_energy
 robot, gait, support = load_config()
-print(round(float(predict_energy(robot, gait, support).energy_cost), 1))
+print(round(float(predict_energy(robot, gait, "paper").energy_cost), 1))
 from scalf_energy_ros.cli.main import main
 raise SystemExit(main(['predict', '--json']))
 """

@@ -22,7 +22,7 @@ def run_cli(*args):
 
 def test_predict_json_keys_and_values():
     r = run_cli("predict", "--step-length", "0.25", "--gait-cycle", "0.5", "--step-height", "0.08",
-                "--standing-height", "0.6", "--duty-cycle", "0.4", "--json")
+                "--standing-height", "0.6", "--duty-cycle", "0.4", "--support", "paper", "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     for key in ("stance_energy_j", "swing_energy_j", "total_energy_j", "energy_cost_j_per_m",
@@ -37,7 +37,12 @@ def test_predict_defaults_from_config(capsys):
     assert main(["predict", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["step_length"] == 0.25 and out["duty_cycle"] == 0.5
-    assert out["support_model"] == "paper"
+    assert out["support_model"] == "trunk"          # the trunk's motion (docs/model.md)
+    # at beta 0.5 no flight: the physical model's feet carrying the whole robot (225.36 kg)
+    assert main(["predict", "--json", "--support", "physical"]) == 0
+    physical = json.loads(capsys.readouterr().out)
+    assert out["velocity_m_s"] == physical["velocity_m_s"] == pytest.approx(1.0)
+    assert out["total_energy_j"] > physical["total_energy_j"]
 
 
 def test_predict_with_other_config(tmp_path, capsys, config_path):

@@ -26,8 +26,8 @@ def predict(**gait):
 
 @pytest.mark.parametrize("gait", [{}, {"duty_cycle": 0.4}, {"duty_cycle": 0.4, "support_model": "physical"}],
                          ids=["default", "beta0.4", "beta0.4-physical"])
-def test_monitored_energy_cost_equals_predict(domain, probe, gait):
-    support = gait.get("support_model", "paper")
+def test_monitored_energy_cost_equals_predict(domain, probe, gait, support):
+    support = gait.get("support_model", support)      # the config's, unless the case sets one
     pub_params = {"publish_rate": 100.0, **gait}
     energy = probe.collect(EnergyEstimate, "/scalf/energy")
     diags = probe.collect(DiagnosticArray, "/diagnostics")

@@ -13,7 +13,7 @@ from scalf_energy_ros.model.prediction.energy import predict_energy  # noqa: E40
 pytestmark = pytest.mark.ros
 
 
-def test_two_namespaced_robots_do_not_mix(robot, gait, domain, probe):
+def test_two_namespaced_robots_do_not_mix(robot, gait, support, domain, probe):
     robots = {"/robot1": {"duty_cycle": 0.4, "rate": 500.0},
               "/robot2": {"duty_cycle": 0.6, "rate": 200.0}}
     energy = {ns: probe.collect(EnergyEstimate, f"{ns}/scalf/energy") for ns in robots}
@@ -44,8 +44,8 @@ def test_two_namespaced_robots_do_not_mix(robot, gait, domain, probe):
         last = energy[ns][-1]
         rate = (last[1].samples_used - first[ns][1]) / (_stamp(last[1]) - first[ns][0])
         assert rate == pytest.approx(cfg["rate"], rel=0.3), (ns, rate)   # only its own sim
-        expected = float(predict_energy(robot, gait.replace(duty_cycle=cfg["duty_cycle"]))
-                         .energy_cost)
+        expected = float(predict_energy(robot, gait.replace(duty_cycle=cfg["duty_cycle"]),
+                                        support).energy_cost)
         assert last[1].predicted_energy_cost == pytest.approx(expected), ns   # its own gait
     assert not root                          # nothing on the root namespace's topic
     names = {s.name for _, d in diags for s in d.status}

@@ -38,10 +38,14 @@ def test_parse_values_and_ranges():
 
 def test_sweep_cli_json_csv_and_plots(tmp_path, capsys):
     assert main(["sweep", "--param", "duty_cycle", "--values", "0.3,0.4,0.5", "--json",
-                 "--plot", str(tmp_path / "a.png")]) == 0
+                 "--support", "paper", "--plot", str(tmp_path / "a.png")]) == 0
     rows = json.loads(capsys.readouterr().out)
     assert [r["duty_cycle"] for r in rows] == [0.3, 0.4, 0.5]
-    assert min(rows, key=lambda r: r["energy_cost_j_per_m"])["duty_cycle"] == 0.4
+    assert min(rows, key=lambda r: r["energy_cost_j_per_m"])["duty_cycle"] == 0.4   # Sec. 5.3
+    # the default (trunk) model counts the flight's bounce: beta 0.5 is cheapest, as on the twin
+    assert main(["sweep", "--param", "duty_cycle", "--values", "0.3,0.4,0.5", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert min(rows, key=lambda r: r["energy_cost_j_per_m"])["duty_cycle"] == 0.5
     assert main(["sweep", "--param", "step_length", "--range", "0.2:0.3:0.05", "--param",
                  "standing_height", "--values", "0.4,0.6", "--fixed", "gait_cycle=0.6",
                  "--csv", "--plot", str(tmp_path / "b.png")]) == 0

@@ -227,10 +227,12 @@ def test_optimize_for_the_pump(capsys):
         return json.loads(capsys.readouterr().out)
     joint, supply = run(), run("--objective", "supply")
     assert supply["objective"] == "supply" and joint["objective"] == "joint"
-    robot = robot_from_params(load_params())
+    params = load_params()
+    robot = robot_from_params(params)
     gait = Gait(*(supply[k] for k in ("step_length", "gait_cycle", "step_height",
                                       "standing_height", "duty_cycle")))
-    pred = predict_energy(robot, gait, "paper", supply=True)   # raises if not
+    assert supply["support_model"] == params["support_model"]      # the config's
+    pred = predict_energy(robot, gait, supply["support_model"], supply=True)   # raises if not
     assert float(pred.supply.energy_cost) == pytest.approx(supply["supply_energy_cost_j_per_m"])
     assert supply["supply_energy_cost_j_per_m"] < 0.95 * joint["supply_energy_cost_j_per_m"]
     assert supply["energy_cost_j_per_m"] > joint["energy_cost_j_per_m"]
