@@ -219,20 +219,22 @@ def test_optimize_for_the_pump(capsys):
     """The supply optimum is feasible, costs the pump less than the joint optimum does, and
     walks differently: it lengthens the stance (beta up) and the cycle (T up), because the pump
     pays for piston travel per metre, not for the joints' work. The searches run as the command
-    does, to convergence (45 and 49 generations)."""
+    does, to convergence (45 and 49 generations), on the paper's support model (with the
+    default trunk model both optima sit at beta 0.5, where the trunk neither bounces nor
+    shares its weight among four feet)."""
     from scalf_energy_ros.cli.main import main
 
     def run(*args):
-        assert main(["optimize", "--velocity", "1.0", *args, "--json"]) == 0
+        assert main(["optimize", "--velocity", "1.0", "--support", "paper", *args,
+                     "--json"]) == 0
         return json.loads(capsys.readouterr().out)
     joint, supply = run(), run("--objective", "supply")
     assert supply["objective"] == "supply" and joint["objective"] == "joint"
-    params = load_params()
-    robot = robot_from_params(params)
+    robot = robot_from_params(load_params())
     gait = Gait(*(supply[k] for k in ("step_length", "gait_cycle", "step_height",
                                       "standing_height", "duty_cycle")))
-    assert supply["support_model"] == params["support_model"]      # the config's
-    pred = predict_energy(robot, gait, supply["support_model"], supply=True)   # raises if not
+    assert supply["support_model"] == "paper"
+    pred = predict_energy(robot, gait, "paper", supply=True)   # raises if not
     assert float(pred.supply.energy_cost) == pytest.approx(supply["supply_energy_cost_j_per_m"])
     assert supply["supply_energy_cost_j_per_m"] < 0.95 * joint["supply_energy_cost_j_per_m"]
     assert supply["energy_cost_j_per_m"] > joint["energy_cost_j_per_m"]
