@@ -73,3 +73,37 @@ def test_stance_leg_torques_with_foot_force_match_rnea(robot, pin_leg):
                                       foot_force=force)
         ref = rnea(model, data, knee, robot.leg, q, qd, qdd, foot_force=force)
         np.testing.assert_allclose(ours, ref, atol=1e-9, rtol=0)
+
+
+@pytest.mark.parametrize("config", ["scalf.yaml", "variant.yaml"])
+def test_the_whole_robots_wrench_is_rneas_hip_reactions(config):
+    """The trunk model's ground wrench (model/equations/whole_body.py) against Pinocchio: the
+    force and moment each hip must give its leg (RNEA's joint force of the hip pitch joint,
+    moved to the body origin), plus the trunk's weight and bounce, for random joint motions of
+    four legs (the variant's legs of two kinds, knees both ways)."""
+    from conftest import REPO
+    from scalf_energy_ros.model.description.config import load_params, robot_from_params
+    from scalf_energy_ros.model.equations.whole_body import ground_wrench
+    robot = robot_from_params(load_params(REPO / "config" / config))
+    rng = np.random.default_rng(5)
+    n_legs = len(robot.leg_names)
+    theta = rng.uniform([-0.8, 0.3], [0.8, 2.2], (20, n_legs, 2))
+    theta[..., 1] *= np.array([k.knee for k in robot.leg_kinds])[:, None][..., 0]
+    theta_dot = rng.uniform(-6, 6, theta.shape)
+    theta_ddot = rng.uniform(-200, 200, theta.shape)
+    body_z_ddot = rng.uniform(-9.0, 20.0, 20)
+    ours = ground_wrench(robot, theta, theta_dot, theta_ddot, body_z_ddot)
+    for s in range(20):
+        # the trunk's vertical acceleration is an added gravity for every body on it
+        total = np.array([robot.body_mass * robot.body_acceleration,
+                          robot.body_mass * (robot.gravity + body_z_ddot[s]), 0.0])
+        for i, kind in enumerate(robot.leg_kinds):
+            model, data, _ = build_leg(kind.leg, robot.gravity + body_z_ddot[s])
+            q, qd, qdd = theta[s, i], theta_dot[s, i], theta_ddot[s, i]
+            pin.rnea(model, data, q, qd, qdd)
+            pin.forwardKinematics(model, data, q)     # the joint's placement (RNEA leaves it)
+            f = data.oMi[1].act(data.f[1])            # on the leg from the hip, in {O_h}
+            hip = np.array([robot.hip_x[i], 0.0, robot.hip_offset_z])
+            moment = f.angular + np.cross(hip, f.linear)          # about the body origin
+            total += np.array([f.linear[0], f.linear[2], moment[1]])
+        np.testing.assert_allclose(ours[s], total, rtol=1e-9, atol=1e-7)

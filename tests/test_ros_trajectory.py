@@ -77,14 +77,10 @@ def test_trajectory_topics_equal_the_model(robot, domain, probe):
         np.testing.assert_allclose(np.array(m.position)[order], js.theta[i].ravel(), atol=1e-12)
         np.testing.assert_allclose(np.array(m.velocity)[order], js.theta_dot[i].ravel(), atol=1e-9)
         np.testing.assert_allclose(np.array(m.effort)[order], js.torque[i].ravel(), rtol=1e-9, atol=1e-6)
-    # the feed-forward comes from foot forces that carry the body: at every setpoint the
-    # vertical forces on the stance feet add up to the weight the gait's support model puts on
-    # them (Eq. 20-22, a = 0; the default gait has no flight, so no bounce), and the stance
-    # legs' knees hold a large share of it (|tau| above 100 N m, swing legs far below)
-    from scalf_energy_ros.model.equations.support import supported_mass
+    # the feed-forward comes from foot forces that carry the body (Eq. 20-22, a = 0), and the
+    # stance legs' knees hold a large share of it (|tau| above 100 N m, swing legs far below)
     stance = js.motion.stance
     support = gaits[0][1].support_model
-    weight = supported_mass(robot, support) * robot.gravity
     if support == "paper":
         # each diagonal pair in stance carries the whole M g; at a tick exactly on the switch
         # both pairs are in stance and each carries it
@@ -92,10 +88,18 @@ def test_trajectory_topics_equal_the_model(robot, domain, probe):
         for a, b in trot_pairs(robot):
             on = stance[:, a] & stance[:, b]
             assert on.any()
-            np.testing.assert_allclose(js.foot_force[on][:, [a, b], 1].sum(-1), weight, rtol=1e-9)
+            np.testing.assert_allclose(js.foot_force[on][:, [a, b], 1].sum(-1),
+                                       robot.body_mass * robot.gravity, rtol=1e-9)
     else:
+        # trunk: the whole robot's Newton-Euler (the default gait has no flight, no bounce)
+        from scalf_energy_ros.model.equations.whole_body import ground_wrench
+        sag = robot.sagittal
+        wrench = ground_wrench(robot, js.theta[..., sag], js.theta_dot[..., sag],
+                               js.theta_ddot[..., sag])
+        np.testing.assert_allclose(js.foot_force[..., 1].sum(-1), wrench[:, 1], rtol=1e-9)
+        weight = (robot.body_mass + robot.legs_mass) * robot.gravity
         assert stance.any(-1).all()
-        np.testing.assert_allclose(js.foot_force[..., 1].sum(-1), weight, rtol=1e-9)
+        assert np.abs(wrench[:, 1] / weight - 1.0).max() < 0.2
     knee = robot.n_joints - 1
     assert np.abs(js.torque[..., knee][stance]).max() > 100.0
     assert np.abs(js.torque[..., knee][~stance]).max() < 100.0

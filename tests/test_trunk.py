@@ -56,24 +56,69 @@ def test_the_bounce_vanishes_with_the_flight(robot, gait):
     assert np.abs(nearer.load - 1.0).max() < 1e-3
 
 
-@pytest.mark.parametrize("beta", [0.5, 0.6, 0.75])
-def test_without_flight_it_is_the_physical_model_carrying_the_whole_robot(robot, gait, beta):
-    """At beta >= 0.5 a foot is always down: no bounce, and the feet carry the whole robot's
-    weight (trunk and legs) where ``physical`` carries the trunk's."""
-    g = gait.replace(duty_cycle=beta)
-    phase = np.linspace(0.0, 1.0, 97, endpoint=False)
-    trunk = robot_state(robot, g, phase, "trunk")
-    physical = robot_state(robot, g, phase, "physical")
-    np.testing.assert_array_equal(trunk.theta, physical.theta)
-    ratio = (robot.body_mass + robot.legs_mass) / robot.body_mass
-    np.testing.assert_allclose(trunk.foot_force, ratio * physical.foot_force, atol=1e-9)
-    total = trunk.foot_force[..., 1].sum(-1)
-    np.testing.assert_allclose(total, (robot.body_mass + robot.legs_mass) * robot.gravity)
+def _impulses(robot, gait, n=4000):
+    """The ground's impulse on the feet over one cycle (F_x, F_z, T_y), by the midpoint rule."""
+    phase = (np.arange(n) + 0.5) / n
+    state = robot_state(robot, gait, phase, "trunk")
+    f = state.foot_force
+    x = robot.hip_x + state.motion.x
+    z = robot.hip_offset_z + state.motion.z
+    period = float(gait.gait_cycle)
+    return (f[..., 0].sum(-1).mean() * period, f[..., 1].sum(-1).mean() * period,
+            (z * f[..., 0] - x * f[..., 1]).sum(-1).mean() * period), state
 
 
-def test_the_feet_follow_the_bounce_and_carry_its_force(robot, gait):
-    """beta 0.35: the stance feet's vertical forces sum to M (g + z''), every foot's height in
-    the hip frame is the trajectory's minus the bounce, and none carries force in flight."""
+@pytest.mark.parametrize("beta", [0.35, 0.45, 0.5, 0.6, 0.75])
+def test_the_ground_carries_the_whole_robot_over_a_cycle(robot, gait, beta):
+    """Over a cycle the robot's momentum returns: the feet's vertical impulse is the whole
+    robot's weight times T (trunk and legs, 225.36 kg) and the horizontal impulse is zero. At
+    beta >= 0.5 the trunk does not bounce: the feet move as the physical model's. Below, the
+    legs' motion relative to the trunk in flight is not in the bounce (docs/model.md): the
+    vertical impulse falls short by what it would have carried, under 3 %."""
+    g = gait.replace(duty_cycle=beta, step_length=beta * 0.5)
+    (fx, fz, ty), state = _impulses(robot, g)
+    weight = (robot.body_mass + robot.legs_mass) * robot.gravity
+    # the whole robot's wrench over the cycle, flight included, returns its momentum exactly
+    from scalf_energy_ros.model.equations.trunk import vertical_motion as bounce
+    from scalf_energy_ros.model.equations.whole_body import ground_wrench
+    sag = robot.sagittal
+    lift = bounce(beta, 0.5, state.motion.phase[..., 0], robot.gravity).dz_ddot
+    wrench = ground_wrench(robot, state.theta[..., sag], state.theta_dot[..., sag],
+                           state.theta_ddot[..., sag], lift)
+    whole = wrench.mean(0) * 0.5
+    assert whole[1] == pytest.approx(weight * 0.5, rel=1e-4) and abs(whole[0]) < 1e-3 * weight
+    flight = ~state.stance.any(-1)
+    if beta >= 0.5:
+        assert not flight.any()
+        assert fz == pytest.approx(weight * 0.5, rel=1e-4) and abs(fx) < 1e-3 * weight
+    else:                        # what the feet cannot give in flight, they do not
+        dropped = wrench[flight].sum(0) * 0.5 / len(flight)
+        np.testing.assert_allclose([fx, fz], whole[:2] - dropped[:2], atol=1e-6 * weight)
+        assert abs(dropped[1]) < 0.03 * weight * 0.5
+    if beta >= 0.5:
+        level = robot_state(robot, g, state.motion.phase[..., 0], "physical")
+        np.testing.assert_array_equal(state.theta, level.theta)
+
+
+def test_the_legs_inertia_moves_the_load(robot, gait):
+    """At a short cycle the swing legs' accelerations load the stance feet: the trunk model's
+    vertical forces differ from the weight's lever rule by more than 10 % of a foot's load, and
+    their sum by more than 5 % of the weight, while a long cycle is near the lever rule."""
+    fast = gait.replace(gait_cycle=0.45, step_length=0.6 * 0.5 * 0.45)
+    phase = np.linspace(0.0, 1.0, 400, endpoint=False)
+    for g, big in ((fast, True), (fast.replace(gait_cycle=1.0, step_length=0.3), False)):
+        trunk = robot_state(robot, g, phase, "trunk").foot_force[..., 1]
+        level = robot_state(robot, g, phase, "physical").foot_force[..., 1]
+        level = level * (robot.body_mass + robot.legs_mass) / robot.body_mass
+        share = np.abs(trunk - level).max() / level.max()
+        total = np.abs(trunk.sum(-1) / level.sum(-1) - 1.0).max()
+        assert (share > 0.10 and total > 0.05) if big else (share < 0.10 and total < 0.05), (
+            share, total)
+
+
+def test_the_feet_follow_the_bounce_and_carry_nothing_in_flight(robot, gait):
+    """beta 0.35: every foot's height in the hip frame is the trajectory's minus the bounce,
+    and no foot carries force in flight."""
     g = gait.replace(duty_cycle=0.35, gait_cycle=0.8, step_length=0.6 * 0.35 * 0.8)
     phase = np.linspace(0.0, 1.0, 400, endpoint=False)
     state = robot_state(robot, g, phase, "trunk")
@@ -82,9 +127,6 @@ def test_the_feet_follow_the_bounce_and_carry_its_force(robot, gait):
     np.testing.assert_allclose(state.motion.z, level.motion.z - bounce.dz[:, None], atol=1e-12)
     np.testing.assert_allclose(state.motion.z_dot, level.motion.z_dot - bounce.dz_dot[:, None],
                                atol=1e-12)
-    mass = robot.body_mass + robot.legs_mass
-    np.testing.assert_allclose(state.foot_force[..., 1].sum(-1),
-                               mass * (robot.gravity + bounce.dz_ddot), atol=1e-6)
     flight = ~state.stance.any(-1)
     assert flight.sum() > 40
     assert np.all(state.foot_force[flight] == 0.0)

@@ -9,11 +9,12 @@ in the overlaps when beta > 0.5); when beta < 0.5 the trot has flight phases, so
 pairs carry M g / (2 beta) on average (vertical impulse over a cycle = M g T); the body moves
 S / beta per cycle, the stance speed of Eq. 39 times T.
 
-``trunk``: the ground carries the whole robot (trunk and legs) through the trunk's vertical
-motion (:mod:`.trunk`): below beta = 0.5 the trunk bounces (flight, then a half-sine stance
-force), and the feet in the body frame follow the bounce, so the legs shorten in stance as the
-trunk dips; the stance feet share the vertical force of that instant by the minimum-norm
-solution. Distance and velocity as ``physical``.
+``trunk``: the ground carries the whole robot through the trunk's motion: below beta = 0.5 the
+trunk bounces (:mod:`.trunk`: flight, then the stance force), and the feet in the body frame
+follow the bounce, so the legs shorten in stance as the trunk dips; the wrench is the whole
+robot's Newton-Euler (:mod:`.whole_body`: the trunk's weight and bounce, every link's weight
+and acceleration, their moment), shared among the stance feet by the minimum-norm solution.
+Distance and velocity as ``physical``.
 """
 from __future__ import annotations
 
@@ -72,28 +73,23 @@ def body_foot_motion(support_model: str, gait: Gait, phase, gravity: float):
                       phase=motion.phase), bounce.load
 
 
-def supported_mass(robot: RobotParameters, support_model: str) -> float:
-    """The mass whose weight the stance feet carry, kg: the trunk's (M of Eq. 22, ``paper``
-    and ``physical``) or the whole robot's (``trunk``: the feet carry the legs too)."""
-    return robot.body_mass + (robot.legs_mass if support_model == "trunk" else 0.0)
-
-
 def foot_forces(robot: RobotParameters, support_model: str, foot_x, foot_z, stance,
-                duty_cycle, load=None) -> np.ndarray:
+                duty_cycle, wrench=None) -> np.ndarray:
     """Ground forces on every foot, shape (..., n_legs, 2) [f_x, f_z], N.
 
     Args:
         foot_x, foot_z: Foot positions in the body frame {O_b}, shape (..., n_legs), m.
         stance: Boolean (..., n_legs).
         duty_cycle: beta, broadcastable to the leading shape (...,).
-        load: ``trunk`` only: the vertical load of each instant (..., ), from
-            :func:`body_foot_motion`.
+        wrench: ``trunk`` only: the wrench of each instant (..., 3),
+            :func:`.whole_body.ground_wrench`.
     """
     validate_support_model(support_model)
     foot_x, foot_z, stance = np.broadcast_arrays(np.asarray(foot_x, float),
                                                  np.asarray(foot_z, float), stance)
-    wrench = body_wrench(supported_mass(robot, support_model), robot.gravity,
-                         robot.body_acceleration)
+    if support_model == "trunk":
+        return minimum_norm_forces(foot_x, foot_z, wrench, stance)
+    wrench = body_wrench(robot.body_mass, robot.gravity, robot.body_acceleration)
     forces = np.zeros(foot_x.shape + (2,))
     if support_model == "paper":
         for i, j in trot_pairs(robot):
@@ -103,7 +99,7 @@ def foot_forces(robot: RobotParameters, support_model: str, foot_x, foot_z, stan
             forces[..., i, :] = np.where(on, pair[..., 0, :], 0.0)
             forces[..., j, :] = np.where(on, pair[..., 1, :], 0.0)
         return forces
-    scale = load if support_model == "trunk" else load_factor(support_model, duty_cycle)
+    scale = load_factor(support_model, duty_cycle)
     scaled = np.asarray(scale)[..., None] * wrench
     scaled = np.broadcast_to(scaled, foot_x.shape[:-1] + (3,))
     return minimum_norm_forces(foot_x, foot_z, scaled, stance)

@@ -14,6 +14,7 @@ from ..equations import dynamics, hydraulics, kinematics, legs
 from ..errors import UnreachableError
 from ..description.params import Gait, RobotParameters, validate_gait, validate_support_model
 from ..equations.support import body_foot_motion, foot_forces
+from ..equations.whole_body import ground_wrench
 from ..equations.trajectory import FootMotion, leg_phases
 
 
@@ -80,11 +81,28 @@ def support_state(robot: RobotParameters, gait: Gait, cycle_phase, support_model
                 f"z={motion.z[tuple(bad)]:.4f} m lies outside the leg's workspace "
                 f"(hip-to-foot distance in [{abs(leg.thigh_length - leg.shank_length):.3f}, "
                 f"{leg.thigh_length + leg.shank_length:.3f}] m)", parameter="standing_height")
+    wrench = None
+    if support_model == "trunk":       # the whole robot's Newton-Euler, the bounce included
+        theta, theta_dot, theta_ddot = _sagittal_motion(robot, motion)
+        wrench = ground_wrench(robot, theta, theta_dot, theta_ddot,
+                               robot.gravity * (load[..., 0] - 1.0))   # one bounce, every leg
     force = foot_forces(robot, support_model, robot.hip_x + motion.x,
                         robot.hip_offset_z + motion.z, motion.stance,
-                        np.asarray(gait.duty_cycle)[(...,) + (None,)],
-                        None if load is None else load[..., 0])   # one bounce for every leg
+                        np.asarray(gait.duty_cycle)[(...,) + (None,)], wrench)
     return motion, force
+
+
+def _sagittal_motion(robot: RobotParameters, motion: FootMotion):
+    """Hip and knee pitch of every leg (IK, Eq. 1-4), each by its kind: (..., n_legs, 2)."""
+    shape = np.shape(motion.x) + (2,)
+    parts = tuple(np.empty(shape) for _ in range(3))
+    position, velocity, acceleration = motion.position, motion.velocity, motion.acceleration
+    for kind, legs in robot.kind_groups():
+        one = kinematics.joint_motion(kind.leg, position[..., legs, :], velocity[..., legs, :],
+                                      acceleration[..., legs, :], check=False, knee=kind.knee)
+        for whole, piece in zip(parts, one[:3]):
+            whole[..., legs, :] = piece
+    return parts
 
 
 def select_legs(motion: FootMotion, force: np.ndarray, legs):
