@@ -51,10 +51,11 @@ def minimum_norm_forces(foot_x, foot_z, wrench, stance=None) -> np.ndarray:
         bbt = br @ np.swapaxes(br, -1, -2)
         w = np.broadcast_to(wrench, b.shape[:-2] + (3,))[regular]
         forces[regular] = np.einsum("...ji,...j->...i", br, np.linalg.solve(bbt, w[..., None])[..., 0])
-    if np.any(~regular):
-        bs = b[~regular]
-        w = np.broadcast_to(wrench, b.shape[:-2] + (3,))[~regular]
-        forces[~regular] = np.einsum("...ij,...j->...i", np.linalg.pinv(bs), w)
+    single = n_stance == 1             # no foot down: no force (the pseudo-inverse of 0 is 0)
+    if np.any(single):
+        bs = b[single]
+        w = np.broadcast_to(wrench, b.shape[:-2] + (3,))[single]
+        forces[single] = np.einsum("...ij,...j->...i", np.linalg.pinv(bs), w)
     return forces.reshape(forces.shape[:-1] + (-1, 2))
 
 

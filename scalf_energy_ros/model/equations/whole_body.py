@@ -28,34 +28,39 @@ import numpy as np
 from ..description.params import LegParameters, RobotParameters
 
 
-def _point(length, phi, phi_dot, phi_ddot):
-    """Position and acceleration of a point ``length`` from a joint along angle phi."""
-    s, c = np.sin(phi), np.cos(phi)
+def _point(length, s, c, phi_dot, phi_ddot):
+    """Position and acceleration of a point ``length`` from a joint along the angle phi whose
+    sine and cosine are ``s`` and ``c``."""
     w2 = phi_dot * phi_dot
     return (-length * s, -length * c,
             -length * (c * phi_ddot - s * w2), length * (s * phi_ddot + c * w2))
 
 
+def _turned(s, c, angle):
+    """sin and cos of phi + angle from those of phi (angle a constant)."""
+    sa, ca = np.sin(angle), np.cos(angle)
+    return s * ca + c * sa, c * ca - s * sa
+
+
 def link_dynamics(leg: LegParameters, theta, theta_dot, theta_ddot):
-    """For the thigh and the shank: COM (x, z) below the hip frame, their accelerations and
-    the angular accelerations, each of shape (..., 2) [thigh, shank].
+    """For the thigh and then the shank: ``(x, z, a_x, a_z, phi_ddot)``, the COM below the hip
+    frame, its acceleration relative to the hip and the link's angular acceleration.
 
     Args:
         theta, theta_dot, theta_ddot: hip and knee pitch, shape (..., 2).
     """
-    t1, t2 = theta[..., 0], theta[..., 1]
-    w1, w2 = theta_dot[..., 0], theta_dot[..., 1]
-    a1, a2 = theta_ddot[..., 0], theta_ddot[..., 1]
-    x1, z1, ax1, az1 = _point(leg.thigh_com_distance, t1 + leg.thigh_com_angle, w1, a1)
-    kx, kz, akx, akz = _point(leg.thigh_length, t1, w1, a1)              # the knee
-    x2, z2, ax2, az2 = _point(leg.shank_com_distance, t1 + t2 + leg.shank_com_angle, w1 + w2,
-                              a1 + a2)
-    x = np.stack([x1, kx + x2], -1)
-    z = np.stack([z1, kz + z2], -1) - leg.hip_length
-    ax = np.stack([ax1, akx + ax2], -1)
-    az = np.stack([az1, akz + az2], -1)
-    alpha = np.stack([a1, a1 + a2], -1)
-    return x, z, ax, az, alpha
+    t1, t12 = theta[..., 0], theta[..., 0] + theta[..., 1]
+    w1, w12 = theta_dot[..., 0], theta_dot[..., 0] + theta_dot[..., 1]
+    a1, a12 = theta_ddot[..., 0], theta_ddot[..., 0] + theta_ddot[..., 1]
+    s1, c1 = np.sin(t1), np.cos(t1)
+    s12, c12 = np.sin(t12), np.cos(t12)
+    x1, z1, ax1, az1 = _point(leg.thigh_com_distance, *_turned(s1, c1, leg.thigh_com_angle),
+                              w1, a1)
+    kx, kz, akx, akz = _point(leg.thigh_length, s1, c1, w1, a1)              # the knee
+    x2, z2, ax2, az2 = _point(leg.shank_com_distance, *_turned(s12, c12, leg.shank_com_angle),
+                              w12, a12)
+    return ((x1, z1 - leg.hip_length, ax1, az1, a1),
+            (kx + x2, kz + z2 - leg.hip_length, akx + ax2, akz + az2, a12))
 
 
 def ground_wrench(robot: RobotParameters, theta, theta_dot, theta_ddot, body_z_ddot=0.0):
@@ -67,20 +72,20 @@ def ground_wrench(robot: RobotParameters, theta, theta_dot, theta_ddot, body_z_d
         body_z_ddot: the trunk's vertical acceleration, broadcast to (...,), m/s^2.
     """
     g = robot.gravity
-    az_body = np.asarray(body_z_ddot, dtype=float)
+    up_body = g + np.asarray(body_z_ddot, dtype=float)[..., None]
     fx = fz = ty = 0.0
     for kind, legs in robot.kind_groups():
         leg = kind.leg
-        x, z, ax, az, alpha = link_dynamics(leg, theta[..., legs, :], theta_dot[..., legs, :],
-                                            theta_ddot[..., legs, :])
-        x = x + robot.hip_x[legs][:, None]
-        z = z + robot.hip_offset_z
-        mass = np.array([leg.thigh_mass, leg.shank_mass])
-        inertia = np.array([leg.thigh_inertia, leg.shank_inertia])
-        up = g + az + az_body[..., None, None]
-        fx = fx + (mass * ax).sum((-1, -2))
-        fz = fz + (mass * up).sum((-1, -2))
-        ty = ty + (mass * (z * ax - x * up) + inertia * alpha).sum((-1, -2))
-    fz = fz + robot.body_mass * (g + az_body)
+        hip_x = robot.hip_x[legs]
+        links = link_dynamics(leg, theta[..., legs, :], theta_dot[..., legs, :],
+                              theta_ddot[..., legs, :])
+        for (x, z, ax, az, alpha), mass, inertia in zip(
+                links, (leg.thigh_mass, leg.shank_mass), (leg.thigh_inertia, leg.shank_inertia)):
+            up = up_body + az
+            fx = fx + mass * ax.sum(-1)
+            fz = fz + mass * up.sum(-1)
+            ty = ty + (mass * ((z + robot.hip_offset_z) * ax - (x + hip_x) * up)
+                       + inertia * alpha).sum(-1)
+    fz = fz + robot.body_mass * up_body[..., 0]
     fx = fx + robot.body_mass * robot.body_acceleration
     return np.stack(np.broadcast_arrays(fx, fz, ty), -1)

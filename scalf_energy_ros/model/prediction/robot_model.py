@@ -63,6 +63,13 @@ def support_state(robot: RobotParameters, gait: Gait, cycle_phase, support_model
         ``(motion, foot_force)``: a :class:`FootMotion` with fields (..., N, n_legs) and forces
         (..., N, n_legs, 2).
     """
+    return _support_state(robot, gait, cycle_phase, support_model, check)[:2]
+
+
+def _support_state(robot: RobotParameters, gait: Gait, cycle_phase, support_model: str,
+                   check: bool):
+    """:func:`support_state` and, where the forces needed them (``trunk``), every leg's
+    sagittal joint motion ``(theta, theta_dot, theta_ddot, J)`` (else None)."""
     validate_gait(gait)
     validate_support_model(support_model)
     g2 = _expand(gait, 2)                       # fields (G..., 1, 1)
@@ -81,28 +88,37 @@ def support_state(robot: RobotParameters, gait: Gait, cycle_phase, support_model
                 f"z={motion.z[tuple(bad)]:.4f} m lies outside the leg's workspace "
                 f"(hip-to-foot distance in [{abs(leg.thigh_length - leg.shank_length):.3f}, "
                 f"{leg.thigh_length + leg.shank_length:.3f}] m)", parameter="standing_height")
-    wrench = None
+    wrench = joints = None
     if support_model == "trunk":       # the whole robot's Newton-Euler, the bounce included
-        theta, theta_dot, theta_ddot = _sagittal_motion(robot, motion)
-        wrench = ground_wrench(robot, theta, theta_dot, theta_ddot,
+        joints = _sagittal_motion(robot, motion)
+        wrench = ground_wrench(robot, *joints[:3],
                                robot.gravity * (load[..., 0] - 1.0))   # one bounce, every leg
     force = foot_forces(robot, support_model, robot.hip_x + motion.x,
                         robot.hip_offset_z + motion.z, motion.stance,
                         np.asarray(gait.duty_cycle)[(...,) + (None,)], wrench)
-    return motion, force
+    return motion, force, joints
 
 
 def _sagittal_motion(robot: RobotParameters, motion: FootMotion):
-    """Hip and knee pitch of every leg (IK, Eq. 1-4), each by its kind: (..., n_legs, 2)."""
+    """Hip and knee pitch of every leg (IK, Eq. 1-4), each by its kind: theta, theta_dot,
+    theta_ddot (..., n_legs, 2) and the foot Jacobian (..., n_legs, 2, 2)."""
     shape = np.shape(motion.x) + (2,)
-    parts = tuple(np.empty(shape) for _ in range(3))
+    parts = tuple(np.empty(shape) for _ in range(3)) + (np.empty(shape + (2,)),)
     position, velocity, acceleration = motion.position, motion.velocity, motion.acceleration
     for kind, legs in robot.kind_groups():
         one = kinematics.joint_motion(kind.leg, position[..., legs, :], velocity[..., legs, :],
                                       acceleration[..., legs, :], check=False, knee=kind.knee)
-        for whole, piece in zip(parts, one[:3]):
-            whole[..., legs, :] = piece
+        for whole, piece in zip(parts, one):
+            whole[(..., legs) + (slice(None),) * (piece.ndim - position.ndim + 1)] = piece
     return parts
+
+
+def _joints_of(joints, legs):
+    """The legs ``legs`` of a ``(theta, theta_dot, theta_ddot, J)`` (the leg axis is the
+    third from last of J)."""
+    theta, theta_dot, theta_ddot, jac = joints
+    return (theta[..., legs, :], theta_dot[..., legs, :], theta_ddot[..., legs, :],
+            jac[..., legs, :, :])
 
 
 def select_legs(motion: FootMotion, force: np.ndarray, legs):
@@ -114,20 +130,23 @@ def select_legs(motion: FootMotion, force: np.ndarray, legs):
 
 
 def leg_state(robot: RobotParameters, motion: FootMotion, force: np.ndarray,
-              legs=None) -> RobotState:
+              legs=None, joints=None) -> RobotState:
     """IK, inverse dynamics with the foot forces, and the cylinders for given foot motions of
-    the legs ``legs`` (indices; default all), each leg by its own kind (:mod:`.legs`)."""
+    the legs ``legs`` (indices; default all), each leg by its own kind (:mod:`.legs`).
+    ``joints``: the legs' sagittal joint motion of these foot motions where already solved
+    (``(theta, theta_dot, theta_ddot, J)``, leg axis as ``motion``'s), so IK is not repeated."""
     groups = robot.kind_groups(legs)
     if len(groups) == 1:
         parts = _kind_state(robot, groups[0][0], motion.position, motion.velocity,
-                            motion.acceleration, force)
+                            motion.acceleration, force, joints)
     else:
         position, velocity, acceleration = motion.position, motion.velocity, motion.acceleration
         shape = np.broadcast_shapes(position.shape, np.shape(force))[:-1] + (robot.n_joints,)
         parts = tuple(np.empty(shape) for _ in range(6))
         for kind, pos in groups:
             one = _kind_state(robot, kind, position[..., pos, :], velocity[..., pos, :],
-                              acceleration[..., pos, :], np.asarray(force)[..., pos, :])
+                              acceleration[..., pos, :], np.asarray(force)[..., pos, :],
+                              None if joints is None else _joints_of(joints, pos))
             for whole, piece in zip(parts, one):
                 whole[..., pos, :] = piece
     theta, theta_dot, theta_ddot, torque, length, arm = parts
@@ -136,11 +155,15 @@ def leg_state(robot: RobotParameters, motion: FootMotion, force: np.ndarray,
                       cylinder_velocity=-arm * theta_dot, cylinder_force=torque / arm)
 
 
-def _kind_state(robot: RobotParameters, kind, position, velocity, acceleration, force):
+def _kind_state(robot: RobotParameters, kind, position, velocity, acceleration, force,
+                joints=None):
     """(theta, theta_dot, theta_ddot, torque, cylinder length, signed moment arm) of legs of
-    one kind, per joint: Eq. 1-4 on its knee's branch, Eq. 5-16, Eq. 36 and 44 on its mounts."""
-    theta, theta_dot, theta_ddot, jac = kinematics.joint_motion(
-        kind.leg, position, velocity, acceleration, check=False, knee=kind.knee)
+    one kind, per joint: Eq. 1-4 on its knee's branch (or ``joints``, solved already),
+    Eq. 5-16, Eq. 36 and 44 on its mounts."""
+    theta, theta_dot, theta_ddot, jac = (joints if joints is not None else
+                                         kinematics.joint_motion(kind.leg, position, velocity,
+                                                                 acceleration, check=False,
+                                                                 knee=kind.knee))
     torque = dynamics.joint_torques(kind.leg, theta, theta_dot, theta_ddot, robot.gravity,
                                     jac=jac, foot_force=force)
     # the rolling hip, when the leg has one, at 0 and free of load (precondition (a))
@@ -167,7 +190,9 @@ def robot_state(robot: RobotParameters, gait: Gait, cycle_phase, support_model: 
     Raises:
         InvalidParameterError, UnreachableError.
     """
-    motion, force = support_state(robot, gait, cycle_phase, support_model, check=check)
+    motion, force, joints = _support_state(robot, gait, cycle_phase, support_model, check)
     if legs is not None:
         motion, force = select_legs(motion, force, legs)
-    return leg_state(robot, motion, force, legs)
+        if joints is not None:
+            joints = _joints_of(joints, list(legs))
+    return leg_state(robot, motion, force, legs, joints)
