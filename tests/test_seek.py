@@ -145,7 +145,8 @@ def test_bad_input_is_one_error_line(tmp_path, args, message):
 @pytest.mark.slow
 def test_tune_on_the_free_base_measures_the_free_twin(tmp_path):
     """`tune --free-base`: the trials walk the free twin (its bag's energy is the free base's,
-    above the rig's 1.2 x the model), and a trial that falls is a failed one, never the best."""
+    1.29 x the trunk model's at the configured gait, where the rig measures 0.96 x), and a
+    trial that falls is a failed one, never the best."""
     r = _cli("--velocity", "1.0", "--budget", "3", "--settle-cycles", "2", "--eval-cycles", "3",
              "--no-model-prior", "--free-base", "--json", "--out", tmp_path)
     assert r.returncode == 0, r.stderr
@@ -153,7 +154,7 @@ def test_tune_on_the_free_base_measures_the_free_twin(tmp_path):
     trials = json.loads((tmp_path / "trials.json").read_text())["trials"]
     start = trials[0]
     assert start["source"] == "config" and start["counts"]
-    assert start["measured_energy_cost_j_per_m"] > 1.3 * start["predicted_energy_cost_j_per_m"]
+    assert start["measured_energy_cost_j_per_m"] > 1.15 * start["predicted_energy_cost_j_per_m"]
     best = min((t for t in trials if t["counts"]), key=lambda t: t["measured_energy_cost_j_per_m"])
     assert result["measured_energy_cost_j_per_m"] == pytest.approx(
         best["measured_energy_cost_j_per_m"])

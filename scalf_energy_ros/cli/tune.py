@@ -10,7 +10,7 @@ import sys
 import time
 
 from ..errors import ScalfError
-from ..model.description.params import SUPPORT_MODELS
+from ..model.description.params import SUPPORT_MODELS, validate_support_model
 from ..seek.evaluation import EvaluationRule
 from ..seek.seeker import DEFAULT_BUDGET
 from ..seek.space import DEFAULT_PARAMS
@@ -43,9 +43,10 @@ def register(sub) -> None:
                         "others stay at the configured gait)")
     p.add_argument("--seed", type=integer(0, 2 ** 31 - 1), default=1,
                    help="seed of the search (default 1)")
-    p.add_argument("--support", choices=SUPPORT_MODELS, default="physical",
-                   help="the velocity law that turns the speed into S (default physical, "
-                        "S/(beta T): the twin's stance feet move at it)")
+    p.add_argument("--support", choices=SUPPORT_MODELS, default=None,
+                   help="the support model: its velocity law turns the speed into S, its "
+                        "feed-forward is what the twin tracks, its optimum the search's second "
+                        "start (default: the config's support_model)")
     p.add_argument("--settle-cycles", type=integer(0, 100), default=_RULE.settle_cycles,
                    metavar="N", help="whole cycles skipped after a gait starts (default "
                                      f"{_RULE.settle_cycles})")
@@ -84,7 +85,8 @@ def run(args) -> int:
         physics = physics.replace(base="free")
     from ..physics.params import check_against
     check_against(robot, physics)                 # before any trial: one line, exit 2
-    space = SearchSpace(robot, base, bounds_from_params(params), args.velocity, args.support,
+    support = args.support or validate_support_model(str(params["support_model"]))
+    space = SearchSpace(robot, base, bounds_from_params(params), args.velocity, support,
                         parse_params(args.params))
     if not space.reachable():
         return fail(f"no feasible gait reaches {args.velocity:g} m/s inside the config's "

@@ -222,8 +222,8 @@ ENERGY_OPTIMIZER = (
     Param("seed", int, 1, "seed of the search", 0, 2 ** 31 - 1),
     Param("search_params", str, DEFAULT_PARAMS, "searched parameters, of T, beta, H, H0 (the "
           "others stay at the gait in force when the search began)"),
-    Param("support_model", str, "physical", "velocity law that turns the speed into S",
-          choices=SUPPORT_MODELS),
+    Param("support_model", str, "trunk", "velocity law that turns the speed into S, and the "
+          "feed-forward the publisher is set to", choices=SUPPORT_MODELS),
     Param("settle_cycles", int, _E.settle_cycles, "whole cycles skipped after a candidate's blend", 0, 100),
     Param("eval_cycles", int, _E.eval_cycles, "whole cycles measured per candidate", 1, 1000),
     Param("speed_band", float, _E.speed_band, "\\|measured/commanded speed − 1\\| a measurement may "

@@ -48,7 +48,7 @@ class SearchSpace:
     base: Gait                                  # the configured gait: unsearched parameters
     bounds: Mapping[str, Tuple[float, float]]   # config optimize.*
     velocity: float                             # commanded, m/s
-    support_model: str = "physical"
+    support_model: str = "trunk"
     params: Tuple[str, ...] = SEARCHABLE
 
     def __post_init__(self) -> None:
