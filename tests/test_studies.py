@@ -138,3 +138,29 @@ def test_reproduce_renders_study_figures(tmp_path):
     assert {"fig08_foot_trajectory.png", "fig13_step_length.png", "fig17_duty_cycle.png",
             "fig17_duty_cycle_physical.png"} <= names
     assert "Fig. 8" in (tmp_path / "report.md").read_text()
+
+
+@pytest.mark.parametrize("support,law", [("trunk", lambda v, b, t: v * b * t),
+                                         ("paper", lambda v, b, t: v * t / 2)])
+def test_sweep_at_a_held_speed(capsys, support, law):
+    """--velocity: every gait of the grid walks the speed by the support model's own law, its
+    S in the row; the model's cheapest duty cycle at 0.6 m/s is 0.5 (trunk)."""
+    assert main(["sweep", "--velocity", "0.6", "--param", "duty_cycle", "--values",
+                 "0.35,0.5,0.65", "--param", "gait_cycle", "--values", "0.45,1.0",
+                 "--support", support, "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert len(rows) == 6
+    for r in rows:
+        assert r["step_length"] == pytest.approx(law(0.6, r["duty_cycle"], r["gait_cycle"]))
+        assert r["velocity_m_s"] == pytest.approx(0.6)
+    if support == "trunk":
+        assert min(rows, key=lambda r: r["energy_cost_j_per_m"])["duty_cycle"] == 0.5
+
+
+@pytest.mark.parametrize("args", [["--param", "step_length", "--values", "0.2,0.3"],
+                                  ["--param", "duty_cycle", "--values", "0.4,0.5",
+                                   "--fixed", "step_length=0.2"]])
+def test_a_held_speed_refuses_a_step_length(capsys, args):
+    assert main(["sweep", "--velocity", "0.6", *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--velocity" in err[0] and "step" in err[0]

@@ -5,7 +5,7 @@ import csv
 import sys
 
 from .common import (GAIT_OPTIONS, add_config_option, add_supply_option, add_support_option,
-                     dump_json, fail, integer, load, maybe, seconds)
+                     dump_json, fail, integer, load, maybe, seconds, speed)
 from .progress import terminal_bar
 from .simulate import add_twin_options, twin_setup
 
@@ -27,6 +27,10 @@ def register(sub) -> None:
                    type=lambda v: ("range", v), help="start:stop:step (stop included)")
     p.add_argument("--fixed", action="append", default=[], metavar="NAME=V",
                    help="other parameters (default: config)")
+    p.add_argument("--velocity", type=speed, metavar="V",
+                   help="hold the speed, m/s: each gait's step length is the support model's "
+                        "velocity law solved for V (S = V beta T; paper: V T / 2), so the grid "
+                        "compares gaits at one speed (not with step_length swept or fixed)")
     add_support_option(p)
     p.add_argument("--plot", metavar="FILE", help="PNG: bars + E_cost (1-D) or heat map (2-D)")
     out = p.add_mutually_exclusive_group()
@@ -75,6 +79,8 @@ def run(args) -> int:
             setattr(args, name, float(value))
         except ValueError:
             return fail(f"--fixed {item}: {value!r} is not a number")
+    if args.velocity is not None and args.step_length is not None:
+        return fail("--fixed step_length and --velocity: the speed sets the step length")
     robot, base, support = load(args)
     try:
         grid = _grid(args)
@@ -87,12 +93,14 @@ def run(args) -> int:
             return fail(f"--{flag.replace('_', '-')} is for --measure physics")
     bar, close = _bar(int(__import__("numpy").prod([v.size for v in grid.values()])))
     try:
-        result = sweep(robot, base, grid, support, samples_per_cycle=args.samples, progress=bar)
+        result = sweep(robot, base, grid, support, samples_per_cycle=args.samples, progress=bar,
+                       velocity=args.velocity)
     finally:
         close()
     rows = result.rows()
     if _print_rows(args, rows):
-        print(f"model ({support} support, {args.samples} samples a cycle; predict uses "
+        held = "" if args.velocity is None else f", S held to {args.velocity:g} m/s"
+        print(f"model ({support} support{held}, {args.samples} samples a cycle; predict uses "
               f"{DEFAULT_SAMPLES_PER_CYCLE:,}), pump side for {robot.hydraulics.supply_mode}")
         print(" | ".join(f"{n:>15}" for n in result.params) + " | stance J | swing J | "
               "total J | E_cost J/m | supply J/m | hydr. eff. | feasible")
@@ -157,7 +165,8 @@ def _run_physics(args, robot, base, support, grid) -> int:
         result = physics_sweep(robot, physics, base, grid, support, duration, start=start,
                                keep_bags=keep, length_noise=args.length_noise,
                                force_noise=args.force_noise, seed=args.seed,
-                               samples_per_cycle=args.samples, progress=progress)
+                               samples_per_cycle=args.samples, progress=progress,
+                               velocity=args.velocity)
     finally:
         bar.close()
     rows = result.rows()

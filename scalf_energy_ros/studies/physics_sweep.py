@@ -65,7 +65,8 @@ def physics_sweep(robot: RobotParameters, physics, base: Gait, grid: Dict[str, S
                   support_model: str, duration: float, *, start: float,
                   keep_bags: Optional[pathlib.Path] = None, length_noise: float = 0.0,
                   force_noise: float = 0.0, seed: int = 1, samples_per_cycle: int = 400,
-                  progress: Optional[Callable[[int, int, str], None]] = None) -> PhysicsSweep:
+                  progress: Optional[Callable[[int, int, str], None]] = None,
+                  velocity: Optional[float] = None) -> PhysicsSweep:
     """Predict the grid (one vectorised call), then walk each feasible gait on the twin.
 
     ``keep_bags``: a directory for each gait's bag (``<param>=<value>...``); by default each bag
@@ -75,7 +76,8 @@ def physics_sweep(robot: RobotParameters, physics, base: Gait, grid: Dict[str, S
         InvalidParameterError: as :func:`.sweep.sweep`, or more than ``MAX_GAITS`` gaits.
     """
     from ..physics.measure import measure_gait
-    model = sweep(robot, base, grid, support_model, samples_per_cycle=samples_per_cycle)
+    model = sweep(robot, base, grid, support_model, samples_per_cycle=samples_per_cycle,
+                  velocity=velocity)
     total = int(model.feasible.size)
     if total > MAX_GAITS:
         raise InvalidParameterError.plain(
@@ -91,7 +93,7 @@ def physics_sweep(robot: RobotParameters, physics, base: Gait, grid: Dict[str, S
         if not model.feasible[idx]:
             measured.append(None)
             continue
-        gait = base.replace(**change)
+        gait = model.gait_at(idx)
         with tempfile.TemporaryDirectory(prefix="scalf-sweep-") as tmp:
             bag = (keep_bags / label) if keep_bags is not None else pathlib.Path(tmp) / "bag"
             _, summary = measure_gait(robot, physics, gait, support_model, duration, bag,

@@ -2,13 +2,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, List, Sequence
+from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
 from ..model.prediction.energy import EnergyPrediction, predict_energy
 from ..model.errors import InvalidParameterError
 from ..model.description.params import GAIT_PARAMETER_NAMES, Gait, RobotParameters
+from ..model.equations.support import step_length_for
 
 
 @dataclass
@@ -18,6 +19,13 @@ class Sweep:
     params: List[str]
     values: List[np.ndarray]
     prediction: EnergyPrediction
+    velocity: Optional[float] = None      # held: S follows each gait's T and beta
+
+    def gait_at(self, idx) -> Gait:
+        """The gait of one grid point (``idx`` an index of the grid's shape)."""
+        shape = self.feasible.shape
+        return Gait(*(float(np.broadcast_to(v, shape)[idx])
+                      for v in self.prediction.gait.as_dict().values()))
 
     @property
     def feasible(self) -> np.ndarray:
@@ -35,6 +43,8 @@ class Sweep:
         out = []
         for idx in np.ndindex(*self.feasible.shape):
             row = {name: float(self.values[k][idx[k]]) for k, name in enumerate(self.params)}
+            if self.velocity is not None:        # the step length the speed asked for
+                row["step_length"] = self.gait_at(idx).step_length
             ok = bool(self.feasible[idx])
             row.update({
                 "feasible": ok, "reason": str(self.reason[idx]),
@@ -94,12 +104,15 @@ def parse_values(values: str | None, span: str | None, name: str) -> np.ndarray:
 
 def sweep(robot: RobotParameters, base: Gait, grid: Dict[str, Sequence[float]],
           support_model: str = "paper", *, samples_per_cycle: int = 400,
-          progress=None, supply: bool = True) -> Sweep:
+          progress=None, supply: bool = True, velocity: Optional[float] = None) -> Sweep:
     """Energies over the grid (one or two parameters), infeasible gaits marked, never dropped;
-    with ``supply`` the pump's side too (robot.hydraulics).
+    with ``supply`` the pump's side too (robot.hydraulics). With ``velocity`` the speed is
+    held: each gait's S is the support model's velocity law solved for it (S = v beta T for
+    ``trunk`` and ``physical``, v T / 2 for ``paper``), so the grid compares gaits at one speed.
 
     Raises:
-        InvalidParameterError: unknown parameter, more than two, or a value out of its range.
+        InvalidParameterError: unknown parameter, more than two, or a value out of its range;
+            ``velocity`` with step_length swept.
     """
     params = list(grid)
     if not 1 <= len(params) <= 2:
@@ -116,7 +129,15 @@ def sweep(robot: RobotParameters, base: Gait, grid: Dict[str, Sequence[float]],
         shape[k] = values[k].size
         changes[name] = values[k].reshape(shape)
     gaits = base.replace(**changes)
+    if velocity is not None:
+        if "step_length" in params:
+            raise InvalidParameterError("--param", "step_length", "is set by --velocity: the "
+                                        "speed fixes S for each gait's T and beta")
+        if not (np.isfinite(velocity) and velocity > 0):
+            raise InvalidParameterError("--velocity", velocity, "must be a speed > 0, m/s")
+        gaits = gaits.replace(step_length=step_length_for(
+            support_model, velocity, gaits.gait_cycle, gaits.duty_cycle))
     pred = predict_energy(robot, gaits, support_model, samples_per_cycle=samples_per_cycle,
                           check=False, progress=progress,
                           supply=bool(supply))
-    return Sweep(params, values, pred)
+    return Sweep(params, values, pred, None if velocity is None else float(velocity))
