@@ -12,7 +12,7 @@
     step_height: 0.08        # H, m
     standing_height: 0.6     # H0, m
     duty_cycle: 0.5          # beta (the table's "gait cycle beta" is a typo)
-    support_model: physical  # the sum of the four legs: the paper's 4 x one leg would hide the hind legs
+    support_model: trunk     # the whole robot's motion (docs/model.md); the paper's 4 x one leg would hide the hind legs
 
     robot:
       gravity: 9.81                  # m/s^2

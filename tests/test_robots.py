@@ -95,7 +95,7 @@ def test_predict_sweep_and_optimize_run_on_the_variant(capsys, monkeypatch):
     out = json.loads(_run(capsys, "predict", "--json"))
     assert out["reference_leg"] == "fl" and "fl_total_energy_j" in out
     assert set(out["legs"]) == {"fl", "fr", "hl", "hr"}
-    assert out["support_model"] == "physical"
+    assert out["support_model"] == "trunk"
     rows = json.loads(_run(capsys, "sweep", "--param", "duty_cycle", "--values", "0.4,0.5,0.6",
                            "--json"))
     assert [row["feasible"] for row in rows] == [True] * 3
