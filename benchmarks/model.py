@@ -4,7 +4,7 @@ Baseline, measured in the same run: the same joint torques from Pinocchio's RNEA
 sample in a Python loop (the way a per-sample implementation would compute them). Figures are
 medians of repeated runs; the ratios are the result, the absolute times depend on the machine.
 
-    .venv/bin/python benchmarks/model.py [--quick]
+    .venv/bin/python benchmarks/model.py [--quick] [--support trunk|physical|paper]
 """
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from scalf_energy_ros.model import load_config, predict_energy
+from scalf_energy_ros.model import SUPPORT_MODELS, load_config, predict_energy
 from scalf_energy_ros.model.prediction.energy import cycle_quadrature
 from scalf_energy_ros.model.equations.limits import feasibility
 from scalf_energy_ros.model.prediction.robot_model import robot_state
@@ -50,9 +50,13 @@ def pinocchio_loop(robot, state, n_samples: int) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repetitions")
+    parser.add_argument("--support", choices=SUPPORT_MODELS, default=None,
+                        help="the support model (default: the config's)")
     args = parser.parse_args()
     repeat = 3 if args.quick else 7
     robot, gait, support = load_config()
+    support = args.support or support
+    print(f"support model: {support}")
 
     # 1. one cycle at 1 kHz: T = 0.5 s -> 500 samples, all four legs
     n_cycle = int(round(gait.gait_cycle * 1000))
