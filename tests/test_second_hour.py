@@ -133,12 +133,12 @@ def test_ctrl_c_while_starting_is_never_a_traceback(delay, tmp_path):
 
 @pytest.mark.slow
 def test_ctrl_c_in_tunes_model_prior_stops_the_command(tmp_path):
-    """During the model's optimum (the search's second start): no trial runs afterwards, no
+    """During the model's optima (the search's next starts): no trial runs afterwards, no
     directory is left, exit 130 (it used to return a half-finished optimum and run on)."""
     out = tmp_path / "t"
     status, _, err = interrupt_on_lines(
         CLI + ["tune", "--velocity", "0.8", "--budget", "6", "--out", str(out)],
-        ["the model's optimum"])
+        ["the model's optima"])
     assert status == 130, err
     assert "Traceback" not in err and "interrupted" in err
     assert not out.exists()

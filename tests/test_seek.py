@@ -203,3 +203,23 @@ def test_ctrl_c_writes_what_was_found_and_leaves_no_bag(tmp_path):
     trials = json.loads((tmp_path / "trials.json").read_text())["trials"]
     assert len([t for t in trials if t["status"] != "not measured"]) >= 2
     assert not (tmp_path / "bags").exists() or not any((tmp_path / "bags").iterdir())
+
+
+@pytest.mark.slow                  # three quick differential evolutions: about 10 s
+def test_the_model_starts_the_search_with_and_without_flight(robot, gait, bounds):
+    """At 1 m/s the trunk model's best gait with flight phases and its best without cost the
+    same within its accuracy (0.2 % apart), so the search starts from both, the model's better
+    first; a box on one side of beta 0.5 gives one start."""
+    from scalf_energy_ros.model.prediction.energy import predict_energy
+    from scalf_energy_ros.seek.priors import model_priors
+    space = SearchSpace(robot, gait, bounds, 1.0, "trunk", parse_params("T,beta,H,H0"))
+    priors = model_priors(robot, space)
+    assert sorted(name for name, _ in priors) == ["model, flight", "model, no flight"]
+    beta = {name: values["duty_cycle"] for name, values in priors}
+    assert beta["model, flight"] < 0.5 <= beta["model, no flight"] + 1e-6
+    costs = [float(predict_energy(robot, space.gait(v), "trunk", samples_per_cycle=200)
+                   .energy_cost) for _, v in priors]
+    assert costs[0] <= costs[1] * (1 + 1e-3) and costs[1] < 1.02 * costs[0]
+    one = SearchSpace(robot, gait, {**bounds, "duty_cycle": (0.5, 0.7)}, 1.0, "trunk",
+                      parse_params("T,beta"))
+    assert [name for name, _ in model_priors(robot, one)] == ["model"]

@@ -75,6 +75,7 @@ def run(args) -> int:
     from ..seek import report
     from ..seek.evaluation import EvaluationRule
     from ..seek.seeker import EnergySeeker
+    from ..seek.priors import model_priors
     from ..seek.space import SearchSpace, parse_params
     from ..seek.twin import TwinEvaluator
     from ..studies.optimize import bounds_from_params
@@ -94,9 +95,10 @@ def run(args) -> int:
     check_output_directory(args.out, args.overwrite)   # before the model's search, not after
     priors = [("config", {n: float(getattr(base, n)) for n in space.params})]
     if not args.no_model_prior:
-        print(f"tune: the model's optimum at {args.velocity:g} m/s (the search's second start)",
+        print(f"tune: the model's optima at {args.velocity:g} m/s, with and without flight "
+              "phases (the search's next starts)",
               file=sys.stderr, flush=True)
-        priors.append(("model", _model_optimum(robot, space)))   # Ctrl-C: nothing written
+        priors.extend(model_priors(robot, space))   # Ctrl-C: nothing written
     created = not pathlib.Path(args.out).exists()
     out = output_directory(args.out, args.overwrite, OWN)
     seeker = EnergySeeker(space, args.budget, seed=args.seed, priors=priors,
@@ -143,18 +145,6 @@ def run(args) -> int:
         return fail(f"no measured gait counted in {seeker.evaluations} evaluations "
                     f"(see {out / 'trials.csv'})")
     return 0
-
-
-def _model_optimum(robot, space) -> dict:
-    """The model's optimum at the speed (a quick differential evolution), as searched values."""
-    from ..studies.optimize import optimize_gait
-    opt = optimize_gait(robot, space.velocity, space.bounds, space.support_model, maxiter=40,
-                        popsize=10, samples_per_cycle=200)
-    if opt.interrupted:       # Ctrl-C: a half-finished optimum would change the search; stop
-        raise KeyboardInterrupt
-    values = {n: float(getattr(space.base, n)) for n in space.params}
-    values.update({n: float(getattr(opt.gait, n)) for n in space.params})
-    return values
 
 
 def _bar(total: int):

@@ -79,10 +79,8 @@ class EnergyOptimizer(ScalfNode):
                             f"config's optimize box: no search")
         priors = [("in force", {n: float(getattr(start, n)) for n in self._params})]
         if g("model_prior"):
-            from ..studies.optimize import optimize_gait
-            opt = optimize_gait(self.robot, space.velocity, bounds, space.support_model,
-                                maxiter=40, popsize=10, samples_per_cycle=200)
-            priors.append(("model", {n: float(getattr(opt.gait, n)) for n in self._params}))
+            from ..seek.priors import model_priors
+            priors.extend(model_priors(self.robot, space))
         self.get_logger().info(f"searching {', '.join(self._params)} at {space.velocity:g} m/s "
                                f"({g('budget')} evaluations)")
         return EnergySeeker(space, int(g("budget")), seed=int(g("seed")), priors=priors)
