@@ -60,33 +60,48 @@ def test_ctrl_c_wrapped_by_a_libraries_class_body_is_the_interrupt(monkeypatch, 
     assert capsys.readouterr().err.strip() == "scalf-energy: interrupted: nothing finished to report"
 
 
-def test_ctrl_c_inside_a_finalizer_is_neither_printed_nor_lost(monkeypatch, capsys):
+FINALIZER_RUN = """
+import os, signal, sys, time
+from scalf_energy_ros.cli import main as cli_main
+from scalf_energy_ros.cli import entry
+unraisable, reached = [], []
+
+class Bar:
+    def __del__(self):
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(2)                  # the handler raises here, inside the finalizer
+
+def run(argv):
+    Bar()                              # collected at once
+    time.sleep(10)                     # the interrupt, sent again, lands here
+    reached.append(True)
+    return 0
+
+cli_main.main = run
+sys.unraisablehook = unraisable.append
+status = entry.main(["reproduce"])
+print(status, bool(reached), len(unraisable), sys.unraisablehook == unraisable.append)
+"""
+
+
+def test_ctrl_c_inside_a_finalizer_is_neither_printed_nor_lost():
     """A SIGINT that lands in a finalizer is one Python can only print ("Exception ignored in",
     a traceback) and drop: a suite run saw it in tqdm's ``__del__`` as calibrate's progress
     bar was collected, and the Ctrl-C was lost. The console script's hook does not print it and
-    sends the interrupt again, to land in the code that runs: one line, 130."""
-    import os
-    from scalf_energy_ros.cli import main as cli_main
-    from scalf_energy_ros.cli import entry
-    unraisable, reached = [], []
+    sends the interrupt again, to land in the code that runs: one line, 130.
 
-    class Bar:
-        def __del__(self):
-            os.kill(os.getpid(), signal.SIGINT)
-            time.sleep(2)                  # the handler raises here, inside the finalizer
-
-    def run(argv):
-        Bar()                              # collected at once
-        time.sleep(5)                      # the interrupt, sent again, lands here
-        reached.append(True)
-        return 0
-
-    monkeypatch.setattr(cli_main, "main", run)
-    monkeypatch.setattr(sys, "unraisablehook", unraisable.append)
-    assert entry.main(["reproduce"]) == 130
-    assert not reached, "the Ctrl-C was lost in the finalizer"
-    assert not unraisable and "Exception ignored" not in capsys.readouterr().err
-    assert sys.unraisablehook == unraisable.append          # given back
+    It runs in a process of its own, as the console script does: in pytest's worker a signal
+    may go to another of its threads, and then no sleep of the main thread is interrupted (a
+    suite run beside two busy loops returned 0)."""
+    from conftest import REPO
+    r = subprocess.run([sys.executable, "-c", FINALIZER_RUN], capture_output=True, text=True,
+                       timeout=60, cwd=REPO)           # this checkout's package, as in process
+    status, reached, unraisable, given_back = r.stdout.split()
+    assert status == "130", r.stdout + r.stderr
+    assert reached == "False", "the Ctrl-C was lost in the finalizer"
+    assert unraisable == "0" and "Exception ignored" not in r.stderr, r.stderr
+    assert given_back == "True"                                  # the hook given back
+    assert r.stderr.strip() == "scalf-energy: interrupted: nothing finished to report"
 
 
 def test_a_real_import_error_is_not_taken_for_an_interrupt(monkeypatch):
