@@ -105,11 +105,11 @@ def _sagittal_motion(robot: RobotParameters, motion: FootMotion):
     shape = np.shape(motion.x) + (2,)
     parts = tuple(np.empty(shape) for _ in range(3)) + (np.empty(shape + (2,)),)
     position, velocity, acceleration = motion.position, motion.velocity, motion.acceleration
-    for kind, legs in robot.kind_groups():
-        one = kinematics.joint_motion(kind.leg, position[..., legs, :], velocity[..., legs, :],
-                                      acceleration[..., legs, :], check=False, knee=kind.knee)
+    for kind, which in robot.kind_groups():
+        one = kinematics.joint_motion(kind.leg, position[..., which, :], velocity[..., which, :],
+                                      acceleration[..., which, :], check=False, knee=kind.knee)
         for whole, piece in zip(parts, one):
-            whole[(..., legs) + (slice(None),) * (piece.ndim - position.ndim + 1)] = piece
+            whole[(..., which) + (slice(None),) * (piece.ndim - position.ndim + 1)] = piece
     return parts
 
 
