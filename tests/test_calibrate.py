@@ -269,3 +269,37 @@ def test_a_node_takes_the_calibrated_config(bags, tmp_path, capsys, domain, prob
                        "an estimate with the gait's prediction", [mon])
     last = [m for _, m in energy if m.predicted_energy_cost > 0][-1]
     assert last.predicted_energy_cost == pytest.approx(expected, rel=1e-9)
+
+
+@pytest.mark.slow
+def test_after_calibrate_the_trunk_model_predicts_unseen_gaits_of_the_payload_twin(tmp_path,
+                                                                                   capsys):
+    """Issue 34's verification on a changed twin (a 30 kg payload): calibrate on two training
+    walks, then the calibrated trunk model predicts two gaits it was not fitted on (one with
+    flight phases) within 10 %, where the installed config's model is off by more."""
+    from scalf_energy_ros.model.prediction.energy import predict_energy
+    params = load_params()
+    robot, gait = robot_from_params(params), gait_from_params(params)
+    physics = physics_from_params(params)
+    loaded = dataclasses.replace(robot, body_mass=robot.body_mass + PAYLOAD)
+
+    def walk(name, v, beta, period):
+        g = gait.replace(step_length=v * beta * period, duty_cycle=beta, gait_cycle=period)
+        _, summary = measure_gait(loaded, physics, g, "trunk", 8.0, tmp_path / name,
+                                  start=START, length_noise=1e-5, force_noise=20.0, seed=5)
+        return g, summary["measured_energy_cost_j_per_m"]
+
+    train = [walk("a", 0.6, 0.5, 0.6), walk("b", 1.0, 0.45, 0.6)]
+    held_out = [walk("c", 0.6, 0.35, 0.8), walk("d", 0.8, 0.65, 0.8)]
+    assert all(cost > 0 for _, cost in train)
+    code, _, err = _calibrate(capsys, tmp_path / "a", tmp_path / "b", "--out", tmp_path / "cal")
+    assert code == 0, err
+    calibrated = robot_from_params(load_params(tmp_path / "cal" / "calibrated.yaml"))
+    assert calibrated.body_mass == pytest.approx(loaded.body_mass, abs=0.5)
+    worst_start = 0.0
+    for g, measured in held_out:
+        after = float(predict_energy(calibrated, g, "trunk").energy_cost)
+        before = float(predict_energy(robot, g, "trunk").energy_cost)
+        assert measured == pytest.approx(after, rel=0.10), (g, measured, after)
+        worst_start = max(worst_start, abs(measured / before - 1.0))
+    assert worst_start > 0.10
