@@ -74,3 +74,21 @@ def test_travel_over_segments_is_each_at_its_velocity(robot, gait):
     v0, v1 = 2 * gait.step_length / gait.gait_cycle, 2 * NEW["step_length"] / NEW["gait_cycle"]
     assert sched.travel(10.5) == pytest.approx(0.5 * v0)
     assert sched.travel(13.0) == pytest.approx((seg.begin - 10.0) * v0 + (13.0 - seg.begin) * v1)
+
+
+@pytest.mark.parametrize("rate", [80.0, 500.0, 1000.0])
+def test_a_step_across_a_switch_is_split_at_it(robot, gait, rate):
+    """Each leg's stance share of sample steps: 1 or 0 inside a phase, the exact share for a
+    step across a touchdown or lift-off, and over whole cycles exactly beta of the time, at any
+    sample rate (the end-of-step flag gave whole steps to the phase they end in)."""
+    sched = GaitSchedule(robot, gait.replace(duty_cycle=0.4), "trunk", 0.0)
+    t = np.arange(0, int(rate * gait.gait_cycle * 6) + 1) / rate + 0.3 / rate
+    share = sched.stance_fractions(t[:-1], t[1:])
+    flags = sched.stance_flags(t[1:])
+    inside = flags == sched.stance_flags(t[:-1])
+    np.testing.assert_array_equal(share[inside], flags[inside].astype(float))
+    assert np.all((share[~inside] > 0) & (share[~inside] < 1))
+    dt = np.diff(t)[:, None]
+    np.testing.assert_allclose((share * dt).sum(0), 0.4 * (t[-1] - t[0]), atol=2.0 / rate)
+    one = sched.stance_fractions(0.19, 0.21)            # RF lifts off at 0.4 x 0.5 s = 0.2 s
+    assert one[0, 0] == pytest.approx(0.5)

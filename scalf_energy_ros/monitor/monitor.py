@@ -2,7 +2,7 @@
 
 Per cylinder sample the model's streaming sensor path (Eq. 42-44, 34, 35) gives each
 actuator's power and the trapezoid energy of the step; this class adds them up per leg, splits
-them by stance/swing (the gait schedule's flags at the end of each step) and by gait cycle
+them by stance/swing (each step split at its touchdown or lift-off by the gait schedule) and by gait cycle
 (steps ending inside a cycle), and divides by the distance (odometry, else the gait's velocity)
 for the energy cost (Eq. 37). A gap longer than ``max_gap`` is never integrated; a cycle with a
 gap is not whole and does not count in the energy cost over whole cycles.
@@ -200,9 +200,9 @@ class EnergyAccumulator:
             self.unknown_phase_energy += float(leg_step.sum())
             self._settle()
             return
-        stance = self.schedule.stance_flags(t)
+        stance = self.schedule.stance_fractions(prev_t, t)     # a step split at a switch
         st_e = (leg_step * stance).sum(-1)
-        sw_e = (leg_step * ~stance).sum(-1)
+        sw_e = (leg_step * (1.0 - stance)).sum(-1)
         self.stance_energy += float(st_e.sum())
         self.swing_energy += float(sw_e.sum())
         closed = self.tracker.account(self.schedule, t, new_run, st_e, sw_e, leg_step, supply)

@@ -195,6 +195,33 @@ class GaitSchedule:
         phase = np.mod(cycles[:, None] - self._offsets, 1.0)
         return phase <= beta[:, None]
 
+    def stance_fractions(self, t_start, t_end) -> np.ndarray:
+        """The share of each step [t_start, t_end] that each leg spends in stance, (N, n_legs):
+        a step that crosses a touchdown or a lift-off is split at it, by the gait in force at
+        its end (the rule of :meth:`stance_flags`), so the energy of a step is not all given to
+        the phase it ends in. A step of no length takes its end's flag."""
+        t1 = np.atleast_1d(np.asarray(t_end, dtype=float))
+        t0 = np.broadcast_to(np.asarray(t_start, dtype=float), t1.shape)
+        k = self.segment_index(t1)
+        blend = np.array([seg.blend_duration for seg in self.segments])
+        begin = np.array([seg.begin for seg in self.segments])
+        use_old = (k > 0) & (blend[k] > 0) & (t1 - begin[k] < 0.5 * blend[k])
+        k_flags = np.where(use_old, k - 1, k)
+        period = np.array([seg.gait.gait_cycle for seg in self.segments])[k_flags]
+        beta = np.array([seg.gait.duty_cycle for seg in self.segments])[k_flags][:, None]
+        p1 = ((t1 - begin[k_flags]) / period)[:, None] - self._offsets
+        p0 = ((t0 - begin[k_flags]) / period)[:, None] - self._offsets
+
+        def in_stance(p):               # cycles of stance from the origin to phase p
+            whole = np.floor(p)
+            return whole * beta + np.minimum(p - whole, beta)
+
+        width = p1 - p0
+        flags = np.mod(p1, 1.0) <= beta
+        with np.errstate(invalid="ignore", divide="ignore"):
+            share = (in_stance(p1) - in_stance(p0)) / width
+        return np.where(width > 0, np.clip(share, 0.0, 1.0), flags)
+
     @property
     def _offsets(self) -> np.ndarray:
         return np.asarray(self.robot.phase_offsets, dtype=float)
