@@ -184,6 +184,13 @@ class GaitSchedule:
         """Stance flags (N, n_legs) at times t without evaluating the dynamics (the rule of
         :meth:`state_at`: during a blend the old gait's flags hold for its first half)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
+        begin, period, beta = self._flag_gait(t)
+        phase = np.mod(((t - begin) / period)[:, None] - self._offsets, 1.0)
+        return phase <= beta[:, None]
+
+    def _flag_gait(self, t):
+        """(begin, period, beta) per time of the gait whose stance flags hold there: during a
+        blend the old gait's for its first half."""
         k = self.segment_index(t)
         blend = np.array([seg.blend_duration for seg in self.segments])
         begin = np.array([seg.begin for seg in self.segments])
@@ -191,9 +198,7 @@ class GaitSchedule:
         k_flags = np.where(use_old, k - 1, k)
         period = np.array([seg.gait.gait_cycle for seg in self.segments])[k_flags]
         beta = np.array([seg.gait.duty_cycle for seg in self.segments])[k_flags]
-        cycles = (t - begin[k_flags]) / period
-        phase = np.mod(cycles[:, None] - self._offsets, 1.0)
-        return phase <= beta[:, None]
+        return begin[k_flags], period, beta
 
     def stance_fractions(self, t_start, t_end) -> np.ndarray:
         """The share of each step [t_start, t_end] that each leg spends in stance, (N, n_legs):
@@ -202,15 +207,10 @@ class GaitSchedule:
         the phase it ends in. A step of no length takes its end's flag."""
         t1 = np.atleast_1d(np.asarray(t_end, dtype=float))
         t0 = np.broadcast_to(np.asarray(t_start, dtype=float), t1.shape)
-        k = self.segment_index(t1)
-        blend = np.array([seg.blend_duration for seg in self.segments])
-        begin = np.array([seg.begin for seg in self.segments])
-        use_old = (k > 0) & (blend[k] > 0) & (t1 - begin[k] < 0.5 * blend[k])
-        k_flags = np.where(use_old, k - 1, k)
-        period = np.array([seg.gait.gait_cycle for seg in self.segments])[k_flags]
-        beta = np.array([seg.gait.duty_cycle for seg in self.segments])[k_flags][:, None]
-        p1 = ((t1 - begin[k_flags]) / period)[:, None] - self._offsets
-        p0 = ((t0 - begin[k_flags]) / period)[:, None] - self._offsets
+        begin, period, beta = self._flag_gait(t1)
+        beta = beta[:, None]
+        p1 = ((t1 - begin) / period)[:, None] - self._offsets
+        p0 = ((t0 - begin) / period)[:, None] - self._offsets
 
         def in_stance(p):               # cycles of stance from the origin to phase p
             whole = np.floor(p)
