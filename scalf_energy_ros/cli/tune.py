@@ -45,8 +45,8 @@ def register(sub) -> None:
                    help="seed of the search (default 1)")
     p.add_argument("--support", choices=SUPPORT_MODELS, default=None,
                    help="the support model: its velocity law turns the speed into S, its "
-                        "feed-forward is what the twin tracks, its optimum the search's second "
-                        "start (default: the config's support_model)")
+                        "feed-forward is what the twin tracks, its optima with and without "
+                        "flight the search's next starts (default: the config's support_model)")
     p.add_argument("--settle-cycles", type=integer(0, 100), default=_RULE.settle_cycles,
                    metavar="N", help="whole cycles skipped after a gait starts (default "
                                      f"{_RULE.settle_cycles})")

@@ -211,16 +211,15 @@ class GaitSchedule:
         beta = beta[:, None]
         p1 = ((t1 - begin) / period)[:, None] - self._offsets
         p0 = ((t0 - begin) / period)[:, None] - self._offsets
-
-        def in_stance(p):               # cycles of stance from the origin to phase p
-            whole = np.floor(p)
-            return whole * beta + np.minimum(p - whole, beta)
-
-        width = p1 - p0
-        flags = np.mod(p1, 1.0) <= beta
-        with np.errstate(invalid="ignore", divide="ignore"):
-            share = (in_stance(p1) - in_stance(p0)) / width
-        return np.where(width > 0, np.clip(share, 0.0, 1.0), flags)
+        share = (np.mod(p1, 1.0) <= beta).astype(float)
+        cross = np.flatnonzero(share != (np.mod(p0, 1.0) <= beta))
+        if cross.size:                   # only a step across a switch is split, at it
+            a, b = p0.ravel()[cross], p1.ravel()[cross]
+            lim = np.broadcast_to(beta, p1.shape).ravel()[cross]
+            fa, fb = np.floor(a), np.floor(b)
+            stance = (fb - fa) * lim + np.minimum(b - fb, lim) - np.minimum(a - fa, lim)
+            share.ravel()[cross] = np.clip(stance / (b - a), 0.0, 1.0)
+        return share
 
     @property
     def _offsets(self) -> np.ndarray:

@@ -4,7 +4,7 @@ The support models change regime at beta = 0.5: below it the trot has flight pha
 ``trunk`` model's bounce), above it a foot is always down. At some speeds the model's best gait
 of each regime costs the same within the model's accuracy (1 m/s on the default config:
 712.9 J/m at beta 0.39, T 0.30 s against 711.6 J/m at beta 0.50, T 0.46 s), while the robot
-tells them apart (the twin: 707 against 677 J/m). One start would leave the other regime to
+tells them apart (the twin: 704.9 against 664.6 J/m). One start would leave the other regime to
 the search's luck, so the search starts from both, the model's better one first.
 """
 from __future__ import annotations
@@ -13,9 +13,8 @@ from typing import Dict, List, Tuple
 
 from ..model.errors import InvalidParameterError
 from ..model.description.params import RobotParameters
+from ..model.equations.trunk import FLIGHT_DUTY_CYCLE as FLIGHT_EDGE
 from .space import SearchSpace
-
-FLIGHT_EDGE = 0.5          # beta below which a trot has flight phases
 
 
 def model_priors(robot: RobotParameters, space: SearchSpace) -> List[Tuple[str, Dict[str, float]]]:

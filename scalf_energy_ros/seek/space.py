@@ -18,7 +18,7 @@ import numpy as np
 from ..model.equations import support
 from ..model.errors import InvalidParameterError, ModelError
 from ..model.prediction.feasibility import check_feasible
-from ..model.description.params import Gait, RobotParameters
+from ..model.description.params import Gait, RobotParameters, validate_velocity
 
 SEARCHABLE = ("gait_cycle", "duty_cycle", "step_height", "standing_height")
 ALIASES = {"T": "gait_cycle", "beta": "duty_cycle", "H": "step_height", "H0": "standing_height"}
@@ -52,9 +52,7 @@ class SearchSpace:
     params: Tuple[str, ...] = SEARCHABLE
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.velocity) and self.velocity > 0):
-            raise InvalidParameterError("target_velocity", self.velocity,
-                                        "must be a finite number > 0 m/s")
+        validate_velocity(self.velocity, "target_velocity")
         for name in self.params + ("step_length",):
             lo, hi = self.bounds[name]
             if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):

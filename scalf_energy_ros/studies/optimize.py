@@ -19,7 +19,8 @@ from ..model.prediction.energy import predict_energy
 from ..model.errors import ConfigError, InvalidParameterError
 from ..model.ranges import RANGES
 from ..model.description.config import check_finite
-from ..model.description.params import GAIT_PARAMETER_NAMES, Gait, RobotParameters, validate_support_model
+from ..model.description.params import (GAIT_PARAMETER_NAMES, Gait, RobotParameters,
+                                        validate_support_model, validate_velocity)
 
 SEARCHED = ("gait_cycle", "step_height", "standing_height", "duty_cycle")
 PENALTY = 1e7
@@ -128,8 +129,7 @@ def optimize_gait(robot: RobotParameters, velocity: float,
     validate_support_model(support_model)
     if objective not in OBJECTIVES:
         raise InvalidParameterError("objective", objective, f"must be one of {OBJECTIVES}")
-    if not (np.isfinite(velocity) and velocity > 0):
-        raise InvalidParameterError("velocity", velocity, "must be a finite number > 0 m/s")
+    validate_velocity(velocity)
     for name in SEARCHED + ("step_length",):
         rule = RANGES[name]
         lo, hi = bounds[name]

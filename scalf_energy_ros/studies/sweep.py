@@ -8,7 +8,8 @@ import numpy as np
 
 from ..model.prediction.energy import EnergyPrediction, predict_energy
 from ..model.errors import InvalidParameterError
-from ..model.description.params import GAIT_PARAMETER_NAMES, Gait, RobotParameters
+from ..model.description.params import (GAIT_PARAMETER_NAMES, Gait, RobotParameters,
+                                        validate_velocity)
 from ..model.equations.support import step_length_for
 
 
@@ -133,8 +134,7 @@ def sweep(robot: RobotParameters, base: Gait, grid: Dict[str, Sequence[float]],
         if "step_length" in params:
             raise InvalidParameterError("--param", "step_length", "is set by --velocity: the "
                                         "speed fixes S for each gait's T and beta")
-        if not (np.isfinite(velocity) and velocity > 0):
-            raise InvalidParameterError("--velocity", velocity, "must be a speed > 0, m/s")
+        validate_velocity(velocity, "--velocity")
         gaits = gaits.replace(step_length=step_length_for(
             support_model, velocity, gaits.gait_cycle, gaits.duty_cycle))
     pred = predict_energy(robot, gaits, support_model, samples_per_cycle=samples_per_cycle,

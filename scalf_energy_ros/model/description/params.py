@@ -422,6 +422,14 @@ def validate_gait(gait: Gait) -> None:
             raise InvalidParameterError.plain(rule.name, shown, rule.why_not(shown))
 
 
+def validate_velocity(value, name: str = "velocity") -> float:
+    """Return a commanded speed, m/s, if it is a finite number > 0, else raise (``name`` is how
+    the caller's user spells it)."""
+    if not (np.isfinite(value) and value > 0):
+        raise InvalidParameterError(name, value, "must be a finite number > 0 m/s")
+    return float(value)
+
+
 def validate_support_model(name: str) -> str:
     """Return ``name`` if it is a known support model, else raise."""
     if name not in SUPPORT_MODELS:

@@ -54,11 +54,12 @@ def step_length_for(support_model: str, velocity, gait_cycle, duty_cycle) -> np.
 
 
 def body_foot_motion(support_model: str, gait: Gait, phase, gravity: float):
-    """Foot targets in the hip frame as the support model's trunk moves, and the ground's
-    vertical load (a multiple of the supported weight) at those instants.
+    """Foot targets in the hip frame as the support model's trunk moves, and the trunk's
+    vertical acceleration at those instants, m/s^2.
 
-    ``paper`` and ``physical`` hold the trunk level: the feet follow Eq. 38-41 and the load is
-    1. ``trunk`` subtracts the trunk's bounce (:func:`.trunk.vertical_motion`) from every foot.
+    ``paper`` and ``physical`` hold the trunk level: the feet follow Eq. 38-41 and the
+    acceleration is None. ``trunk`` subtracts the trunk's bounce
+    (:func:`.trunk.vertical_motion`) from every foot.
 
     Args:
         phase: Each leg's own phase, broadcast against the gait's fields.
@@ -70,7 +71,7 @@ def body_foot_motion(support_model: str, gait: Gait, phase, gravity: float):
     return FootMotion(x=motion.x, z=motion.z - bounce.dz, x_dot=motion.x_dot,
                       z_dot=motion.z_dot - bounce.dz_dot, x_ddot=motion.x_ddot,
                       z_ddot=motion.z_ddot - bounce.dz_ddot, stance=motion.stance,
-                      phase=motion.phase), bounce.load
+                      phase=motion.phase), bounce.dz_ddot
 
 
 def foot_forces(robot: RobotParameters, support_model: str, foot_x, foot_z, stance,

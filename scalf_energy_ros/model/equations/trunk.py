@@ -13,9 +13,11 @@ This module gives the bounce a robot can walk without that fight. Over one half 
 - stance, 0 <= tau <= beta T: the ground pushes with the impulse M g T / 2 that the whole half
   cycle's weight needs, as a blend of a constant force and a half sine,
   F(tau) = M g / (2 beta) [(1 - w) + w (pi / 2) sin(pi tau / (beta T))], w = 1 - 2 beta the
-  flight's share of the half cycle. A long flight lands on the half sine, whose force rises from
-  zero as a compliant leg's does; as the flight vanishes the force tends to the level stance's
-  constant M g, so the model is continuous at beta = 0.5;
+  flight's share of the half cycle. Since 1 - w = 2 beta, that is the weight M g all along
+  plus a half sine that carries the flight's weight, of peak w pi M g / (4 beta). A long flight
+  lands on the half sine, whose force rises from zero as a compliant leg's does; as the flight
+  vanishes the force tends to the level stance's constant M g, so the model is continuous at
+  beta = 0.5;
 - flight, beta T < tau < T/2: z'' = -g.
 
 The motion is periodic and symmetric: the trunk leaves the ground at +v0 and lands at -v0,
@@ -33,6 +35,8 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+
+FLIGHT_DUTY_CYCLE = 0.5    # a trot with a duty cycle below this has flight phases
 
 
 class VerticalMotion(NamedTuple):
@@ -57,23 +61,22 @@ def vertical_motion(duty_cycle, gait_cycle, phase, gravity: float) -> VerticalMo
     period = np.asarray(gait_cycle, dtype=float)
     u = np.mod(np.asarray(phase, dtype=float), 0.5)
     shape = np.broadcast_shapes(beta.shape, period.shape, u.shape)
-    flight_time = np.maximum(0.0, 0.5 - beta) * period
+    edge = FLIGHT_DUTY_CYCLE
+    flight_time = np.maximum(0.0, edge - beta) * period
     v0 = 0.5 * gravity * flight_time
-    b = np.minimum(beta, 0.5)
+    b = np.minimum(beta, edge)
     stance_time = b * period
     omega = np.pi / stance_time
     w = 1.0 - 2.0 * b                                   # the flight's share of a half cycle
-    level = (1.0 - w) * gravity / (2.0 * b)             # F / M: constant part
-    peak = w * gravity * np.pi / (4.0 * b)              # F / M: half-sine part
-    bouncing = beta < 0.5
+    peak = w * gravity * np.pi / (4.0 * b)              # the half sine's F / M
+    bouncing = beta < edge
     tau = u * period
     in_stance = tau <= stance_time
-    # stance: z'' = level + peak sin(omega tau) - g, from z = 0, z' = -v0
+    # stance: z'' = peak sin(omega tau) (the constant part is the weight), from z = 0, z' = -v0
     s, c = np.sin(omega * tau), np.cos(omega * tau)
-    a_st = level + peak * s - gravity
-    v_st = -v0 + (level - gravity) * tau + peak / omega * (1.0 - c)
-    z_st = (-v0 * tau + 0.5 * (level - gravity) * tau ** 2
-            + peak / omega * (tau - s / omega))
+    a_st = peak * s
+    v_st = -v0 + peak / omega * (1.0 - c)
+    z_st = -v0 * tau + peak / omega * (tau - s / omega)
     # flight: z'' = -g from z = 0, z' = +v0 at lift-off
     tf = tau - stance_time
     a_fl = np.full(shape, -gravity)

@@ -74,7 +74,7 @@ def _support_state(robot: RobotParameters, gait: Gait, cycle_phase, support_mode
     validate_support_model(support_model)
     g2 = _expand(gait, 2)                       # fields (G..., 1, 1)
     phases = leg_phases(robot.phase_offsets, cycle_phase)   # (..., N, n_legs)
-    motion, load = body_foot_motion(support_model, g2, phases, robot.gravity)
+    motion, lift = body_foot_motion(support_model, g2, phases, robot.gravity)
     if check:
         ok = np.ones(np.shape(motion.x), dtype=bool)
         for kind, which in robot.kind_groups():
@@ -91,8 +91,7 @@ def _support_state(robot: RobotParameters, gait: Gait, cycle_phase, support_mode
     wrench = joints = None
     if support_model == "trunk":       # the whole robot's Newton-Euler, the bounce included
         joints = _sagittal_motion(robot, motion)
-        wrench = ground_wrench(robot, *joints[:3],
-                               robot.gravity * (load[..., 0] - 1.0))   # one bounce, every leg
+        wrench = ground_wrench(robot, *joints[:3], lift[..., 0])   # one bounce, every leg
     force = foot_forces(robot, support_model, robot.hip_x + motion.x,
                         robot.hip_offset_z + motion.z, motion.stance,
                         np.asarray(gait.duty_cycle)[(...,) + (None,)], wrench)
