@@ -85,7 +85,7 @@ def measure(kind: str, rate: float, seconds: float, env: dict, executor_kind: st
     from rclpy.executors import SingleThreadedExecutor
     from scalf_energy_msgs.msg import CylinderState
 
-    from scalf_energy_ros.nodes.process import settle_gc
+    from scalf_energy_ros.nodes.process import settle_gc, spin_for
     from scalf_energy_ros import topics
     from scalf_energy_ros.nodes.qos import rclpy_qos
     from scalf_energy_ros.nodes.stamps import to_sec
@@ -105,19 +105,17 @@ def measure(kind: str, rate: float, seconds: float, env: dict, executor_kind: st
         node.create_subscription(CylinderState, "/bench/cylinder_states", callback,
                                  rclpy_qos(topics.SENSOR))
     else:
-        from scalf_energy_ros.monitor.wire import CylinderStateReader
-        stamp_of = CylinderStateReader()
-
         class Instrumented(EnergyMonitor):
-            """The real node, its cylinder callback timed (it receives the raw bytes)."""
+            """The real node, its cylinder callback timed (it receives the raw bytes; their
+            block goes through the sensor path at the next timer tick, or at 256 samples)."""
 
             def _on_cylinder_bytes(self, data):
                 start = time.perf_counter()
                 if kind != "idle":
                     super()._on_cylinder_bytes(data)
                 compute.append(time.perf_counter() - start)
-                stamp = stamp_of.read(data)[0]      # for the latency only, after the timing
-                latencies.append(time.time() - stamp)
+                sec, nanosec = struct.unpack_from("<iI", data, 4)   # for the latency only
+                latencies.append(time.time() - (sec + 1e-9 * nanosec))
                 n, = struct.unpack_from("<I", data, 12)         # header.frame_id: the sequence
                 seqs.append(int(data[16:16 + n - 1]))
         # the node's own subscription (raw, sensor-data QoS), remapped to the bench topic
@@ -136,11 +134,11 @@ def measure(kind: str, rate: float, seconds: float, env: dict, executor_kind: st
                             env=env, stdout=subprocess.PIPE, text=True)
     cpu0, wall0 = time.process_time(), time.monotonic()
     try:
-        while proc.poll() is None:
-            executor.spin_once(timeout_sec=0.01)
+        while proc.poll() is None:          # as the nodes spin (nodes/process.py)
+            spin_for(executor, 0.01)
         end = time.monotonic() + 0.5
         while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.01)
+            spin_for(executor, 0.01)
         cpu, wall = time.process_time() - cpu0, time.monotonic() - wall0
         sent = int(proc.stdout.read().strip() or 0)
     finally:
@@ -169,15 +167,18 @@ def three_nodes(rate: float, seconds: float, env: dict) -> dict:
     from scalf_energy_ros.nodes.qos import rclpy_qos
     from scalf_energy_ros.nodes.stamps import to_sec
 
+    import tempfile
     bin_dir = os.path.dirname(sys.executable)
     procs = []
+    sim_log = tempfile.TemporaryFile(mode="w+")       # the sim says when it skipped samples
     for name, params in (("energy_monitor", {}), ("scalf_sim", {"rate": rate}),
                          ("trajectory_publisher", {"publish_rate": 100.0})):
         args = [os.path.join(bin_dir, name), "--ros-args"]
         for k, v in params.items():
             args += ["-p", f"{k}:={v}"]
         procs.append(subprocess.Popen(args, env=env, stdout=subprocess.DEVNULL,
-                                      stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL))
+                                      stderr=sim_log if name == "scalf_sim" else subprocess.DEVNULL,
+                                      stdin=subprocess.DEVNULL))
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=int(env["ROS_DOMAIN_ID"]))
     node = rclpy.create_node("bench_probe", context=ctx)
@@ -213,6 +214,10 @@ def three_nodes(rate: float, seconds: float, env: dict) -> dict:
         executor.shutdown()
         node.destroy_node()
         ctx.try_shutdown()
+    sim_log.seek(0)
+    skipped = sum(int(line.split("skipped ")[1].split()[0]) for line in sim_log
+                  if "sensor samples" in line and "skipped " in line)
+    sim_log.close()
     window = to_sec(b.header.stamp) - to_sec(a.header.stamp)
     expected = window * rate
     used = b.samples_used - a.samples_used
@@ -220,7 +225,8 @@ def three_nodes(rate: float, seconds: float, env: dict) -> dict:
             # the window's stamps give the samples due to within one: none lost is 0
             "lost_pct": 100.0 * max(0, round(expected) - used) / expected if expected > 0
             else float("nan"),
-            "rejected": b.samples_rejected - a.samples_rejected, "gaps": b.gaps - a.gaps}
+            "rejected": b.samples_rejected - a.samples_rejected, "gaps": b.gaps - a.gaps,
+            "sim_skipped": skipped}
 
 
 def main() -> None:
@@ -258,7 +264,7 @@ def main() -> None:
         print(f"domain {env['ROS_DOMAIN_ID']}, three processes, {args.seconds:g} s steady window "
               "after 2 s, by the monitor's estimate stamps")
         print(f"{'rate Hz':>8} | {'window s':>8} | {'expected':>8} | {'used':>8} | "
-              f"{'lost %':>7} | {'rejected':>8} | {'gaps':>4}")
+              f"{'lost %':>7} | {'rejected':>8} | {'gaps':>4} | sim skipped (whole run)")
         for rate in (float(r) for r in args.rates.split(",")):
             for _ in range(max(1, args.repeat)):
                 r = three_nodes(rate, args.seconds, env)
@@ -267,7 +273,7 @@ def main() -> None:
                     continue
                 print(f"{rate:8.0f} | {r['window_s']:8.2f} | {r['expected']:8.0f} | "
                       f"{r['used']:8d} | {r['lost_pct']:7.3f} | {r['rejected']:8d} | "
-                      f"{r['gaps']:4d}", flush=True)
+                      f"{r['gaps']:4d} | {r['sim_skipped']}", flush=True)
         return
     kinds = (["relay", "monitor"] + (["central"] if args.central else [])
              + (["idle"] if args.idle_monitor else []))

@@ -1,10 +1,8 @@
-"""The rearranged element-wise kernels equal the paper's form, on arrays and on floats."""
+"""The rearranged element-wise kernels equal the paper's form."""
 
 import numpy as np
-import pytest
 
 from scalf_energy_ros.model.equations import hydraulics
-from scalf_energy_ros.model import kernels
 
 
 def _lengths(robot, n=2000, seed=4):
@@ -53,23 +51,3 @@ def test_friction_power_sign_form_equals_eq35_times_velocity(robot):
     assert hydraulics.friction_power(robot.friction, np.array([0.0]))[0] == 0.0
 
 
-def test_float_form_equals_array_form(robot):
-    """What the live monitor evaluates per float equals the analyser's per-column arrays."""
-    act = robot.actuator
-    c = _lengths(robot, 300)
-    v = np.random.default_rng(5).normal(0, 0.1, 300)
-    theta = hydraulics.joint_angles_in_range(act, c)
-    arm = hydraulics.moment_arm_in_range(act, c)
-    fric = hydraulics.friction_power(robot.friction, v)
-    friction = kernels.friction_power_of(robot.friction.constants, kernels.MATH)
-    for n in range(300):
-        for j, k in enumerate(act.joint_constants):
-            assert kernels.joint_angle_of(k, kernels.MATH)(float(c[n, j])) == \
-                pytest.approx(theta[n, j], rel=0, abs=1e-14)
-            assert kernels.moment_arm_of(k, kernels.MATH)(float(c[n, j])) == \
-                pytest.approx(arm[n, j], rel=1e-14)
-        got = friction(float(v[n]))
-        assert got == pytest.approx(fric[n], rel=1e-14, abs=1e-300)
-    assert kernels.MATH.sign(-2.0) == -1.0 and kernels.MATH.sign(3.0) == 1.0
-    for zero in (0.0, -0.0):                   # sign(0) differs from numpy's; the power does not
-        assert friction(zero) == 0.0

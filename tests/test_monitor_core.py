@@ -123,7 +123,11 @@ def test_bad_samples_rejected_counted_never_nan(robot, gait, stream, corrupt, re
     good = feed(core, robot, t[:400], length[:400], force[:400])
     energy_before = core.snapshot()["energy"]
     n, l, f = corrupt(names, list(length[400].ravel()), list(force[400].ravel()))
-    assert core.add_cylinder_state(t[400], n, l, f) == reason
+    # names are judged as the sample comes; values and time with its block
+    by_name = reason in ("arrays of different sizes", "missing actuator", "duplicate actuator name")
+    assert core.add_cylinder_state(t[400], n, l, f) == (reason if by_name else None)
+    core.process()
+    assert core.rejections == {reason: 1}
     feed(core, robot, t[401:], length[401:], force[401:])
     snap = core.snapshot()
     assert snap["samples_rejected"] == 1 and core.rejections == {reason: 1}
@@ -138,9 +142,9 @@ def test_duplicate_and_backward_stamps(robot, gait, stream):
     t = t.copy()
     t[100] = t[99]           # duplicate
     t[200] = t[150]          # backwards
-    reasons = feed(core, robot, t, length, force)
-    assert reasons[100] == reasons[200] == "time stamp not increasing"
+    assert all(r is None for r in feed(core, robot, t, length, force))   # names all fit
     assert core.snapshot()["samples_rejected"] == 2
+    assert core.rejections == {"time stamp not increasing": 2}
 
 
 def test_gap_bridged_not_stretched(robot, gait, stream):

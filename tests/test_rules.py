@@ -14,7 +14,6 @@ from scalf_energy_ros.model.sensing import rules as R
 from scalf_energy_ros.model.sensing.rules import SampleRules, SensorPathConfig
 from scalf_energy_ros.model.sensing.sensors import BlockSensorPath, process_batch, simulate_sensors
 from scalf_energy_ros.model.prediction.energy import predict_energy
-from scalf_energy_ros.model.sensing.streaming import StreamingSensorPath
 
 
 @pytest.fixture(scope="module")
@@ -89,7 +88,7 @@ def test_block_form_equals_the_rule(steps, future):
     assert (a.last_t, a.jumps) == (b.last_t, b.jumps)
 
 
-def test_value_rules_float_equals_array(robot, walk):
+def test_value_rules(robot, walk):
     t, length, force = walk
     rules = SampleRules(robot)
     L, F, T = length[:60].copy(), force[:60].copy(), t[:60].copy()
@@ -98,12 +97,9 @@ def test_value_rules_float_equals_array(robot, walk):
     F[7, 0, 0] = 1e308                                        # beyond the load cell's range
     F[8, 3, 0] = -6e4                                         # (50 kN: force_sensor_range)
     arr = rules.cylinder_reasons(T, L, F)
-    one = [rules.cylinder_reason(float(T[i]), L[i].ravel().tolist(), F[i].ravel().tolist())
-           for i in range(60)]
-    assert [x or None for x in arr] == one
-    assert one[3] == one[4] == one[5] == R.REJECT_NONFINITE
-    assert one[6] == R.REJECT_RANGE and one[7] == one[8] == R.REJECT_FORCE
-    assert sum(x is None for x in one) == 54
+    assert arr[3] == arr[4] == arr[5] == R.REJECT_NONFINITE
+    assert arr[6] == R.REJECT_RANGE and arr[7] == arr[8] == R.REJECT_FORCE
+    assert sum(x == "" for x in arr) == 54
 
 
 def test_joint_rule_bounds(robot):
@@ -132,9 +128,10 @@ def test_huge_force_cannot_poison_the_energy(robot, gait, walk):
     assert snap["energy"] == pytest.approx(clean.energy, rel=1e-9)
 
 
-def test_block_and_streaming_paths_share_the_time_rule(robot, walk):
-    """A stray future stamp and a clock that jumps back: batch, block and streaming forms give
-    the same accepted rows and energy (receive times known)."""
+def test_block_path_and_monitor_share_the_time_rule(robot, walk):
+    """A stray future stamp and a clock that jumps back: the batch, the block path in blocks of
+    77 and the monitor fed one sample at a time give the same accepted rows and energy
+    (receive times known)."""
     t, length, force = walk
     t = t.copy()
     receive = t.copy()
@@ -145,18 +142,18 @@ def test_block_and_streaming_paths_share_the_time_rule(robot, walk):
     energies = [block.push(t[a:a + 77], length[a:a + 77], force[a:a + 77], receive[a:a + 77])
                 .energy_steps.sum() for a in range(0, t.size, 77)]
     energies.append(block.finish().energy_steps.sum())
-    stream = StreamingSensorPath(robot)
-    rows = []
+    core = EnergyMonitorCore(robot)
     for i in range(t.size):
-        rows += stream.push(t[i], length[i], force[i], receive[i])[1]
-    rows += stream.flush()
+        core.add_cylinder_state(t[i], robot.actuator_names, length[i].ravel(), force[i].ravel(),
+                                receive[i])
+    core.flush()
     assert batch.check.reason[300] == R.REJECT_FUTURE
     assert (batch.check.reason == R.REJECT_TIME).sum() == 9      # clock_jump_samples - 1
-    assert block.rejections == stream.rejections == {R.REJECT_FUTURE: 1, R.REJECT_TIME: 9}
-    assert batch.gaps == block.gaps == stream.gaps == 1
+    assert block.rejections == core.rejections == {R.REJECT_FUTURE: 1, R.REJECT_TIME: 9}
+    assert batch.gaps == block.gaps == core.path.gaps == 1
     assert sum(energies) == pytest.approx(batch.energy, rel=1e-12)
-    assert sum(sum(r.energy_step_flat) for r in rows) == pytest.approx(batch.energy, rel=1e-12)
-    assert stream.clock.jumps == block.clock.jumps == 1
+    assert core.acc.energy == pytest.approx(batch.energy, rel=1e-12)
+    assert core.path.clock.jumps == block.clock.jumps == 1
 
 
 # -- names ---------------------------------------------------------------------------------------
@@ -236,9 +233,9 @@ def test_fuzz_monitor_never_nan_inf_or_falling(robot, walk, events, seed):
         assert snap["energy"] >= last_energy
         last_energy = snap["energy"]
         assert snap["samples_used"] + snap["samples_rejected"] == offered
-        assert core.path.buffered <= 2 * core.path.k + 2
+        assert core.buffered <= 2 * core.path.k + 2
         assert len(core.unknown_names) <= 32
-        assert core.names.cached_layouts <= 64
+        assert core.intake.names.cached_layouts <= 64
     core.flush()
     assert np.isfinite(core.acc.energy_actuator).all() and core.acc.energy >= last_energy
 

@@ -1,4 +1,4 @@
-"""The sensor path: simulated sensors -> Eq. 42-44 -> energy; streaming equals batch."""
+"""The sensor path: simulated sensors -> Eq. 42-44 -> energy; the monitor's blocks equal batch."""
 import numpy as np
 import pytest
 
@@ -6,7 +6,7 @@ from scalf_energy_ros.model.prediction.energy import predict_energy
 from scalf_energy_ros.model.sensing.sensors import (REJECT_NONFINITE, REJECT_RANGE, REJECT_TIME,
                                             SensorPathConfig, local_slope, process_batch,
                                             simulate_sensors)
-from scalf_energy_ros.model.sensing.streaming import StreamingSensorPath
+from scalf_energy_ros.monitor.monitor import EnergyMonitorCore, MonitorConfig
 
 
 def model_energy(robot, g, cycles, support="paper"):
@@ -72,7 +72,9 @@ FITS = {"central": dict(derivative_half_window=1, torque_half_window=0),
 
 
 @pytest.mark.parametrize("fit", FITS)
-def test_streaming_equals_batch(robot, gait, fit):
+def test_the_monitor_in_blocks_of_any_size_equals_batch(robot, gait, fit):
+    """The live monitor, fed one sample at a time and taking its blocks at random sizes (as
+    its timer and its block limit cut them), gives the batch form's rows and rejections."""
     rng = np.random.default_rng(9)
     t = np.cumsum(rng.uniform(1e-3, 3e-3, 600))
     t[300:] += 0.5  # a gap
@@ -83,24 +85,22 @@ def test_streaming_equals_batch(robot, gait, fit):
     t[70] = t[69]                   # rejected: duplicate stamp
     cfg = SensorPathConfig(max_gap=0.1, **FITS[fit])
     batch = process_batch(robot, t, length, force, cfg)
-    stream = StreamingSensorPath(robot, cfg)
-    rows, reasons = [], []
+    core = EnergyMonitorCore(robot, MonitorConfig(sensor=cfg))
+    cuts = set(np.cumsum(rng.integers(1, 40, 60)).tolist())
     for i in range(t.size):
-        why, out = stream.push(t[i], length[i], force[i])
-        reasons.append(why)
-        rows += out
-    rows += stream.flush()
-    assert len(rows) == int(batch.check.valid.sum())
-    assert stream.samples_rejected == 3 and stream.gaps == batch.gaps == 1
-    assert reasons[50] == REJECT_NONFINITE and reasons[60] == REJECT_RANGE
-    assert reasons[70] == REJECT_TIME
-    np.testing.assert_allclose(np.array([r.theta_dot for r in rows]), batch.estimate.theta_dot,
+        core.add_cylinder_state(t[i], robot.actuator_names, length[i].ravel(), force[i].ravel())
+        if i in cuts:
+            core.process()
+    core.flush()
+    assert core.samples_used == int(batch.check.valid.sum())
+    assert core.rejections == {REJECT_NONFINITE: 1, REJECT_RANGE: 1, REJECT_TIME: 1}
+    assert core.path.gaps == batch.gaps == 1
+    np.testing.assert_allclose(core.acc.energy_actuator, batch.energy_steps.sum(0),
                                rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(np.array([r.torque for r in rows]), batch.estimate.torque,
-                               rtol=1e-12, atol=1e-9)
-    np.testing.assert_allclose(np.array([r.energy_step for r in rows]), batch.energy_steps,
-                               rtol=1e-12, atol=1e-12)
-    assert sum(r.energy_step.sum() for r in rows) == pytest.approx(batch.energy, rel=1e-12)
+    assert core.acc.energy == pytest.approx(batch.energy, rel=1e-12)
+    last = batch.estimate
+    np.testing.assert_allclose(core.acc.last_row.theta_dot, last.theta_dot[-1], rtol=1e-12)
+    np.testing.assert_allclose(core.acc.last_row.torque, last.torque[-1], rtol=1e-12)
 
 
 def test_gap_is_not_integrated(robot, gait):

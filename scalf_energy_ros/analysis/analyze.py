@@ -18,7 +18,8 @@ import numpy as np
 from .. import topics
 from ..errors import ScalfError
 from ..monitor.monitor import EnergyAccumulator, EnergyMonitorCore, MonitorConfig
-from ..monitor.names import NameMap, NameTally, SampleError
+from ..monitor import wire
+from ..monitor.intake import CylinderIntake
 from ..monitor.schedule import segment_from_message
 from ..model.description.params import RobotParameters
 from ..model.sensing.sensors import BlockSensorPath
@@ -117,11 +118,7 @@ class BagAnalysis:
         self.acc = EnergyAccumulator(robot, config)
         self.sensor = BlockSensorPath(robot, config.sensor)
         self.supply = SupplyIntegrator(robot)
-        self.names = NameMap(robot.actuator_names, len(robot.leg_names))
-        self.rejections: Dict[str, int] = {}
-        self.unknown_names = NameTally()
-        self.silent_names = NameTally()        # the description's cylinders samples lacked
-        self.name_problem: Optional[dict] = None   # the first names that did not fit the robot
+        self.intake = CylinderIntake(robot)    # names matched; rejections by name counted
         self.decim = Decimator()
         self.at_monitor = EnergyAtStamp()   # offline energy at the monitor's last estimate
         # ... and at its first estimate inside the bag's samples: a recorder that subscribed
@@ -134,7 +131,7 @@ class BagAnalysis:
         self.t0: Optional[float] = None     # the first sample's stamp, in receive order
         self.t0_log = 0                      # ... and its log time, ns
         self.early: List[tuple] = []        # estimates logged before t0 was known (see estimate)
-        self.layouts = cdr.LayoutCache()
+        self.layouts = wire.LayoutCache()
         self.odometry_layouts = cdr.OdometryLayouts()
         self.t_last = -math.inf              # the latest sample stamp seen (window or not)
         self.undecodable = 0
@@ -305,39 +302,18 @@ class BagAnalysis:
     def cylinders(self, pieces) -> None:
         groups = []
         for piece in _coalesce(pieces):   # in bulk, large pieces without copying their bytes
-            g, bad = cdr.decode_cylinder_states(piece, self.layouts)
+            g, bad = wire.decode_cylinder_states(piece, self.layouts,
+                                                 cdr.deserialize_cylinder_state)
             groups += g
             self.undecodable += bad
-        order = []
-        for g in groups:
-            if len(g.stamp) == 0:
-                continue
-            if g.reason:
-                self.reject(g.reason, len(g.stamp))
-                continue
-            try:
-                idx, unknown = self.names.order(g.names)
-            except SampleError as exc:
-                self.reject(exc.reason, len(g.stamp))
-                self.silent_names.update(exc.names)
-                if self.name_problem is None:
-                    self.name_problem = {"reason": exc.reason, "detail": exc.detail[:300],
-                                         "bag_names": [str(n)[:64] for n in g.names[:16]]}
-                continue
-            self.unknown_names.update(unknown)
-            shape = (-1,) + self.robot.actuator_shape
-            order.append((g.log_time, g.stamp, g.length[:, idx].reshape(shape),
-                          g.force[:, idx].reshape(shape)))
-        if not order:
+        block = self.intake.order(groups)               # bag (receive) order, as live
+        if block is None:
             return
-        log = np.concatenate([o[0] for o in order])
-        srt = np.argsort(log, kind="stable")            # bag (receive) order, as live
-        stamps = np.concatenate([o[1] for o in order])[srt]
+        stamps, length, force, log = block
         if self.t0 is None:
-            self.first_sample(float(stamps[0]), int(log[srt[0]]))
-        self.pending.append((stamps, np.concatenate([o[2] for o in order])[srt],
-                             np.concatenate([o[3] for o in order])[srt], log[srt]))
-        self.pending_n += srt.size
+            self.first_sample(float(stamps[0]), int(log[0]))
+        self.pending.append(block)
+        self.pending_n += stamps.size
         if self.pending_n >= BLOCK_SAMPLES:
             self.push_pending()
 
@@ -365,9 +341,6 @@ class BagAnalysis:
         if self.end is not None:
             keep &= stamp <= self.t0 + self.end
         return keep
-
-    def reject(self, reason: str, n: int) -> None:
-        self.rejections[reason] = self.rejections.get(reason, 0) + n
 
     def push_pending(self) -> None:
         """Hand the buffered samples to the sensor path as one block."""
@@ -424,12 +397,13 @@ class BagAnalysis:
                 "nothing to analyse: no CylinderState topic (scalf_energy_msgs/msg/CylinderState)"
                 f" and no measured sensor_msgs/JointState topic in the bag (it has: "
                 f"{_topic_list(bag, types=True)})", where))
+        rejections = dict(self.intake.rejections)
         for counts in (sensor.rejections, jcore.rejections):
             for why, n in counts.items():
-                self.reject(why, n)
-        if self.rejections.get("time stamp not increasing"):
+                rejections[why] = rejections.get(why, 0) + n
+        if rejections.get("time stamp not increasing"):
             problems.append(BagProblem(
-                f"{self.rejections['time stamp not increasing']} sensor message(s) out of time "
+                f"{rejections['time stamp not increasing']} sensor message(s) out of time "
                 "order (not integrated)", where, fatal=False))
         if acc.cycles_without_odometry and acc.odometry_seen:    # else: no odometry at all
             problems.append(BagProblem(
@@ -443,8 +417,8 @@ class BagAnalysis:
                   "gaps": sensor.gaps + jcore.path.gaps,
                   "clock_jumps": sensor.clock.jumps + jcore.joint_clock.jumps}
         robot = self.robot
-        result.summary = results.summary(robot, acc, counts, self.rejections, self.unknown_names,
-                                         self.silent_names)
+        result.summary = results.summary(robot, acc, counts, rejections,
+                                         self.intake.unknown_names, self.intake.silent_names)
         result.phases = {"stance": {"energy_j": acc.stance_energy},
                          "swing": {"energy_j": acc.swing_energy}}
         result.legs, result.joints = results.legs_and_joints(robot, acc, self.joint_mech,
@@ -458,8 +432,8 @@ class BagAnalysis:
             # what the analysis integrated up to the monitor's stamp (None if not found)
             result.monitor = dict(self.monitor, offline_energy=self.at_monitor.value)
         result.series = self.decim.series()
-        if self.name_problem is not None:
-            result.summary["actuator_name_problem"] = self.name_problem
+        if self.intake.name_problem is not None:
+            result.summary["actuator_name_problem"] = self.intake.name_problem
         if self.t0 is not None and math.isfinite(self.t_last):
             result.summary["sample_span_s"] = self.t_last - self.t0   # the bag's, window aside
         if "base" in result.monitor:

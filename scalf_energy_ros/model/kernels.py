@@ -1,11 +1,10 @@
-"""Element-wise formulas of the sensor path, written once for numpy arrays and Python floats.
+"""Element-wise formulas of the sensor path.
 
 Each ``*_of`` factory binds one joint's constants (plain floats) and the math functions of
-``xp`` (:data:`NUMPY` or :data:`MATH`) into a function of one argument. The bag analyser evaluates them on a block of samples, one
-joint column at a time (a scalar constant broadcasts over a long inner loop; a per-joint
-array of two would make numpy's inner loop two elements long); the live monitor evaluates
-them on one sample, one float at a time, without numpy's per-call overhead. Same expression,
-same IEEE double arithmetic, so both agree to rounding of the math library.
+``xp`` (:data:`NUMPY`) into a function of one argument. The sensor path (the live monitor's
+blocks and the bag analyser's alike) evaluates them on a block of samples, one joint column at
+a time: a scalar constant broadcasts over a long inner loop, where a per-joint array of two
+would make numpy's inner loop two elements long.
 
 The constants are rearranged once from the paper's geometry (:class:`JointConstants`,
 :class:`FrictionConstants`); :mod:`.hydraulics` keeps the equations in the paper's form and the
@@ -13,17 +12,12 @@ tests check these against them.
 """
 from __future__ import annotations
 
-import functools
-import math
 from dataclasses import dataclass
 from types import SimpleNamespace
 
 import numpy as np
 
 NUMPY = SimpleNamespace(acos=np.arccos, sqrt=np.sqrt, exp=np.exp, sign=np.sign)
-# sign(0) is +-1 here and 0 in numpy: every use multiplies by |v| or v, so 0 either way
-MATH = SimpleNamespace(acos=math.acos, sqrt=math.sqrt, exp=math.exp,
-                       sign=functools.partial(math.copysign, 1.0))
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,8 @@
 """The energy monitor's bookkeeping, free of ROS: samples in, an energy estimate out.
 
-Per cylinder sample the model's streaming sensor path (Eq. 42-44, 34, 35) gives each
-actuator's power and the trapezoid energy of the step; this class adds them up per leg, splits
+Cylinder samples wait in blocks and go through the model's block sensor path (Eq. 42-44, 34,
+35), the bag analyser's, which gives each actuator's power and the trapezoid energy of each
+step; the accountant adds them up per leg, splits
 them by stance/swing (each step split at its touchdown or lift-off by the gait schedule) and by gait cycle
 (steps ending inside a cycle), and divides by the distance (odometry, else the gait's velocity)
 for the energy cost (Eq. 37). A gap longer than ``max_gap`` is never integrated; a cycle with a
@@ -29,14 +30,17 @@ from .cycles import CycleRecord, CycleTracker
 from .odometry import OdometryTrack
 from ..model.sensing.integration import trapezoid_step
 from ..model.sensing.rules import SensorPathConfig
-from ..model.sensing.streaming import EmittedSample, StreamingSensorPath
+from ..model.sensing.sensors import Block, BlockSensorPath
 from ..model.sensing.supply_path import ACTUATOR_CHANNELS, PUMP_CHANNELS, SupplyIntegrator, SupplySteps
 from ..model.description.params import RobotParameters
+from .intake import CylinderIntake
 from .names import NameMap, NameTally, SampleError
+from .wire import Fallback, LayoutCache, Messages, decode_cylinder_states
 from .schedule import GaitSchedule, GaitSegment
 
 SOURCE_ODOMETRY = "odometry"
 SOURCE_GAIT = "gait_velocity"
+REJECT_UNDECODABLE = "undecodable message"
 
 
 @dataclass(frozen=True)
@@ -77,7 +81,7 @@ class EnergyAccumulator:
         self._last_segment: Optional[int] = None
         self.distance_done = 0.0                     # m over closed runs
         self.first_time: Optional[float] = None
-        self.last_row: Optional[EmittedSample] = None
+        self.last_row: Optional["LastRow"] = None
         # the supply side (model/sensing/supply_path.py) over the same steps, J since start
         self.supply = {ch: np.zeros(robot.actuator_shape) for ch in ACTUATOR_CHANNELS}
         self.pump = {ch: 0.0 for ch in PUMP_CHANNELS}
@@ -270,75 +274,176 @@ class EnergyAccumulator:
         return self.energy / self.supply_energy if self.supply_energy > 0 else 0.0
 
 
-class EnergyMonitorCore:
-    """Messages in (as plain arrays), the fields of ``EnergyEstimate`` out."""
+RAW_BLOCK = 256          # samples held before they go through the sensor path as one block
 
-    def __init__(self, robot: RobotParameters, config: MonitorConfig = MonitorConfig()) -> None:
+
+@dataclass(frozen=True)
+class LastRow:
+    """The last accounted sample's values, each (n_legs, n_joints): what the estimate shows."""
+
+    theta: np.ndarray
+    theta_dot: np.ndarray
+    torque: np.ndarray
+    cylinder_velocity: np.ndarray
+    mechanical_power: np.ndarray
+    friction_power: np.ndarray
+
+    @classmethod
+    def of_block(cls, block: Block) -> "LastRow":
+        est = block.estimate
+        return cls(est.theta[-1], est.theta_dot[-1], est.torque[-1], est.cylinder_velocity[-1],
+                   est.mechanical_power[-1], est.friction_power[-1])
+
+
+def account_block(acc: EnergyAccumulator, supply: SupplyIntegrator, block: Block) -> None:
+    """A block of the sensor path's final rows into the accountant, with its supply side
+    (the live monitor and the bag analyser alike)."""
+    est = block.estimate
+    if est.t.size == 0:
+        return
+    acc.add_rows(est.t, est.segment, block.energy_steps,
+                 supply.steps(est.t, est.segment, est.cylinder_velocity, est.force))
+    acc.last_row = LastRow.of_block(block)
+
+
+class EnergyMonitorCore:
+    """Messages in (serialized, or as plain arrays), the fields of ``EnergyEstimate`` out.
+
+    Cylinder samples wait in a block of at most :data:`RAW_BLOCK`, then go through the batch
+    sensor path together (:class:`.sensors.BlockSensorPath`, the bag analyser's), decoded in
+    bulk where they came serialized (:mod:`.wire`). Every output (:meth:`snapshot`,
+    :meth:`flush`) first takes what waits (:meth:`process`), so an estimate holds every sample
+    received before it, less the k whose derivative window is not complete.
+    """
+
+    def __init__(self, robot: RobotParameters, config: MonitorConfig = MonitorConfig(),
+                 fallback: Optional[Fallback] = None) -> None:
         self.robot = robot
         self.config = config
-        self.names = NameMap(robot.actuator_names, len(robot.leg_names))
+        self.intake = CylinderIntake(robot)
         self.joint_names = NameMap(robot.joint_names_full, len(robot.leg_names))
-        self.path = StreamingSensorPath(robot, config.sensor)
+        self.path = BlockSensorPath(robot, config.sensor)
         self.supply = SupplyIntegrator(robot)
         self.joint_clock = self.path.rules.clock()   # the JointState stream's time rule
         self.acc = EnergyAccumulator(robot, config)
-        self.rejections: Dict[str, int] = {}
-        self.samples_rejected = 0
-        self.unknown_names = NameTally()
-        # the description's cylinders that samples lacked (those samples are rejected whole:
-        # a silent cylinder is never counted as 0 J)
-        self.silent_names = NameTally()
-        self.last_sample_time: Optional[float] = None
+        self._other_rejections: Dict[str, int] = {}   # JointState samples
+        self._undecodable = 0                         # CylinderState bytes that did not parse
         self._predicted: Dict[Tuple, Tuple[float, float, Optional[str]]] = {}
         self.prediction_problem: Optional[str] = None   # why the model has no prediction
+        self._layouts = LayoutCache()
+        self._fallback = fallback     # deserializes what the layout reader cannot parse
+        self._raw: List[bytes] = []   # serialized samples waiting, and their receive times
+        self._raw_receive: List[float] = []
+        self._samples: List[tuple] = []   # samples given as arrays, waiting: (t, L, F, receive)
         self._joint_prev = None   # (t, segment, power) of the JointState path
-        self._pending: List[EmittedSample] = []   # final rows not yet accounted
+        self._joint_rows: List[tuple] = []   # JointState steps not yet accounted
         self._joint_segment = 0
+
+    # -- counts ----------------------------------------------------------------------------------
+    @property
+    def rejections(self) -> Dict[str, int]:
+        """Samples rejected, by reason: names, values, time, undecodable bytes."""
+        out = dict(self.intake.rejections)
+        if self._undecodable:
+            out[REJECT_UNDECODABLE] = self._undecodable
+        for counts in (self.path.rejections, self._other_rejections):
+            for why, n in counts.items():
+                out[why] = out.get(why, 0) + n
+        return out
+
+    @property
+    def unknown_names(self) -> NameTally:
+        """Actuator names the robot does not have (ignored)."""
+        return self.intake.unknown_names
+
+    @property
+    def silent_names(self) -> NameTally:
+        """The description's cylinders that samples lacked (those samples are rejected whole:
+        a silent cylinder is never counted as 0 J)."""
+        return self.intake.silent_names
+
+    @property
+    def last_sample_time(self) -> Optional[float]:
+        """The stamp of the last sample accepted (of those processed)."""
+        return self.path.last_time
+
+    @property
+    def buffered(self) -> int:
+        """Samples held: waiting for a block, or for their derivative window (bounded)."""
+        return len(self._raw) + len(self._samples) + self.path.buffered
+
+    @property
+    def cylinder_rejected(self) -> int:
+        """CylinderState samples rejected: by name, undecodable, or by the sensor path."""
+        return self.intake.rejected + self._undecodable + self.path.samples_rejected
 
     def reject(self, reason: str) -> str:
         """Count a sample that cannot be used (also one the caller could not decode at all)."""
-        self.samples_rejected += 1
-        self.rejections[reason] = self.rejections.get(reason, 0) + 1
+        self._other_rejections[reason] = self._other_rejections.get(reason, 0) + 1
         return reason
+
+    # -- inputs ----------------------------------------------------------------------------------
+    def add_cylinder_message(self, data: bytes, receive: Optional[float] = None) -> None:
+        """One serialized CylinderState (CDR, as a raw subscription gives it), received at
+        ``receive`` (s, the node's clock; None: unknown). Decoded, validated and counted with
+        the block it waits in."""
+        if self._samples:
+            self.process()
+        self._raw.append(data)
+        self._raw_receive.append(math.nan if receive is None else receive)
+        if len(self._raw) >= RAW_BLOCK:
+            self.process()
 
     def add_cylinder_state(self, t: float, names, length, force,
                            receive: Optional[float] = None) -> Optional[str]:
         """One CylinderState stamped ``t`` and received at ``receive`` (s, the node's clock;
-        None: unknown); returns the rejection reason or None."""
+        None: unknown). Returns the reason if its names do not fit the robot (rejected now);
+        the value and time rules judge it with its block, counted in :attr:`rejections`."""
         try:
-            (length, force), unknown = self.names.pick_flat(names, length, force)
+            (length, force), unknown = self.intake.names.pick(names, length, force)
         except SampleError as exc:
-            if exc.names:
-                self.silent_names.update(exc.names)
-            return self.reject(exc.reason)
+            self.intake.silent_names.update(exc.names)
+            self.intake.reject(exc.reason)
+            return exc.reason
         if unknown:
-            self.unknown_names.update(unknown)
-        why, rows = self.path.push(t, length, force, receive)
-        if why is not None:
-            return self.reject(why)
-        self.last_sample_time = t
-        self._pending.extend(rows)
-        if len(self._pending) >= 256:
-            self._account()
+            self.intake.unknown_names.update(unknown)
+        if self._raw:
+            self.process()
+        self._samples.append((float(t), length, force,
+                              math.nan if receive is None else float(receive)))
+        if len(self._samples) >= RAW_BLOCK:
+            self.process()
         return None
 
-    def _account(self) -> None:
-        """Hand the final rows to the accountant as one block (same result as one by one)."""
-        rows = self._pending
+    def process(self) -> None:
+        """Take the samples that wait through the sensor path and into the accounts."""
+        if self._raw:
+            raw, receive = self._raw, np.array(self._raw_receive)
+            self._raw, self._raw_receive = [], []
+            groups, bad = decode_cylinder_states(Messages.of(raw), self._layouts, self._fallback)
+            self._undecodable += bad
+            block = self.intake.order(groups)
+            if block is not None:
+                stamp, length, force, arrival = block
+                self._push(stamp, length, force, receive[arrival])
+        if self._samples:
+            rows, self._samples = self._samples, []
+            t, length, force, receive = zip(*rows)
+            self._push(np.array(t), np.array(length), np.array(force), np.array(receive))
+        self._account_joints()
+
+    def _push(self, t, length, force, receive) -> None:
+        account_block(self.acc, self.supply, self.path.push(t, length, force, receive))
+
+    def _account_joints(self) -> None:
+        """Hand the JointState rows to the accountant as one block (same result as one by one)."""
+        rows = self._joint_rows
         if not rows:
             return
-        self._pending = []
-        self.acc.last_row = rows[-1]
-        shape = (len(rows),) + rows[0].shape
-        t = np.array([r.t for r in rows])
-        seg = np.array([r.segment for r in rows])
-        supply = None
-        if all(r.force_flat is not None for r in rows):       # cylinders (not JointState)
-            supply = self.supply.steps(
-                t, seg, np.array([r.cylinder_velocity_flat for r in rows]).reshape(shape),
-                np.array([r.force_flat for r in rows]).reshape(shape))
-        self.acc.add_rows(t, seg, np.array([r.energy_step_flat for r in rows]).reshape(shape),
-                          supply)
+        self._joint_rows = []
+        t, seg, step, last = zip(*rows)
+        self.acc.add_rows(np.array(t), np.array(seg), np.array(step))
+        self.acc.last_row = last[-1]
 
     def add_joint_state(self, t: float, names, velocity, effort,
                         receive: Optional[float] = None) -> Optional[str]:
@@ -363,12 +468,15 @@ class EnergyMonitorCore:
         step = trapezoid_step(t, self._joint_segment, power, prev)
         self._joint_prev = (t, self._joint_segment, power)
         self.path.samples_used += 1
-        self.last_sample_time = t
-        nan, zero = [math.nan] * len(power), [0.0] * len(power)
-        self._pending.append(EmittedSample(
-            t, self._joint_segment, self.path.shape, theta=nan, theta_dot=list(velocity),
-            torque=list(effort), cylinder_velocity=nan, mechanical_power=power,
-            friction_power=zero, energy_step=step))
+        self.path.last_time = t
+        shape = self.robot.actuator_shape
+        nan, zero = np.full(shape, math.nan), np.zeros(shape)
+        last = LastRow(theta=nan, theta_dot=np.reshape(velocity, shape),
+                       torque=np.reshape(effort, shape), cylinder_velocity=nan,
+                       mechanical_power=np.reshape(power, shape), friction_power=zero)
+        self._joint_rows.append((t, self._joint_segment, np.reshape(step, shape), last))
+        if len(self._joint_rows) >= RAW_BLOCK:
+            self._account_joints()
         return None
 
     def set_use_odometry(self, use: bool) -> None:
@@ -377,7 +485,9 @@ class EnergyMonitorCore:
         self.acc.config = self.config
 
     def set_gait(self, segment: GaitSegment) -> None:
-        """The active gait (from scalf/gait_parameters)."""
+        """The active gait (from scalf/gait_parameters); the samples received before it are
+        accounted first."""
+        self.process()
         self.acc.set_gait(segment)
 
     def add_odometry(self, t: float, x: float) -> None:
@@ -386,15 +496,15 @@ class EnergyMonitorCore:
 
     def flush(self) -> None:
         """End of data: account the samples still waiting for their derivative window."""
-        self._pending.extend(self.path.flush())
-        self._account()
+        self.process()
+        account_block(self.acc, self.supply, self.path.finish())
         self.acc.discard_open_cycle()
 
     def predicted_energy_cost(self, t: Optional[float] = None, supply: bool = False) -> float:
         """The model's E_cost for the gait in effect, at the joints or (``supply``) at the
         pump (0 when no gait is known, and when the model refuses the gait: its reason is then
         :attr:`prediction_problem`)."""
-        self._account()
+        self.process()
         sched = self.acc.schedule
         if sched is None:
             return 0.0
@@ -417,12 +527,14 @@ class EnergyMonitorCore:
 
     @property
     def total_rejected(self) -> int:
-        """Samples rejected by name matching or the sensor path."""
-        return self.samples_rejected
+        """Samples rejected by name matching, decoding or the sensor path."""
+        return sum(self.rejections.values())
+
+    samples_rejected = total_rejected
 
     def snapshot(self) -> dict:
         """Every field of EnergyEstimate (plain Python values, never NaN)."""
-        self._account()
+        self.process()
         acc = self.acc
         row = acc.last_row
         zeros = np.zeros(self.robot.actuator_shape)

@@ -20,8 +20,6 @@ from .. import topics
 from ..errors import ScalfError
 from ..monitor.fields import NAMES as FIELD_NAMES
 from ..monitor.monitor import EnergyMonitorCore, MonitorConfig
-from ..monitor.names import SampleError
-from ..monitor.wire import CylinderStateReader
 from ..model.sensing.rules import SensorPathConfig
 from .parameters import ENERGY_MONITOR
 from .qos import qos_for
@@ -51,7 +49,8 @@ class EnergyMonitor(ScalfNode):
             cost_window_cycles=int(v["cost_window_cycles"]),
             use_odometry=bool(v["use_odometry"]),
             odometry_wait=float(v["odometry_wait"]))
-        self.core = EnergyMonitorCore(self.robot, config)
+        # what the layout reader of monitor.wire cannot parse is deserialized by rclpy
+        self.core = EnergyMonitorCore(self.robot, config, fallback=_deserialize_cylinder_state)
         # receive times for the future-stamp rule: the node's clock (the system clock unless
         # use_sim_time, read directly then: ~0.05 us instead of ~2 us through rclpy)
         self._receive_time = (time.time if not self.get_parameter("use_sim_time").value
@@ -64,9 +63,9 @@ class EnergyMonitor(ScalfNode):
         self._base_frame = v["base_frame"]
         self.pub_energy = self.publisher(EnergyEstimate, topics.ENERGY)
         self.pub_diag = self.publisher(DiagnosticArray, topics.DIAGNOSTICS)
-        # raw: the bytes are read by monitor.wire (no Python message per sample); anything it
-        # does not recognise is deserialized and matched by name as usual
-        self._wire = CylinderStateReader()
+        # raw: the bytes wait in a block and are decoded together (monitor.wire), with no
+        # Python message per sample; the callback only hands them on with their receive time
+        self._warned_rejected = 0
         self.subscribe(CylinderState, topics.CYLINDER_STATES, self._on_cylinder_bytes,
                        depth=int(v["sensor_queue_depth"]), raw=True)
         self.subscribe(Odometry, topics.ODOM, self._on_odom)
@@ -105,27 +104,17 @@ class EnergyMonitor(ScalfNode):
 
     # -- inputs ---------------------------------------------------------------------------------
     def _on_cylinder_bytes(self, data: bytes) -> None:
-        receive = self._receive_time()
-        try:
-            sample = self._wire.read(data)
-        except SampleError as exc:       # too large or too many names: rejected unparsed
-            self._rejected(self.core.reject(exc.reason))
-            return
-        if sample is None:
-            try:
-                msg = deserialize_message(data, CylinderState)
-            except Exception as exc:  # noqa: BLE001 - undecodable bytes: count, never crash
-                self._rejected(self.core.reject("undecodable message"), exc)
-                return
-            sample = (to_sec(msg.header.stamp), msg.name, msg.length, msg.force)
-        why = self.core.add_cylinder_state(*sample, receive)
-        if why is not None:
-            self._rejected(why)
+        self.core.add_cylinder_message(data, self._receive_time())
 
-    def _rejected(self, why: str, detail: object = "") -> None:
-        self.get_logger().warn(f"rejected CylinderState: {why}{f' ({detail})' if detail else ''}"
-                               f" ({self.core.total_rejected} so far)",
-                               throttle_duration_sec=2.0)
+    def _warn_rejections(self) -> None:
+        """One throttled warning for the CylinderState samples rejected since the last one."""
+        total = self.core.cylinder_rejected
+        if total > self._warned_rejected:
+            reasons = ", ".join(f"{why}: {n}" for why, n in sorted(self.core.rejections.items()))
+            self.get_logger().warn(f"rejected CylinderState: {total - self._warned_rejected} "
+                                   f"sample(s) ({total} so far; {reasons})"[:400],
+                                   throttle_duration_sec=2.0)
+            self._warned_rejected = total
 
     def _on_joints(self, msg: JointState) -> None:
         why = self.core.add_joint_state(to_sec(msg.header.stamp), msg.name, msg.velocity,
@@ -150,6 +139,8 @@ class EnergyMonitor(ScalfNode):
 
     # -- outputs --------------------------------------------------------------------------------
     def _on_timer(self) -> None:
+        self.core.process()            # the samples that wait for a block, first
+        self._warn_rejections()
         self._publish()
         self._ticks += 1
         if self._ticks % self._diag_every == 0:
@@ -270,6 +261,10 @@ class EnergyMonitor(ScalfNode):
                          KeyValue(key="hydraulic_efficiency",
                                   value=f"{snap['hydraulic_efficiency']:.4f}")]
         return status
+
+
+def _deserialize_cylinder_state(data: bytes) -> CylinderState:
+    return deserialize_message(data, CylinderState)
 
 
 def main(args=None) -> int:

@@ -3,8 +3,8 @@
 A step into sample i is 0.5 (p_i + p_{i-1}) (t_i - t_{i-1}), and zero where sample i begins a new
 segment (after a gap or a clock jump: energy is never integrated across one) and for the first
 sample of a recording. Every path that turns power into energy takes its steps from here: the
-batch and block paths of the bag analyser and the supply side on numpy arrays
-(:func:`trapezoid`), the live monitor's streaming and JointState paths one sample at a time
+batch and block paths (the live monitor's and the bag analyser's cylinders) and the supply
+side on numpy arrays (:func:`trapezoid`), the JointState path one sample at a time
 (:func:`trapezoid_step`). The two forms stand side by side and are tested equal
 (``tests/test_integration.py``); multiplying by 0.5 is exact, so they agree to the bit.
 """

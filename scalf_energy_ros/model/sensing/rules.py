@@ -1,12 +1,11 @@
 """What a sensor sample must be and what a time step may be: the one rule set of the sensor path.
 
-Every path that turns samples into energy asks :class:`SampleRules` (the live monitor's
-streaming path, one float at a time; the bag analyser's block and batch paths, on numpy
-arrays; the JointState path of electric robots), so a sample is accepted or rejected for the
+Every path that turns samples into energy asks :class:`SampleRules` (the block path that the
+live monitor and the bag analyser share, and the batch path, on numpy arrays; the JointState
+path of electric robots, one sample at a time), so a sample is accepted or rejected for the
 same reason everywhere. Two kinds of rules:
 
-* **Values** (:meth:`SampleRules.cylinder_reason`, :meth:`SampleRules.cylinder_reasons`,
-  :meth:`SampleRules.joint_reason`): finite numbers; cylinder lengths inside the stroke (or
+* **Values** (:meth:`SampleRules.cylinder_reasons`, :meth:`SampleRules.joint_reason`): finite numbers; cylinder lengths inside the stroke (or
   the triangle of Eq. 42); forces within the load cell's full scale (``force_sensor_range``;
   a force beyond what the supply gives but inside it is a real reading, analysed and counted as
   beyond supply by :mod:`.supply`); for JointState, joint speeds and torques within that
@@ -20,9 +19,10 @@ same reason everywhere. Two kinds of rules:
   after a gap; a forward jump (a gap in the stamps that the receive times do not show) is
   reported the same way.
 
-The float and array forms of each rule stand side by side in this module and are tested
-equal (``tests/test_rules.py``); the array form of the time rule is a shortcut for blocks in
-which the per-sample rule would accept every sample, and falls back to it otherwise.
+The time rule has a per-sample form (:meth:`SensorClock.accept`) and a block form
+(:meth:`SensorClock.accept_block`), tested equal (``tests/test_rules.py``); the block form is a
+shortcut for blocks in which the per-sample rule would accept every sample, and falls back to
+it otherwise.
 """
 from __future__ import annotations
 
@@ -173,7 +173,8 @@ class SensorClock:
         regular = bool(np.all(steps >= self.min_interval))          # increasing, never too soon
         if regular and r is not None:
             r = np.asarray(r, dtype=float)
-            regular = bool(np.all(t <= r + self.max_future))
+            with np.errstate(invalid="ignore"):     # NaN: unknown, no future check
+                regular = bool(np.all((t <= r + self.max_future) | np.isnan(r)))
         if not regular:                                             # the rule, sample by sample
             rr = r.tolist() if r is not None else [None] * n
             for i, (ti, ri) in enumerate(zip(t.tolist(), rr)):
@@ -211,11 +212,6 @@ class SampleRules:
         self.length_lo, self.length_hi = legs.stroke_bounds(robot, stroke=config.check_stroke)
         self.force_max = np.stack([np.asarray(k.actuator.force_sensor_range, dtype=float)
                                    for k in robot.leg_kinds])
-        # flat (leg-major) bounds for the float form
-        self._lo = self.length_lo.ravel().tolist()
-        self._hi = self.length_hi.ravel().tolist()
-        self._fmax = self.force_max.ravel().tolist()
-        self._fmin = [-f for f in self._fmax]
         # JointState: the largest torque a cylinder's reading can stand for at the joint (the
         # largest moment arm over the stroke times the full scale), and the joint speed limit
         self.torque_max = legs.largest_moment_arm(robot) * self.force_max
@@ -227,22 +223,9 @@ class SampleRules:
         return SensorClock(self.config)
 
     # -- cylinder samples ----------------------------------------------------------------------
-    def cylinder_reason(self, t: float, length: Sequence[float], force: Sequence[float]
-                        ) -> Optional[str]:
-        """Why one sample's values cannot be used (None if they can); flat sequences in the
-        robot's actuator order, floats."""
-        if (all(map(_le, self._lo, length)) and all(map(_le, length, self._hi))
-                and all(map(_le, self._fmin, force)) and all(map(_le, force, self._fmax))
-                and _isfinite(t)):
-            return None              # (NaN fails every comparison, inf the bounds)
-        if not (_isfinite(t) and all(map(_isfinite, length)) and all(map(_isfinite, force))):
-            return REJECT_NONFINITE
-        if not (all(map(_le, self._lo, length)) and all(map(_le, length, self._hi))):
-            return REJECT_RANGE
-        return REJECT_FORCE
-
     def cylinder_reasons(self, t, length, force) -> np.ndarray:
-        """:meth:`cylinder_reason` of every sample: (N,) object array, "" where usable.
+        """Why each sample's values cannot be used: (N,) object array, "" where usable
+        (NaN fails every comparison, inf the bounds).
 
         Args:
             t: (N,) s; length, force: (N, n_legs, n_joints) m and N.

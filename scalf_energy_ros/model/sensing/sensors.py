@@ -1,7 +1,8 @@
 """The sensor path: cylinder length and force samples -> theta, theta_dot, tau, power, energy.
 
-Shared by the live energy monitor (streaming, sample by sample) and the bag analyser (batch):
-both call the same kernels, so their numbers agree by construction.
+Shared by the live energy monitor and the bag analyser: both feed :class:`BlockSensorPath` in
+blocks (the monitor every timer tick or 256 samples, the analyser 4,096), which gives exactly
+:func:`process_batch`'s rows whatever the blocks, so their numbers agree by construction.
 
 * theta from lengths (Eq. 42), tau from forces (corrected Eq. 44);
 * local linear least-squares fits on the real (irregular) time stamps (first-order
@@ -17,8 +18,7 @@ both call the same kernels, so their numbers agree by construction.
 
 Samples are validated first (:func:`validate_samples`) by the one rule set of
 :mod:`.rules`: values (finite, lengths inside the stroke, forces within the cylinder's limit)
-and time (increasing, not from the future, gaps and clock jumps) - the same rules the streaming
-path applies one sample at a time.
+and time (increasing, not from the future, gaps and clock jumps).
 """
 from __future__ import annotations
 
@@ -80,7 +80,7 @@ def fit_coefficients(dt, inside):
     ``value_w = 1 / count - mean_t slope_w`` (the line through the window's mean, at its centre
     sample: on a whole uniform window, the plain mean). Where fewer than two samples are inside
     the slope is NaN and the value the centre sample's own. The sums run over w in window
-    order, as in :func:`fit_coefficients_row`.
+    order.
 
     Args:
         dt: (W, N) time of each window sample relative to the window's centre sample, s
@@ -108,36 +108,6 @@ def fit_coefficients(dt, inside):
     return np.where(enough, coef, np.nan), np.where(enough, value, w)
 
 
-def fit_coefficients_row(dt, inside):
-    """:func:`fit_coefficients` for one window, in Python floats (the streaming form):
-    ``(slope, value)`` lists.
-
-    The same operations in the same order as the array form (IEEE double arithmetic either
-    way), without numpy's per-call overhead on a handful of numbers.
-    """
-    count = float(sum(1 for i in inside if i))
-    if count < 2:                           # the centre sample alone: its own value
-        return [math.nan] * len(dt), [1.0 if i else 0.0 for i in inside]
-    mean_t = 0.0
-    if count == len(dt):                    # the whole window (1.0 * d is d exactly)
-        for d in dt:
-            mean_t += d
-        mean_t /= count
-        dtc = [d - mean_t for d in dt]
-        share = [1.0 / count] * len(dt)
-    else:
-        for d, i in zip(dt, inside):
-            mean_t += (1.0 if i else 0.0) * (d if i else 0.0)
-        mean_t /= count
-        dtc = [(d - mean_t) if i else 0.0 for d, i in zip(dt, inside)]
-        share = [(1.0 if i else 0.0) / count for i in inside]
-    sxx = 0.0
-    for c in dtc:
-        sxx += c * c                        # as numpy's square
-    slope = [c / sxx for c in dtc]
-    return slope, [a - mean_t * c for a, c in zip(share, slope)]
-
-
 def local_slope(t, y, seg, k: int, half_width: float = math.inf) -> np.ndarray:
     """Derivative dy/dt at every sample by a least-squares line over +-k samples (Eq. 43).
 
@@ -161,7 +131,7 @@ def local_value(t, y, seg, k: int, half_width: float = math.inf) -> np.ndarray:
 def window_inside(dt, same_segment, k: int, half_width: float, nearest: int) -> np.ndarray:
     """Which samples of each window the fit uses: (W, N) bool, from ``dt`` (W, N) (time from
     the centre, s) and ``same_segment``: in the centre's segment, and offset at most
-    ``nearest`` samples or within ``half_width`` s (the rule :mod:`.streaming` applies too)."""
+    ``nearest`` samples or within ``half_width`` s (the one rule of every block)."""
     inside = np.asarray(same_segment, dtype=bool).copy()
     if half_width != math.inf:
         for j in range(2 * k + 1):
@@ -188,8 +158,8 @@ def _local_fit(t, y, seg, k: int, half_width: float, nearest: int, part: int) ->
     pad = np.zeros((k, flat.shape[1]))
     pad_y = np.concatenate([pad, flat, pad])
     # a slope sums the weights times the values less the centre's (the weights sum to 0): a
-    # constant is exactly 0 in any order of summation, so the streaming form's agrees to the bit
-    # where a sign decides (a rolling hip at rest on the rig: which cylinders move)
+    # constant is exactly 0 whatever the blocks, where a sign decides (a rolling hip at rest on
+    # the rig: which cylinders move)
     centre = flat if part == 0 else 0.0
     acc = coef[0, :, None] * (pad_y[0:n] - centre)
     for j in range(1, width):
@@ -376,10 +346,16 @@ class BlockSensorPath(SensorPathBase):
         self._n_context = 0          # leading rows of the buffers that were emitted already
         self._last_seg = 0
         self._last_power = None
+        self.last_time: Optional[float] = None   # the last accepted sample's stamp
         self.samples_used = 0
         self.samples_rejected = 0
         self.rejections: dict = {}
         self.gaps = 0
+
+    @property
+    def buffered(self) -> int:
+        """Samples held: the k of context and those waiting for their window."""
+        return int(self._t.size)
 
     def push(self, t, length, force, receive=None) -> Block:
         """Add samples (validated here by the rules; ``receive`` are their receive times, s,
@@ -399,6 +375,7 @@ class BlockSensorPath(SensorPathBase):
             self.gaps += int(breaks.sum())
             self._last_seg = int(seg[-1])
             self.samples_used += int(tv.size)
+            self.last_time = float(tv[-1])
             self._t = np.concatenate([self._t, tv])
             self._length = np.concatenate([self._length, length[v]])
             self._force = np.concatenate([self._force, force[v]])
