@@ -91,6 +91,11 @@ class ScalfSim(ScalfNode):
         now = now_sec(self)
         k_now = int(math.floor((now - self._origin) * self.rate))
         if self._next_tick is None or k_now - self._next_tick > MAX_BURST_S * self.rate:
+            if self._next_tick is not None:     # a stalled timer: never silently
+                late = k_now - self._next_tick
+                self.get_logger().warn(f"timer {late / self.rate:.3f} s late: skipped {late} "
+                                       "sensor samples (a gap on scalf/cylinder_states)",
+                                       throttle_duration_sec=2.0)
             self._next_tick = k_now
         while self._next_tick <= k_now:
             self._publish(self._next_tick)
