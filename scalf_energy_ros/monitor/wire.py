@@ -180,7 +180,7 @@ def rows(buf: np.ndarray, offsets: np.ndarray, size: int) -> np.ndarray:
                                            strides=(1, 1), writeable=False)[offsets]
 
 
-BULK_LAYOUTS = 16       # layouts of one block decoded in bulk; messages beyond, one by one
+BULK_LAYOUTS = 16       # layouts of one batch decoded in bulk; messages beyond, one by one
 
 Fallback = Callable[[bytes], object]   # bytes -> a message with header, name, length, force
 
@@ -209,31 +209,33 @@ def decode_cylinder_states(batch, cache: Optional[LayoutCache] = None,
         k = int(huge.sum())
         groups.append(CylinderArrays(np.full(k, np.nan), batch.log_time[huge], (),
                                      np.zeros((k, 0)), np.zeros((k, 0)), reason=REJECT_TOO_LARGE))
-    cand = np.flatnonzero(~huge & (size >= 16))
-    if cand.size:
-        fid = rows(buf, offset[cand] + 12, 4).copy().view("<u4").ravel().astype(np.int64)
-        keys, inverse, counts = np.unique(size[cand] * (1 << 32) + fid, return_inverse=True,
-                                          return_counts=True)
-        for j in np.argsort(-counts, kind="stable")[:BULK_LAYOUTS]:
-            members = cand[inverse.ravel() == j]
-            found = cache.layout(batch.message(int(members[0])))
-            if found is None:
-                continue
-            lay, names_at = found
-            block = rows(buf, offset[members], lay.size)
-            template, gap_at = block[0], lay.length_at + 8 * lay.count
-            same = ((block[:, names_at:lay.length_at] == template[names_at:lay.length_at]).all(-1)
-                    & (block[:, gap_at:lay.force_at] == template[gap_at:lay.force_at]).all(-1)
-                    & (block[:, :4] == template[:4]).all(-1))
-            block, idx = block[same], members[same]
-            done[idx] = True
-            m = lay.count
-            stamp = (block[:, 4:8].copy().view("<i4").ravel()
-                     + 1e-9 * block[:, 8:12].copy().view("<u4").ravel())
-            length = block[:, lay.length_at:lay.length_at + 8 * m].copy().view("<f8")
-            force = block[:, lay.force_at:lay.force_at + 8 * m].copy().view("<f8")
-            groups.append(CylinderArrays(stamp, batch.log_time[idx], lay.names,
-                                         length.reshape(-1, m), force.reshape(-1, m)))
+    todo = ~huge & (size >= 16)
+    for _ in range(BULK_LAYOUTS):        # a layout a round, from the first message left
+        left = np.flatnonzero(todo)
+        if left.size == 0:
+            break
+        found = cache.layout(batch.message(int(left[0])))
+        if found is None:
+            todo[left[0]] = False                     # read alone below
+            continue
+        lay, names_at = found
+        members = left[size[left] == lay.size]
+        block = rows(buf, offset[members], lay.size)
+        template, gap_at = block[0], lay.length_at + 8 * lay.count
+        same = ((block[:, names_at:lay.length_at] == template[names_at:lay.length_at]).all(-1)
+                & (block[:, gap_at:lay.force_at] == template[gap_at:lay.force_at]).all(-1)
+                & (block[:, :4] == template[:4]).all(-1)
+                & (block[:, 12:16] == template[12:16]).all(-1))      # frame id length
+        block, idx = block[same], members[same]
+        done[idx] = True
+        todo[idx] = False
+        m = lay.count
+        stamp = (block[:, 4:8].copy().view("<i4").ravel()
+                 + 1e-9 * block[:, 8:12].copy().view("<u4").ravel())
+        length = block[:, lay.length_at:lay.length_at + 8 * m].copy().view("<f8")
+        force = block[:, lay.force_at:lay.force_at + 8 * m].copy().view("<f8")
+        groups.append(CylinderArrays(stamp, batch.log_time[idx], lay.names,
+                                     length.reshape(-1, m), force.reshape(-1, m)))
     bad = 0
     for i in np.flatnonzero(~done):                 # other layouts: one by one
         group = _one(batch.message(int(i)), batch.log_time[[i]], fallback)
