@@ -78,7 +78,7 @@ def publisher(rate: float, seconds: float) -> None:
     rclpy.try_shutdown()
 
 
-def measure(kind: str, rate: float, seconds: float, env: dict, executor_kind: str = "single") -> dict:
+def measure(kind: str, rate: float, seconds: float, env: dict, executor_kind: str = "events") -> dict:
     """Receive one publisher run with ``kind`` ('relay' or 'monitor') on ``executor_kind``
     ('single': rclpy's SingleThreadedExecutor, 'events': its EventsExecutor)."""
     import rclpy
@@ -251,9 +251,9 @@ def main() -> None:
                         help="instead: the three nodes as processes (trajectory_publisher, "
                              "scalf_sim at each rate, energy_monitor), the monitor's counters "
                              "over a steady window")
-    parser.add_argument("--executor", choices=("single", "events"), default="single",
-                        help="the receiving executor: rclpy's SingleThreadedExecutor (as "
-                             "spin_nodes uses by default) or its EventsExecutor")
+    parser.add_argument("--executor", choices=("single", "events"), default="events",
+                        help="the receiving executor: rclpy's EventsExecutor (the monitor "
+                             "node's) or its SingleThreadedExecutor")
     args = parser.parse_args()
     env = dict(os.environ)
     env.setdefault("AMENT_PREFIX_PATH", sys.prefix)
