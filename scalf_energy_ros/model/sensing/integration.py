@@ -31,21 +31,17 @@ def trapezoid(t, segment, power, previous: Previous = None) -> Tuple[np.ndarray,
     n = t.shape[0]
     if n == 0:
         return np.zeros_like(power), previous
-    if previous is None:                     # no step into the first row
-        prev_t, prev_seg, prev_p = t[:1], np.array([seg[0]]), power[:1]
-        first_same = False
+    # the step into row i is (p_i + p_i-1) * (0.5 * dt_i), written row 0 apart (its row before
+    # is the previous block's) so that no array is stacked: the same operations, the same bits
+    half_dt = 0.5 * np.where(seg[1:] == seg[:-1], t[1:] - t[:-1], 0.0)
+    steps = np.empty(power.shape)
+    shape = (n - 1,) + (1,) * (power.ndim - 1)
+    np.multiply(power[1:] + power[:-1], half_dt.reshape(shape), out=steps[1:])
+    if previous is None or previous[1] != seg[0]:     # a recording's first row, or a new segment
+        steps[0] = 0.0
     else:
-        prev_t, prev_seg = np.array([previous[0]]), np.array([previous[1]])
-        prev_p = np.asarray(previous[2], dtype=float)[None]
-        first_same = True
-    before_t = np.concatenate([prev_t, t[:-1]])
-    before_seg = np.concatenate([prev_seg, seg[:-1]])
-    before_p = np.concatenate([prev_p, power[:-1]])
-    same = seg == before_seg
-    if not first_same:
-        same[0] = False
-    half_dt = 0.5 * np.where(same, t - before_t, 0.0)
-    steps = (power + before_p) * half_dt.reshape((n,) + (1,) * (power.ndim - 1))
+        steps[0] = (power[0] + np.asarray(previous[2], dtype=float)) * (
+            0.5 * (t[0] - previous[0]))
     return steps, (float(t[-1]), seg[-1], power[-1])
 
 
