@@ -548,17 +548,17 @@ class EnergyMonitorCore:
         clean = _finite
         return {
             "leg_name": list(self.robot.leg_names),
-            "leg_mechanical_power": [clean(v) for v in mech.sum(-1)],
-            "leg_friction_power": [clean(v) for v in fric.sum(-1)],
-            "leg_total_power": [clean(v) for v in (mech + fric).sum(-1)],
-            "leg_energy": [clean(v) for v in acc.energy_actuator.sum(-1)],
+            "leg_mechanical_power": _finite_list(mech.sum(-1)),
+            "leg_friction_power": _finite_list(fric.sum(-1)),
+            "leg_total_power": _finite_list((mech + fric).sum(-1)),
+            "leg_energy": _finite_list(acc.energy_actuator.sum(-1)),
             "actuator_name": list(self.robot.actuator_names),
-            "joint_angle": [clean(v) for v in (row.theta.ravel() if row is not None else zeros.ravel())],
-            "joint_velocity": [clean(v) for v in (row.theta_dot.ravel() if row is not None else zeros.ravel())],
-            "joint_torque": [clean(v) for v in (row.torque.ravel() if row is not None else zeros.ravel())],
-            "cylinder_velocity": [clean(v) for v in (row.cylinder_velocity.ravel() if row is not None else zeros.ravel())],
-            "actuator_power": [clean(v) for v in (mech + fric).ravel()],
-            "actuator_energy": [clean(v) for v in acc.energy_actuator.ravel()],
+            "joint_angle": _finite_list(row.theta if row is not None else zeros),
+            "joint_velocity": _finite_list(row.theta_dot if row is not None else zeros),
+            "joint_torque": _finite_list(row.torque if row is not None else zeros),
+            "cylinder_velocity": _finite_list(row.cylinder_velocity if row is not None else zeros),
+            "actuator_power": _finite_list(mech + fric),
+            "actuator_energy": _finite_list(acc.energy_actuator),
             "total_power": clean(float((mech + fric).sum())),
             "energy": clean(acc.energy),
             "distance": clean(distance),
@@ -595,15 +595,14 @@ class EnergyMonitorCore:
         predicted = self.predicted_energy_cost(supply=True)
         return {
             "supply_mode": self.robot.hydraulics.supply_mode,
-            "leg_supply_power": [clean(v) for v in act["supply"].sum(-1)],
-            "leg_valve_loss_power": [clean(v) for v in act["valve"].sum(-1)],
-            "leg_supply_energy": [clean(v) for v in acc.supply["supply"].sum(-1)],
-            "actuator_supply_power": [clean(v) for v in act["supply"].ravel()],
-            "actuator_supply_energy": [clean(v) for v in acc.supply["supply"].ravel()],
-            "actuator_valve_loss_power": [clean(v) for v in act["valve"].ravel()],
-            "actuator_leakage_power": [clean(v) for v in act["leakage"].ravel()],
-            "actuator_supply_flow": [clean(v) for v in
-                                     (act["supply"] / self.supply.last_pressure).ravel()],
+            "leg_supply_power": _finite_list(act["supply"].sum(-1)),
+            "leg_valve_loss_power": _finite_list(act["valve"].sum(-1)),
+            "leg_supply_energy": _finite_list(acc.supply["supply"].sum(-1)),
+            "actuator_supply_power": _finite_list(act["supply"]),
+            "actuator_supply_energy": _finite_list(acc.supply["supply"]),
+            "actuator_valve_loss_power": _finite_list(act["valve"]),
+            "actuator_leakage_power": _finite_list(act["leakage"]),
+            "actuator_supply_flow": _finite_list(act["supply"] / self.supply.last_pressure),
             "supply_power": clean(pump["pump"]),
             "shaft_power": clean(pump["shaft"]),
             "valve_loss_power": clean(act["valve"].sum()),
@@ -626,3 +625,9 @@ class EnergyMonitorCore:
 def _finite(value) -> float:
     value = float(value)
     return value if np.isfinite(value) else 0.0
+
+
+def _finite_list(values) -> list:
+    """:func:`_finite` of every element, flattened: one numpy pass, not a call per element."""
+    a = np.asarray(values, dtype=float).ravel()
+    return np.where(np.isfinite(a), a, 0.0).tolist()
