@@ -7,9 +7,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..monitor.wire import SerializedMessages
+
 
 @dataclass
-class RawBatch:
+class RawBatch(SerializedMessages):
     """Serialized messages of one topic: ``buffer[offset[i]:offset[i] + size[i]]``."""
 
     topic: str
@@ -19,14 +21,6 @@ class RawBatch:
     size: np.ndarray
     buffer: object         # bytes or memoryview
     group: int = 0         # the piece of the file it came from (chunk, id range; see merge.py)
-
-    def __len__(self) -> int:
-        return int(self.log_time.size)
-
-    def message(self, i: int) -> bytes:
-        """The serialized bytes of message i."""
-        o = int(self.offset[i])
-        return bytes(self.buffer[o:o + int(self.size[i])])
 
 
 @dataclass

@@ -87,23 +87,14 @@ def layout_of(data: bytes) -> Layout:
 
 
 
-@dataclass
-class Messages:
-    """Serialized messages in arrival order: ``buffer[offset[i]:offset[i] + size[i]]``, with
-    their log (or arrival) times. A bag reader's batch has the same fields."""
+class SerializedMessages:
+    """Serialized messages ``buffer[offset[i]:offset[i] + size[i]]`` with their log (or
+    arrival) times ``log_time``: what the decoders read (a live block, a bag reader's batch)."""
 
     log_time: np.ndarray
     offset: np.ndarray
     size: np.ndarray
     buffer: object         # bytes or memoryview
-
-    @classmethod
-    def of(cls, messages: List[bytes]) -> "Messages":
-        """The messages one after another; their log times are their positions."""
-        size = np.fromiter(map(len, messages), dtype=np.int64, count=len(messages))
-        offset = np.zeros(size.size, dtype=np.int64)
-        np.cumsum(size[:-1], out=offset[1:])
-        return cls(np.arange(size.size), offset, size, b"".join(messages))
 
     def __len__(self) -> int:
         return int(self.log_time.size)
@@ -112,6 +103,24 @@ class Messages:
         """The serialized bytes of message i."""
         o = int(self.offset[i])
         return bytes(self.buffer[o:o + int(self.size[i])])
+
+
+@dataclass
+class Messages(SerializedMessages):
+    """A block of messages in arrival order (the live monitor's)."""
+
+    log_time: np.ndarray
+    offset: np.ndarray
+    size: np.ndarray
+    buffer: object
+
+    @classmethod
+    def of(cls, messages: List[bytes]) -> "Messages":
+        """The messages one after another; their log times are their positions."""
+        size = np.fromiter(map(len, messages), dtype=np.int64, count=len(messages))
+        offset = np.zeros(size.size, dtype=np.int64)
+        np.cumsum(size[:-1], out=offset[1:])
+        return cls(np.arange(size.size), offset, size, b"".join(messages))
 
 
 @dataclass
