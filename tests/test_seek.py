@@ -171,6 +171,9 @@ def test_tune_on_the_twin_is_no_worse_than_where_it_started(tmp_path):
     result = json.loads(r.stdout)
     trials = json.loads((tmp_path / "trials.json").read_text())["trials"]
     assert result["evaluations"] == 4 and len(trials) >= 4
+    # no --support: the installed config's support model (feed-forward, velocity law, priors)
+    from scalf_energy_ros.model.description.config import load_params
+    assert result["support_model"] == load_params(None)["support_model"] == "trunk"
     start = trials[0]
     assert start["source"] == "config" and start["counts"]
     assert result["measured_energy_cost_j_per_m"] <= start["measured_energy_cost_j_per_m"]
