@@ -142,25 +142,26 @@ def cylinder_messages(bag) -> int:
 def _demo_stalled_mid_run(exe, env, stall=0.5):
     """Run the demo ``exe``; once it has printed its row for t >= 3 s, stop its process for
     ``stall`` s (SIGSTOP, SIGCONT): robot, monitor and recorder stall together, as on a machine
-    that starves them. Returns (exit status, output)."""
+    that starves them. Returns (exit status, output, the row's robot time at the stall or None)."""
     proc = subprocess.Popen(exe, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             env=env)
     watchdog = threading.Timer(180, proc.kill)
     watchdog.start()
     try:
-        lines = []
+        lines, stalled_at = [], None
         for line in proc.stdout:
             lines.append(line)
             head = line.split("|", 1)[0].strip()
             if "|" in line and "waiting" not in line and head.replace(".", "", 1).isdigit() \
                     and float(head) >= 3.0:
+                stalled_at = float(head)
                 break
         if proc.poll() is None:
             os.kill(proc.pid, signal.SIGSTOP)
             time.sleep(stall)                  # the stall itself, not a wait for a condition
             os.kill(proc.pid, signal.SIGCONT)
         lines.append(proc.stdout.read())
-        return proc.wait(), "".join(lines)
+        return proc.wait(), "".join(lines), stalled_at
     finally:
         watchdog.cancel()
         if proc.poll() is None:
@@ -190,10 +191,10 @@ def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain
     if kind == "free":
         exe += ["--free-base"]
     if kind == "kinematic":
-        returncode, stdout = _demo_stalled_mid_run(exe, ros_env(domain))
+        returncode, stdout, stalled_at = _demo_stalled_mid_run(exe, ros_env(domain))
     else:
         r = subprocess.run(exe, capture_output=True, text=True, timeout=180, env=ros_env(domain))
-        returncode, stdout = r.returncode, r.stdout + r.stderr
+        returncode, stdout, stalled_at = r.returncode, r.stdout + r.stderr, None
     assert returncode == 0, stdout
     assert "offline analysis of the recorded bag" in stdout
     if kind != "kinematic":          # standing for its first setpoint included (--free-base)
@@ -222,7 +223,11 @@ def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain
     assert upto <= live["gaps"] <= min(upto + 1, res.summary["gaps"]), (
         f"gaps: {live['gaps']} live, {upto} in the bag up to its last estimate, "
         f"{res.summary['gaps']} in all of it")
-    assert kind != "kinematic" or live["gaps"] >= 1, "the 0.5 s stall left no gap"
+    # (one run beside two busy loops and the whole suite heard no gap on either side: the
+    # stall's time and the demo's rows say when it came)
+    assert kind != "kinematic" or live["gaps"] >= 1, (
+        f"the 0.5 s stall (at the row of t = {stalled_at} s) left no gap; {res.summary['gaps']} "
+        f"in the whole bag; the demo's output:\n{stdout[-3000:]}")
     # The recorder subscribes when discovery shows it the topic, up to a discovery period after
     # the monitor: the bag may lack the first samples the monitor integrated (two runs under load
     # lost 13 and 21 J of ~2550 that way). So compare the energy both integrated between two of
