@@ -1,5 +1,6 @@
 """trajectory_publisher over real DDS: its topics equal the model; live parameter changes."""
 import math
+import time
 
 import numpy as np
 import pytest
@@ -200,13 +201,25 @@ def test_cmd_vel_sets_the_step_length(robot, domain, probe):
         probe.wait_for(lambda: gaits and cmd.get_subscription_count() > 0, 60, "the publisher",
                        [pub])
         msg = Twist()
-        msg.linear.x = 1.2
-        cmd.publish(msg)
-        probe.wait_for(lambda: len(gaits) >= 2, 20, "the gait change from /cmd_vel", [pub])
-        assert msg_to_segment(gaits[-1][1]).gait.step_length == pytest.approx(0.3)
-        msg.linear.x = 50.0                        # far beyond reach: clamped, never invalid
-        cmd.publish(msg)
-        probe.wait_for(lambda: len(gaits) >= 3, 20, "the clamped gait", [pub])
+
+        def send_until(x, done, what):
+            """Publish linear.x = x every 0.5 s until ``done``: a matched subscription count
+            does not mean the reader has matched the writer (one message can be lost)."""
+            msg.linear.x = x
+            sent = [-math.inf]
+
+            def resend():
+                if time.monotonic() - sent[0] >= 0.5:
+                    cmd.publish(msg)
+                    sent[0] = time.monotonic()
+            probe.wait_for(done, 20, what, [pub], tick=resend)
+
+        def step_length():
+            return msg_to_segment(gaits[-1][1]).gait.step_length
+        send_until(1.2, lambda: len(gaits) >= 2, "the gait change from /cmd_vel")
+        assert step_length() == pytest.approx(0.3)
+        # far beyond reach: clamped, never invalid
+        send_until(50.0, lambda: step_length() > 0.3 + 1e-9, "the clamped gait")
         clamped = msg_to_segment(gaits[-1][1]).gait
         assert 0.3 < clamped.step_length <= 1.0
         from scalf_energy_ros.model.prediction.feasibility import check_feasible
