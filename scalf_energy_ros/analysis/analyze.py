@@ -17,7 +17,7 @@ import numpy as np
 
 from .. import topics
 from ..errors import ScalfError
-from ..monitor.monitor import EnergyAccumulator, EnergyMonitorCore, MonitorConfig
+from ..monitor.monitor import EnergyAccumulator, EnergyMonitorCore, MonitorConfig, account_block
 from ..monitor import wire
 from ..monitor.intake import CylinderIntake
 from ..monitor.schedule import segment_from_message
@@ -359,8 +359,7 @@ class BagAnalysis:
         est = block.estimate
         if est.t.size == 0:
             return
-        self.acc.add_rows(est.t, est.segment, block.energy_steps,
-                          self.supply.steps(est.t, est.segment, est.cylinder_velocity, est.force))
+        account_block(self.acc, self.supply, block)      # as the live monitor accounts it
         steps = block.energy_steps.sum((1, 2))
         self.at_monitor.add(est.t, steps)
         self.at_base.add(est.t, steps)

@@ -35,6 +35,23 @@ class CylinderIntake:
         """Samples rejected here."""
         return sum(self.rejections.values())
 
+    def match(self, names: Sequence[str], n: int = 1) -> Tuple[Optional[np.ndarray], str]:
+        """``(indices into the message's arrays in the robot's order, "")``, or ``(None,
+        reason)`` with the ``n`` samples of these names rejected and counted (the one name
+        rule of every path: the bag's groups, the monitor's blocks, one sample given as
+        arrays)."""
+        try:
+            idx, unknown = self.names.order(names)
+        except SampleError as exc:
+            self.reject(exc.reason, n)
+            self.silent_names.update(exc.names)
+            if self.name_problem is None:
+                self.name_problem = {"reason": exc.reason, "detail": exc.detail[:300],
+                                     "bag_names": [str(x)[:64] for x in list(names)[:16]]}
+            return None, exc.reason
+        self.unknown_names.update(unknown)
+        return idx, ""
+
     def order(self, groups: Sequence) -> Optional[Tuple[np.ndarray, ...]]:
         """``(stamp, length, force, log_time)`` of the usable groups' samples, lengths and
         forces shaped (n, n_legs, n_joints) in the robot's order, sorted by log time (stable);
@@ -46,16 +63,9 @@ class CylinderIntake:
             if g.reason:
                 self.reject(g.reason, len(g.stamp))
                 continue
-            try:
-                idx, unknown = self.names.order(g.names)
-            except SampleError as exc:
-                self.reject(exc.reason, len(g.stamp))
-                self.silent_names.update(exc.names)
-                if self.name_problem is None:
-                    self.name_problem = {"reason": exc.reason, "detail": exc.detail[:300],
-                                         "bag_names": [str(n)[:64] for n in g.names[:16]]}
+            idx, _ = self.match(g.names, len(g.stamp))
+            if idx is None:
                 continue
-            self.unknown_names.update(unknown)
             out.append((g.stamp, g.length[:, idx].reshape(self.shape),
                         g.force[:, idx].reshape(self.shape), g.log_time))
         if not out:

@@ -34,7 +34,7 @@ from ..model.sensing.sensors import Block, BlockSensorPath
 from ..model.sensing.supply_path import ACTUATOR_CHANNELS, PUMP_CHANNELS, SupplyIntegrator, SupplySteps
 from ..model.description.params import RobotParameters
 from .intake import CylinderIntake
-from .names import NameMap, NameTally, SampleError
+from .names import NameMap, NameTally, SampleError, check_sizes
 from .wire import Fallback, LayoutCache, Messages, decode_cylinder_states
 from .schedule import GaitSchedule, GaitSegment
 
@@ -337,6 +337,7 @@ class EnergyMonitorCore:
         self._samples: List[tuple] = []   # samples given as arrays, waiting: (t, L, F, receive)
         self._joint_prev = None   # (t, segment, power) of the JointState path
         self._joint_rows: List[tuple] = []   # JointState steps not yet accounted
+        self._joint_last = None   # (velocity, effort, power) of the last JointState sample
         self._joint_segment = 0
 
     # -- counts ----------------------------------------------------------------------------------
@@ -400,13 +401,16 @@ class EnergyMonitorCore:
         None: unknown). Returns the reason if its names do not fit the robot (rejected now);
         the value and time rules judge it with its block, counted in :attr:`rejections`."""
         try:
-            (length, force), unknown = self.intake.names.pick(names, length, force)
+            check_sizes(names, (length, force))
         except SampleError as exc:
-            self.intake.silent_names.update(exc.names)
             self.intake.reject(exc.reason)
             return exc.reason
-        if unknown:
-            self.intake.unknown_names.update(unknown)
+        idx, why = self.intake.match(names)
+        if idx is None:
+            return why
+        shape = self.robot.actuator_shape
+        length = np.asarray(length, dtype=float)[idx].reshape(shape)
+        force = np.asarray(force, dtype=float)[idx].reshape(shape)
         if self._raw:
             self.process()
         self._samples.append((float(t), length, force,
@@ -441,9 +445,15 @@ class EnergyMonitorCore:
         if not rows:
             return
         self._joint_rows = []
-        t, seg, step, last = zip(*rows)
-        self.acc.add_rows(np.array(t), np.array(seg), np.array(step))
-        self.acc.last_row = last[-1]
+        t, seg, step = zip(*rows)
+        shape = (len(rows),) + self.robot.actuator_shape
+        self.acc.add_rows(np.array(t), np.array(seg), np.reshape(step, shape))
+        velocity, effort, power = self._joint_last
+        nan, zero = np.full(shape[1:], math.nan), np.zeros(shape[1:])
+        self.acc.last_row = LastRow(theta=nan, theta_dot=np.reshape(velocity, shape[1:]),
+                                    torque=np.reshape(effort, shape[1:]), cylinder_velocity=nan,
+                                    mechanical_power=np.reshape(power, shape[1:]),
+                                    friction_power=zero)
 
     def add_joint_state(self, t: float, names, velocity, effort,
                         receive: Optional[float] = None) -> Optional[str]:
@@ -469,12 +479,8 @@ class EnergyMonitorCore:
         self._joint_prev = (t, self._joint_segment, power)
         self.path.samples_used += 1
         self.path.last_time = t
-        shape = self.robot.actuator_shape
-        nan, zero = np.full(shape, math.nan), np.zeros(shape)
-        last = LastRow(theta=nan, theta_dot=np.reshape(velocity, shape),
-                       torque=np.reshape(effort, shape), cylinder_velocity=nan,
-                       mechanical_power=np.reshape(power, shape), friction_power=zero)
-        self._joint_rows.append((t, self._joint_segment, np.reshape(step, shape), last))
+        self._joint_rows.append((t, self._joint_segment, step))
+        self._joint_last = (velocity, effort, power)
         if len(self._joint_rows) >= RAW_BLOCK:
             self._account_joints()
         return None

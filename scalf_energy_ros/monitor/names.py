@@ -34,7 +34,8 @@ class SampleError(ScalfError):
         super().__init__(f"{reason}: {detail}" if detail else reason)
 
 
-def _check_sizes(names, arrays) -> None:
+def check_sizes(names, arrays) -> None:
+    """Raise :class:`SampleError` unless every array has one value per name."""
     n = len(names)
     if any(len(a) != n for a in arrays):
         raise SampleError(REJECT_SIZE, "/".join(str(len(a)) for a in (names,) + tuple(arrays)))
@@ -78,7 +79,7 @@ class NameMap:
 
     def pick(self, names: Sequence[str], *arrays):
         """The arrays reordered to the robot's order, shaped (n_legs, actuators per leg) each."""
-        _check_sizes(names, arrays)
+        check_sizes(names, arrays)
         idx, unknown = self.order(names)
         out = [np.asarray(a, dtype=float)[idx].reshape(self.n_legs, -1) for a in arrays]
         return out, unknown
@@ -86,7 +87,7 @@ class NameMap:
     def pick_flat(self, names: Sequence[str], *arrays):
         """:meth:`pick` as flat tuples in the robot's order (the per-sample fast path: no
         numpy call for eight numbers; the elements stay as the message holds them)."""
-        _check_sizes(names, arrays)
+        check_sizes(names, arrays)
         key = tuple(names)
         get = self._getters.get(key)            # a key that breaks a rule is never cached
         if get is None:
