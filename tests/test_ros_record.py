@@ -225,9 +225,14 @@ def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain
         f"{res.summary['gaps']} in all of it")
     # (one run beside two busy loops and the whole suite heard no gap on either side: the
     # stall's time and the demo's rows say when it came)
+    skipped = "sensor samples (a gap" in stdout        # scalf_sim's warning when it skips
     assert kind != "kinematic" or live["gaps"] >= 1, (
         f"the 0.5 s stall (at the row of t = {stalled_at} s) left no gap; {res.summary['gaps']} "
-        f"in the whole bag; the demo's output:\n{stdout[-3000:]}")
+        f"in the whole bag; the sim warned of skipped samples: {skipped}; the demo's "
+        f"output:\n{stdout[-3000:]}")
+    # the sim says that it skipped ahead (it used to be silent, and a gap was then read as a
+    # loss of the monitor's)
+    assert kind != "kinematic" or skipped, stdout[-3000:]
     # The recorder subscribes when discovery shows it the topic, up to a discovery period after
     # the monitor: the bag may lack the first samples the monitor integrated (two runs under load
     # lost 13 and 21 J of ~2550 that way). So compare the energy both integrated between two of
