@@ -85,7 +85,7 @@ def measure(kind: str, rate: float, seconds: float, env: dict, executor_kind: st
     from rclpy.executors import SingleThreadedExecutor
     from scalf_energy_msgs.msg import CylinderState
 
-    from scalf_energy_ros.nodes.process import settle_gc, spin_for
+    from scalf_energy_ros.nodes.process import settle_gc
     from scalf_energy_ros import topics
     from scalf_energy_ros.nodes.qos import rclpy_qos
     from scalf_energy_ros.nodes.stamps import to_sec
@@ -135,10 +135,10 @@ def measure(kind: str, rate: float, seconds: float, env: dict, executor_kind: st
     cpu0, wall0 = time.process_time(), time.monotonic()
     try:
         while proc.poll() is None:          # as the nodes spin (nodes/process.py)
-            spin_for(executor, 0.01)
+            executor.spin_once(timeout_sec=0.01)
         end = time.monotonic() + 0.5
         while time.monotonic() < end:
-            spin_for(executor, 0.01)
+            executor.spin_once(timeout_sec=0.01)
         cpu, wall = time.process_time() - cpu0, time.monotonic() - wall0
         sent = int(proc.stdout.read().strip() or 0)
     finally:

@@ -278,10 +278,9 @@ def _domain(args) -> int:
 def _watch(executor, clock, stop, robot: DemoNodes, viewer: Viewer, duration: float) -> None:
     """Spin until the robot's clock reaches ``duration`` (or a signal, the twin's end, a
     stalled clock), a row each second of it."""
-    from ..nodes.process import spin_for
     next_print = 1.0
     while clock() < duration and not stop.stopped:
-        spin_for(executor, 0.01)
+        executor.spin_once(timeout_sec=0.01)
         if robot.twin is not None and robot.twin.exited():
             break
         if clock.stalled():

@@ -83,17 +83,6 @@ def _events_executor():
     return EventsExecutor()
 
 
-def spin_for(executor, timeout_sec: float) -> None:
-    """Dispatch every event that comes within ``timeout_sec``.
-
-    One ``spin_until_future_complete`` on a future that never completes: the EventsExecutor
-    stays in its C++ loop for the whole interval, where ``spin_once`` returns to Python after
-    each event. That halves rclpy's CPU per message at 4 kHz (docs/performance.md). A new
-    future each call: every call adds a done callback to it."""
-    from rclpy.task import Future
-    executor.spin_until_future_complete(Future(), timeout_sec=timeout_sec)
-
-
 def spin_nodes(factories: Iterable[Callable[[], Node]], args=None, events: bool = False,
                before_destroy: Optional[Callable[[Node], None]] = None) -> int:
     """rclpy.init, create the nodes, spin one executor until SIGINT/SIGTERM, and shut down
@@ -127,7 +116,7 @@ def spin_nodes(factories: Iterable[Callable[[], Node]], args=None, events: bool 
                 executor.add_node(node)
             settle_gc()
             while not stop.stopped and rclpy.ok():
-                spin_for(executor, 0.1)
+                executor.spin_once(timeout_sec=0.1)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         except ScalfError as exc:    # invalid configuration or parameters (a bug: a traceback)
