@@ -14,6 +14,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/EnergyEstimate.msg"
   "msg/FootContacts.msg"
   "msg/OptimizerState.msg"
+  "msg/HydraulicState.msg"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )
 

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from typing import Dict, Optional
 
 CYLINDER_STATES = "scalf/cylinder_states"
+HYDRAULIC_STATE = "scalf/hydraulic_state"
 ODOM = "scalf/odom"
 GAIT_PARAMETERS = "scalf/gait_parameters"
 ENERGY = "scalf/energy"
@@ -33,7 +34,7 @@ CLOCK = "/clock"                       # simulation time (rosgraph_msgs/Clock): 
 TF = "/tf"
 ROBOT_DESCRIPTION = "robot_description"
 
-RECORDED = (CYLINDER_STATES, JOINT_SETPOINTS, FOOT_TRAJECTORY, JOINT_COMMANDS, GAIT_PARAMETERS,
+RECORDED = (CYLINDER_STATES, HYDRAULIC_STATE, JOINT_SETPOINTS, FOOT_TRAJECTORY, JOINT_COMMANDS, GAIT_PARAMETERS,
             ODOM, ENERGY, DIAGNOSTICS, JOINT_STATES, FOOT_CONTACTS, CLOCK)
 
 
@@ -65,6 +66,7 @@ class Topic:
 
 TABLE: Dict[str, Topic] = {t.name: t for t in (
     Topic(CYLINDER_STATES, "scalf_energy_msgs/msg/CylinderState", SENSOR),
+    Topic(HYDRAULIC_STATE, "scalf_energy_msgs/msg/HydraulicState", SENSOR),
     Topic(ODOM, "nav_msgs/msg/Odometry", SENSOR),
     Topic(JOINT_STATES, "sensor_msgs/msg/JointState", SENSOR),
     Topic(FOOT_CONTACTS, "scalf_energy_msgs/msg/FootContacts", SENSOR),

@@ -12,6 +12,7 @@ from ..shipped import candidates, shipped
 PACKAGE_MSGS = "scalf_energy_msgs"
 # the types of the package's topics, from the one table (topics.TABLE)
 CYLINDER_STATE = topics.TABLE[topics.CYLINDER_STATES].type
+HYDRAULIC_STATE = topics.TABLE[topics.HYDRAULIC_STATE].type
 GAIT_PARAMETERS = topics.TABLE[topics.GAIT_PARAMETERS].type
 ENERGY_ESTIMATE = topics.TABLE[topics.ENERGY].type
 FOOT_TRAJECTORY = topics.TABLE[topics.FOOT_TRAJECTORY].type

@@ -13,6 +13,8 @@ from .common import (add_config_option, add_gait_options, add_out_option, add_su
 from .progress import terminal_bar
 
 MAX_PUSH = 1000.0     # N s: a 225 kg robot at 4.4 m/s sideways; beyond it is no push but a crash
+PRESSURE_NOISE = 5e4  # Pa: the chamber transducers' noise, 0.25 % of a 0-21 MPa span
+MAX_PRESSURE_NOISE = 5e6   # Pa: a quarter of the supply pressure; beyond it is no sensor
 OWN = ("bag", "simulate.json", "simulate_power.png")     # what --overwrite replaces
 
 
@@ -60,7 +62,8 @@ def run(args) -> int:
                                        start=start, length_noise=args.length_noise,
                                        force_noise=args.force_noise, seed=args.seed,
                                        storage=args.storage, progress=progress,
-                                       push_lateral=args.push_lateral)
+                                       push_lateral=args.push_lateral,
+                                       pressure_noise=args.pressure_noise)
     except KeyboardInterrupt:            # Ctrl-C: no half-written bag left behind
         close()
         import shutil
@@ -90,6 +93,9 @@ def add_twin_options(p) -> None:
                    help="std of the length sensors' noise, m (default 1e-5)")
     p.add_argument("--force-noise", type=number, default=20.0, metavar="N",
                    help="std of the force sensors' noise, N (default 20)")
+    p.add_argument("--pressure-noise", type=number, default=PRESSURE_NOISE, metavar="PA",
+                   help="std of the chamber pressure sensors' noise, Pa (default "
+                        f"{PRESSURE_NOISE:g}: 0.25 %% of a 21 MPa transducer's span)")
     p.add_argument("--start-time", type=number, default=None, metavar="SEC",
                    help="stamp of the first sample, s since the epoch (default: now)")
 
@@ -113,6 +119,10 @@ def twin_setup(args):
         why = by_name(SCALF_PHYSICS_SIM)[name].check(getattr(args, name))
         if why is not None:
             return None, None, f"--{name.replace('_', '-')}: {why}"
+    pressure = getattr(args, "pressure_noise", 0.0)
+    if not (math.isfinite(pressure) and 0.0 <= pressure <= MAX_PRESSURE_NOISE):
+        return None, None, (f"--pressure-noise must lie in [0, {MAX_PRESSURE_NOISE:g}] Pa, "
+                            f"not {pressure}")
     start = float(int(time.time())) if args.start_time is None else float(args.start_time)
     if not 0.0 <= start <= 4e9:
         return None, None, f"--start-time must lie in [0, 4e9] s, not {start}"

@@ -205,7 +205,7 @@ BAG_RECORDER = (
           "executor is busy (the monitor's `sensor_queue_depth`: a burst that overflows one "
           "queue and not the other is a gap in the bag only)", 10, 100_000),
     Param("topics", list, [], "topics to record, relative ones in the node's namespace ([]: the "
-          "package's ten, `topics.RECORDED`; ['']: every topic of a known type); requested "
+          "package's own, `topics.RECORDED`; ['']: every topic of a known type); requested "
           "topics not seen after `report_missing_after` are warned about, the defaults are not"),
     Param("storage", str, "mcap", "storage plugin", choices=STORAGES),
     Param.ruled("flush_interval", 0.5, live=True),

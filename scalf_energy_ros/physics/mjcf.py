@@ -15,7 +15,9 @@ actuator on each tendon with unit gain applies the commanded force along it: MuJ
 ``actuator_length`` is then the cylinder length c, its velocity c', its force f (MuJoCo's sign:
 positive pushes, i.e. lengthens; the package's sign is the opposite, see ``twin``), and the
 joint torque comes from MuJoCo's own tendon geometry. The stroke is a tendon limit; the force
-limit the actuator's force range.
+limit the actuator's force range: the supply's limits (which the controller's hydraulic force
+keeps) widened by the most the seals' friction adds to the rod's force at twice the valve's
+``max_velocity`` (``twin``: the rod passes F_h - f_f).
 
 A 3-DoF leg (SCalf's) has its rolling hip at the hip frame: a hinge about the trunk's x axis,
 turned so that a positive angle abducts the leg on either side (+x on the left legs, -x on the
@@ -121,6 +123,14 @@ def _link(parent, name: str, pos, joint: str, mass: float, com_distance: float,
     return body
 
 
+def friction_margin(robot: RobotParameters, max_velocity: float) -> float:
+    """The most the seals' friction (Eq. 35) adds to a cylinder's rod force, N: at twice its
+    valve's largest piston speed, either way."""
+    v = 2.0 * float(max_velocity)
+    f = robot.friction.force_of_velocity(np.array([-v, v]))
+    return float(np.abs(f).max()) + robot.friction.static_extend + robot.friction.static_retract
+
+
 def build_mjcf(robot: RobotParameters, physics: PhysicsParameters, *,
                standing: float = 0.6) -> str:
     """The MJCF text of the robot on its rig (or free), trunk at the height of ``standing`` =
@@ -203,7 +213,8 @@ def build_mjcf(robot: RobotParameters, physics: PhysicsParameters, *,
                                     range=_fmt([act.stroke_min[i], act.stroke_max[i]]))
             ET.SubElement(spatial, "site", site=f"{cyl}_base")
             ET.SubElement(spatial, "site", site=f"{cyl}_rod")
-            limits = [-robot.pull_force_limit[i], robot.push_force_limit[i]]   # + lengthens
+            seal = friction_margin(robot, act.max_velocity[i])
+            limits = [-robot.pull_force_limit[i] - seal, robot.push_force_limit[i] + seal]
             ET.SubElement(actuator, "general", name=cyl, tendon=cyl, gainprm="1",
                           biasprm="0 0 0", ctrlrange=_fmt(limits), forcerange=_fmt(limits))
     ET.indent(root)

@@ -17,6 +17,7 @@ from ..monitor.schedule import GaitSchedule
 from ..model.description.params import Gait, RobotParameters
 from .controller import JointCommand
 from ..model.sensing.sensors import add_sensor_noise
+from ..model.supply.chain import supply_chain
 from .params import PhysicsParameters, ticks_per
 from .twin import Twin
 
@@ -43,6 +44,7 @@ class TwinRun:
     body_velocity: np.ndarray     # (M, 3) m/s
     body_rate: np.ndarray         # (M, 3) rad/s
     foot_force: np.ndarray        # (M, n_legs, 3) N
+    hydraulic: Optional["HydraulicReadings"] = None   # the chambers and the supply
     fell: Optional[str] = None    # why the run ended early, if it did
     fall_time: Optional[float] = None
     saturated_ticks: int = 0
@@ -55,12 +57,55 @@ class TwinRun:
         return float(self.t[-1] - self.t[0]) if self.t.size else 0.0
 
 
+@dataclass
+class HydraulicReadings:
+    """What the twin's pressure transducers and the supply's flow meter read, at some of the
+    control ticks (the cylinder samples of ``t_index``): the chambers' pressures of the
+    hydraulic force F_h that the servo loop set, by the supply chain's valve law
+    (docs/hydraulics.md, step 2), and the flow the cylinders drew with the valves' leakage."""
+
+    t_index: np.ndarray           # (M,) which cylinder samples (indices into TwinRun.t)
+    pressure_a: np.ndarray        # (M, n_legs, n_joints) piston side, Pa
+    pressure_b: np.ndarray        # (M, n_legs, n_joints) rod side, Pa
+    supply_pressure: np.ndarray   # (M,) Pa
+    supply_flow: np.ndarray       # (M,) m^3/s into the pressure line
+
+
+def hydraulic_readings(robot: RobotParameters, index, velocity, force, rng,
+                       pressure_noise: float, block: int = 20_000) -> HydraulicReadings:
+    """The readings at the samples ``index`` of the piston velocities and the rod's (load
+    cell's, noise-free) forces: the seals' friction of the robot's config, the chain's pressures,
+    the flow; Gaussian noise of ``pressure_noise`` Pa on each chamber's pressure. The chain runs
+    ``block`` samples at a time (its two dozen arrays of a long run would not fit at once)."""
+    index = np.asarray(index)
+    shape = (index.size,) + robot.actuator_shape
+    pa, pb = np.empty(shape), np.empty(shape)
+    ps, flow = np.empty(index.size), np.empty(index.size)
+    for lo in range(0, index.size, block):
+        at = index[lo:lo + block]
+        v = velocity[at]
+        chain = supply_chain(robot.hydraulics, v, force[at],
+                             robot.friction.force_of_velocity(v))
+        pa[lo:lo + at.size], pb[lo:lo + at.size] = chain.pressure_a, chain.pressure_b
+        p = np.asarray(chain.supply_pressure, dtype=float)      # (), or (n, 1, 1) load sensing
+        ps[lo:lo + at.size] = p.reshape(-1) if p.ndim else p
+        flow[lo:lo + at.size] = chain.supply_flow.sum(axis=(-2, -1))
+    if pressure_noise > 0:
+        pa += rng.normal(0.0, pressure_noise, shape)
+        pb += rng.normal(0.0, pressure_noise, shape)
+    return HydraulicReadings(index, pa, pb, ps, flow)
+
+
 def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
              support_model: str, duration: float, *, publish_rate: float = 500.0,
              state_rate: float = 100.0, length_noise: float = 0.0, force_noise: float = 0.0,
              seed: int = 1, stop_on_fall: bool = True, push_lateral: float = 0.0,
+             pressure_noise: float = 0.0,
              progress: Optional[Callable[[float], None]] = None) -> TwinRun:
     """Walk ``gait`` for ``duration`` s on the twin; see :class:`TwinRun`.
+
+    The hydraulic readings (:class:`HydraulicReadings`) are taken at every control tick, with
+    ``pressure_noise`` (Pa) on the chambers' pressures.
 
     ``push_lateral`` (N s, +y: to the robot's left) pushes the trunk sideways at mid-run,
     spread over 0.1 s (``simulate --push-lateral``; the free base only).
@@ -78,7 +123,8 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
     twin.reset(schedule.state_at(np.array([0.0])).theta[0])
     rng = np.random.default_rng(seed)
     shape = (n,) + robot.actuator_shape
-    out = {k: np.empty(shape) for k in ("length", "force", "theta", "theta_dot", "effort")}
+    out = {k: np.empty(shape) for k in ("length", "force", "theta", "theta_dot", "effort",
+                                         "velocity")}
     n_sp = (n + every - 1) // every
     sp_t = np.arange(n_sp) * (every / rate)
     sp = {k: np.empty((n_sp,) + robot.actuator_shape) for k in ("theta", "theta_dot", "torque")}
@@ -128,6 +174,8 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
     n_body_used = (stop + state_every - 1) // state_every
     length, force = add_sensor_noise(rng, out["length"][:stop], out["force"][:stop],
                                      length_noise, force_noise)
+    hydraulic = hydraulic_readings(robot, np.arange(stop), out["velocity"],
+                                   out["force"], rng, pressure_noise)
     n_sp_used = (stop + every - 1) // every
     return TwinRun(
         gait=gait, support_model=support_model, t=np.arange(stop) / rate, length=length,
@@ -137,11 +185,12 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
         body_t=body["t"][:n_body_used], body_position=body["p"][:n_body_used],
         body_quaternion=body["q"][:n_body_used], body_velocity=body["v"][:n_body_used],
         body_rate=body["w"][:n_body_used], foot_force=body["f"][:n_body_used],
-        fell=fell, fall_time=fall_time, saturated_ticks=twin.controller.saturated,
+        hydraulic=hydraulic, fell=fell, fall_time=fall_time, saturated_ticks=twin.controller.saturated,
         wall_seconds=wall,
         meta={"control_rate": rate, "publish_rate": publish_rate, "state_rate": state_rate,
               "base": physics.base, "kp": list(physics.kp), "kd": list(physics.kd),
               "length_noise": length_noise, "force_noise": force_noise, "seed": seed,
+              "pressure_noise": pressure_noise,
               "push_lateral_n_s": push_lateral, "push_time_s": push_at / rate if push_lateral
               else None})
 

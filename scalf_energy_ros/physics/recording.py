@@ -2,7 +2,9 @@
 
 ``scalf/cylinder_states`` (every sample), ``scalf/joint_setpoints`` (what the publisher sent),
 ``scalf/gait_parameters`` (latched, once), ``scalf/odom`` (the body's measured motion),
-``joint_states`` (measured position, velocity, effort) and ``scalf/foot_contacts``, all stamped
+``joint_states`` (measured position, velocity, effort), ``scalf/foot_contacts`` and
+``scalf/hydraulic_state`` (the chambers' pressures and the supply's flow, every control tick,
+stamped as the cylinder sample of the same tick), all stamped
 ``start + simulation time``; log times equal the stamps (a bag recorded off a perfect bus). The
 bag is written through :class:`~scalf_energy_ros.bag.writer.DurableBagWriter` (MCAP with CRCs),
 so ``scalf-energy analyze`` reads it like any recording.
@@ -16,8 +18,8 @@ from typing import Iterator, Tuple
 import numpy as np
 
 from .. import topics
-from ..bag.typestore import (CYLINDER_STATE, FOOT_CONTACTS, GAIT_PARAMETERS, JOINT_STATE,
-                             ODOMETRY, typestore)
+from ..bag.typestore import (CYLINDER_STATE, FOOT_CONTACTS, GAIT_PARAMETERS, HYDRAULIC_STATE,
+                             JOINT_STATE, ODOMETRY, typestore)
 from ..bag.cdr_encode import TemplateEncoder
 from ..bag.writer import DurableBagWriter
 from ..monitor.schedule import GaitSegment
@@ -87,6 +89,13 @@ class _Builder:
         return T[ODOMETRY](header=self.header(t, self.odom_frame), child_frame_id=self.base,
                            pose=pose, twist=twist)
 
+    def hydraulics(self, t, names, pressure_a, pressure_b, supply_pressure, supply_flow):
+        return self.T[HYDRAULIC_STATE](
+            header=self.header(t, self.base), name=names,
+            pressure_a=np.ascontiguousarray(pressure_a, float).ravel(),
+            pressure_b=np.ascontiguousarray(pressure_b, float).ravel(),
+            supply_pressure=float(supply_pressure), supply_flow=float(supply_flow))
+
     def contacts(self, t, legs, forces):
         return self.T[FOOT_CONTACTS](
             header=self.header(t, self.odom_frame), leg_name=legs,
@@ -106,8 +115,9 @@ def run_messages(robot: RobotParameters, run: TwinRun, start: float, namespace: 
 def run_records(robot: RobotParameters, run: TwinRun, start: float, namespace: str = "/"
                 ) -> Iterator[Tuple[str, str, int, bytes]]:
     """``(topic, type, log time ns, CDR bytes)`` of a run: the messages of
-    :func:`run_messages` in the same order, byte for byte; the two high-rate streams (cylinder
-    states, setpoints) encoded in bulk by template (bag/cdr_encode.py), the rest one by one."""
+    :func:`run_messages` in the same order, byte for byte; the three high-rate streams (cylinder
+    states, hydraulic states, setpoints) encoded in bulk by template (bag/cdr_encode.py), the
+    rest one by one."""
     store = typestore()
     b = _Builder(start)
     actuators, joints = list(robot.actuator_names), list(robot.joint_names_full)
@@ -122,6 +132,17 @@ def run_records(robot: RobotParameters, run: TwinRun, start: float, namespace: s
                      position=position, velocity=velocity, effort=effort),
         {"position": n, "velocity": n, "effort": n})
     cyl_bytes = cyl.encode(_ns_of(start, run.t), length=run.length, force=run.force)
+    hyd = TemplateEncoder(store, HYDRAULIC_STATE, lambda sec, nsec, pressure_a, pressure_b,
+                          supply_pressure, supply_flow: b.T[HYDRAULIC_STATE](
+        header=header(stamp=b.time(sec, nsec), frame_id=b.base), name=actuators,
+        pressure_a=pressure_a, pressure_b=pressure_b, supply_pressure=float(supply_pressure[0]),
+        supply_flow=float(supply_flow[0])),
+        {"pressure_a": n, "pressure_b": n, "supply_pressure": 1, "supply_flow": 1})
+    h = run.hydraulic
+    hyd_t = run.t[h.t_index] if h is not None else np.empty(0)
+    hyd_bytes = (hyd.encode(_ns_of(start, hyd_t), pressure_a=h.pressure_a,
+                            pressure_b=h.pressure_b, supply_pressure=h.supply_pressure,
+                            supply_flow=h.supply_flow) if h is not None else [])
     sp = run.setpoint
     sp_bytes = jst.encode(_ns_of(start, run.setpoint_t), position=sp["theta"],
                           velocity=sp["theta_dot"], effort=sp["torque"])
@@ -135,6 +156,8 @@ def run_records(robot: RobotParameters, run: TwinRun, start: float, namespace: s
                                  JOINT_STATE, sp_bytes),
                          encoded(run.t, 3, _topic(topics.CYLINDER_STATES, namespace),
                                  CYLINDER_STATE, cyl_bytes),
+                         encoded(hyd_t, 6, _topic(topics.HYDRAULIC_STATE, namespace),
+                                 HYDRAULIC_STATE, hyd_bytes),
                          key=lambda e: (e[0], e[1]))
     for t, _, (topic, msgtype, msg) in merged:
         yield topic, msgtype, _ns(start, t), (msg if isinstance(msg, bytes)
@@ -156,7 +179,7 @@ def _streams(robot: RobotParameters, run: TwinRun, start: float, namespace: str,
              high_rate: bool) -> list:
     """The run's streams of ``(simulation time, rank, (topic, type, message))``, each in time
     order (the rank orders one instant's messages); ``high_rate=False``: without the
-    setpoints (rank 1) and the cylinder states (rank 3)."""
+    setpoints (rank 1), the cylinder states (rank 3) and the hydraulic states (rank 6)."""
     b = _Builder(start)
     actuators, joints = list(robot.actuator_names), list(robot.joint_names_full)
     legs = list(robot.leg_names)
@@ -192,7 +215,15 @@ def _streams(robot: RobotParameters, run: TwinRun, start: float, namespace: str,
                                                    run.effort[k]))
             yield t, 5, (feet, FOOT_CONTACTS, b.contacts(t, legs, run.foot_force[i]))
 
-    return [gait(), states()] + ([setpoints(), cylinders()] if high_rate else [])
+    def hydraulics():
+        h = run.hydraulic
+        topic = _topic(topics.HYDRAULIC_STATE, namespace)
+        for i, k in enumerate(h.t_index if h is not None else ()):
+            yield run.t[k], 6, (topic, HYDRAULIC_STATE, b.hydraulics(
+                run.t[k], actuators, h.pressure_a[i], h.pressure_b[i], h.supply_pressure[i],
+                h.supply_flow[i]))
+
+    return [gait(), states()] + ([setpoints(), cylinders(), hydraulics()] if high_rate else [])
 
 
 def write_run_bag(path, robot: RobotParameters, run: TwinRun, start: float, *,

@@ -4,7 +4,13 @@ Everything a reading holds is MuJoCo's: the cylinder lengths and velocities are 
 ``actuator_length`` and ``actuator_velocity``, the forces ``actuator_force`` (negated: the
 package's sign is positive for tension, docs/errata.md), the joint effort is the torque MuJoCo's
 tendon geometry makes of those forces, the body's motion and the foot contact forces come from
-the integration and the contact solver. Arrays are (n_legs, n_joints) in the config's leg and joint
+the integration and the contact solver.
+
+The cylinders have the seals' friction of the robot's config (Eq. 35, ``robot.friction``): the
+servo loop sets the hydraulic force F_h, and the rod passes F_h - f_f(c') on to the leg, with
+c' the piston's velocity at the start of the control period (held over it, as the force is).
+The load cell reads the rod's force; F_h is what the chambers' pressures make
+(docs/physics.md, "The cylinders' friction and the chambers"). Arrays are (n_legs, n_joints) in the config's leg and joint
 order, matched to MuJoCo's objects by name once, at start.
 """
 from __future__ import annotations
@@ -35,6 +41,8 @@ class TwinSample(NamedTuple):
     theta_dot: np.ndarray    # (n_legs, n_joints) rad/s
     force: np.ndarray        # (n_legs, n_joints) cylinder forces over the period, N (package sign)
     effort: np.ndarray       # (n_legs, n_joints) their joint torques (MuJoCo's tendon geometry), N m
+    velocity: np.ndarray     # (n_legs, n_joints) piston velocities at t, m/s (extending > 0)
+    hydraulic_force: np.ndarray  # (n_legs, n_joints) F_h over the period, N (pushing > 0)
 
 
 def roll_pitch(quaternion):
@@ -102,6 +110,8 @@ class Twin:
         self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
         self.controller = JointController(robot, physics)
+        self.friction = robot.friction.force_of_velocity     # Eq. 35, the seals' own
+        self.hydraulic_force = np.zeros(robot.actuator_shape)   # F_h of the last tick, N
         self.substeps = physics.substeps
         self.dt = 1.0 / physics.control_rate
         name = lambda kind, s: mujoco.mj_name2id(self.model, kind, s)  # noqa: E731
@@ -237,7 +247,10 @@ class Twin:
         tau = self.controller.torque(cmd, when, reading_theta, reading_rate)
         if balance is not None:
             balance.stance_torque(trunk, contact, reading_rate, tau)
-        self.data.ctrl[self.actuator_index] = self.controller.cylinder_force(tau, self.moment())
+        hydraulic = self.controller.cylinder_force(tau, self.moment())
+        self.hydraulic_force = hydraulic
+        velocity = self.data.actuator_velocity[self.actuator_index]
+        self.data.ctrl[self.actuator_index] = hydraulic - self.friction(velocity)
         self.data.xfrc_applied[self.trunk, :3] = self.push_force if t < self.push_until else 0.0
 
     def push(self, t: float, impulse, duration: float = 0.1) -> None:
@@ -277,9 +290,10 @@ class Twin:
         joint states are those at t, the forces and joint torques what MuJoCo applied after."""
         d = self.data
         length = d.actuator_length[self.actuator_index]
+        velocity = d.actuator_velocity[self.actuator_index]
         theta = d.qpos[self.qpos_index]
         theta_dot = d.qvel[self.dof_index]
         self.control(t)
         self.step()
         return TwinSample(length, theta, theta_dot, -d.actuator_force[self.actuator_index],
-                          d.qfrc_actuator[self.dof_index])
+                          d.qfrc_actuator[self.dof_index], velocity, self.hydraulic_force)
