@@ -10,7 +10,7 @@ from typing import Dict, List
 import yaml
 
 from ..jsontext import dumps
-from .fit import FITTED, NOT_IDENTIFIED, Calibration
+from .fit import FITTED, Calibration
 
 OWN = ("calibrated.yaml", "report.md", "calibration.json", "calibration_fit.png",
        "calibration_mass.png")
@@ -69,7 +69,7 @@ def calibrated_yaml(cal: Calibration, start_config: str) -> str:
     if not cal.converged:
         head.append(f"# The fit did not converge ({cal.reason}): the starting config is kept.")
     head += ["# Not identified by these bags (held at the starting config's values):"]
-    head += [f"#   {name}: {why}" for name, why in NOT_IDENTIFIED.items()]
+    head += [f"#   {name}: {why}" for name, why in cal.not_identified.items()]
     body = yaml.dump({"/**": {"ros__parameters": unflatten(cal.params)}}, Dumper=_Dumper,
                      sort_keys=False, default_flow_style=False, width=100)
     comments = {}
@@ -77,6 +77,8 @@ def calibrated_yaml(cal: Calibration, start_config: str) -> str:
         comments[FITTED] = (f"fitted: {cal.value:.2f} +- {format_kg(_se(cal))} (the trunk and its "
                             f"payload; start {cal.start_value:g}), from the foot forces of "
                             f"{len(cal.rows)} whole cycles of {len(bags)} bag(s)")
+        if cal.hydraulic is not None:
+            comments.update(cal.hydraulic.comments(len(bags)))
     return "\n".join(head) + "\n" + annotate(body, comments)
 
 
@@ -103,12 +105,13 @@ def report_md(cal: Calibration, start_config: str, figures: Dict[str, pathlib.Pa
     if cal.converged:
         lines += ["| parameter | start | fitted | standard error | from |", "|---|---|---|---|---|",
                   f"| `{FITTED}` | {p['start']:.2f} kg | **{p['fitted']:.2f} kg** "
-                  f"({p['payload_kg']:+.2f}) | {format_kg(_se(cal))} | {p['from']} |", ""]
+                  f"({p['payload_kg']:+.2f}) | {format_kg(_se(cal))} | {p['from']} |"]
+        lines += _hydraulic_rows(cal) + [""]
     else:
         lines += [f"**The fit did not converge**: {cal.reason}. `calibrated.yaml` keeps the "
                   "starting config.", ""]
     lines += ["## Not identified (held at the starting config's values)", ""]
-    lines += [f"- `{name}`: {why}." for name, why in NOT_IDENTIFIED.items()]
+    lines += [f"- `{name}`: {why}." for name, why in cal.not_identified.items()]
     lines += ["", "## The model against the bags, per bag", "",
               "Energy per cycle, every actuator, measured over the whole cycles used; the model "
               "at the gait in force, summed over the legs.", "",
@@ -135,6 +138,32 @@ def report_md(cal: Calibration, start_config: str, figures: Dict[str, pathlib.Pa
     for name, path in figures.items():
         lines.append(f"![{name}]({path.name})")
     return "\n".join(lines) + "\n"
+
+
+def _hydraulic_rows(cal: Calibration) -> List[str]:
+    """The report's rows of the friction and leakage fits."""
+    h = cal.hydraulic
+    if h is None:
+        return []
+    out = []
+    if h.friction_fitted:
+        for fit in (h.extend, h.retract):
+            f = h.start.friction
+            for name, value, se, start in (
+                    ("viscous", fit.viscous, fit.standard_errors[0],
+                     getattr(f, f"viscous_{fit.direction}")),
+                    ("coulomb", fit.coulomb, fit.standard_errors[1],
+                     getattr(f, f"coulomb_{fit.direction}"))):
+                unit = "N s/m" if name == "viscous" else "N"
+                out.append(f"| `robot.friction.{name}_{fit.direction}` | {start:g} {unit} | "
+                           f"**{value:.1f} {unit}** | {se:.2g} {unit} | f_f = p_A A_A - p_B "
+                           f"A_B + f against x_p', {fit.samples} samples (Eq. 35) |")
+    if h.leakage is not None:
+        lk = h.leakage
+        out.append(f"| `robot.hydraulics.leakage_flow` | {list(h.start.hydraulics.leakage_flow)} "
+                   f"m^3/s | **{lk.factor:.3f} x** | {lk.standard_error:.2g} | the supply flow "
+                   f"beyond the cylinders' draw, {lk.samples} readings |")
+    return out
 
 
 def write_all(cal: Calibration, out: pathlib.Path, start_config: str, figures) -> List[str]:

@@ -6,7 +6,11 @@ What the bags identify (docs/calibration.md):
   total vertical force, sample by sample over the whole cycles after the start-up
   (:mod:`.carried`): over whole cycles the feet carry the robot's weight exactly. Its
   uncertainty is the spread of the per-cycle estimates over the square root of their number.
-- Nothing else that the model has: see :data:`NOT_IDENTIFIED`.
+- Where the bags have ``scalf/hydraulic_state`` (the chambers' pressures and the supply's flow):
+  the seals' viscous and Coulomb friction per direction and the valves' leakage
+  (:mod:`.hydraulic`, :mod:`scalf_energy_ros.model.identification.seals`).
+- Nothing else that the model has: see :data:`NOT_IDENTIFIED` and what the hydraulic fit says
+  it did not identify.
 
 The per-cycle energies are then the check: every whole cycle measured against the model with
 the starting and with the calibrated config, at the gait in force over the cycle.
@@ -26,6 +30,7 @@ from ..model.errors import ModelError
 from ..model.identification.ground_forces import trunk_mass_from_load
 from ..model.prediction.energy import predict_energy
 from ..topics import namespace_of
+from .hydraulic import HydraulicCalibration
 
 FITTED = "robot.body_mass"
 MIN_CYCLES = 3            # whole cycles a bag must give after the skipped ones
@@ -35,16 +40,9 @@ AGREE_SHARE = 0.03        # ... and this share away from the others': a differen
 COVERAGE = 0.9            # a cycle's foot forces must cover this share of its samples
 
 NOT_IDENTIFIED = {
-    "robot.friction": (
-        "the cylinder force in these bags is the load cell's, on the rod side of the seals, so "
-        "the friction's work never reaches it (the monitor adds Eq. 35 from the config); the "
-        "chambers' pressures, or the pump's power, would identify it"),
-    "robot.hydraulics.leakage_flow": (
-        "leakage flows inside the servo valve; nothing in these topics measures the pump's "
-        "flow or power"),
     "support_model": (
-        "the support models `paper` and `physical` have no free parameters; what they miss "
-        "shows as the per-cycle residuals of the report"),
+        "the support models `paper`, `physical` and `trunk` have no free parameters; what "
+        "they miss shows as the per-cycle residuals of the report"),
 }
 
 
@@ -62,13 +60,22 @@ class CycleRow:
     samples: int
     mass_kg: float                    # the trunk's mass its foot forces give
     front_share: float                # the front legs' share of the vertical load
-    energy_j: float                   # measured, every actuator
+    energy_j: float                   # measured, every actuator (the starting config's friction)
     supply_j: Optional[float]         # measured at the pump (robot.hydraulics)
     gait: Dict[str, float]
     support_model: str
     predicted_start_j: float = math.nan
     predicted_j: float = math.nan     # with the calibrated config
     predicted_supply_j: float = math.nan
+    # measured again with the calibrated friction and leakage (NaN: they were not fitted, and
+    # the measurement is energy_j): a config measures and predicts with the same seals
+    energy_calibrated_j: float = math.nan
+
+    @property
+    def measured_calibrated_j(self) -> float:
+        """The cycle's energy as the calibrated config measures it."""
+        return self.energy_calibrated_j if math.isfinite(self.energy_calibrated_j) \
+            else self.energy_j
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -103,10 +110,31 @@ class Calibration:
     standard_error: float
     start_value: float
     reason: str = ""                  # why the fit did not converge
+    hydraulic: Optional[HydraulicCalibration] = None   # friction and leakage
+
+    @property
+    def not_identified(self) -> Dict[str, str]:
+        """Each parameter the bags did not identify, and why."""
+        out = dict(self.hydraulic.not_identified()) if self.hydraulic is not None else {}
+        out.update(NOT_IDENTIFIED)
+        return out
 
     @property
     def rows(self) -> List[CycleRow]:
         return [r for b in self.bags for r in b.rows]
+
+    def robot(self, start: RobotParameters) -> RobotParameters:
+        """The calibrated robot (``start`` where the fit did not converge)."""
+        if not self.converged:
+            return start
+        out = dataclasses.replace(start, body_mass=self.value)
+        return self.hydraulic.robot(out) if self.hydraulic is not None else out
+
+    @property
+    def measures_differently(self) -> bool:
+        """Whether the calibrated config measures the bags differently (friction or leakage
+        fitted: the monitor's friction and supply terms come from the config)."""
+        return self.converged and self.hydraulic is not None and bool(self.hydraulic.params())
 
     @property
     def params(self) -> Dict[str, object]:
@@ -114,6 +142,8 @@ class Calibration:
         out = dict(self.start_params)
         if self.converged:
             out[FITTED] = round(float(self.value), 3)
+            if self.hydraulic is not None:
+                out.update(self.hydraulic.params())
         return out
 
     def as_dict(self) -> dict:
@@ -128,7 +158,8 @@ class Calibration:
                 "unit": "kg", "identified": self.converged,
                 "from": "the feet's vertical forces, from the measured joint torques (Eq. 16)",
                 "cycles": len(rows), "bags": [b.path for b in self.bags]}},
-            "not_identified": dict(NOT_IDENTIFIED),
+            "hydraulic": self.hydraulic.as_dict() if self.hydraulic is not None else None,
+            "not_identified": self.not_identified,
             "bags": [{"path": b.path, "robot": b.robot, "whole_cycles": b.whole_cycles,
                       "cycles_used": len(b.rows), "mass_kg": b.mass_kg,
                       "mass_standard_error_kg": b.mass_standard_error_kg,
@@ -154,16 +185,18 @@ def _weighted_mean(rows: Sequence[CycleRow]):
 
 def energy_summary(rows: Sequence[CycleRow]) -> dict:
     """Measured against predicted over the rows: sums, and the per-cycle residuals' spread."""
-    def ratio(pred):
-        got = [(r.energy_j, getattr(r, pred)) for r in rows if math.isfinite(getattr(r, pred))]
+    def ratio(meas, pred):
+        got = [(getattr(r, meas), getattr(r, pred)) for r in rows
+               if math.isfinite(getattr(r, pred))]
         if not got:
             return None
         measured, predicted = (sum(v) for v in zip(*got))
         return measured / predicted if predicted else None
     out = {"measured_energy_j": float(sum(r.energy_j for r in rows)),
-           "measured_over_predicted_start": ratio("predicted_start_j"),
-           "measured_over_predicted": ratio("predicted_j")}
-    res = [r.energy_j / r.predicted_j - 1 for r in rows
+           "measured_energy_calibrated_j": float(sum(r.measured_calibrated_j for r in rows)),
+           "measured_over_predicted_start": ratio("energy_j", "predicted_start_j"),
+           "measured_over_predicted": ratio("measured_calibrated_j", "predicted_j")}
+    res = [r.measured_calibrated_j / r.predicted_j - 1 for r in rows
            if math.isfinite(r.predicted_j) and r.predicted_j]
     out["cycle_residual_rms"] = float(np.sqrt(np.mean(np.square(res)))) if res else None
     return out
@@ -239,8 +272,10 @@ def check_one_robot(bags: Sequence[BagFit]) -> None:
                 f"{theirs:.1f} kg: a different robot or payload? Calibrate them apart")
 
 
-def fit(robot: RobotParameters, params: Dict[str, object], bags: List[BagFit]) -> Calibration:
-    """Fit the trunk's mass over every bag's cycles; predict every cycle before and after."""
+def fit(robot: RobotParameters, params: Dict[str, object], bags: List[BagFit],
+        hydraulic: Optional[HydraulicCalibration] = None) -> Calibration:
+    """Fit the trunk's mass over every bag's cycles (the friction and leakage are fitted by
+    :func:`.hydraulic.fit_hydraulics`); predict every cycle before and after."""
     check_one_robot(bags)
     rows = [r for b in bags for r in b.rows]
     value, se = _weighted_mean(rows)
@@ -254,10 +289,20 @@ def fit(robot: RobotParameters, params: Dict[str, object], bags: List[BagFit]) -
                   f"(more than {100 * MAX_RELATIVE_ERROR:g} %)")
     cal = Calibration(start_params=dict(params), bags=bags, converged=not reason,
                       value=value if not reason else start, standard_error=se,
-                      start_value=start, reason=reason)
-    calibrated = dataclasses.replace(robot, body_mass=cal.value)
-    _predict(robot, calibrated, rows)
+                      start_value=start, reason=reason, hydraulic=hydraulic)
+    _predict(robot, cal.robot(robot), rows)
     return cal
+
+
+def remeasure(cal: Calibration, cycles_of_bag) -> None:
+    """Each row's energy measured again by the calibrated config: ``cycles_of_bag(i)`` gives
+    the whole cycles of bag i's analysis with it (matched to the rows by their start)."""
+    for i, b in enumerate(cal.bags):
+        again = {float(c["start"]): c for c in cycles_of_bag(i)}
+        for r in b.rows:
+            c = again.get(float(r.start))
+            if c is not None:
+                r.energy_calibrated_j = float(c["total_energy_j"])
 
 
 def _predict(start: RobotParameters, calibrated: RobotParameters, rows: List[CycleRow]) -> None:

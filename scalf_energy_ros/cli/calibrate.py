@@ -5,6 +5,8 @@ from __future__ import annotations
 import pathlib
 import sys
 
+from .. import topics
+
 from .common import (BAGS_HELP, add_config_option, add_out_option, check_output_directory, dump_json,
                      fail, integer, output_directory, sigint_deferred)
 
@@ -14,7 +16,9 @@ def register(sub) -> None:
     p = sub.add_parser(
         "calibrate", help="fit the robot's parameters to its own bags; write a config",
         description="Fit what a robot's bags identify (the trunk's mass with its payload, from "
-                    "the feet's forces that the measured torques give) and check the model "
+                    "the feet's forces that the measured torques give; where the bags have "
+                    "scalf/hydraulic_state, the seals' friction and the valves' leakage) and "
+                    "check the model "
                     "against every whole cycle before and after. Writes calibrated.yaml (a "
                     "complete config: --config / --params-file), calibration.json, report.md "
                     "and two figures.")
@@ -36,7 +40,10 @@ def run(args) -> int:
     converge (said in one line; the files are written with the starting config kept)."""
     from ..calibration.carried import CarriedLoad
     from ..calibration.files import OWN, format_kg, write_all
-    from ..calibration.fit import CalibrationError, bag_rows, fit
+    from ..calibration.fit import CalibrationError, bag_rows, fit, remeasure
+    from ..calibration.hydraulic import (HydraulicPairs, HydraulicTopicError, fit_hydraulics,
+                                         read_track)
+    from ..model.identification.seals import FrictionSums
     from ..fleet.inputs import InputError, expand
     from ..fleet.task import Window, analyze_one
     from ..model.description.config import default_config_path, load_params, robot_from_params
@@ -52,13 +59,24 @@ def run(args) -> int:
     for note in inputs.notes:
         print(f"scalf-energy: note: {note}", file=sys.stderr)
     check_output_directory(args.out, args.overwrite)       # before the long part
-    fits = []
+    fits, pairs, friction, any_track = [], [], FrictionSums(robot.friction), False
     for i, bag in enumerate(inputs.bags):
         carried = CarriedLoad(robot)
+        observers = [carried]
+        try:
+            track = read_track(bag.path, robot, args.topic)
+        except HydraulicTopicError as exc:
+            return fail(str(exc))
+        except Exception:  # noqa: BLE001 - the analysis below says what is wrong with the bag
+            track = None
+        if track is not None:
+            any_track = True
+            pairs.append(HydraulicPairs(robot, track, friction))
+            observers.append(pairs[-1])
         update, close = _progress_bar(f"bag {i + 1}/{len(inputs.bags)}")
         try:
             outcome = analyze_one(bag, robot, Window(topic=args.topic), progress=update,
-                                  observers=[carried], keep_bookkeeping=True)
+                                  observers=observers, keep_bookkeeping=True)
         finally:
             close()
         for kind, text in outcome.lines:
@@ -70,16 +88,37 @@ def run(args) -> int:
             return fail(f"{bag.name}: no cylinder sample with a gait in force "
                         "(scalf/gait_parameters): calibrate needs the CylinderState topic "
                         "and the gait the robot walked")
+        robot_ns = topics.namespace_of(outcome.result.topic or "")
+        if track is not None and robot_ns is not None and track.namespace != robot_ns:
+            return fail(f"{bag.name}: {track.topic} is not of the robot of "
+                        f"{outcome.result.topic}: give --topic")
+        if track is not None and (track.unmatched_names or track.undecodable):
+            print(f"scalf-energy: note: {bag.name}: {track.unmatched_names + track.undecodable} "
+                  f"{topics.HYDRAULIC_STATE} message(s) left out (names not the robot's "
+                  "cylinders, or undecodable)", file=sys.stderr)
         try:
             fits.append(bag_rows(robot, outcome.result, carried, args.skip_cycles))
         except CalibrationError as exc:
             return fail(str(exc))
         print(f"scalf-energy: {bag.name}: {len(fits[-1].rows)} cycles, the feet carry a trunk "
               f"of {fits[-1].mass_kg:.2f} kg", file=sys.stderr)
+    hydraulic = fit_hydraulics(robot, friction, pairs, any_track)
     try:
-        cal = fit(robot, params, fits)
+        cal = fit(robot, params, fits, hydraulic)
     except CalibrationError as exc:
         return fail(str(exc))
+    if cal.measures_differently:        # the seals' friction is the monitor's: measure again
+        calibrated = cal.robot(robot)
+
+        def cycles_of(i):
+            update, close = _progress_bar(f"bag {i + 1}/{len(inputs.bags)}, calibrated")
+            try:
+                again = analyze_one(inputs.bags[i], calibrated, Window(topic=args.topic),
+                                    progress=update, keep_bookkeeping=True)
+            finally:
+                close()
+            return again.result.cycles if again.result is not None else []
+        remeasure(cal, cycles_of)
     with sigint_deferred() as late:          # a Ctrl-C now waits for the files to be whole
         out = output_directory(args.out, args.overwrite, OWN)
         figures = plot_calibration(cal, pathlib.Path(out))
@@ -97,4 +136,7 @@ def run(args) -> int:
           f"{format_kg(cal.standard_error)} from {len(cal.rows)} whole cycles; measured/model "
           f"{d['measured_over_predicted_start']:.3f} -> {d['measured_over_predicted']:.3f}; "
           f"wrote {out}/calibrated.yaml", file=sys.stderr if args.json else sys.stdout)
+    for name, value in hydraulic.params().items():
+        start = cal.start_params.get(name)
+        print(f"{name}: {start} -> {value}", file=sys.stderr if args.json else sys.stdout)
     return 0

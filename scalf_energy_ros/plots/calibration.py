@@ -16,7 +16,8 @@ def plot_calibration(cal, out: pathlib.Path) -> dict:
     rows = cal.rows
     x = np.arange(len(rows))
     edges = np.flatnonzero([i > 0 and rows[i].bag != rows[i - 1].bag for i in range(len(rows))])
-    measured = np.array([r.energy_j for r in rows])
+    measured = np.array([r.measured_calibrated_j for r in rows])
+    measured_start = np.array([r.energy_j for r in rows])
     before = np.array([r.predicted_start_j for r in rows])
     after = np.array([r.predicted_j for r in rows])
 
@@ -31,7 +32,7 @@ def plot_calibration(cal, out: pathlib.Path) -> dict:
     with np.errstate(invalid="ignore", divide="ignore"):
         bottom.plot(x, 100 * (measured / after - 1), "o", ms=3, color="C2",
                     label="measured / calibrated - 1")
-        bottom.plot(x, 100 * (measured / before - 1), ".", ms=2, color="C1",
+        bottom.plot(x, 100 * (measured_start / before - 1), ".", ms=2, color="C1",
                     label="measured / starting - 1")
     bottom.axhline(0.0, color="k", lw=0.6)
     bottom.set_ylabel("residual (%)")
