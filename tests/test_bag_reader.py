@@ -168,7 +168,9 @@ def test_the_package_store_is_jazzys_for_the_package_messages():
                                                 package_typestore, store_for, typestore)
     small, jazzy = package_typestore(), fresh_typestore()
     ours = {t for t in small.types if t.startswith(PACKAGE_MSGS + "/")}
-    assert len(ours) == 6 and set(STANDARD_MSGS) <= set(small.types)
+    from scalf_energy_ros.bag.typestore import msg_dir
+    assert len(ours) == len(list(msg_dir().glob("*.msg"))) >= 7
+    assert set(STANDARD_MSGS) <= set(small.types)
     assert "nav_msgs/msg/Odometry" in STANDARD_MSGS       # the odometry distances' first check
     for msgtype in ours | set(STANDARD_MSGS) | {"builtin_interfaces/msg/Time"}:
         assert small.fielddefs[msgtype] == jazzy.fielddefs[msgtype], msgtype

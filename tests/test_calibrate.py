@@ -98,14 +98,8 @@ def test_calibrate_finds_the_payload_and_writes_a_config(bags, tmp_path, capsys,
     assert fitted["fitted"] == pytest.approx(robot.body_mass + PAYLOAD, abs=0.5)
     assert fitted["payload_kg"] == pytest.approx(PAYLOAD, abs=0.5)
     assert 0 < fitted["standard_error"] < 0.5
-    # the twin's bags have scalf/hydraulic_state: its seals and valves are the config's, so
-    # their fit finds the config's values (tests/test_calibrate_hydraulics.py changes them)
-    assert set(d["not_identified"]) == {"robot.friction.static_* and stribeck_velocity_*",
+    assert set(d["not_identified"]) == {"robot.friction", "robot.hydraulics.leakage_flow",
                                         "support_model"}
-    fr = d["hydraulic"]["friction"]
-    assert fr["extend"]["viscous"] == pytest.approx(robot.friction.viscous_extend, rel=0.1)
-    assert fr["retract"]["coulomb"] == pytest.approx(robot.friction.coulomb_retract, rel=0.1)
-    assert d["hydraulic"]["leakage"]["factor"] == pytest.approx(1.0, abs=0.05)
     assert d["bags"][0]["cycles_used"] == d["bags"][0]["whole_cycles"] - 2 >= 8
     # the calibrated model is heavier: it predicts more, so measured/predicted falls
     assert d["energy"]["measured_over_predicted"] < d["energy"]["measured_over_predicted_start"]
@@ -115,14 +109,11 @@ def test_calibrate_finds_the_payload_and_writes_a_config(bags, tmp_path, capsys,
     # a complete config: the starting one with the fitted value changed, and said so
     start, cal = load_params(None), load_params(out / "calibrated.yaml")
     assert set(start) == set(cal)
-    assert {k for k in start if start[k] != cal[k]} == {
-        "robot.body_mass", "robot.friction.viscous_extend", "robot.friction.coulomb_extend",
-        "robot.friction.viscous_retract", "robot.friction.coulomb_retract",
-        "robot.hydraulics.leakage_flow"}
+    assert {k for k in start if start[k] != cal[k]} == {"robot.body_mass"}
     text = (out / "calibrated.yaml").read_text()
     line = next(l for l in text.splitlines() if l.strip().startswith("body_mass:"))
     assert "# fitted:" in line and "kg" in line
-    assert "Not identified" in text and "stribeck_velocity" in text
+    assert "Not identified" in text and "robot.friction" in text
     report = (out / "report.md").read_text()
     assert "robot.body_mass" in report and "calibration_fit.png" in report
     # every command takes the calibrated file

@@ -1,7 +1,8 @@
 """``scalf-energy calibrate`` with ``scalf/hydraulic_state``: the seals' friction (Eq. 35) and the
 valves' leakage, from the chambers' pressures and the supply's flow.
 
-The twin's cylinders have the seals of its config (physics/twin.py), and its transducers read
+The twin's cylinders have the seals of its config (``seals=True``, physics/twin.py), and its
+transducers read
 the pressures the servo loop's hydraulic force makes; the changed twin's seals take 1.5 times the
 config's friction and its valves leak 3 times as much. Calibrated from the installed config, the
 fit must find the twin's values, and the calibrated model must predict a gait it never saw.
@@ -92,7 +93,7 @@ def changed(tmp_path_factory):
         g = gait.replace(step_length=v * beta * period, duty_cycle=beta, gait_cycle=period)
         run, summary = measure_gait(twin, physics, g, "trunk", 6.0, root / name, start=START,
                                     length_noise=1e-5, force_noise=20.0, seed=6,
-                                    pressure_noise=5e4)
+                                    pressure_noise=5e4, seals=True)
         walks[name] = (g, run, summary)
     return robot, twin, walks, root
 

@@ -189,8 +189,7 @@ def test_same_seed_same_energy(robot, gait, physics, tmp_path):
 @pytest.mark.slow
 def test_forces_saturate_at_what_the_supply_gives(robot, gait, physics):
     """A weak supply (1.5 MPa: push p_s A_A - p_t A_B = 1447 N, pull p_s A_B - p_t A_A = 686 N)
-    clips the cylinders' hydraulic force there, asymmetrically; the rod's force (the load cell's)
-    differs from it by the seals' friction only (physics/twin.py)."""
+    clips the cylinders there, in the controller and in MuJoCo, asymmetrically."""
     import dataclasses
     weak = dataclasses.replace(robot, hydraulics=dataclasses.replace(
         robot.hydraulics, supply_pressure=1.5e6))
@@ -199,16 +198,9 @@ def test_forces_saturate_at_what_the_supply_gives(robot, gait, physics):
     assert push[hip] == pytest.approx(1446.7, abs=1.0) and pull[hip] == pytest.approx(686.3, abs=1.0)
     run = run_twin(weak, physics, gait, "paper", 1.0, stop_on_fall=False)
     assert run.saturated_ticks > 0
-    from scalf_energy_ros.physics.mjcf import friction_margin
-    h = run.hydraulic                                       # noise-free: F_h exactly
-    hydraulic = (h.pressure_a * weak.hydraulics.piston_area
-                 - h.pressure_b * weak.hydraulics.rod_side_area)        # pushing positive
-    assert hydraulic.max() <= push.max() + 1e-6 and -hydraulic.min() <= pull.max() + 1e-6
-    assert hydraulic.max() > 0.9 * push.max() and -hydraulic.min() > 0.9 * pull.max()
-    # the load cell reads F_h less the seals' friction (f = -F_h + f_f): beyond the supply's
-    # limits by at most the friction MuJoCo's force range leaves room for
-    seal = max(friction_margin(weak, v) for v in weak.actuator.max_velocity)
-    assert run.force.max() <= pull.max() + seal and -run.force.min() <= push.max() + seal
+    assert run.force.max() <= pull.max() + 1e-9            # tension positive: the pull
+    assert -run.force.min() <= push.max() + 1e-9
+    assert run.force.max() > 0.9 * pull.max() and -run.force.min() > 0.9 * push.max()
 
 
 def test_command_rules(robot, gait):

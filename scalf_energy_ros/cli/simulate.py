@@ -38,6 +38,13 @@ def register(sub) -> None:
     p.add_argument("--push-lateral", type=number, default=0.0, metavar="IMPULSE",
                    help="push the trunk sideways at mid-run with this impulse, N s (+: to "
                         "its left; spread over 0.1 s; --free-base only)")
+    p.add_argument("--pressure-noise", type=number, default=PRESSURE_NOISE, metavar="PA",
+                   help="std of the chamber pressure sensors' noise, Pa, with --seals (default "
+                        f"{PRESSURE_NOISE:g}: 0.25 %% of a 21 MPa transducer's span)")
+    p.add_argument("--seals", action="store_true",
+                   help="give the cylinders the config's seals (Eq. 35) and record the chambers' "
+                        "pressures and the supply's flow (scalf/hydraulic_state; "
+                        "docs/physics.md), which calibrate fits friction and leakage from")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=run)
 
@@ -63,7 +70,7 @@ def run(args) -> int:
                                        force_noise=args.force_noise, seed=args.seed,
                                        storage=args.storage, progress=progress,
                                        push_lateral=args.push_lateral,
-                                       pressure_noise=args.pressure_noise)
+                                       pressure_noise=args.pressure_noise, seals=args.seals)
     except KeyboardInterrupt:            # Ctrl-C: no half-written bag left behind
         close()
         import shutil
@@ -93,9 +100,6 @@ def add_twin_options(p) -> None:
                    help="std of the length sensors' noise, m (default 1e-5)")
     p.add_argument("--force-noise", type=number, default=20.0, metavar="N",
                    help="std of the force sensors' noise, N (default 20)")
-    p.add_argument("--pressure-noise", type=number, default=PRESSURE_NOISE, metavar="PA",
-                   help="std of the chamber pressure sensors' noise, Pa (default "
-                        f"{PRESSURE_NOISE:g}: 0.25 %% of a 21 MPa transducer's span)")
     p.add_argument("--start-time", type=number, default=None, metavar="SEC",
                    help="stamp of the first sample, s since the epoch (default: now)")
 

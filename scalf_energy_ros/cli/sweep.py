@@ -166,7 +166,7 @@ def _run_physics(args, robot, base, support, grid) -> int:
                                keep_bags=keep, length_noise=args.length_noise,
                                force_noise=args.force_noise, seed=args.seed,
                                samples_per_cycle=args.samples, progress=progress,
-                               velocity=args.velocity, pressure_noise=args.pressure_noise)
+                               velocity=args.velocity)
     finally:
         bar.close()
     rows = result.rows()

@@ -20,13 +20,14 @@ def measure_gait(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
                  support_model: str, duration: float, bag: pathlib.Path, *, start: float,
                  length_noise: float = 0.0, force_noise: float = 0.0, seed: int = 1,
                  storage: str = "mcap", push_lateral: float = 0.0, pressure_noise: float = 0.0,
+                 seals: bool = False,
                  progress: Optional[Callable[[float], None]] = None) -> Tuple[TwinRun, dict]:
     """Run the twin for ``duration`` s, write the run to ``bag`` and summarise it.
 
     Returns the run and the summary (``report.summarize`` plus the bag's path)."""
     run = run_twin(robot, physics, gait, support_model, duration, length_noise=length_noise,
                    force_noise=force_noise, seed=seed, progress=progress,
-                   push_lateral=push_lateral, pressure_noise=pressure_noise)
+                   push_lateral=push_lateral, pressure_noise=pressure_noise, seals=seals)
     write_run_bag(bag, robot, run, start, storage=storage)
     summary = summarize(robot, run, bag)
     summary["bag"] = str(bag)

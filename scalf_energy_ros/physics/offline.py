@@ -100,12 +100,14 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
              support_model: str, duration: float, *, publish_rate: float = 500.0,
              state_rate: float = 100.0, length_noise: float = 0.0, force_noise: float = 0.0,
              seed: int = 1, stop_on_fall: bool = True, push_lateral: float = 0.0,
-             pressure_noise: float = 0.0,
+             pressure_noise: float = 0.0, seals: bool = False,
              progress: Optional[Callable[[float], None]] = None) -> TwinRun:
     """Walk ``gait`` for ``duration`` s on the twin; see :class:`TwinRun`.
 
-    The hydraulic readings (:class:`HydraulicReadings`) are taken at every control tick, with
-    ``pressure_noise`` (Pa) on the chambers' pressures.
+    ``seals``: the cylinders have the config's seals (Eq. 35; :class:`.twin.Twin`) and the
+    twin's chamber and supply transducers are read (:class:`HydraulicReadings`, every control
+    tick, with ``pressure_noise`` Pa on the chambers' pressures); without them (the default)
+    the cylinders are frictionless and there are no hydraulic readings.
 
     ``push_lateral`` (N s, +y: to the robot's left) pushes the trunk sideways at mid-run,
     spread over 0.1 s (``simulate --push-lateral``; the free base only).
@@ -119,7 +121,7 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
     n = int(round(duration * rate))
     n_legs = len(robot.leg_names)
     schedule = GaitSchedule(robot, gait, support_model, 0.0)
-    twin = Twin(robot, physics, standing=gait.standing_height)
+    twin = Twin(robot, physics, standing=gait.standing_height, seals=seals)
     twin.reset(schedule.state_at(np.array([0.0])).theta[0])
     rng = np.random.default_rng(seed)
     shape = (n,) + robot.actuator_shape
@@ -174,8 +176,8 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
     n_body_used = (stop + state_every - 1) // state_every
     length, force = add_sensor_noise(rng, out["length"][:stop], out["force"][:stop],
                                      length_noise, force_noise)
-    hydraulic = hydraulic_readings(robot, np.arange(stop), out["velocity"],
-                                   out["force"], rng, pressure_noise)
+    hydraulic = (hydraulic_readings(robot, np.arange(stop), out["velocity"], out["force"], rng,
+                                    pressure_noise) if seals else None)
     n_sp_used = (stop + every - 1) // every
     return TwinRun(
         gait=gait, support_model=support_model, t=np.arange(stop) / rate, length=length,
@@ -190,7 +192,7 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
         meta={"control_rate": rate, "publish_rate": publish_rate, "state_rate": state_rate,
               "base": physics.base, "kp": list(physics.kp), "kd": list(physics.kd),
               "length_noise": length_noise, "force_noise": force_noise, "seed": seed,
-              "pressure_noise": pressure_noise,
+              "pressure_noise": pressure_noise, "seals": seals,
               "push_lateral_n_s": push_lateral, "push_time_s": push_at / rate if push_lateral
               else None})
 

@@ -6,8 +6,8 @@ package's sign is positive for tension, docs/errata.md), the joint effort is the
 tendon geometry makes of those forces, the body's motion and the foot contact forces come from
 the integration and the contact solver.
 
-The cylinders have the seals' friction of the robot's config (Eq. 35, ``robot.friction``): the
-servo loop sets the hydraulic force F_h, and the rod passes F_h - f_f(c') on to the leg, with
+With ``seals=True`` the cylinders have the seals' friction of the robot's config (Eq. 35,
+``robot.friction``): the servo loop sets the hydraulic force F_h, and the rod passes F_h - f_f(c') on to the leg, with
 c' the piston's velocity at the start of the control period (held over it, as the force is).
 The load cell reads the rod's force; F_h is what the chambers' pressures make
 (docs/physics.md, "The cylinders' friction and the chambers"). Arrays are (n_legs, n_joints) in the config's leg and joint
@@ -102,7 +102,7 @@ class Twin:
     """SCalf in MuJoCo with its joint controller."""
 
     def __init__(self, robot: RobotParameters, physics: PhysicsParameters, *,
-                 standing: float = 0.6) -> None:
+                 standing: float = 0.6, seals: bool = False) -> None:
         import mujoco
         self._mj = mujoco
         self.robot, self.physics = robot, physics
@@ -110,7 +110,8 @@ class Twin:
         self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
         self.controller = JointController(robot, physics)
-        self.friction = robot.friction.force_of_velocity     # Eq. 35, the seals' own
+        # Eq. 35, the seals' own (None: frictionless cylinders, the twin's default)
+        self.friction = robot.friction.force_of_velocity if seals else None
         self.hydraulic_force = np.zeros(robot.actuator_shape)   # F_h of the last tick, N
         self.substeps = physics.substeps
         self.dt = 1.0 / physics.control_rate
@@ -249,8 +250,10 @@ class Twin:
             balance.stance_torque(trunk, contact, reading_rate, tau)
         hydraulic = self.controller.cylinder_force(tau, self.moment())
         self.hydraulic_force = hydraulic
-        velocity = self.data.actuator_velocity[self.actuator_index]
-        self.data.ctrl[self.actuator_index] = hydraulic - self.friction(velocity)
+        if self.friction is not None:
+            velocity = self.data.actuator_velocity[self.actuator_index]
+            hydraulic = hydraulic - self.friction(velocity)
+        self.data.ctrl[self.actuator_index] = hydraulic
         self.data.xfrc_applied[self.trunk, :3] = self.push_force if t < self.push_until else 0.0
 
     def push(self, t: float, impulse, duration: float = 0.1) -> None:

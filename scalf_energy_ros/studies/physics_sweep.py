@@ -66,7 +66,7 @@ def physics_sweep(robot: RobotParameters, physics, base: Gait, grid: Dict[str, S
                   keep_bags: Optional[pathlib.Path] = None, length_noise: float = 0.0,
                   force_noise: float = 0.0, seed: int = 1, samples_per_cycle: int = 400,
                   progress: Optional[Callable[[int, int, str], None]] = None,
-                  velocity: Optional[float] = None, pressure_noise: float = 0.0) -> PhysicsSweep:
+                  velocity: Optional[float] = None) -> PhysicsSweep:
     """Predict the grid (one vectorised call), then walk each feasible gait on the twin.
 
     ``keep_bags``: a directory for each gait's bag (``<param>=<value>...``); by default each bag
@@ -98,8 +98,7 @@ def physics_sweep(robot: RobotParameters, physics, base: Gait, grid: Dict[str, S
             bag = (keep_bags / label) if keep_bags is not None else pathlib.Path(tmp) / "bag"
             _, summary = measure_gait(robot, physics, gait, support_model, duration, bag,
                                       start=start, length_noise=length_noise,
-                                      force_noise=force_noise, seed=seed,
-                                      pressure_noise=pressure_noise)
+                                      force_noise=force_noise, seed=seed)
         if keep_bags is None:
             summary.pop("bag", None)
         measured.append(summary)
