@@ -196,4 +196,4 @@ def test_readings_of_other_stamps_or_names_are_said(changed, tmp_path, capsys, c
         assert "stamp" in d["not_identified"]["robot.friction"]
     else:
         assert "left out (names not the robot's cylinders" in err
-        assert "robot.friction" in d["not_identified"]
+        assert "names exactly the robot's cylinders" in d["not_identified"]["robot.friction"]

@@ -291,6 +291,11 @@ def fit_hydraulics(start: RobotParameters, sums: FrictionSums,
         return cal
     cal.paired = sum(p.paired for p in pairs)
     cal.slow = sums.slow
+    if not any(p.track.t.size for p in pairs):
+        cal.friction_reason = cal.leakage_reason = (
+            f"no {topics.HYDRAULIC_STATE} reading names exactly the robot's cylinders "
+            f"({sum(p.track.unmatched_names for p in pairs)} left out)")
+        return cal
     if cal.paired == 0:
         cal.friction_reason = cal.leakage_reason = (
             f"no {topics.HYDRAULIC_STATE} reading has the stamp of a cylinder sample (within "
