@@ -171,3 +171,61 @@ def test_a_fall_on_the_bus_is_counted_said_and_the_twin_stands_again(domain, pro
                        tick=lambda: send(stand))
         assert sim.proc.poll() is None
     assert "set on its feet again (fall 1)" in sim.output()
+
+
+@pytest.mark.slow
+def test_the_twin_with_seals_publishes_what_calibrate_fits(domain, probe, tmp_path, robot):
+    """With ``seals`` the live twin publishes scalf/hydraulic_state at every cylinder sample's
+    stamp; the recorder records it by default, and `calibrate` on that bag finds the config's
+    own seals and leakage (the twin's cylinders have them)."""
+    import json
+    import signal
+    import subprocess
+    import sys
+    from scalf_energy_msgs.msg import HydraulicState
+    from ros_harness import ros_env
+    from scalf_energy_ros.cli.main import main
+    hyd = probe.collect(HydraulicState, "/scalf/hydraulic_state", qos_for("/scalf/hydraulic_state"))
+    cyl = probe.collect(CylinderState, "/scalf/cylinder_states", qos_for("/scalf/cylinder_states"))
+    odom = probe.collect(Odometry, "/scalf/odom", qos_for("/scalf/odom"))
+    bag = tmp_path / "sealed"
+    rec = subprocess.Popen([sys.executable, "-m", "scalf_energy_ros.cli", "record", "--out",
+                            str(bag), "--duration", "300"], env=ros_env(domain),
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        with NodeProcess("scalf_physics_sim", domain, {"seals": True, "pressure_noise": 5e4}) \
+                as sim, NodeProcess("trajectory_publisher", domain, SIM_TIME) as pub:
+            procs = [sim, pub]
+            probe.wait_for(lambda: odom and odom[-1][1].pose.pose.position.x > 5.0, 180,
+                           "the twin to walk 5 m (scalf/odom)", procs)
+        rec.send_signal(signal.SIGINT)                 # the recorder drains what DDS delivered
+        out, _ = rec.communicate(timeout=120)
+    finally:
+        if rec.poll() is None:
+            rec.kill()
+            rec.communicate()
+    assert rec.returncode == 0, out[-3000:]
+    assert len(hyd) > 1000, out[-2000:]
+    m = hyd[-1][1]
+    assert list(m.name) == list(robot.actuator_names)
+    assert len(m.pressure_a) == len(m.pressure_b) == len(robot.actuator_names)
+    assert 0 < min(m.pressure_a) and max(m.pressure_a) <= 1.1 * robot.hydraulics.supply_pressure
+    assert m.supply_pressure == robot.hydraulics.supply_pressure and m.supply_flow > 0
+    ns = lambda s: s.sec * 10 ** 9 + s.nanosec  # noqa: E731
+    cylinder_stamps = {ns(c.header.stamp) for _, c in cyl}
+    stamps = [ns(h.header.stamp) for _, h in hyd]
+    # best effort: both streams may lose a sample, but most readings have a cylinder sample
+    assert sum(s in cylinder_stamps for s in stamps) > 0.9 * len(stamps)
+    code = main(["calibrate", str(bag), "--out", str(tmp_path / "cal"), "--json"])
+    assert code == 0
+    d = json.loads((tmp_path / "cal" / "calibration.json").read_text())
+    fr = d["hydraulic"]["friction"]
+    assert fr["identified"], d["not_identified"]
+    for side in ("extend", "retract"):
+        assert fr[side]["viscous"] == pytest.approx(
+            getattr(robot.friction, f"viscous_{side}"), rel=0.15)
+        assert fr[side]["coulomb"] == pytest.approx(
+            getattr(robot.friction, f"coulomb_{side}"), rel=0.10)
+    # the cylinders' draw comes from the line-fit velocities, which smooth the twin's own: the
+    # excess reads a few per cent of the (tenfold smaller) leakage high (+5.1 % in one run)
+    assert d["hydraulic"]["leakage"]["factor"] == pytest.approx(1.0, abs=0.08)

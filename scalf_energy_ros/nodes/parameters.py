@@ -154,6 +154,11 @@ SCALF_PHYSICS_SIM = (
           live=True),
     Param("force_noise", float, 0.0, "std of Gaussian noise on forces, N", 0.0, 1000.0,
           live=True),
+    Param("seals", bool, False, "the cylinders have the config's seals (Eq. 35), and the "
+          "chambers' pressures and the supply's flow are published on `scalf/hydraulic_state` "
+          "every control tick (docs/physics.md)"),
+    Param("pressure_noise", float, 0.0, "std of Gaussian noise on the chamber pressures, Pa "
+          "(with `seals`)", 0.0, 5e6, live=True),
     Param("seed", int, 0, "random seed (0: from the clock)", 0, 2 ** 31 - 1),
     Param("odom_frame", str, "odom", "frame of the odometry (REP-105)"),
     Param("publish_clock", bool, True, "publish `/clock` from the physics clock and stamp "

@@ -6,7 +6,9 @@ MuJoCo's cylinder moment arms (``physics.controller``). Publishes at the control
 ``scalf/cylinder_states`` (MuJoCo's actuator lengths and forces, stamped with the simulation
 clock), and at ``state_rate`` ``scalf/odom`` (the trunk's measured motion), ``joint_states``
 (measured position, velocity, effort), ``scalf/foot_contacts`` and, where tf2_msgs is installed,
-``/tf`` (odom -> base_link). It is the ROS graph's clock: ``/clock`` carries the physics time
+``/tf`` (odom -> base_link). With ``seals`` its cylinders have the config's seals (Eq. 35) and it
+publishes ``scalf/hydraulic_state`` every control tick (the chambers' pressures and the
+supply's flow, stamped as the tick's CylinderState). It is the ROS graph's clock: ``/clock`` carries the physics time
 (starting at the wall time of the node's start), every stamp is that time, and nodes follow it
 with ``use_sim_time``; the simulation runs at ``real_time_factor`` of the wall clock, or slower
 when the machine cannot keep up (the clock slows: no skips, no jumps). The URDF
@@ -27,7 +29,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
-from scalf_energy_msgs.msg import CylinderState, FootContacts
+from scalf_energy_msgs.msg import CylinderState, FootContacts, HydraulicState
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
@@ -38,6 +40,7 @@ from .parameters import SCALF_PHYSICS_SIM
 from ..physics.controller import JointCommand
 from ..physics.params import physics_from_params
 from ..physics.params import ticks_per
+from ..physics.offline import hydraulic_readings
 from ..model.sensing.sensors import add_sensor_noise
 from ..physics.twin import Twin, command_problem, in_contact
 from ..physics.urdf import build_urdf
@@ -67,7 +70,9 @@ class PhysicsSim(ScalfNode):
         self.physics = physics_from_params(declare_constants(self, defaults, "physics."))
         self._state_every = ticks_per(self.physics.control_rate, float(values["state_rate"]),
                                       "state_rate")
-        self.twin = Twin(self.robot, self.physics, standing=float(values["standing_height"]))
+        self._seals = bool(values["seals"])
+        self.twin = Twin(self.robot, self.physics, standing=float(values["standing_height"]),
+                         seals=self._seals)
         self._stand(defaults, float(values["standing_height"]))
         seed = int(values["seed"])
         self.rng = np.random.default_rng(seed if seed else None)
@@ -88,6 +93,8 @@ class PhysicsSim(ScalfNode):
         self.pub_odom = self.publisher(Odometry, topics.ODOM)
         self.pub_joints = self.publisher(JointState, topics.JOINT_STATES)
         self.pub_feet = self.publisher(FootContacts, topics.FOOT_CONTACTS)
+        self.pub_hydraulic = (self.publisher(HydraulicState, topics.HYDRAULIC_STATE)
+                              if self._seals else None)
         self.pub_diag = self.publisher(DiagnosticArray, topics.DIAGNOSTICS)
         self._sim_clock = bool(values["publish_clock"])
         self._clock_every = ticks_per(self.physics.control_rate, float(values["clock_rate"]),
@@ -226,9 +233,25 @@ class PhysicsSim(ScalfNode):
         msg.length = length.ravel().tolist()
         msg.force = force.ravel().tolist()
         self.pub_cyl.publish(msg)
+        if self.pub_hydraulic is not None:
+            self._publish_hydraulics(sample, stamp)
         if self._k % self._state_every == 0:
             self._publish_state(sample, stamp)
         self._k += 1
+
+    def _publish_hydraulics(self, sample, stamp) -> None:
+        """The chambers and the supply of this tick (the offline twin's readings, one sample)."""
+        h = hydraulic_readings(self.robot, [0], sample.velocity[None], sample.force[None],
+                               self.rng, float(self.get_parameter("pressure_noise").value))
+        msg = HydraulicState()
+        msg.header.stamp = stamp
+        msg.header.frame_id = self._base
+        msg.name = list(self.robot.actuator_names)
+        msg.pressure_a = h.pressure_a.ravel().tolist()
+        msg.pressure_b = h.pressure_b.ravel().tolist()
+        msg.supply_pressure = float(h.supply_pressure[0])
+        msg.supply_flow = float(h.supply_flow[0])
+        self.pub_hydraulic.publish(msg)
 
     def _publish_state(self, sample, stamp) -> None:
         twin = self.twin
