@@ -134,6 +134,9 @@ def _cli(*args, timeout=300):
     (["--velocity", "nan"], "nan is not a speed"),
     (["--velocity", "1", "--free-base", "--config", REPO / "config" / "variant.yaml"],
      "needs a rolling hip"),
+    (["--velocity", "1", "--twin-config", REPO / "config" / "variant.yaml"],
+     "its cylinders"),
+    (["--velocity", "1", "--twin-config", REPO / "no" / "such.yaml"], "such.yaml"),
 ])
 def test_bad_input_is_one_error_line(tmp_path, args, message):
     r = _cli(*args, "--out", tmp_path / "o")
@@ -187,6 +190,38 @@ def test_tune_on_the_twin_is_no_worse_than_where_it_started(tmp_path):
     assert loaded.as_dict() == pytest.approx(result["best_gait"])
     assert not (tmp_path / "bags").exists()
     assert math.isfinite(start["predicted_energy_cost_j_per_m"])
+
+
+@pytest.mark.slow
+def test_tune_walks_the_twin_config_and_models_the_config(tmp_path):
+    """`--twin-config`: the twin walks a robot 30 kg heavier than the config says (its bag's
+    feet carry it: `calibrate` finds 230 kg), while the prediction (and the feed-forward) stay
+    the config's."""
+    import yaml
+    text = (REPO / "config" / "scalf.yaml").read_text()
+    heavy = tmp_path / "heavy.yaml"
+    heavy.write_text(text.replace("body_mass: 200.0", "body_mass: 230.0", 1))
+    assert yaml.safe_load(heavy.read_text())["/**"]["ros__parameters"]["robot"][
+        "body_mass"] == 230.0
+    common = ["--velocity", "1.0", "--budget", "1", "--settle-cycles", "2", "--eval-cycles",
+              "3", "--no-model-prior", "--json", "--keep-bags"]
+    first = {}
+    for name, extra in (("same", []), ("heavy", ["--twin-config", heavy])):
+        r = _cli(*common, *extra, "--out", tmp_path / name)
+        assert r.returncode == 0, r.stderr
+        first[name] = json.loads((tmp_path / name / "trials.json").read_text())["trials"][0]
+    same, loaded = first["same"], first["heavy"]
+    assert loaded["predicted_energy_cost_j_per_m"] == pytest.approx(
+        same["predicted_energy_cost_j_per_m"])
+    assert loaded["measured_energy_cost_j_per_m"] != same["measured_energy_cost_j_per_m"]
+    from scalf_energy_ros.cli.main import main
+    for name, mass in (("same", 200.0), ("heavy", 230.0)):
+        out = tmp_path / f"cal_{name}"
+        assert main(["calibrate", str(tmp_path / name / "bags" / "trial_000"), "--out",
+                     str(out), "--json"]) == 0
+        fitted = json.loads((out / "calibration.json").read_text())["parameters"][
+            "robot.body_mass"]["fitted"]
+        assert fitted == pytest.approx(mass, abs=1.0)
 
 
 @pytest.mark.slow

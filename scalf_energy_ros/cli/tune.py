@@ -65,6 +65,11 @@ def register(sub) -> None:
                    help="print one JSON object: best_gait, measured_energy_cost_j_per_m, "
                         "measured_velocity_m_s, evaluations")
     add_config_option(p)
+    p.add_argument("--twin-config", default=None, metavar="FILE",
+                   help="the twin walks the robot and physics of this ros2-param YAML, while "
+                        "the model, the feed-forward and the measurement keep --config's: a "
+                        "robot the model is wrong about (a payload, other seals, softer gains; "
+                        "default: --config's)")
     p.set_defaults(func=run)
 
 
@@ -82,10 +87,20 @@ def run(args) -> int:
     params = load_params(args.config)
     robot, base = robot_from_params(params), gait_from_params(params)
     physics = physics_from_params(params)
+    twin_robot = None
+    if args.twin_config is not None:          # the robot that walks, not the one modelled
+        twin_params = load_params(args.twin_config)
+        twin_robot, physics = robot_from_params(twin_params), physics_from_params(twin_params)
+        if twin_robot.actuator_names != robot.actuator_names:
+            return fail(f"--twin-config {args.twin_config}: its cylinders "
+                        f"{list(twin_robot.actuator_names)} are not --config's "
+                        f"{list(robot.actuator_names)}")
     if args.free_base:
         physics = physics.replace(base="free")
     from ..physics.params import check_against
     check_against(robot, physics)                 # before any trial: one line, exit 2
+    if twin_robot is not None:
+        check_against(twin_robot, physics)
     support = args.support or validate_support_model(str(params["support_model"]))
     space = SearchSpace(robot, base, bounds_from_params(params), args.velocity, support,
                         parse_params(args.params))
@@ -105,7 +120,8 @@ def run(args) -> int:
                           objective=args.objective)
     rule = EvaluationRule(settle_cycles=args.settle_cycles, eval_cycles=args.eval_cycles)
     twin = TwinEvaluator(robot, physics, space, rule, out / "bags",
-                         start=float(int(time.time())), keep_bags=args.keep_bags)
+                         start=float(int(time.time())), keep_bags=args.keep_bags,
+                         twin_robot=twin_robot)
     interrupted, stopped = False, None
     bar, close = _bar(args.budget)
     try:

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..monitor.schedule import GaitSchedule
 from ..model.description.params import Gait, RobotParameters
+from ..model.errors import InvalidParameterError
 from .controller import JointCommand
 from ..model.sensing.sensors import add_sensor_noise
 from ..model.supply.chain import supply_chain
@@ -101,6 +102,7 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
              state_rate: float = 100.0, length_noise: float = 0.0, force_noise: float = 0.0,
              seed: int = 1, stop_on_fall: bool = True, push_lateral: float = 0.0,
              pressure_noise: float = 0.0, seals: bool = False,
+             twin_robot: Optional[RobotParameters] = None,
              progress: Optional[Callable[[float], None]] = None) -> TwinRun:
     """Walk ``gait`` for ``duration`` s on the twin; see :class:`TwinRun`.
 
@@ -108,6 +110,10 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
     twin's chamber and supply transducers are read (:class:`HydraulicReadings`, every control
     tick, with ``pressure_noise`` Pa on the chambers' pressures); without them (the default)
     the cylinders are frictionless and there are no hydraulic readings.
+
+    ``twin_robot``: the robot MuJoCo builds and walks (its masses, seals, valves), where it is
+    not the one the setpoints are computed for (``robot``, the operator's config): a robot the
+    model is wrong about. Its joints and cylinders must be ``robot``'s.
 
     ``push_lateral`` (N s, +y: to the robot's left) pushes the trunk sideways at mid-run,
     spread over 0.1 s (``simulate --push-lateral``; the free base only).
@@ -121,7 +127,12 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
     n = int(round(duration * rate))
     n_legs = len(robot.leg_names)
     schedule = GaitSchedule(robot, gait, support_model, 0.0)
-    twin = Twin(robot, physics, standing=gait.standing_height, seals=seals)
+    walked = twin_robot if twin_robot is not None else robot
+    if walked.actuator_names != robot.actuator_names:
+        raise InvalidParameterError.plain(
+            "twin robot", list(walked.actuator_names),
+            f"the twin's cylinders must be the config's ({list(robot.actuator_names)})")
+    twin = Twin(walked, physics, standing=gait.standing_height, seals=seals)
     twin.reset(schedule.state_at(np.array([0.0])).theta[0])
     rng = np.random.default_rng(seed)
     shape = (n,) + robot.actuator_shape
@@ -176,7 +187,7 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
     n_body_used = (stop + state_every - 1) // state_every
     length, force = add_sensor_noise(rng, out["length"][:stop], out["force"][:stop],
                                      length_noise, force_noise)
-    hydraulic = (hydraulic_readings(robot, np.arange(stop), out["velocity"], out["force"], rng,
+    hydraulic = (hydraulic_readings(walked, np.arange(stop), out["velocity"], out["force"], rng,
                                     pressure_noise) if seals else None)
     n_sp_used = (stop + every - 1) // every
     return TwinRun(

@@ -33,8 +33,10 @@ class TwinEvaluator:
     def __init__(self, robot: RobotParameters, physics: PhysicsParameters, space: SearchSpace,
                  rule: EvaluationRule, bags: pathlib.Path, *, start: float,
                  keep_bags: bool = False, length_noise: float = 0.0,
-                 force_noise: float = 0.0, seed: int = 1) -> None:
+                 force_noise: float = 0.0, seed: int = 1,
+                 twin_robot: Optional[RobotParameters] = None) -> None:
         self.robot, self.physics, self.space, self.rule = robot, physics, space, rule
+        self.twin_robot = twin_robot      # the robot MuJoCo walks, where the config is wrong
         self.bags, self.start, self.keep_bags = pathlib.Path(bags), float(start), keep_bags
         self.noise = dict(length_noise=length_noise, force_noise=force_noise, seed=seed)
 
@@ -51,7 +53,8 @@ class TwinEvaluator:
         try:
             run, summary = measure_gait(self.robot, self.physics, trial.gait,
                                         self.space.support_model, self.duration(trial), bag,
-                                        start=self.start, progress=progress, **self.noise)
+                                        start=self.start, progress=progress,
+                                        twin_robot=self.twin_robot, **self.noise)
         finally:                      # interrupted mid-trial too: no half-written bag is left
             if not self.keep_bags:
                 shutil.rmtree(bag, ignore_errors=True)
