@@ -36,3 +36,29 @@ def test_grid_built_once_per_gait_and_clamped_to_feasible(robot, gait):
 def test_no_feasible_step_length(robot, gait):
     speed = StepLengthForSpeed(robot, 0.01, 1.0)
     assert speed.step_length(1.0, gait.replace(standing_height=0.95), "paper") is None
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("support", ["paper", "trunk"])
+def test_judging_only_what_the_answer_needs_gives_the_whole_grids_answer(robot, gait, support):
+    """The map judges the force limit from the wanted step length down, a batch at a time; its
+    answers are those of the rule over the whole grid (the largest feasible step length not
+    above the wanted one, else the smallest feasible), and a command near the configured gait
+    judges one batch, not the 199 points (3 s of CPU in the publisher's callback, once)."""
+    import numpy as np
+    from scalf_energy_ros.model.equations.support import distance_per_cycle
+    from scalf_energy_ros.model.prediction.energy import predict_energy
+    from scalf_energy_ros.monitor.speed import BATCH
+    speed = StepLengthForSpeed(robot, 0.01, 1.0)
+    assert speed.step_length(1.2, gait, support, rate=50.0) is not None
+    assert speed.judged <= BATCH
+    whole = predict_energy(robot, gait.replace(step_length=speed.grid), support, check=False,
+                           rate=50.0)
+    ok = speed.grid[np.asarray(whole.extras["feasible"], dtype=bool)]
+    per_metre = float(distance_per_cycle(support, gait.replace(step_length=1.0)))
+    for v in [50.0, -3.0, 0.0] + list(np.random.default_rng(3).uniform(-0.5, 4.0, 25)):
+        wanted = v * float(gait.gait_cycle) / per_metre
+        below = ok[ok <= wanted + 1e-12]
+        expected = float(below[-1]) if below.size else float(ok[0])
+        assert speed.step_length(v, gait, support, rate=50.0) == expected, v
+    assert speed.rebuilds == 1 and speed.judged < speed.grid.size
