@@ -197,3 +197,20 @@ def test_readings_of_other_stamps_or_names_are_said(changed, tmp_path, capsys, c
     else:
         assert "left out (names not the robot's cylinders" in err
         assert "names exactly the robot's cylinders" in d["not_identified"]["robot.friction"]
+
+
+@pytest.mark.slow
+def test_the_readings_kept_are_bounded_and_the_rest_counted(changed, monkeypatch, robot):
+    from scalf_energy_ros.calibration import hydraulic
+    _, twin, walks, root = changed
+    full = hydraulic.read_track(root / "a", robot, None)
+    assert full.t.size == walks["a"][1].t.size and full.dropped == 0
+    assert np.all(np.diff(full.t) > 0) and full.topic == "/scalf/hydraulic_state"
+    monkeypatch.setattr(hydraulic, "MAX_READINGS", 500)
+    capped = hydraulic.read_track(root / "a", robot, None)
+    assert capped.t.size == 500 and capped.dropped == full.t.size - 500
+    np.testing.assert_array_equal(capped.pressure_a, full.pressure_a[:500])
+    # a bag whose metadata lists no HydraulicState is not read a second time
+    bare = root.parent / "bare_meta"
+    write_run_bag(bare, twin, dataclasses.replace(walks["a"][1], hydraulic=None), START)
+    assert hydraulic.read_track(bare, robot, None) is None

@@ -5,7 +5,7 @@ fits (:mod:`scalf_energy_ros.model.identification.seals`).
 :func:`read_track` reads the topic once, before the analysis; :class:`HydraulicPairs` is an
 observer of the analysis (like :class:`.carried.CarriedLoad`): every block of the sensor path's
 rows finds its hydraulic readings by stamp (within :data:`MATCH_TOLERANCE`). Memory is bounded:
-at most :data:`MAX_READINGS` readings a bag are kept (the rest are counted), the friction fit
+at most :data:`MAX_READINGS` readings a bag are kept (the rest are counted and said), the friction fit
 keeps only its normal equations, the leakage fit one pair of floats per reading.
 """
 from __future__ import annotations
@@ -29,7 +29,7 @@ from ..model.identification.seals import (MIN_SAMPLES, MIN_SPEED, DirectionFit,
                                           solve_direction, solve_leakage)
 
 MATCH_TOLERANCE = 1e-4     # s: a reading and a cylinder sample this close are one instant
-MAX_READINGS = 2_000_000   # kept a bag (at 100 Hz: 5.5 h); more are counted, not used
+MAX_READINGS = 300_000     # kept a bag (5 min at 1 kHz, about 60 MB); more are counted, not used
 
 
 @dataclass
@@ -71,14 +71,13 @@ def read_track(path: pathlib.Path, robot: RobotParameters, cylinder_topic: Optio
     names = list(robot.actuator_names)
     shape = robot.actuator_shape
     orders: Dict[Tuple[str, ...], Optional[np.ndarray]] = {}
-    t: List[float] = []
-    pa: List[np.ndarray] = []
-    pb: List[np.ndarray] = []
-    ps: List[float] = []
-    q: List[float] = []
+    blocks: List[Tuple[np.ndarray, ...]] = []    # one (t, pa, pb, ps, q) a batch
+    kept = 0
     track = HydraulicTrack(np.empty(0), np.empty((0,) + shape), np.empty((0,) + shape),
                            np.empty(0), np.empty(0))
     with BagReader(path) as bag:
+        if bag.listed and HYDRAULIC_STATE not in bag.listed.values():
+            return None                  # metadata.yaml lists the topics: no second read
         for batch in bag.batches(lambda topic, msgtype: msgtype == HYDRAULIC_STATE
                                  and (topic == wanted_topic if wanted_topic else True)):
             seen.add(batch.topic)
@@ -88,6 +87,7 @@ def read_track(path: pathlib.Path, robot: RobotParameters, cylinder_topic: Optio
                     "give the robot's CylinderState topic with --topic")
             decoded, bad = decode_all(batch)
             track.undecodable += bad
+            rows = []
             for _, msg in decoded:
                 key = tuple(msg.name)
                 if key not in orders:
@@ -95,25 +95,26 @@ def read_track(path: pathlib.Path, robot: RobotParameters, cylinder_topic: Optio
                 order = orders[key]
                 if order is None:
                     track.unmatched_names += 1
-                    continue
-                if len(t) >= MAX_READINGS:
+                elif kept + len(rows) >= MAX_READINGS:
                     track.dropped += 1
-                    continue
-                t.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
-                pa.append(np.asarray(msg.pressure_a, dtype=float)[order])
-                pb.append(np.asarray(msg.pressure_b, dtype=float)[order])
-                ps.append(float(msg.supply_pressure))
-                q.append(float(msg.supply_flow))
+                else:
+                    rows.append((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9,
+                                 np.asarray(msg.pressure_a, dtype=float)[order],
+                                 np.asarray(msg.pressure_b, dtype=float)[order],
+                                 float(msg.supply_pressure), float(msg.supply_flow)))
+            if rows:                     # a batch's readings as arrays, not objects
+                t, pa, pb, ps, q = zip(*rows)
+                blocks.append((np.array(t), np.array(pa).reshape((-1,) + shape),
+                               np.array(pb).reshape((-1,) + shape), np.array(ps), np.array(q)))
+                kept += len(rows)
     if not seen:
         return None
     track.topic = next(iter(seen))
-    if t:
-        order = np.argsort(np.asarray(t), kind="stable")
-        track.t = np.asarray(t)[order]
-        track.pressure_a = np.asarray(pa).reshape((-1,) + shape)[order]
-        track.pressure_b = np.asarray(pb).reshape((-1,) + shape)[order]
-        track.supply_pressure = np.asarray(ps)[order]
-        track.supply_flow = np.asarray(q)[order]
+    if blocks:
+        t, pa, pb, ps, q = (np.concatenate(parts) for parts in zip(*blocks))
+        order = np.argsort(t, kind="stable")
+        track.t, track.pressure_a, track.pressure_b = t[order], pa[order], pb[order]
+        track.supply_pressure, track.supply_flow = ps[order], q[order]
     return track
 
 

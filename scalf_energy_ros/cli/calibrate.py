@@ -92,6 +92,10 @@ def run(args) -> int:
         if track is not None and robot_ns is not None and track.namespace != robot_ns:
             return fail(f"{bag.name}: {track.topic} is not of the robot of "
                         f"{outcome.result.topic}: give --topic")
+        if track is not None and track.dropped:
+            print(f"scalf-energy: note: {bag.name}: only the first {track.t.size} "
+                  f"{topics.HYDRAULIC_STATE} readings are used ({track.dropped} more left out: "
+                  "memory stays bounded)", file=sys.stderr)
         if track is not None and (track.unmatched_names or track.undecodable):
             print(f"scalf-energy: note: {bag.name}: {track.unmatched_names + track.undecodable} "
                   f"{topics.HYDRAULIC_STATE} message(s) left out (names not the robot's "
