@@ -1,5 +1,6 @@
 """What a user meets in the second hour (issue 31): Ctrl-C at any moment, one --out rule."""
 import json
+import pathlib
 import signal
 import subprocess
 import sys
@@ -38,6 +39,49 @@ def test_ctrl_c_inside_an_extensions_import_is_the_interrupt(monkeypatch, capsys
     err = capsys.readouterr().err
     assert err.strip() == "scalf-energy: interrupted: nothing finished to report"
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler   # given back
+
+
+def test_ctrl_c_while_the_handler_is_set_up_is_one_line(monkeypatch, capsys):
+    """A suite run beside two busy loops sent SIGINT 0.15 s after the start, while the handler's
+    own set-up imported ``signal``: Python's default handler raised there, outside every
+    ``try`` of main, and a traceback came out."""
+    from scalf_energy_ros.cli import entry
+
+    def interrupted_enter(self):
+        raise KeyboardInterrupt                   # what the default handler raises there
+
+    monkeypatch.setattr(entry._NotedInterrupts, "__enter__", interrupted_enter)
+    assert entry.main(["predict"]) == 130
+    assert capsys.readouterr().err.strip() == "scalf-energy: interrupted: nothing finished to report"
+
+
+def test_ctrl_c_in_the_package_import_is_one_line(tmp_path):
+    """The same in the import of the command line itself (``python -m scalf_energy_ros.cli``):
+    a KeyboardInterrupt raised while ``cli/__init__`` imports is exit 130 and one line. The
+    interrupt is raised by a ``sitecustomize`` that makes ``signal``'s import raise it."""
+    import subprocess
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "sitecustomize.py").write_text(
+        "import builtins\n"
+        "_real = builtins.__import__\n"
+        "def _imp(name, *a, **k):\n"
+        "    if name == 'threading' and k.get('level', 0) == 0 and _imp.armed:\n"
+        "        import sys\n"
+        "        if 'scalf_energy_ros.cli' in sys.modules:\n"
+        "            _imp.armed = False\n"
+        "            raise KeyboardInterrupt\n"
+        "    return _real(name, *a, **k)\n"
+        "_imp.armed = True\n"
+        "builtins.__import__ = _imp\n")
+    import os
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(site), str(pathlib.Path(__file__).resolve().parents[1])]))
+    r = subprocess.run([sys.executable, "-m", "scalf_energy_ros.cli", "predict"], env=env,
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 130, r.stderr
+    assert "Traceback" not in r.stderr
+    assert r.stderr.strip() == "scalf-energy: interrupted: nothing finished to report"
 
 
 def test_ctrl_c_wrapped_by_a_libraries_class_body_is_the_interrupt(monkeypatch, capsys):

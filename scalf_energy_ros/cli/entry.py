@@ -57,6 +57,13 @@ class _NotedInterrupts:
 
 def main(argv=None) -> int:
     """Import the command line, then run it (cli/main.py); both under one Ctrl-C rule."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:          # before the handler was in place (its own set-up)
+        return _interrupted()
+
+
+def _main(argv) -> int:
     with _NotedInterrupts() as noted:
         try:
             from .main import main as run
