@@ -44,14 +44,19 @@ def test_template_bytes_equal_rosbags(names, frame):
         assert got[i] == bytes(store.serialize_cdr(msg, CYLINDER_STATE)), i
 
 
-def test_a_twin_run_records_equal_its_messages_serialized(robot, gait):
-    """The bag a twin run writes: every message, in order, the same bytes as rosbags gives."""
-    run = run_twin(robot, physics_from_params(load_params()), gait, "paper", 1.0)
+@pytest.mark.parametrize("seals", [False, True])
+def test_a_twin_run_records_equal_its_messages_serialized(robot, gait, seals):
+    """The bag a twin run writes: every message, in order, the same bytes as rosbags gives
+    (with ``seals``, scalf/hydraulic_state too: its two scalars are template fields)."""
+    run = run_twin(robot, physics_from_params(load_params()), gait, "paper", 1.0, seals=seals,
+                   pressure_noise=5e4)
     store = typestore()
     slow = [(topic, msgtype, ns, bytes(store.serialize_cdr(msg, msgtype)))
             for topic, msgtype, ns, msg in run_messages(robot, run, 1.7e9, "/robot1")]
     fast = list(run_records(robot, run, 1.7e9, "/robot1"))
     assert len(fast) == len(slow) > 1500
     assert {m[1] for m in fast} >= {CYLINDER_STATE, JOINT_STATE}
+    from scalf_energy_ros.bag.typestore import HYDRAULIC_STATE
+    assert (HYDRAULIC_STATE in {m[1] for m in fast}) == seals
     for a, b in zip(fast, slow):
         assert a == b

@@ -14,7 +14,6 @@ from .progress import terminal_bar
 
 MAX_PUSH = 1000.0     # N s: a 225 kg robot at 4.4 m/s sideways; beyond it is no push but a crash
 PRESSURE_NOISE = 5e4  # Pa: the chamber transducers' noise, 0.25 % of a 0-21 MPa span
-MAX_PRESSURE_NOISE = 5e6   # Pa: a quarter of the supply pressure; beyond it is no sensor
 OWN = ("bag", "simulate.json", "simulate_power.png")     # what --overwrite replaces
 
 
@@ -119,14 +118,12 @@ def twin_setup(args):
     if push and physics.base != "free":
         return None, None, ("--push-lateral pushes a free trunk sideways: the rig holds it "
                             "(add --free-base)")
-    for name in ("length_noise", "force_noise"):     # the node's ranges, stated once
+    noises = ("length_noise", "force_noise") + (("pressure_noise",)
+                                                 if hasattr(args, "pressure_noise") else ())
+    for name in noises:                              # the node's ranges, stated once
         why = by_name(SCALF_PHYSICS_SIM)[name].check(getattr(args, name))
         if why is not None:
             return None, None, f"--{name.replace('_', '-')}: {why}"
-    pressure = getattr(args, "pressure_noise", 0.0)
-    if not (math.isfinite(pressure) and 0.0 <= pressure <= MAX_PRESSURE_NOISE):
-        return None, None, (f"--pressure-noise must lie in [0, {MAX_PRESSURE_NOISE:g}] Pa, "
-                            f"not {pressure}")
     start = float(int(time.time())) if args.start_time is None else float(args.start_time)
     if not 0.0 <= start <= 4e9:
         return None, None, f"--start-time must lie in [0, 4e9] s, not {start}"

@@ -95,6 +95,7 @@ class PhysicsSim(ScalfNode):
         self.pub_feet = self.publisher(FootContacts, topics.FOOT_CONTACTS)
         self.pub_hydraulic = (self.publisher(HydraulicState, topics.HYDRAULIC_STATE)
                               if self._seals else None)
+        self._hydraulic_pending: list = []    # (stamp, velocity, force) of this call's ticks
         self.pub_diag = self.publisher(DiagnosticArray, topics.DIAGNOSTICS)
         self._sim_clock = bool(values["publish_clock"])
         self._clock_every = ticks_per(self.physics.control_rate, float(values["clock_rate"]),
@@ -187,11 +188,15 @@ class PhysicsSim(ScalfNode):
             if not self._sim_clock:     # simulated (a gap, as a real sensor bus would show)
                 self.lag_skipped += late
                 self._origin_ns += int(round(late * 1e9))
-        while (self._k + 1) * dt <= target:
-            if not self._setpoint_ready():
-                self._wall0 = time.monotonic() - self._k * dt / rtf    # the clock waits
-                return
-            self._tick()
+        try:
+            while (self._k + 1) * dt <= target:
+                if not self._setpoint_ready():
+                    self._wall0 = time.monotonic() - self._k * dt / rtf    # the clock waits
+                    return
+                self._tick()
+        finally:
+            if self._hydraulic_pending:
+                self._publish_hydraulics()
 
     def _setpoint_ready(self) -> bool:
         """On /clock, once setpoints flow: whether the controller has answered the last
@@ -234,24 +239,31 @@ class PhysicsSim(ScalfNode):
         msg.force = force.ravel().tolist()
         self.pub_cyl.publish(msg)
         if self.pub_hydraulic is not None:
-            self._publish_hydraulics(sample, stamp)
+            self._hydraulic_pending.append((stamp, sample.velocity.copy(), sample.force.copy()))
         if self._k % self._state_every == 0:
             self._publish_state(sample, stamp)
         self._k += 1
 
-    def _publish_hydraulics(self, sample, stamp) -> None:
-        """The chambers and the supply of this tick (the offline twin's readings, one sample)."""
-        h = hydraulic_readings(self.robot, [0], sample.velocity[None], sample.force[None],
-                               self.rng, float(self.get_parameter("pressure_noise").value))
-        msg = HydraulicState()
-        msg.header.stamp = stamp
-        msg.header.frame_id = self._base
-        msg.name = list(self.robot.actuator_names)
-        msg.pressure_a = h.pressure_a.ravel().tolist()
-        msg.pressure_b = h.pressure_b.ravel().tolist()
-        msg.supply_pressure = float(h.supply_pressure[0])
-        msg.supply_flow = float(h.supply_flow[0])
-        self.pub_hydraulic.publish(msg)
+    def _publish_hydraulics(self) -> None:
+        """The chambers and the supply of the ticks this call simulated, computed at once (the
+        offline twin's readings; one sample at a time cost 0.25 ms a tick, a quarter of a core
+        at 1 kHz) and published with their own stamps, at most one timer period late."""
+        stamps, velocity, force = zip(*self._hydraulic_pending)
+        self._hydraulic_pending.clear()
+        h = hydraulic_readings(self.robot, np.arange(len(stamps)), np.stack(velocity),
+                               np.stack(force), self.rng,
+                               float(self.get_parameter("pressure_noise").value))
+        names = list(self.robot.actuator_names)
+        for i, stamp in enumerate(stamps):
+            msg = HydraulicState()
+            msg.header.stamp = stamp
+            msg.header.frame_id = self._base
+            msg.name = names
+            msg.pressure_a = h.pressure_a[i].ravel().tolist()
+            msg.pressure_b = h.pressure_b[i].ravel().tolist()
+            msg.supply_pressure = float(h.supply_pressure[i])
+            msg.supply_flow = float(h.supply_flow[i])
+            self.pub_hydraulic.publish(msg)
 
     def _publish_state(self, sample, stamp) -> None:
         twin = self.twin

@@ -18,7 +18,8 @@ from ..model.description.params import Gait, RobotParameters
 from ..model.errors import InvalidParameterError
 from .controller import JointCommand
 from ..model.sensing.sensors import add_sensor_noise
-from ..model.supply.chain import supply_chain
+from ..model.supply.chain import (chamber_pressures, meter_in_flow, supply_pressure_at,
+                                  valve_leakage)
 from .params import PhysicsParameters, ticks_per
 from .twin import Twin
 
@@ -75,9 +76,10 @@ class HydraulicReadings:
 def hydraulic_readings(robot: RobotParameters, index, velocity, force, rng,
                        pressure_noise: float, block: int = 20_000) -> HydraulicReadings:
     """The readings at the samples ``index`` of the piston velocities and the rod's (load
-    cell's, noise-free) forces: the seals' friction of the robot's config, the chain's pressures,
-    the flow; Gaussian noise of ``pressure_noise`` Pa on each chamber's pressure. The chain runs
-    ``block`` samples at a time (its two dozen arrays of a long run would not fit at once)."""
+    cell's, noise-free) forces: the seals' friction of the robot's config, the supply chain's
+    pressures and flow (steps 1, 2 and 4 of docs/hydraulics.md, its own functions); Gaussian
+    noise of ``pressure_noise`` Pa on each chamber's pressure. ``block`` samples at a time."""
+    p = robot.hydraulics
     index = np.asarray(index)
     shape = (index.size,) + robot.actuator_shape
     pa, pb = np.empty(shape), np.empty(shape)
@@ -85,12 +87,12 @@ def hydraulic_readings(robot: RobotParameters, index, velocity, force, rng,
     for lo in range(0, index.size, block):
         at = index[lo:lo + block]
         v = velocity[at]
-        chain = supply_chain(robot.hydraulics, v, force[at],
-                             robot.friction.force_of_velocity(v))
-        pa[lo:lo + at.size], pb[lo:lo + at.size] = chain.pressure_a, chain.pressure_b
-        p = np.asarray(chain.supply_pressure, dtype=float)      # (), or (n, 1, 1) load sensing
-        ps[lo:lo + at.size] = p.reshape(-1) if p.ndim else p
-        flow[lo:lo + at.size] = chain.supply_flow.sum(axis=(-2, -1))
+        hydraulic = -force[at] + robot.friction.force_of_velocity(v)      # F_h, pushing > 0
+        supply = supply_pressure_at(p, v, hydraulic)        # (), or (n, 1, 1) load sensing
+        pa[lo:lo + at.size], pb[lo:lo + at.size] = chamber_pressures(p, v, hydraulic, supply)
+        ps[lo:lo + at.size] = supply.reshape(-1) if supply.ndim else supply
+        flow[lo:lo + at.size] = (meter_in_flow(p, v)
+                                 + valve_leakage(p, supply, v.shape)).sum(axis=(-2, -1))
     if pressure_noise > 0:
         pa += rng.normal(0.0, pressure_noise, shape)
         pb += rng.normal(0.0, pressure_noise, shape)
@@ -136,8 +138,8 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
     twin.reset(schedule.state_at(np.array([0.0])).theta[0])
     rng = np.random.default_rng(seed)
     shape = (n,) + robot.actuator_shape
-    out = {k: np.empty(shape) for k in ("length", "force", "theta", "theta_dot", "effort",
-                                         "velocity")}
+    kept = ("length", "force", "theta", "theta_dot", "effort") + (("velocity",) if seals else ())
+    out = {k: np.empty(shape) for k in kept}
     n_sp = (n + every - 1) // every
     sp_t = np.arange(n_sp) * (every / rate)
     sp = {k: np.empty((n_sp,) + robot.actuator_shape) for k in ("theta", "theta_dot", "torque")}

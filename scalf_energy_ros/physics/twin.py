@@ -42,7 +42,6 @@ class TwinSample(NamedTuple):
     force: np.ndarray        # (n_legs, n_joints) cylinder forces over the period, N (package sign)
     effort: np.ndarray       # (n_legs, n_joints) their joint torques (MuJoCo's tendon geometry), N m
     velocity: np.ndarray     # (n_legs, n_joints) piston velocities at t, m/s (extending > 0)
-    hydraulic_force: np.ndarray  # (n_legs, n_joints) F_h over the period, N (pushing > 0)
 
 
 def roll_pitch(quaternion):
@@ -112,7 +111,6 @@ class Twin:
         self.controller = JointController(robot, physics)
         # Eq. 35, the seals' own (None: frictionless cylinders, the twin's default)
         self.friction = robot.friction.force_of_velocity if seals else None
-        self.hydraulic_force = np.zeros(robot.actuator_shape)   # F_h of the last tick, N
         self.substeps = physics.substeps
         self.dt = 1.0 / physics.control_rate
         name = lambda kind, s: mujoco.mj_name2id(self.model, kind, s)  # noqa: E731
@@ -249,7 +247,6 @@ class Twin:
         if balance is not None:
             balance.stance_torque(trunk, contact, reading_rate, tau)
         hydraulic = self.controller.cylinder_force(tau, self.moment())
-        self.hydraulic_force = hydraulic
         if self.friction is not None:
             velocity = self.data.actuator_velocity[self.actuator_index]
             hydraulic = hydraulic - self.friction(velocity)
@@ -299,4 +296,4 @@ class Twin:
         self.control(t)
         self.step()
         return TwinSample(length, theta, theta_dot, -d.actuator_force[self.actuator_index],
-                          d.qfrc_actuator[self.dof_index], velocity, self.hydraulic_force)
+                          d.qfrc_actuator[self.dof_index], velocity)

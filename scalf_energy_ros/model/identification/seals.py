@@ -34,6 +34,7 @@ import numpy as np
 
 from ..description.params import FrictionParameters
 from ..description.supply import SupplyParameters
+from ..supply.chain import meter_in_flow, valve_leakage
 
 MIN_SPEED = 0.02          # m/s: slower samples are left out (the velocity's errors, below)
 MIN_SAMPLES = 200         # per direction, for a friction fit
@@ -48,20 +49,17 @@ def seal_friction(supply: SupplyParameters, pressure_a, pressure_b, force) -> np
 
 def drawn_flow(supply: SupplyParameters, velocity) -> np.ndarray:
     """What the cylinders draw from the pressure line (leakage not included), m^3/s, summed over
-    the last two axes: A_A x_p' extending, A_B |x_p'| retracting."""
-    v = np.asarray(velocity, dtype=float)
-    q = np.where(v >= 0, supply.piston_area * v, -supply.rod_side_area * v)
-    return q.sum(axis=(-2, -1))
+    the last two axes (the supply chain's own rule, :func:`..supply.chain.meter_in_flow`)."""
+    return meter_in_flow(supply, velocity).sum(axis=(-2, -1))
 
 
 def config_leakage(supply: SupplyParameters, n_legs: int, supply_pressure) -> np.ndarray:
-    """The config's total leakage at the measured supply pressure, m^3/s (load sensing: each
-    valve's at p_s scaled by sqrt(p / p_s), as the chain has it)."""
-    total = n_legs * float(np.sum(supply.leakage_flow))
-    p = np.asarray(supply_pressure, dtype=float)
-    if supply.supply_mode == "load_sensing":
-        return total * np.sqrt(np.maximum(p, 0.0) / supply.supply_pressure)
-    return np.full(p.shape, total)
+    """The config's total leakage at the measured supply pressures (M,), m^3/s: the chain's
+    :func:`..supply.chain.valve_leakage` of every valve, summed."""
+    ps = np.asarray(supply_pressure, dtype=float)[..., None, None]
+    shape = ps.shape[:-2] + (n_legs, len(supply.leakage_flow))
+    with np.errstate(invalid="ignore"):               # a negative reading: NaN, left out
+        return np.broadcast_to(valve_leakage(supply, ps, shape), shape).sum(axis=(-2, -1))
 
 
 class FrictionSums:

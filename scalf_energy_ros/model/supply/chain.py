@@ -94,25 +94,15 @@ def supply_chain(p: SupplyParameters, piston_velocity, force, friction_force) ->
     if v.ndim < 2 or v.shape[-1] != per_leg:
         raise InvalidParameterError("piston_velocity", list(v.shape),
                                     f"must have the shape (..., n_legs, {per_leg})")
-    a, b, alpha = p.piston_area, p.rod_side_area, p.area_ratio
+    a, b = p.piston_area, p.rod_side_area
     pt = p.return_pressure
     hydraulic = -f + ff                                   # F_h, pushing positive
-    if p.supply_mode == "load_sensing":
-        ps = _load_sensing_pressure(p, v, hydraulic)[..., None, None]
-        leak_flow = np.asarray(p.leakage_flow) * np.sqrt(ps / p.supply_pressure)
-    else:
-        ps = np.asarray(p.supply_pressure, dtype=float)
-        leak_flow = np.broadcast_to(np.asarray(p.leakage_flow, dtype=float), v.shape)
+    ps = supply_pressure_at(p, v, hydraulic)
+    leak_flow = valve_leakage(p, ps, v.shape)
     extending = v >= 0
-    a2 = alpha ** 2
-    pa_ext = (hydraulic + b * (pt + a2 * ps)) / (a + a2 * b)
-    pb_ext = pt + a2 * (ps - pa_ext)
-    pb_ret = (pt * a + ps * a / a2 - hydraulic) / (a / a2 + b)
-    pa_ret = pt + (ps - pb_ret) / a2
-    pa = np.where(extending, pa_ext, pa_ret)
-    pb = np.where(extending, pb_ext, pb_ret)
+    pa, pb = chamber_pressures(p, v, hydraulic, ps)
     speed = np.abs(v)
-    q_in = np.where(extending, a * speed, b * speed)      # into the meter-in chamber
+    q_in = meter_in_flow(p, v)                            # into the meter-in chamber
     q_out = np.where(extending, b * speed, a * speed)     # out of the meter-out chamber
     p_in = np.where(extending, pa, pb)
     p_out = np.where(extending, pb, pa)
@@ -143,6 +133,41 @@ def supply_chain(p: SupplyParameters, piston_velocity, force, friction_force) ->
                        leakage_power=leakage, beyond_supply=beyond, pump_power=pump,
                        relief_loss=relief, shaft_power=pump / p.pump_efficiency,
                        flow_deficit=deficit)
+
+
+def supply_pressure_at(p: SupplyParameters, v, hydraulic) -> np.ndarray:
+    """p_s of each sample: the config's, or load sensing's p_s(t) (shape (..., 1, 1))."""
+    if p.supply_mode == "load_sensing":
+        return _load_sensing_pressure(p, v, hydraulic)[..., None, None]
+    return np.asarray(p.supply_pressure, dtype=float)
+
+
+def valve_leakage(p: SupplyParameters, ps, shape) -> np.ndarray:
+    """Each valve's internal leakage at supply pressure ``ps``, broadcast to ``shape``, m^3/s
+    (step 4: the config's value at p_s; load sensing scales it by sqrt(p_s(t) / p_s))."""
+    if p.supply_mode == "load_sensing":
+        return np.asarray(p.leakage_flow) * np.sqrt(ps / p.supply_pressure)
+    return np.broadcast_to(np.asarray(p.leakage_flow, dtype=float), shape)
+
+
+def meter_in_flow(p: SupplyParameters, v) -> np.ndarray:
+    """What each cylinder draws from the pressure line (step 4, leakage apart): A_A x_p'
+    extending, A_B |x_p'| retracting, m^3/s."""
+    v = np.asarray(v, dtype=float)
+    speed = np.abs(v)
+    return np.where(v >= 0, p.piston_area * speed, p.rod_side_area * speed)
+
+
+def chamber_pressures(p: SupplyParameters, v, hydraulic, ps):
+    """(p_A, p_B) of hydraulic force F_h at supply pressure ``ps`` (step 2: the steady flow of a
+    critically centred, symmetric servo valve on the asymmetric cylinder), Pa."""
+    a, b, a2, pt = p.piston_area, p.rod_side_area, p.area_ratio ** 2, p.return_pressure
+    extending = np.asarray(v) >= 0
+    pa_ext = (hydraulic + b * (pt + a2 * ps)) / (a + a2 * b)
+    pb_ext = pt + a2 * (ps - pa_ext)
+    pb_ret = (pt * a + ps * a / a2 - hydraulic) / (a / a2 + b)
+    pa_ret = pt + (ps - pb_ret) / a2
+    return np.where(extending, pa_ext, pa_ret), np.where(extending, pb_ext, pb_ret)
 
 
 def _load_sensing_pressure(p: SupplyParameters, v, hydraulic) -> np.ndarray:
