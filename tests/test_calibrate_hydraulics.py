@@ -163,7 +163,7 @@ def test_without_the_topic_friction_and_leakage_are_not_identified(changed, tmp_
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("change", ["late", "names"])
+@pytest.mark.parametrize("change", ["late", "names", "huge"])
 def test_readings_of_other_stamps_or_names_are_said(changed, tmp_path, capsys, change):
     """Readings at no cylinder sample's stamp (half a sample late) identify nothing, and the
     reason says why; readings whose names are not the robot's cylinders are left out, counted
@@ -182,8 +182,11 @@ def test_readings_of_other_stamps_or_names_are_said(changed, tmp_path, capsys, c
                 if change == "late":
                     stamp += 500_000
                     msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 10 ** 9)
-                else:
+                elif change == "names":
                     msg.name = [n.upper() for n in msg.name]
+                elif stamp % 7 == 0:                       # a hostile or broken transducer
+                    msg.pressure_a = np.array([1e300, -5.0] + list(msg.pressure_a[2:]))
+                    msg.supply_flow = float("inf")
                 data = bytes(store.serialize_cdr(msg, msgtype))
             out.add_topic(topic, msgtype)
             out.write(topic, stamp, data)
@@ -194,6 +197,12 @@ def test_readings_of_other_stamps_or_names_are_said(changed, tmp_path, capsys, c
     d = json.loads(stdout)
     if change == "late":
         assert "stamp" in d["not_identified"]["robot.friction"]
+    elif change == "huge":                         # left out and said; the fit is the same
+        assert "outside what a transducer reads" in err
+        fr = d["hydraulic"]["friction"]
+        assert fr["identified"]
+        assert fr["extend"]["viscous"] == pytest.approx(twin.friction.viscous_extend, rel=0.15)
+        assert d["hydraulic"]["leakage"]["factor"] == pytest.approx(LEAK, rel=0.05)
     else:
         assert "left out (names not the robot's cylinders" in err
         assert "names exactly the robot's cylinders" in d["not_identified"]["robot.friction"]

@@ -30,6 +30,8 @@ from ..model.identification.seals import (MIN_SAMPLES, MIN_SPEED, DirectionFit,
 
 MATCH_TOLERANCE = 1e-4     # s: a reading and a cylinder sample this close are one instant
 MAX_READINGS = 300_000     # kept a bag (5 min at 1 kHz, about 60 MB); more are counted, not used
+PRESSURE_SPAN = 2.0        # a chamber reads in [0, this x p_s] (absolute), else it is no reading
+FLOW_SPAN = 100.0          # the supply flow reads in [0, this x pump_flow], else no reading
 
 
 @dataclass
@@ -44,6 +46,7 @@ class HydraulicTrack:
     unmatched_names: int = 0       # messages whose names are not the robot's cylinders
     undecodable: int = 0
     dropped: int = 0               # beyond MAX_READINGS
+    out_of_range: int = 0          # readings (a chamber's or the flow) left out as no reading
     topic: str = ""
 
     @property
@@ -113,9 +116,23 @@ def read_track(path: pathlib.Path, robot: RobotParameters, cylinder_topic: Optio
     if blocks:
         t, pa, pb, ps, q = (np.concatenate(parts) for parts in zip(*blocks))
         order = np.argsort(t, kind="stable")
-        track.t, track.pressure_a, track.pressure_b = t[order], pa[order], pb[order]
-        track.supply_pressure, track.supply_flow = ps[order], q[order]
+        track.t = t[order]
+        track.pressure_a, track.pressure_b = (_within(track, v[order], 0.0, PRESSURE_SPAN
+                                                      * robot.hydraulics.supply_pressure)
+                                              for v in (pa, pb))
+        track.supply_pressure = ps[order]
+        track.supply_flow = _within(track, q[order], 0.0, FLOW_SPAN * robot.hydraulics.pump_flow)
     return track
+
+
+def _within(track: HydraulicTrack, values: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """``values`` with those outside [lo, hi] (a NaN, a huge or negative reading: no
+    transducer reads that) set to NaN, which no fit uses, and counted. NaN, the message's "not
+    measured", is not counted."""
+    with np.errstate(invalid="ignore"):
+        bad = np.isinf(values) | (values < lo) | (values > hi)
+    track.out_of_range += int(bad.sum())
+    return np.where(bad, np.nan, values)
 
 
 def _order(key: Tuple[str, ...], names: List[str], n_a: int, n_b: int) -> Optional[np.ndarray]:
@@ -147,10 +164,9 @@ class HydraulicPairs:
         tt = self.track.t
         if t.size == 0 or tt.size == 0:
             return
-        j = np.clip(np.searchsorted(tt, t), 1, tt.size - 1) if tt.size > 1 else np.zeros(
-            t.size, dtype=np.int64)
-        if tt.size > 1:
-            j = np.where(np.abs(tt[j - 1] - t) <= np.abs(tt[j] - t), j - 1, j)
+        right = np.minimum(np.searchsorted(tt, t), tt.size - 1)      # the nearest reading
+        left = np.maximum(right - 1, 0)
+        j = np.where(np.abs(tt[left] - t) <= np.abs(tt[right] - t), left, right)
         hit = np.abs(tt[j] - t) <= MATCH_TOLERANCE
         if not hit.any():
             return

@@ -41,8 +41,8 @@ def run(args) -> int:
     from ..calibration.carried import CarriedLoad
     from ..calibration.files import OWN, format_kg, write_all
     from ..calibration.fit import CalibrationError, bag_rows, fit, remeasure
-    from ..calibration.hydraulic import (HydraulicPairs, HydraulicTopicError, fit_hydraulics,
-                                         read_track)
+    from ..calibration.hydraulic import (PRESSURE_SPAN, HydraulicPairs, HydraulicTopicError,
+                                         fit_hydraulics, read_track)
     from ..model.identification.seals import FrictionSums
     from ..fleet.inputs import InputError, expand
     from ..fleet.task import Window, analyze_one
@@ -67,7 +67,9 @@ def run(args) -> int:
             track = read_track(bag.path, robot, args.topic)
         except HydraulicTopicError as exc:
             return fail(str(exc))
-        except Exception:  # noqa: BLE001 - the analysis below says what is wrong with the bag
+        except Exception as exc:  # noqa: BLE001 - a bag the analysis below may still read
+            print(f"scalf-energy: note: {bag.name}: {topics.HYDRAULIC_STATE} not read ({exc}): "
+                  "no friction or leakage from it", file=sys.stderr)
             track = None
         if track is not None:
             any_track = True
@@ -96,6 +98,11 @@ def run(args) -> int:
             print(f"scalf-energy: note: {bag.name}: only the first {track.t.size} "
                   f"{topics.HYDRAULIC_STATE} readings are used ({track.dropped} more left out: "
                   "memory stays bounded)", file=sys.stderr)
+        if track is not None and track.out_of_range:
+            print(f"scalf-energy: note: {bag.name}: {track.out_of_range} {topics.HYDRAULIC_STATE} "
+                  f"value(s) outside what a transducer reads (a chamber outside [0, "
+                  f"{PRESSURE_SPAN:g} x supply_pressure], a negative or huge flow) left out",
+                  file=sys.stderr)
         if track is not None and (track.unmatched_names or track.undecodable):
             print(f"scalf-energy: note: {bag.name}: {track.unmatched_names + track.undecodable} "
                   f"{topics.HYDRAULIC_STATE} message(s) left out (names not the robot's "
