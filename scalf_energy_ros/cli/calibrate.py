@@ -63,14 +63,13 @@ def run(args) -> int:
     for i, bag in enumerate(inputs.bags):
         carried = CarriedLoad(robot)
         observers = [carried]
+        unread = None                    # why the hydraulic topic was not read, said below
         try:
             track = read_track(bag.path, robot, args.topic)
         except HydraulicTopicError as exc:
             return fail(str(exc))
         except Exception as exc:  # noqa: BLE001 - a bag the analysis below may still read
-            print(f"scalf-energy: note: {bag.name}: {topics.HYDRAULIC_STATE} not read ({exc}): "
-                  "no friction or leakage from it", file=sys.stderr)
-            track = None
+            track, unread = None, exc
         if track is not None:
             any_track = True
             pairs.append(HydraulicPairs(robot, track, friction))
@@ -90,6 +89,9 @@ def run(args) -> int:
             return fail(f"{bag.name}: no cylinder sample with a gait in force "
                         "(scalf/gait_parameters): calibrate needs the CylinderState topic "
                         "and the gait the robot walked")
+        if unread is not None:           # the bag analysed: the note is not a second line
+            print(f"scalf-energy: note: {bag.name}: {topics.HYDRAULIC_STATE} not read "
+                  f"({unread}): no friction or leakage from it", file=sys.stderr)
         robot_ns = topics.namespace_of(outcome.result.topic or "")
         if track is not None and robot_ns is not None and track.namespace != robot_ns:
             return fail(f"{bag.name}: {track.topic} is not of the robot of "
