@@ -1,5 +1,6 @@
 """What a user meets in the second hour (issue 31): Ctrl-C at any moment, one --out rule."""
 import json
+import os
 import pathlib
 import signal
 import subprocess
@@ -8,6 +9,7 @@ import time
 
 import pytest
 
+from conftest import REPO
 from proc_helpers import interrupt_on_lines, stop_all
 
 CLI = [sys.executable, "-m", "scalf_energy_ros.cli"]
@@ -137,7 +139,6 @@ def test_ctrl_c_inside_a_finalizer_is_neither_printed_nor_lost():
     It runs in a process of its own, as the console script does: in pytest's worker a signal
     may go to another of its threads, and then no sleep of the main thread is interrupted (a
     suite run beside two busy loops returned 0)."""
-    from conftest import REPO
     r = subprocess.run([sys.executable, "-c", FINALIZER_RUN], capture_output=True, text=True,
                        timeout=60, cwd=REPO)           # this checkout's package, as in process
     status, reached, unraisable, given_back = r.stdout.split()
@@ -188,6 +189,28 @@ def test_ctrl_c_while_starting_is_never_a_traceback(delay, tmp_path):
     assert proc.returncode in (130, -signal.SIGINT, 0), (proc.returncode, err)
     if proc.returncode == 130:
         assert len(err.strip().splitlines()) <= 2, err
+
+
+def test_a_ctrl_c_inside_a_librarys_exec_still_exits_130(tmp_path):
+    """A Ctrl-C that lands inside a library's ``exec`` of a string (SciPy's import runs
+    ``exec("from numpy import *")``; tune's model priors import it) is caught and said as any
+    other, and ``python -m`` ends with 130. CPython notes such an interrupt as unhandled and
+    used to end the process by SIGINT at exit (status -2: one tune run in six, Ctrl-C'd there)."""
+    (tmp_path / "interrupted_in_exec.py").write_text(
+        "import sys\n"
+        "import scalf_energy_ros.cli.main as commands\n"
+        "from scalf_energy_ros.cli import entry\n"
+        "def interrupted(argv):\n"
+        "    exec('import os, signal, time\\nos.kill(os.getpid(), signal.SIGINT)\\n'\n"
+        "         'time.sleep(30)')\n"
+        "commands.main = interrupted\n"
+        "sys.argv = ['scalf-energy', 'predict']\n"
+        "raise SystemExit(entry.main())\n")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), str(tmp_path)])}
+    r = subprocess.run([sys.executable, "-m", "interrupted_in_exec"], capture_output=True,
+                       text=True, timeout=60, env=env, cwd=tmp_path)
+    assert r.returncode == 130, (r.returncode, r.stderr)
+    assert "Traceback" not in r.stderr and "interrupted" in r.stderr
 
 
 @pytest.mark.slow

@@ -76,11 +76,24 @@ def _main(argv) -> int:
             status = _interrupted()
     if status == INTERRUPTED and argv is None:
         # the process' own command line, interrupted and said so: its way out takes no second
-        # KeyboardInterrupt (a fresh clone's suite saw one exit die of SIGINT, status -2, after
-        # its one line was printed; the cause is not proven, this closes the way)
+        # KeyboardInterrupt, and ends with 130
         import signal
         signal.signal(signal.SIGINT, signal.SIG_IGN)
+        _forget_unhandled_interrupt()
     return status
+
+
+def _forget_unhandled_interrupt() -> None:
+    """Clear CPython's note that a KeyboardInterrupt went unhandled.
+
+    CPython (3.10-3.13 at least) notes a KeyboardInterrupt that leaves an ``exec`` of a
+    string as unhandled, even when an ``except`` outside catches it, and ``python -m`` then
+    ends the process by SIGINT at exit (status -2) in place of the status it was given.
+    SciPy's import runs ``exec("from numpy import *")``, so a Ctrl-C during ``tune``'s
+    model priors ended that way in about one run in six. Every ``exec`` of a string clears
+    the note as it starts (pythonrun.c: run_eval_code_obj), so an empty one forgets it.
+    """
+    exec("pass")  # noqa: S102 - a constant string: CPython's only way to clear the note
 
 
 def _interrupted() -> int:
