@@ -15,6 +15,7 @@ mujoco = pytest.importorskip("mujoco")
 from conftest import REPO  # noqa: E402
 from scalf_energy_ros.model.equations import legs  # noqa: E402
 from scalf_energy_ros.model.description.config import load_params, robot_from_params  # noqa: E402
+from scalf_energy_ros.model.sensing.sensors import process_batch  # noqa: E402
 from scalf_energy_ros.physics.controller import JointCommand  # noqa: E402
 from scalf_energy_ros.physics.mjcf import trunk_inertia, trunk_mass  # noqa: E402
 from scalf_energy_ros.physics.offline import run_twin  # noqa: E402
@@ -389,6 +390,12 @@ def test_the_free_base_walks_straight_at_the_velocity_law_and_takes_a_push(robot
     assert 0.08 < gained < 0.25, gained                    # the push was felt: ~30/225 m/s
     assert vy[before].mean() == pytest.approx(calm.body_velocity[before, 1].mean(), abs=1e-9)
     assert pushed.meta["push_lateral_n_s"] == 30.0 and pushed.meta["push_time_s"] == 6.0
+    # the rolling hips do the balance's work, and the sensor path counts it: 21 % of the calm
+    # walk's energy (14.6 % with the trunk model's feed-forward, the demo's). On the bus the
+    # share depends on when the setpoints arrive (8-16 % in seven demos, 3.4 % once beside the
+    # suite and two busy loops), so the DDS demo test asks only that each hip's was counted
+    steps = process_batch(robot, calm.t, calm.length, calm.force).energy_steps.sum(0)
+    assert steps[:, 0].sum() > 0.1 * steps.sum(), steps
 
 
 def test_without_its_balance_the_free_base_falls_sideways(robot, gait, physics, monkeypatch):

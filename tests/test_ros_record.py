@@ -266,9 +266,11 @@ def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain
     assert report["summary"]["samples_used"] == recorded > 0
     assert report["summary"]["samples_rejected"] == 0
     assert len(report["hydraulics"]["actuators"]) == len(robot.actuator_names)
-    if kind == "free":             # it walked: the rolling hips did the balance's work
+    if kind == "free":             # it walked: every rolling hip's work was counted (how much
+        # of the whole it is depends on when the setpoints arrived: test_physics.py asks for
+        # the share on the twin offline)
         roll = [v["energy_j"] for k, v in report["joints"].items() if k.endswith("hip_roll")]
-        assert len(roll) == 4 and sum(roll) > 0.05 * report["summary"]["energy_j"]
+        assert len(roll) == 4 and min(roll) > 0, report["joints"]
         assert "fell" not in stdout
     if kind != "kinematic":        # the recorder's own bag calibrates to the twin's trunk (the
         # kinematic robot replays the model, whose feet carry the trunk alone: no twin to find)
