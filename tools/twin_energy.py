@@ -3,7 +3,7 @@ to the real robot's one measurement, Sec. 5.1: the RF leg's 393.69 J in 5 cycles
 
     python tools/twin_energy.py [--config C] [--seconds 8] [--cycles 5] [--support paper]
                                 [--trunk-mass KG] [--kp NM_PER_RAD] [--kd NMS_PER_RAD]
-                                [--contact-time-constant S]
+                                [--contact-time-constant S] [--sample-rate HZ]
 
 Walks the config's gait on the twin (rig, the default sensor noise), reads the last ``--cycles``
 whole cycles through the package's sensor path (what ``analyze`` measures), and prints for the
@@ -11,10 +11,13 @@ reference leg: its energy against the model's (the same gait, the schedule's tor
 velocities through Eq. 34-35), split by stance and swing and by joint, then by tenths of the
 leg's cycle; and the feet's ground forces (mean x and z) by tenths. The options change the twin
 (and, for the trunk's mass, the model with it): a sensitivity study, nothing is written.
+``--sample-rate`` reads the twin's sensors as the paper recorded its robot's (80 Hz, Sec. 5.1):
+every sample nearest a tick of that rate, the central difference and each sample's own torque.
 """
 from __future__ import annotations
 
 import argparse
+import math
 import pathlib
 import sys
 
@@ -27,6 +30,7 @@ from scalf_energy_ros.model.description.config import (gait_from_params, load_pa
 from scalf_energy_ros.model.description.params import validate_support_model  # noqa: E402
 from scalf_energy_ros.model.errors import ScalfError  # noqa: E402
 from scalf_energy_ros.model.prediction.energy import joint_power  # noqa: E402
+from scalf_energy_ros.model.sensing.rules import SensorPathConfig  # noqa: E402
 from scalf_energy_ros.model.sensing.sensors import process_batch  # noqa: E402
 from scalf_energy_ros.monitor.schedule import GaitSchedule  # noqa: E402
 from scalf_energy_ros.physics.offline import run_twin  # noqa: E402
@@ -50,6 +54,8 @@ def main(argv=None) -> int:
     ap.add_argument("--kp", type=float, help="N m/rad, every joint")
     ap.add_argument("--kd", type=float, help="N m s/rad, every joint")
     ap.add_argument("--contact-time-constant", type=float, help="s")
+    ap.add_argument("--sample-rate", type=float,
+                    help="Hz: read the sensors at this rate (the paper's robot: 80), not the twin's")
     args = ap.parse_args(argv)
     try:
         params = dict(load_params(args.config))
@@ -64,6 +70,10 @@ def main(argv=None) -> int:
         robot, gait = robot_from_params(params), gait_from_params(params)
         physics = physics_from_params(params)
         validate_support_model(args.support)
+        rate = args.sample_rate
+        if rate is not None and not (math.isfinite(rate) and 10.0 <= rate <= physics.control_rate):
+            raise ScalfError(f"--sample-rate {rate:g}: from 10 Hz to the twin's "
+                             f"{physics.control_rate:g} Hz")
         if not 0.0 < args.seconds <= 600.0 or not 1 <= args.cycles <= args.seconds / gait.gait_cycle - 1:
             raise ScalfError(f"--cycles {args.cycles} whole cycles of {gait.gait_cycle:g} s do not "
                              f"fit in --seconds {args.seconds:g} (at most 600) after the first")
@@ -79,7 +89,16 @@ def main(argv=None) -> int:
     end = np.floor((run.duration + 1e-9) / period) * period      # whole cycles of the RF leg
     start = end - n * period
     keep = (run.t >= start - 1e-9) & (run.t <= end + 1e-9)
-    est = process_batch(robot, run.t[keep], run.length[keep], run.force[keep]).estimate
+    sensing = SensorPathConfig()
+    if args.sample_rate is not None:          # the samples nearest each tick of the slower rate
+        ticks = np.arange(start, end + 1e-9, 1.0 / args.sample_rate)
+        nearest = np.unique(np.clip(np.searchsorted(run.t, ticks), 0, run.t.size - 1))
+        keep = np.zeros_like(keep)
+        keep[nearest] = True
+        sensing = SensorPathConfig(derivative_half_window=1, torque_half_window=0,
+                                   fit_half_width=1.5 / args.sample_rate,
+                                   torque_half_width=0.5 / args.sample_rate)
+    est = process_batch(robot, run.t[keep], run.length[keep], run.force[keep], sensing).estimate
     t, dt = est.t, np.gradient(est.t)
     leg = robot.reference_index
     twin = est.power[:, leg, :]
@@ -91,7 +110,8 @@ def main(argv=None) -> int:
     x = run.body_position[:, 0]
     print(f"{robot.reference_leg.upper()} leg, {n} cycles of {gait} on the twin "
           f"(trunk {robot.body_mass:g} kg, kp {physics.kp}, kd {physics.kd}, contact "
-          f"{physics.contact_time_constant:g} s; {(x[-1] - x[0]) / run.duration:.3f} m/s)")
+          f"{physics.contact_time_constant:g} s; {(x[-1] - x[0]) / run.duration:.3f} m/s; sensors "
+          f"at {args.sample_rate or physics.control_rate:g} Hz)")
     total_twin = float(_energy(twin, dt, np.ones_like(stance)).sum())
     total_model = float(_energy(model, dt, np.ones_like(stance)).sum())
     print(f"  energy: twin {total_twin:.1f} J ({total_twin / (n * period):.1f} W), model "
