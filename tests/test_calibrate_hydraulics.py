@@ -104,6 +104,36 @@ def _calibrate(capsys, *args):
     return code, cap.out, cap.err
 
 
+def test_a_supply_pressure_no_transducer_reads_is_no_reading(robot, tmp_path):
+    """A negative or huge supply pressure is left out and counted, as a chamber's is: on a
+    load-sensing pump the config's leakage scales with it, and a reading of 1e300 Pa would
+    make the leakage fit's factor 0 without a word."""
+    from scalf_energy_ros.bag.typestore import HYDRAULIC_STATE, typestore
+    from scalf_energy_ros.bag.writer import DurableBagWriter
+    from scalf_energy_ros.calibration.hydraulic import read_track
+    from scalf_energy_ros.model.identification.seals import config_leakage
+    store, T = typestore(), typestore().types
+    bag = tmp_path / "bag"
+    out = DurableBagWriter(bag, "mcap", flush_interval=None)
+    out.add_topic("/scalf/hydraulic_state", HYDRAULIC_STATE)
+    n = len(robot.actuator_names)
+    for i, ps in enumerate([2.0e7, -1e9, 1e300, float("nan")]):
+        msg = T[HYDRAULIC_STATE](
+            header=T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](
+                sec=1800000000, nanosec=i * 1_000_000), frame_id="base_link"),
+            name=list(robot.actuator_names), pressure_a=np.full(n, 1.2e7),
+            pressure_b=np.full(n, 0.8e7), supply_pressure=ps, supply_flow=1e-4)
+        out.write("/scalf/hydraulic_state", 1_800_000_000_000_000_000 + i * 1_000_000,
+                  bytes(store.serialize_cdr(msg, HYDRAULIC_STATE)))
+    out.close()
+    track = read_track(bag, robot, None)
+    assert track.out_of_range == 2                     # NaN is "not measured", not counted
+    assert track.supply_pressure[0] == 2.0e7 and np.isnan(track.supply_pressure[1:]).all()
+    sensing = dataclasses.replace(robot.hydraulics, supply_mode="load_sensing")
+    leak = config_leakage(sensing, len(robot.leg_names), track.supply_pressure)
+    assert np.isfinite(leak[0]) and np.isnan(leak[1:]).all()    # no fit takes them
+
+
 @pytest.mark.slow
 def test_calibrate_finds_the_changed_twins_seals_and_leakage(changed, tmp_path, capsys):
     from scalf_energy_ros.model.prediction.energy import predict_energy

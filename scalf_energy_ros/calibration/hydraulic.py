@@ -46,7 +46,7 @@ class HydraulicTrack:
     unmatched_names: int = 0       # messages whose names are not the robot's cylinders
     undecodable: int = 0
     dropped: int = 0               # beyond MAX_READINGS
-    out_of_range: int = 0          # readings (a chamber's or the flow) left out as no reading
+    out_of_range: int = 0          # readings (a chamber's, the supply's or the flow) left out
     topic: str = ""
 
     @property
@@ -117,10 +117,9 @@ def read_track(path: pathlib.Path, robot: RobotParameters, cylinder_topic: Optio
         t, pa, pb, ps, q = (np.concatenate(parts) for parts in zip(*blocks))
         order = np.argsort(t, kind="stable")
         track.t = t[order]
-        track.pressure_a, track.pressure_b = (_within(track, v[order], 0.0, PRESSURE_SPAN
-                                                      * robot.hydraulics.supply_pressure)
-                                              for v in (pa, pb))
-        track.supply_pressure = ps[order]
+        pressure_span = PRESSURE_SPAN * robot.hydraulics.supply_pressure
+        track.pressure_a, track.pressure_b, track.supply_pressure = (
+            _within(track, v[order], 0.0, pressure_span) for v in (pa, pb, ps))
         track.supply_flow = _within(track, q[order], 0.0, FLOW_SPAN * robot.hydraulics.pump_flow)
     return track
 

@@ -102,8 +102,9 @@ def run(args) -> int:
                   "memory stays bounded)", file=sys.stderr)
         if track is not None and track.out_of_range:
             print(f"scalf-energy: note: {bag.name}: {track.out_of_range} {topics.HYDRAULIC_STATE} "
-                  f"value(s) outside what a transducer reads (a chamber outside [0, "
-                  f"{PRESSURE_SPAN:g} x supply_pressure], a negative or huge flow) left out",
+                  f"value(s) outside what a transducer reads (a chamber's or the supply's pressure "
+                  f"outside [0, {PRESSURE_SPAN:g} x supply_pressure], a negative or huge flow) "
+                  "left out",
                   file=sys.stderr)
         if track is not None and (track.unmatched_names or track.undecodable):
             print(f"scalf-energy: note: {bag.name}: {track.unmatched_names + track.undecodable} "
