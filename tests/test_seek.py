@@ -118,7 +118,32 @@ def test_unknown_objective_and_no_budget(robot, gait, bounds):
     with pytest.raises(SeekError, match="budget"):
         EnergySeeker(space_of(robot, gait, bounds), 0)
     with pytest.raises(SeekError, match="objective"):
-        EnergySeeker(space_of(robot, gait, bounds), 3, objective="supply")
+        EnergySeeker(space_of(robot, gait, bounds), 3, objective="pump")
+    with pytest.raises(ValueError, match="objective"):
+        EvaluationRule(objective="pump")
+
+
+def test_the_supply_objective_judges_and_ranks_by_what_the_pump_paid(robot, gait, bounds):
+    """Both costs are measured; the objective's decides. Cycles whose pump energy was not
+    measured (the live monitor's) do not count for the supply objective."""
+    rule = EvaluationRule(settle_cycles=1, eval_cycles=4, objective="supply")
+    cycles = [Cycle(400.0, 0.5, 0.5, supply_energy=6000.0)] * 5
+    ev = judge(cycles, 1.0, rule)
+    assert ev.valid and ev.energy_cost == 800.0 and ev.supply_energy_cost == 12000.0
+    assert ev.cost == 12000.0
+    unmeasured = judge([Cycle(400.0, 0.5, 0.5)] * 5, 1.0, rule)
+    assert "pump" in unmeasured.status and not unmeasured.valid
+    assert judge([Cycle(400.0, 0.5, 0.5)] * 5, 1.0, EvaluationRule(1, 4)).valid
+    seeker = EnergySeeker(space_of(robot, gait, bounds), 2, objective="supply")
+    first, second = seeker.ask(), None
+    seeker.tell(first, judge(cycles, 1.0, rule))                 # cheap joints, dear pump
+    second = seeker.ask()
+    dear_joints = [Cycle(500.0, 0.5, 0.5, supply_energy=5000.0)] * 5
+    seeker.tell(second, judge(dear_joints, 1.0, rule))
+    assert seeker.best is second
+    row = second.row()
+    assert row["measured_supply_energy_cost_j_per_m"] == 10000.0
+    assert row["measured_energy_cost_j_per_m"] == 1000.0
 
 
 def _cli(*args, timeout=300):
@@ -190,6 +215,29 @@ def test_tune_on_the_twin_is_no_worse_than_where_it_started(tmp_path):
     assert loaded.as_dict() == pytest.approx(result["best_gait"])
     assert not (tmp_path / "bags").exists()
     assert math.isfinite(start["predicted_energy_cost_j_per_m"])
+
+
+@pytest.mark.slow
+def test_tune_at_the_pump_minimises_what_the_pump_paid(tmp_path):
+    """`--objective supply`: every trial is measured at the pump on the twin, the best is
+    the cheapest there among the trials that count, and the model's starts are its supply
+    optima (the first start predicts less at the pump than the configured gait)."""
+    r = _cli("--velocity", "1.0", "--objective", "supply", "--budget", "4", "--settle-cycles",
+             "2", "--eval-cycles", "3", "--json", "--out", tmp_path)
+    assert r.returncode == 0, r.stderr
+    result = json.loads(r.stdout)
+    trials = json.loads((tmp_path / "trials.json").read_text())["trials"]
+    assert result["objective"] == "supply"
+    counted = [t for t in trials if t["counts"]]
+    assert counted and all(math.isfinite(t["measured_supply_energy_cost_j_per_m"])
+                           for t in counted)
+    assert result["measured_supply_energy_cost_j_per_m"] == min(
+        t["measured_supply_energy_cost_j_per_m"] for t in counted)
+    config, model = trials[0], next(t for t in trials if t["source"].startswith("model"))
+    assert config["source"] == "config"
+    assert model["predicted_supply_energy_cost_j_per_m"] < \
+        config["predicted_supply_energy_cost_j_per_m"]
+    assert "at the pump" in (tmp_path / "best_gait.yaml").read_text().splitlines()[0]
 
 
 @pytest.mark.slow

@@ -11,7 +11,7 @@ import time
 
 from ..errors import ScalfError
 from ..model.description.params import SUPPORT_MODELS, validate_support_model
-from ..seek.evaluation import EvaluationRule
+from ..seek.evaluation import OBJECTIVES, EvaluationRule
 from ..seek.seeker import DEFAULT_BUDGET
 from ..seek.space import DEFAULT_PARAMS
 from .common import (add_config_option, add_out_option, check_output_directory, dump_json,
@@ -33,9 +33,11 @@ def register(sub) -> None:
                     "TPE sampler, started from the configured gait and the model's optimum.")
     p.add_argument("--velocity", type=speed, required=True, metavar="V",
                    help="commanded speed, m/s")
-    p.add_argument("--objective", choices=("joint",), default="joint",
-                   help="what is minimised: 'joint', the paper's energy at the joints "
-                        "(default joint)")
+    p.add_argument("--objective", choices=OBJECTIVES, default=_RULE.objective,
+                   help="what is minimised: 'joint', the paper's energy at the joints, or "
+                        "'supply', what the pump pays for the same cycles (the config's "
+                        "robot.hydraulics; the model's starts are its supply optima) "
+                        f"(default {_RULE.objective})")
     p.add_argument("--budget", type=integer(1, 10_000), default=DEFAULT_BUDGET, metavar="N",
                    help=f"gaits measured on the twin at most (default {DEFAULT_BUDGET})")
     p.add_argument("--params", default=DEFAULT_PARAMS, metavar="NAMES",
@@ -113,12 +115,13 @@ def run(args) -> int:
         print(f"tune: the model's optima at {args.velocity:g} m/s, with and without flight "
               "phases (the search's next starts)",
               file=sys.stderr, flush=True)
-        priors.extend(model_priors(robot, space))   # Ctrl-C: nothing written
+        priors.extend(model_priors(robot, space, args.objective))   # Ctrl-C: nothing written
     created = not pathlib.Path(args.out).exists()
     out = output_directory(args.out, args.overwrite, OWN)
     seeker = EnergySeeker(space, args.budget, seed=args.seed, priors=priors,
                           objective=args.objective)
-    rule = EvaluationRule(settle_cycles=args.settle_cycles, eval_cycles=args.eval_cycles)
+    rule = EvaluationRule(settle_cycles=args.settle_cycles, eval_cycles=args.eval_cycles,
+                          objective=args.objective)
     twin = TwinEvaluator(robot, physics, space, rule, out / "bags",
                          start=float(int(time.time())), keep_bags=args.keep_bags,
                          twin_robot=twin_robot)
@@ -169,7 +172,7 @@ def _bar(total: int):
     if not on_terminal():
         def line(seeker) -> None:
             best = seeker.best
-            tail = f", best {best.evaluation.energy_cost:.1f} J/m" if best is not None else ""
+            tail = f", best {best.evaluation.cost:.1f} J/m" if best is not None else ""
             print(f"tune: trial {seeker.evaluations}/{total} measured{tail}", file=sys.stderr,
                   flush=True)
         return line, lambda: None
@@ -178,7 +181,7 @@ def _bar(total: int):
     def update(seeker) -> None:
         best = seeker.best
         if best is not None:
-            bar.set_postfix_str(f"best {best.evaluation.energy_cost:.1f} J/m", refresh=False)
+            bar.set_postfix_str(f"best {best.evaluation.cost:.1f} J/m", refresh=False)
         bar.update(seeker.evaluations - bar.n)
 
     return update, bar.close
@@ -203,7 +206,10 @@ def _print(result: dict, out: pathlib.Path, names) -> None:
               f"S={g['step_length']:.4f} m  T={g['gait_cycle']:.4f} s  "
               f"H={g['step_height']:.4f} m  H0={g['standing_height']:.4f} m  "
               f"beta={g['duty_cycle']:.4f}")
-        print(f"  measured {result['measured_energy_cost_j_per_m']:.1f} J/m at "
+        print(f"  measured {result['measured_energy_cost_j_per_m']:.1f} J/m at the joints "
+              f"and {result['measured_supply_energy_cost_j_per_m']:.1f} J/m at the pump, at "
               f"{result['measured_velocity_m_s']:.3f} m/s; the model predicts "
-              f"{result['predicted_energy_cost_j_per_m']:.1f} J/m for it")
+              f"{result['predicted_energy_cost_j_per_m']:.1f} and "
+              f"{result['predicted_supply_energy_cost_j_per_m']:.1f} J/m for it "
+              f"(minimised: {'the pump' if result['objective'] == 'supply' else 'the joints'})")
     print(f"wrote {out}/" + ", ".join(names))

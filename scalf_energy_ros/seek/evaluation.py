@@ -5,6 +5,10 @@ After a gait change the robot settles for ``settle_cycles`` whole cycles; the ne
 (J/m, the monitor's cost over whole cycles) and their distance over their duration (m/s). The
 measurement counts only if every one of them was measured on odometry, without gaps, with few
 rejected samples, and if the speed is within ``speed_band`` of the commanded speed.
+
+The ``objective`` says which energy is minimised: ``joint``, the paper's (Eq. 34-37), or
+``supply``, what the pump paid for the same cycles (docs/hydraulics.md). Both costs are kept;
+the objective's must be measured for the evaluation to count.
 """
 from __future__ import annotations
 
@@ -13,6 +17,7 @@ from dataclasses import dataclass, field
 from typing import List, Optional, Sequence
 
 OK = "ok"
+OBJECTIVES = ("joint", "supply")
 
 
 @dataclass(frozen=True)
@@ -23,6 +28,11 @@ class EvaluationRule:
     eval_cycles: int = 6
     speed_band: float = 0.05           # |measured / commanded - 1| allowed
     max_rejected_fraction: float = 0.01
+    objective: str = "joint"           # of OBJECTIVES: the energy the search minimises
+
+    def __post_init__(self) -> None:
+        if self.objective not in OBJECTIVES:
+            raise ValueError(f"objective {self.objective!r}: one of {', '.join(OBJECTIVES)}")
 
 
 @dataclass(frozen=True)
@@ -34,21 +44,29 @@ class Cycle:
     duration: float        # s
     on_odometry: bool = True
     gaps: int = 0
+    supply_energy: float = math.nan   # J, what the pump paid (NaN: not measured)
 
 
 @dataclass
 class Evaluation:
     """What one gait cost: the measured cost and speed, and whether it counts."""
 
-    energy_cost: float = math.nan          # J/m over the measured cycles
+    energy_cost: float = math.nan          # J/m over the measured cycles, at the joints
     velocity: float = math.nan             # m/s
     cycles: int = 0
     status: str = OK                       # OK, or why it does not count
     details: dict = field(default_factory=dict)
+    supply_energy_cost: float = math.nan   # J/m at the pump over the same cycles
+    objective: str = "joint"
 
     @property
     def valid(self) -> bool:
         return self.status == OK
+
+    @property
+    def cost(self) -> float:
+        """The cost the search minimises: the objective's, J/m."""
+        return self.supply_energy_cost if self.objective == "supply" else self.energy_cost
 
 
 def judge(cycles: Sequence[Cycle], target_velocity: float, rule: EvaluationRule,
@@ -62,11 +80,13 @@ def judge(cycles: Sequence[Cycle], target_velocity: float, rule: EvaluationRule,
         return Evaluation(cycles=len(measured),
                           status=f"only {len(measured)} of {rule.eval_cycles} cycles measured")
     energy = sum(c.energy for c in measured)
+    supply = sum(c.supply_energy for c in measured)          # NaN where one is not measured
     distance = sum(c.distance for c in measured)
     duration = sum(c.duration for c in measured)
     ev = Evaluation(energy_cost=energy / distance if distance > 0 else math.nan,
                     velocity=distance / duration if duration > 0 else math.nan,
-                    cycles=len(measured))
+                    cycles=len(measured), objective=rule.objective,
+                    supply_energy_cost=supply / distance if distance > 0 else math.nan)
     total = samples_used + samples_rejected
     if not all(c.on_odometry for c in measured):
         ev.status = "a measured cycle had no odometry"
@@ -76,6 +96,8 @@ def judge(cycles: Sequence[Cycle], target_velocity: float, rule: EvaluationRule,
         ev.status = f"{samples_rejected} of {total} samples rejected"
     elif not (distance > 0 and math.isfinite(ev.energy_cost)):
         ev.status = "no distance travelled"
+    elif not math.isfinite(ev.cost):
+        ev.status = "the pump's energy was not measured (the supply objective needs it)"
     elif abs(ev.velocity / target_velocity - 1.0) > rule.speed_band:
         ev.status = (f"speed {ev.velocity:.3f} m/s outside {target_velocity:g} m/s "
                      f"± {100 * rule.speed_band:g} %")

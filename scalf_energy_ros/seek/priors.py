@@ -17,7 +17,8 @@ from ..model.equations.trunk import FLIGHT_DUTY_CYCLE as FLIGHT_EDGE
 from .space import SearchSpace
 
 
-def model_priors(robot: RobotParameters, space: SearchSpace) -> List[Tuple[str, Dict[str, float]]]:
+def model_priors(robot: RobotParameters, space: SearchSpace,
+                 objective: str = "joint") -> List[Tuple[str, Dict[str, float]]]:
     """``[(source, values)]``: the model's optimum at the space's speed in each regime the box
     spans (a quick differential evolution each), best predicted first.
 
@@ -36,7 +37,7 @@ def model_priors(robot: RobotParameters, space: SearchSpace) -> List[Tuple[str, 
     for source, bounds in boxes:
         try:
             opt = optimize_gait(robot, space.velocity, bounds, space.support_model, maxiter=40,
-                                popsize=10, samples_per_cycle=200)
+                                popsize=10, samples_per_cycle=200, objective=objective)
         except InvalidParameterError as exc:       # no feasible gait in this half of the box
             error = error or exc
             continue
@@ -44,7 +45,9 @@ def model_priors(robot: RobotParameters, space: SearchSpace) -> List[Tuple[str, 
             raise KeyboardInterrupt
         values = {n: float(getattr(space.base, n)) for n in space.params}
         values.update({n: float(getattr(opt.gait, n)) for n in space.params})
-        found.append((float(opt.prediction["energy_cost_j_per_m"]), source, values))
+        cost = (opt.prediction["supply"]["supply_energy_cost_j_per_m"] if objective == "supply"
+                else opt.prediction["energy_cost_j_per_m"])
+        found.append((float(cost), source, values))
     if not found:
         raise error
     found.sort(key=lambda item: item[0])

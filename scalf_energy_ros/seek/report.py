@@ -21,9 +21,13 @@ def summary(seeker: EnergySeeker) -> dict:
     return {
         "best_gait": {n: float(getattr(best.gait, n)) for n in GAIT_PARAMETER_NAMES}
         if best else None,
+        "objective": seeker.objective,
         "measured_energy_cost_j_per_m": ev.energy_cost if ev else None,
+        "measured_supply_energy_cost_j_per_m": ev.supply_energy_cost if ev else None,
         "measured_velocity_m_s": ev.velocity if ev else None,
         "predicted_energy_cost_j_per_m": best.predicted_energy_cost if best else None,
+        "predicted_supply_energy_cost_j_per_m":
+            best.predicted_supply_energy_cost if best else None,
         "best_trial": best.number if best else None,
         "best_source": best.source if best else None,
         "evaluations": seeker.evaluations,
@@ -40,8 +44,9 @@ def best_gait_yaml(seeker: EnergySeeker, node: str = "trajectory_publisher") -> 
     best = seeker.best
     values = {n: float(getattr(best.gait, n)) for n in GAIT_PARAMETER_NAMES}
     values["support_model"] = seeker.space.support_model
-    head = (f"# The gait of lowest measured energy cost at {seeker.space.velocity:g} m/s: "
-            f"{best.evaluation.energy_cost:.1f} J/m at {best.evaluation.velocity:.3f} m/s\n"
+    where = "at the pump" if seeker.objective == "supply" else "at the joints"
+    head = (f"# The gait of lowest measured energy cost {where} at {seeker.space.velocity:g} "
+            f"m/s: {best.evaluation.cost:.1f} J/m at {best.evaluation.velocity:.3f} m/s\n"
             f"# (trial {best.number} of {seeker.evaluations}, scalf-energy tune).\n")
     return head + yaml.safe_dump({node: {"ros__parameters": values}}, sort_keys=False)
 
@@ -59,12 +64,13 @@ def write(seeker: EnergySeeker, out: pathlib.Path) -> List[str]:
     if seeker.best is not None:
         (out / "best_gait.yaml").write_text(best_gait_yaml(seeker))
         names.append("best_gait.yaml")
-    names += plot(rows, out, seeker.space.velocity)
+    names += plot(rows, out, seeker.space.velocity, seeker.objective)
     return names
 
 
-def plot(rows: List[dict], out: pathlib.Path, velocity: float) -> List[str]:
-    """convergence.png (each trial's measured cost, the best so far) and
+def plot(rows: List[dict], out: pathlib.Path, velocity: float,
+         objective: str = "joint") -> List[str]:
+    """convergence.png (each trial's measured cost of the objective, the best so far) and
     measured_vs_predicted.png (the twin against the model, trial by trial)."""
     import matplotlib
     matplotlib.use("Agg")
@@ -72,7 +78,9 @@ def plot(rows: List[dict], out: pathlib.Path, velocity: float) -> List[str]:
     if not rows:
         return []
     n = [r["trial"] for r in rows]
-    cost = [_num(r["measured_energy_cost_j_per_m"]) for r in rows]
+    key = "supply_energy_cost_j_per_m" if objective == "supply" else "energy_cost_j_per_m"
+    what = "at the pump" if objective == "supply" else "at the joints"
+    cost = [_num(r["measured_" + key]) for r in rows]
     counts = [r["counts"] for r in rows]
     best, best_line = math.inf, []
     for c, ok in zip(cost, counts):
@@ -87,7 +95,7 @@ def plot(rows: List[dict], out: pathlib.Path, velocity: float) -> List[str]:
     ax.step(n, [b if b is not None else float("nan") for b in best_line], where="post",
             color="C3", label="best so far")
     ax.set_xlabel("trial")
-    ax.set_ylabel("measured E_cost (J/m)")
+    ax.set_ylabel(f"measured E_cost {what} (J/m)")
     ax.set_title(f"energy seeking at {velocity:g} m/s on the twin", fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
@@ -95,7 +103,7 @@ def plot(rows: List[dict], out: pathlib.Path, velocity: float) -> List[str]:
     fig.savefig(out / "convergence.png")
     plt.close(fig)
     fig, ax = plt.subplots(figsize=(5.2, 4.6), dpi=110)
-    pred = [_num(r["predicted_energy_cost_j_per_m"]) for r in rows]
+    pred = [_num(r["predicted_" + key]) for r in rows]
     shown = [(r["trial"], p, c) for r, p, c, ok in zip(rows, pred, cost, counts) if ok and p and c]
     if shown:
         _, px, cy = zip(*shown)
@@ -107,8 +115,8 @@ def plot(rows: List[dict], out: pathlib.Path, velocity: float) -> List[str]:
         ax.plot([lo, hi], [lo, hi], "--", color="grey", lw=1, label="measured = predicted")
         ax.legend(fontsize=8)
     left = len(rows) - len(shown)
-    ax.set_xlabel("predicted E_cost, model (J/m)")
-    ax.set_ylabel("measured E_cost, twin (J/m)")
+    ax.set_xlabel(f"predicted E_cost {what}, model (J/m)")
+    ax.set_ylabel(f"measured E_cost {what}, twin (J/m)")
     ax.set_title("the model against the twin, trial by trial"
                  + (f"\n{len(shown)} of {len(rows)} trials; {left} did not count "
                     "(status in trials.csv)" if left else ""), fontsize=9)

@@ -22,7 +22,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 from ..errors import ScalfError
 from ..model.description.params import Gait
-from .evaluation import Evaluation
+from .evaluation import OBJECTIVES, Evaluation
 from .space import SearchSpace, nearest_ratio
 
 DEFAULT_BUDGET = 30        # gaits measured at most (tune's --budget, the node's budget)
@@ -45,6 +45,7 @@ class Trial:
     source: str                       # "config", "model", "search" or "speed retry"
     evaluation: Optional[Evaluation] = None
     predicted_energy_cost: float = math.nan
+    predicted_supply_energy_cost: float = math.nan
     _optuna: object = field(default=None, repr=False)
 
     def row(self) -> dict:
@@ -55,6 +56,8 @@ class Trial:
                 "measured_energy_cost_j_per_m": ev.energy_cost,
                 "measured_velocity_m_s": ev.velocity, "cycles": ev.cycles,
                 "predicted_energy_cost_j_per_m": self.predicted_energy_cost,
+                "measured_supply_energy_cost_j_per_m": ev.supply_energy_cost,
+                "predicted_supply_energy_cost_j_per_m": self.predicted_supply_energy_cost,
                 "status": ev.status, "counts": ev.valid}
 
 
@@ -76,9 +79,8 @@ class EnergySeeker:
                  objective: str = "joint") -> None:
         if int(budget) < 1:
             raise SeekError(f"budget {budget}: must be at least 1 evaluation")
-        if objective != "joint":
-            raise SeekError(f"objective {objective!r}: only 'joint' (the paper's energy) is "
-                            "measured so far")
+        if objective not in OBJECTIVES:
+            raise SeekError(f"objective {objective!r}: one of {', '.join(OBJECTIVES)}")
         optuna = _optuna()
         self.space, self.budget, self.objective = space, int(budget), objective
         self._optuna = optuna
@@ -137,13 +139,13 @@ class EnergySeeker:
             law = self.space.law_velocity(trial.gait) * trial.speed_ratio
             self._ratios.append((trial.values, trial.speed_ratio * evaluation.velocity / law))
         if evaluation.valid:
-            self.study.tell(trial._optuna, evaluation.energy_cost)
-            if self.best is None or evaluation.energy_cost < self.best.evaluation.energy_cost:
+            self.study.tell(trial._optuna, evaluation.cost)
+            if self.best is None or evaluation.cost < self.best.evaluation.cost:
                 self.best = trial
             return
         if evaluation.status.startswith("speed "):
             promising = (self.best is None
-                         or evaluation.energy_cost < RETRY_WITHIN * self.best.evaluation.energy_cost)
+                         or evaluation.cost < RETRY_WITHIN * self.best.evaluation.cost)
             if promising and trial.source != "speed retry" and not self.done:
                 ratio = self._ratios[-1][1]
                 gait = self.space.gait(trial.values, ratio)
@@ -154,7 +156,7 @@ class EnergySeeker:
                     self._retry = retry
                     return
             # the sampler learns from the cost at the speed it had; it never becomes the best
-            self.study.tell(trial._optuna, evaluation.energy_cost)
+            self.study.tell(trial._optuna, evaluation.cost)
             return
         self.study.tell(trial._optuna, state=state.FAIL)
 

@@ -7,6 +7,7 @@ publish for the same walk. A fall is a failed evaluation.
 """
 from __future__ import annotations
 
+import math
 import pathlib
 import shutil
 from typing import Optional
@@ -24,7 +25,12 @@ def cycles_of(result_cycles) -> list:
     """The analysis' whole cycles (``BagResult.cycles`` rows) as :class:`Cycle`."""
     return [Cycle(energy=c["total_energy_j"], distance=c["distance_m"],
                   duration=c["end"] - c["start"],
-                  on_odometry=c.get("distance_source") == "odometry") for c in result_cycles]
+                  on_odometry=c.get("distance_source") == "odometry",
+                  supply_energy=_number(c.get("supply_energy_j"))) for c in result_cycles]
+
+
+def _number(value) -> float:
+    return float(value) if value is not None else math.nan
 
 
 class TwinEvaluator:
@@ -67,6 +73,8 @@ class TwinEvaluator:
                       "simulated_s": summary["simulated_s"], "wall_s": summary["wall_s"],
                       **_supply_after_settling(summary, self.rule.settle_cycles)}
         trial.predicted_energy_cost = summary["predicted_energy_cost_j_per_m"]
+        trial.predicted_supply_energy_cost = _number(
+            summary.get("predicted_supply_energy_cost_j_per_m"))
         return ev
 
 
