@@ -91,6 +91,22 @@ def test_the_search_runs_to_its_budget_on_feasible_gaits_and_holds_the_best(
         assert {"settling", "measuring", "done"} <= phases
 
 
+def test_the_search_at_the_pump_holds_the_gait_the_pump_paid_least_for(domain, probe):
+    """`objective: supply`: each measurement carries both costs from the monitor's cycles,
+    and the best is the cheapest at the pump among those that counted."""
+    states = probe.collect(OptimizerState, "/scalf/optimizer_state", qos_for("/scalf/optimizer_state"))
+    with searching(domain, objective="supply") as (procs, opt):
+        probe.wait_for(lambda: states and states[-1][1].phase == "done", 120,
+                       "the search to spend its budget", procs + [opt])
+        final = states[-1][1]
+        assert final.objective == "supply" and final.evaluations == 4
+        counted = {(m.measured_energy_cost, m.measured_supply_energy_cost)
+                   for _, m in states if m.measurement_counts}
+        assert counted and all(joint > 0 and pump > joint for joint, pump in counted)
+        assert final.best_supply_energy_cost == min(pump for _, pump in counted)
+        assert close(publisher_gait(probe), _gait(final.best))
+
+
 def test_a_monitor_killed_mid_search_pauses_on_the_best_gait(domain, probe):
     states = probe.collect(OptimizerState, "/scalf/optimizer_state", qos_for("/scalf/optimizer_state"))
     with searching(domain, budget=20) as (procs, opt):

@@ -12,9 +12,13 @@ uint32 budget                       # gaits to measure at most
 float64 target_velocity             # commanded speed, m/s
 
 GaitParameters candidate            # the gait being measured (zero when none)
-float64 measured_energy_cost        # the last measurement, J/m (0 before one)
+float64 measured_energy_cost        # the last measurement, at the joints, J/m (0 before one)
 float64 measured_velocity           # its speed, m/s
 bool measurement_counts             # whether it counted (clean, and the speed within the band)
 
 GaitParameters best                 # the best measured gait so far (zero when none)
-float64 best_energy_cost            # its measured energy cost, J/m (0 when none)
+float64 best_energy_cost            # its measured energy cost at the joints, J/m (0 when none)
+
+string objective                    # what the search minimises: joint, or supply (the pump's)
+float64 measured_supply_energy_cost # the last measurement at the pump, J/m (0: none)
+float64 best_supply_energy_cost     # the best gait's at the pump, J/m (0 when none)

@@ -47,7 +47,8 @@ class EnergyOptimizer(ScalfNode):
         self._params = parse_params(v["search_params"])
         self._rule = EvaluationRule(settle_cycles=int(v["settle_cycles"]),
                                     eval_cycles=int(v["eval_cycles"]),
-                                    speed_band=float(v["speed_band"]))
+                                    speed_band=float(v["speed_band"]),
+                                    objective=str(v["objective"]))
         self._velocity = float(v["target_velocity"])
         self._cmd_vel = None
         self.loop = SeekLoop(self._make_seeker, self._rule,
@@ -80,10 +81,11 @@ class EnergyOptimizer(ScalfNode):
         priors = [("in force", {n: float(getattr(start, n)) for n in self._params})]
         if g("model_prior"):
             from ..seek.priors import model_priors
-            priors.extend(model_priors(self.robot, space))
+            priors.extend(model_priors(self.robot, space, self._rule.objective))
         self.get_logger().info(f"searching {', '.join(self._params)} at {space.velocity:g} m/s "
                                f"({g('budget')} evaluations)")
-        return EnergySeeker(space, int(g("budget")), seed=int(g("seed")), priors=priors)
+        return EnergySeeker(space, int(g("budget")), seed=int(g("seed")), priors=priors,
+                            objective=self._rule.objective)
 
     def _tick(self) -> None:
         if self._target() <= 0:
@@ -127,7 +129,7 @@ class EnergyOptimizer(ScalfNode):
         if loop.phase in (PAUSED, DONE):
             best = loop.seeker.best if loop.seeker else None
             g = best.gait if best else None
-            tail = (f"; best {best.evaluation.energy_cost:.1f} J/m at "
+            tail = (f"; best {best.evaluation.cost:.1f} J/m at "
                     f"{best.evaluation.velocity:.3f} m/s (trial {best.number}): "
                     f"S={g.step_length:.4f} T={g.gait_cycle:.4f} H={g.step_height:.4f} "
                     f"H0={g.standing_height:.4f} beta={g.duty_cycle:.4f}" if best else "")
@@ -140,7 +142,8 @@ class EnergyOptimizer(ScalfNode):
             cycles_without_odometry=msg.cycles_without_odometry, gaps=msg.gaps,
             samples_used=msg.samples_used, samples_rejected=msg.samples_rejected,
             cycle_start=msg.cycle_start, cycle_end=msg.cycle_end,
-            cycle_distance=msg.cycle_distance, cycle_total_energy=msg.cycle_total_energy),
+            cycle_distance=msg.cycle_distance, cycle_total_energy=msg.cycle_total_energy,
+            cycle_supply_energy=msg.cycle_supply_energy),
             now_sec(self))
 
     def _on_gait(self, msg: GaitParameters) -> None:
@@ -198,6 +201,7 @@ class EnergyOptimizer(ScalfNode):
         msg.evaluations = seeker.evaluations if seeker else 0
         msg.budget = seeker.budget if seeker else int(self.get_parameter("budget").value)
         msg.target_velocity = float(self._target())
+        msg.objective = self._rule.objective
         if loop.trial is not None:
             msg.trial = loop.trial.number
             msg.candidate = _gait_msg(loop.trial.gait)
@@ -205,11 +209,13 @@ class EnergyOptimizer(ScalfNode):
         if done:
             ev = done[-1].evaluation
             msg.measured_energy_cost = _finite(ev.energy_cost)
+            msg.measured_supply_energy_cost = _finite(ev.supply_energy_cost)
             msg.measured_velocity = _finite(ev.velocity)
             msg.measurement_counts = ev.valid
         if seeker is not None and seeker.best is not None:
             msg.best = _gait_msg(seeker.best.gait)
             msg.best_energy_cost = _finite(seeker.best.evaluation.energy_cost)
+            msg.best_supply_energy_cost = _finite(seeker.best.evaluation.supply_energy_cost)
         self.pub_state.publish(msg)
         status = DiagnosticStatus(level=DiagnosticStatus.OK if loop.phase != PAUSED
                                   else DiagnosticStatus.WARN,
@@ -217,7 +223,10 @@ class EnergyOptimizer(ScalfNode):
                                   message=f"{loop.phase}: {loop.reason}"[:200],
                                   hardware_id="scalf")
         status.values = [KeyValue(key="evaluations", value=str(msg.evaluations)),
-                         KeyValue(key="best_energy_cost", value=f"{msg.best_energy_cost:.2f}")]
+                         KeyValue(key="objective", value=msg.objective),
+                         KeyValue(key="best_energy_cost", value=f"{msg.best_energy_cost:.2f}"),
+                         KeyValue(key="best_supply_energy_cost",
+                                  value=f"{msg.best_supply_energy_cost:.2f}")]
         diag = DiagnosticArray()
         diag.header.stamp = msg.header.stamp
         diag.status = [status]

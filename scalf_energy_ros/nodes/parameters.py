@@ -21,7 +21,7 @@ from ..errors import ScalfError
 from ..model.description.params import SUPPORT_MODELS
 from ..model.ranges import RANGES, Range
 from ..model.sensing.rules import SensorPathConfig
-from ..seek.evaluation import EvaluationRule
+from ..seek.evaluation import OBJECTIVES, EvaluationRule
 from ..seek.seeker import DEFAULT_BUDGET
 from ..seek.space import DEFAULT_PARAMS
 from ..monitor.monitor import MonitorConfig
@@ -229,6 +229,9 @@ ENERGY_OPTIMIZER = (
           "others stay at the gait in force when the search began)"),
     Param("support_model", str, "trunk", "velocity law that turns the speed into S, and the "
           "feed-forward the publisher is set to", choices=SUPPORT_MODELS),
+    Param("objective", str, _E.objective, "what is minimised: `joint`, the paper's energy at "
+          "the joints, or `supply`, what the pump paid for the same cycles (the monitor's "
+          "`cycle_supply_energy`)", choices=OBJECTIVES),
     Param("settle_cycles", int, _E.settle_cycles, "whole cycles skipped after a candidate's blend", 0, 100),
     Param("eval_cycles", int, _E.eval_cycles, "whole cycles measured per candidate", 1, 1000),
     Param("speed_band", float, _E.speed_band, "\\|measured/commanded speed − 1\\| a measurement may "

@@ -43,6 +43,7 @@ class Estimate:
     cycle_end: float
     cycle_distance: float
     cycle_total_energy: float
+    cycle_supply_energy: float = math.nan     # the pump's, J (NaN: the monitor has none)
 
 
 def same_gait(a: Gait, b: Gait) -> bool:
@@ -97,7 +98,7 @@ class SeekLoop:
             energy=est.cycle_total_energy, distance=est.cycle_distance,
             duration=est.cycle_end - est.cycle_start,
             on_odometry=est.cycles_without_odometry == last.cycles_without_odometry,
-            gaps=est.gaps - last.gaps))
+            gaps=est.gaps - last.gaps, supply_energy=est.cycle_supply_energy))
         if len(self._cycles) > self.rule.settle_cycles:
             self.phase = MEASURING
 
