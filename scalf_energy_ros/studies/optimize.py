@@ -12,7 +12,6 @@ from dataclasses import dataclass
 from typing import Dict, Mapping, Tuple
 
 import numpy as np
-from scipy.optimize import differential_evolution
 
 from ..model.equations import support
 from ..model.prediction.energy import predict_energy
@@ -154,6 +153,10 @@ def optimize_gait(robot: RobotParameters, velocity: float,
         if progress is not None:
             progress(generation["n"], maxiter)
 
+    # imported here, not with the module: the box and its rules (bounds_from_params, used by
+    # tune's and the optimizer node's checks of their input) need no SciPy, whose import is
+    # 0.4-0.6 s of every such process
+    from scipy.optimize import differential_evolution
     interrupted = False
     try:
         res = differential_evolution(cost_of, box, vectorized=True, updating="deferred",
