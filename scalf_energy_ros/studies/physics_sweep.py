@@ -76,14 +76,14 @@ def physics_sweep(robot: RobotParameters, physics, base: Gait, grid: Dict[str, S
         InvalidParameterError: as :func:`.sweep.sweep`, or more than ``MAX_GAITS`` gaits.
     """
     from ..physics.measure import measure_gait
-    model = sweep(robot, base, grid, support_model, samples_per_cycle=samples_per_cycle,
-                  velocity=velocity)
-    total = int(model.feasible.size)
+    total = int(np.prod([np.size(v) for v in grid.values()]))     # before the model's work
     if total > MAX_GAITS:
         raise InvalidParameterError.plain(
             "--measure physics", total,
             f"--measure physics walks every gait of the grid on the twin: at most {MAX_GAITS} "
             f"gaits, and this grid has {total} (make it coarser)")
+    model = sweep(robot, base, grid, support_model, samples_per_cycle=samples_per_cycle,
+                  velocity=velocity)
     measured: List[Optional[dict]] = []
     for k, idx in enumerate(np.ndindex(*model.feasible.shape)):
         change = {n: float(model.values[a][idx[a]]) for a, n in enumerate(model.params)}
