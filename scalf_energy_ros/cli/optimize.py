@@ -150,9 +150,8 @@ def _measure(params, robot, gait, support, velocity) -> dict:
             "measured_over_predicted": ev.energy_cost / trial.predicted_energy_cost
             if trial.predicted_energy_cost else float("nan"),
             "cycles": ev.cycles, "status": ev.status,
-            "supply_energy_cost_j_per_m": ev.details.get("measured_supply_energy_cost_j_per_m"),
-            "predicted_supply_energy_cost_j_per_m":
-                ev.details.get("predicted_supply_energy_cost_j_per_m")}
+            "supply_energy_cost_j_per_m": ev.supply_energy_cost,     # the same cycles
+            "predicted_supply_energy_cost_j_per_m": trial.predicted_supply_energy_cost}
 
 
 def _figure(value: float) -> str:

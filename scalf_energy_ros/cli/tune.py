@@ -118,10 +118,10 @@ def run(args) -> int:
         priors.extend(model_priors(robot, space, args.objective))   # Ctrl-C: nothing written
     created = not pathlib.Path(args.out).exists()
     out = output_directory(args.out, args.overwrite, OWN)
-    seeker = EnergySeeker(space, args.budget, seed=args.seed, priors=priors,
-                          objective=args.objective)
     rule = EvaluationRule(settle_cycles=args.settle_cycles, eval_cycles=args.eval_cycles,
                           objective=args.objective)
+    seeker = EnergySeeker(space, args.budget, seed=args.seed, priors=priors,
+                          objective=rule.objective)      # what it ranks: what the rule judges
     twin = TwinEvaluator(robot, physics, space, rule, out / "bags",
                          start=float(int(time.time())), keep_bags=args.keep_bags,
                          twin_robot=twin_robot)

@@ -71,21 +71,8 @@ class TwinEvaluator:
         ev.details = {"bag": str(bag) if self.keep_bags else None,
                       "predicted_energy_cost_j_per_m": summary["predicted_energy_cost_j_per_m"],
                       "simulated_s": summary["simulated_s"], "wall_s": summary["wall_s"],
-                      **_supply_after_settling(summary, self.rule.settle_cycles)}
+                      "supply_mode": summary.get("supply_mode")}
         trial.predicted_energy_cost = summary["predicted_energy_cost_j_per_m"]
         trial.predicted_supply_energy_cost = _number(
             summary.get("predicted_supply_energy_cost_j_per_m"))
         return ev
-
-
-def _supply_after_settling(summary: dict, settle: int) -> dict:
-    """The pump's measured E_cost over the whole cycles after the settling ones, and the
-    model's (robot.hydraulics)."""
-    cycles = [c for c in summary["cycles"][settle:] if c.get("supply_energy_j") is not None]
-    distance = sum(c["distance_m"] for c in cycles)
-    cost = (sum(c["supply_energy_j"] for c in cycles) / distance if distance > 0
-            else float("nan"))
-    return {"supply_mode": summary.get("supply_mode"),
-            "measured_supply_energy_cost_j_per_m": cost,
-            "predicted_supply_energy_cost_j_per_m":
-                summary.get("predicted_supply_energy_cost_j_per_m")}
