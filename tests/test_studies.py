@@ -34,6 +34,11 @@ def test_parse_values_and_ranges():
     np.testing.assert_allclose(parse_values("1,2.5", None, "x"), [1, 2.5])
     with pytest.raises(InvalidParameterError, match="step > 0"):
         parse_values(None, "0.3:0.1:0.1", "x")
+    # a value that is not a finite number is named, whatever else is given
+    with pytest.raises(InvalidParameterError, match=r"finite number \(nan is not\)"):
+        parse_values("0.3,nan", None, "x")
+    with pytest.raises(InvalidParameterError, match=r"inf is not"):
+        parse_values(None, "0:inf:1", "x")
 
 
 def test_sweep_cli_json_csv_and_plots(tmp_path, capsys):

@@ -82,6 +82,11 @@ def parse_values(values: str | None, span: str | None, name: str) -> np.ndarray:
             arr = np.array([float(v) for v in values.split(",") if v.strip()])
         else:
             start, stop, step = (float(v) for v in span.split(":"))
+            ends = np.array([start, stop, step])
+            if not np.all(np.isfinite(ends)):
+                bad = ", ".join(repr(float(v)) for v in ends[~np.isfinite(ends)])
+                raise InvalidParameterError(name, span, "start, stop and step must be finite "
+                                            f"numbers ({bad} is not)")
             if not step > 0 or stop < start:
                 raise ValueError
             n = int(np.floor((stop - start) / step * (1 + 1e-12) + 1e-9)) + 1
@@ -98,8 +103,12 @@ def parse_values(values: str | None, span: str | None, name: str) -> np.ndarray:
         raise InvalidParameterError(name, values or span,
                                     "values must be numbers 'a,b,c' or a range 'start:stop:step' "
                                     "with step > 0") from None
-    if arr.size == 0 or not np.all(np.isfinite(arr)):
-        raise InvalidParameterError(name, values or span, "needs at least one finite value")
+    if arr.size == 0:
+        raise InvalidParameterError(name, values or span, "needs at least one value")
+    if not np.all(np.isfinite(arr)):
+        bad = ", ".join(repr(float(v)) for v in arr[~np.isfinite(arr)][:3])
+        raise InvalidParameterError(name, values or span,
+                                    f"every value must be a finite number ({bad} is not)")
     return arr
 
 
