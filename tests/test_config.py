@@ -145,3 +145,20 @@ def test_a_nan_mass_in_a_config_file_is_one_line(tmp_path, config_path):
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert r.stderr.strip().splitlines() == [
         "scalf-energy: error: parameter 'robot.body_mass' must be finite, not nan"], r.stderr
+
+
+def test_an_absurd_mass_is_refused_by_the_force_limit_in_a_short_line(tmp_path, config_path):
+    """A 1e300 kg trunk is finite and positive, so the config loads; the gait then needs more
+    force than the supply gives, and the message says so in a line a person can read."""
+    from scalf_energy_ros.cli.main import main
+    bad = tmp_path / "heavy.yaml"
+    bad.write_text(config_path.read_text().replace("      body_mass: 200.0",
+                                                   "      body_mass: 1e300", 1))
+    import contextlib
+    import io
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        assert main(["predict", "--config", str(bad)]) == 2
+    line, = err.getvalue().strip().splitlines()
+    assert "e+30" in line and "beyond the 17778 N the supply gives it" in line
+    assert len(line) < 300, line

@@ -151,6 +151,12 @@ def force_limit_excess(robot: RobotParameters, peak_pull, peak_push):
     return float(ratios[kind, joint]), int(joint), ("pull", "push")[kind], float(force), float(limit)
 
 
+def _newtons(force: float) -> str:
+    """A force for a message: whole newtons, or 3 significant digits where that is absurd
+    (a config's 1e300 kg trunk must not print a 300-digit line)."""
+    return f"{force:.0f} N" if abs(force) < 1e9 else f"{force:.3g} N"
+
+
 def limit_error(robot: RobotParameters, values: tuple, reason: str, support_model: str = "paper",
                 rate: Optional[float] = None, peak_pull=None, peak_push=None) -> Exception:
     """The error of one gait (``values`` = S, T, H, H0, beta) that breaks the limit ``reason``
@@ -161,8 +167,8 @@ def limit_error(robot: RobotParameters, values: tuple, reason: str, support_mode
     if reason == FORCE:
         _, j, kind, force, limit = force_limit_excess(robot, peak_pull, peak_push)
         return GaitLimitError(
-            f"gait ({desc}, {support_model} support) needs {force:.0f} N of {kind} of the "
-            f"{robot.actuator.cylinder_labels[j]} cylinder, beyond the {limit:.0f} N the supply gives it "
+            f"gait ({desc}, {support_model} support) needs {_newtons(force)} of {kind} of the "
+            f"{robot.actuator.cylinder_labels[j]} cylinder, beyond the {_newtons(limit)} the supply gives it "
             "(robot.hydraulics: supply pressure and areas)", parameter="step_length")
     samples = np.linspace(0.0, 1.0, FEASIBILITY_SAMPLES, endpoint=False)
     motion, _ = body_foot_motion(support_model, one, samples, robot.gravity)
