@@ -128,6 +128,7 @@ RUNNABLE = sorted({concrete(c) for _, c in COMMANDS
 
 MAX_WALK = 4.0          # s a documented twin walk is run for here (the docs' 20 s: make docs)
 MAX_GRID = 2500         # gaits of a documented sweep run here (coarser: the same code path)
+MAX_WALKS = 4           # twin walks of a documented `--measure physics` sweep run here
 
 
 def shortened(argv):
@@ -138,6 +139,11 @@ def shortened(argv):
     if "--duration" in argv:
         i = argv.index("--duration") + 1
         argv[i] = str(min(float(argv[i]), MAX_WALK))
+    if argv[0] == "sweep" and "physics" in argv:     # each --values list to its first values
+        lists = [i + 1 for i, a in enumerate(argv) if a == "--values"]
+        keep = max(1, int(MAX_WALKS ** (1 / max(1, len(lists)))))
+        for i in lists:
+            argv[i] = ",".join(argv[i].split(",")[:keep])
     ranges = [i + 1 for i, a in enumerate(argv) if a == "--range"]
     counts = []
     for i in ranges:
@@ -158,6 +164,11 @@ def test_commands_are_shortened_not_changed():
                  for r in (long[2], long[4])])
     assert n <= MAX_GRID and long[2].startswith("0.1:0.6:") and long[4].startswith("0.3:1.3:")
     assert shortened(["predict", "--duty-cycle", "0.4"]) == ["predict", "--duty-cycle", "0.4"]
+    walks = shortened(["sweep", "--measure", "physics", "--param", "duty_cycle", "--values",
+                       "0.35,0.45,0.5", "--param", "gait_cycle", "--values", "0.45,0.6,0.8"])
+    assert walks[6] == "0.35,0.45" and walks[10] == "0.45,0.6"          # 2 x 2 walks
+    assert shortened(["sweep", "--param", "duty_cycle", "--values", "0.3,0.4,0.5,0.6,0.7"])[4] \
+        == "0.3,0.4,0.5,0.6,0.7"                                       # the model's: as written
 
 
 @pytest.fixture(scope="module")
