@@ -302,7 +302,8 @@ def account_block(acc: EnergyAccumulator, supply: SupplyIntegrator, block: Block
     if est.t.size == 0:
         return
     acc.add_rows(est.t, est.segment, block.energy_steps,
-                 supply.steps(est.t, est.segment, est.cylinder_velocity, est.force))
+                 supply.steps(est.t, est.segment, est.cylinder_velocity, est.force,
+                              est.friction_force))
     acc.last_row = LastRow.of_block(block)
 
 

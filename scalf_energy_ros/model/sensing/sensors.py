@@ -169,15 +169,19 @@ def _local_fit(t, y, seg, k: int, half_width: float, nearest: int, part: int) ->
 
 def sample_powers(robot: RobotParameters, torque, theta_dot, cylinder_velocity):
     """Mechanical |tau theta_dot| and friction f_f(x_p') x_p' power (Eq. 34, 35); 0 where the
-    derivative is unknown (NaN)."""
+    derivative is unknown (NaN). Returns ``(mechanical, friction, friction_force)``: the
+    friction force f_f at the same velocities (0 where unknown), which the supply side uses
+    too (:class:`.supply_path.SupplyIntegrator`), so Eq. 35 is evaluated once a sample."""
     has = np.isfinite(theta_dot)
-    if has.all():
-        return (np.abs(torque * theta_dot),
-                hydraulics.friction_power(robot.friction, cylinder_velocity))
+    known = np.isfinite(cylinder_velocity)
+    if has.all() and known.all():
+        force = hydraulics.friction_force(robot.friction, cylinder_velocity)
+        return np.abs(torque * theta_dot), force * cylinder_velocity, force
+    velocity = np.where(known, cylinder_velocity, 0.0)
+    force = hydraulics.friction_force(robot.friction, velocity)       # f_f(0) = 0
     mech = np.where(has, np.abs(torque * np.where(has, theta_dot, 0.0)), 0.0)
-    fric = np.where(has, hydraulics.friction_power(robot.friction,
-                                                   np.where(has, cylinder_velocity, 0.0)), 0.0)
-    return mech, fric
+    fric = np.where(has, force * velocity, 0.0)
+    return mech, fric, force
 
 
 @dataclass(frozen=True)
@@ -193,6 +197,7 @@ class SensorEstimate:
     force: np.ndarray               # N, as measured (tension positive)
     mechanical_power: np.ndarray    # W (0 where no derivative)
     friction_power: np.ndarray      # W
+    friction_force: Optional[np.ndarray] = None   # N, f_f at cylinder_velocity (0 where NaN)
 
     @property
     def power(self) -> np.ndarray:
@@ -218,11 +223,11 @@ def estimate(robot: RobotParameters, t, length, force, seg, k: int, k_torque: in
     if k_torque:
         torque = local_value(t, torque, seg, k_torque, torque_width)
     theta_dot, cyl_vel = slopes[:, 0], slopes[:, 1]
-    mech, fric = sample_powers(robot, torque, theta_dot, cyl_vel)
+    mech, fric, friction = sample_powers(robot, torque, theta_dot, cyl_vel)
     return SensorEstimate(t=np.asarray(t, float), segment=seg, theta=theta, theta_dot=theta_dot,
                           torque=torque, cylinder_velocity=cyl_vel,
                           force=np.asarray(force, dtype=float), mechanical_power=mech,
-                          friction_power=fric)
+                          friction_power=fric, friction_force=friction)
 
 
 def interval_energy(t, seg, power) -> np.ndarray:
@@ -408,7 +413,8 @@ class BlockSensorPath(SensorPathBase):
             t=est.t[sel], segment=est.segment[sel], theta=est.theta[sel],
             theta_dot=est.theta_dot[sel], torque=est.torque[sel],
             cylinder_velocity=est.cylinder_velocity[sel], force=est.force[sel],
-            mechanical_power=est.mechanical_power[sel], friction_power=est.friction_power[sel]),
+            mechanical_power=est.mechanical_power[sel], friction_power=est.friction_power[sel],
+            friction_force=est.friction_force[sel]),
             energy_steps=steps["total"], mechanical_steps=steps["mech"],
             friction_steps=steps["fric"])
         # keep the k emitted rows before the first pending one as context

@@ -55,14 +55,18 @@ class SupplyIntegrator:
         self.last_power: Dict[str, np.ndarray] = {}
         self.last_pressure = float(self.params.supply_pressure)   # p_s of the last row, Pa
 
-    def steps(self, t, segment, cylinder_velocity, force) -> SupplySteps:
-        """The steps of a block: t (n,), segment (n,), velocity and force (n, n_legs, n_joints)."""
+    def steps(self, t, segment, cylinder_velocity, force, friction=None) -> SupplySteps:
+        """The steps of a block: t (n,), segment (n,), velocity and force (n, n_legs, n_joints);
+        ``friction`` the seals' force f_f at those velocities (Eq. 35, 0 where the velocity is
+        unknown) where the joint side has it already (:func:`.sensors.sample_powers`)."""
         t = np.asarray(t, dtype=float)
         seg = np.asarray(segment)
         v = np.asarray(cylinder_velocity, dtype=float)
         v = np.where(np.isfinite(v), v, 0.0)
         f = np.asarray(force, dtype=float)
-        chain = supply_chain(self.params, v, f, friction_force(self.robot.friction, v))
+        if friction is None:
+            friction = friction_force(self.robot.friction, v)
+        chain = supply_chain(self.params, v, f, friction)
         power = {"supply": chain.supply_power, "valve": chain.valve_loss,
                  "leakage": np.broadcast_to(chain.leakage_power, v.shape),
                  "load": chain.load_power, "load_positive": np.maximum(chain.load_power, 0.0),
