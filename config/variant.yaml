@@ -138,7 +138,7 @@
         lateral_velocity_gain: 0.2   # s: Raibert's foot placement, y = v_y T_st / 2 + this v_y
         yaw_gain: 0.2                # m of lateral foot offset (front vs hind) per rad of heading
         yaw_rate_gain: 0.04          # m per rad/s
-        stance_damping: 20.0         # N m s/rad: a stance rolling hip's own damping
+        stance_damping: 100.0        # N m s/rad: a stance rolling hip keeps its position loop's damping (kd)
 
     # Parameter studies (scalf-energy optimize): the search box of the gait. step_height's lower
     # bound is the obstacle clearance the robot must keep.

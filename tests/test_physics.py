@@ -390,12 +390,12 @@ def test_the_free_base_walks_straight_at_the_velocity_law_and_takes_a_push(robot
     assert 0.08 < gained < 0.25, gained                    # the push was felt: ~30/225 m/s
     assert vy[before].mean() == pytest.approx(calm.body_velocity[before, 1].mean(), abs=1e-9)
     assert pushed.meta["push_lateral_n_s"] == 30.0 and pushed.meta["push_time_s"] == 6.0
-    # the rolling hips do the balance's work, and the sensor path counts it: 21 % of the calm
-    # walk's energy (14.6 % with the trunk model's feed-forward, the demo's). On the bus the
-    # share depends on when the setpoints arrive (8-16 % in seven demos, 3.4 % once beside the
-    # suite and two busy loops), so the DDS demo test asks only that each hip's was counted
+    # the rolling hips do the balance's work, and the sensor path counts it: 2.8 % of the calm
+    # walk's energy, 26-125 J a hip (2.1 % with the trunk model's feed-forward, the demo's; 20 %
+    # and 15 % when a stance rolling hip kept a fifth of its loop's damping, docs/physics.md).
+    # No sensor noise here: on the rig the same sum is 0
     steps = process_batch(robot, calm.t, calm.length, calm.force).energy_steps.sum(0)
-    assert steps[:, 0].sum() > 0.1 * steps.sum(), steps
+    assert steps[:, 0].min() > 10.0 and steps[:, 0].sum() > 0.01 * steps.sum(), steps
 
 
 def test_without_its_balance_the_free_base_falls_sideways(robot, gait, physics, monkeypatch):
@@ -545,7 +545,9 @@ def test_physics_sweep_on_the_free_base_measures_the_free_twin(tmp_path):
             "--out", str(tmp_path / "one"), "--json")
     assert s.returncode == 0, s.stderr
     one = json.loads(s.stdout)
-    assert one["twin"]["base"] == "free" and one["rolling_hip_share"] > 0.05
+    # the rolling hips' work is counted: 4.8 % of these 4 s (the start's transient in them),
+    # against 0.03 % that the sensors' noise reads on the rig's held hips
+    assert one["twin"]["base"] == "free" and one["rolling_hip_share"] > 0.01
     assert row["measured_energy_cost_j_per_m"] == pytest.approx(
         one["measured_energy_cost_j_per_m"], rel=1e-9)
 

@@ -267,12 +267,13 @@ def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain
     assert report["summary"]["samples_rejected"] == 0
     assert len(report["hydraulics"]["actuators"]) == len(robot.actuator_names)
     if kind == "free":             # it walked: the rolling hips' work was counted. How much of
-        # the whole it is depends on when the setpoints arrived (8-16 %, once 3.4 %), so the
-        # share on the twin is asked offline (test_physics.py); here it must stand clear of what
-        # sensor noise alone reads on a held hip: 0.03 % on the rig, 0.5 J a hip in 8 s
+        # the whole it is depends on when the setpoints arrived, so the share on the twin is
+        # asked offline (test_physics.py); here it must stand clear of what sensor noise alone
+        # reads on a held hip: 0.03 % on the rig, 0.5 J a hip in 8 s (offline the free walk's
+        # hips do 2-5 % of the energy, 40-70 J each in 12 s)
         roll = [v["energy_j"] for k, v in report["joints"].items() if k.endswith("hip_roll")]
         assert len(roll) == 4 and min(roll) > 2.0, report["joints"]
-        assert sum(roll) > 0.01 * report["summary"]["energy_j"], report["joints"]
+        assert sum(roll) > 0.003 * report["summary"]["energy_j"], report["joints"]
         assert "fell" not in stdout
     if kind != "kinematic":        # the recorder's own bag calibrates to the twin's trunk (the
         # kinematic robot replays the model, whose feet carry the trunk alone: no twin to find)

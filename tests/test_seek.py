@@ -172,9 +172,9 @@ def test_bad_input_is_one_error_line(tmp_path, args, message):
 
 @pytest.mark.slow
 def test_tune_on_the_free_base_measures_the_free_twin(tmp_path):
-    """`tune --free-base`: the trials walk the free twin (its bag's energy is the free base's,
-    1.29 x the trunk model's at the configured gait, where the rig measures 0.96 x), and a
-    trial that falls is a failed one, never the best."""
+    """`tune --free-base`: the trials walk the free twin (its rolling hips work: the balance's
+    share of the joint energy, 0.03 % on the rig's held hips, which only sensor noise reads),
+    and a trial that falls is a failed one, never the best."""
     r = _cli("--velocity", "1.0", "--budget", "3", "--settle-cycles", "2", "--eval-cycles", "3",
              "--no-model-prior", "--free-base", "--json", "--out", tmp_path)
     assert r.returncode == 0, r.stderr
@@ -182,7 +182,7 @@ def test_tune_on_the_free_base_measures_the_free_twin(tmp_path):
     trials = json.loads((tmp_path / "trials.json").read_text())["trials"]
     start = trials[0]
     assert start["source"] == "config" and start["counts"]
-    assert start["measured_energy_cost_j_per_m"] > 1.15 * start["predicted_energy_cost_j_per_m"]
+    assert start["rolling_hip_share"] > 0.005, start
     best = min((t for t in trials if t["counts"]), key=lambda t: t["measured_energy_cost_j_per_m"])
     assert result["measured_energy_cost_j_per_m"] == pytest.approx(
         best["measured_energy_cost_j_per_m"])
@@ -204,6 +204,7 @@ def test_tune_on_the_twin_is_no_worse_than_where_it_started(tmp_path):
     assert result["support_model"] == load_params(None)["support_model"] == "trunk"
     start = trials[0]
     assert start["source"] == "config" and start["counts"]
+    assert 0.0 <= start["rolling_hip_share"] < 0.002, start     # the rig holds them: noise only
     assert result["measured_energy_cost_j_per_m"] <= start["measured_energy_cost_j_per_m"]
     assert abs(result["measured_velocity_m_s"] - 1.0) <= 0.05
     assert set(result["best_gait"]) == {"step_length", "gait_cycle", "step_height",

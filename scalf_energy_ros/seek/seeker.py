@@ -58,7 +58,10 @@ class Trial:
                 "predicted_energy_cost_j_per_m": self.predicted_energy_cost,
                 "measured_supply_energy_cost_j_per_m": ev.supply_energy_cost,
                 "predicted_supply_energy_cost_j_per_m": self.predicted_supply_energy_cost,
-                "status": ev.status, "counts": ev.valid}
+                "status": ev.status, "counts": ev.valid,
+                # the rolling hips' share of the walk's joint energy (the free base's balance;
+                # 0 on the rig, None where no twin walked it)
+                "rolling_hip_share": ev.details.get("rolling_hip_share")}
 
 
 def _optuna():

@@ -71,7 +71,8 @@ class TwinEvaluator:
         ev.details = {"bag": str(bag) if self.keep_bags else None,
                       "predicted_energy_cost_j_per_m": summary["predicted_energy_cost_j_per_m"],
                       "simulated_s": summary["simulated_s"], "wall_s": summary["wall_s"],
-                      "supply_mode": summary.get("supply_mode")}
+                      "supply_mode": summary.get("supply_mode"),
+                      "rolling_hip_share": summary.get("rolling_hip_share")}
         trial.predicted_energy_cost = summary["predicted_energy_cost_j_per_m"]
         trial.predicted_supply_energy_cost = _number(
             summary.get("predicted_supply_energy_cost_j_per_m"))
