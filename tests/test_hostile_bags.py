@@ -71,12 +71,13 @@ def test_sqlite_ids_with_a_huge_hole(tmp_path, sqlite_bag):
                  (2 ** 63 - 1,))
     conn.commit()
     conn.close()
-    for cmd in (["analyze", bag, "--json"], ["recover", bag, "--out", tmp_path / "rec"]):
-        r = run_limited(*cmd)
+    runs = [run_limited(*cmd) for cmd in (["analyze", bag, "--json"],
+                                          ["recover", bag, "--out", tmp_path / "rec"])]
+    for r in runs:
         assert r.returncode == 0 and not errors_of(r), r.stderr
         assert r.elapsed < 30
     import json
-    s = json.loads(run_limited("analyze", bag, "--json").stdout)["summary"]
+    s = json.loads(runs[0].stdout)["summary"]
     assert s["samples_used"] == n - 1            # every message, the gait one aside
 
 
