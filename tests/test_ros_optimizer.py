@@ -86,7 +86,9 @@ def test_the_search_runs_to_its_budget_on_feasible_gaits_and_holds_the_best(
         assert len(gaits) >= 4
         for _, msg in gaits:
             check_feasible(robot, _gait(msg), msg.support_model)
-        assert close(publisher_gait(probe), _gait(final.best))
+        # `done` is published as the best gait is sent: the publisher's answer may come later
+        probe.wait_for(lambda: close(publisher_gait(probe), _gait(final.best)), 30,
+                       "the publisher on the best gait", procs + [opt])
         phases = {m.phase for _, m in states}
         assert {"settling", "measuring", "done"} <= phases
 
@@ -104,7 +106,10 @@ def test_the_search_at_the_pump_holds_the_gait_the_pump_paid_least_for(domain, p
                    for _, m in states if m.measurement_counts}
         assert counted and all(joint > 0 and pump > joint for joint, pump in counted)
         assert final.best_supply_energy_cost == min(pump for _, pump in counted)
-        assert close(publisher_gait(probe), _gait(final.best))
+        # `done` is published as the best gait is sent: the publisher's answer may come later
+        # (a fresh clone's run once read the last trial's gait here)
+        probe.wait_for(lambda: close(publisher_gait(probe), _gait(final.best)), 30,
+                       "the publisher on the best gait", procs + [opt])
 
 
 def test_a_monitor_killed_mid_search_pauses_on_the_best_gait(domain, probe):
