@@ -1,5 +1,6 @@
 """Parameter studies: sweeps (1-D, 2-D, infeasible marked), the optimiser against a grid."""
 import json
+import pathlib
 
 import numpy as np
 import pytest
@@ -11,6 +12,8 @@ from scalf_energy_ros.model.errors import InvalidParameterError
 from scalf_energy_ros.studies.optimize import (bounds_from_params, energy_cost_of,
                                                optimize_gait, parse_bounds)
 from scalf_energy_ros.studies.sweep import parse_values, sweep
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
 
 
 def test_sweep_1d_is_the_model(robot, gait):
@@ -169,3 +172,39 @@ def test_a_held_speed_refuses_a_step_length(capsys, args):
     assert main(["sweep", "--velocity", "0.6", *args]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--velocity" in err[0] and "step" in err[0]
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--free-base"], "--free-base is for --measure physics"),
+    (["--free-base", "--measure", "physics", "--config", str(REPO / "config" / "variant.yaml")],
+     "physics.base free needs a rolling hip"),
+])
+def test_optimize_free_base_refusals_are_one_line(capsys, argv, message):
+    """Before any search: the free base without a twin to walk, or on a robot without the
+    rolling hip that balances it."""
+    assert main(["optimize", "--velocity", "1.0", *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
+
+
+@pytest.mark.slow
+def test_optimize_walks_its_answer_on_the_free_base(capsys, monkeypatch):
+    """``--measure physics --free-base``: the optimum is walked on the free twin, whose rolling
+    hips work (the balance's share of the joint energy), where the rig holds them (noise
+    only); both judged as a `tune` trial."""
+    import functools
+    from scalf_energy_ros.studies import optimize
+    monkeypatch.setattr(optimize, "optimize_gait",
+                        functools.partial(optimize.optimize_gait, maxiter=5))
+    measured = {}
+    for base, extra in (("free", ["--free-base"]), ("rig", [])):
+        assert main(["optimize", "--velocity", "1.0", "--measure", "physics", "--json",
+                     *extra]) == 0
+        measured[base] = json.loads(capsys.readouterr().out)["measured"]
+    assert measured["free"]["base"] == "free" and measured["rig"]["base"] == "rig"
+    assert measured["free"]["status"] == measured["rig"]["status"] == "ok"
+    assert measured["free"]["rolling_hip_share"] > 0.005
+    assert measured["rig"]["rolling_hip_share"] < 0.002
+    # the same gait, walked free and on the rig: the model predicts both alike
+    assert measured["free"]["predicted_energy_cost_j_per_m"] == pytest.approx(
+        measured["rig"]["predicted_energy_cost_j_per_m"], rel=1e-12)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import sys
 
 from .common import (add_config_option, add_supply_option, add_support_option, dump_json,
-                     integer, maybe, speed, with_supply_mode)
+                     fail, integer, maybe, speed, with_supply_mode)
 from .progress import terminal_bar
 
 
@@ -29,6 +29,9 @@ def register(sub) -> None:
     p.add_argument("--measure", choices=("model", "physics"), default="model",
                    help="'physics': also walk the optimum on the MuJoCo twin and print its "
                         "measured energy cost beside the predicted one (default model)")
+    p.add_argument("--free-base", action="store_true",
+                   help="with --measure physics: walk it on a free (6 DoF) trunk under the "
+                        "twin's balance controller instead of the sagittal rig")
     p.add_argument("--objective", choices=("joint", "supply"), default="joint",
                    help="what to minimise: 'joint', the paper's E_cost at the joints (default), "
                         "or 'supply', the pump's (robot.hydraulics, --supply-mode)")
@@ -48,6 +51,15 @@ def run(args) -> int:
     robot = with_supply_mode(robot_from_params(params), args.supply_mode)
     support = args.support or support_from_params(params)
     bounds = parse_bounds(args.bounds, bounds_from_params(params))
+    physics = None
+    if args.measure == "physics":           # the twin's options judged before the search
+        from ..physics.params import check_against, physics_from_params
+        physics = physics_from_params(params)
+        if args.free_base:
+            physics = physics.replace(base="free")
+        check_against(robot, physics)
+    elif args.free_base:
+        return fail("--free-base is for --measure physics (the twin's base)")
     from ..seek.validity import model_warnings
     update, close = _bar()
     try:
@@ -62,8 +74,8 @@ def run(args) -> int:
     best = dict(opt.prediction)
     best["supply_energy_cost_j_per_m"] = best["supply"]["supply_energy_cost_j_per_m"]
     warnings = model_warnings(opt.gait)
-    measured = _measure(params, robot, opt.gait, support, args.velocity) \
-        if args.measure == "physics" and not opt.interrupted else None
+    measured = _measure(params, robot, physics, opt.gait, support, args.velocity) \
+        if physics is not None and not opt.interrupted else None
     if args.json:
         dump_json({**{k: best[k] for k in ("step_length", "gait_cycle", "step_height",
                                            "standing_height", "duty_cycle", "velocity_m_s",
@@ -129,11 +141,11 @@ def _bar():
     return update, bar.close
 
 
-def _measure(params, robot, gait, support, velocity) -> dict:
-    """The optimum walked on the twin, judged as the energy seeker judges a trial."""
+def _measure(params, robot, physics, gait, support, velocity) -> dict:
+    """The optimum walked on the twin (``physics``: the rig or the free base), judged as the
+    energy seeker judges a trial."""
     import tempfile
     import time
-    from ..physics.params import physics_from_params
     from ..seek.evaluation import EvaluationRule
     from ..seek.seeker import Trial
     from ..seek.space import SearchSpace
@@ -141,7 +153,7 @@ def _measure(params, robot, gait, support, velocity) -> dict:
     from ..studies.optimize import bounds_from_params
     space = SearchSpace(robot, gait, bounds_from_params(params), velocity, support)
     with tempfile.TemporaryDirectory(prefix="scalf_optimize_") as tmp:
-        twin = TwinEvaluator(robot, physics_from_params(params), space, EvaluationRule(),
+        twin = TwinEvaluator(robot, physics, space, EvaluationRule(),
                              tmp, start=float(int(time.time())))
         trial = Trial(0, {}, gait, 1.0, "model")
         ev = twin.evaluate(trial)
@@ -151,7 +163,8 @@ def _measure(params, robot, gait, support, velocity) -> dict:
             if trial.predicted_energy_cost else float("nan"),
             "cycles": ev.cycles, "status": ev.status,
             "supply_energy_cost_j_per_m": ev.supply_energy_cost,     # the same cycles
-            "predicted_supply_energy_cost_j_per_m": trial.predicted_supply_energy_cost}
+            "predicted_supply_energy_cost_j_per_m": trial.predicted_supply_energy_cost,
+            "base": physics.base, "rolling_hip_share": ev.details.get("rolling_hip_share")}
 
 
 def _figure(value: float) -> str:
