@@ -26,7 +26,8 @@ import tempfile
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
-from scalf_energy_ros.model.description.config import gait_from_params, load_params, robot_from_params  # noqa: E402
+from scalf_energy_ros.model.description.config import (gait_from_params, load_params,  # noqa: E402
+                                                       robot_from_params, support_from_params)
 from scalf_energy_ros.model.errors import ScalfError  # noqa: E402
 from scalf_energy_ros.model.prediction.feasibility import check_feasible  # noqa: E402
 from scalf_energy_ros.physics.measure import measure_gait  # noqa: E402
@@ -59,7 +60,7 @@ def main() -> int:
     args = ap.parse_args()
     params = load_params(args.config)
     robot, default = robot_from_params(params), gait_from_params(params)
-    support = args.support or str(params.get("support_model", "trunk"))
+    support = args.support or support_from_params(params)
     rig = physics_from_params(params).replace(base="rig")
     free = rig.replace(base="free")
     out = {"survival": [], "rig_vs_free": [], "push": None, "seconds": args.seconds,

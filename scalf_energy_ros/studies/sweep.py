@@ -82,11 +82,8 @@ def parse_values(values: str | None, span: str | None, name: str) -> np.ndarray:
             arr = np.array([float(v) for v in values.split(",") if v.strip()])
         else:
             start, stop, step = (float(v) for v in span.split(":"))
-            ends = np.array([start, stop, step])
-            if not np.all(np.isfinite(ends)):
-                bad = ", ".join(repr(float(v)) for v in ends[~np.isfinite(ends)])
-                raise InvalidParameterError(name, span, "start, stop and step must be finite "
-                                            f"numbers ({bad} is not)")
+            _require_finite(name, span, [start, stop, step],
+                            "start, stop and step must be finite numbers")
             if not step > 0 or stop < start:
                 raise ValueError
             n = int(np.floor((stop - start) / step * (1 + 1e-12) + 1e-9)) + 1
@@ -105,11 +102,17 @@ def parse_values(values: str | None, span: str | None, name: str) -> np.ndarray:
                                     "with step > 0") from None
     if arr.size == 0:
         raise InvalidParameterError(name, values or span, "needs at least one value")
-    if not np.all(np.isfinite(arr)):
-        bad = ", ".join(repr(float(v)) for v in arr[~np.isfinite(arr)][:3])
-        raise InvalidParameterError(name, values or span,
-                                    f"every value must be a finite number ({bad} is not)")
+    _require_finite(name, values or span, arr, "every value must be a finite number")
     return arr
+
+
+def _require_finite(name: str, text: str, values, rule: str) -> None:
+    """Raise, naming the first values that are not finite numbers (NaN, inf)."""
+    values = np.asarray(values, dtype=float)
+    bad = values[~np.isfinite(values)]
+    if bad.size:
+        raise InvalidParameterError(name, text, f"{rule} "
+                                    f"({', '.join(repr(float(v)) for v in bad[:3])} is not)")
 
 
 def sweep(robot: RobotParameters, base: Gait, grid: Dict[str, Sequence[float]],

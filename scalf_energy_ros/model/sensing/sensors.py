@@ -197,7 +197,7 @@ class SensorEstimate:
     force: np.ndarray               # N, as measured (tension positive)
     mechanical_power: np.ndarray    # W (0 where no derivative)
     friction_power: np.ndarray      # W
-    friction_force: Optional[np.ndarray] = None   # N, f_f at cylinder_velocity (0 where NaN)
+    friction_force: np.ndarray      # N, f_f at cylinder_velocity (0 where NaN): Eq. 35 once
 
     @property
     def power(self) -> np.ndarray:
