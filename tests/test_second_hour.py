@@ -226,6 +226,78 @@ def test_ctrl_c_in_tunes_model_prior_stops_the_command(tmp_path):
     assert not out.exists()
 
 
+SWALLOWING_IMPORT = """
+import os, signal, sys, time
+from scalf_energy_ros.cli import entry
+
+class SwallowingImport:
+    # what SciPy did in 1 of 140 interrupted tune runs: the Ctrl-C came inside an extension's
+    # import, which made it an ImportError, and the importing module fell back from that
+    def find_spec(self, name, path=None, target=None):
+        if name == "scipy.optimize":
+            sys.meta_path.remove(self)
+            try:
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(30)
+            except KeyboardInterrupt:
+                print("test: the Ctrl-C swallowed", file=sys.stderr, flush=True)
+        return None
+
+sys.meta_path.insert(0, SwallowingImport())
+sys.argv = ["scalf-energy"] + sys.argv[1:]
+raise SystemExit(entry.main())
+"""
+
+
+def test_a_ctrl_c_a_library_swallowed_still_stops_tune(tmp_path):
+    """A Ctrl-C that SciPy's import swallowed during the model's optima: no trial runs, no
+    directory is left, exit 130 (it used to walk every trial and exit 0)."""
+    out = tmp_path / "t"
+    r = run_swallowing(tmp_path, "tune", "--velocity", "0.8", "--budget", "6", "--out", out)
+    lines = r.stderr.splitlines()
+    assert lines.index("test: the Ctrl-C swallowed") > next(
+        i for i, line in enumerate(lines) if "the model's optima" in line)
+    assert r.returncode == 130, r.stderr
+    assert "Traceback" not in r.stderr and "trial 1/" not in r.stderr
+    assert not out.exists()
+
+
+def test_a_ctrl_c_a_library_swallowed_still_stops_optimize(tmp_path):
+    """The same in ``optimize``: it stops after the first generation, with the best so far."""
+    r = run_swallowing(tmp_path, "optimize", "--velocity", "1.0", "--json")
+    assert r.returncode == 130, r.stderr
+    assert json.loads(r.stdout)["interrupted"] is True
+    assert "Traceback" not in r.stderr
+
+
+def run_swallowing(tmp_path, *args):
+    (tmp_path / "swallowing.py").write_text(SWALLOWING_IMPORT)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), str(tmp_path)])}
+    r = subprocess.run([sys.executable, "-m", "swallowing", *map(str, args)],
+                       capture_output=True, text=True, timeout=120, env=env, cwd=tmp_path)
+    assert "test: the Ctrl-C swallowed" in r.stderr.splitlines(), r.stderr   # it came
+    return r
+
+
+def test_a_checkpoint_raises_only_for_a_ctrl_c_since_it_was_made():
+    import signal as signals
+    from scalf_energy_ros.cli import entry
+    assert entry.interrupts_noted() == 0                  # no handler in place: nothing noted
+    with entry._NotedInterrupts():
+        earlier = entry.interrupt_checkpoint()
+        try:
+            os.kill(os.getpid(), signals.SIGINT)
+            time.sleep(5)                                 # the handler raises in the sleep
+        except KeyboardInterrupt:                         # a library's fallback swallows it
+            pass
+        later = entry.interrupt_checkpoint()
+        later()                                           # none since: goes on
+        with pytest.raises(KeyboardInterrupt):
+            earlier()
+        earlier()                                         # said once, not at every step
+    assert entry.interrupts_noted() == 0
+
+
 @pytest.mark.slow
 def test_ctrl_c_while_tune_writes_keeps_the_files_whole(tmp_path):
     """A Ctrl-C in a trial, and a second one while the results are written: the files are

@@ -4,6 +4,8 @@ import sys
 
 INTERRUPTED = 130
 
+_active = None          # the _NotedInterrupts in place while the command runs, if any
+
 
 class _NotedInterrupts:
     """SIGINT raises KeyboardInterrupt as Python's own handler does, and is noted: code that
@@ -39,20 +41,49 @@ class _NotedInterrupts:
         self._hook(unraisable)
 
     def __enter__(self) -> "_NotedInterrupts":
+        global _active
         import signal
         import threading
         if threading.current_thread() is threading.main_thread():
             self._previous = signal.signal(signal.SIGINT, self._note)
             self._hook, sys.unraisablehook = sys.unraisablehook, self._unraisable
+            _active = self
         return self
 
     def __exit__(self, *exc) -> None:
+        global _active
         import signal
+        _active = None
         if self._resend is not None:        # never into the handler given back
             self._resend.cancel()
         if self._previous is not None:
             signal.signal(signal.SIGINT, self._previous)
             sys.unraisablehook = self._hook
+
+
+def interrupts_noted() -> int:
+    """How many Ctrl-Cs the console script's handler has seen (0 where it is not in place, as
+    when a test calls cli.main in process): a command compares it across a stretch of work to
+    find one that a library swallowed (:class:`interrupt_checkpoint`)."""
+    return _active.count if _active is not None else 0
+
+
+class interrupt_checkpoint:
+    """``check = interrupt_checkpoint()`` before long work, ``check()`` between its steps:
+    raises KeyboardInterrupt if a Ctrl-C came since, even one that never reached the command.
+
+    A Ctrl-C inside an extension module's import can become an ImportError that the importing
+    library catches and falls back from: SciPy's ``import scipy.optimize`` did so in 1 of 140
+    interrupted ``tune`` runs beside two busy loops, and ``tune`` went on to walk every trial
+    and exit 0. The handler had noted the SIGINT; a checkpoint reads the note."""
+
+    def __init__(self) -> None:
+        self.mark = interrupts_noted()
+
+    def __call__(self) -> None:
+        if interrupts_noted() > self.mark:
+            self.mark = interrupts_noted()
+            raise KeyboardInterrupt
 
 
 def main(argv=None) -> int:

@@ -5,6 +5,7 @@ import sys
 
 from .common import (add_config_option, add_supply_option, add_support_option, dump_json,
                      fail, integer, maybe, speed, with_supply_mode)
+from .entry import interrupt_checkpoint
 from .progress import terminal_bar
 
 
@@ -62,9 +63,15 @@ def run(args) -> int:
         return fail("--free-base is for --measure physics (the twin's base)")
     from ..seek.validity import model_warnings
     update, close = _bar()
+    interrupted_since = interrupt_checkpoint()    # one SciPy's import swallowed still stops
+
+    def generation_done(n, total):
+        update(n, total)
+        interrupted_since()
+
     try:
         opt = optimize_gait(robot, args.velocity, bounds, support, seed=args.seed,
-                            progress=update, objective=args.objective)
+                            progress=generation_done, objective=args.objective)
     finally:
         close()
     rec_gait = Gait(**paper_data.RECOMMENDED_GAIT)

@@ -16,6 +16,7 @@ from ..seek.seeker import DEFAULT_BUDGET
 from ..seek.space import DEFAULT_PARAMS
 from .common import (add_config_option, add_out_option, check_output_directory, dump_json,
                      fail, integer, output_directory, sigint_deferred, speed)
+from .entry import interrupt_checkpoint
 from .progress import on_terminal, terminal_bar
 
 OWN = ("trials.csv", "trials.json", "best_gait.yaml", "convergence.png",
@@ -111,11 +112,13 @@ def run(args) -> int:
                     f"optimize box (step length {space.bounds['step_length']} m): no search")
     check_output_directory(args.out, args.overwrite)   # before the model's search, not after
     priors = [("config", {n: float(getattr(base, n)) for n in space.params})]
+    interrupted_since = interrupt_checkpoint()    # a Ctrl-C a library swallowed still stops
     if not args.no_model_prior:
         print(f"tune: the model's optima at {args.velocity:g} m/s, with and without flight "
               "phases (the search's next starts)",
               file=sys.stderr, flush=True)
         priors.extend(model_priors(robot, space, args.objective))   # Ctrl-C: nothing written
+        interrupted_since()
     created = not pathlib.Path(args.out).exists()
     out = output_directory(args.out, args.overwrite, OWN)
     rule = EvaluationRule(settle_cycles=args.settle_cycles, eval_cycles=args.eval_cycles,
@@ -131,6 +134,7 @@ def run(args) -> int:
         while (trial := seeker.ask()) is not None:
             seeker.tell(trial, twin.evaluate(trial))
             bar(seeker)
+            interrupted_since()
     except KeyboardInterrupt:
         interrupted = True
     except ScalfError as exc:        # e.g. no feasible proposal left (the speed out of reach)
