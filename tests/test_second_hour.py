@@ -52,7 +52,7 @@ def test_ctrl_c_while_the_handler_is_set_up_is_one_line(monkeypatch, capsys):
     def interrupted_enter(self):
         raise KeyboardInterrupt                   # what the default handler raises there
 
-    monkeypatch.setattr(entry._NotedInterrupts, "__enter__", interrupted_enter)
+    monkeypatch.setattr(entry.NotedInterrupts, "__enter__", interrupted_enter)
     assert entry.main(["predict"]) == 130
     assert capsys.readouterr().err.strip() == "scalf-energy: interrupted: nothing finished to report"
 
@@ -281,21 +281,21 @@ def run_swallowing(tmp_path, *args):
 
 def test_a_checkpoint_raises_only_for_a_ctrl_c_since_it_was_made():
     import signal as signals
-    from scalf_energy_ros.cli import entry
-    assert entry.interrupts_noted() == 0                  # no handler in place: nothing noted
-    with entry._NotedInterrupts():
-        earlier = entry.interrupt_checkpoint()
+    from scalf_energy_ros.cli import interrupts
+    assert interrupts.interrupts_noted() == 0             # no handler in place: nothing noted
+    with interrupts.NotedInterrupts():
+        earlier = interrupts.interrupt_checkpoint()
         try:
             os.kill(os.getpid(), signals.SIGINT)
             time.sleep(5)                                 # the handler raises in the sleep
         except KeyboardInterrupt:                         # a library's fallback swallows it
             pass
-        later = entry.interrupt_checkpoint()
+        later = interrupts.interrupt_checkpoint()
         later()                                           # none since: goes on
         with pytest.raises(KeyboardInterrupt):
             earlier()
         earlier()                                         # said once, not at every step
-    assert entry.interrupts_noted() == 0
+    assert interrupts.interrupts_noted() == 0
 
 
 @pytest.mark.slow

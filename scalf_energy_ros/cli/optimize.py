@@ -5,7 +5,7 @@ import sys
 
 from .common import (add_config_option, add_supply_option, add_support_option, dump_json,
                      fail, integer, maybe, speed, with_supply_mode)
-from .entry import interrupt_checkpoint
+from .interrupts import interrupt_checkpoint
 from .progress import terminal_bar
 
 

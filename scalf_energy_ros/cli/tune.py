@@ -16,7 +16,7 @@ from ..seek.seeker import DEFAULT_BUDGET
 from ..seek.space import DEFAULT_PARAMS
 from .common import (add_config_option, add_out_option, check_output_directory, dump_json,
                      fail, integer, output_directory, sigint_deferred, speed)
-from .entry import interrupt_checkpoint
+from .interrupts import interrupt_checkpoint
 from .progress import on_terminal, terminal_bar
 
 OWN = ("trials.csv", "trials.json", "best_gait.yaml", "convergence.png",
