@@ -249,6 +249,7 @@ raise SystemExit(entry.main())
 """
 
 
+@pytest.mark.slow
 def test_a_ctrl_c_a_library_swallowed_still_stops_tune(tmp_path):
     """A Ctrl-C that SciPy's import swallowed during the model's optima: no trial runs, no
     directory is left, exit 130 (it used to walk every trial and exit 0)."""
@@ -262,6 +263,7 @@ def test_a_ctrl_c_a_library_swallowed_still_stops_tune(tmp_path):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_a_ctrl_c_a_library_swallowed_still_stops_optimize(tmp_path):
     """The same in ``optimize``: it stops after the first generation, with the best so far."""
     r = run_swallowing(tmp_path, "optimize", "--velocity", "1.0", "--json")
