@@ -135,7 +135,9 @@
       balance:
         roll_stiffness: 8000.0       # N m/rad: the trunk's roll spring, shared by the stance legs
         roll_damping: 800.0          # N m s/rad
-        lateral_velocity_gain: 0.2   # s: Raibert's foot placement, y = v_y T_st / 2 + this v_y
+        foot_placement: capture_point  # the swing feet's lateral law: capture_point, y = v_y sqrt(z_c/g),
+                                     # or raibert, y = v_y T_st / 2 (the law until 2026-12-25); each + the gain below
+        lateral_velocity_gain: 0.0   # s: k_v, velocity feedback added to the law (raibert needs 0.2)
         yaw_gain: 0.2                # m of lateral foot offset (front vs hind) per rad of heading
         yaw_rate_gain: 0.04          # m per rad/s
         stance_damping: 100.0        # N m s/rad: a stance rolling hip keeps its position loop's damping (kd)

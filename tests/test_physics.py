@@ -449,6 +449,64 @@ def test_the_stance_legs_share_the_roll_moment_with_the_trunk_s_sign(robot, phys
     np.testing.assert_array_equal(placed.position[:, 1:], theta[:, 1:])
 
 
+def test_the_swing_feet_go_to_the_lateral_capture_point(robot, physics):
+    """y = v_y sqrt(z_c / g) + k_v v_y, z_c the trunk centre's height over the feet (the legs'
+    mean hip-to-foot height, the hips' depth and the foot's radius); ``raibert`` keeps the law
+    of before, y = v_y T_st / 2 + k_v v_y."""
+    from dataclasses import replace
+    from scalf_energy_ros.physics.balance import BalanceController
+    offset = physics.foot_radius - robot.hip_offset_z
+    legs_ = [k.leg for k in robot.leg_kinds]
+    for law, k_v in (("capture_point", 0.0), ("capture_point", 0.1), ("raibert", 0.2)):
+        gains = replace(physics.balance, foot_placement=law, lateral_velocity_gain=k_v)
+        ctl = BalanceController(gains, [-1, 1, -1, 1], [1, 1, -1, -1], legs_, stance_time=0.4,
+                                centre_height_offset=offset, gravity=robot.gravity)
+        lead = (math.sqrt((0.6 + offset) / robot.gravity) if law == "capture_point" else 0.2)
+        assert ctl.placement(0.3, 0.6) == pytest.approx(0.3 * (lead + k_v), rel=1e-12)
+
+
+@pytest.mark.parametrize("stance_time", [0.2, 0.3, 0.45, 0.5, 0.65, 0.8])
+def test_the_capture_point_damps_the_sway_at_every_stance_time(stance_time):
+    """The linear inverted pendulum's lateral velocity over one stance, with the feet placed
+    a v to its side: v -> v (cosh(w T) - a w sinh(w T)). The capture point's factor is
+    exp(-w T), in (0, 1) at any stance; Raibert's (k_v 0.2 s) leaves (-1, 1) above 0.446 s,
+    where the long stances swayed and crabbed (docs/physics.md)."""
+    w = math.sqrt(9.81 / 0.77)                       # SCalf's trunk centre over its feet
+    factor = {a: math.cosh(w * stance_time) - a * w * math.sinh(w * stance_time)
+              for a in (1 / w, stance_time / 2 + 0.2)}
+    assert factor[1 / w] == pytest.approx(math.exp(-w * stance_time))
+    assert 0 < factor[1 / w] < 1
+    raibert = factor[stance_time / 2 + 0.2]
+    assert (abs(raibert) < 1) == (stance_time < 0.45), raibert
+
+
+@pytest.mark.slow    # two 10 s twin walks
+def test_a_long_stance_walks_free_at_the_capture_point_as_it_swayed_before(robot, physics):
+    """beta 0.55, T 1.0 s at 0.6 m/s (a stance of 0.55 s): Raibert's placement let the trunk
+    sway and crab, 2.7 x the rig's prediction; the capture point walks it near the rig's cost
+    (1.19 x on 2026-12-25), with a fraction of the rolling hips' work."""
+    from dataclasses import replace
+    from scalf_energy_ros.model.description.params import Gait
+    gait = Gait(0.6 * 0.55 * 1.0, 1.0, 0.08, 0.6, 0.55)
+    joules, hips = {}, {}
+    for law, k_v in (("capture_point", 0.0), ("raibert", 0.2)):
+        free = physics.replace(base="free", balance=replace(
+            physics.balance, foot_placement=law, lateral_velocity_gain=k_v))
+        run = run_twin(robot, free, gait, "trunk", 10.0)
+        assert run.fell is None, law
+        steps = process_batch(robot, run.t, run.length, run.force).energy_steps.sum(0)
+        metres = float(run.body_position[-1, 0] - run.body_position[0, 0])
+        joules[law], hips[law] = steps.sum() / metres, steps[:, 0].sum() / steps.sum()
+    assert joules["capture_point"] < 0.6 * joules["raibert"], joules
+    assert hips["capture_point"] < 0.5 * hips["raibert"], hips
+
+
+def test_an_unknown_foot_placement_is_a_config_error(physics):
+    from dataclasses import replace
+    with pytest.raises(ConfigError, match="foot_placement must be one of"):
+        physics.replace(balance=replace(physics.balance, foot_placement="hop"))
+
+
 def test_push_and_free_base_rules_are_one_line_and_exit_2(tmp_path):
     for args, words in ((["--push-lateral", "30"], "the rig holds it"),
                         (["--free-base", "--push-lateral", "nan"], "finite impulse"),

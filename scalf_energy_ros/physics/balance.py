@@ -11,13 +11,24 @@ adds what the robot needs, on the rolling hips only; the pitch joints follow the
   joint damping only) and carries the trunk's roll moment M = k_roll phi + d_roll phi_dot,
   shared among the legs on the ground: a virtual roll spring-damper between trunk and ground,
   mapped to the joints through their axes (the transpose of the roll axis' Jacobian);
-* **swing legs**: the rolling hip places the foot laterally, by the Raibert heuristic in the
-  trunk's heading frame: y = v_y T_st / 2 + k_v v_y, plus a yaw term (front feet one way, hind
-  feet the other) that turns the robot back to its heading: the trot has no yaw joint;
-  the foot is placed in the world (the leg's angle from the vertical), whatever the trunk's roll.
+* **swing legs**: the rolling hip places the foot laterally in the trunk's heading frame, at
+  the lateral capture point of the linear inverted pendulum, y = v_y sqrt(z_c / g) + k_v v_y
+  (``foot_placement: capture_point``), or by the Raibert heuristic, y = v_y T_st / 2 + k_v v_y
+  (``raibert``, the law until 2026-12-25); plus a yaw term (front feet one way, hind feet the
+  other) that turns the robot back to its heading: the trot has no yaw joint; the foot is placed
+  in the world (the leg's angle from the vertical), whatever the trunk's roll.
 
-T_st is the last stance's measured duration, the leg height the hip-to-foot distance of the
-leg's own kinematics (Eq. 1): the controller knows no gait, as a robot's would not.
+Why the capture point: over a stance of T_st the pendulum (omega = sqrt(g / z_c)) takes a
+lateral velocity v at touchdown, with the feet placed a v to its side, to
+v (cosh(omega T_st) - a omega sinh(omega T_st)) at lift-off. The placement damps the sway only
+where that factor lies in (-1, 1). Raibert's a = T_st / 2 + k_v lies in it for short stances
+and leaves it above T_st = 0.446 s (z_c 0.77 m, k_v 0.2 s): long stances swayed ever more, and
+the robot crabbed or fell. The capture point, a = 1 / omega, makes the factor exp(-omega T_st),
+in (0, 1) at every stance time (docs/physics.md).
+
+z_c is the trunk centre's height above the feet: the legs' mean hip-to-foot height from their
+own kinematics (Eq. 1), plus the hips' depth below the centre and the foot's radius. T_st is
+the last stance's measured duration. The controller knows no gait, as a robot's would not.
 """
 from __future__ import annotations
 
@@ -55,8 +66,11 @@ class BalanceController:
         legs: per leg its :class:`.LegParameters` (for the leg height).
     """
 
-    def __init__(self, gains: BalanceGains, side, front, legs, *, stance_time: float = 0.25):
+    def __init__(self, gains: BalanceGains, side, front, legs, *, stance_time: float = 0.25,
+                 centre_height_offset: float = 0.15, gravity: float = 9.81):
         self.gains = gains
+        self.centre_height_offset = float(centre_height_offset)   # z_c less the legs' height, m
+        self.gravity = float(gravity)
         self.side = np.asarray(side, dtype=float)
         self.front = np.asarray(front, dtype=float)
         # the per-tick work runs on plain Python floats and bools: four legs' worth of numpy
@@ -104,13 +118,12 @@ class BalanceController:
         if self.heading is None:
             self.heading = trunk.yaw
         yaw_error = math.remainder(trunk.yaw - self.heading, 2 * math.pi)
-        v_y = trunk.lateral_velocity
-        lateral = v_y * self.stance_time / 2 + g.lateral_velocity_gain * v_y
         turn = g.yaw_gain * yaw_error + g.yaw_rate_gain * trunk.yaw_rate
         swing = [i for i, down in enumerate(contact) if not down]
         if not swing:
             return cmd
         height = self.leg_heights(theta).tolist()
+        lateral = self.placement(trunk.lateral_velocity, sum(height) / len(height))
         position, velocity = cmd.position.copy(), cmd.velocity.copy()
         for i in swing:
             # the leg's angle from the vertical in the world, through the trunk's roll
@@ -118,6 +131,16 @@ class BalanceController:
             position[i, 0] = self._side[i] * (lean - trunk.roll)
             velocity[i, 0] = 0.0
         return type(cmd)(cmd.t, position, velocity, cmd.effort)
+
+    def placement(self, v_y: float, leg_height: float) -> float:
+        """The swing feet's lateral offset in the heading frame for lateral velocity ``v_y``,
+        m (the module's doc): the capture point or Raibert's, plus k_v v_y."""
+        g = self.gains
+        if g.foot_placement == "raibert":
+            lead = self.stance_time / 2
+        else:
+            lead = math.sqrt((leg_height + self.centre_height_offset) / self.gravity)
+        return v_y * (lead + g.lateral_velocity_gain)
 
     def stance_torque(self, trunk: TrunkState, contact, theta_dot, torque) -> None:
         """Replace the stance legs' rolling-hip torques (in ``torque``, in place) by their

@@ -13,6 +13,7 @@ from ..model.errors import ConfigError, InvalidParameterError
 from ..model.description.config import check_finite
 
 BASES = ("rig", "free")
+FOOT_PLACEMENTS = ("capture_point", "raibert")   # physics.balance.foot_placement (balance.py)
 
 
 @dataclass(frozen=True)
@@ -21,10 +22,15 @@ class BalanceGains:
 
     roll_stiffness: float         # k_roll, N m/rad (the whole trunk's)
     roll_damping: float           # d_roll, N m s/rad
-    lateral_velocity_gain: float  # k_v, s (Raibert's velocity feedback)
+    lateral_velocity_gain: float  # k_v, s (velocity feedback added to the placement law)
     yaw_gain: float               # m of foot offset per rad of heading error
     yaw_rate_gain: float          # m per rad/s of yaw rate
     stance_damping: float         # a stance rolling hip's own joint damping, N m s/rad
+    foot_placement: str = "capture_point"   # the swing feet's lateral law (FOOT_PLACEMENTS)
+
+    def gains(self) -> dict:
+        """The numeric fields by name (each finite and >= 0: :func:`check_physics`)."""
+        return {k: v for k, v in vars(self).items() if k != "foot_placement"}
 
 
 @dataclass(frozen=True)
@@ -97,8 +103,10 @@ def physics_from_params(params: Mapping[str, Any]) -> PhysicsParameters:
                                   f"not {len(values)}")
             kw[name] = values
         kw["left_legs"] = tuple(str(v) for v in get("left_legs"))
-        kw["balance"] = BalanceGains(**{f: float(get(f"balance.{f}"))
-                                        for f in BalanceGains.__dataclass_fields__})
+        kw["balance"] = BalanceGains(
+            **{f: float(get(f"balance.{f}")) for f in BalanceGains.__dataclass_fields__
+               if f != "foot_placement"},
+            foot_placement=str(get("balance.foot_placement")))
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"physics parameter is malformed: {exc}") from None
     out = PhysicsParameters(**kw)
@@ -154,9 +162,12 @@ def check_physics(p: PhysicsParameters) -> None:
     if p.contact_time_constant < 2 * p.timestep:
         raise ConfigError("physics.contact_time_constant must be at least two timesteps "
                           "(MuJoCo's stability rule for solref)")
-    for name, value in vars(p.balance).items():
+    for name, value in p.balance.gains().items():
         if not (math.isfinite(value) and value >= 0):
             raise ConfigError(f"physics.balance.{name} must be finite and >= 0, not {value}")
+    if p.balance.foot_placement not in FOOT_PLACEMENTS:
+        raise ConfigError(f"physics.balance.foot_placement must be one of "
+                          f"{list(FOOT_PLACEMENTS)}, not {p.balance.foot_placement!r}")
 
 
 def ticks_per(control_rate: float, rate: float, name: str) -> int:
