@@ -105,6 +105,35 @@ def test_optimum_beats_a_dense_grid(robot, bounds, support):
 
 
 @pytest.mark.slow
+def test_optimize_finds_the_narrow_feasible_region_that_tunes_grid_holds(robot, bounds):
+    """At 7 m/s one gait of the box's 7^4 grid is feasible (tune's reachability finds it) and
+    no member of the search's Sobol population ever was: optimize used to say "no feasible
+    gait reaches this speed". It now searches again from the grid's feasible gaits."""
+    from scalf_energy_ros.model.description.config import gait_from_params
+    from scalf_energy_ros.seek.space import SearchSpace
+    from scalf_energy_ros.studies.optimize import PENALTY, SEARCHED, box_grid
+    grid = box_grid(bounds, SEARCHED)
+    cost = energy_cost_of(robot, grid, 7.0, bounds, "trunk", 100)
+    assert (cost < PENALTY).sum() >= 1
+    assert SearchSpace(robot, gait_from_params(load_params()), bounds, 7.0, "trunk").reachable()
+    opt = optimize_gait(robot, 7.0, bounds, "trunk", samples_per_cycle=200)
+    assert opt.prediction["velocity_m_s"] == pytest.approx(7.0)
+    assert opt.prediction["energy_cost_j_per_m"] <= cost.min() + 1e-9
+    assert predict_energy(robot, opt.gait, "trunk").extras["feasible"]
+    for name, (lo, hi) in bounds.items():
+        assert lo - 1e-9 <= getattr(opt.gait, name) <= hi + 1e-9
+
+
+def test_the_coarse_grid_spans_the_box_corner_to_corner(bounds):
+    from scalf_energy_ros.studies.optimize import SEARCHED, box_grid
+    grid = box_grid(bounds, SEARCHED, 3)
+    assert grid.shape == (4, 81)
+    for row, name in zip(grid, SEARCHED):
+        assert sorted(set(row)) == pytest.approx([bounds[name][0], sum(bounds[name]) / 2,
+                                                  bounds[name][1]])
+
+
+@pytest.mark.slow
 def test_optimize_cli_json_and_bounds(capsys):
     assert main(["optimize", "--velocity", "1.0", "--bounds", "step_height=0.1:0.2",
                  "--json"]) == 0

@@ -19,6 +19,7 @@ from ..model.equations import support
 from ..model.errors import InvalidParameterError, ModelError
 from ..model.prediction.feasibility import check_feasible
 from ..model.description.params import Gait, RobotParameters, validate_velocity
+from ..studies.optimize import SCAN_SAMPLES, box_grid
 
 SEARCHABLE = ("gait_cycle", "duty_cycle", "step_height", "standing_height")
 ALIASES = {"T": "gait_cycle", "beta": "duty_cycle", "H": "step_height", "H0": "standing_height"}
@@ -89,10 +90,10 @@ class SearchSpace:
             return str(exc)
         return None
 
-    def reachable(self, samples: int = 7) -> bool:
-        """Whether any feasible gait of a coarse grid of the box reaches the speed."""
-        axes = [np.linspace(*self.bounds[n], samples) for n in self.params]
-        for point in np.array(np.meshgrid(*axes)).reshape(len(axes), -1).T:
+    def reachable(self, samples: int = SCAN_SAMPLES) -> bool:
+        """Whether any feasible gait of the box's coarse grid (the one ``optimize`` also
+        searches from: :func:`studies.optimize.box_grid`) reaches the speed."""
+        for point in box_grid(self.bounds, self.params, samples).T:
             if self.why_not(self.gait(dict(zip(self.params, point)))) is None:
                 return True
         return False

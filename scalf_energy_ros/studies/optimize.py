@@ -29,6 +29,19 @@ OBJECTIVES = ("joint", "supply")    # the paper's E_cost at the joints, or the p
 # pump's objective) where 1e-8 took 120, 160 and 99; the optima differ by 0.002 % in cost and
 # 0.0025 s in T: 1e-8 spent over half the search on digits the model does not have.
 TOLERANCE = 1e-4
+# Points a side of the coarse grid of a box: where tune and the optimizer node look for a
+# feasible gait before a search (seek/space.py), and where optimize looks when its search
+# found none (a feasible region smaller than the population's spacing: :func:`optimize_gait`)
+SCAN_SAMPLES = 7
+SCAN_SAMPLES_PER_CYCLE = 100    # the rescue's integration: 7^4 gaits in about 1.3 s
+
+
+def box_grid(bounds: Mapping[str, Tuple[float, float]], names, samples: int = SCAN_SAMPLES
+             ) -> np.ndarray:
+    """The coarse grid of the box over ``names``: shape (len(names), samples ** len(names)),
+    each parameter at ``samples`` evenly spaced values from its lower to its upper bound."""
+    axes = [np.linspace(*map(float, bounds[n]), samples) for n in names]
+    return np.array(np.meshgrid(*axes, indexing="ij")).reshape(len(axes), -1)
 
 
 def bounds_from_params(params: Mapping[str, object]) -> Dict[str, Tuple[float, float]]:
@@ -112,6 +125,24 @@ def energy_cost_of(robot, x: np.ndarray, velocity: float, bounds, support_model:
     return np.where(bad, PENALTY * (1.0 + excess), cost)
 
 
+def _feasible_starts(robot, velocity, bounds, support_model, objective, size, seed):
+    """A population of ``size`` for :func:`optimize_gait`'s second search: the feasible gaits
+    of the box's coarse grid (:func:`box_grid`), cheapest first, filled up with points drawn
+    uniformly in the box; None where the grid holds no feasible gait."""
+    grid = box_grid(bounds, SEARCHED)
+    cost = energy_cost_of(robot, grid, velocity, bounds, support_model,
+                          SCAN_SAMPLES_PER_CYCLE, objective)
+    feasible = np.flatnonzero(cost < PENALTY)
+    if feasible.size == 0:
+        return None
+    chosen = grid[:, feasible[np.argsort(cost[feasible], kind="stable")]].T[:size]
+    lo, hi = (np.array([bounds[n][i] for n in SEARCHED]) for i in (0, 1))
+    rng = np.random.default_rng(seed)
+    fill = lo + (hi - lo) * rng.random((max(size - len(chosen), 5 - len(chosen), 0),
+                                        len(SEARCHED)))
+    return np.vstack([chosen, fill])
+
+
 def optimize_gait(robot: RobotParameters, velocity: float,
                   bounds: Dict[str, Tuple[float, float]], support_model: str = "paper", *,
                   samples_per_cycle: int = 400, seed: int = 1, maxiter: int = 300,
@@ -157,19 +188,30 @@ def optimize_gait(robot: RobotParameters, velocity: float,
     # tune's and the optimizer node's checks of their input) need no SciPy, whose import is
     # 0.4-0.6 s of every such process
     from scipy.optimize import differential_evolution
-    interrupted = False
-    try:
-        res = differential_evolution(cost_of, box, vectorized=True, updating="deferred",
-                                     seed=seed, maxiter=maxiter, popsize=popsize, tol=TOLERANCE,
-                                     atol=1e-6, polish=False, init="sobol", mutation=(0.5, 1.0),
-                                     recombination=0.9, callback=tell)
-        x, best, converged, generations = res.x, float(res.fun), bool(res.success), res.nit
-    except KeyboardInterrupt:           # Ctrl-C: the best of the finished generations
-        if generation["x"] is None:
-            raise
-        x, best, converged, generations = (generation["x"], generation["fun"], False,
-                                           generation["n"])
-        interrupted = True
+
+    def search(init):
+        try:
+            res = differential_evolution(cost_of, box, vectorized=True, updating="deferred",
+                                         seed=seed, maxiter=maxiter, popsize=popsize,
+                                         tol=TOLERANCE, atol=1e-6, polish=False, init=init,
+                                         mutation=(0.5, 1.0), recombination=0.9, callback=tell)
+            return res.x, float(res.fun), bool(res.success), res.nit, False
+        except KeyboardInterrupt:           # Ctrl-C: the best of the finished generations
+            if generation["x"] is None:
+                raise
+            return generation["x"], generation["fun"], False, generation["n"], True
+
+    x, best, converged, generations, interrupted = search("sobol")
+    if best >= PENALTY and not interrupted:
+        # no member of the population ever met the limits: a feasible region narrower than its
+        # spacing (7 m/s on SCalf: one gait of the coarse grid) is looked for on the grid that
+        # tune's reachability uses, and the search starts again from what it finds
+        starts = _feasible_starts(robot, velocity, bounds, support_model, objective,
+                                  popsize * len(SEARCHED), seed)
+        if starts is not None:
+            before = generations
+            x, best, converged, generations, interrupted = search(starts)
+            generations += before
     if best >= PENALTY:
         raise InvalidParameterError("velocity", velocity,
                                     "no feasible gait reaches this speed inside the bounds "
