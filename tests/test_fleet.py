@@ -305,12 +305,13 @@ def test_ctrl_c_while_the_cluster_starts_leaves_no_traceback(fleet):
     """SIGINT to the process group the moment the workers are spawned (still importing): the
     workers ignore it, the command finishes or stops (a Ctrl-C during the start is ignored),
     and nothing prints a traceback or stays behind."""
-    status, out, err, children = interrupted([fleet], lambda children: True)
+    bags = sorted(fleet.glob("*/*/bag_*"))[:2]     # an mcap and a sqlite3 bag: the start is
+    status, out, err, children = interrupted(bags, lambda children: True)   # what is tested
     assert "Traceback" not in err, err
     # which of the two happens is a race between the signal and the cluster's start; each
     # outcome has its own complete form
     if status == 0:          # the Ctrl-C fell in the start and was ignored: every bag analysed
-        assert out.count("whole cycles, energy cost") == len(FLEET), out
+        assert out.count("whole cycles, energy cost") == len(bags), out
     else:                    # it came after the start: stopped as a Ctrl-C, silently
         assert status == 130 and not out.strip(), (status, out, err)
     no_process_left(children)
