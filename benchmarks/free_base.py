@@ -67,7 +67,8 @@ def main() -> int:
            "support_model": support, "balance": dataclasses.asdict(free.balance)}
 
     print(f"survival on the free base, {args.seconds:g} s each (S = v T / 2), "
-          f"{support} feed-forward:")
+          f"{support} feed-forward, foot placement {free.balance.foot_placement} "
+          f"(k_v {free.balance.lateral_velocity_gain:g} s):")
     print("  beta    T     v   |  result             velocity  S/(beta T)  2S/T   drift y")
     for beta in (0.4, 0.5, 0.6):
         for cycle in (0.4, 0.6, 0.8):
