@@ -507,6 +507,20 @@ def test_an_unknown_foot_placement_is_a_config_error(physics):
         physics.replace(balance=replace(physics.balance, foot_placement="hop"))
 
 
+def test_a_config_of_before_the_foot_placement_says_what_to_add(tmp_path):
+    """A complete config written before foot_placement existed (a calibrated.yaml of then):
+    one line and exit 2 that names the key and both choices, not a law picked for it."""
+    text = (REPO / "config" / "scalf.yaml").read_text()
+    old = "\n".join(line for line in text.splitlines() if "foot_placement:" not in line)
+    (tmp_path / "old.yaml").write_text(old)
+    with pytest.raises(ConfigError, match="add 'foot_placement: capture_point'"):
+        physics_from_params(load_params(tmp_path / "old.yaml"))
+    r = cli("simulate", "--free-base", "--duration", "1", "--config", tmp_path / "old.yaml",
+            "--out", tmp_path / "out")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "foot_placement" in r.stderr and not (tmp_path / "out").exists()
+
+
 def test_push_and_free_base_rules_are_one_line_and_exit_2(tmp_path):
     for args, words in ((["--push-lateral", "30"], "the rig holds it"),
                         (["--free-base", "--push-lateral", "nan"], "finite impulse"),

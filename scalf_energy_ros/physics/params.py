@@ -106,12 +106,25 @@ def physics_from_params(params: Mapping[str, Any]) -> PhysicsParameters:
         kw["balance"] = BalanceGains(
             **{f: float(get(f"balance.{f}")) for f in BalanceGains.__dataclass_fields__
                if f != "foot_placement"},
-            foot_placement=str(get("balance.foot_placement")))
+            foot_placement=str(_foot_placement(params)))
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"physics parameter is malformed: {exc}") from None
     out = PhysicsParameters(**kw)
     check_physics(out)
     return out
+
+
+def _foot_placement(params: Mapping[str, Any]) -> str:
+    """``physics.balance.foot_placement``; a config written before it existed (2026-12-25)
+    is told what to add, not given a law its gains were not chosen for."""
+    try:
+        return params["physics.balance.foot_placement"]
+    except KeyError:
+        raise ConfigError(
+            "parameter 'physics.balance.foot_placement' is missing from the configuration: "
+            "add 'foot_placement: capture_point' with 'lateral_velocity_gain: 0.0' (the "
+            "default since 2026-12-25), or 'foot_placement: raibert' to keep a config's "
+            "gains of before (docs/physics.md)") from None
 
 
 def check_against(robot, p: PhysicsParameters) -> None:
