@@ -426,7 +426,9 @@ def test_the_stance_legs_share_the_roll_moment_with_the_trunk_s_sign(robot, phys
     from scalf_energy_ros.physics.balance import BalanceController, TrunkState
     g = physics.balance
     side = np.array([-1.0, 1.0, -1.0, 1.0])                       # rf, lf, rh, lh
-    ctl = BalanceController(g, side, [1, 1, -1, -1], [k.leg for k in robot.leg_kinds])
+    ctl = BalanceController(g, side, [1, 1, -1, -1], [k.leg for k in robot.leg_kinds],
+                            centre_height_offset=physics.foot_radius - robot.hip_offset_z,
+                            gravity=robot.gravity)
     roll = 0.01
     rot = np.array([[1, 0, 0], [0, math.cos(roll), -math.sin(roll)],
                     [0, math.sin(roll), math.cos(roll)]])

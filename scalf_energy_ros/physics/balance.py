@@ -64,10 +64,13 @@ class BalanceController:
         side: per leg +1 (left, +y) or -1 (right).
         front: per leg +1 (front) or -1 (hind).
         legs: per leg its :class:`.LegParameters` (for the leg height).
+        centre_height_offset: the trunk centre's height over the feet less the legs' own
+            hip-to-foot height: the hips' depth below the centre plus the foot's radius, m.
+        gravity: m/s^2 (the robot's).
     """
 
-    def __init__(self, gains: BalanceGains, side, front, legs, *, stance_time: float = 0.25,
-                 centre_height_offset: float = 0.15, gravity: float = 9.81):
+    def __init__(self, gains: BalanceGains, side, front, legs, *, centre_height_offset: float,
+                 gravity: float, stance_time: float = 0.25):
         self.gains = gains
         self.centre_height_offset = float(centre_height_offset)   # z_c less the legs' height, m
         self.gravity = float(gravity)
