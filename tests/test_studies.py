@@ -124,6 +124,17 @@ def test_optimize_finds_the_narrow_feasible_region_that_tunes_grid_holds(robot, 
         assert lo - 1e-9 <= getattr(opt.gait, name) <= hi + 1e-9
 
 
+def test_a_ctrl_c_before_any_feasible_gait_is_not_no_feasible_gait(robot, bounds):
+    """Interrupted in its first generation at a speed no gait reaches, the search says it was
+    interrupted (it used to say "no feasible gait reaches this speed", which it never found
+    out)."""
+    def ctrl_c(generation, total):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        optimize_gait(robot, 9.0, bounds, "trunk", samples_per_cycle=50, progress=ctrl_c)
+
+
 def test_the_coarse_grid_spans_the_box_corner_to_corner(bounds):
     from scalf_energy_ros.studies.optimize import SEARCHED, box_grid
     grid = box_grid(bounds, SEARCHED, 3)

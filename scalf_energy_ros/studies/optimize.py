@@ -155,6 +155,8 @@ def optimize_gait(robot: RobotParameters, velocity: float,
     Raises:
         InvalidParameterError: a non-positive or non-finite velocity, an unknown objective,
             or no feasible gait.
+        KeyboardInterrupt: Ctrl-C before the first generation, or before any gait met the
+            limits (a search stopped early is not "no feasible gait").
     """
     validate_support_model(support_model)
     if objective not in OBJECTIVES:
@@ -213,6 +215,8 @@ def optimize_gait(robot: RobotParameters, velocity: float,
             x, best, converged, generations, interrupted = search(starts)
             generations += before
     if best >= PENALTY:
+        if interrupted:         # stopped before any gait met the limits: nothing to report
+            raise KeyboardInterrupt
         raise InvalidParameterError("velocity", velocity,
                                     "no feasible gait reaches this speed inside the bounds "
                                     f"(step length {bounds['step_length']} m)")
