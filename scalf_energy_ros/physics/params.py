@@ -26,7 +26,7 @@ class BalanceGains:
     yaw_gain: float               # m of foot offset per rad of heading error
     yaw_rate_gain: float          # m per rad/s of yaw rate
     stance_damping: float         # a stance rolling hip's own joint damping, N m s/rad
-    foot_placement: str = "capture_point"   # the swing feet's lateral law (FOOT_PLACEMENTS)
+    foot_placement: str           # the swing feet's lateral law (FOOT_PLACEMENTS)
 
     def gains(self) -> dict:
         """The numeric fields by name (each finite and >= 0: :func:`check_physics`)."""

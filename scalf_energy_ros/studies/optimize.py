@@ -138,8 +138,8 @@ def _feasible_starts(robot, velocity, bounds, support_model, objective, size, se
     chosen = grid[:, feasible[np.argsort(cost[feasible], kind="stable")]].T[:size]
     lo, hi = (np.array([bounds[n][i] for n in SEARCHED]) for i in (0, 1))
     rng = np.random.default_rng(seed)
-    fill = lo + (hi - lo) * rng.random((max(size - len(chosen), 5 - len(chosen), 0),
-                                        len(SEARCHED)))
+    # SciPy takes a population of at least 5
+    fill = lo + (hi - lo) * rng.random((max(size, 5) - len(chosen), len(SEARCHED)))
     return np.vstack([chosen, fill])
 
 
