@@ -28,6 +28,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
 from scalf_energy_ros.model.description.config import (gait_from_params, load_params,  # noqa: E402
                                                        robot_from_params, support_from_params)
+from scalf_energy_ros.model.equations.support import law_velocity  # noqa: E402
 from scalf_energy_ros.model.errors import ScalfError  # noqa: E402
 from scalf_energy_ros.model.prediction.feasibility import check_feasible  # noqa: E402
 from scalf_energy_ros.physics.measure import measure_gait  # noqa: E402
@@ -69,14 +70,14 @@ def main() -> int:
     print(f"survival on the free base, {args.seconds:g} s each (S = v T / 2), "
           f"{support} feed-forward, foot placement {free.balance.foot_placement} "
           f"(k_v {free.balance.lateral_velocity_gain:g} s):")
-    print("  beta    T     v   |  result             velocity  S/(beta T)  2S/T   drift y")
+    print("  beta    T     v   |  result             velocity  law(S)      2S/T   drift y")
     for beta in (0.4, 0.5, 0.6):
         for cycle in (0.4, 0.6, 0.8):
             for speed in (0.5, 1.2):
                 gait = default.replace(step_length=speed * cycle / 2, gait_cycle=cycle,
                                        duty_cycle=beta)
                 row = {"duty_cycle": beta, "gait_cycle": cycle, "paper_velocity_m_s": speed,
-                       "law_velocity_m_s": float(gait.stance_velocity())}
+                       "law_velocity_m_s": float(law_velocity(robot, support, gait))}
                 try:
                     check_feasible(robot, gait, support)
                 except ScalfError as exc:

@@ -19,6 +19,10 @@
       hip_offset_x: 0.68             # |x| of each hip in the body frame {O_b}, m (Sec. 5)
       hip_offset_z: -0.15            # z of each hip in {O_b}, m (Sec. 5; no effect while a = 0)
       body_acceleration: 0.0         # a, m/s^2: V = [M a, M g, 0] (Sec. 4 sets a = 0)
+      # The foot is a sphere of this radius at the shank's end (not in the paper). It rolls
+      # as the shank turns through a stance, so the trunk travels S plus r times that
+      # turn a step (the `trunk` model's velocity law, docs/model.md); the twin's foot.
+      foot_radius: 0.02              # r, m
       leg_names: [rf, lf, rh, lh]
       # Which legs are in front (hip at +hip_offset_x) and the trot pairs' phase offsets
       # (fraction of a cycle; RF with LH, LF with RH half a cycle later, Fig. 7).
@@ -114,7 +118,6 @@
       # paper counts the hip in the trunk; this much of body_mass moves with the roll, kg.
       hip_link_mass: 0.5
       left_legs: [lf, lh]            # legs on the +y side
-      foot_radius: 0.02              # sphere at the foot point, m
       foot_friction: 0.8             # Coulomb coefficient foot-ground
       contact_time_constant: 0.004   # contact softness (MuJoCo solref), s
       contact_damping_ratio: 1.0     # (MuJoCo solref)

@@ -5,6 +5,7 @@ import numpy as np
 
 from scalf_energy_ros.bag.typestore import CYLINDER_STATE, GAIT_PARAMETERS, typestore
 from scalf_energy_ros.bag.writer import write_messages
+from scalf_energy_ros.model.equations.support import law_velocity
 from scalf_energy_ros.monitor.schedule import GaitSegment
 from scalf_energy_ros.model.sensing.sensors import simulate_sensors
 
@@ -25,14 +26,17 @@ def cylinder_msg(robot, t, length, force, names=None):
                                    force=np.asarray(force, float).ravel())
 
 
-def gait_msg(gait, support="paper", begin=T0):
+def gait_msg(gait, support="paper", begin=T0, robot=None):
     st = typestore()
     seg = GaitSegment(gait, support, begin, 0.0)
+    if robot is None:
+        from scalf_energy_ros.model import load_config
+        robot = load_config()[0]
     return st.types[GAIT_PARAMETERS](
         header=st.types["std_msgs/msg/Header"](stamp=stamp(begin), frame_id="base_link"),
         step_length=gait.step_length, gait_cycle=gait.gait_cycle, step_height=gait.step_height,
         standing_height=gait.standing_height, duty_cycle=gait.duty_cycle,
-        velocity=seg.velocity, support_model=support, cycle_start=stamp(begin),
+        velocity=seg.velocity(robot), support_model=support, cycle_start=stamp(begin),
         blend_duration=0.0)
 
 
@@ -57,10 +61,11 @@ def simulated_messages(robot, gait, seconds=3.0, rate=500.0, support="paper", od
     """(topic, msgtype, log time ns, message) of a simulated walk, in receive order."""
     t = np.arange(offset, seconds, 1.0 / rate)
     length, force, _ = simulate_sensors(robot, gait, t, support)
-    msgs = [("/scalf/gait_parameters", GAIT_PARAMETERS, int(T0 * 1e9), gait_msg(gait, support))]
+    msgs = [("/scalf/gait_parameters", GAIT_PARAMETERS, int(T0 * 1e9),
+             gait_msg(gait, support, robot=robot))]
     odom_t = np.arange(0.0, seconds + 0.1, 0.02) if odom else np.empty(0)
     j = 0
-    v = float(gait.paper_velocity() if support == "paper" else gait.stance_velocity())
+    v = float(law_velocity(robot, support, gait))      # the walk is the model's
     for i in range(t.size):
         while j < odom_t.size and odom_t[j] <= t[i]:
             msgs.append(("/scalf/odom", "nav_msgs/msg/Odometry", int((T0 + odom_t[j]) * 1e9) + 1,
@@ -97,7 +102,7 @@ def make_long_bag(path, robot, gait, messages, storage="mcap", *, rate=1000.0, s
     w.add_topic(f"{ns}/scalf/gait_parameters", GAIT_PARAMETERS)
     w.add_topic(f"{ns}/scalf/cylinder_states", CYLINDER_STATE)
     w.write(f"{ns}/scalf/gait_parameters", int(start * 1e9),
-            bytes(st.serialize_cdr(gait_msg(gait, support, start), GAIT_PARAMETERS)))
+            bytes(st.serialize_cdr(gait_msg(gait, support, start, robot), GAIT_PARAMETERS)))
     step = int(round(1e9 / rate))
     base = int(round(start * 1e9)) + 1_000_000          # the first sample 1 ms after the gait
     for first in range(0, messages, 20_000):

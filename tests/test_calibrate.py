@@ -264,7 +264,7 @@ def test_a_node_takes_the_calibrated_config(bags, tmp_path, capsys, domain, prob
     pub = probe.node.create_publisher(GaitParameters, "scalf/gait_parameters",
                                       qos_for("scalf/gait_parameters"))
     with NodeProcess("energy_monitor", domain, params_file=out / "calibrated.yaml") as mon:
-        pub.publish(segment_to_msg(GaitSegment(gait, "physical", 0.0, 0.0), 0.0))
+        pub.publish(segment_to_msg(GaitSegment(gait, "physical", 0.0, 0.0), 0.0, robot=calibrated))
         probe.wait_for(lambda: any(m.predicted_energy_cost > 0 for _, m in energy), 60,
                        "an estimate with the gait's prediction", [mon])
     last = [m for _, m in energy if m.predicted_energy_cost > 0][-1]

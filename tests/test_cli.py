@@ -41,7 +41,9 @@ def test_predict_defaults_from_config(capsys):
     # at beta 0.5 no flight: the physical model's feet carrying the whole robot (225.36 kg)
     assert main(["predict", "--json", "--support", "physical"]) == 0
     physical = json.loads(capsys.readouterr().out)
-    assert out["velocity_m_s"] == physical["velocity_m_s"] == pytest.approx(1.0)
+    assert physical["velocity_m_s"] == pytest.approx(1.0)          # S / (beta T)
+    # the trunk's round feet roll 8.9 mm a stance (0.443 rad of shank times 2 cm): 3.5 % more
+    assert out["velocity_m_s"] == pytest.approx(1.0354, abs=5e-4)
     assert out["total_energy_j"] > physical["total_energy_j"]
 
 

@@ -157,7 +157,7 @@ def test_rig_walks_60_s_without_falling(robot, gait, physics, beta):
     run = run_twin(robot, physics, g, "paper", 60.0)
     assert run.fell is None, run.fell
     z = run.body_position[:, 2]
-    stand = g.standing_height - robot.hip_offset_z + physics.foot_radius
+    stand = g.standing_height - robot.hip_offset_z + robot.foot_radius
     assert np.all(np.abs(z - stand) < 0.10), (z.min(), z.max())      # docs/physics.md bounds
     pitch = [2 * (q[0] * q[2] - q[3] * q[1]) for q in run.body_quaternion]
     assert np.max(np.abs(pitch)) < 0.15
@@ -427,7 +427,7 @@ def test_the_stance_legs_share_the_roll_moment_with_the_trunk_s_sign(robot, phys
     g = physics.balance
     side = np.array([-1.0, 1.0, -1.0, 1.0])                       # rf, lf, rh, lh
     ctl = BalanceController(g, side, [1, 1, -1, -1], [k.leg for k in robot.leg_kinds],
-                            centre_height_offset=physics.foot_radius - robot.hip_offset_z,
+                            centre_height_offset=robot.foot_radius - robot.hip_offset_z,
                             gravity=robot.gravity)
     roll = 0.01
     rot = np.array([[1, 0, 0], [0, math.cos(roll), -math.sin(roll)],
@@ -457,7 +457,7 @@ def test_the_swing_feet_go_to_the_lateral_capture_point(robot, physics):
     of before, y = v_y T_st / 2 + k_v v_y."""
     from dataclasses import replace
     from scalf_energy_ros.physics.balance import BalanceController
-    offset = physics.foot_radius - robot.hip_offset_z
+    offset = robot.foot_radius - robot.hip_offset_z
     legs_ = [k.leg for k in robot.leg_kinds]
     for law, k_v in (("capture_point", 0.0), ("capture_point", 0.1), ("raibert", 0.2)):
         gains = replace(physics.balance, foot_placement=law, lateral_velocity_gain=k_v)
@@ -521,6 +521,50 @@ def test_a_config_of_before_the_foot_placement_says_what_to_add(tmp_path):
             "--out", tmp_path / "out")
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert "foot_placement" in r.stderr and not (tmp_path / "out").exists()
+
+
+def test_a_config_of_before_the_foot_moved_says_where_it_went(tmp_path):
+    """The foot's radius was the twin's (physics.foot_radius) until 2026-12-25; the model's
+    velocity law reads it now, as robot.foot_radius. A config of before, or one that gives
+    both, is one line and exit 2 for the model's commands and the twin's alike, never read
+    with one of the two values ignored."""
+    text = (REPO / "config" / "scalf.yaml").read_text()
+    lines = text.splitlines()
+    robot_line = next(ln for ln in lines if ln.strip().startswith("foot_radius:"))
+    old = [ln for ln in lines if ln != robot_line]
+    at = next(i for i, ln in enumerate(old) if ln.strip().startswith("foot_friction:"))
+    old.insert(at, robot_line)                             # back under physics:
+    (tmp_path / "old.yaml").write_text("\n".join(old))
+    both = lines[:]
+    both.insert(next(i for i, ln in enumerate(both) if ln.strip().startswith("foot_friction:")),
+                robot_line)
+    (tmp_path / "both.yaml").write_text("\n".join(both))
+    for name in ("old.yaml", "both.yaml"):
+        with pytest.raises(ConfigError, match="'physics.foot_radius' is now 'robot.foot_radius'"):
+            physics_from_params(load_params(tmp_path / name))
+        for args in (["predict"], ["simulate", "--duration", "1", "--out", tmp_path / "out"]):
+            r = cli(*args, "--config", tmp_path / name)
+            assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+            assert "robot.foot_radius" in r.stderr and not (tmp_path / "out").exists()
+
+
+def test_the_foot_radius_range(tmp_path, robot, physics, gait):
+    """robot.foot_radius lies in [0, 0.1] m: 0 is a point foot, for which the trunk model's
+    law is the level models' S / (beta T); the twin's sphere needs a radius > 0."""
+    from dataclasses import replace
+    from scalf_energy_ros.model.description.config import robot_from_params
+    from scalf_energy_ros.model.equations.support import law_velocity, step_length_for
+    from scalf_energy_ros.physics.params import check_against
+    params = dict(load_params(None))
+    for bad in (-0.01, 0.5, float("nan")):
+        with pytest.raises(ConfigError, match="robot.foot_radius"):
+            robot_from_params({**params, "robot.foot_radius": bad})
+    point = robot_from_params({**params, "robot.foot_radius": 0.0})
+    assert float(law_velocity(point, "trunk", gait)) == float(gait.stance_velocity())
+    assert float(step_length_for(point, "trunk", 1.0, 0.5, 0.5, 0.6)) == 0.25
+    with pytest.raises(ConfigError, match="needs a radius > 0"):
+        check_against(point, physics)
+    check_against(robot, physics)
 
 
 def test_push_and_free_base_rules_are_one_line_and_exit_2(tmp_path):

@@ -66,7 +66,7 @@ def test_bad_inputs_over_dds(robot, gait, domain, probe):
     # below the subscription's queue, and each batch is waited for before the next is sent
     pub = probe.node.create_publisher(CylinderState, "/scalf/cylinder_states", qos_for("/scalf/cylinder_states"))
     gait_pub = probe.node.create_publisher(GaitParameters, "/scalf/gait_parameters", qos_for("/scalf/gait_parameters"))
-    gait_pub.publish(segment_to_msg(GaitSegment(gait, "paper", 1000.0, 0.0), 1000.0))
+    gait_pub.publish(segment_to_msg(GaitSegment(gait, "paper", 1000.0, 0.0), 1000.0, robot=robot))
     with NodeProcess("energy_monitor", domain, {"publish_rate": 100.0, "max_gap": 0.1}) as mon:
         probe.wait_for(lambda: pub.get_subscription_count() > 0 and energy, 60,
                        "the monitor to subscribe", [mon])

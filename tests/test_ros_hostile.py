@@ -51,7 +51,7 @@ def test_hostile_sensor_stream(robot, gait, domain, probe):
     pub = probe.node.create_publisher(CylinderState, "scalf/cylinder_states", qos_for("scalf/cylinder_states"))
     gait_pub = probe.node.create_publisher(GaitParameters, "scalf/gait_parameters", qos_for("scalf/gait_parameters"))
     start = time.time()
-    gait_pub.publish(segment_to_msg(GaitSegment(gait, "paper", start, 0.0), start))
+    gait_pub.publish(segment_to_msg(GaitSegment(gait, "paper", start, 0.0), start, robot=robot))
     i = [0]
 
     def send(n, shift=0.0, names_=None, fc=None, raw=None):
@@ -134,13 +134,14 @@ def test_infeasible_published_gait_refused(robot, gait, domain, probe):
     energy = probe.collect(EnergyEstimate, "scalf/energy")
     gait_pub = probe.node.create_publisher(GaitParameters, "scalf/gait_parameters", qos_for("scalf/gait_parameters"))
     now = time.time()
-    gait_pub.publish(segment_to_msg(GaitSegment(gait, "paper", now, 0.0), now))
+    gait_pub.publish(segment_to_msg(GaitSegment(gait, "paper", now, 0.0), now, robot=robot))
     with NodeProcess("scalf_sim", domain) as sim, \
             NodeProcess("energy_monitor", domain, {"publish_rate": 20.0}) as mon:
         probe.wait_for(lambda: energy and energy[-1][1].samples_used > 500
                        and energy[-1][1].predicted_energy_cost > 0, 60,
                        "the monitor to integrate the sim with the feasible gait", [sim, mon])
-        bad = segment_to_msg(GaitSegment(gait, "paper", time.time() + 0.1, 0.0), time.time())
+        bad = segment_to_msg(GaitSegment(gait, "paper", time.time() + 0.1, 0.0), time.time(),
+                             robot=robot)
         bad.gait_cycle, bad.duty_cycle = 0.1, 0.99
         gait_pub.publish(bad)
         probe.wait_for(lambda: "ignoring invalid" in mon.output() and
@@ -193,6 +194,6 @@ def test_publisher_limits(robot, domain, probe):
         seg = msg_to_segment(gaits[-1][1])
         # physical support: v = S / (beta T), so 1 m/s at beta 0.4, T 0.5 is S = 0.2 m
         assert seg.gait.step_length == pytest.approx(0.2)
-        assert seg.velocity == pytest.approx(1.0)
+        assert seg.velocity(robot) == pytest.approx(1.0)
         probe.spin_for(0.5)
         assert len(gaits) == n + 1          # the repeated command changed nothing more

@@ -14,6 +14,7 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
 from ros_harness import DrivenClock, NodeProcess  # noqa: E402
+from scalf_energy_ros.model.equations.support import law_velocity, step_length_for  # noqa: E402
 from scalf_energy_ros.monitor.schedule import GaitSchedule  # noqa: E402
 from scalf_energy_ros.nodes.qos import qos_for  # noqa: E402
 from scalf_energy_ros.nodes.stamps import to_sec  # noqa: E402
@@ -55,7 +56,10 @@ def test_trajectory_topics_equal_the_model(robot, domain, probe):
         probe.wait_for(lambda: len(feet) >= 150 and len(joints) >= 150 and gaits and commands,
                        60, "150 trajectory messages", [pub])
     sched = schedule_from(robot, gaits)
-    assert gaits[0][1].velocity == pytest.approx(1.0)
+    # the trunk model's law: S = 0.25 m plus the round feet's roll of 8.9 mm, over beta T
+    seg = msg_to_segment(gaits[0][1])
+    assert gaits[0][1].velocity == pytest.approx(float(law_velocity(robot, "trunk", seg.gait)))
+    assert gaits[0][1].velocity == pytest.approx(1.0354, abs=5e-4)
     t = np.array([to_sec(m.header.stamp) for _, m in feet])
     state = sched.state_at(t)
     legs = list(robot.leg_names)
@@ -192,7 +196,9 @@ def test_invalid_change_rejected_old_gait_stays(robot, domain, probe, name, valu
 
 
 def test_cmd_vel_sets_the_step_length(robot, domain, probe):
-    """With enable_cmd_vel, linear.x = 2S/T sets S (clamped to what is feasible)."""
+    """With enable_cmd_vel, linear.x sets S by the support model's law (trunk: S plus the round
+    feet's roll, over beta T), the largest 5 mm step not above it; clamped to what is
+    feasible."""
     from geometry_msgs.msg import Twist
     with NodeProcess("trajectory_publisher", domain,
                      {"publish_rate": 50.0, "enable_cmd_vel": True}) as pub:
@@ -217,7 +223,9 @@ def test_cmd_vel_sets_the_step_length(robot, domain, probe):
         def step_length():
             return msg_to_segment(gaits[-1][1]).gait.step_length
         send_until(1.2, lambda: len(gaits) >= 2, "the gait change from /cmd_vel")
-        assert step_length() == pytest.approx(0.3)
+        wanted = float(step_length_for(robot, "trunk", 1.2, 0.5, 0.5, 0.6))   # 0.2896 m
+        assert 0.28 < wanted < 0.3
+        assert step_length() == pytest.approx(math.floor(wanted / 0.005) * 0.005)    # 0.285
         # far beyond reach: clamped, never invalid
         send_until(50.0, lambda: step_length() > 0.3 + 1e-9, "the clamped gait")
         clamped = msg_to_segment(gaits[-1][1]).gait

@@ -46,7 +46,7 @@ def test_judging_only_what_the_answer_needs_gives_the_whole_grids_answer(robot, 
     above the wanted one, else the smallest feasible), and a command near the configured gait
     judges one batch, not the 199 points (3 s of CPU in the publisher's callback, once)."""
     import numpy as np
-    from scalf_energy_ros.model.equations.support import distance_per_cycle
+    from scalf_energy_ros.model.equations.support import step_length_for
     from scalf_energy_ros.model.prediction.energy import predict_energy
     from scalf_energy_ros.monitor.speed import BATCH
     speed = StepLengthForSpeed(robot, 0.01, 1.0)
@@ -55,9 +55,9 @@ def test_judging_only_what_the_answer_needs_gives_the_whole_grids_answer(robot, 
     whole = predict_energy(robot, gait.replace(step_length=speed.grid), support, check=False,
                            rate=50.0)
     ok = speed.grid[np.asarray(whole.extras["feasible"], dtype=bool)]
-    per_metre = float(distance_per_cycle(support, gait.replace(step_length=1.0)))
     for v in [50.0, -3.0, 0.0] + list(np.random.default_rng(3).uniform(-0.5, 4.0, 25)):
-        wanted = v * float(gait.gait_cycle) / per_metre
+        wanted = float(step_length_for(robot, support, v, gait.gait_cycle, gait.duty_cycle,
+                                       gait.standing_height))
         below = ok[ok <= wanted + 1e-12]
         expected = float(below[-1]) if below.size else float(ok[0])
         assert speed.step_length(v, gait, support, rate=50.0) == expected, v

@@ -188,19 +188,40 @@ def test_reproduce_renders_study_figures(tmp_path):
     assert "Fig. 8" in (tmp_path / "report.md").read_text()
 
 
-@pytest.mark.parametrize("support,law", [("trunk", lambda v, b, t: v * b * t),
-                                         ("paper", lambda v, b, t: v * t / 2)])
-def test_sweep_at_a_held_speed(capsys, support, law):
+def _trunk_law(robot, v, b, t, h0):
+    """v = (S + r dphi(S)) / (beta T): S is what is left of v beta T once the roll is taken."""
+    from scalf_energy_ros.model.description.params import Gait
+    from scalf_energy_ros.model.equations.support import stance_roll
+    travel = v * b * t
+    lo, hi = 0.0, travel
+    for _ in range(60):           # bisection, independent of the law's fixed point
+        s = 0.5 * (lo + hi)
+        if s + float(stance_roll(robot, Gait(s, t, 0.08, h0, b))) > travel:
+            hi = s
+        else:
+            lo = s
+    return 0.5 * (lo + hi)
+
+
+@pytest.mark.parametrize("support,law", [
+    ("trunk", _trunk_law),
+    ("physical", lambda robot, v, b, t, h0: v * b * t),
+    ("paper", lambda robot, v, b, t, h0: v * t / 2)])
+def test_sweep_at_a_held_speed(capsys, robot, gait, support, law):
     """--velocity: every gait of the grid walks the speed by the support model's own law, its
-    S in the row; the model's cheapest duty cycle at 0.6 m/s is 0.5 (trunk)."""
+    S in the row (trunk: the round feet's roll is the rest of v beta T, below 4 % of it); the
+    model's cheapest duty cycle at 0.6 m/s is 0.5 (trunk)."""
     assert main(["sweep", "--velocity", "0.6", "--param", "duty_cycle", "--values",
                  "0.35,0.5,0.65", "--param", "gait_cycle", "--values", "0.45,1.0",
                  "--support", support, "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
     assert len(rows) == 6
     for r in rows:
-        assert r["step_length"] == pytest.approx(law(0.6, r["duty_cycle"], r["gait_cycle"]))
+        b, t, h0 = r["duty_cycle"], r["gait_cycle"], gait.standing_height
+        assert r["step_length"] == pytest.approx(law(robot, 0.6, b, t, h0), rel=1e-9)
         assert r["velocity_m_s"] == pytest.approx(0.6)
+        if support == "trunk":
+            assert 0.96 * 0.6 * b * t < r["step_length"] < 0.6 * b * t
     if support == "trunk":
         assert min(rows, key=lambda r: r["energy_cost_j_per_m"])["duty_cycle"] == 0.5
 

@@ -134,12 +134,18 @@ def test_the_feet_follow_the_bounce_and_carry_nothing_in_flight(robot, gait):
 
 def test_the_bounce_costs_energy_and_the_distance_is_the_stance_speeds(robot, gait):
     """Below beta 0.5 the legs absorb and give back the trunk's fall every stance: the trunk
-    model's energy is well above the level models'; its distance per cycle is S / beta."""
+    model's energy is well above the level models'; its distance per cycle is (S + r dphi) /
+    beta, the level models' S / beta plus the round feet's roll."""
+    from scalf_energy_ros.model.equations.support import stance_roll
     g = gait.replace(duty_cycle=0.35, gait_cycle=0.8, step_length=0.6 * 0.35 * 0.8)
     trunk, physical = predict_energy(robot, g, "trunk"), predict_energy(robot, g, "physical")
     assert float(trunk.total_energy) > 2.0 * float(physical.total_energy)
-    assert float(trunk.distance) == pytest.approx(float(g.step_length) / 0.35)
-    assert float(trunk.velocity) == pytest.approx(0.6)
+    roll = float(stance_roll(robot, g))
+    assert 0.02 < roll / float(g.step_length) < 0.04
+    assert float(physical.distance) == pytest.approx(float(g.step_length) / 0.35)
+    assert float(trunk.distance) == pytest.approx((float(g.step_length) + roll) / 0.35)
+    assert float(physical.velocity) == pytest.approx(0.6)
+    assert float(trunk.velocity) == pytest.approx(0.6 * (1.0 + roll / float(g.step_length)))
 
 
 @pytest.mark.slow
@@ -152,9 +158,10 @@ def test_the_twin_walks_the_bounce_the_model_predicts(robot, beta, period):
     from scalf_energy_ros.model.sensing.sensors import process_batch
     from scalf_energy_ros.physics.offline import run_twin
     from scalf_energy_ros.physics.params import physics_from_params
+    from scalf_energy_ros.model.equations.support import step_length_for
     physics = physics_from_params(dict(load_params(None)))
-    g = Gait(step_length=0.6 * beta * period, gait_cycle=period, step_height=0.08,
-             standing_height=0.6, duty_cycle=beta)
+    g = Gait(step_length=float(step_length_for(robot, "trunk", 0.6, period, beta, 0.6)),
+             gait_cycle=period, step_height=0.08, standing_height=0.6, duty_cycle=beta)
     run = run_twin(robot, physics, g, "trunk", 7 * period, length_noise=1e-5, force_noise=20.0)
     assert run.fell is None
     start, end = 2 * period, 7 * period - 1e-9               # five whole cycles after two
@@ -168,3 +175,28 @@ def test_the_twin_walks_the_bounce_the_model_predicts(robot, beta, period):
     measured_cost = energy / (velocity * period)
     predicted = float(predict_energy(robot, g, "trunk").energy_cost)
     assert measured_cost == pytest.approx(predicted, rel=0.10)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("step_length,standing_height", [(0.25, 0.6), (0.15, 0.7)])
+def test_the_twin_walks_the_round_feet_law(robot, step_length, standing_height):
+    """The twin's feet are spheres of robot.foot_radius: over a stance its shank turns by
+    dphi and the contact rolls r dphi forward, so the trunk walks (S + r dphi) / (beta T).
+    On the rig at beta 0.5 (no flight) it does so within 1 %, where the point feet's
+    S / (beta T) is 3 % slow (docs/model.md, "The round feet")."""
+    from scalf_energy_ros.model.description.config import load_params
+    from scalf_energy_ros.model.equations.support import law_velocity
+    from scalf_energy_ros.physics.offline import run_twin
+    from scalf_energy_ros.physics.params import physics_from_params
+    physics = physics_from_params(dict(load_params(None)))
+    g = Gait(step_length=step_length, gait_cycle=0.5, step_height=0.08,
+             standing_height=standing_height, duty_cycle=0.5)
+    run = run_twin(robot, physics, g, "trunk", 4.0, length_noise=0.0, force_noise=0.0)
+    assert run.fell is None
+    body = (run.body_t >= 1.0) & (run.body_t <= 4.0)          # six whole cycles after two
+    x, tb = run.body_position[body, 0], run.body_t[body]
+    velocity = (x[-1] - x[0]) / (tb[-1] - tb[0])
+    law = float(law_velocity(robot, "trunk", g))
+    point_feet = float(g.stance_velocity())
+    assert law / point_feet - 1.0 > 0.025
+    assert velocity == pytest.approx(law, rel=0.01), (velocity, law, point_feet)

@@ -17,7 +17,7 @@ import numpy as np
 from ..model.prediction.feasibility import judged
 from ..model.description.params import Gait, RobotParameters, validate_gait, validate_support_model
 from ..model.prediction.robot_model import RobotState, leg_state, support_state
-from ..model.equations.support import distance_per_cycle
+from ..model.equations.support import law_velocity
 from ..model.equations.trajectory import FootMotion
 
 
@@ -30,10 +30,10 @@ class GaitSegment:
     begin: float               # s
     blend_duration: float      # s of blending from the previous segment (0: none)
 
-    @property
-    def velocity(self) -> float:
-        """Body velocity by the support model's distance convention, m/s."""
-        return float(distance_per_cycle(self.support_model, self.gait)) / self.gait.gait_cycle
+    def velocity(self, robot: RobotParameters) -> float:
+        """Body velocity by the support model's law for ``robot``, m/s
+        (:func:`..model.equations.support.law_velocity`)."""
+        return float(law_velocity(robot, self.support_model, self.gait))
 
     def phase(self, t) -> np.ndarray:
         """Robot cycle phase (unwrapped: cycles since ``begin``)."""
@@ -83,6 +83,7 @@ class GaitSchedule:
         self.robot = robot
         self.history = history
         self.segments: List[GaitSegment] = [GaitSegment(gait, support_model, float(start), 0.0)]
+        self._velocities: dict = {}
 
     @classmethod
     def of_segment(cls, robot: RobotParameters, segment: GaitSegment, *,
@@ -91,6 +92,7 @@ class GaitSchedule:
         :func:`segment_from_message` or :meth:`request`, which validate where it enters)."""
         schedule = cls.__new__(cls)
         schedule.robot, schedule.history, schedule.segments = robot, history, [segment]
+        schedule._velocities = {}
         return schedule
 
     @property
@@ -241,8 +243,19 @@ class GaitSchedule:
             end = self.segments[k + 1].begin if k + 1 < len(self.segments) else np.inf
             if t <= seg.begin and k:
                 break
-            x += seg.velocity * (min(t, end) - seg.begin)
+            x += self.velocity(seg) * (min(t, end) - seg.begin)
         return x
+
+    def velocity(self, seg: GaitSegment) -> float:
+        """``seg``'s law velocity for the schedule's robot, m/s (kept per gait: a cycle's
+        distance asks for it at every boundary)."""
+        key = (tuple(seg.gait.as_dict().values()), seg.support_model)
+        cache = self._velocities
+        if key not in cache:
+            if len(cache) >= 4 * self.history:
+                cache.clear()
+            cache[key] = seg.velocity(self.robot)
+        return cache[key]
 
 
 def _blend(old: FootMotion, new: FootMotion, w, dw, ddw) -> FootMotion:

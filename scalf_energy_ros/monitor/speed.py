@@ -1,9 +1,10 @@
 """Velocity commands to step lengths, without stalling the node that asks.
 
 A ``/cmd_vel`` forward speed v asks for the step length whose body velocity, by the support
-model's own distance per cycle (2S/T for ``paper``, S/(beta T) for ``physical`` and ``trunk``),
-is v: the largest feasible step length of a 5 mm grid that does not exceed it (the smallest
-feasible one when none is that short). Feasibility is the one rule of every tool
+model's own law (2S/T for ``paper``, S/(beta T) for ``physical``, (S + r dphi)/(beta T) for
+``trunk``: :func:`..model.equations.support.step_length_for`), is v: the largest feasible step
+length of a 5 mm grid that does not exceed it (the smallest feasible one when none is that
+short). Feasibility is the one rule of every tool
 (``predict_energy`` with its force limit, at the publisher's rate), judged only where the answer
 needs it. The kinematic limits (:func:`..model.equations.limits.feasibility`, the rule's
 first part) are judged on the whole grid at once, which is cheap (0.08 s); the force limit,
@@ -27,7 +28,7 @@ import numpy as np
 from ..model.prediction.energy import predict_energy
 from ..model.description.params import Gait, RobotParameters
 from ..model.equations.limits import feasibility
-from ..model.equations.support import distance_per_cycle
+from ..model.equations.support import step_length_for
 
 GRID_STEP = 0.005   # m
 BATCH = 8           # grid points judged in one vectorised call
@@ -98,8 +99,8 @@ class StepLengthForSpeed:
         """The step length for ``speed`` (m/s) with the other parameters of ``gait``; None when
         no step length of the grid is feasible."""
         self._update(gait, support_model, rate)
-        per_metre = float(distance_per_cycle(support_model, gait.replace(step_length=1.0)))
-        wanted = speed * float(gait.gait_cycle) / per_metre      # distance is linear in S
+        wanted = float(step_length_for(self.robot, support_model, speed, gait.gait_cycle,
+                                       gait.duty_cycle, gait.standing_height))
         top = int(np.searchsorted(self.grid, wanted + 1e-12, side="right"))   # grid <= wanted
         below = self._first(list(range(top - 1, -1, -1)))
         if below is None:

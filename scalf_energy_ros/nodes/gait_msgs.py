@@ -7,9 +7,10 @@ from ..monitor.schedule import GaitSegment, segment_from_message
 from .stamps import to_stamp
 
 
-def segment_to_msg(seg: GaitSegment, stamp_t: float, frame_id: str = "base_link"
-                   ) -> GaitParameters:
-    """The message announcing a gait segment (cycle_start = its begin)."""
+def segment_to_msg(seg: GaitSegment, stamp_t: float, frame_id: str = "base_link", *,
+                   robot) -> GaitParameters:
+    """The message announcing a gait segment (cycle_start = its begin; ``velocity`` the
+    support model's law for ``robot``)."""
     msg = GaitParameters()
     msg.header.stamp = to_stamp(stamp_t)
     msg.header.frame_id = frame_id
@@ -19,7 +20,7 @@ def segment_to_msg(seg: GaitSegment, stamp_t: float, frame_id: str = "base_link"
     msg.step_height = float(g.step_height)
     msg.standing_height = float(g.standing_height)
     msg.duty_cycle = float(g.duty_cycle)
-    msg.velocity = float(seg.velocity)
+    msg.velocity = seg.velocity(robot)
     msg.support_model = seg.support_model
     msg.cycle_start = to_stamp(seg.begin)
     msg.blend_duration = float(seg.blend_duration)

@@ -134,7 +134,7 @@ class ScalfSim(ScalfNode):
         msg.child_frame_id = self._base_frame
         msg.pose.pose.position.x = float(self.schedule.travel(t))
         msg.pose.pose.orientation.w = 1.0
-        msg.twist.twist.linear.x = float(self.schedule.segment_at(t).velocity)
+        msg.twist.twist.linear.x = self.schedule.velocity(self.schedule.segment_at(t))
         self.pub_odom.publish(msg)
 
 

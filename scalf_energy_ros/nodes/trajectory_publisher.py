@@ -67,7 +67,8 @@ class TrajectoryPublisher(ScalfNode):
         self.subscribe(Twist, topics.CMD_VEL, self._on_cmd_vel)
         self.timer = self.create_timer(1.0 / self._rate, self._tick)
         if not self._clock_pending:
-            self.pub_gait.publish(segment_to_msg(self.schedule.current, start, self._base_frame))
+            self.pub_gait.publish(segment_to_msg(self.schedule.current, start, self._base_frame,
+                                                 robot=self.robot))
         self.get_logger().info(
             f"trot S={gait.step_length} T={gait.gait_cycle} H={gait.step_height} "
             f"H0={gait.standing_height} beta={gait.duty_cycle} at {self._rate:g} Hz")
@@ -110,7 +111,8 @@ class TrajectoryPublisher(ScalfNode):
                                         self.get_parameter("support_model").value,
                                         float(self.get_parameter("blend_cycles").value))
             self._cache = None   # ticks after the change begins must be recomputed
-            self.pub_gait.publish(segment_to_msg(seg, now, self._base_frame))
+            self.pub_gait.publish(segment_to_msg(seg, now, self._base_frame,
+                                                 robot=self.robot))
             g = seg.gait
             self.get_logger().info(
                 f"gait change at t={seg.begin:.3f} (in {seg.begin - now:.3f} s): "
@@ -149,7 +151,8 @@ class TrajectoryPublisher(ScalfNode):
                                          self.schedule.current.support_model, now)
             self._origin = now
             self._cache = None
-            self.pub_gait.publish(segment_to_msg(self.schedule.current, now, self._base_frame))
+            self.pub_gait.publish(segment_to_msg(self.schedule.current, now, self._base_frame,
+                                                 robot=self.robot))
         k = int(math.floor((now - self._origin) * self._rate))
         if k <= self._last_tick:
             return

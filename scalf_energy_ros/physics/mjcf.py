@@ -108,7 +108,7 @@ def trunk_mass(robot: RobotParameters, physics: PhysicsParameters) -> float:
 
 def standing_height(robot: RobotParameters, physics: PhysicsParameters, h0: float) -> float:
     """Trunk-centre height when the stance feet stand at z = -H0 in the hip frames, m."""
-    return h0 - robot.hip_offset_z + physics.foot_radius
+    return h0 - robot.hip_offset_z + robot.foot_radius
 
 
 def _link(parent, name: str, pos, joint: str, mass: float, com_distance: float,
@@ -203,11 +203,11 @@ def build_mjcf(robot: RobotParameters, physics: PhysicsParameters, *,
                       pos=_fmt(act.b[j + 1] * direction(knee_child)))
         foot = _fmt([0, 0, -leg.shank_length])
         ET.SubElement(shank, "geom", name=f"{name}_foot", type="sphere", pos=foot,
-                      size=repr(physics.foot_radius), contype="1", conaffinity="0",
+                      size=repr(robot.foot_radius), contype="1", conaffinity="0",
                       friction=f"{physics.foot_friction!r} 0.005 0.0001", solref=solref,
                       condim="3")
         ET.SubElement(shank, "site", name=f"{name}_foot", pos=foot,
-                      size=repr(physics.foot_radius))
+                      size=repr(robot.foot_radius))
         for i, cyl in enumerate(cylinders):
             spatial = ET.SubElement(tendon, "spatial", name=cyl,
                                     range=_fmt([act.stroke_min[i], act.stroke_max[i]]))

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from typing import Any, Mapping, Tuple
 
 from ..model.errors import ConfigError, InvalidParameterError
-from ..model.description.config import check_finite
+from ..model.description.config import check_finite, refuse_moved
 
 BASES = ("rig", "free")
 FOOT_PLACEMENTS = ("capture_point", "raibert")   # physics.balance.foot_placement (balance.py)
@@ -45,7 +45,6 @@ class PhysicsParameters:
     hip_offset_y: float  # m
     hip_link_mass: float  # kg, a rolling hip's link (taken from the trunk's body_mass)
     left_legs: Tuple[str, ...]
-    foot_radius: float  # m
     foot_friction: float
     contact_time_constant: float  # s
     contact_damping_ratio: float
@@ -70,8 +69,7 @@ class PhysicsParameters:
         return out
 
 
-_FLOATS = ("timestep", "control_rate", "hip_offset_y", "hip_link_mass", "foot_radius",
-           "foot_friction",
+_FLOATS = ("timestep", "control_rate", "hip_offset_y", "hip_link_mass", "foot_friction",
            "contact_time_constant", "contact_damping_ratio", "setpoint_hold", "setpoint_delay",
            "fall_height",
            "fall_pitch")
@@ -84,6 +82,7 @@ def physics_from_params(params: Mapping[str, Any]) -> PhysicsParameters:
         ConfigError: a value of the wrong type, size or range, or not finite.
     """
     check_finite(params, "physics.")
+    refuse_moved(params)
 
     def get(name):
         try:
@@ -134,6 +133,9 @@ def check_against(robot, p: PhysicsParameters) -> None:
     Raises:
         ConfigError: physics.kp or physics.kd without one value per joint.
     """
+    if not robot.foot_radius > 0:
+        raise ConfigError(f"robot.foot_radius {robot.foot_radius} m: the twin's foot is a "
+                          "sphere, and needs a radius > 0")
     if p.base == "free" and not robot.rolling_hip:
         raise ConfigError(f"physics.base free needs a rolling hip to balance the trunk: "
                           f"robot.joint_names {list(robot.joint_names)} is the paper's planar "
@@ -151,7 +153,7 @@ def check_physics(p: PhysicsParameters) -> None:
     if p.base not in BASES:
         raise ConfigError(f"physics.base must be one of {list(BASES)}, not {p.base!r}")
     positive = {"timestep": p.timestep, "control_rate": p.control_rate,
-                "foot_radius": p.foot_radius, "foot_friction": p.foot_friction,
+                "foot_friction": p.foot_friction,
                 "contact_time_constant": p.contact_time_constant,
                 "contact_damping_ratio": p.contact_damping_ratio,
                 "setpoint_hold": p.setpoint_hold, "hip_link_mass": p.hip_link_mass,

@@ -64,13 +64,13 @@ class _Builder:
                                    velocity=np.ascontiguousarray(velocity, float).ravel(),
                                    effort=np.ascontiguousarray(effort, float).ravel())
 
-    def gait(self, seg: GaitSegment):
+    def gait(self, seg: GaitSegment, velocity: float):
         g = seg.gait
         return self.T[GAIT_PARAMETERS](
             header=self.header(seg.begin, self.base), step_length=float(g.step_length),
             gait_cycle=float(g.gait_cycle), step_height=float(g.step_height),
             standing_height=float(g.standing_height), duty_cycle=float(g.duty_cycle),
-            velocity=float(seg.velocity), support_model=seg.support_model,
+            velocity=float(velocity), support_model=seg.support_model,
             cycle_start=self.stamp(seg.begin), blend_duration=float(seg.blend_duration))
 
     def odometry(self, t, position, quaternion, velocity, rate):
@@ -186,7 +186,8 @@ def _streams(robot: RobotParameters, run: TwinRun, start: float, namespace: str,
     seg = GaitSegment(run.gait, run.support_model, 0.0, 0.0)
 
     def gait():
-        yield 0.0, 0, (_topic(topics.GAIT_PARAMETERS, namespace), GAIT_PARAMETERS, b.gait(seg))
+        yield 0.0, 0, (_topic(topics.GAIT_PARAMETERS, namespace), GAIT_PARAMETERS,
+                       b.gait(seg, seg.velocity(robot)))
 
     def cylinders():
         topic = _topic(topics.CYLINDER_STATES, namespace)

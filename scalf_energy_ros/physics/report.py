@@ -12,6 +12,7 @@ from typing import Optional
 import numpy as np
 
 from ..analysis.analyze import analyze_bag
+from ..model.equations.support import law_velocity
 from ..model.prediction.energy import joint_power
 from ..model.description.params import RobotParameters
 from ..model.sensing.sensors import process_batch
@@ -44,6 +45,8 @@ def summarize(robot: RobotParameters, run: TwinRun, bag: pathlib.Path) -> dict:
         "velocity_m_s": travelled / duration if duration > 0 else float("nan"),
         "velocity_paper_m_s": float(g.paper_velocity()),
         "velocity_physical_m_s": float(g.stance_velocity()),
+        # the run's support model's law (trunk: S plus the round feet's roll, docs/model.md)
+        "velocity_law_m_s": float(law_velocity(robot, run.support_model, g)),
         "body_height_m": [float(z.min()), float(z.max())] if z.size else None,
         "body_pitch_rad": [float(pitch.min()), float(pitch.max())] if pitch.size else None,
         "body_roll_rad": [float(roll.min()), float(roll.max())] if roll.size else None,

@@ -66,13 +66,14 @@ class SearchSpace:
     def gait(self, values: Mapping[str, float], speed_ratio: float = 1.0) -> Gait:
         """The gait of a candidate: its values, the base's others, S from the law / ratio."""
         g = self.base.replace(**{n: float(values[n]) for n in self.params})
-        s = float(support.step_length_for(self.support_model, self.velocity, g.gait_cycle,
-                                          g.duty_cycle)) / max(float(speed_ratio), 1e-3)
+        s = float(support.step_length_for(self.robot, self.support_model, self.velocity,
+                                          g.gait_cycle, g.duty_cycle, g.standing_height)
+                  ) / max(float(speed_ratio), 1e-3)
         return g.replace(step_length=s)
 
     def law_velocity(self, gait: Gait) -> float:
         """The speed the support model's law gives for ``gait``, m/s."""
-        return float(support.distance_per_cycle(self.support_model, gait) / gait.gait_cycle)
+        return float(support.law_velocity(self.robot, self.support_model, gait))
 
     def why_not(self, gait: Gait) -> Optional[str]:
         """None if ``gait`` may go out; else why not (the box, or the feasibility rule)."""

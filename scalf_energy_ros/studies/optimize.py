@@ -82,9 +82,11 @@ def parse_bounds(items, bounds: Dict[str, Tuple[float, float]]) -> Dict[str, Tup
     return out
 
 
-def step_length_for(velocity: float, gait_cycle, duty_cycle, support_model: str):
+def step_length_for(robot, velocity: float, gait_cycle, duty_cycle, standing_height,
+                    support_model: str):
     """S that gives ``velocity`` (:func:`model.support.step_length_for`)."""
-    return support.step_length_for(support_model, velocity, gait_cycle, duty_cycle)
+    return support.step_length_for(robot, support_model, velocity, gait_cycle, duty_cycle,
+                                   standing_height)
 
 
 @dataclass
@@ -106,7 +108,7 @@ def energy_cost_of(robot, x: np.ndarray, velocity: float, bounds, support_model:
     x = np.atleast_2d(np.asarray(x, dtype=float).T).T if np.ndim(x) == 1 else np.asarray(x)
     x = x.reshape(4, -1)
     period, height, h0, beta = x
-    s = step_length_for(velocity, period, beta, support_model)
+    s = step_length_for(robot, velocity, period, beta, h0, support_model)
     lo, hi = bounds["step_length"]
     # the law's S may leave the rule table's range: such a candidate is out of the box (which
     # lies inside that range) and penalised below; it is evaluated at the range's edge
@@ -221,8 +223,8 @@ def optimize_gait(robot: RobotParameters, velocity: float,
                                     "no feasible gait reaches this speed inside the bounds "
                                     f"(step length {bounds['step_length']} m)")
     period, height, h0, beta = (float(v) for v in x)
-    gait = Gait(float(step_length_for(velocity, period, beta, support_model)), period, height,
-                h0, beta)
+    gait = Gait(float(step_length_for(robot, velocity, period, beta, h0, support_model)), period,
+                height, h0, beta)
     full = predict_energy(robot, gait, support_model, supply=True)
     pred = {**full.as_dict(), "supply": full.supply.as_dict()}
     return Optimum(gait=gait, prediction=pred, evaluations=calls["n"], generations=generations,

@@ -148,7 +148,8 @@ def sweep(robot: RobotParameters, base: Gait, grid: Dict[str, Sequence[float]],
                                         "speed fixes S for each gait's T and beta")
         validate_velocity(velocity, "--velocity")
         gaits = gaits.replace(step_length=step_length_for(
-            support_model, velocity, gaits.gait_cycle, gaits.duty_cycle))
+            robot, support_model, velocity, gaits.gait_cycle, gaits.duty_cycle,
+            gaits.standing_height))
     pred = predict_energy(robot, gaits, support_model, samples_per_cycle=samples_per_cycle,
                           check=False, progress=progress,
                           supply=bool(supply))

@@ -28,6 +28,7 @@ PACKAGE = "scalf_energy_ros"
 DEFAULT_CONFIG_NAME = "scalf.yaml"
 CONFIG_ENV = "SCALF_ENERGY_CONFIG"
 MAX_CONFIG_BYTES = 4 << 20
+MAX_FOOT_RADIUS = 0.1   # m: beyond it the foot's roll is no longer a small part of a step
 
 _LEG_FIELDS = [f.name for f in LegParameters.__dataclass_fields__.values()]
 _FRICTION_FIELDS = [f.name for f in FrictionParameters.__dataclass_fields__.values()]
@@ -209,6 +210,27 @@ def _hind(params: Mapping[str, Any], part: str, build):
     return build(merged, f"robot.{part}.")
 
 
+def refuse_moved(params: Mapping[str, Any]) -> None:
+    """A config of before 2026-12-25 gave the foot's radius as the twin's
+    ``physics.foot_radius``; the model's velocity law reads it now, as ``robot.foot_radius``.
+    Such a config is told where it went, not read with one of the two values ignored (the
+    robot's loader and the twin's both call this).
+
+    Raises:
+        ConfigError: ``physics.foot_radius`` is given.
+    """
+    if "physics.foot_radius" in params:
+        raise ConfigError("parameter 'physics.foot_radius' is now 'robot.foot_radius': the "
+                          "model's velocity law rolls the foot too (docs/model.md); move it "
+                          "under robot:")
+
+
+def _foot_radius(params: Mapping[str, Any]) -> float:
+    """``robot.foot_radius``, m (:func:`refuse_moved` first)."""
+    refuse_moved(params)
+    return _float(params, "robot.foot_radius")
+
+
 def _knees(params: Mapping[str, Any], n_legs: int) -> tuple:
     """``robot.knees``: per leg, "forward" (Eq. 2's branch) or "backward"; all forward when
     not given."""
@@ -246,6 +268,7 @@ def _robot_from_params(params: Mapping[str, Any]) -> RobotParameters:
         hip_offset_x=float(_get(params, "robot.hip_offset_x")),
         hip_offset_z=float(_get(params, "robot.hip_offset_z")),
         body_acceleration=float(_get(params, "robot.body_acceleration")),
+        foot_radius=_foot_radius(params),
         leg_names=leg_names,
         front_legs=tuple(str(n) for n in _get(params, "robot.front_legs")),
         phase_offsets=_floats(params, "robot.phase_offsets", len(leg_names)),
@@ -328,6 +351,9 @@ def _check_robot(robot: RobotParameters) -> None:
             _check_rolling_hip(act)
     if robot.body_mass <= 0 or robot.gravity <= 0:
         raise ConfigError("robot.body_mass and robot.gravity must be > 0")
+    if not 0.0 <= robot.foot_radius <= MAX_FOOT_RADIUS:
+        raise ConfigError(f"robot.foot_radius must lie in [0, {MAX_FOOT_RADIUS}] m (0: a point "
+                          f"foot), not {robot.foot_radius}")
     hind = robot.hind_actuator or robot.actuator
     positive = {"robot.actuator.force_sensor_range": robot.actuator.force_sensor_range,
                 "robot.actuator.max_velocity": robot.actuator.max_velocity,

@@ -237,6 +237,7 @@ class RobotParameters:
     hip_offset_x: float              # m
     hip_offset_z: float              # m
     body_acceleration: float         # a, m/s^2
+    foot_radius: float               # r, m: the foot's sphere, which rolls in stance
     leg_names: Tuple[str, ...]
     front_legs: Tuple[str, ...]
     phase_offsets: Tuple[float, ...]

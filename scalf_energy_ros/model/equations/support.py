@@ -14,13 +14,16 @@ trunk bounces (:mod:`.trunk`: flight, then the stance force), and the feet in th
 follow the bounce, so the legs shorten in stance as the trunk dips; the wrench is the whole
 robot's Newton-Euler (:mod:`.whole_body`: the trunk's weight and bounce, every link's weight
 and acceleration, their moment), shared among the stance feet by the minimum-norm solution.
-Distance and velocity as ``physical``.
+Its feet are round (``robot.foot_radius``): a foot's contact rolls forward as its shank turns
+through the stance, so the body moves (S + r dphi) / beta per cycle (:func:`stance_roll`),
+where the level models' point feet give S / beta.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from .forces import body_wrench, minimum_norm_forces, two_leg_forces
+from .kinematics import inverse_kinematics
 from .trajectory import FootMotion, foot_motion
 from .trunk import vertical_motion
 from ..description.params import Gait, RobotParameters, trot_pairs, validate_support_model
@@ -34,23 +37,71 @@ def load_factor(support_model: str, duty_cycle) -> np.ndarray:
     return 1.0 / np.minimum(1.0, 2.0 * beta)
 
 
-def distance_per_cycle(support_model: str, gait: Gait) -> np.ndarray:
-    """Body travel over one gait cycle, m: 2S (paper, Eq. 38) or S/beta (physical, Eq. 39)."""
+def stance_roll(robot: RobotParameters, gait: Gait) -> np.ndarray:
+    """How far a round foot's contact rolls forward over one stance, r dphi, m.
+
+    Over the stance (Eq. 39) the foot goes from x = S/2 to -S/2 at z = -H0 in the hip frame
+    (the ``trunk`` model's bounce is zero at touchdown and lift-off), and its shank's pitch
+    phi = theta1 + theta2 (Eq. 1) turns by dphi = phi(-S/2) - phi(S/2) (Eq. 2-3). A sphere of
+    radius r that rolls without slipping moves its centre r dphi along the ground, so the hip
+    travels S + r dphi a stance, not S. Legs of different kinds turn differently; the trunk
+    takes the mean over the four legs. Broadcasts over the gait's fields.
+    """
+    s = np.asarray(gait.step_length, dtype=float)
+    z = -np.asarray(gait.standing_height, dtype=float)
+    ends = np.stack(np.broadcast_arrays(0.5 * s, -0.5 * s))          # touchdown, lift-off
+    turn = 0.0
+    kinds = robot.leg_kinds
+    for kind in {id(k): k for k in kinds}.values():
+        share = sum(k is kind for k in kinds) / len(kinds)
+        theta1, theta2 = inverse_kinematics(kind.leg, ends, z, check=False, knee=kind.knee)
+        phi = theta1 + theta2
+        turn = turn + share * (phi[1] - phi[0])
+    return robot.foot_radius * turn
+
+
+def distance_per_cycle(robot: RobotParameters, support_model: str, gait: Gait) -> np.ndarray:
+    """Body travel over one gait cycle, m: 2S (paper, Eq. 38), S/beta (physical, Eq. 39) or
+    (S + r dphi)/beta (trunk: its round feet roll, :func:`stance_roll`)."""
     validate_support_model(support_model)
     s = np.asarray(gait.step_length, dtype=float)
     if support_model == "paper":
         return 2.0 * s
+    if support_model == "trunk":
+        s = s + stance_roll(robot, gait)
     return s / np.asarray(gait.duty_cycle, dtype=float)
 
 
-def step_length_for(support_model: str, velocity, gait_cycle, duty_cycle) -> np.ndarray:
+def law_velocity(robot: RobotParameters, support_model: str, gait: Gait) -> np.ndarray:
+    """The body speed the support model's law gives for ``gait``: distance per cycle / T, m/s."""
+    return distance_per_cycle(robot, support_model, gait) / np.asarray(gait.gait_cycle, float)
+
+
+ROLL_ITERATIONS = 30    # the fixed point of step_length_for contracts by r dphi'(S), ~0.04
+
+
+def step_length_for(robot: RobotParameters, support_model: str, velocity, gait_cycle,
+                    duty_cycle, standing_height) -> np.ndarray:
     """S that gives ``velocity``: the inverse of :func:`distance_per_cycle` / T (Eq. 38 for
-    paper, v = 2S/T; Eq. 39 for physical, v = S/(beta T))."""
+    paper, v = 2S/T; Eq. 39 for physical, v = S/(beta T); trunk, v = (S + r dphi(S))/(beta T),
+    solved by its fixed point S = v beta T - r dphi(S), which contracts by about 0.04 a step).
+    Broadcasts over its arguments."""
     validate_support_model(support_model)
     if support_model == "paper":
         return 0.5 * np.asarray(velocity, dtype=float) * np.asarray(gait_cycle, dtype=float)
-    return (np.asarray(velocity, dtype=float) * np.asarray(duty_cycle, dtype=float)
-            * np.asarray(gait_cycle, dtype=float))
+    travel = (np.asarray(velocity, dtype=float) * np.asarray(duty_cycle, dtype=float)
+              * np.asarray(gait_cycle, dtype=float))
+    if support_model != "trunk" or robot.foot_radius == 0.0:
+        return travel
+    h0 = np.asarray(standing_height, dtype=float)
+    s = travel
+    for _ in range(ROLL_ITERATIONS):
+        gait = Gait(s, 1.0, 0.0, h0, 0.5)      # only S and H0 enter the roll
+        nxt = travel - stance_roll(robot, gait)
+        if np.all(np.abs(nxt - s) <= 1e-12 * np.maximum(1.0, np.abs(travel))):
+            return nxt
+        s = nxt
+    return s
 
 
 def body_foot_motion(support_model: str, gait: Gait, phase, gravity: float):

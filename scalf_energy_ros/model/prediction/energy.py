@@ -218,6 +218,7 @@ def predict_valid(robot: RobotParameters, gait: Gait, support_model: str, *,
         stance_e, swing_e = n_legs * leg_stance[..., rf], n_legs * leg_swing[..., rf]
     else:
         stance_e, swing_e = leg_stance.sum(-1), leg_swing.sum(-1)
+    distance = distance_per_cycle(robot, support_model, gait)
     supply_pred = None
     if hydraulics is not None:
         supply_pred = SupplyPrediction(
@@ -227,7 +228,7 @@ def predict_valid(robot: RobotParameters, gait: Gait, support_model: str, *,
             shaft_energy=merged["s_shaft"], load_energy=merged["s_load"],
             friction_energy=merged["s_friction"], return_energy=merged["s_return"],
             beyond_supply_fraction=merged["s_beyond"],
-            distance=distance_per_cycle(support_model, gait), joint_energy=stance_e + swing_e)
+            distance=distance, joint_energy=stance_e + swing_e)
     return EnergyPrediction(
         supply=supply_pred,
         gait=gait, support_model=support_model, leg_names=tuple(robot.leg_names),
@@ -235,7 +236,7 @@ def predict_valid(robot: RobotParameters, gait: Gait, support_model: str, *,
         joint_mechanical_energy=merged["joint_mech"], joint_friction_energy=merged["joint_fric"],
         leg_stance_energy=leg_stance, leg_swing_energy=leg_swing,
         stance_energy=stance_e, swing_energy=swing_e,
-        distance=distance_per_cycle(support_model, gait), body_weight=robot.weight,
+        distance=distance, body_weight=robot.weight,
         extras={"feasible": feasible, "reason": reason, "peak_pull": peak_pull,
                 "peak_push": peak_push, "peak_force": np.maximum(peak_pull, peak_push)})
 
