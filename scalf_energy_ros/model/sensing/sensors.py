@@ -159,11 +159,18 @@ def _local_fit(t, y, seg, k: int, half_width: float, nearest: int, part: int) ->
     pad_y = np.concatenate([pad, flat, pad])
     # a slope sums the weights times the values less the centre's (the weights sum to 0): a
     # constant is exactly 0 whatever the blocks, where a sign decides (a rolling hip at rest on
-    # the rig: which cylinders move)
-    centre = flat if part == 0 else 0.0
-    acc = coef[0, :, None] * (pad_y[0:n] - centre)
-    for j in range(1, width):
-        acc += coef[j, :, None] * (pad_y[j:j + n] - centre)
+    # the rig: which cylinders move). Two buffers for all the taps: a block's (N, 12) arrays
+    # are hundreds of kB, and a fresh one a tap cost a quarter of the fit's time.
+    acc, term = np.empty_like(flat), np.empty_like(flat)
+    for j in range(width):
+        out = acc if j == 0 else term
+        if part == 0:
+            np.subtract(pad_y[j:j + n], flat, out=out)
+            out *= coef[j, :, None]
+        else:
+            np.multiply(pad_y[j:j + n], coef[j, :, None], out=out)
+        if j:
+            acc += term
     return acc.reshape(y.shape)
 
 
