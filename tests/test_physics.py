@@ -551,7 +551,6 @@ def test_a_config_of_before_the_foot_moved_says_where_it_went(tmp_path):
 def test_the_foot_radius_range(tmp_path, robot, physics, gait):
     """robot.foot_radius lies in [0, 0.1] m: 0 is a point foot, for which the trunk model's
     law is the level models' S / (beta T); the twin's sphere needs a radius > 0."""
-    from dataclasses import replace
     from scalf_energy_ros.model.description.config import robot_from_params
     from scalf_energy_ros.model.equations.support import law_velocity, step_length_for
     from scalf_energy_ros.physics.params import check_against
