@@ -54,7 +54,8 @@ def test_node_section_overrides(tmp_path, config_path):
      "rolling hip's cylinder is 0.1510 m long at theta0 = 0"),
     (lambda p: p.update({"physics.kp": [3000.0, 3000.0]}),
      "physics.kp' must have 3 values, one per joint"),
-    (lambda p: p.update({"robot.leg.shank_mass": "heavy"}), "not a number"),
+    (lambda p: p.update({"robot.leg.shank_mass": "heavy"}),
+         "'robot.leg.shank_mass' must be a number, not 'heavy'"),
 ])
 def test_bad_robot_parameters(config_path, mutate, message):
     params = load_params(config_path)
@@ -131,6 +132,35 @@ def test_no_number_of_the_description_may_be_nan_or_infinite(bad):
         load = next(f for prefix, f in loader.items() if key.startswith(prefix))
         with pytest.raises(ConfigError, match=f"'{key}' must be finite"):
             load(params)
+
+
+@pytest.mark.parametrize("bad", [True, False])
+def test_no_number_of_the_config_may_be_true_or_false(bad):
+    """YAML's true and false are bools, and float(True) is 1.0: `body_mass: true` was a trunk
+    of 1 kg, predicted without a word. Every number of the description, the twin, the
+    optimizer's box and the gait is refused as a bool, naming its parameter."""
+    from scalf_energy_ros.model.description.config import gait_from_params
+    from scalf_energy_ros.physics.params import physics_from_params
+    from scalf_energy_ros.studies.optimize import bounds_from_params
+    loader = {"robot.": robot_from_params, "physics.": physics_from_params,
+              "optimize.": bounds_from_params, "": gait_from_params}
+    gait_keys = ["step_length", "gait_cycle", "step_height", "standing_height", "duty_cycle"]
+    for key in NUMERIC_KEYS + gait_keys:
+        params = load_params()
+        value = params[key]
+        params[key] = [bad] + list(value[1:]) if isinstance(value, list) else bad
+        load = next(f for prefix, f in loader.items() if key.startswith(prefix))
+        with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+            load(params)
+
+
+def test_a_count_of_the_config_is_a_whole_number():
+    params = load_params()
+    params["robot.limits.min_swing_setpoints"] = 2.5        # int() made it 2
+    with pytest.raises(ConfigError, match="'robot.limits.min_swing_setpoints' must be a whole"):
+        robot_from_params(params)
+    params["robot.limits.min_swing_setpoints"] = 3.0
+    assert robot_from_params(params).limits.min_swing_setpoints == 3
 
 
 def test_a_nan_mass_in_a_config_file_is_one_line(tmp_path, config_path):

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from typing import Any, Mapping, Tuple
 
 from ..model.errors import ConfigError, InvalidParameterError
-from ..model.description.config import check_finite, refuse_moved
+from ..model.description.config import check_finite, number, refuse_moved
 
 BASES = ("rig", "free")
 FOOT_PLACEMENTS = ("capture_point", "raibert")   # physics.balance.foot_placement (balance.py)
@@ -93,17 +93,18 @@ def physics_from_params(params: Mapping[str, Any]) -> PhysicsParameters:
     kw: dict = {}
     try:
         for name in _FLOATS:
-            kw[name] = float(get(name))
+            kw[name] = number(get(name), f"physics.{name}")
         kw["base"] = str(get("base"))
         for name in ("body_size", "kp", "kd"):
-            values = tuple(float(v) for v in get(name))
+            values = tuple(number(v, f"physics.{name}") for v in get(name))
             if name == "body_size" and len(values) != 3:
                 raise ConfigError(f"parameter 'physics.body_size' must have 3 values, "
                                   f"not {len(values)}")
             kw[name] = values
         kw["left_legs"] = tuple(str(v) for v in get("left_legs"))
         kw["balance"] = BalanceGains(
-            **{f: float(get(f"balance.{f}")) for f in BalanceGains.__dataclass_fields__
+            **{f: number(get(f"balance.{f}"), f"physics.balance.{f}")
+               for f in BalanceGains.__dataclass_fields__
                if f != "foot_placement"},
             foot_placement=str(_foot_placement(params)))
     except (TypeError, ValueError) as exc:

@@ -17,7 +17,7 @@ from ..model.equations import support
 from ..model.prediction.energy import predict_energy
 from ..model.errors import ConfigError, InvalidParameterError
 from ..model.ranges import RANGES
-from ..model.description.config import check_finite
+from ..model.description.config import check_finite, number
 from ..model.description.params import (GAIT_PARAMETER_NAMES, Gait, RobotParameters,
                                         validate_support_model, validate_velocity)
 
@@ -53,8 +53,8 @@ def bounds_from_params(params: Mapping[str, object]) -> Dict[str, Tuple[float, f
         if value is None:
             raise ConfigError(f"parameter 'optimize.{name}' is missing from the configuration")
         try:
-            lo, hi = (float(v) for v in value)
-        except (TypeError, ValueError):
+            lo, hi = (number(v, f"optimize.{name}") for v in value)
+        except (TypeError, ValueError, ConfigError):
             raise ConfigError(f"parameter 'optimize.{name}' must be [lo, hi], not {value!r}") \
                 from None
         if not lo < hi:

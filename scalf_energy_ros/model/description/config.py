@@ -116,9 +116,10 @@ def _floats(params: Mapping[str, Any], name: str, count: int, per: str = "") -> 
     says so: the description's joints and its lists do not agree)."""
     value = _get(params, name)
     try:
-        values = tuple(float(v) for v in value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"parameter {name!r} must be a list of {count} numbers") from None
+        values = tuple(number(v, name) for v in value)
+    except (TypeError, ConfigError):
+        raise ConfigError(f"parameter {name!r} must be a list of {count} numbers, not "
+                          f"{value!r}"[:300]) from None
     if len(values) != count:
         why = (f", one per joint of robot.joint_names {list(params['robot.joint_names'])}"
                if per == "joint" else "")
@@ -161,10 +162,7 @@ def robot_from_params(params: Mapping[str, Any]) -> RobotParameters:
 
 def _leg_of(params: Mapping[str, Any], prefix: str) -> LegParameters:
     """Table 1's link parameters under ``prefix`` (``robot.leg.``)."""
-    try:
-        return LegParameters(**{f: float(_get(params, prefix + f)) for f in _LEG_FIELDS})
-    except (TypeError, ValueError) as exc:
-        raise ConfigError(f"robot parameter is not a number: {exc}") from None
+    return LegParameters(**{f: _float(params, prefix + f) for f in _LEG_FIELDS})
 
 
 def n_joints_of(params: Mapping[str, Any]) -> int:
@@ -186,11 +184,34 @@ def _actuator_of(params: Mapping[str, Any], prefix: str) -> ActuatorGeometry:
     return ActuatorGeometry(angles=angles, roll_mount_angle=roll, **per_joint)
 
 
-def _float(params: Mapping[str, Any], name: str) -> float:
+def number(value: Any, name: str) -> float:
+    """The one rule of a number in a configuration: a float, an int or a text that reads as
+    one, never a YAML ``true``/``false`` (``float(True)`` is 1.0: ``body_mass: true`` was a
+    trunk of 1 kg).
+
+    Raises:
+        ConfigError: naming ``name``.
+    """
+    if isinstance(value, (bool, np.bool_)):
+        raise ConfigError(f"parameter {name!r} must be a number, not {value!r}")
     try:
-        return float(_get(params, name))
+        return float(value)
     except (TypeError, ValueError):
-        raise ConfigError(f"parameter {name!r} must be a number") from None
+        raise ConfigError(f"parameter {name!r} must be a number, not {value!r}"[:300]) \
+            from None
+
+
+def whole_number(value: Any, name: str) -> int:
+    """:func:`number`'s rule for a count: a whole number (``3``, ``3.0``), never ``2.7``
+    (``int`` would make it 2) nor ``true``."""
+    x = number(value, name)
+    if not x.is_integer():
+        raise ConfigError(f"parameter {name!r} must be a whole number, not {value!r}")
+    return int(x)
+
+
+def _float(params: Mapping[str, Any], name: str) -> float:
+    return number(_get(params, name), name)
 
 
 def _hind(params: Mapping[str, Any], part: str, build):
@@ -247,27 +268,22 @@ def _robot_from_params(params: Mapping[str, Any]) -> RobotParameters:
     leg_names = tuple(str(n) for n in _get(params, "robot.leg_names"))
     _check_shape(leg_names, _get(params, "robot.joint_names"))
     leg = _leg_of(params, "robot.leg.")
-    try:
-        friction = FrictionParameters(
-            **{f: float(_get(params, f"robot.friction.{f}")) for f in _FRICTION_FIELDS})
-    except (TypeError, ValueError) as exc:
-        raise ConfigError(f"robot parameter is not a number: {exc}") from None
+    friction = FrictionParameters(
+        **{f: _float(params, f"robot.friction.{f}") for f in _FRICTION_FIELDS})
     actuator = _actuator_of(params, "robot.actuator.")
-    try:
-        limits = MotionLimits(
-            max_joint_speed=float(_get(params, "robot.limits.max_joint_speed")),
-            min_swing_time=float(_get(params, "robot.limits.min_swing_time")),
-            min_swing_setpoints=int(_get(params, "robot.limits.min_swing_setpoints")))
-    except (TypeError, ValueError) as exc:
-        raise ConfigError(f"robot.limits parameter is not a number: {exc}") from None
+    limits = MotionLimits(
+        max_joint_speed=_float(params, "robot.limits.max_joint_speed"),
+        min_swing_time=_float(params, "robot.limits.min_swing_time"),
+        min_swing_setpoints=whole_number(_get(params, "robot.limits.min_swing_setpoints"),
+                                         "robot.limits.min_swing_setpoints"))
     hydraulics = supply_from_params(params)
     robot = RobotParameters(
         leg=leg, actuator=actuator, friction=friction,
-        gravity=float(_get(params, "robot.gravity")),
-        body_mass=float(_get(params, "robot.body_mass")),
-        hip_offset_x=float(_get(params, "robot.hip_offset_x")),
-        hip_offset_z=float(_get(params, "robot.hip_offset_z")),
-        body_acceleration=float(_get(params, "robot.body_acceleration")),
+        gravity=_float(params, "robot.gravity"),
+        body_mass=_float(params, "robot.body_mass"),
+        hip_offset_x=_float(params, "robot.hip_offset_x"),
+        hip_offset_z=_float(params, "robot.hip_offset_z"),
+        body_acceleration=_float(params, "robot.body_acceleration"),
         foot_radius=_foot_radius(params),
         leg_names=leg_names,
         front_legs=tuple(str(n) for n in _get(params, "robot.front_legs")),
@@ -297,10 +313,7 @@ def supply_from_params(params: Mapping[str, Any],
                           "sensor's full scale is robot.actuator.force_sensor_range "
                           "(docs/hydraulics.md)")
     prefix = "robot.hydraulics."
-    try:
-        values = {name: float(_get(params, prefix + name)) for name in _SUPPLY_SCALARS}
-    except (TypeError, ValueError) as exc:
-        raise ConfigError(f"robot.hydraulics parameter is not a number: {exc}") from None
+    values = {name: _float(params, prefix + name) for name in _SUPPLY_SCALARS}
     n = n_joints_of(params)
     values.update({name: _floats(params, prefix + name, n, "joint")
                    for name in SUPPLY_PER_JOINT})
@@ -383,12 +396,9 @@ def _check_rolling_hip(act: ActuatorGeometry) -> None:
 
 def gait_from_params(params: Mapping[str, Any]) -> Gait:
     """The default gait (Table 4) from the flat top-level parameters."""
-    try:
-        gait = Gait(**{n: float(_get(params, n)) for n in
-                       ("step_length", "gait_cycle", "step_height", "standing_height",
-                        "duty_cycle")})
-    except (TypeError, ValueError) as exc:
-        raise ConfigError(f"gait parameter is not a number: {exc}") from None
+    gait = Gait(**{n: _float(params, n) for n in
+                   ("step_length", "gait_cycle", "step_height", "standing_height",
+                    "duty_cycle")})
     validate_gait(gait)
     return gait
 
