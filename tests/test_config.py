@@ -154,6 +154,27 @@ def test_no_number_of_the_config_may_be_true_or_false(bad):
             load(params)
 
 
+def test_a_config_types_its_numbers_as_ros2_param_does(tmp_path, config_path):
+    """rcl's parser reads a plain `25e-2` or `2e2` as a double and a quoted "0.25" as text; PyYAML
+    (YAML 1.1) had read the first as text, and float() had then let the quoted one through. The
+    tools now type a file as a node does: the same file loads in both or is refused by both
+    (test_robots.py starts the node on the same two files)."""
+    text = config_path.read_text()
+    assert "    step_length: 0.25 " in text and "      body_mass: 200.0 " in text
+    plain = tmp_path / "plain.yaml"
+    plain.write_text(text.replace("    step_length: 0.25 ", "    step_length: 25e-2 ", 1)
+                     .replace("      body_mass: 200.0 ", "      body_mass: 2e2 ", 1))
+    params = load_params(plain)
+    assert params["step_length"] == 0.25 and params["robot.body_mass"] == 200.0
+    assert isinstance(params["robot.body_mass"], float)
+    assert load_config(plain) == load_config(config_path)
+    quoted = tmp_path / "quoted.yaml"
+    quoted.write_text(text.replace("    step_length: 0.25 ", '    step_length: "0.25" ', 1))
+    assert load_params(quoted)["step_length"] == "0.25"              # text, as for a node
+    with pytest.raises(ConfigError, match="'step_length' must be a number, not '0.25'"):
+        load_config(quoted)
+
+
 def test_a_count_of_the_config_is_a_whole_number():
     params = load_params()
     params["robot.limits.min_swing_setpoints"] = 2.5        # int() made it 2

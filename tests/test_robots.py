@@ -177,3 +177,39 @@ def test_a_node_takes_the_variant_from_its_params_file(domain, probe, gait):
     last = [m for _, m in energy if m.predicted_energy_cost > 0][-1]
     assert list(last.leg_name) == ["fl", "fr", "hl", "hr"]
     assert last.predicted_energy_cost == pytest.approx(expected, rel=1e-9)
+
+
+@pytest.mark.ros
+def test_a_node_and_the_tools_type_a_params_file_alike(tmp_path, domain, probe, gait):
+    """The same file, as ros2 param types it: `body_mass: 2e2` is a double to the node and to
+    the tools (PyYAML alone reads it as text), and a quoted "200.0" is text to both, refused
+    by both in one line (test_config.py has the tools' side in detail)."""
+    from ros_harness import NodeProcess
+    from scalf_energy_msgs.msg import EnergyEstimate, GaitParameters
+    from scalf_energy_ros.monitor.schedule import GaitSegment
+    from scalf_energy_ros.nodes.gait_msgs import segment_to_msg
+    from scalf_energy_ros.nodes.qos import qos_for
+    text = (REPO / "config" / "scalf.yaml").read_text()
+    assert "      body_mass: 200.0 " in text
+    plain, quoted = tmp_path / "plain.yaml", tmp_path / "quoted.yaml"
+    plain.write_text(text.replace("      body_mass: 200.0 ", "      body_mass: 2e2 ", 1))
+    quoted.write_text(text.replace("      body_mass: 200.0 ", '      body_mass: "200.0" ', 1))
+    robot = robot_from_params(load_params(plain))
+    expected = float(predict_energy(robot, gait, "physical").energy_cost)
+    energy = probe.collect(EnergyEstimate, "scalf/energy")
+    pub = probe.node.create_publisher(GaitParameters, "scalf/gait_parameters",
+                                      qos_for("scalf/gait_parameters"))
+    with NodeProcess("energy_monitor", domain, params_file=plain) as mon:
+        pub.publish(segment_to_msg(GaitSegment(gait, "physical", 0.0, 0.0), 0.0, robot=robot))
+        probe.wait_for(lambda: any(m.predicted_energy_cost > 0 for _, m in energy), 60,
+                       "an estimate with the gait's prediction", [mon])
+    last = [m for _, m in energy if m.predicted_energy_cost > 0][-1]
+    assert last.predicted_energy_cost == pytest.approx(expected, rel=1e-9)
+    with NodeProcess("energy_monitor", domain, params_file=quoted) as mon:
+        assert mon.proc.wait(timeout=60) == 2
+        said = [ln for ln in mon.output().splitlines() if "robot.body_mass" in ln]
+    assert said and "must be a number" in said[0], mon.output()
+    r = subprocess.run([sys.executable, "-m", "scalf_energy_ros.cli", "predict", "--config",
+                        str(quoted)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and r.stderr.strip().splitlines() == [
+        "scalf-energy: error: parameter 'robot.body_mass' must be a number, not '200.0'"]

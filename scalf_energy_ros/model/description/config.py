@@ -16,7 +16,7 @@ import numpy as np
 import yaml
 
 from ...shipped import candidates, shipped
-from ...yamlio import safe_load
+from ...yamlio import load_params_text
 from ..errors import ConfigError, InvalidParameterError
 from ..equations.hydraulics import cylinder_lengths
 from .supply import PER_JOINT_FIELDS as SUPPLY_PER_JOINT, SupplyParameters
@@ -78,7 +78,7 @@ def load_params(path: str | os.PathLike | None = None, node_name: str | None = N
             raise ConfigError(f"config {path} is not a regular file")
         if info.st_size > MAX_CONFIG_BYTES:
             raise ConfigError(f"config {path} is larger than {MAX_CONFIG_BYTES >> 20} MiB")
-        doc = safe_load(path.read_text(encoding="utf-8"))
+        doc = load_params_text(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise ConfigError(f"cannot read config {path}: {exc.strerror}") from None
     except UnicodeDecodeError:
@@ -185,20 +185,17 @@ def _actuator_of(params: Mapping[str, Any], prefix: str) -> ActuatorGeometry:
 
 
 def number(value: Any, name: str) -> float:
-    """The one rule of a number in a configuration: a float, an int or a text that reads as
-    one, never a YAML ``true``/``false`` (``float(True)`` is 1.0: ``body_mass: true`` was a
-    trunk of 1 kg).
+    """The one rule of a number in a configuration: a float or an int, as ``ros2 param`` types
+    it. Never a YAML ``true``/``false`` (``float(True)`` is 1.0: ``body_mass: true`` was a
+    trunk of 1 kg), nor a quoted ``"0.25"``, which a node refuses as a string: a file that
+    a node refuses is refused by the tools too.
 
     Raises:
         ConfigError: naming ``name``.
     """
-    if isinstance(value, (bool, np.bool_)):
-        raise ConfigError(f"parameter {name!r} must be a number, not {value!r}")
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"parameter {name!r} must be a number, not {value!r}"[:300]) \
-            from None
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
+        raise ConfigError(f"parameter {name!r} must be a number, not {value!r}"[:300])
+    return float(value)
 
 
 def whole_number(value: Any, name: str) -> int:
