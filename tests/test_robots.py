@@ -153,28 +153,34 @@ def test_simulate_on_the_variant_and_analyze_its_bag(tmp_path):
     assert report["summary"]["energy_cost_j_per_m"] == pytest.approx(measured, rel=1e-6)
 
 
-@pytest.mark.ros
-def test_a_node_takes_the_variant_from_its_params_file(domain, probe, gait):
-    """`--params-file config/variant.yaml` alone (the installed config is SCalf's): the energy
-    monitor names the variant's legs and predicts with its hind legs, parameters the installed
-    config does not have (robot.hind.*, robot.knees) included."""
+def _monitor_estimate(probe, domain, params_file, robot, gait):
+    """The energy monitor started with ``--params-file params_file`` alone, told ``gait``:
+    its last estimate that carries the gait's prediction."""
     from ros_harness import NodeProcess
     from scalf_energy_msgs.msg import EnergyEstimate, GaitParameters
     from scalf_energy_ros.monitor.schedule import GaitSegment
     from scalf_energy_ros.nodes.gait_msgs import segment_to_msg
     from scalf_energy_ros.nodes.qos import qos_for
+    energy = probe.collect(EnergyEstimate, "scalf/energy")
+    pub = probe.node.create_publisher(GaitParameters, "scalf/gait_parameters",
+                                      qos_for("scalf/gait_parameters"))
+    with NodeProcess("energy_monitor", domain, params_file=params_file) as mon:
+        pub.publish(segment_to_msg(GaitSegment(gait, "physical", 0.0, 0.0), 0.0, robot=robot))
+        probe.wait_for(lambda: any(m.predicted_energy_cost > 0 for _, m in energy), 60,
+                       "an estimate with the gait's prediction", [mon])
+    return [m for _, m in energy if m.predicted_energy_cost > 0][-1]
+
+
+@pytest.mark.ros
+def test_a_node_takes_the_variant_from_its_params_file(domain, probe, gait):
+    """`--params-file config/variant.yaml` alone (the installed config is SCalf's): the energy
+    monitor names the variant's legs and predicts with its hind legs, parameters the installed
+    config does not have (robot.hind.*, robot.knees) included."""
     variant = robot_from_params(load_params(VARIANT))
     expected = float(predict_energy(variant, gait, "physical").energy_cost)
     scalf = float(predict_energy(robot_from_params(load_params()), gait, "physical").energy_cost)
     assert abs(expected / scalf - 1) > 0.01                 # the two robots are told apart
-    energy = probe.collect(EnergyEstimate, "scalf/energy")
-    pub = probe.node.create_publisher(GaitParameters, "scalf/gait_parameters",
-                                      qos_for("scalf/gait_parameters"))
-    with NodeProcess("energy_monitor", domain, params_file=VARIANT) as mon:
-        pub.publish(segment_to_msg(GaitSegment(gait, "physical", 0.0, 0.0), 0.0, robot=variant))
-        probe.wait_for(lambda: any(m.predicted_energy_cost > 0 for _, m in energy), 60,
-                       "an estimate with the gait's prediction", [mon])
-    last = [m for _, m in energy if m.predicted_energy_cost > 0][-1]
+    last = _monitor_estimate(probe, domain, VARIANT, variant, gait)
     assert list(last.leg_name) == ["fl", "fr", "hl", "hr"]
     assert last.predicted_energy_cost == pytest.approx(expected, rel=1e-9)
 
@@ -185,10 +191,6 @@ def test_a_node_and_the_tools_type_a_params_file_alike(tmp_path, domain, probe, 
     the tools (PyYAML alone reads it as text), and a quoted "200.0" is text to both, refused
     by both in one line (test_config.py has the tools' side in detail)."""
     from ros_harness import NodeProcess
-    from scalf_energy_msgs.msg import EnergyEstimate, GaitParameters
-    from scalf_energy_ros.monitor.schedule import GaitSegment
-    from scalf_energy_ros.nodes.gait_msgs import segment_to_msg
-    from scalf_energy_ros.nodes.qos import qos_for
     text = (REPO / "config" / "scalf.yaml").read_text()
     assert "      body_mass: 200.0 " in text
     plain, quoted = tmp_path / "plain.yaml", tmp_path / "quoted.yaml"
@@ -196,14 +198,7 @@ def test_a_node_and_the_tools_type_a_params_file_alike(tmp_path, domain, probe, 
     quoted.write_text(text.replace("      body_mass: 200.0 ", '      body_mass: "200.0" ', 1))
     robot = robot_from_params(load_params(plain))
     expected = float(predict_energy(robot, gait, "physical").energy_cost)
-    energy = probe.collect(EnergyEstimate, "scalf/energy")
-    pub = probe.node.create_publisher(GaitParameters, "scalf/gait_parameters",
-                                      qos_for("scalf/gait_parameters"))
-    with NodeProcess("energy_monitor", domain, params_file=plain) as mon:
-        pub.publish(segment_to_msg(GaitSegment(gait, "physical", 0.0, 0.0), 0.0, robot=robot))
-        probe.wait_for(lambda: any(m.predicted_energy_cost > 0 for _, m in energy), 60,
-                       "an estimate with the gait's prediction", [mon])
-    last = [m for _, m in energy if m.predicted_energy_cost > 0][-1]
+    last = _monitor_estimate(probe, domain, plain, robot, gait)
     assert last.predicted_energy_cost == pytest.approx(expected, rel=1e-9)
     with NodeProcess("energy_monitor", domain, params_file=quoted) as mon:
         assert mon.proc.wait(timeout=60) == 2
