@@ -22,6 +22,12 @@ from typing import Dict, Optional
 import numpy as np
 
 
+def is_number(value) -> bool:
+    """What every door takes as a number: an int or a float (numpy's too), never a bool
+    (``float(True)`` is 1.0) nor a text that reads as one (``ros2 param`` types it text)."""
+    return isinstance(value, (int, float, np.number)) and not isinstance(value, bool)
+
+
 @dataclass(frozen=True)
 class Range:
     """A parameter's type, unit and closed range ``[lo, hi]``."""
@@ -44,7 +50,7 @@ class Range:
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
                 return f"{self.name} must be a whole number in {self.text()}, not {value!r}"
         else:
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+            if not is_number(value):
                 return f"{self.name} must be a number in {self.text()}, not {value!r}"
             if not math.isfinite(float(value)):
                 return f"{self.name} must be a finite number in {self.text()}, not {value!r}"

@@ -18,6 +18,7 @@ import yaml
 from ...shipped import candidates, shipped
 from ...yamlio import load_params_text
 from ..errors import ConfigError, InvalidParameterError
+from ..ranges import is_number
 from ..equations.hydraulics import cylinder_lengths
 from .supply import PER_JOINT_FIELDS as SUPPLY_PER_JOINT, SupplyParameters
 from .params import (KNEES, PER_JOINT_FIELDS, ActuatorGeometry, FrictionParameters, Gait,
@@ -141,7 +142,7 @@ def check_finite(params: Mapping[str, Any], prefix: str) -> None:
             continue
         values = value if isinstance(value, (list, tuple)) else [value]
         for v in values:
-            if isinstance(v, (int, float)) and not isinstance(v, bool) and not math.isfinite(v):
+            if is_number(v) and not math.isfinite(v):
                 raise ConfigError(f"parameter {name!r} must be finite, not {value!r}")
 
 
@@ -193,7 +194,7 @@ def number(value: Any, name: str) -> float:
     Raises:
         ConfigError: naming ``name``.
     """
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
+    if not is_number(value):
         raise ConfigError(f"parameter {name!r} must be a number, not {value!r}"[:300])
     return float(value)
 

@@ -51,12 +51,10 @@ def stance_roll(robot: RobotParameters, gait: Gait) -> np.ndarray:
     z = -np.asarray(gait.standing_height, dtype=float)
     ends = np.stack(np.broadcast_arrays(0.5 * s, -0.5 * s))          # touchdown, lift-off
     turn = 0.0
-    kinds = robot.leg_kinds
-    for kind in {id(k): k for k in kinds}.values():
-        share = sum(k is kind for k in kinds) / len(kinds)
+    for kind, legs in robot.kind_groups():
         theta1, theta2 = inverse_kinematics(kind.leg, ends, z, check=False, knee=kind.knee)
         phi = theta1 + theta2
-        turn = turn + share * (phi[1] - phi[0])
+        turn = turn + len(legs) / len(robot.leg_names) * (phi[1] - phi[0])
     return robot.foot_radius * turn
 
 
