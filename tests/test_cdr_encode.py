@@ -60,3 +60,32 @@ def test_a_twin_run_records_equal_its_messages_serialized(robot, gait, seals):
     assert (HYDRAULIC_STATE in {m[1] for m in fast}) == seals
     for a, b in zip(fast, slow):
         assert a == b
+
+
+@pytest.mark.parametrize("legs", [["rf", "lf", "rh", "lh"], ["a"], ["left_front_leg", "x", "yy"]])
+def test_bool_fields_by_template_equal_rosbags(legs):
+    """FootContacts: a bool array has no sentinel, so the template finds it where all-true and
+    all-false differ; every pattern of flags comes out as rosbags writes it."""
+    from scalf_energy_ros.bag.typestore import FOOT_CONTACTS
+    store = typestore()
+    T = store.types
+
+    def build(sec, nsec, forces, contact):
+        return T[FOOT_CONTACTS](header=T["std_msgs/msg/Header"](
+            stamp=T["builtin_interfaces/msg/Time"](sec=int(sec), nanosec=int(nsec)),
+            frame_id="odom"), leg_name=legs,
+            force=[T["geometry_msgs/msg/Vector3"](x=float(f[0]), y=float(f[1]), z=float(f[2]))
+                   for f in np.asarray(forces).reshape(-1, 3)],
+            contact=np.asarray(contact, dtype=bool))
+
+    k = len(legs)
+    enc = TemplateEncoder(store, FOOT_CONTACTS, build, {"forces": 3 * k, "contact": (k, bool)})
+    n = 2 ** k
+    contact = (np.arange(n)[:, None] >> np.arange(k)) & 1 == 1        # every pattern
+    forces = np.random.default_rng(4).normal(scale=300.0, size=(n, k, 3))
+    stamps = 1_800_000_000_000_000_000 + 10_000_000 * np.arange(n)
+    got = enc.encode(stamps, forces=forces, contact=contact)
+    for i in range(n):
+        sec, nsec = divmod(int(stamps[i]), 1_000_000_000)
+        assert got[i] == bytes(store.serialize_cdr(build(sec, nsec, forces[i], contact[i]),
+                                                   FOOT_CONTACTS)), i

@@ -9,7 +9,7 @@ operations. The bytes equal rosbags' ``serialize_cdr`` of each message (tests/te
 """
 from __future__ import annotations
 
-from typing import Callable, Dict, List, Sequence
+from typing import Callable, Dict, List, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -29,24 +29,38 @@ class TemplateEncoder:
         store: the rosbags type store that serializes the template.
         msgtype: e.g. ``scalf_energy_msgs/msg/CylinderState``.
         build: ``build(sec, nanosec, **fields) -> message`` for one row; every field a 1-D
-            float64 array of the size given in ``sizes``.
-        sizes: field name -> number of float64 values (the same in every message).
+            array of the size given in ``sizes``.
+        sizes: field name -> number of float64 values (the same in every message), or
+            ``(number, bool)`` for a bool array (a foot's contact flags).
     """
 
     def __init__(self, store, msgtype: str, build: Callable[..., object],
-                 sizes: Dict[str, int]) -> None:
-        self.msgtype, self.sizes = msgtype, dict(sizes)
+                 sizes: Dict[str, Union[int, Tuple[int, type]]]) -> None:
+        self.msgtype = msgtype
+        self.sizes = {name: n if isinstance(n, int) else n[0] for name, n in sizes.items()}
+        self.bools = frozenset(name for name, n in sizes.items() if not isinstance(n, int))
         sentinels, first = {}, 0
         for name, n in self.sizes.items():
-            sentinels[name] = _float_sentinels(first, n)
-            first += n
-        template = bytes(store.serialize_cdr(build(_SEC, _NSEC, **sentinels), msgtype))
+            if name in self.bools:
+                sentinels[name] = np.zeros(n, dtype=bool)
+            else:
+                sentinels[name] = _float_sentinels(first, n)
+                first += n
+
+        def serialized(**fields) -> bytes:
+            return bytes(store.serialize_cdr(build(_SEC, _NSEC, **fields), msgtype))
+
+        template = serialized(**sentinels)
         self.template = np.frombuffer(template, dtype=np.uint8)
         self.sec_at = _only(template, np.int32(_SEC).tobytes(), "the stamp's sec")
         self.nsec_at = _only(template, np.uint32(_NSEC).tobytes(), "the stamp's nanosec")
         self.field_at: Dict[str, int] = {}
         for name, values in sentinels.items():
             if values.size == 0:
+                continue
+            if name in self.bools:   # no sentinel fits a byte: where all-true differs from all-false
+                self.field_at[name] = _bools_at(template, serialized(
+                    **{**sentinels, name: np.ones(values.size, dtype=bool)}), values.size, name)
                 continue
             at = _only(template, values.tobytes(), f"field {name}")
             self.field_at[name] = at          # contiguous: the whole run of sentinels found
@@ -61,6 +75,9 @@ class TemplateEncoder:
         out[:, self.nsec_at:self.nsec_at + 4] = nsec.astype("<u4").view(np.uint8).reshape(n, 4)
         for name, at in self.field_at.items():
             size = self.sizes[name]
+            if name in self.bools:
+                out[:, at:at + size] = np.asarray(columns[name], dtype=bool).reshape(n, size)
+                continue
             values = np.ascontiguousarray(np.asarray(columns[name], dtype="<f8").reshape(n, size))
             out[:, at:at + 8 * size] = values.view(np.uint8).reshape(n, 8 * size)
         width = self.template.size
@@ -73,3 +90,12 @@ def _only(template: bytes, pattern: bytes, what: str) -> int:
     if at < 0 or template.find(pattern, at + 1) >= 0:
         raise RuntimeError(f"cannot encode by template: {what} is not at one place")
     return at
+
+
+def _bools_at(false: bytes, true: bytes, size: int, what: str) -> int:
+    """Where a bool array of ``size`` is in a template: the one run of bytes that differs."""
+    a, b = np.frombuffer(false, np.uint8), np.frombuffer(true, np.uint8)
+    differ = np.flatnonzero(a != b) if a.size == b.size else np.empty(0, int)
+    if differ.size != size or differ[-1] - differ[0] != size - 1:
+        raise RuntimeError(f"cannot encode by template: field {what} is not at one place")
+    return int(differ[0])

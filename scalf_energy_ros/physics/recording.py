@@ -33,7 +33,9 @@ def _topic(name: str, namespace: str) -> str:
 
 
 class _Builder:
-    """rosbags message objects of the package's types (all fields given, as rosbags wants)."""
+    """rosbags message objects of the package's types (all fields given, as rosbags wants);
+    every message takes its header, :meth:`header` of a simulation time or :meth:`header_at`
+    of a stamp."""
 
     def __init__(self, start: float, base_frame: str = "base_link", odom_frame: str = "odom"):
         self.T = typestore().types
@@ -41,7 +43,7 @@ class _Builder:
         self.base, self.odom_frame = base_frame, odom_frame
 
     def stamp(self, t: float):
-        ns = int(round((self.start + t) * 1e9))
+        ns = _ns(self.start, t)
         return self.time(ns // 1_000_000_000, ns % 1_000_000_000)
 
     def time(self, sec: int, nanosec: int):
@@ -50,16 +52,19 @@ class _Builder:
     def header(self, t: float, frame: str):
         return self.T["std_msgs/msg/Header"](stamp=self.stamp(t), frame_id=frame)
 
+    def header_at(self, sec: int, nanosec: int, frame: str):
+        return self.T["std_msgs/msg/Header"](stamp=self.time(sec, nanosec), frame_id=frame)
+
     def vector(self, v):
         return self.T["geometry_msgs/msg/Vector3"](x=float(v[0]), y=float(v[1]), z=float(v[2]))
 
-    def cylinders(self, t, names, length, force):
-        return self.T[CYLINDER_STATE](header=self.header(t, self.base), name=names,
+    def cylinders(self, header, names, length, force):
+        return self.T[CYLINDER_STATE](header=header, name=names,
                                       length=np.ascontiguousarray(length, float).ravel(),
                                       force=np.ascontiguousarray(force, float).ravel())
 
-    def joints(self, t, names, position, velocity, effort):
-        return self.T[JOINT_STATE](header=self.header(t, ""), name=names,
+    def joints(self, header, names, position, velocity, effort):
+        return self.T[JOINT_STATE](header=header, name=names,
                                    position=np.ascontiguousarray(position, float).ravel(),
                                    velocity=np.ascontiguousarray(velocity, float).ravel(),
                                    effort=np.ascontiguousarray(effort, float).ravel())
@@ -73,9 +78,10 @@ class _Builder:
             velocity=float(velocity), support_model=seg.support_model,
             cycle_start=self.stamp(seg.begin), blend_duration=float(seg.blend_duration))
 
-    def odometry(self, t, position, quaternion, velocity, rate):
+    def odometry(self, header, position, orientation, velocity, rate):
+        """``orientation``: the quaternion x, y, z, w (the message's order)."""
         T = self.T
-        w, x, y, z = (float(v) for v in quaternion)
+        x, y, z, w = (float(v) for v in orientation)
         pose = T["geometry_msgs/msg/PoseWithCovariance"](
             pose=T["geometry_msgs/msg/Pose"](
                 position=T["geometry_msgs/msg/Point"](x=float(position[0]), y=float(position[1]),
@@ -86,28 +92,27 @@ class _Builder:
             twist=T["geometry_msgs/msg/Twist"](linear=self.vector(velocity),
                                                angular=self.vector(rate)),
             covariance=np.zeros(36))
-        return T[ODOMETRY](header=self.header(t, self.odom_frame), child_frame_id=self.base,
-                           pose=pose, twist=twist)
+        return T[ODOMETRY](header=header, child_frame_id=self.base, pose=pose, twist=twist)
 
-    def hydraulics(self, t, names, pressure_a, pressure_b, supply_pressure, supply_flow):
+    def hydraulics(self, header, names, pressure_a, pressure_b, supply_pressure, supply_flow):
         return self.T[HYDRAULIC_STATE](
-            header=self.header(t, self.base), name=names,
+            header=header, name=names,
             pressure_a=np.ascontiguousarray(pressure_a, float).ravel(),
             pressure_b=np.ascontiguousarray(pressure_b, float).ravel(),
             supply_pressure=float(supply_pressure), supply_flow=float(supply_flow))
 
-    def contacts(self, t, legs, forces):
-        return self.T[FOOT_CONTACTS](
-            header=self.header(t, self.odom_frame), leg_name=legs,
-            force=[self.vector(f) for f in forces],
-            contact=in_contact(forces))
+    def contacts(self, header, legs, forces, contact):
+        forces = np.asarray(forces, dtype=float).reshape(len(legs), 3)
+        return self.T[FOOT_CONTACTS](header=header, leg_name=legs,
+                                     force=[self.vector(f) for f in forces],
+                                     contact=np.asarray(contact, dtype=bool).ravel())
 
 
 def run_messages(robot: RobotParameters, run: TwinRun, start: float, namespace: str = "/"
                  ) -> Iterator[Tuple[str, str, int, object]]:
-    """``(topic, type, log time ns, message)`` of a run, in time order."""
-    merged = heapq.merge(*_streams(robot, run, start, namespace, True),
-                         key=lambda e: (e[0], e[1]))
+    """``(topic, type, log time ns, message)`` of a run, in time order, built one by one: the
+    reference that :func:`run_records` equals byte for byte (tests/test_cdr_encode.py)."""
+    merged = heapq.merge(*_streams(robot, run, start, namespace), key=lambda e: (e[0], e[1]))
     for t, _, (topic, msgtype, msg) in merged:
         yield topic, msgtype, _ns(start, t), msg
 
@@ -115,53 +120,20 @@ def run_messages(robot: RobotParameters, run: TwinRun, start: float, namespace: 
 def run_records(robot: RobotParameters, run: TwinRun, start: float, namespace: str = "/"
                 ) -> Iterator[Tuple[str, str, int, bytes]]:
     """``(topic, type, log time ns, CDR bytes)`` of a run: the messages of
-    :func:`run_messages` in the same order, byte for byte; the three high-rate streams (cylinder
-    states, hydraulic states, setpoints) encoded in bulk by template (bag/cdr_encode.py), the
-    rest one by one."""
-    store = typestore()
-    b = _Builder(start)
-    actuators, joints = list(robot.actuator_names), list(robot.joint_names_full)
-    n = len(actuators)
-    header = b.T["std_msgs/msg/Header"]
-    cyl = TemplateEncoder(store, CYLINDER_STATE, lambda sec, nsec, length, force: b.T[
-        CYLINDER_STATE](header=header(stamp=b.time(sec, nsec), frame_id=b.base),
-                        name=actuators, length=length, force=force),
-        {"length": n, "force": n})
-    jst = TemplateEncoder(store, JOINT_STATE, lambda sec, nsec, position, velocity, effort: b.T[
-        JOINT_STATE](header=header(stamp=b.time(sec, nsec), frame_id=""), name=joints,
-                     position=position, velocity=velocity, effort=effort),
-        {"position": n, "velocity": n, "effort": n})
-    cyl_bytes = cyl.encode(_ns_of(start, run.t), length=run.length, force=run.force)
-    hyd = TemplateEncoder(store, HYDRAULIC_STATE, lambda sec, nsec, pressure_a, pressure_b,
-                          supply_pressure, supply_flow: b.T[HYDRAULIC_STATE](
-        header=header(stamp=b.time(sec, nsec), frame_id=b.base), name=actuators,
-        pressure_a=pressure_a, pressure_b=pressure_b, supply_pressure=float(supply_pressure[0]),
-        supply_flow=float(supply_flow[0])),
-        {"pressure_a": n, "pressure_b": n, "supply_pressure": 1, "supply_flow": 1})
-    h = run.hydraulic
-    hyd_t = run.t[h.t_index] if h is not None else np.empty(0)
-    hyd_bytes = (hyd.encode(_ns_of(start, hyd_t), pressure_a=h.pressure_a,
-                            pressure_b=h.pressure_b, supply_pressure=h.supply_pressure,
-                            supply_flow=h.supply_flow) if h is not None else [])
-    sp = run.setpoint
-    sp_bytes = jst.encode(_ns_of(start, run.setpoint_t), position=sp["theta"],
-                          velocity=sp["theta_dot"], effort=sp["torque"])
-
-    def encoded(times, rank, topic, msgtype, data):
-        for t, raw in zip(times, data):
-            yield t, rank, (topic, msgtype, raw)
-
-    merged = heapq.merge(*_streams(robot, run, start, namespace, False),
-                         encoded(run.setpoint_t, 1, _topic(topics.JOINT_SETPOINTS, namespace),
-                                 JOINT_STATE, sp_bytes),
-                         encoded(run.t, 3, _topic(topics.CYLINDER_STATES, namespace),
-                                 CYLINDER_STATE, cyl_bytes),
-                         encoded(hyd_t, 6, _topic(topics.HYDRAULIC_STATE, namespace),
-                                 HYDRAULIC_STATE, hyd_bytes),
-                         key=lambda e: (e[0], e[1]))
-    for t, _, (topic, msgtype, msg) in merged:
-        yield topic, msgtype, _ns(start, t), (msg if isinstance(msg, bytes)
-                                              else bytes(store.serialize_cdr(msg, msgtype)))
+    :func:`run_messages` in the same order, byte for byte, every stream but the one gait
+    message encoded in bulk by template (bag/cdr_encode.py) and the streams put in time order
+    by one stable sort of (time, rank)."""
+    streams = [(topic, msgtype, np.asarray(times, dtype=float), data)
+               for topic, msgtype, times, data in _encoded_streams(robot, run, start, namespace)]
+    times = np.concatenate([s[2] for s in streams])
+    ranks = np.concatenate([np.full(s[2].size, k) for k, s in enumerate(streams)])
+    data = [raw for s in streams for raw in s[3]]
+    order = np.lexsort((ranks, times))            # stable: a stream's equal times keep order
+    stamps = _ns_of(start, times).tolist()
+    names = [(s[0], s[1]) for s in streams]
+    for i, k in zip(order.tolist(), ranks[order].tolist()):
+        topic, msgtype = names[k]
+        yield topic, msgtype, stamps[i], data[i]
 
 
 def _ns(start: float, t: float) -> int:
@@ -175,11 +147,20 @@ def _ns_of(start: float, t) -> np.ndarray:
     return np.round((start + np.asarray(t, dtype=float)) * 1e9).astype(np.int64)
 
 
-def _streams(robot: RobotParameters, run: TwinRun, start: float, namespace: str,
-             high_rate: bool) -> list:
+def _state_index(run: TwinRun) -> np.ndarray:
+    """The control tick whose joint state each body sample publishes."""
+    return np.minimum(np.searchsorted(run.t, run.body_t), run.t.size - 1)
+
+
+def _orientation(run: TwinRun) -> np.ndarray:
+    """The body's quaternions in the message's order x, y, z, w, (M, 4)."""
+    return np.asarray(run.body_quaternion, dtype=float).reshape(-1, 4)[:, [1, 2, 3, 0]]
+
+
+def _streams(robot: RobotParameters, run: TwinRun, start: float, namespace: str) -> list:
     """The run's streams of ``(simulation time, rank, (topic, type, message))``, each in time
-    order (the rank orders one instant's messages); ``high_rate=False``: without the
-    setpoints (rank 1), the cylinder states (rank 3) and the hydraulic states (rank 6)."""
+    order; the rank orders one instant's messages: the gait (0), setpoints (1), odometry (2),
+    cylinder states (3), joint states (4), foot contacts (5), hydraulic states (6)."""
     b = _Builder(start)
     actuators, joints = list(robot.actuator_names), list(robot.joint_names_full)
     legs = list(robot.leg_names)
@@ -192,39 +173,94 @@ def _streams(robot: RobotParameters, run: TwinRun, start: float, namespace: str,
     def cylinders():
         topic = _topic(topics.CYLINDER_STATES, namespace)
         for k, t in enumerate(run.t):
-            yield t, 3, (topic, CYLINDER_STATE, b.cylinders(t, actuators, run.length[k],
-                                                          run.force[k]))
+            yield t, 3, (topic, CYLINDER_STATE, b.cylinders(b.header(t, b.base), actuators,
+                                                          run.length[k], run.force[k]))
 
     def setpoints():
         topic = _topic(topics.JOINT_SETPOINTS, namespace)
         sp = run.setpoint
         for k, t in enumerate(run.setpoint_t):
-            yield t, 1, (topic, JOINT_STATE, b.joints(t, joints, sp["theta"][k],
+            yield t, 1, (topic, JOINT_STATE, b.joints(b.header(t, ""), joints, sp["theta"][k],
                                                       sp["theta_dot"][k], sp["torque"][k]))
 
     def states():
         odom = _topic(topics.ODOM, namespace)
         js = _topic(topics.JOINT_STATES, namespace)
         feet = _topic(topics.FOOT_CONTACTS, namespace)
-        k_of = np.searchsorted(run.t, run.body_t)
+        k_of, orientation = _state_index(run), _orientation(run)
+        contact = in_contact(run.foot_force)
         for i, t in enumerate(run.body_t):
-            k = min(int(k_of[i]), run.t.size - 1)
-            yield t, 2, (odom, ODOMETRY, b.odometry(t, run.body_position[i],
-                                                    run.body_quaternion[i],
+            k = int(k_of[i])
+            yield t, 2, (odom, ODOMETRY, b.odometry(b.header(t, b.odom_frame),
+                                                    run.body_position[i], orientation[i],
                                                     run.body_velocity[i], run.body_rate[i]))
-            yield t, 4, (js, JOINT_STATE, b.joints(t, joints, run.theta[k], run.theta_dot[k],
-                                                   run.effort[k]))
-            yield t, 5, (feet, FOOT_CONTACTS, b.contacts(t, legs, run.foot_force[i]))
+            yield t, 4, (js, JOINT_STATE, b.joints(b.header(t, ""), joints, run.theta[k],
+                                                   run.theta_dot[k], run.effort[k]))
+            yield t, 5, (feet, FOOT_CONTACTS, b.contacts(b.header(t, b.odom_frame), legs,
+                                                         run.foot_force[i], contact[i]))
 
     def hydraulics():
         h = run.hydraulic
         topic = _topic(topics.HYDRAULIC_STATE, namespace)
         for i, k in enumerate(h.t_index if h is not None else ()):
             yield run.t[k], 6, (topic, HYDRAULIC_STATE, b.hydraulics(
-                run.t[k], actuators, h.pressure_a[i], h.pressure_b[i], h.supply_pressure[i],
-                h.supply_flow[i]))
+                b.header(run.t[k], b.base), actuators, h.pressure_a[i], h.pressure_b[i],
+                h.supply_pressure[i], h.supply_flow[i]))
 
-    return [gait(), states()] + ([setpoints(), cylinders(), hydraulics()] if high_rate else [])
+    return [gait(), states(), setpoints(), cylinders(), hydraulics()]
+
+
+def _encoded_streams(robot: RobotParameters, run: TwinRun, start: float, namespace: str):
+    """``(topic, type, simulation times, CDR bytes)`` of every stream, in rank order (see
+    :func:`_streams`): each message of a stream encoded by one template."""
+    store, b = typestore(), _Builder(start)
+    actuators, joints = list(robot.actuator_names), list(robot.joint_names_full)
+    legs = list(robot.leg_names)
+    n, n_legs = len(actuators), len(legs)
+    seg = GaitSegment(run.gait, run.support_model, 0.0, 0.0)
+
+    def encoder(msgtype, frame, make, sizes):
+        return TemplateEncoder(store, msgtype, lambda sec, nsec, **f: make(
+            b.header_at(sec, nsec, frame), **f), sizes)
+
+    def stamps(times):
+        return _ns_of(start, times)
+
+    cyl = encoder(CYLINDER_STATE, b.base, lambda h, length, force: b.cylinders(
+        h, actuators, length, force), {"length": n, "force": n})
+    jst = encoder(JOINT_STATE, "", lambda h, position, velocity, effort: b.joints(
+        h, joints, position, velocity, effort), {"position": n, "velocity": n, "effort": n})
+    odom = encoder(ODOMETRY, b.odom_frame, b.odometry,
+                   {"position": 3, "orientation": 4, "velocity": 3, "rate": 3})
+    feet = encoder(FOOT_CONTACTS, b.odom_frame, lambda h, forces, contact: b.contacts(
+        h, legs, forces, contact), {"forces": 3 * n_legs, "contact": (n_legs, bool)})
+    sp, k, h = run.setpoint, _state_index(run), run.hydraulic
+    gait = bytes(store.serialize_cdr(b.gait(seg, seg.velocity(robot)), GAIT_PARAMETERS))
+    yield _topic(topics.GAIT_PARAMETERS, namespace), GAIT_PARAMETERS, [0.0], [gait]
+    yield (_topic(topics.JOINT_SETPOINTS, namespace), JOINT_STATE, run.setpoint_t,
+           jst.encode(stamps(run.setpoint_t), position=sp["theta"], velocity=sp["theta_dot"],
+                      effort=sp["torque"]))
+    body = stamps(run.body_t)
+    yield (_topic(topics.ODOM, namespace), ODOMETRY, run.body_t,
+           odom.encode(body, position=run.body_position, orientation=_orientation(run),
+                       velocity=run.body_velocity, rate=run.body_rate))
+    yield (_topic(topics.CYLINDER_STATES, namespace), CYLINDER_STATE, run.t,
+           cyl.encode(stamps(run.t), length=run.length, force=run.force))
+    yield (_topic(topics.JOINT_STATES, namespace), JOINT_STATE, run.body_t,
+           jst.encode(body, position=run.theta[k], velocity=run.theta_dot[k],
+                      effort=run.effort[k]))
+    yield (_topic(topics.FOOT_CONTACTS, namespace), FOOT_CONTACTS, run.body_t,
+           feet.encode(body, forces=run.foot_force, contact=in_contact(run.foot_force)))
+    if h is not None:
+        hyd = encoder(HYDRAULIC_STATE, b.base, lambda hd, pressure_a, pressure_b,
+                      supply_pressure, supply_flow: b.hydraulics(
+                          hd, actuators, pressure_a, pressure_b, supply_pressure[0],
+                          supply_flow[0]),
+                      {"pressure_a": n, "pressure_b": n, "supply_pressure": 1, "supply_flow": 1})
+        hyd_t = run.t[h.t_index]
+        yield (_topic(topics.HYDRAULIC_STATE, namespace), HYDRAULIC_STATE, hyd_t,
+               hyd.encode(stamps(hyd_t), pressure_a=h.pressure_a, pressure_b=h.pressure_b,
+                          supply_pressure=h.supply_pressure, supply_flow=h.supply_flow))
 
 
 def write_run_bag(path, robot: RobotParameters, run: TwinRun, start: float, *,
