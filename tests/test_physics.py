@@ -705,3 +705,20 @@ def test_the_twin_energy_tool_refuses_bad_input(args, words):
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and words in r.stderr, r.stderr
+
+
+@pytest.mark.parametrize("user_gl", [None, "glfw"])
+def test_mujoco_is_imported_without_opengl_and_the_environment_is_left_alone(user_gl):
+    """The twin never renders: MuJoCo comes without its GL context (no GLFW, no subprocess
+    asking for its version) unless the user's MUJOCO_GL asks; the variable is not left set."""
+    import os
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    if user_gl:
+        env["MUJOCO_GL"] = user_gl
+    code = ("import os, sys; from scalf_energy_ros.physics.twin import import_mujoco; "
+            "m = import_mujoco(); print(os.environ.get('MUJOCO_GL'), 'glfw' in sys.modules, "
+            "m.MjModel is not None)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                       cwd=REPO, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ([user_gl, "True", "True"] if user_gl else ["None", "False", "True"])

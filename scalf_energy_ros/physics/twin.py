@@ -16,6 +16,8 @@ order, matched to MuJoCo's objects by name once, at start.
 from __future__ import annotations
 
 import math
+import os
+import sys
 from dataclasses import dataclass
 from typing import NamedTuple, Optional
 
@@ -97,12 +99,32 @@ def command_problem(robot: RobotParameters, cmd: JointCommand) -> Optional[str]:
     return None
 
 
+def import_mujoco():
+    """``mujoco``, imported without its OpenGL context unless ``MUJOCO_GL`` asks for one.
+
+    The twin never renders. MuJoCo's import otherwise loads GLFW, which starts a subprocess to
+    ask for its version: about 0.1 s of every process that walks the twin. ``MUJOCO_GL`` is
+    read only while ``mujoco`` is first imported, so it is set for that moment, not for the
+    process's children."""
+    if "mujoco" in sys.modules:
+        return sys.modules["mujoco"]
+    unset = "MUJOCO_GL" not in os.environ
+    if unset:
+        os.environ["MUJOCO_GL"] = "disable"
+    try:
+        import mujoco
+    finally:
+        if unset:
+            os.environ.pop("MUJOCO_GL", None)
+    return mujoco
+
+
 class Twin:
     """SCalf in MuJoCo with its joint controller."""
 
     def __init__(self, robot: RobotParameters, physics: PhysicsParameters, *,
                  standing: float = 0.6, seals: bool = False) -> None:
-        import mujoco
+        mujoco = import_mujoco()
         self._mj = mujoco
         self.robot, self.physics = robot, physics
         self.xml = build_mjcf(robot, physics, standing=standing)
@@ -227,9 +249,11 @@ class Twin:
         return out
 
     # -- control -------------------------------------------------------------------------
-    def control(self, t: float) -> None:
+    def control(self, t: float, reading_theta=None, reading_rate=None) -> None:
         """One control tick at time ``t`` (the setpoints' clock): the buffered setpoint of
-        t - setpoint_delay (else the standing command), PD + feed-forward to forces."""
+        t - setpoint_delay (else the standing command), PD + feed-forward to forces.
+        ``reading_theta``, ``reading_rate``: the joints as read at ``t`` (:meth:`tick` has them
+        already), else read here."""
         cmd = self.setpoints.at(t)
         when = t - self.setpoints.delay
         # the balance controller is the walking layer: before the bus's first setpoint the
@@ -240,8 +264,9 @@ class Twin:
             cmd, when = self.command, t
         if cmd is None:
             return
-        reading_theta = np.asarray(self.data.qpos)[self.qpos_index]
-        reading_rate = np.asarray(self.data.qvel)[self.dof_index]
+        if reading_theta is None:
+            reading_theta = np.asarray(self.data.qpos)[self.qpos_index]
+            reading_rate = np.asarray(self.data.qvel)[self.dof_index]
         if balance is not None:
             trunk, contact = self.trunk_state(), self._touching()
             cmd = balance.command(t, trunk, contact, reading_theta, cmd)
@@ -295,7 +320,7 @@ class Twin:
         velocity = d.actuator_velocity[self.actuator_index]
         theta = d.qpos[self.qpos_index]
         theta_dot = d.qvel[self.dof_index]
-        self.control(t)
+        self.control(t, theta, theta_dot)
         self.step()
         return TwinSample(length, theta, theta_dot, -d.actuator_force[self.actuator_index],
                           d.qfrc_actuator[self.dof_index], velocity)
