@@ -147,10 +147,9 @@ def run_recorder(make, duration: Optional[float] = None, domain_id: Optional[int
                  args=None, on_start=None) -> DurableBagWriter:
     """Record until ``duration`` elapses or SIGINT/SIGTERM; drain, close, return the writer."""
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
-    from .process import ensure_ament_prefix, settle_gc
+    from .process import ensure_ament_prefix, events_executor, settle_gc
     ensure_ament_prefix()
     stop = {"flag": False}
 
@@ -162,7 +161,7 @@ def run_recorder(make, duration: Optional[float] = None, domain_id: Optional[int
     node = None
     try:
         node = make()
-        executor = SingleThreadedExecutor()
+        executor = events_executor()      # every queued message without a wait set each
         executor.add_node(node)
         if on_start:
             on_start(node)

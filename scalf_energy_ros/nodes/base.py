@@ -45,6 +45,15 @@ class ScalfNode(Node):
         """A publisher on ``topic`` with the table's QoS."""
         return self.create_publisher(msg_type, topic, qos_for(topic, depth))
 
+    @staticmethod
+    def heard(publisher) -> bool:
+        """Whether a subscription is matched to ``publisher`` now. A message of a volatile
+        topic that no subscription is matched to reaches no one, and one that joins later
+        does not get it, so a high-rate stream is not built for no one (the setpoint
+        publisher's foot trajectory and joint commands, the twin's state streams: about a
+        third of their CPU). A latched (transient-local) topic is always published."""
+        return publisher.get_subscription_count() > 0
+
     def subscribe(self, msg_type, topic: str, callback: Callable, depth: Optional[int] = None,
                   **kwargs):
         """A subscription on ``topic`` with the table's QoS (``depth``: its own queue)."""

@@ -42,7 +42,7 @@ from ..physics.params import physics_from_params
 from ..physics.params import ticks_per
 from ..physics.offline import hydraulic_readings
 from ..model.sensing.sensors import add_sensor_noise
-from ..physics.twin import Twin, command_problem, in_contact
+from ..physics.twin import Twin, command_limits, command_problem, in_contact
 from ..physics.urdf import build_urdf
 from .base import ScalfNode
 from .declare import declare_constants
@@ -79,6 +79,7 @@ class PhysicsSim(ScalfNode):
         self._base, self._odom_frame = values["base_frame"], values["odom_frame"]
         self._names = NameMap(self.robot.joint_names_full, len(self.robot.leg_names))
         self._known = frozenset(self.robot.joint_names_full)
+        self._limits = command_limits(self.robot)       # a setpoint's rule, computed once
         self.rejected: Dict[str, int] = {}
         self._started = False
         self._waiting_since = None            # wall time the clock began to wait for setpoints
@@ -148,7 +149,7 @@ class PhysicsSim(ScalfNode):
         except SampleError as exc:       # the package's one rule of names and sizes
             return self._reject(_JOINT_WORDS.get(exc.reason, exc.reason))
         cmd = JointCommand(to_sec(msg.header.stamp), pos, vel, eff)
-        why = command_problem(self.robot, cmd)
+        why = command_problem(self.robot, cmd, self._limits)
         if why is not None:
             return self._reject(why)
         if not self.twin.setpoints.add(cmd):
@@ -253,6 +254,8 @@ class PhysicsSim(ScalfNode):
         h = hydraulic_readings(self.robot, np.arange(len(stamps)), np.stack(velocity),
                                np.stack(force), self.rng,
                                float(self.get_parameter("pressure_noise").value))
+        if not self.heard(self.pub_hydraulic):     # computed all the same: the noise's
+            return                                  # draws do not depend on who listens
         names = list(self.robot.actuator_names)
         for i, stamp in enumerate(stamps):
             msg = HydraulicState()
@@ -266,37 +269,43 @@ class PhysicsSim(ScalfNode):
             self.pub_hydraulic.publish(msg)
 
     def _publish_state(self, sample, stamp) -> None:
+        """The trunk's odometry (and /tf), the joint states and the foot contacts, each where
+        someone hears it (:meth:`heard`)."""
         twin = self.twin
-        body = twin.body()
-        odom = Odometry()
-        odom.header.stamp = stamp
-        odom.header.frame_id = self._odom_frame
-        odom.child_frame_id = self._base
-        p, q = body.position, body.quaternion
-        odom.pose.pose.position.x, odom.pose.pose.position.y, odom.pose.pose.position.z = (
-            float(p[0]), float(p[1]), float(p[2]))
-        o = odom.pose.pose.orientation
-        o.w, o.x, o.y, o.z = (float(v) for v in q)
-        odom.twist.twist.linear = _vector(body.linear_velocity)
-        odom.twist.twist.angular = _vector(body.angular_velocity)
-        self.pub_odom.publish(odom)
-        joints = JointState()
-        joints.header.stamp = stamp
-        joints.name = list(self.robot.joint_names_full)
-        joints.position = sample.theta.ravel().tolist()
-        joints.velocity = sample.theta_dot.ravel().tolist()
-        joints.effort = sample.effort.ravel().tolist()
-        self.pub_joints.publish(joints)
-        forces = twin.foot_forces()
-        feet = FootContacts()
-        feet.header.stamp = stamp
-        feet.header.frame_id = self._odom_frame
-        feet.leg_name = list(self.robot.leg_names)
-        feet.force = [_vector(f) for f in forces]
-        feet.contact = in_contact(forces).tolist()
-        self.pub_feet.publish(feet)
-        if self.pub_tf is not None:
-            self._publish_tf(odom)
+        tf = self.pub_tf is not None and self.heard(self.pub_tf)
+        if tf or self.heard(self.pub_odom):
+            body = twin.body()
+            odom = Odometry()
+            odom.header.stamp = stamp
+            odom.header.frame_id = self._odom_frame
+            odom.child_frame_id = self._base
+            p, q = body.position, body.quaternion
+            odom.pose.pose.position.x, odom.pose.pose.position.y, odom.pose.pose.position.z = (
+                float(p[0]), float(p[1]), float(p[2]))
+            o = odom.pose.pose.orientation
+            o.w, o.x, o.y, o.z = (float(v) for v in q)
+            odom.twist.twist.linear = _vector(body.linear_velocity)
+            odom.twist.twist.angular = _vector(body.angular_velocity)
+            self.pub_odom.publish(odom)
+            if tf:
+                self._publish_tf(odom)
+        if self.heard(self.pub_joints):
+            joints = JointState()
+            joints.header.stamp = stamp
+            joints.name = list(self.robot.joint_names_full)
+            joints.position = sample.theta.ravel().tolist()
+            joints.velocity = sample.theta_dot.ravel().tolist()
+            joints.effort = sample.effort.ravel().tolist()
+            self.pub_joints.publish(joints)
+        if self.heard(self.pub_feet):
+            forces = twin.foot_forces()
+            feet = FootContacts()
+            feet.header.stamp = stamp
+            feet.header.frame_id = self._odom_frame
+            feet.leg_name = list(self.robot.leg_names)
+            feet.force = [_vector(f) for f in forces]
+            feet.contact = in_contact(forces).tolist()
+            self.pub_feet.publish(feet)
         why = twin.fallen()
         if why:
             # a fall: counted and said (the energy_optimizer fails the trial on it), and the

@@ -78,7 +78,10 @@ class StopSignals:
 STOP_DEADLINE = 15.0
 
 
-def _events_executor():
+def events_executor():
+    """rclpy's EventsExecutor (Jazzy's ``rclpy.experimental``): it dispatches every queued
+    message and timer without rebuilding a wait set for each, where the SingleThreadedExecutor
+    spends about half of a 500 Hz publisher's CPU (docs/performance.md)."""
     from rclpy.experimental import EventsExecutor
     return EventsExecutor()
 
@@ -108,7 +111,7 @@ def spin_nodes(factories: Iterable[Callable[[], Node]], args=None, events: bool 
             print(f"{_name(factories)}: error: invalid ROS arguments: "
                   f"{str(exc).splitlines()[0][:300]}", file=sys.stderr)
             return 2
-        executor = _events_executor() if events else SingleThreadedExecutor()
+        executor = events_executor() if events else SingleThreadedExecutor()
         try:
             for make in factories:
                 node = make()

@@ -140,7 +140,7 @@ class ScalfSim(ScalfNode):
 
 def main(args=None) -> int:
     """``ros2 run scalf_energy_ros scalf_sim``."""
-    return spin_nodes([ScalfSim], args=args)
+    return spin_nodes([ScalfSim], args=args, events=True)
 
 
 if __name__ == "__main__":

@@ -174,41 +174,47 @@ class TrajectoryPublisher(ScalfNode):
         return self._cache, int(k - self._cache_ticks[0])
 
     def _publish(self, t: float, state, i: int) -> None:
+        """The setpoints of tick ``i`` of ``state``, on each stream that someone hears."""
         stamp = to_stamp(t)
-        m = state.motion
-        feet = FootTrajectory()
-        feet.header.stamp = stamp
-        feet.header.frame_id = self._base_frame
-        feet.leg_name = list(self.robot.leg_names)
-        feet.frame_id = self._hip_frames
-        feet.position = [Point(x=float(m.x[i, j]), y=0.0, z=float(m.z[i, j]))
-                         for j in range(len(feet.leg_name))]
-        feet.velocity = [Vector3(x=float(m.x_dot[i, j]), y=0.0, z=float(m.z_dot[i, j]))
-                         for j in range(len(feet.leg_name))]
-        feet.acceleration = [Vector3(x=float(m.x_ddot[i, j]), y=0.0, z=float(m.z_ddot[i, j]))
+        if self.heard(self.pub_feet):
+            m = state.motion
+            feet = FootTrajectory()
+            feet.header.stamp = stamp
+            feet.header.frame_id = self._base_frame
+            feet.leg_name = list(self.robot.leg_names)
+            feet.frame_id = self._hip_frames
+            feet.position = [Point(x=float(m.x[i, j]), y=0.0, z=float(m.z[i, j]))
                              for j in range(len(feet.leg_name))]
-        feet.stance = [bool(v) for v in m.stance[i]]
-        feet.cycle_phase = [float(v) for v in m.phase[i]]
-        self.pub_feet.publish(feet)
+            feet.velocity = [Vector3(x=float(m.x_dot[i, j]), y=0.0, z=float(m.z_dot[i, j]))
+                             for j in range(len(feet.leg_name))]
+            feet.acceleration = [Vector3(x=float(m.x_ddot[i, j]), y=0.0,
+                                         z=float(m.z_ddot[i, j]))
+                                 for j in range(len(feet.leg_name))]
+            feet.stance = [bool(v) for v in m.stance[i]]
+            feet.cycle_phase = [float(v) for v in m.phase[i]]
+            self.pub_feet.publish(feet)
 
-        joints = JointState()
-        joints.header.stamp = stamp
-        joints.name = list(self.robot.joint_names_full)
-        joints.position = state.theta[i].ravel().tolist()
-        joints.velocity = state.theta_dot[i].ravel().tolist()
-        joints.effort = state.torque[i].ravel().tolist()
-        self.pub_joints.publish(joints)
+        position = state.theta[i].ravel().tolist()
+        if self.heard(self.pub_joints):
+            joints = JointState()
+            joints.header.stamp = stamp
+            joints.name = list(self.robot.joint_names_full)
+            joints.position = position
+            joints.velocity = state.theta_dot[i].ravel().tolist()
+            joints.effort = state.torque[i].ravel().tolist()
+            self.pub_joints.publish(joints)
 
-        commands = Float64MultiArray()
-        commands.layout.dim = [MultiArrayDimension(label="joints", size=len(joints.name),
-                                                   stride=len(joints.name))]
-        commands.data = joints.position
-        self.pub_commands.publish(commands)
+        if self.heard(self.pub_commands):
+            commands = Float64MultiArray()
+            commands.layout.dim = [MultiArrayDimension(label="joints", size=len(position),
+                                                       stride=len(position))]
+            commands.data = position
+            self.pub_commands.publish(commands)
 
 
 def main(args=None) -> int:
     """``ros2 run scalf_energy_ros trajectory_publisher``."""
-    return spin_nodes([TrajectoryPublisher], args=args)
+    return spin_nodes([TrajectoryPublisher], args=args, events=True)
 
 
 if __name__ == "__main__":

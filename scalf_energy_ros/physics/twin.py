@@ -82,19 +82,38 @@ def joint_limits(robot: RobotParameters) -> np.ndarray:
     return np.moveaxis(np.sort(ends, axis=0), 0, -1)
 
 
-def command_problem(robot: RobotParameters, cmd: JointCommand) -> Optional[str]:
-    """Why the twin refuses a joint command (None if it takes it): the rule of its inputs."""
-    if not finite_command(cmd):
-        return "non-finite setpoint"
+class CommandLimits(NamedTuple):
+    """What :func:`command_problem` holds a command to: the robot's, computed once."""
+
+    low: np.ndarray            # (n_legs, n_joints) rad, the strokes' joint range
+    high: np.ndarray
+    max_speed: float           # rad/s
+    max_torque: np.ndarray     # (n_legs, n_joints) N m
+
+
+def command_limits(robot: RobotParameters) -> CommandLimits:
+    """The limits of :func:`command_problem` for ``robot`` (a node computes them once, not at
+    every setpoint: the joint range alone is an IK of both stroke ends)."""
     lim = joint_limits(robot)
-    if np.any(cmd.position < lim[..., 0]) or np.any(cmd.position > lim[..., 1]):
-        return "setpoint outside the joint range of the strokes"
-    if np.any(np.abs(cmd.velocity) > robot.limits.max_joint_speed):
-        return "setpoint joint speed above max_joint_speed"
     # a cylinder's moment arm (its line's distance from the joint) is at most min(a_i, b_i)
     strongest = np.maximum(robot.push_force_limit, robot.pull_force_limit)
     arm = np.stack([np.minimum(k.actuator.a, k.actuator.b) for k in robot.leg_kinds])
-    if np.any(np.abs(cmd.effort) > strongest * arm):
+    return CommandLimits(lim[..., 0], lim[..., 1], float(robot.limits.max_joint_speed),
+                         strongest * arm)
+
+
+def command_problem(robot: RobotParameters, cmd: JointCommand,
+                    limits: Optional[CommandLimits] = None) -> Optional[str]:
+    """Why the twin refuses a joint command (None if it takes it): the rule of its inputs.
+    ``limits``: :func:`command_limits` of ``robot``, where the caller keeps them."""
+    if not finite_command(cmd):
+        return "non-finite setpoint"
+    lim = limits if limits is not None else command_limits(robot)
+    if np.any(cmd.position < lim.low) or np.any(cmd.position > lim.high):
+        return "setpoint outside the joint range of the strokes"
+    if np.any(np.abs(cmd.velocity) > lim.max_speed):
+        return "setpoint joint speed above max_joint_speed"
+    if np.any(np.abs(cmd.effort) > lim.max_torque):
         return "feed-forward torque beyond what the cylinders can give"
     return None
 
