@@ -21,6 +21,7 @@ from scalf_energy_ros.physics.mjcf import trunk_inertia, trunk_mass  # noqa: E40
 from scalf_energy_ros.physics.offline import run_twin  # noqa: E402
 from scalf_energy_ros.physics.params import physics_from_params  # noqa: E402
 from scalf_energy_ros.physics.twin import Twin, command_problem, joint_limits  # noqa: E402
+from scalf_energy_ros.physics.twin import command_problem as twin_command_problem  # noqa: E402
 from scalf_energy_ros.model.errors import ConfigError  # noqa: E402
 
 
@@ -205,6 +206,16 @@ def test_forces_saturate_at_what_the_supply_gives(robot, gait, physics):
 
 
 def test_command_rules(robot, gait):
+    """The twin's setpoint rule, as the tests call it and as the node does, with the limits
+    it computed once (``command_limits``): the same answer every time."""
+    from scalf_energy_ros.physics.twin import command_limits
+    limits = command_limits(robot)
+
+    def command_problem(robot, cmd):
+        alone = twin_command_problem(robot, cmd)
+        assert twin_command_problem(robot, cmd, limits) == alone
+        return alone
+
     theta = robot.with_all_joints(np.tile([-0.8, 1.6], (4, 1)))
     zero = np.zeros(robot.actuator_shape)
     hip = robot.sagittal.start
@@ -221,6 +232,10 @@ def test_command_rules(robot, gait):
     fast = zero.copy()
     fast[1, hip] = robot.limits.max_joint_speed * 1.01
     assert "speed" in command_problem(robot, JointCommand(0.0, theta, fast, zero))
+    strong = zero.copy()
+    strong[3, hip + 1] = 1e6                            # N m: beyond any cylinder's arm
+    assert "feed-forward torque" in command_problem(robot, JointCommand(0.0, theta, zero,
+                                                                        strong))
 
 
 def test_physics_config_is_checked():

@@ -50,8 +50,8 @@ class ScalfNode(Node):
         """Whether a subscription is matched to ``publisher`` now. A message of a volatile
         topic that no subscription is matched to reaches no one, and one that joins later
         does not get it, so a high-rate stream is not built for no one (the setpoint
-        publisher's foot trajectory and joint commands, the twin's state streams: about a
-        third of their CPU). A latched (transient-local) topic is always published."""
+        publisher's foot trajectory and joint commands, 57 µs a tick at 500 Hz; the twin's
+        state streams). A latched (transient-local) topic is always published."""
         return publisher.get_subscription_count() > 0
 
     def subscribe(self, msg_type, topic: str, callback: Callable, depth: Optional[int] = None,
