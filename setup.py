@@ -16,6 +16,7 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml") + glob("config/*.xml")),
         (f"share/{PACKAGE}/config/layouts", glob("config/layouts/*")),
+        (f"share/{PACKAGE}/config/twins", glob("config/twins/*.yaml")),
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
         (f"share/{PACKAGE}/msg_defs/msg", glob("msg_defs/msg/*.msg")),
     ],

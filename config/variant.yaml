@@ -129,6 +129,8 @@
       contact_damping_ratio: 1.0     # (MuJoCo solref)
       kp: [3000.0, 3000.0]           # joint PD stiffness (hip, knee), N m/rad
       kd: [100.0, 100.0]             # joint PD damping (hip, knee), N m s/rad: ~critical for the leg
+      feedforward_gain: 1.0          # share of the bus's feed-forward torque the servo loops add:
+                                     # 1 all of it, 0 position loops alone (config/twins/position_loops.yaml)
       setpoint_hold: 0.05            # a setpoint is extrapolated this long, then held, s
       setpoint_delay: 0.01           # setpoints are played back this late (a jitter buffer), s
       fall_height: 0.35              # trunk below this height (m) ...

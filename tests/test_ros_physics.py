@@ -236,3 +236,23 @@ def test_the_twin_with_seals_publishes_what_calibrate_fits(domain, probe, tmp_pa
     # the cylinders' draw comes from the line-fit velocities, which smooth the twin's own: the
     # excess reads a few per cent of the (tenfold smaller) leakage high (+5.1 % in one run)
     assert d["hydraulic"]["leakage"]["factor"] == pytest.approx(1.0, abs=0.08)
+
+
+def test_the_twin_lays_an_overlay_over_the_installed_config(domain, probe):
+    """``--params-file config/twins/position_loops.yaml``, as ``ros2 run`` gives it: the node's servo
+    loops are the overlay's, every other constant the installed config's."""
+    from rcl_interfaces.msg import ParameterType
+    from rcl_interfaces.srv import GetParameters
+    from conftest import REPO
+    names = ["physics.feedforward_gain", "physics.kp", "physics.kd", "physics.foot_friction"]
+    with NodeProcess("scalf_physics_sim", domain,
+                     params_file=REPO / "config" / "twins" / "position_loops.yaml") as sim:
+        client = probe.node.create_client(GetParameters, "/scalf_physics_sim/get_parameters")
+        probe.wait_for(client.service_is_ready, 60, "the twin's parameter service", [sim])
+        future = client.call_async(GetParameters.Request(names=names))
+        probe.wait_for(future.done, 30, "the twin's parameters", [sim])
+    gain, kp, kd, friction = future.result().values
+    assert gain.type == ParameterType.PARAMETER_DOUBLE and gain.double_value == 0.0
+    assert list(kp.double_array_value) == [3000.0, 6000.0, 6000.0]
+    assert list(kd.double_array_value) == [100.0, 200.0, 200.0]
+    assert friction.double_value == 0.8                    # the installed config's

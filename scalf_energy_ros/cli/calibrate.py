@@ -49,7 +49,7 @@ def run(args) -> int:
     from ..model.description.config import default_config_path, load_params, robot_from_params
     from ..plots.calibration import plot_calibration
     from .analyze import _progress_bar
-    start_config = str(args.config or default_config_path())
+    start_config = " + ".join(map(str, args.config or [default_config_path()]))
     params = load_params(args.config)
     robot = robot_from_params(params)
     try:

@@ -104,10 +104,12 @@ def number_in(lo: float, hi: float):
 
 
 def add_config_option(parser: argparse.ArgumentParser) -> None:
-    """--config FILE."""
-    parser.add_argument("--config", metavar="FILE",
-                        help="ros2-param YAML with the robot and default gait "
-                             "(default: the installed config/scalf.yaml)")
+    """--config FILE, repeatable: later files override earlier ones (``load_params``)."""
+    parser.add_argument("--config", metavar="FILE", action="append",
+                        help="ros2-param YAML with the robot and default gait (default: the "
+                             "installed config/scalf.yaml); repeat it to lay overlays such as "
+                             "config/twins/position_loops.yaml over a complete config, the "
+                             "later file winning, as repeated --params-file do")
 
 
 def config_default(name: str) -> str:

@@ -17,7 +17,7 @@ import signal
 import subprocess
 import sys
 import time
-from typing import List, Optional
+from typing import List, Optional, Sequence
 
 from .. import topics
 from .common import (add_config_option, add_out_option, fail, integer, maybe, number_in,
@@ -115,16 +115,16 @@ def _end_with_parent() -> None:
 
 class TwinProcess:
     """scalf_physics_sim as a child process on the demo's domain, its output in ``log``; ended
-    by its PID (SIGINT, then SIGKILL after 10 s). ``params_file``: the robot's config, given as
-    ``ros2 run`` gives it (``--params-file``)."""
+    by its PID (SIGINT, then SIGKILL after 10 s). ``params_files``: the robot's config and its
+    overlays, in order, given as ``ros2 run`` gives them (one ``--params-file`` each)."""
 
     def __init__(self, domain: int, log: pathlib.Path, real_time_factor: float = 1.0,
-                 params_file: Optional[pathlib.Path] = None, free_base: bool = False) -> None:
+                 params_files: Sequence[pathlib.Path] = (), free_base: bool = False) -> None:
         self.log = log
         self._file = open(log, "w")
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
         ros_args = ["--ros-args", "-p", f"real_time_factor:={real_time_factor!r}"]
-        if params_file is not None:
+        for params_file in params_files:
             ros_args += ["--params-file", str(params_file)]
         if free_base:                      # after the file: the command line's value wins
             ros_args += ["-p", "physics.base:=free"]
@@ -183,7 +183,7 @@ class DemoNodes:
         self.nodes += [self.monitor, TrajectoryPublisher(config=config, **kw)]
         if args.robot == "physics":
             self.twin = TwinProcess(domain, out / "scalf_physics_sim.log", args.real_time_factor,
-                                    pathlib.Path(args.config).resolve() if args.config else None,
+                                    [pathlib.Path(c).resolve() for c in args.config or ()],
                                     free_base=args.free_base)
         else:
             self.nodes.append(ScalfSim(config=config))

@@ -68,8 +68,9 @@ def register(sub) -> None:
                    help="print one JSON object: best_gait, measured_energy_cost_j_per_m, "
                         "measured_velocity_m_s, evaluations")
     add_config_option(p)
-    p.add_argument("--twin-config", default=None, metavar="FILE",
-                   help="the twin walks the robot and physics of this ros2-param YAML, while "
+    p.add_argument("--twin-config", default=None, metavar="FILE", action="append",
+                   help="the twin walks the robot and physics of this ros2-param YAML "
+                        "(repeatable, later files winning, as --config), while "
                         "the model, the feed-forward and the measurement keep --config's: a "
                         "robot the model is wrong about (a payload, other seals, softer gains; "
                         "default: --config's)")
@@ -95,7 +96,7 @@ def run(args) -> int:
         twin_params = load_params(args.twin_config)
         twin_robot, physics = robot_from_params(twin_params), physics_from_params(twin_params)
         if twin_robot.actuator_names != robot.actuator_names:
-            return fail(f"--twin-config {args.twin_config}: its cylinders "
+            return fail(f"--twin-config {' + '.join(args.twin_config)}: its cylinders "
                         f"{list(twin_robot.actuator_names)} are not --config's "
                         f"{list(robot.actuator_names)}")
     if args.free_base:

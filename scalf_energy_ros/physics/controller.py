@@ -1,11 +1,14 @@
 """The twin's joint controller, as a real robot's would be: PD plus feed-forward per joint,
 turned into a cylinder force through the actuator's moment arm and saturated.
 
-tau = tau_ff + kp (theta_d - theta) + kd (theta_dot_d - theta_dot), with the setpoint extrapolated
-by its velocity for at most ``setpoint_hold`` after its stamp and held after that (position
-frozen, velocity zero, feed-forward kept: a robot whose commands stop stands still); the cylinder
-force is tau / (dc/dtheta) (MuJoCo's moment of the tendon about its joint), clipped to what
-the supply gives (push ``p_s A_A - p_t A_B``, pull ``p_s A_B - p_t A_A``: robot.hydraulics). Pure numpy: the moment arm comes in as an argument.
+tau = g tau_ff + kp (theta_d - theta) + kd (theta_dot_d - theta_dot), with g the share of the
+bus's feed-forward that the servo loops add (``physics.feedforward_gain``; 1: all of it, 0:
+position loops alone). The setpoint is extrapolated by its velocity for at most
+``setpoint_hold`` after its stamp and held after that (position frozen, velocity zero,
+feed-forward kept: a robot whose commands stop stands still); the cylinder force is
+tau / (dc/dtheta) (MuJoCo's moment of the tendon about its joint), clipped to what the supply
+gives (push ``p_s A_A - p_t A_B``, pull ``p_s A_B - p_t A_A``: robot.hydraulics). Pure numpy:
+the moment arm comes in as an argument.
 """
 from __future__ import annotations
 
@@ -35,6 +38,7 @@ class JointController:
     def __init__(self, robot: RobotParameters, physics: PhysicsParameters) -> None:
         self.kp = np.asarray(physics.kp, dtype=float)
         self.kd = np.asarray(physics.kd, dtype=float)
+        self.feedforward_gain = float(physics.feedforward_gain)
         self.hold = float(physics.setpoint_hold)
         self.limit = np.asarray(robot.push_force_limit, dtype=float)   # lengthening: push
         self._low = -np.asarray(robot.pull_force_limit, dtype=float)   # shortening: pull
@@ -50,7 +54,9 @@ class JointController:
     def torque(self, cmd: JointCommand, t: float, theta, theta_dot) -> np.ndarray:
         """The commanded joint torque, N m."""
         q_d, qd_d = self.target(cmd, t)
-        return cmd.effort + self.kp * (q_d - theta) + self.kd * (qd_d - theta_dot)
+        g = self.feedforward_gain
+        ff = cmd.effort if g == 1.0 else g * cmd.effort
+        return ff + self.kp * (q_d - theta) + self.kd * (qd_d - theta_dot)
 
     def cylinder_force(self, tau, moment) -> np.ndarray:
         """Cylinder force for joint torque ``tau`` through ``moment`` = dc/dtheta, saturated."""

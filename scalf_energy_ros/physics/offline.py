@@ -204,6 +204,7 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
         wall_seconds=wall,
         meta={"control_rate": rate, "publish_rate": publish_rate, "state_rate": state_rate,
               "base": physics.base, "kp": list(physics.kp), "kd": list(physics.kd),
+              "feedforward_gain": physics.feedforward_gain,
               "length_noise": length_noise, "force_noise": force_noise, "seed": seed,
               "pressure_noise": pressure_noise, "seals": seals,
               "push_lateral_n_s": push_lateral, "push_time_s": push_at / rate if push_lateral

@@ -50,6 +50,9 @@ class PhysicsParameters:
     contact_damping_ratio: float
     kp: Tuple[float, ...]  # per joint, N m/rad
     kd: Tuple[float, ...]  # per joint, N m s/rad
+    # the share of the bus's feed-forward torque the servo loops add to their PD (1: all of
+    # it; 0: position loops alone, config/twins/position_loops.yaml; docs/physics.md)
+    feedforward_gain: float
     setpoint_hold: float  # s
     setpoint_delay: float  # s
     fall_height: float  # m
@@ -73,6 +76,7 @@ _FLOATS = ("timestep", "control_rate", "hip_offset_y", "hip_link_mass", "foot_fr
            "contact_time_constant", "contact_damping_ratio", "setpoint_hold", "setpoint_delay",
            "fall_height",
            "fall_pitch")
+FEEDFORWARD_GAIN = 1.0   # physics.feedforward_gain where a config leaves it out: what it meant
 
 
 def physics_from_params(params: Mapping[str, Any]) -> PhysicsParameters:
@@ -94,6 +98,8 @@ def physics_from_params(params: Mapping[str, Any]) -> PhysicsParameters:
     try:
         for name in _FLOATS:
             kw[name] = number(get(name), f"physics.{name}")
+        kw["feedforward_gain"] = number(params.get("physics.feedforward_gain",
+                                                   FEEDFORWARD_GAIN), "physics.feedforward_gain")
         kw["base"] = str(get("base"))
         for name in ("body_size", "kp", "kd"):
             values = tuple(number(v, f"physics.{name}") for v in get(name))
@@ -163,6 +169,9 @@ def check_physics(p: PhysicsParameters) -> None:
     for name, value in positive.items():
         if not (math.isfinite(value) and value > 0):
             raise ConfigError(f"physics.{name} must be finite and > 0, not {value!r}")
+    if not (math.isfinite(p.feedforward_gain) and 0.0 <= p.feedforward_gain <= 1.0):
+        raise ConfigError(f"physics.feedforward_gain must lie in [0, 1] (the share of the "
+                          f"feed-forward torque the servo loops add), not {p.feedforward_gain}")
     if not (math.isfinite(p.setpoint_delay) and 0.0 <= p.setpoint_delay <= 1.0):
         raise ConfigError(f"physics.setpoint_delay must lie in [0, 1] s, not {p.setpoint_delay}")
     if not all(math.isfinite(v) and v > 0 for v in p.body_size):

@@ -10,7 +10,7 @@ import math
 import os
 import pathlib
 import stat
-from typing import Any, Dict, Mapping, Optional
+from typing import Any, Dict, Mapping, Optional, Sequence
 
 import numpy as np
 import yaml
@@ -62,16 +62,31 @@ def flatten(tree: Mapping[str, Any], prefix: str = "") -> Dict[str, Any]:
     return flat
 
 
-def load_params(path: str | os.PathLike | None = None, node_name: str | None = None
-                ) -> Dict[str, Any]:
+def load_params(path: str | os.PathLike | Sequence[str | os.PathLike] | None = None,
+                node_name: str | None = None) -> Dict[str, Any]:
     """Read a ``ros2 param`` YAML file into flat parameter names.
 
     The ``/**`` section applies to every node; a section named after ``node_name`` (with or
-    without a leading slash) overrides it, as ``--params-file`` does.
+    without a leading slash) overrides it, as ``--params-file`` does. A sequence of files is
+    read in order, each one's values replacing the ones before, as repeated ``--params-file``
+    options are: a complete config, then overlays (``config/twins/``). An empty sequence, like
+    None, is the default config.
 
     Raises:
-        ConfigError: the file is missing, not YAML, or not in the ``ros2 param`` layout.
+        ConfigError: a file is missing, not YAML, or not in the ``ros2 param`` layout.
     """
+    if isinstance(path, (list, tuple)):
+        if not path:
+            return _load_one(None, node_name)
+        flat: Dict[str, Any] = {}
+        for one in path:
+            flat.update(_load_one(one, node_name))
+        return flat
+    return _load_one(path, node_name)
+
+
+def _load_one(path, node_name) -> Dict[str, Any]:
+    """:func:`load_params` of one file (None: the default config)."""
     path = pathlib.Path(path) if path is not None else default_config_path()
     try:
         info = path.stat()
