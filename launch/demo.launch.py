@@ -5,7 +5,8 @@ the energy monitor and the bag recorder, in a namespace, on simulation time.
 
 Arguments: ``namespace`` (default: none), ``use_sim_time`` (true: every node follows the twin's
 ``/clock``), ``robot`` (``physics``: the MuJoCo twin, ``kinematic``: the model's own replay),
-``params_file`` (the robot and gait config; default the installed config/scalf.yaml), ``record``
+``params_file`` (the robot and gait config; default the installed config/scalf.yaml), ``overlay``
+(a config laid over it, e.g. config/twins/position_loops.yaml; docs/robots.md), ``record``
 (true: a bag under ``bag_dir``, default ``scalf_<date>_<time>`` in the working directory),
 ``dashboard`` (a port: the live energy dashboard on http://127.0.0.1:PORT/; '': none),
 ``foxglove`` (a port: with ``dashboard``, the Foxglove WebSocket protocol beside it). Where
@@ -33,18 +34,18 @@ def _port(context, name):
 
 
 def _nodes(context):
-    actions, params_file = scope(context)
+    actions, params_files = scope(context)
     sim_time = truthy(LaunchConfiguration("use_sim_time").perform(context))
     robot = LaunchConfiguration("robot").perform(context)
-    common = [params_file, {"use_sim_time": sim_time}]
+    common = [*params_files, {"use_sim_time": sim_time}]
     rsp = has_robot_state_publisher()
     if robot == "physics":
         # the twin is the clock: it never follows /clock itself
         actions.append(Node(package=PACKAGE, executable="scalf_physics_sim", output="screen",
-                            parameters=[params_file, {"publish_robot_description": not rsp}]))
+                            parameters=[*params_files, {"publish_robot_description": not rsp}]))
     elif robot == "kinematic":
         actions.append(Node(package=PACKAGE, executable="scalf_sim", output="screen",
-                            parameters=[params_file, {"use_sim_time": False}]))
+                            parameters=[*params_files, {"use_sim_time": False}]))
     else:
         raise RuntimeError(f"robot:={robot}: must be physics or kinematic")
     actions += [Node(package=PACKAGE, executable="trajectory_publisher", output="screen",
@@ -68,7 +69,7 @@ def _nodes(context):
     if rsp:
         actions.append(Node(package="robot_state_publisher", executable="robot_state_publisher",
                             output="screen",
-                            parameters=[{"robot_description": robot_description(params_file),
+                            parameters=[{"robot_description": robot_description(params_files),
                                          "use_sim_time": sim_time}]))
     return [GroupAction(actions)]
 

@@ -22,11 +22,11 @@ REMAPPABLE = {"cylinder_states": "scalf/cylinder_states", "odom": "scalf/odom",
 
 
 def _nodes(context):
-    actions, params_file = scope(context)
+    actions, params_files = scope(context)
     sim_time = truthy(LaunchConfiguration("use_sim_time").perform(context))
     remaps = [(ours, theirs) for arg, ours in REMAPPABLE.items()
               if (theirs := LaunchConfiguration(arg).perform(context))]
-    common = [params_file, {"use_sim_time": sim_time}]
+    common = [*params_files, {"use_sim_time": sim_time}]
     prefix = LaunchConfiguration("monitor_prefix").perform(context).strip() or None
     actions.append(Node(package="scalf_energy_ros", executable="energy_monitor",
                         output="screen", parameters=common, remappings=remaps, prefix=prefix))

@@ -1,6 +1,7 @@
 """SCalf's MuJoCo twin alone: the robot on the bus, publishing ``/clock`` (docs/physics.md).
 
     ros2 launch scalf_energy_ros twin.launch.py namespace:=robot1 real_time_factor:=1.0 base:=free
+    ros2 launch scalf_energy_ros twin.launch.py overlay:=config/twins/position_loops.yaml
 
 It stands until setpoints arrive on ``scalf/joint_setpoints`` (from a trajectory publisher or a
 controller of your own) and publishes ``scalf/cylinder_states``, ``scalf/odom``,
@@ -15,14 +16,14 @@ from scalf_energy_ros.launching import common_arguments, scope
 
 
 def _nodes(context):
-    actions, params_file = scope(context)
+    actions, params_files = scope(context)
     rtf = float(LaunchConfiguration("real_time_factor").perform(context))
     given = {"real_time_factor": rtf}
     base = LaunchConfiguration("base").perform(context)
     if base:                       # else the config's physics.base (the rig)
         given["physics.base"] = base
     actions.append(Node(package="scalf_energy_ros", executable="scalf_physics_sim",
-                        output="screen", parameters=[params_file, given]))
+                        output="screen", parameters=[*params_files, given]))
     return [GroupAction(actions)]
 
 

@@ -28,12 +28,13 @@ def default_params_file() -> str:
     return str(default_config_path())
 
 
-def robot_description(params_file: str) -> str:
-    """The URDF of the robot that ``params_file`` describes (physics/urdf.py)."""
+def robot_description(params_files) -> str:
+    """The URDF of the robot that ``params_files`` describe (one file, or several laid in
+    order: ``load_params``; physics/urdf.py)."""
     from .model.description.config import load_params, robot_from_params
     from .physics.params import physics_from_params
     from .physics.urdf import build_urdf
-    params = load_params(pathlib.Path(params_file))
+    params = load_params(params_files)
     return build_urdf(robot_from_params(params), physics_from_params(params))
 
 
@@ -52,19 +53,26 @@ def has_robot_state_publisher() -> bool:
 
 
 def common_arguments():
-    """The arguments every launch file of the package takes: ``namespace``, ``params_file``."""
+    """The arguments every launch file of the package takes: ``namespace``, ``params_file``,
+    ``overlay``."""
     from launch.actions import DeclareLaunchArgument
     return [DeclareLaunchArgument("namespace", default_value="", description="robot namespace"),
             DeclareLaunchArgument("params_file", default_value="",
                                   description="robot and gait config (default: the installed "
-                                              "config/scalf.yaml)")]
+                                              "config/scalf.yaml)"),
+            DeclareLaunchArgument("overlay", default_value="",
+                                  description="a config laid over params_file, its values "
+                                              "winning (config/twins/position_loops.yaml; "
+                                              "docs/robots.md)")]
 
 
 def scope(context):
-    """``(actions, params_file)``: the namespace push (if any) the nodes go after, and the
-    config file, from the common arguments."""
+    """``(actions, params_files)``: the namespace push (if any) the nodes go after, and the
+    config files in the order a node reads them (the config, then the overlay), from the
+    common arguments."""
     from launch.substitutions import LaunchConfiguration
     from launch_ros.actions import PushRosNamespace
     ns = LaunchConfiguration("namespace").perform(context)
     params_file = LaunchConfiguration("params_file").perform(context) or default_params_file()
-    return ([PushRosNamespace(ns)] if ns else []), params_file
+    overlay = LaunchConfiguration("overlay").perform(context)
+    return ([PushRosNamespace(ns)] if ns else []), [params_file] + ([overlay] if overlay else [])

@@ -230,3 +230,28 @@ def test_twin_launch_walks_free_under_the_trajectory(tmp_path):
         log.close()
     # it stood on its feet while the publisher started, and walked without a fall
     assert "the twin fell" not in (tmp_path / "launch.log").read_text()
+
+
+def test_twin_launch_lays_an_overlay_over_the_config(tmp_path):
+    """`twin.launch.py overlay:=config/twins/position_loops.yaml`: the twin's servo loops are
+    the overlay's and its other constants the config's (the real `ros2 param get`)."""
+    from conftest import REPO
+    exe = _ros2()
+    domain = next_domain()
+    env = _env(domain, tmp_path)
+    log = open(tmp_path / "launch.log", "w")
+    proc = subprocess.Popen([exe, "launch", "scalf_energy_ros", "twin.launch.py",
+                             f"overlay:={REPO / 'config' / 'twins' / 'position_loops.yaml'}"],
+                            env=env, stdout=log, stderr=subprocess.STDOUT,
+                            stdin=subprocess.DEVNULL)
+    try:
+        for name, shown in (("physics.feedforward_gain", "0.0"),
+                            ("physics.kp", "[3000.0, 6000.0, 6000.0]"),
+                            ("physics.foot_friction", "0.8")):
+            code, out = _tool(exe, env, "param", "get", "--no-daemon", "/scalf_physics_sim",
+                              name)
+            assert code == 0 and shown in out, (name, out)
+        assert proc.poll() is None, (tmp_path / "launch.log").read_text()[-3000:]
+    finally:
+        stop_all([proc])
+        log.close()
