@@ -198,6 +198,23 @@ def test_calibrated_yaml_is_ros2_param_layout(bags, tmp_path, capsys):
     assert list(doc) == ["/**"] and list(doc["/**"]) == ["ros__parameters"]
 
 
+def test_calibrate_over_an_overlay_writes_one_complete_config(bags, tmp_path, capsys):
+    """``--config scalf.yaml --config twins/position_loops.yaml``: calibrated.yaml is the
+    configs laid in order, complete on its own (the overlay's servo loops kept), and its
+    header names both files."""
+    from conftest import REPO
+    scalf, loops = REPO / "config" / "scalf.yaml", REPO / "config" / "twins" / "position_loops.yaml"
+    out = tmp_path / "c"
+    code, _, err = _calibrate(capsys, bags["nominal"], "--config", scalf, "--config", loops,
+                              "--out", out)
+    assert code == 0, err
+    written = load_params(out / "calibrated.yaml")
+    assert written["physics.feedforward_gain"] == 0.0
+    assert written["physics.kp"] == [3000.0, 6000.0, 6000.0]
+    assert written.keys() == load_params([scalf, loops]).keys()
+    assert f"{scalf} + {loops}" in (out / "calibrated.yaml").read_text().splitlines()[0]
+
+
 @pytest.mark.slow
 def test_ctrl_c_stops_calibrate_with_nothing_half_written(bags, tmp_path):
     """SIGINT once the first bag is read: exit 130 and one line; the directory is either not
