@@ -8,6 +8,7 @@
 # told: its stance legs give under the load and its swing feet land early, so its joint torques
 # do not have the model's shape, and away from T = 0.5 s it walks slower and dearer than the
 # model. Figures and why it is not the default: docs/physics.md, "Position loops alone".
+# For SCalf's three joints a leg (roll, hip, knee): a robot of other joints needs its own.
 /**:
   ros__parameters:
     physics:
