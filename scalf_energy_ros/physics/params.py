@@ -80,7 +80,8 @@ FEEDFORWARD_GAIN = 1.0   # physics.feedforward_gain where a config leaves it out
 
 
 def physics_from_params(params: Mapping[str, Any]) -> PhysicsParameters:
-    """Build the twin's constants from flat ``physics.*`` parameters (every one is needed).
+    """Build the twin's constants from flat ``physics.*`` parameters (every one is needed, but
+    ``feedforward_gain``: a config of before it meant the whole feed-forward, 1).
 
     Raises:
         ConfigError: a value of the wrong type, size or range, or not finite.
