@@ -29,6 +29,7 @@ import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
+from scalf_energy_ros.cli.common import writable  # noqa: E402
 from scalf_energy_ros.model.description.config import (gait_from_params, load_params,  # noqa: E402
                                                        robot_from_params)
 from scalf_energy_ros.model.description.params import validate_support_model  # noqa: E402
@@ -84,6 +85,9 @@ def main(argv=None) -> int:
         if rate is not None and not (math.isfinite(rate) and 10.0 <= rate <= physics.control_rate):
             raise ScalfError(f"--sample-rate {rate:g}: from 10 Hz to the twin's "
                              f"{physics.control_rate:g} Hz")
+        why = writable(args.plot) if args.plot is not None else ""   # before the walk
+        if why:
+            raise ScalfError(f"cannot write {args.plot}: {why}")
         if not 0.0 < args.seconds <= 600.0 or not 1 <= args.cycles <= args.seconds / gait.gait_cycle - 1:
             raise ScalfError(f"--cycles {args.cycles} whole cycles of {gait.gait_cycle:g} s do not "
                              f"fit in --seconds {args.seconds:g} (at most 600) after the first")

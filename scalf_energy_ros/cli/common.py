@@ -242,6 +242,19 @@ def add_out_option(parser: argparse.ArgumentParser, help: str, required: bool = 
     parser.add_argument("--overwrite", action="store_true", help=OVERWRITE_HELP)
 
 
+def writable(path) -> str:
+    """Why ``path`` cannot be written ("" when it can); leaves no new file behind."""
+    existed = path.exists()
+    try:
+        with open(path, "ab"):
+            pass
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    if not existed:
+        path.unlink()
+    return ""
+
+
 def check_output_directory(path, overwrite: bool):
     """The rule of :func:`output_directory` alone, nothing created or removed (a command with
     long work before its first file checks early); returns whether ``path`` holds files."""

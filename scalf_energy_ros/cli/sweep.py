@@ -5,7 +5,7 @@ import csv
 import sys
 
 from .common import (GAIT_OPTIONS, add_config_option, add_supply_option, add_support_option,
-                     dump_json, fail, integer, load, maybe, seconds, speed)
+                     dump_json, fail, integer, load, maybe, seconds, speed, writable)
 from .progress import terminal_bar
 from .simulate import add_twin_options, twin_setup
 
@@ -141,7 +141,7 @@ def _run_physics(args, robot, base, support, grid) -> int:
     if why:
         return fail(why)
     if args.plot:
-        why = _writable(pathlib.Path(args.plot))   # before minutes of simulation, not after
+        why = writable(pathlib.Path(args.plot))   # before minutes of simulation, not after
         if why:
             return fail(f"--plot {args.plot}: {why}")
     duration = TWIN_SECONDS if args.duration is None else args.duration
@@ -194,19 +194,6 @@ def _run_physics(args, robot, base, support, grid) -> int:
         if not (args.json or args.csv):
             print(f"wrote {args.plot}")
     return 0
-
-
-def _writable(path) -> str:
-    """Why ``path`` cannot be written ("" when it can); leaves no new file behind."""
-    existed = path.exists()
-    try:
-        with open(path, "ab"):
-            pass
-    except OSError as exc:
-        return exc.strerror or str(exc)
-    if not existed:
-        path.unlink()
-    return ""
 
 
 def _bar(total: int):
