@@ -339,16 +339,16 @@ def test_physics_sweep_measures_each_feasible_gait_as_simulate_does(tmp_path):
     infeasible gait is marked and not simulated, kept bags analyse unchanged."""
     bags = tmp_path / "bags"
     r = cli("sweep", "--param", "standing_height", "--values", "0.6,0.9", "--fixed",
-            "gait_cycle=0.6", "--measure", "physics", "--duration", "3", "--start-time",
+            "gait_cycle=0.6", "--measure", "physics", "--duration", "4", "--start-time",
             "1700000000", "--bags", str(bags), "--json", "--plot", str(tmp_path / "s.png"))
     assert r.returncode == 0, r.stderr
     ok, bad = json.loads(r.stdout)
     assert bad["feasible"] is False and bad["measured_energy_cost_j_per_m"] is None
     assert bad["bag"] is None and "unreachable" in bad["reason"]
-    assert ok["feasible"] and ok["fell"] is None and ok["simulated_s"] == pytest.approx(3, abs=0.01)
+    assert ok["feasible"] and ok["fell"] is None and ok["simulated_s"] == pytest.approx(4, abs=0.01)
     assert (tmp_path / "s.png").stat().st_size > 10_000
     assert sorted(p.name for p in bags.iterdir()) == ["standing_height=0.6"]
-    s = cli("simulate", "--gait-cycle", "0.6", "--duration", "3", "--start-time", "1700000000",
+    s = cli("simulate", "--gait-cycle", "0.6", "--duration", "4", "--start-time", "1700000000",
             "--out", str(tmp_path / "one"), "--json")
     assert s.returncode == 0, s.stderr
     one = json.loads(s.stdout)
@@ -360,8 +360,17 @@ def test_physics_sweep_measures_each_feasible_gait_as_simulate_does(tmp_path):
                                                       rel=1e-3)
     a = cli("analyze", ok["bag"], "--json")
     assert a.returncode == 0, a.stderr
-    assert json.loads(a.stdout)["summary"]["energy_cost_j_per_m"] == pytest.approx(
+    report = json.loads(a.stdout)
+    assert report["summary"]["energy_cost_j_per_m"] == pytest.approx(
         ok["measured_energy_cost_j_per_m"], rel=1e-12)
+    # the steady columns: the bag's whole cycles after the first three (5 whole cycles in 4 s)
+    steady = report["cycles"][3:]
+    assert ok["steady_cycles"] == one["steady_cycles"] == len(steady) >= 1
+    cost = sum(c["total_energy_j"] for c in steady) / sum(c["distance_m"] for c in steady)
+    assert ok["steady_energy_cost_j_per_m"] == pytest.approx(cost, rel=1e-12)
+    assert one["steady_energy_cost_j_per_m"] == pytest.approx(cost, rel=1e-9)
+    assert ok["steady_over_predicted"] == pytest.approx(cost / ok["energy_cost_j_per_m"],
+                                                        rel=1e-12)
 
 
 @pytest.mark.parametrize("args, words", [

@@ -162,4 +162,12 @@ def _print(s: dict) -> None:
           f"measured, {maybe(100 * (s['predicted_hydraulic_efficiency'] or float('nan')), '{:.1f}')}"
           f" % predicted" + (f"; {s['samples_beyond_supply']} sample(s) beyond supply"
                             if s["samples_beyond_supply"] else ""))
+    if s["steady_cycles"]:
+        print(f"  steady walk ({s['steady_cycles']} whole cycles after the first "
+              f"{s['settle_cycles']}): {maybe(s['steady_energy_cost_j_per_m'])} J/m at "
+              f"{maybe(s['steady_velocity_m_s'], '{:.3f}')} m/s, measured/predicted "
+              f"{maybe(s['steady_over_predicted'], '{:.3f}')}; at the pump "
+              f"{maybe(s['steady_over_predicted_supply'], '{:.3f}')}")
+    else:
+        print("  steady walk: no whole cycle after the start-up ones (walk longer, --duration)")
     print(f"  bag: {s['bag']}")

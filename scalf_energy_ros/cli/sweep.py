@@ -136,6 +136,7 @@ def _print_rows(args, rows) -> bool:
 def _run_physics(args, robot, base, support, grid) -> int:
     """Each feasible gait walked on the twin; measured and predicted E_cost side by side."""
     import pathlib
+    from ..analysis.steady import SETTLE_CYCLES
     from ..studies.physics_sweep import physics_sweep
     physics, start, why = twin_setup(args)
     if why:
@@ -173,18 +174,22 @@ def _run_physics(args, robot, base, support, grid) -> int:
     if _print_rows(args, rows):
         print(f"measured on the MuJoCo twin ({result.base}, {result.duration:g} s a gait) and "
               f"predicted ({support} support model)")
+        print(f"steady: the whole cycles after the first {SETTLE_CYCLES} (the start-up), "
+              "as the model predicts them; measured: every whole cycle")
         print(" | ".join(f"{n:>15}" for n in result.params) + " | predicted J/m | measured J/m "
-              "| measured/predicted | velocity m/s | supply J/m predicted | measured | walked")
+              "| measured/predicted | steady/predicted | velocity m/s | supply J/m predicted "
+              "| measured | walked")
         for r in rows:
             vals = " | ".join(f"{r[n]:>15g}" for n in result.params)
             if not r["feasible"]:
-                print(f"{vals} | {'-':>13} | {'-':>12} | {'-':>18} | {'-':>12} | {'-':>19} | "
-                      f"{'-':>8} | infeasible: {r['reason']}")
+                print(f"{vals} | {'-':>13} | {'-':>12} | {'-':>18} | {'-':>16} | {'-':>12} | "
+                      f"{'-':>19} | {'-':>8} | infeasible: {r['reason']}")
                 continue
             walked = "yes" if r["fell"] is None else f"fell at {r['fall_time_s']:.2f} s"
             print(f"{vals} | {r['energy_cost_j_per_m']:13.2f} | "
                   f"{maybe(r['measured_energy_cost_j_per_m']):>12} | "
                   f"{maybe(r['measured_over_predicted'], '{:.3f}'):>18} | "
+                  f"{maybe(r['steady_over_predicted'], '{:.3f}'):>16} | "
                   f"{maybe(r['measured_velocity_m_s'], '{:.3f}'):>12} | "
                   f"{maybe(r['supply_energy_cost_j_per_m'], '{:.1f}'):>19} | "
                   f"{maybe(r['measured_supply_energy_cost_j_per_m'], '{:.1f}'):>8} | {walked}")

@@ -12,6 +12,7 @@ from typing import Optional
 import numpy as np
 
 from ..analysis.analyze import analyze_bag
+from ..analysis.steady import steady_walk
 from ..model.equations.support import law_velocity
 from ..model.prediction.energy import joint_power
 from ..model.description.params import RobotParameters
@@ -64,12 +65,36 @@ def summarize(robot: RobotParameters, run: TwinRun, bag: pathlib.Path) -> dict:
         "distance_source": s.get("distance_source"),
         "predicted_energy_cost_j_per_m": predicted,
         "predicted_energy_per_cycle_j": pred.get("robot_energy_per_cycle_j"),
-        "measured_over_predicted": measured / predicted
-        if math.isfinite(measured) and predicted else float("nan"),
+        "measured_over_predicted": _ratio(measured, predicted),
         "samples_used": s.get("samples_used"), "samples_rejected": s.get("samples_rejected"),
         **_supply(s, pred),
+        **_steady(result.cycles, predicted, pred.get("supply_energy_cost_j_per_m")),
         "cycles": result.cycles,
     }
+
+
+def _ratio(measured, predicted) -> float:
+    ok = measured is not None and math.isfinite(measured) and predicted
+    return measured / predicted if ok else float("nan")
+
+
+def _steady(cycles, predicted: float, predicted_supply) -> dict:
+    """The steady walk (``analysis.steady``: the whole cycles after the start-up ones) against
+    the model, which predicts a steady walk; the ``measured_*`` figures cover every whole
+    cycle, as ``analyze`` of the bag does."""
+    walk = steady_walk(cycles)
+    if walk is None:
+        return {"steady_cycles": 0, "settle_cycles": None, "steady_energy_cost_j_per_m": None,
+                "steady_over_predicted": None, "steady_velocity_m_s": None,
+                "steady_supply_energy_cost_j_per_m": None,
+                "steady_over_predicted_supply": None}
+    cost, supply = walk.energy_cost, walk.supply_energy_cost
+    return {"steady_cycles": walk.cycles, "settle_cycles": walk.settle_cycles,
+            "steady_energy_cost_j_per_m": cost,
+            "steady_over_predicted": _ratio(cost, predicted),
+            "steady_velocity_m_s": walk.velocity,
+            "steady_supply_energy_cost_j_per_m": supply,
+            "steady_over_predicted_supply": _ratio(supply, predicted_supply)}
 
 
 def _supply(s: dict, pred: dict) -> dict:
@@ -77,11 +102,10 @@ def _supply(s: dict, pred: dict) -> dict:
     predicted by the model (robot.hydraulics)."""
     measured = s.get("supply_energy_cost_j_per_m")
     predicted = pred.get("supply_energy_cost_j_per_m")
-    ok = measured is not None and math.isfinite(measured) and predicted
     return {"supply_mode": s.get("supply_mode"),
             "measured_supply_energy_cost_j_per_m": measured,
             "predicted_supply_energy_cost_j_per_m": predicted,
-            "measured_over_predicted_supply": measured / predicted if ok else float("nan"),
+            "measured_over_predicted_supply": _ratio(measured, predicted),
             "measured_hydraulic_efficiency": s.get("hydraulic_efficiency"),
             "predicted_hydraulic_efficiency": pred.get("hydraulic_efficiency"),
             "samples_beyond_supply": s.get("samples_beyond_supply")}

@@ -97,11 +97,12 @@ def plot_foot_trajectory(robot, gait, path: pathlib.Path) -> None:
 
 
 def plot_physics_sweep(ps, path: pathlib.Path, title: str = "") -> None:
-    """Measured (twin) and predicted E_cost over the first parameter, one colour per value of
-    the second; gaits where the twin fell are marked x at their prediction."""
+    """Measured (twin, its steady walk: the whole cycles after the start-up ones, as the model
+    predicts them) and predicted E_cost over the first parameter, one colour per value of the
+    second; gaits where the twin fell are marked x at their prediction."""
     name = ps.params[0]
     x = ps.values[0]
-    predicted, measured = ps.grid("energy_cost_j_per_m"), ps.grid("measured_energy_cost_j_per_m")
+    predicted, measured = ps.grid("energy_cost_j_per_m"), ps.grid("steady_energy_cost_j_per_m")
     fell = np.array([r["fell"] is not None for r in ps.rows()]).reshape(predicted.shape)
     if len(ps.params) == 1:
         predicted, measured, fell = predicted[:, None], measured[:, None], fell[:, None]
@@ -112,7 +113,8 @@ def plot_physics_sweep(ps, path: pathlib.Path, title: str = "") -> None:
     for j, label in enumerate(series):
         colour = f"C{j % 10}"
         sep = ", " if label else ""
-        ax.plot(x, measured[:, j], "o-", color=colour, label=f"measured (twin){sep}{label}")
+        ax.plot(x, measured[:, j], "o-", color=colour,
+                label=f"measured (twin, steady){sep}{label}")
         ax.plot(x, predicted[:, j], "s--", color=colour, mfc="none",
                 label=f"predicted (model){sep}{label}")
         if fell[:, j].any():

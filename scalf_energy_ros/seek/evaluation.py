@@ -16,6 +16,8 @@ import math
 from dataclasses import dataclass, field
 from typing import List, Optional, Sequence
 
+from ..analysis.steady import SETTLE_CYCLES
+
 OK = "ok"
 OBJECTIVES = ("joint", "supply")
 
@@ -24,7 +26,7 @@ OBJECTIVES = ("joint", "supply")
 class EvaluationRule:
     """How a gait is measured (ROS parameters of energy_optimizer, options of ``tune``)."""
 
-    settle_cycles: int = 3
+    settle_cycles: int = SETTLE_CYCLES       # the steady walk's rule (analysis/steady.py)
     eval_cycles: int = 6
     speed_band: float = 0.05           # |measured / commanded - 1| allowed
     max_rejected_fraction: float = 0.01

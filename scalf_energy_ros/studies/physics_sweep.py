@@ -14,6 +14,16 @@ from ..model.description.params import Gait, RobotParameters
 from .sweep import Sweep, sweep
 
 MAX_GAITS = 100          # each gait is a simulation of its own (~1 s of wall time per 10 s)
+# the steady walk's columns of a row (physics/report.py: the whole cycles after the start-up)
+STEADY_KEYS = ("steady_energy_cost_j_per_m", "steady_velocity_m_s",
+               "steady_supply_energy_cost_j_per_m", "steady_cycles")
+
+
+def _finite(value):
+    """A JSON-safe figure: None where it is absent or not finite."""
+    if value is None:
+        return None
+    return value if np.isfinite(value) else None
 
 
 @dataclass
@@ -46,11 +56,22 @@ class PhysicsSweep:
                 "measured_velocity_m_s": None if m is None else m["velocity_m_s"],
                 "measured_supply_energy_cost_j_per_m":
                     None if m is None else m["measured_supply_energy_cost_j_per_m"],
+                # the same walk after its start-up cycles, as the model predicts it
+                **{key: None if m is None else _finite(m[key]) for key in STEADY_KEYS},
+                "steady_over_predicted": None, "steady_over_predicted_supply": None,
                 "fell": None if m is None else m["fell"],
                 "fall_time_s": None if m is None else m["fall_time_s"],
                 "simulated_s": None if m is None else m["simulated_s"],
                 "bag": None if m is None else m.get("bag"),
             })
+            # against the row's prediction, as measured_over_predicted is
+            for key, over, model in (("steady_energy_cost_j_per_m", "steady_over_predicted",
+                                      predicted),
+                                     ("steady_supply_energy_cost_j_per_m",
+                                      "steady_over_predicted_supply",
+                                      row.get("supply_energy_cost_j_per_m"))):
+                value = row[key]
+                row[over] = float(value / model) if value is not None and model else None
             out.append(row)
         return out
 
