@@ -1,5 +1,6 @@
 """rosbag2 bags: write real bags (MCAP, sqlite3), analyse them, and every kind of bad bag."""
 import json
+import math
 import pathlib
 import shutil
 import subprocess
@@ -293,5 +294,14 @@ def test_a_bag_with_several_gaits_reports_each(tmp_path, robot, gait):
         assert g["whole_cycles"] == len(mine)
         assert g["energy_cost_j_per_m"] == pytest.approx(
             sum(c["total_energy_j"] for c in mine) / sum(c["distance_m"] for c in mine))
+        # its steady walk: the cycles after its first three (analysis/steady.py)
+        steady = mine[3:]
+        assert g["steady_cycles"] == len(steady)
+        if steady:
+            assert g["steady_energy_cost_j_per_m"] == pytest.approx(
+                sum(c["total_energy_j"] for c in steady) / sum(c["distance_m"] for c in steady))
+        else:                         # the first gait: 1.5 s, no whole cycle after three
+            assert math.isnan(g["steady_energy_cost_j_per_m"])
+    assert [g["steady_cycles"] > 0 for g in res.gaits] == [False, True]
     from scalf_energy_ros.analysis.report import as_dict
     assert len(as_dict(res)["gaits"]) == 2

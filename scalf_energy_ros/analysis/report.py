@@ -9,6 +9,7 @@ from typing import List
 from ..jsontext import clean, dumps
 from ..monitor.fields import summary_columns
 from .analyze import BagResult
+from .steady import SETTLE_CYCLES
 
 # the comparison table: what was read, the summary's table columns (monitor/fields.py), the model
 PREDICTION_COLUMNS = ["predicted_energy_cost_j_per_m", "measured_over_predicted",
@@ -146,9 +147,11 @@ def markdown(results: List[BagResult], figures: dict) -> str:
                   "figures are the paper's 4 x RF, which the `paper` support model puts ~1 % "
                   "above the sum: the hind legs carry less in its lever rule).", ""]
         if len(r.gaits) > 1:
-            lines += ["Gaits in the bag (each whole cycle by the gait in force at its start):", "",
+            lines += ["Gaits in the bag (each whole cycle by the gait in force at its start; "
+                      f"steady: after its first {SETTLE_CYCLES}):", "",
                       "| from | S m | T s | H m | H0 m | β | cycles | E_cost J/m | speed m/s "
-                      "| model J/m |", "|---|---|---|---|---|---|---|---|---|---|"]
+                      "| steady J/m (cycles) | model J/m |",
+                      "|---|---|---|---|---|---|---|---|---|---|---|"]
             t0 = r.gaits[0]["begin"]
             for g in r.gaits:
                 lines.append(f"| {g['begin'] - t0:.1f} s | {g['step_length']:.3f} | "
@@ -156,6 +159,7 @@ def markdown(results: List[BagResult], figures: dict) -> str:
                              f"{g['standing_height']:.3f} | {g['duty_cycle']:.3f} | "
                              f"{g['whole_cycles']} | {_f(g['energy_cost_j_per_m'])} | "
                              f"{_f(g['velocity_m_s'], '{:.3f}')} | "
+                             f"{_f(g['steady_energy_cost_j_per_m'])} ({g['steady_cycles']}) | "
                              f"{_f(g['predicted_energy_cost_j_per_m'])} |")
             lines.append("")
         if r.cycles:

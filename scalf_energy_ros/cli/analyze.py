@@ -220,7 +220,9 @@ def _print(r) -> None:
             print(f"    S={g['step_length']:.3f} T={g['gait_cycle']:.3f} H={g['step_height']:.3f} "
                   f"H0={g['standing_height']:.3f} beta={g['duty_cycle']:.3f}: "
                   f"{g['whole_cycles']} cycles, {_f(g['energy_cost_j_per_m'])} J/m at "
-                  f"{_f(g['velocity_m_s'], '{:.3f}')} m/s (model {_f(g['predicted_energy_cost_j_per_m'])})")
+                  f"{_f(g['velocity_m_s'], '{:.3f}')} m/s, steady "
+                  f"{_f(g['steady_energy_cost_j_per_m'])} J/m over {g['steady_cycles']} "
+                  f"(model {_f(g['predicted_energy_cost_j_per_m'])})")
     if r.monitor:
         print(f"  live monitor (last of {r.monitor['count']} estimates): energy "
               f"{_f(r.monitor['energy'], '{:.1f}')} J since the monitor started (which may be "
