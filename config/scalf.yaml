@@ -137,8 +137,11 @@
         foot_placement: capture_point  # the swing feet's lateral law: capture_point, y = v_y sqrt(z_c/g),
                                      # or raibert, y = v_y T_st / 2 (the law until 2026-12-25); each + the gain below
         lateral_velocity_gain: 0.0   # s: k_v, velocity feedback added to the law (raibert needs 0.2)
-        yaw_gain: 0.2                # m of lateral foot offset (front vs hind) per rad of heading
+        yaw_gain: 0.0                # m of lateral foot offset (front vs hind) per rad of heading
+                                     # (0.2 until 2026-12-25: the strides below steer instead)
         yaw_rate_gain: 0.04          # m per rad/s
+        stride_yaw_gain: 0.5         # 1/rad: the outer legs' steps longer, the inner shorter, per rad of heading
+        stride_yaw_rate_gain: 0.1    # s/rad: the same per rad/s of yaw rate
         stance_damping: 100.0        # N m s/rad: a stance rolling hip keeps its position loop's damping (kd)
 
     # Parameter studies (scalf-energy optimize): the search box of the gait. step_height's lower

@@ -62,3 +62,21 @@ def test_joint_motion_recovers_joint_rates(robot):
 def test_unreachable_positions_raise(robot, x, z):
     with pytest.raises(UnreachableError, match="unreachable"):
         kinematics.inverse_kinematics(robot.leg, x, z)
+
+
+@pytest.mark.parametrize("knee", [1.0, -1.0])
+def test_the_float_forms_are_the_array_forms(robot, knee):
+    """The twin's per-tick controllers use Eq. 1-3 in Python floats: the same numbers as the
+    array forms the model uses, on both knee branches, and no answer above the hip."""
+    leg = robot.leg
+    rng = np.random.default_rng(3)
+    x = rng.uniform(-0.3, 0.3, 50)
+    z = rng.uniform(-0.9, -0.45, 50)
+    t1, t2 = kinematics.inverse_kinematics(leg, x, z, check=False, knee=knee)
+    fx, fz = kinematics.forward_kinematics(leg, t1, t2)
+    for i in range(x.size):
+        a1, a2 = kinematics.inverse_kinematics_float(leg, float(x[i]), float(z[i]), knee)
+        assert (a1, a2) == pytest.approx((t1[i], t2[i]), abs=1e-12)
+        assert kinematics.forward_kinematics_float(leg, a1, a2) == pytest.approx(
+            (fx[i], fz[i]), abs=1e-12)
+    assert all(np.isnan(kinematics.inverse_kinematics_float(leg, 0.1, -leg.hip_length, knee)))

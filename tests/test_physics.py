@@ -491,6 +491,85 @@ def test_the_swing_feet_go_to_the_lateral_capture_point(robot, physics):
         assert ctl.placement(0.3, 0.6) == pytest.approx(0.3 * (lead + k_v), rel=1e-12)
 
 
+def test_the_strides_steer_the_heading_back(robot, physics):
+    """Turned right by 0.1 rad, the right legs step longer and the left ones shorter by
+    k_s 0.1 (and the yaw rate's share): each leg's commanded foot x in its hip frame is the
+    bus's stretched by 1 - side s, at every leg, stance or swing; at no heading error and no
+    yaw rate the bus's command passes unchanged where no foot swings."""
+    from scalf_energy_ros.model.equations.kinematics import forward_kinematics
+    from scalf_energy_ros.physics.balance import STRIDE_LIMIT, BalanceController, TrunkState
+    from scalf_energy_ros.physics.controller import JointCommand
+    from scalf_energy_ros.monitor.schedule import GaitSchedule
+    g = physics.balance
+    assert g.stride_yaw_gain == 0.5 and g.stride_yaw_rate_gain == 0.1 and g.yaw_gain == 0.0
+    side = [-1.0, 1.0, -1.0, 1.0]                                    # rf, lf, rh, lh
+    legs_ = [k.leg for k in robot.leg_kinds]
+    state = GaitSchedule(robot, gait_of(robot), "trunk", 0.0).state_at(np.array([0.1]))
+    cmd = JointCommand(0.1, state.theta[0], state.theta_dot[0], state.torque[0])
+    x0 = forward_kinematics(robot.leg, cmd.position[:, -2], cmd.position[:, -1])[0]
+
+    def steered(yaw, yaw_rate):
+        ctl = BalanceController(g, side, [1, 1, -1, -1], legs_, centre_height_offset=0.17,
+                                gravity=robot.gravity, knees=[k.knee for k in robot.leg_kinds])
+        ctl.heading = 0.0
+        c, s_ = math.cos(yaw), math.sin(yaw)
+        trunk = TrunkState([c, -s_, 0, s_, c, 0, 0, 0, 1], [1.0, 0, 0], [0, 0, yaw_rate])
+        return ctl.command(0.1, trunk, [True] * 4, cmd.position, cmd)
+
+    out = steered(-0.1, 0.2)
+    stretch = 0.5 * 0.1 - 0.1 * 0.2
+    x = forward_kinematics(robot.leg, out.position[:, -2], out.position[:, -1])[0]
+    np.testing.assert_allclose(x, x0 * (1.0 - np.array(side) * stretch), rtol=1e-12)
+    np.testing.assert_array_equal(out.position[:, 0], cmd.position[:, 0])   # the stance hips
+    np.testing.assert_array_equal(out.velocity, cmd.velocity)
+    assert steered(0.0, 0.0) is cmd
+    far = steered(-3.0, 0.0)                                         # held at the limit
+    x = forward_kinematics(robot.leg, far.position[:, -2], far.position[:, -1])[0]
+    np.testing.assert_allclose(x, x0 * (1.0 - np.array(side) * STRIDE_LIMIT), rtol=1e-12)
+
+
+def gait_of(robot):
+    from scalf_energy_ros.model.description.config import gait_from_params
+    return gait_from_params(load_params())
+
+
+def test_a_config_of_before_the_strides_steers_by_the_feet_alone(tmp_path, physics):
+    """A config without ``stride_yaw_gain`` and ``stride_yaw_rate_gain`` gets 0 (the law of
+    before them); a negative or non-finite gain is refused by the one range rule."""
+    params = dict(load_params())
+    for name in ("stride_yaw_gain", "stride_yaw_rate_gain"):
+        params.pop(f"physics.balance.{name}")
+    old = physics_from_params(params).balance
+    assert (old.stride_yaw_gain, old.stride_yaw_rate_gain) == (0.0, 0.0)
+    for bad in (-0.5, float("nan"), "fast"):
+        with pytest.raises(ConfigError, match="stride_yaw_gain"):
+            physics_from_params({**load_params(), "physics.balance.stride_yaw_gain": bad})
+
+
+@pytest.mark.slow     # two 10 s walks on the free base
+def test_the_strides_keep_a_long_cycle_from_crabbing(robot, gait, physics):
+    """β 0.55, T 0.8 s at 1 m/s on the free base: steered by the feet's lateral offsets alone
+    (``yaw_gain`` 0.2, the law until 2026-12-25) the robot settled into a crab, turned and
+    walking sideways; steered by its strides it walks straight at the speed asked."""
+    from dataclasses import replace
+    from scalf_energy_ros.model.equations.support import step_length_for
+    free = physics.replace(base="free")
+    g = gait.replace(duty_cycle=0.55, gait_cycle=0.8)
+    g = g.replace(step_length=float(step_length_for(robot, "trunk", 1.0, 0.8, 0.55,
+                                                    g.standing_height)))
+    old = free.replace(balance=replace(free.balance, yaw_gain=0.2, stride_yaw_gain=0.0,
+                                       stride_yaw_rate_gain=0.0))
+    drift = {}
+    for name, p in (("strides", free), ("feet alone", old)):
+        run = run_twin(robot, p, g, "trunk", 10.0)
+        assert run.fell is None, name
+        late = run.body_t >= 4.0
+        v = run.body_velocity[late]
+        drift[name] = (float(v[:, 0].mean()), float(v[:, 1].mean()))
+    assert drift["feet alone"][1] < -0.15 and drift["feet alone"][0] < 0.93
+    assert abs(drift["strides"][1]) < 0.03 and drift["strides"][0] > 0.97
+
+
 @pytest.mark.parametrize("stance_time", [0.2, 0.3, 0.45, 0.5, 0.65, 0.8])
 def test_the_capture_point_damps_the_sway_at_every_stance_time(stance_time):
     """The linear inverted pendulum's lateral velocity over one stance, with the feet placed
@@ -510,14 +589,16 @@ def test_the_capture_point_damps_the_sway_at_every_stance_time(stance_time):
 def test_a_long_stance_walks_free_at_the_capture_point_as_it_swayed_before(robot, physics):
     """beta 0.55, T 1.0 s at 0.6 m/s (a stance of 0.55 s): Raibert's placement let the trunk
     sway and crab, 2.7 x the rig's prediction; the capture point walks it near the rig's cost
-    (1.19 x on 2026-12-25), with a fraction of the rolling hips' work."""
+    (1.19 x on 2026-12-25), with a fraction of the rolling hips' work. Both steered as they
+    did then, by the swing feet's lateral offsets (``yaw_gain`` 0.2, no stride steering)."""
     from dataclasses import replace
     from scalf_energy_ros.model.description.params import Gait
     gait = Gait(0.6 * 0.55 * 1.0, 1.0, 0.08, 0.6, 0.55)
     joules, hips = {}, {}
     for law, k_v in (("capture_point", 0.0), ("raibert", 0.2)):
         free = physics.replace(base="free", balance=replace(
-            physics.balance, foot_placement=law, lateral_velocity_gain=k_v))
+            physics.balance, foot_placement=law, lateral_velocity_gain=k_v, yaw_gain=0.2,
+            stride_yaw_gain=0.0, stride_yaw_rate_gain=0.0))
         run = run_twin(robot, free, gait, "trunk", 10.0)
         assert run.fell is None, law
         steps = process_batch(robot, run.t, run.length, run.force).energy_steps.sum(0)

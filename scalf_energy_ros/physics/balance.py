@@ -16,7 +16,16 @@ adds what the robot needs, on the rolling hips only; the pitch joints follow the
   (``foot_placement: capture_point``), or by the Raibert heuristic, y = v_y T_st / 2 + k_v v_y
   (``raibert``, the law until 2026-12-25); plus a yaw term (front feet one way, hind feet the
   other) that turns the robot back to its heading: the trot has no yaw joint; the foot is placed
-  in the world (the leg's angle from the vertical), whatever the trunk's roll.
+  in the world (the leg's angle from the vertical), whatever the trunk's roll;
+* **every leg's stride** (``stride_yaw_gain``, ``stride_yaw_rate_gain``): the other way to turn
+  back, as a trotting animal or robot steers. The foot's fore-aft motion in the hip frame (the
+  bus's Eq. 38-41, through Eq. 1) is stretched by 1 - side s on each side, with
+  s = -(k_s yaw error + d_s yaw rate), at most ``STRIDE_LIMIT``: the legs on the outside of the
+  turn step longer, the inner ones shorter, through the pitch joints (Eq. 2-3 back to angles;
+  their velocities and feed-forward stay the bus's). Fore-aft forces turn the robot without the
+  sideways force that front and hind feet placed apart leave where their loads differ: with
+  the lateral yaw term alone (``yaw_gain`` 0.2) the long cycles crabbed sideways at a steady
+  0.15 m/s (docs/model.md, "What holds the drift").
 
 Why the capture point: over a stance of T_st the pendulum (omega = sqrt(g / z_c)) takes a
 lateral velocity v at touchdown, with the feet placed a v to its side, to
@@ -35,8 +44,11 @@ from __future__ import annotations
 import math
 import numpy as np
 
-from ..model.equations.kinematics import forward_kinematics
+from ..model.equations.kinematics import (forward_kinematics, forward_kinematics_float,
+                                          inverse_kinematics_float)
 from .params import BalanceGains
+
+STRIDE_LIMIT = 0.2      # the stride's stretch, at most 20 % of the bus's step either way
 
 
 class TrunkState:
@@ -63,14 +75,15 @@ class BalanceController:
     Args:
         side: per leg +1 (left, +y) or -1 (right).
         front: per leg +1 (front) or -1 (hind).
-        legs: per leg its :class:`.LegParameters` (for the leg height).
+        legs: per leg its :class:`.LegParameters` (for the leg height and the stride).
+        knees: per leg its knee branch (``LegKind.knee``: +1 forward, -1 backward; Eq. 2-3).
         centre_height_offset: the trunk centre's height over the feet less the legs' own
             hip-to-foot height: the hips' depth below the centre plus the foot's radius, m.
         gravity: m/s^2 (the robot's).
     """
 
     def __init__(self, gains: BalanceGains, side, front, legs, *, centre_height_offset: float,
-                 gravity: float, stance_time: float = 0.25):
+                 gravity: float, stance_time: float = 0.25, knees=None):
         self.gains = gains
         self.centre_height_offset = float(centre_height_offset)   # z_c less the legs' height, m
         self.gravity = float(gravity)
@@ -81,10 +94,12 @@ class BalanceController:
         self._side, self._front = self.side.tolist(), self.front.tolist()
         self.legs = list(legs)
         # the legs of each kind of link (one kind on SCalf): Eq. 1 once per kind, on arrays
+        knees = [1.0] * len(self.legs) if knees is None else [float(k) for k in knees]
         groups: dict = {}
         for i, leg in enumerate(self.legs):
             groups.setdefault(id(leg), (leg, []))[1].append(i)
         self._kinds = [(leg, np.array(idx)) for leg, idx in groups.values()]
+        self._strides = list(zip(self.legs, knees, self._side))
         self.stance_time = float(stance_time)     # the last stance's duration, s
         self._touchdown = [math.nan] * len(self.legs)
         self._was = [False] * len(self.legs)
@@ -122,18 +137,34 @@ class BalanceController:
             self.heading = trunk.yaw
         yaw_error = math.remainder(trunk.yaw - self.heading, 2 * math.pi)
         turn = g.yaw_gain * yaw_error + g.yaw_rate_gain * trunk.yaw_rate
+        stretch = max(-STRIDE_LIMIT, min(STRIDE_LIMIT, -(g.stride_yaw_gain * yaw_error
+                                                          + g.stride_yaw_rate_gain
+                                                          * trunk.yaw_rate)))
         swing = [i for i, down in enumerate(contact) if not down]
-        if not swing:
+        if not swing and not stretch:
             return cmd
-        height = self.leg_heights(theta).tolist()
-        lateral = self.placement(trunk.lateral_velocity, sum(height) / len(height))
         position, velocity = cmd.position.copy(), cmd.velocity.copy()
-        for i in swing:
-            # the leg's angle from the vertical in the world, through the trunk's roll
-            lean = math.asin(max(-0.5, min(0.5, (lateral + self._front[i] * turn) / height[i])))
-            position[i, 0] = self._side[i] * (lean - trunk.roll)
-            velocity[i, 0] = 0.0
+        if stretch:
+            self.stride(position, stretch)
+        if swing:
+            height = self.leg_heights(theta).tolist()
+            lateral = self.placement(trunk.lateral_velocity, sum(height) / len(height))
+            for i in swing:
+                # the leg's angle from the vertical in the world, through the trunk's roll
+                lean = math.asin(max(-0.5, min(0.5, (lateral + self._front[i] * turn)
+                                               / height[i])))
+                position[i, 0] = self._side[i] * (lean - trunk.roll)
+                velocity[i, 0] = 0.0
         return type(cmd)(cmd.t, position, velocity, cmd.effort)
+
+    def stride(self, position, stretch: float) -> None:
+        """Stretch each leg's fore-aft foot position in its hip frame by 1 - side ``stretch``
+        (``position``: the pitch joints' angles, in place; Eq. 1 to the foot, Eq. 2-3 back)."""
+        for i, (leg, knee, side) in enumerate(self._strides):
+            x, z = forward_kinematics_float(leg, float(position[i, -2]), float(position[i, -1]))
+            theta1, theta2 = inverse_kinematics_float(leg, x * (1.0 - side * stretch), z, knee)
+            if math.isfinite(theta1):          # a command the IK cannot stretch stays the bus's
+                position[i, -2], position[i, -1] = theta1, theta2
 
     def placement(self, v_y: float, leg_height: float) -> float:
         """The swing feet's lateral offset in the heading frame for lateral velocity ``v_y``,

@@ -14,6 +14,8 @@ from ..model.description.config import check_finite, number, refuse_moved
 
 BASES = ("rig", "free")
 FOOT_PLACEMENTS = ("capture_point", "raibert")   # physics.balance.foot_placement (balance.py)
+# the balance gains a config may leave out (0: no steering by the strides, the law before them)
+STRIDE_GAINS = ("stride_yaw_gain", "stride_yaw_rate_gain")
 
 
 @dataclass(frozen=True)
@@ -27,6 +29,10 @@ class BalanceGains:
     yaw_rate_gain: float          # m per rad/s of yaw rate
     stance_damping: float         # a stance rolling hip's own joint damping, N m s/rad
     foot_placement: str           # the swing feet's lateral law (FOOT_PLACEMENTS)
+    # the strides' steering (balance.py): the stretch per rad of heading error and per rad/s of
+    # yaw rate; 0 (a config of before them) steers by the feet's lateral offsets alone
+    stride_yaw_gain: float = 0.0        # 1/rad
+    stride_yaw_rate_gain: float = 0.0   # s/rad
 
     def gains(self) -> dict:
         """The numeric fields by name (each finite and >= 0: :func:`check_physics`)."""
@@ -81,7 +87,8 @@ FEEDFORWARD_GAIN = 1.0   # physics.feedforward_gain where a config leaves it out
 
 def physics_from_params(params: Mapping[str, Any]) -> PhysicsParameters:
     """Build the twin's constants from flat ``physics.*`` parameters (every one is needed, but
-    ``feedforward_gain``: a config of before it meant the whole feed-forward, 1).
+    ``feedforward_gain``: a config of before it meant the whole feed-forward, 1; and the
+    balance's ``STRIDE_GAINS``, 0: no steering by the strides).
 
     Raises:
         ConfigError: a value of the wrong type, size or range, or not finite.
@@ -112,7 +119,9 @@ def physics_from_params(params: Mapping[str, Any]) -> PhysicsParameters:
         kw["balance"] = BalanceGains(
             **{f: number(get(f"balance.{f}"), f"physics.balance.{f}")
                for f in BalanceGains.__dataclass_fields__
-               if f != "foot_placement"},
+               if f not in ("foot_placement",) + STRIDE_GAINS},
+            **{f: number(params.get(f"physics.balance.{f}", 0.0), f"physics.balance.{f}")
+               for f in STRIDE_GAINS},
             foot_placement=str(_foot_placement(params)))
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"physics parameter is malformed: {exc}") from None

@@ -178,7 +178,7 @@ class Twin:
                 [1.0 if n in robot.front_legs else -1.0 for n in robot.leg_names],
                 [k.leg for k in robot.leg_kinds],
                 centre_height_offset=robot.foot_radius - robot.hip_offset_z,
-                gravity=robot.gravity)
+                gravity=robot.gravity, knees=[k.knee for k in robot.leg_kinds])
         self.push_force = np.zeros(3)        # a push on the trunk, N (world frame)
         self.push_until = -1.0
         self.setpoints = SetpointBuffer(physics.setpoint_delay)

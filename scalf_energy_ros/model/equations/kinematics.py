@@ -4,6 +4,7 @@ All functions broadcast over any leading shape (time samples, gaits, legs).
 """
 from __future__ import annotations
 
+import math
 from typing import Tuple
 
 import numpy as np
@@ -68,6 +69,33 @@ def inverse_kinematics(leg: LegParameters, x, z, *, check: bool = True, knee: fl
     phi = np.arccos(cos_phi)
     theta1 = -knee * phi - np.arctan2(x, depth)  # arctan(x / (-z - l0)) with depth > 0
     theta2 = knee * (np.pi - np.arccos(cos_knee))
+    return theta1, theta2
+
+
+def forward_kinematics_float(leg: LegParameters, theta1: float, theta2: float
+                             ) -> Tuple[float, float]:
+    """:func:`forward_kinematics` (Eq. 1) of one leg in Python floats: for the twin's per-tick
+    controllers, where numpy's call costs more than the arithmetic (tests hold the two equal)."""
+    theta12 = theta1 + theta2
+    x = -leg.shank_length * math.sin(theta12) - leg.thigh_length * math.sin(theta1)
+    z = (-leg.shank_length * math.cos(theta12) - leg.thigh_length * math.cos(theta1)
+         - leg.hip_length)
+    return x, z
+
+
+def inverse_kinematics_float(leg: LegParameters, x: float, z: float, knee: float = 1.0
+                             ) -> Tuple[float, float]:
+    """:func:`inverse_kinematics` (Eq. 2-3, ``check=False``) of one leg in Python floats, for
+    the same controllers; a point at the hip's depth or above has no answer (NaN, NaN)."""
+    depth = -z - leg.hip_length
+    if not depth > 0.0:
+        return math.nan, math.nan
+    xi = math.hypot(depth, x)
+    l1, l2 = leg.thigh_length, leg.shank_length
+    cos_phi = min(1.0, max(-1.0, (l1 * l1 + xi * xi - l2 * l2) / (2 * l1 * xi)))
+    cos_knee = min(1.0, max(-1.0, (l1 * l1 + l2 * l2 - xi * xi) / (2 * l1 * l2)))
+    theta1 = -knee * math.acos(cos_phi) - math.atan2(x, depth)
+    theta2 = knee * (math.pi - math.acos(cos_knee))
     return theta1, theta2
 
 
