@@ -526,6 +526,19 @@ def test_the_strides_steer_the_heading_back(robot, physics):
     far = steered(-3.0, 0.0)                                         # held at the limit
     x = forward_kinematics(robot.leg, far.position[:, -2], far.position[:, -1])[0]
     np.testing.assert_allclose(x, x0 * (1.0 - np.array(side) * STRIDE_LIMIT), rtol=1e-12)
+    # hind knees that bend backward keep their branch (Eq. 2-3's knee = -1)
+    from scalf_energy_ros.model.equations.kinematics import inverse_kinematics
+    knees = [1.0, 1.0, -1.0, -1.0]
+    pos = cmd.position.copy()
+    fx, fz = forward_kinematics(robot.leg, pos[:, -2], pos[:, -1])
+    pos[2:, -2], pos[2:, -1] = inverse_kinematics(robot.leg, fx[2:], fz[2:], knee=-1.0)
+    ctl = BalanceController(g, side, [1, 1, -1, -1], legs_, centre_height_offset=0.17,
+                            gravity=robot.gravity, knees=knees)
+    ctl.stride(pos, 0.05)
+    assert (pos[2:, -1] < 0).all() and (pos[:2, -1] > 0).all()
+    x, z = forward_kinematics(robot.leg, pos[:, -2], pos[:, -1])
+    np.testing.assert_allclose(x, fx * (1.0 - np.array(side) * 0.05), rtol=1e-12)
+    np.testing.assert_allclose(z, fz, rtol=1e-12)
 
 
 def gait_of(robot):
