@@ -7,8 +7,8 @@ import sys
 
 from .. import topics
 
-from .common import (BAGS_HELP, add_config_option, add_out_option, check_output_directory, dump_json,
-                     fail, integer, output_directory, sigint_deferred)
+from .common import (BAGS_HELP, add_config_option, add_out_option, check_output_directory,
+                     config_names, dump_json, fail, integer, output_directory, sigint_deferred)
 
 
 def register(sub) -> None:
@@ -46,10 +46,10 @@ def run(args) -> int:
     from ..model.identification.seals import FrictionSums
     from ..fleet.inputs import InputError, expand
     from ..fleet.task import Window, analyze_one
-    from ..model.description.config import default_config_path, load_params, robot_from_params
+    from ..model.description.config import load_params, robot_from_params
     from ..plots.calibration import plot_calibration
     from .analyze import _progress_bar
-    start_config = " + ".join(map(str, args.config or [default_config_path()]))
+    start_config = config_names(args.config)
     params = load_params(args.config)
     robot = robot_from_params(params)
     try:

@@ -112,6 +112,13 @@ def add_config_option(parser: argparse.ArgumentParser) -> None:
                              "later file winning, as repeated --params-file do")
 
 
+def config_names(configs) -> str:
+    """Repeated ``--config`` files as one label, in the order they are laid ("a + b"); the
+    installed config where none is given."""
+    from ..model.description.config import default_config_path
+    return " + ".join(map(str, configs or [default_config_path()]))
+
+
 def config_default(name: str) -> str:
     """``(default X, from config)`` for a help text: the installed config's value of a gait
     parameter, ``support`` or ``supply_mode`` ("default from config" if it cannot be read:

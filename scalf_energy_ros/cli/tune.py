@@ -14,8 +14,8 @@ from ..model.description.params import SUPPORT_MODELS, validate_support_model
 from ..seek.evaluation import OBJECTIVES, EvaluationRule
 from ..seek.seeker import DEFAULT_BUDGET
 from ..seek.space import DEFAULT_PARAMS
-from .common import (add_config_option, add_out_option, check_output_directory, dump_json,
-                     fail, integer, output_directory, sigint_deferred, speed)
+from .common import (add_config_option, add_out_option, check_output_directory, config_names,
+                     dump_json, fail, integer, output_directory, sigint_deferred, speed)
 from .interrupts import interrupt_checkpoint
 from .progress import on_terminal, terminal_bar
 
@@ -96,7 +96,7 @@ def run(args) -> int:
         twin_params = load_params(args.twin_config)
         twin_robot, physics = robot_from_params(twin_params), physics_from_params(twin_params)
         if twin_robot.actuator_names != robot.actuator_names:
-            return fail(f"--twin-config {' + '.join(args.twin_config)}: its cylinders "
+            return fail(f"--twin-config {config_names(args.twin_config)}: its cylinders "
                         f"{list(twin_robot.actuator_names)} are not --config's "
                         f"{list(robot.actuator_names)}")
     if args.free_base:

@@ -14,8 +14,11 @@ from ..model.description.config import check_finite, number, refuse_moved
 
 BASES = ("rig", "free")
 FOOT_PLACEMENTS = ("capture_point", "raibert")   # physics.balance.foot_placement (balance.py)
-# the balance gains a config may leave out (0: no steering by the strides, the law before them)
-STRIDE_GAINS = ("stride_yaw_gain", "stride_yaw_rate_gain")
+# The physics.* parameters a config may leave out, each with what a config written before it
+# meant: the servo loops added the whole feed-forward, and nothing steered by the strides.
+OPTIONAL = {"feedforward_gain": 1.0,
+            "balance.stride_yaw_gain": 0.0,
+            "balance.stride_yaw_rate_gain": 0.0}
 
 
 @dataclass(frozen=True)
@@ -30,9 +33,9 @@ class BalanceGains:
     stance_damping: float         # a stance rolling hip's own joint damping, N m s/rad
     foot_placement: str           # the swing feet's lateral law (FOOT_PLACEMENTS)
     # the strides' steering (balance.py): the stretch per rad of heading error and per rad/s of
-    # yaw rate; 0 (a config of before them) steers by the feet's lateral offsets alone
-    stride_yaw_gain: float = 0.0        # 1/rad
-    stride_yaw_rate_gain: float = 0.0   # s/rad
+    # yaw rate; 0 (a config of before them: OPTIONAL) steers by the feet's lateral offsets alone
+    stride_yaw_gain: float        # 1/rad
+    stride_yaw_rate_gain: float   # s/rad
 
     def gains(self) -> dict:
         """The numeric fields by name (each finite and >= 0: :func:`check_physics`)."""
@@ -82,13 +85,11 @@ _FLOATS = ("timestep", "control_rate", "hip_offset_y", "hip_link_mass", "foot_fr
            "contact_time_constant", "contact_damping_ratio", "setpoint_hold", "setpoint_delay",
            "fall_height",
            "fall_pitch")
-FEEDFORWARD_GAIN = 1.0   # physics.feedforward_gain where a config leaves it out: what it meant
 
 
 def physics_from_params(params: Mapping[str, Any]) -> PhysicsParameters:
     """Build the twin's constants from flat ``physics.*`` parameters (every one is needed, but
-    ``feedforward_gain``: a config of before it meant the whole feed-forward, 1; and the
-    balance's ``STRIDE_GAINS``, 0: no steering by the strides).
+    those of ``OPTIONAL``, which a config of before them may leave out).
 
     Raises:
         ConfigError: a value of the wrong type, size or range, or not finite.
@@ -100,14 +101,15 @@ def physics_from_params(params: Mapping[str, Any]) -> PhysicsParameters:
         try:
             return params[f"physics.{name}"]
         except KeyError:
+            if name in OPTIONAL:
+                return OPTIONAL[name]
             raise ConfigError(f"parameter 'physics.{name}' is missing from the configuration"
                               ) from None
     kw: dict = {}
     try:
         for name in _FLOATS:
             kw[name] = number(get(name), f"physics.{name}")
-        kw["feedforward_gain"] = number(params.get("physics.feedforward_gain",
-                                                   FEEDFORWARD_GAIN), "physics.feedforward_gain")
+        kw["feedforward_gain"] = number(get("feedforward_gain"), "physics.feedforward_gain")
         kw["base"] = str(get("base"))
         for name in ("body_size", "kp", "kd"):
             values = tuple(number(v, f"physics.{name}") for v in get(name))
@@ -119,9 +121,7 @@ def physics_from_params(params: Mapping[str, Any]) -> PhysicsParameters:
         kw["balance"] = BalanceGains(
             **{f: number(get(f"balance.{f}"), f"physics.balance.{f}")
                for f in BalanceGains.__dataclass_fields__
-               if f not in ("foot_placement",) + STRIDE_GAINS},
-            **{f: number(params.get(f"physics.balance.{f}", 0.0), f"physics.balance.{f}")
-               for f in STRIDE_GAINS},
+               if f != "foot_placement"},
             foot_placement=str(_foot_placement(params)))
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"physics parameter is malformed: {exc}") from None

@@ -9,6 +9,7 @@ from typing import Callable, Dict, List, Optional, Sequence
 
 import numpy as np
 
+from ..jsontext import clean
 from ..model.errors import InvalidParameterError
 from ..model.description.params import Gait, RobotParameters
 from .sweep import Sweep, sweep
@@ -17,13 +18,6 @@ MAX_GAITS = 100          # each gait is a simulation of its own (~1 s of wall ti
 # the steady walk's columns of a row (physics/report.py: the whole cycles after the start-up)
 STEADY_KEYS = ("steady_energy_cost_j_per_m", "steady_velocity_m_s",
                "steady_supply_energy_cost_j_per_m", "steady_cycles")
-
-
-def _finite(value):
-    """A JSON-safe figure: None where it is absent or not finite."""
-    if value is None:
-        return None
-    return value if np.isfinite(value) else None
 
 
 @dataclass
@@ -57,7 +51,7 @@ class PhysicsSweep:
                 "measured_supply_energy_cost_j_per_m":
                     None if m is None else m["measured_supply_energy_cost_j_per_m"],
                 # the same walk after its start-up cycles, as the model predicts it
-                **{key: None if m is None else _finite(m[key]) for key in STEADY_KEYS},
+                **{key: None if m is None else clean(m[key]) for key in STEADY_KEYS},
                 "steady_over_predicted": None, "steady_over_predicted_supply": None,
                 "fell": None if m is None else m["fell"],
                 "fall_time_s": None if m is None else m["fall_time_s"],
