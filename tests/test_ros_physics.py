@@ -196,15 +196,18 @@ def test_the_twin_with_seals_publishes_what_calibrate_fits(domain, probe, tmp_pa
         with NodeProcess("scalf_physics_sim", domain, {"seals": True, "pressure_noise": 5e4}) \
                 as sim, NodeProcess("trajectory_publisher", domain, SIM_TIME) as pub:
             procs = [sim, pub]
-            # 5 m walked while the recorder listens: it discovers the twin's topics on a timer,
+            # 10 m walked while the recorder listens: it discovers the twin's topics on a timer,
             # and a slow machine's recorder once subscribed 2.5 s late (4 whole cycles in the
-            # bag); the probe's own subscription is the other one counted
+            # bag); the probe's own subscription is the other one counted. With 5 m the fit's
+            # own standard error of B was 10 N s/m, and a run beside two busy loops found
+            # 211 for the true 180 (3.1 of them): the 15 % below needs about 10,000 readings
+            # (2026-12-25)
             probe.wait_for(lambda: odom and probe.node.count_subscribers(
                 "/scalf/hydraulic_state") >= 2 and probe.node.count_subscribers(
                 "/scalf/cylinder_states") >= 2, 120, "the recorder's subscriptions", procs)
             start = odom[-1][1].pose.pose.position.x
-            probe.wait_for(lambda: odom[-1][1].pose.pose.position.x > start + 5.0, 180,
-                           "the twin to walk 5 m as it is recorded (scalf/odom)", procs)
+            probe.wait_for(lambda: odom[-1][1].pose.pose.position.x > start + 10.0, 240,
+                           "the twin to walk 10 m as it is recorded (scalf/odom)", procs)
         rec.send_signal(signal.SIGINT)                 # the recorder drains what DDS delivered
         out, _ = rec.communicate(timeout=120)
     finally:
