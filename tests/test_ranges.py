@@ -149,3 +149,26 @@ def test_the_writer_follows_the_table(tmp_path):
             assert str(exc.value) == rule.why_not(value)
     with pytest.raises(InvalidParameterError, match="storage must be one of mcap, sqlite3"):
         DurableBagWriter(tmp_path / "bad", "rosbag1")
+
+
+def test_the_start_ramp_follows_the_table_in_the_config_and_the_schedule(robot, gait, tmp_path):
+    from scalf_energy_ros.model.description.config import start_cycles_from_params
+    from scalf_energy_ros.monitor.schedule import GaitSchedule
+    rule = RANGES["start_cycles"]
+    assert start_cycles_from_params(load_params(None)) == 0.0
+    assert start_cycles_from_params({}) == 0.0              # a config without it: no ramp
+    for value, ok in _values(rule):
+        if ok:
+            assert start_cycles_from_params({"start_cycles": value}) == value
+            GaitSchedule(robot, gait, "paper", 0.0, start_cycles=value)
+        else:
+            for door in (lambda: start_cycles_from_params({"start_cycles": value}),
+                         lambda: GaitSchedule(robot, gait, "paper", 0.0, start_cycles=value)):
+                with pytest.raises(InvalidParameterError) as exc:
+                    door()
+                assert str(exc.value) == rule.why_not(float(value))
+    config = tmp_path / "ramp.yaml"
+    config.write_text(re.sub(r"(?m)^(\s*start_cycles:)\s*\S+", r"\g<1> 4.0",
+                             default_config_path().read_text(), count=1))
+    with pytest.raises(InvalidParameterError, match=r"^start_cycles=4.0 is outside \[0, 3\]$"):
+        start_cycles_from_params(load_params(config))

@@ -92,3 +92,63 @@ def test_a_step_across_a_switch_is_split_at_it(robot, gait, rate):
     np.testing.assert_allclose((share * dt).sum(0), 0.4 * (t[-1] - t[0]), atol=2.0 / rate)
     one = sched.stance_fractions(0.19, 0.21)            # RF lifts off at 0.4 x 0.5 s = 0.2 s
     assert one[0, 0] == pytest.approx(0.5)
+
+
+# -- a walk's start ramp from standing ----------------------------------------------------------
+def test_a_start_ramp_steps_in_place_then_walks_the_gait(robot, gait):
+    """``start_cycles``: at the start the feet step in place (the gait at the rule table's
+    least stride); after that many cycles the walk is the gait alone; the stance flags never
+    change, and the ramp is as continuous as a change's blend."""
+    ramped = GaitSchedule(robot, gait, "paper", 2.0, start_cycles=2.0)
+    seg = ramped.current
+    assert seg.blend_duration == pytest.approx(2 * gait.gait_cycle)
+    in_place = GaitSchedule(robot, gait.replace(step_length=0.01), "paper", 2.0)
+    alone = GaitSchedule(robot, gait, "paper", 2.0)
+    start = np.linspace(1.5, 2.0, 50)
+    np.testing.assert_allclose(ramped.state_at(start).theta, in_place.state_at(start).theta,
+                               atol=1e-12)
+    after = np.linspace(2.0 + seg.blend_duration, 5.0, 300)
+    np.testing.assert_allclose(ramped.state_at(after).theta, alone.state_at(after).theta,
+                               atol=1e-12)
+    t = np.linspace(1.5, 5.0, 3001)
+    np.testing.assert_array_equal(ramped.stance_flags(t), alone.stance_flags(t))
+    dt = 1e-5
+    t = np.arange(2.0, 2.0 + seg.blend_duration, dt)
+    m = ramped.state_at(t).motion
+    assert np.abs(np.diff(m.x, axis=0)).max() < 5.0 * dt
+    np.testing.assert_allclose(np.gradient(m.x, dt, axis=0)[2:-2], m.x_dot[2:-2], atol=2e-4)
+    # half-way through, the stride is between the two
+    mid = ramped.state_at(np.array([2.0 + gait.gait_cycle]) + 0.25 * gait.gait_cycle).motion.x
+    lo = in_place.state_at(np.array([2.0 + 1.25 * gait.gait_cycle])).motion.x
+    hi = alone.state_at(np.array([2.0 + 1.25 * gait.gait_cycle])).motion.x
+    assert np.all((np.minimum(lo, hi) <= mid + 1e-12) & (mid <= np.maximum(lo, hi) + 1e-12))
+
+
+def test_a_start_ramps_travel_is_the_blended_velocity_integrated(robot, gait):
+    ramped = GaitSchedule(robot, gait, "paper", 0.0, start_cycles=1.5)
+    v = ramped.velocity(ramped.current)
+    v0 = ramped.velocity(ramped.current.standing())
+    D = ramped.current.blend_duration
+    t = np.linspace(0.0, 3.0, 300001)
+    from scalf_energy_ros.monitor.schedule import smootherstep
+    speed = v0 + (v - v0) * smootherstep(t / D)[0]
+    x = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t))])
+    for when in (0.1, 0.4, D, 2.0, 3.0):
+        assert ramped.travel(when) == pytest.approx(np.interp(when, t, x), rel=1e-7)
+    assert ramped.travel(3.0) == pytest.approx(3.0 * v - 0.5 * D * (v - v0))
+    assert GaitSchedule(robot, gait, "paper", 0.0).travel(3.0) == pytest.approx(3.0 * v)
+
+
+@pytest.mark.parametrize("bad", [-0.5, 3.5, float("nan"), "2"])
+def test_a_start_ramp_outside_the_table_is_refused_in_its_words(robot, gait, bad):
+    from scalf_energy_ros.model.errors import InvalidParameterError
+    from scalf_energy_ros.model.ranges import RANGES
+    with pytest.raises(InvalidParameterError) as exc:
+        GaitSchedule(robot, gait, "paper", 0.0, start_cycles=bad)
+    assert RANGES["start_cycles"].why_not(bad) in str(exc.value)
+
+
+def test_the_start_ramp_ends_before_the_steady_walk_begins():
+    from scalf_energy_ros.analysis.steady import SETTLE_CYCLES
+    from scalf_energy_ros.model.ranges import RANGES
+    assert RANGES["start_cycles"].hi <= SETTLE_CYCLES

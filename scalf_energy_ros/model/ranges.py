@@ -76,6 +76,11 @@ RANGES: Dict[str, Range] = {r.name: r for r in (
     Range("step_height", float, "m", 0.0, 0.4, "H, step height"),
     Range("standing_height", float, "m", 0.2, 0.95, "H0, standing height"),
     Range("duty_cycle", float, "", 0.01, 0.99, "β, duty cycle"),
+    # a walk's start from standing (monitor/schedule.py): at most the steady walk's settling
+    # cycles (analysis/steady.py's SETTLE_CYCLES), so the steady walk never holds the ramp
+    Range("start_cycles", float, "", 0.0, 3.0,
+          "cycles over which a walk's stride grows from stepping in place (0: full stride "
+          "from the first step)"),
     # the sensor path (model/sensing/rules.py)
     Range("max_gap", float, "s", 1e-4, 10.0,
           "a longer step between samples is a gap, never integrated"),

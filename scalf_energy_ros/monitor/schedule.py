@@ -5,6 +5,12 @@ touchdown) and blends from the old to the new foot trajectory over one cycle of 
 a C2 "smootherstep" weight, so foot positions, velocities and accelerations, and hence the joint
 setpoints, never jump. Foot forces are blended with the same weight; the stance flags switch to
 the new gait at half the blend.
+
+A walk's first segment may blend too: from stepping in place (the same gait at the rule table's
+least stride), over ``start_cycles`` of its own cycles from its begin. That is the start ramp of
+a robot that stands and then walks: the trunk is brought to speed over those cycles instead of
+at the first step (a free base thrown into a long-flight trot at full stride fell within a
+cycle, docs/physics.md). Its travel counts the ramp (:meth:`GaitSchedule.travel`).
 """
 from __future__ import annotations
 
@@ -15,10 +21,12 @@ from typing import List, Optional
 import numpy as np
 
 from ..model.prediction.feasibility import judged
-from ..model.description.params import Gait, RobotParameters, validate_gait, validate_support_model
+from ..model.description.params import (Gait, RobotParameters, validate_gait, validate_start_cycles,
+                                        validate_support_model)
 from ..model.prediction.robot_model import RobotState, leg_state, support_state
 from ..model.equations.support import law_velocity
 from ..model.equations.trajectory import FootMotion
+from ..model.ranges import RANGES
 
 
 @dataclass(frozen=True)
@@ -38,6 +46,12 @@ class GaitSegment:
     def phase(self, t) -> np.ndarray:
         """Robot cycle phase (unwrapped: cycles since ``begin``)."""
         return (np.asarray(t, dtype=float) - self.begin) / self.gait.gait_cycle
+
+    def standing(self) -> "GaitSegment":
+        """What a first segment's blend starts from: this gait stepping in place (the least
+        stride of the rule table, 0.01 m), from the same begin."""
+        gait = self.gait.replace(step_length=RANGES["step_length"].lo)
+        return GaitSegment(gait, self.support_model, self.begin, 0.0)
 
 
 def segment_from_message(msg, robot: Optional[RobotParameters] = None, *,
@@ -77,12 +91,15 @@ class GaitSchedule:
     """The sequence of gait segments, evaluated at any time since the first."""
 
     def __init__(self, robot: RobotParameters, gait: Gait, support_model: str, start: float,
-                 *, history: int = 64) -> None:
+                 *, history: int = 64, start_cycles: float = 0.0) -> None:
+        """``start_cycles``: the walk starts from stepping in place and reaches ``gait`` over
+        that many of its cycles (0: at full stride from the first step)."""
         validate_gait(gait)
         validate_support_model(support_model)
+        ramp = validate_start_cycles(start_cycles) * gait.gait_cycle
         self.robot = robot
         self.history = history
-        self.segments: List[GaitSegment] = [GaitSegment(gait, support_model, float(start), 0.0)]
+        self.segments: List[GaitSegment] = [GaitSegment(gait, support_model, float(start), ramp)]
         self._velocities: dict = {}
 
     @classmethod
@@ -163,19 +180,23 @@ class GaitSchedule:
     def _segment_state(self, k: int, t) -> RobotState:
         seg = self.segments[k]
         motion, force = self._motion(seg, t)
-        if k == 0 or seg.blend_duration <= 0:
+        if seg.blend_duration <= 0:
             return leg_state(self.robot, motion, force)
         s = (t - seg.begin) / seg.blend_duration
         blending = s < 1.0
         if not np.any(blending):
             return leg_state(self.robot, motion, force)
-        old_motion, old_force = self._motion(self.segments[k - 1], t)
+        old_motion, old_force = self._motion(self._before(k), t)
         w, dw, ddw = smootherstep(s)
         dw, ddw = dw / seg.blend_duration, ddw / seg.blend_duration ** 2
         w, dw, ddw = (v[:, None] for v in (w, dw, ddw))
         blended = _blend(old_motion, motion, w, dw, ddw)
         force = old_force + w[..., None] * (force - old_force)
         return leg_state(self.robot, blended, force)
+
+    def _before(self, k: int) -> GaitSegment:
+        """What segment ``k`` blends from: the one before it, or for the first, standing."""
+        return self.segments[k - 1] if k else self.segments[0].standing()
 
     def segment_index(self, t) -> np.ndarray:
         """Index of the segment in effect at each time (0 before the first begins)."""
@@ -237,13 +258,20 @@ class GaitSchedule:
         return k, n, begin + n * period, begin + (n + 1) * period
 
     def travel(self, t: float) -> float:
-        """Body travel since the first segment began, m (each segment at its own velocity)."""
+        """Body travel since the first segment began, m (each segment at its own velocity; a
+        first segment's start ramp at the blended one, v0 + (v - v0) w(s), integrated exactly:
+        the integral of smootherstep is s^6 - 3 s^5 + 5/2 s^4)."""
         x = 0.0
         for k, seg in enumerate(self.segments):
             end = self.segments[k + 1].begin if k + 1 < len(self.segments) else np.inf
             if t <= seg.begin and k:
                 break
-            x += self.velocity(seg) * (min(t, end) - seg.begin)
+            v, tau = self.velocity(seg), min(t, end) - seg.begin
+            x += v * tau
+            if k == 0 and seg.blend_duration > 0 and tau > 0:
+                s = min(tau / seg.blend_duration, 1.0)
+                lag = s - s ** 4 * (s * (s - 3) + 2.5)          # integral of 1 - w over [0, s]
+                x -= (v - self.velocity(seg.standing())) * seg.blend_duration * lag
         return x
 
     def velocity(self, seg: GaitSegment) -> float:

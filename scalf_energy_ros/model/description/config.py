@@ -23,7 +23,7 @@ from ..equations.hydraulics import cylinder_lengths
 from .supply import PER_JOINT_FIELDS as SUPPLY_PER_JOINT, SupplyParameters
 from .params import (KNEES, PER_JOINT_FIELDS, ActuatorGeometry, FrictionParameters, Gait,
                      LegParameters, MotionLimits, RobotParameters, degrees_or_radians, trot_pairs,
-                     validate_gait, validate_support_model)
+                     validate_gait, validate_start_cycles, validate_support_model)
 
 PACKAGE = "scalf_energy_ros"
 DEFAULT_CONFIG_NAME = "scalf.yaml"
@@ -414,6 +414,12 @@ def gait_from_params(params: Mapping[str, Any]) -> Gait:
                     "duty_cycle")})
     validate_gait(gait)
     return gait
+
+
+def start_cycles_from_params(params: Mapping[str, Any]) -> float:
+    """The cycles of a walk's start ramp (``start_cycles``; 0 where a config has none: the
+    full stride from the first step), by the rule table."""
+    return validate_start_cycles(params.get("start_cycles", 0.0))
 
 
 def support_from_params(params: Mapping[str, Any]) -> str:

@@ -15,7 +15,7 @@ import numpy as np
 
 from .. import kernels
 from ..errors import ConfigError, InvalidParameterError
-from ..ranges import GAIT_RANGES
+from ..ranges import GAIT_RANGES, RANGES
 from .supply import PER_JOINT_FIELDS as SUPPLY_PER_JOINT, SupplyParameters
 
 SUPPORT_MODELS = ("paper", "physical", "trunk")
@@ -421,6 +421,15 @@ def validate_gait(gait: Gait) -> None:
         if np.any(bad):
             shown = float(value if value.ndim == 0 else value[bad].ravel()[0])
             raise InvalidParameterError.plain(rule.name, shown, rule.why_not(shown))
+
+
+def validate_start_cycles(value) -> float:
+    """Return ``start_cycles``, the cycles of a walk's start ramp from stepping in place
+    (monitor/schedule.py), if the rule table takes it, else raise."""
+    why = RANGES["start_cycles"].why_not(value)
+    if why is not None:
+        raise InvalidParameterError.plain("start_cycles", value, why)
+    return float(value)
 
 
 def validate_velocity(value, name: str = "velocity") -> float:
