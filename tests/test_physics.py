@@ -840,3 +840,37 @@ def test_mujoco_is_imported_without_opengl_and_the_environment_is_left_alone(use
                        cwd=REPO, timeout=120)
     assert r.returncode == 0, r.stderr
     assert r.stdout.split() == ([user_gl, "True", "True"] if user_gl else ["None", "False", "True"])
+
+
+@pytest.mark.slow     # a fall within a cycle, then an 8 s walk, on the free base
+def test_a_start_ramp_walks_the_long_flight_trot_that_a_full_stride_start_falls_in(
+        robot, gait, physics, tmp_path):
+    """β 0.45, T 1.0 s at 1 m/s on the free base: thrown into its full stride from standing the
+    trunk is pushed sideways in the first stance and falls within a cycle (the grid's two
+    falls, docs/physics.md); with the stride grown over two cycles (``start_cycles``) it walks,
+    at the law's speed once the ramp is over. Its bag announces the ramp, so the analysis
+    reads the walk the twin followed."""
+    from rosbags.highlevel import AnyReader
+    from scalf_energy_ros.bag.typestore import typestore
+    from scalf_energy_ros.model.equations.support import law_velocity, step_length_for
+    from scalf_energy_ros.physics.measure import measure_gait
+    free = physics.replace(base="free")
+    g = gait.replace(duty_cycle=0.45, gait_cycle=1.0)
+    g = g.replace(step_length=float(step_length_for(robot, "trunk", 1.0, 1.0, 0.45,
+                                                    g.standing_height)))
+    thrown = run_twin(robot, free, g, "trunk", 3.0)
+    assert thrown.fell is not None and thrown.fall_time < g.gait_cycle, thrown.fall_time
+    run, summary = measure_gait(robot, free, g, "trunk", 8.0, tmp_path / "bag", start=1.8e9,
+                                start_cycles=2.0)
+    assert run.fell is None and run.meta["start_cycles"] == 2.0
+    late = run.body_t >= 3.0
+    x = run.body_position[late, 0]
+    v = (x[-1] - x[0]) / (run.body_t[late][-1] - run.body_t[late][0])
+    assert v == pytest.approx(float(law_velocity(robot, "trunk", g)), rel=0.05)
+    assert abs(run.body_velocity[late, 1].mean()) < 0.1
+    with AnyReader([tmp_path / "bag"], default_typestore=typestore()) as reader:
+        msgs = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(
+            [c for c in reader.connections if c.topic.endswith("gait_parameters")])]
+    assert len(msgs) == 1 and msgs[0].blend_duration == pytest.approx(2.0)
+    assert summary["steady_cycles"] >= 3 and summary["steady_velocity_m_s"] == pytest.approx(
+        float(law_velocity(robot, "trunk", g)), rel=0.05)

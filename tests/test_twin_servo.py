@@ -157,3 +157,18 @@ def test_the_twin_energy_tool_refuses_a_gain_outside_0_to_1():
                         "--feedforward-gain", "1.5"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and "feedforward_gain" in r.stderr
+
+
+def test_the_free_base_overlay_walks_free_from_a_start_ramp(tmp_path):
+    """config/twins/free_base.yaml: the free base, started from stepping in place over three
+    cycles, as the bag's gait message and the report say."""
+    free = REPO / "config" / "twins" / "free_base.yaml"
+    r = cli("simulate", "--config", str(SCALF), "--config", str(free), "--duration", "2",
+            "--out", str(tmp_path / "sim"), "--json")
+    assert r.returncode == 0, r.stderr
+    twin = json.loads(r.stdout)["twin"]
+    assert twin["base"] == "free" and twin["start_cycles"] == 3.0
+    r = cli("simulate", "--config", str(SCALF), "--config", str(free), "--duration", "2",
+            "--start-cycles", "0", "--out", str(tmp_path / "thrown"), "--json")
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["twin"]["start_cycles"] == 0.0      # the option wins

@@ -158,10 +158,12 @@ def _measure(params, robot, physics, gait, support, velocity) -> dict:
     from ..seek.space import SearchSpace
     from ..seek.twin import TwinEvaluator
     from ..studies.optimize import bounds_from_params
+    from ..model.description.config import start_cycles_from_params
     space = SearchSpace(robot, gait, bounds_from_params(params), velocity, support)
     with tempfile.TemporaryDirectory(prefix="scalf_optimize_") as tmp:
         twin = TwinEvaluator(robot, physics, space, EvaluationRule(),
-                             tmp, start=float(int(time.time())))
+                             tmp, start=float(int(time.time())),
+                             start_cycles=start_cycles_from_params(params))
         trial = Trial(0, {}, gait, 1.0, "model")
         ev = twin.evaluate(trial)
     return {"energy_cost_j_per_m": ev.energy_cost, "velocity_m_s": ev.velocity,

@@ -9,7 +9,8 @@ import time
 from ..bag.storage import STORAGES
 from .common import (add_config_option, add_gait_options, add_out_option, add_supply_option,
                      dump_json, fail, integer, json_text, load, maybe, number, output_directory,
-                     seconds)
+                     ruled, seconds)
+from ..model.ranges import RANGES
 from .progress import terminal_bar
 
 MAX_PUSH = 1000.0     # N s: a 225 kg robot at 4.4 m/s sideways; beyond it is no push but a crash
@@ -69,7 +70,8 @@ def run(args) -> int:
                                        force_noise=args.force_noise, seed=args.seed,
                                        storage=args.storage, progress=progress,
                                        push_lateral=args.push_lateral,
-                                       pressure_noise=args.pressure_noise, seals=args.seals)
+                                       pressure_noise=args.pressure_noise, seals=args.seals,
+                                       start_cycles=args.start_cycles)
     except KeyboardInterrupt:            # Ctrl-C: no half-written bag left behind
         close()
         import shutil
@@ -101,14 +103,23 @@ def add_twin_options(p) -> None:
                    help="std of the force sensors' noise, N (default 20)")
     p.add_argument("--start-time", type=number, default=None, metavar="SEC",
                    help="stamp of the first sample, s since the epoch (default: now)")
+    p.add_argument("--start-cycles", type=ruled("start_cycles"), default=None, metavar="N",
+                   help="cycles over which the walk's stride grows from stepping in place, in "
+                        f"{RANGES['start_cycles'].text()} (default: the config's start_cycles; "
+                        "a free base needs 2 in long-flight trots)")
 
 
 def twin_setup(args):
-    """(physics parameters, start stamp, None) from the options, or (None, None, why)."""
+    """(physics parameters, start stamp, None) from the options, or (None, None, why);
+    ``args.start_cycles`` becomes the config's where the option was not given."""
     from ..nodes.parameters import SCALF_PHYSICS_SIM, by_name
     from ..model.description.config import load_params
     from ..physics.params import physics_from_params
-    physics = physics_from_params(load_params(args.config))
+    from ..model.description.config import start_cycles_from_params
+    params = load_params(args.config)
+    physics = physics_from_params(params)
+    if args.start_cycles is None:
+        args.start_cycles = start_cycles_from_params(params)
     if args.free_base:
         physics = physics.replace(base="free")
     push = getattr(args, "push_lateral", 0.0)
@@ -145,7 +156,9 @@ def _print(s: dict) -> None:
     g = s["gait"]
     print(f"physics twin ({s['twin']['base']}): S={g['step_length']:g} m  T={g['gait_cycle']:g} s  "
           f"H={g['step_height']:g} m  H0={g['standing_height']:g} m  beta={g['duty_cycle']:g}  "
-          f"support={s['support_model']}")
+          f"support={s['support_model']}" + (
+              f"  (from stepping in place over {s['twin']['start_cycles']:g} cycles)"
+              if s["twin"].get("start_cycles") else ""))
     walked = "walked" if s["fell"] is None else f"fell at {s['fall_time_s']:.2f} s ({s['fell']})"
     print(f"  {walked}: {s['simulated_s']:.1f} s simulated in {s['wall_s']:.1f} s "
           f"({maybe(s['real_time_factor'], '{:.1f}')}x real time)")

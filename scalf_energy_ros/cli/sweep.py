@@ -167,7 +167,7 @@ def _run_physics(args, robot, base, support, grid) -> int:
                                keep_bags=keep, length_noise=args.length_noise,
                                force_noise=args.force_noise, seed=args.seed,
                                samples_per_cycle=args.samples, progress=progress,
-                               velocity=args.velocity)
+                               velocity=args.velocity, start_cycles=args.start_cycles)
     finally:
         bar.close()
     rows = result.rows()

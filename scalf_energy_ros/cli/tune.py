@@ -79,7 +79,8 @@ def register(sub) -> None:
 
 def run(args) -> int:
     """Search, write the results, print the best gait."""
-    from ..model.description.config import gait_from_params, load_params, robot_from_params
+    from ..model.description.config import (gait_from_params, load_params, robot_from_params,
+                                            start_cycles_from_params)
     from ..physics.params import physics_from_params
     from ..seek import report
     from ..seek.evaluation import EvaluationRule
@@ -128,7 +129,8 @@ def run(args) -> int:
                           objective=rule.objective)      # what it ranks: what the rule judges
     twin = TwinEvaluator(robot, physics, space, rule, out / "bags",
                          start=float(int(time.time())), keep_bags=args.keep_bags,
-                         twin_robot=twin_robot)
+                         twin_robot=twin_robot,
+                         start_cycles=start_cycles_from_params(params))
     interrupted, stopped = False, None
     bar, close = _bar(args.budget)
     try:

@@ -13,7 +13,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from ..monitor.schedule import GaitSchedule
+from ..monitor.schedule import GaitSchedule, GaitSegment
 from ..model.description.params import Gait, RobotParameters
 from ..model.errors import InvalidParameterError
 from .controller import JointCommand
@@ -52,6 +52,13 @@ class TwinRun:
     saturated_ticks: int = 0
     wall_seconds: float = 0.0
     meta: dict = field(default_factory=dict)
+    start_cycles: float = 0.0     # the walk's start ramp (monitor/schedule.py)
+
+    def segment(self) -> GaitSegment:
+        """The gait segment the walk followed from t = 0, its start ramp included: what its
+        bag announces on gait_parameters."""
+        return GaitSegment(self.gait, self.support_model, 0.0,
+                           self.start_cycles * self.gait.gait_cycle)
 
     @property
     def duration(self) -> float:
@@ -104,7 +111,7 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
              state_rate: float = 100.0, length_noise: float = 0.0, force_noise: float = 0.0,
              seed: int = 1, stop_on_fall: bool = True, push_lateral: float = 0.0,
              pressure_noise: float = 0.0, seals: bool = False,
-             twin_robot: Optional[RobotParameters] = None,
+             twin_robot: Optional[RobotParameters] = None, start_cycles: float = 0.0,
              progress: Optional[Callable[[float], None]] = None) -> TwinRun:
     """Walk ``gait`` for ``duration`` s on the twin; see :class:`TwinRun`.
 
@@ -120,6 +127,9 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
     ``push_lateral`` (N s, +y: to the robot's left) pushes the trunk sideways at mid-run,
     spread over 0.1 s (``simulate --push-lateral``; the free base only).
 
+    ``start_cycles``: the walk starts from stepping in place and reaches ``gait`` over that
+    many cycles (the config's ``start_cycles``; :class:`..monitor.schedule.GaitSchedule`).
+
     Raises:
         InvalidParameterError: rates that do not divide the control rate (``ticks_per``).
     """
@@ -128,7 +138,7 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
     state_every = ticks_per(rate, state_rate, "state_rate")
     n = int(round(duration * rate))
     n_legs = len(robot.leg_names)
-    schedule = GaitSchedule(robot, gait, support_model, 0.0)
+    schedule = GaitSchedule(robot, gait, support_model, 0.0, start_cycles=start_cycles)
     walked = twin_robot if twin_robot is not None else robot
     if walked.actuator_names != robot.actuator_names:
         raise InvalidParameterError.plain(
@@ -201,12 +211,12 @@ def run_twin(robot: RobotParameters, physics: PhysicsParameters, gait: Gait,
         body_quaternion=body["q"][:n_body_used], body_velocity=body["v"][:n_body_used],
         body_rate=body["w"][:n_body_used], foot_force=body["f"][:n_body_used],
         hydraulic=hydraulic, fell=fell, fall_time=fall_time, saturated_ticks=twin.controller.saturated,
-        wall_seconds=wall,
+        wall_seconds=wall, start_cycles=float(start_cycles),
         meta={"control_rate": rate, "publish_rate": publish_rate, "state_rate": state_rate,
               "base": physics.base, "kp": list(physics.kp), "kd": list(physics.kd),
               "feedforward_gain": physics.feedforward_gain,
               "length_noise": length_noise, "force_noise": force_noise, "seed": seed,
               "pressure_noise": pressure_noise, "seals": seals,
-              "push_lateral_n_s": push_lateral, "push_time_s": push_at / rate if push_lateral
+              "start_cycles": float(start_cycles), "push_lateral_n_s": push_lateral, "push_time_s": push_at / rate if push_lateral
               else None})
 

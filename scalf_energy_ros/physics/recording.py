@@ -164,7 +164,7 @@ def _streams(robot: RobotParameters, run: TwinRun, start: float, namespace: str)
     b = _Builder(start)
     actuators, joints = list(robot.actuator_names), list(robot.joint_names_full)
     legs = list(robot.leg_names)
-    seg = GaitSegment(run.gait, run.support_model, 0.0, 0.0)
+    seg = run.segment()
 
     def gait():
         yield 0.0, 0, (_topic(topics.GAIT_PARAMETERS, namespace), GAIT_PARAMETERS,
@@ -217,7 +217,7 @@ def _encoded_streams(robot: RobotParameters, run: TwinRun, start: float, namespa
     actuators, joints = list(robot.actuator_names), list(robot.joint_names_full)
     legs = list(robot.leg_names)
     n, n_legs = len(actuators), len(legs)
-    seg = GaitSegment(run.gait, run.support_model, 0.0, 0.0)
+    seg = run.segment()
 
     def encoder(msgtype, frame, make, sizes):
         return TemplateEncoder(store, msgtype, lambda sec, nsec, **f: make(

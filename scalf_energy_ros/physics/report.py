@@ -123,7 +123,7 @@ def leg_power(robot: RobotParameters, run: TwinRun, leg: Optional[str] = None,
     batch = process_batch(robot, run.t[sel], run.length[sel], run.force[sel])
     est = batch.estimate
     measured = est.power[:, i, :].sum(-1)
-    state = GaitSchedule(robot, run.gait, run.support_model, 0.0).state_at(est.t)
+    state = GaitSchedule.of_segment(robot, run.segment()).state_at(est.t)
     mech, fric = joint_power(robot, state)
     return est.t, measured, (mech + fric)[:, i, :].sum(-1)
 

@@ -40,11 +40,13 @@ class TwinEvaluator:
                  rule: EvaluationRule, bags: pathlib.Path, *, start: float,
                  keep_bags: bool = False, length_noise: float = 0.0,
                  force_noise: float = 0.0, seed: int = 1,
-                 twin_robot: Optional[RobotParameters] = None) -> None:
+                 twin_robot: Optional[RobotParameters] = None,
+                 start_cycles: float = 0.0) -> None:
         self.robot, self.physics, self.space, self.rule = robot, physics, space, rule
         self.twin_robot = twin_robot      # the robot MuJoCo walks, where the config is wrong
         self.bags, self.start, self.keep_bags = pathlib.Path(bags), float(start), keep_bags
         self.noise = dict(length_noise=length_noise, force_noise=force_noise, seed=seed)
+        self.start_cycles = start_cycles  # each trial's start ramp (the config's)
 
     def duration(self, trial: Trial) -> float:
         """Simulated seconds a trial walks."""
@@ -60,7 +62,8 @@ class TwinEvaluator:
             run, summary = measure_gait(self.robot, self.physics, trial.gait,
                                         self.space.support_model, self.duration(trial), bag,
                                         start=self.start, progress=progress,
-                                        twin_robot=self.twin_robot, **self.noise)
+                                        twin_robot=self.twin_robot,
+                                        start_cycles=self.start_cycles, **self.noise)
         finally:                      # interrupted mid-trial too: no half-written bag is left
             if not self.keep_bags:
                 shutil.rmtree(bag, ignore_errors=True)

@@ -81,11 +81,12 @@ def physics_sweep(robot: RobotParameters, physics, base: Gait, grid: Dict[str, S
                   keep_bags: Optional[pathlib.Path] = None, length_noise: float = 0.0,
                   force_noise: float = 0.0, seed: int = 1, samples_per_cycle: int = 400,
                   progress: Optional[Callable[[int, int, str], None]] = None,
-                  velocity: Optional[float] = None) -> PhysicsSweep:
+                  velocity: Optional[float] = None, start_cycles: float = 0.0) -> PhysicsSweep:
     """Predict the grid (one vectorised call), then walk each feasible gait on the twin.
 
     ``keep_bags``: a directory for each gait's bag (``<param>=<value>...``); by default each bag
-    lives in a temporary directory only while it is analysed.
+    lives in a temporary directory only while it is analysed. ``start_cycles``: each walk's
+    start ramp (:func:`..physics.offline.run_twin`).
 
     Raises:
         InvalidParameterError: as :func:`.sweep.sweep`, or more than ``MAX_GAITS`` gaits.
@@ -113,7 +114,8 @@ def physics_sweep(robot: RobotParameters, physics, base: Gait, grid: Dict[str, S
             bag = (keep_bags / label) if keep_bags is not None else pathlib.Path(tmp) / "bag"
             _, summary = measure_gait(robot, physics, gait, support_model, duration, bag,
                                       start=start, length_noise=length_noise,
-                                      force_noise=force_noise, seed=seed)
+                                      force_noise=force_noise, seed=seed,
+                                      start_cycles=start_cycles)
         if keep_bags is None:
             summary.pop("bag", None)
         measured.append(summary)
