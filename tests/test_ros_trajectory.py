@@ -25,7 +25,7 @@ pytestmark = pytest.mark.ros
 
 def schedule_from(robot, gait_msgs):
     first = msg_to_segment(gait_msgs[0][1])
-    sched = GaitSchedule(robot, first.gait, first.support_model, first.begin)
+    sched = GaitSchedule.of_segment(robot, first)        # its start ramp, if it announces one
     for _, m in gait_msgs[1:]:
         sched.add(msg_to_segment(m))
     return sched
@@ -110,6 +110,38 @@ def test_trajectory_topics_equal_the_model(robot, domain, probe):
     assert np.abs(js.torque[..., knee][~stance]).max() < 100.0
     assert np.all(js.torque[..., 0] == 0.0) and np.all(js.theta[..., 0] == 0.0)   # rolling hip
     assert len(commands[0][1].data) == len(robot.joint_names_full) == 12
+
+
+def test_a_start_ramp_is_announced_and_published(robot, gait, domain, probe):
+    """``start_cycles:=2``: the gait message announces the ramp (a blend of two cycles from its
+    start), and the feet follow it: stepping in place at first, the gait once it is over. On
+    simulation time, one tick per step, so every tick of the ramp is seen however slow the
+    machine (on the wall clock a late discovery missed the ramp's first half)."""
+    hz = 100.0
+    with NodeProcess("trajectory_publisher", domain,
+                     {"publish_rate": hz, "start_cycles": 2.0, "use_sim_time": True}) as pub:
+        feet = probe.collect(FootTrajectory, "/scalf/foot_trajectory")
+        gaits = probe.collect(GaitParameters, "/scalf/gait_parameters",
+                              qos_for("/scalf/gait_parameters"))
+        clock = DrivenClock(probe)
+        probe.wait_for(lambda: pub_sees(probe, "/clock")
+                       and probe.node.count_publishers("/scalf/foot_trajectory") >= 1,
+                       60, "the publisher on /clock and its feet", [pub])
+        for _ in range(int(2.5 * gait.gait_cycle * hz)):
+            clock.step(1.0 / hz, lambda: bool(feet) and to_sec(feet[-1][1].header.stamp)
+                       >= clock.now - 1.5 / hz, 30, "a foot trajectory per tick", [pub])
+    seg = msg_to_segment(gaits[0][1])
+    assert seg.blend_duration == pytest.approx(2 * gait.gait_cycle)
+    sched = schedule_from(robot, gaits)
+    t = np.array([to_sec(m.header.stamp) for _, m in feet])
+    x = np.array([[p.x for p in m.position] for _, m in feet])
+    np.testing.assert_allclose(x, sched.state_at(t).motion.x, atol=1e-12)
+    full = GaitSchedule(robot, seg.gait, seg.support_model, seg.begin).state_at(t).motion.x
+    ramp = t < seg.begin + 0.5 * seg.blend_duration      # the stride at most half grown
+    late = t >= seg.begin + seg.blend_duration
+    assert ramp.any() and late.any()
+    assert np.abs(x[ramp] - full[ramp]).max() > 0.05
+    np.testing.assert_allclose(x[late], full[late], atol=1e-12)
 
 
 def test_live_change_at_cycle_boundary_without_jump(robot, domain, probe):

@@ -73,7 +73,7 @@ class PhysicsSim(ScalfNode):
         self._seals = bool(values["seals"])
         self.twin = Twin(self.robot, self.physics, standing=float(values["standing_height"]),
                          seals=self._seals)
-        self._stand(defaults, float(values["standing_height"]))
+        self._stand(defaults, float(values["standing_height"]), float(values["start_cycles"]))
         seed = int(values["seed"])
         self.rng = np.random.default_rng(seed if seed else None)
         self._base, self._odom_frame = values["base_frame"], values["odom_frame"]
@@ -120,13 +120,14 @@ class PhysicsSim(ScalfNode):
         self.create_timer(1.0, self._diagnose)
         self._diag_name = f"{self.get_fully_qualified_name().lstrip('/')}: setpoints"
 
-    def _stand(self, params, h0: float) -> None:
-        """Stand on the gait's first pose: the default gait at t = 0 (as the publisher starts)."""
+    def _stand(self, params, h0: float, start_cycles: float) -> None:
+        """Stand on the gait's first pose: the default gait at t = 0 (as the publisher starts,
+        from stepping in place where it ramps)."""
         from ..monitor.schedule import GaitSchedule
         from ..model.description.config import gait_from_params, support_from_params
         gait = gait_from_params(params).replace(standing_height=h0)
-        state = GaitSchedule(self.robot, gait, support_from_params(params), 0.0).state_at(
-            np.array([0.0]))
+        state = GaitSchedule(self.robot, gait, support_from_params(params), 0.0,
+                             start_cycles=start_cycles).state_at(np.array([0.0]))
         self.twin.reset(state.theta[0])
         # stand on that pose (its feed-forward, no motion) until the first setpoint arrives
         self.twin.command = JointCommand(-math.inf, state.theta[0], np.zeros_like(state.theta[0]),

@@ -80,7 +80,7 @@ class ScalfSim(ScalfNode):
             self.get_logger().error(f"ignoring invalid gait: {exc}")
             return
         if self.schedule is None:
-            self.schedule = GaitSchedule(self.robot, seg.gait, seg.support_model, seg.begin)
+            self.schedule = GaitSchedule.of_segment(self.robot, seg)   # its start ramp too
         else:
             self.schedule.add(seg)
         self._block = None

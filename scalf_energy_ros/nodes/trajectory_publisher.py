@@ -52,8 +52,9 @@ class TrajectoryPublisher(ScalfNode):
         # on simulation time the clock reads 0 until the first /clock: the gait then begins
         # at the first tick (a timer on ROS time fires only once the clock runs)
         self._clock_pending = start == 0.0 and bool(self.get_parameter("use_sim_time").value)
+        self._start_cycles = float(values["start_cycles"])    # the walk's start ramp
         self.schedule = GaitSchedule(self.robot, gait, self.get_parameter("support_model").value,
-                                     start)
+                                     start, start_cycles=self._start_cycles)
         self._origin = start
         self._rate = float(self.get_parameter("publish_rate").value)
         self._last_tick = -1
@@ -148,7 +149,8 @@ class TrajectoryPublisher(ScalfNode):
                 return
             self._clock_pending = False       # the clock runs: the gait begins now
             self.schedule = GaitSchedule(self.robot, self.schedule.current.gait,
-                                         self.schedule.current.support_model, now)
+                                         self.schedule.current.support_model, now,
+                                         start_cycles=self._start_cycles)
             self._origin = now
             self._cache = None
             self.pub_gait.publish(segment_to_msg(self.schedule.current, now, self._base_frame,
