@@ -100,7 +100,9 @@ def test_calibrate_finds_the_payload_and_writes_a_config(bags, tmp_path, capsys,
     assert 0 < fitted["standard_error"] < 0.5
     assert set(d["not_identified"]) == {"robot.friction", "robot.hydraulics.leakage_flow",
                                         "support_model"}
-    assert d["bags"][0]["cycles_used"] == d["bags"][0]["whole_cycles"] - 2 >= 8
+    # the default leaves out the steady walk's settling cycles (and so any start ramp)
+    from scalf_energy_ros.analysis.steady import SETTLE_CYCLES
+    assert d["bags"][0]["cycles_used"] == d["bags"][0]["whole_cycles"] - SETTLE_CYCLES >= 7
     # the calibrated model is heavier: it predicts more, so measured/predicted falls
     assert d["energy"]["measured_over_predicted"] < d["energy"]["measured_over_predicted_start"]
     for name in ("calibrated.yaml", "calibration.json", "report.md", "calibration_fit.png",

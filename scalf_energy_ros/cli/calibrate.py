@@ -6,6 +6,7 @@ import pathlib
 import sys
 
 from .. import topics
+from ..analysis.steady import SETTLE_CYCLES
 
 from .common import (BAGS_HELP, add_config_option, add_out_option, check_output_directory,
                      config_names, dump_json, fail, integer, output_directory, sigint_deferred)
@@ -27,8 +28,10 @@ def register(sub) -> None:
     add_config_option(p)
     add_out_option(p, "write calibrated.yaml, calibration.json, report.md, "
                       "calibration_fit.png and calibration_mass.png there", required=True)
-    p.add_argument("--skip-cycles", type=integer(0, 1000), default=2, metavar="N",
-                   help="leave out each bag's first N whole cycles, the start-up (default 2)")
+    p.add_argument("--skip-cycles", type=integer(0, 1000), default=SETTLE_CYCLES, metavar="N",
+                   help="leave out each bag's first N whole cycles, the start-up and any start "
+                        f"ramp (default {SETTLE_CYCLES}: the steady walk's rule, "
+                        "analysis/steady.py)")
     p.add_argument("--topic", default=None, metavar="NAME",
                    help="the CylinderState topic (default: each bag's one such topic)")
     p.add_argument("--json", action="store_true", help="print calibration.json's object")
