@@ -259,3 +259,25 @@ def test_the_twin_lays_an_overlay_over_the_installed_config(domain, probe):
     assert list(kp.double_array_value) == [3000.0, 6000.0, 6000.0]
     assert list(kd.double_array_value) == [100.0, 200.0, 200.0]
     assert friction.double_value == 0.8                    # the installed config's
+
+
+def test_the_free_base_overlay_stands_on_the_start_ramps_first_pose(domain, probe, robot):
+    """``--params-file config/twins/free_base.yaml``: the twin is free and, before any setpoint,
+    stands where the publisher's ramp begins (the gait stepping in place), not on the full
+    stride's first pose."""
+    import numpy as np
+    from conftest import REPO
+    from scalf_energy_ros.model.description.config import gait_from_params, load_params
+    from scalf_energy_ros.monitor.schedule import GaitSchedule
+    with NodeProcess("scalf_physics_sim", domain,
+                     params_file=REPO / "config" / "twins" / "free_base.yaml") as sim:
+        joints = probe.collect(JointState, "/joint_states")
+        probe.wait_for(lambda: len(joints) >= 3, 60, "the twin's joint states", [sim])
+    gait = gait_from_params(load_params(None))
+    names = list(robot.joint_names_full)
+    m = joints[2][1]
+    theta = np.array([m.position[list(m.name).index(n)] for n in names])
+    ramp = GaitSchedule(robot, gait, "trunk", 0.0, start_cycles=3.0).state_at([0.0]).theta[0]
+    full = GaitSchedule(robot, gait, "trunk", 0.0).state_at([0.0]).theta[0]
+    assert np.abs(theta - ramp.ravel()).max() < 0.03
+    assert np.abs(theta - full.ravel()).max() > 0.1
