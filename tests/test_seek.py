@@ -266,8 +266,9 @@ def test_tune_walks_the_twin_config_and_models_the_config(tmp_path):
     from scalf_energy_ros.cli.main import main
     for name, mass in (("same", 200.0), ("heavy", 230.0)):
         out = tmp_path / f"cal_{name}"
+        # the trial settled for 2 cycles (--settle-cycles 2): calibrate leaves out as many
         assert main(["calibrate", str(tmp_path / name / "bags" / "trial_000"), "--out",
-                     str(out), "--json"]) == 0
+                     str(out), "--json", "--skip-cycles", "2"]) == 0
         fitted = json.loads((out / "calibration.json").read_text())["parameters"][
             "robot.body_mass"]["fitted"]
         assert fitted == pytest.approx(mass, abs=1.0)
