@@ -176,7 +176,9 @@ def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain
     on the kinematic robot (500 Hz, its process stalled 0.5 s mid-run: the gap is the same on
     both sides), on the physics twin (1 kHz, a process of its own), and on the twin of the
     second robot (config/variant.yaml: fl/fr/hl/hr, hind knees backward), and on the twin
-    walking free under its balance controller (`demo --free-base`), twelve cylinders each.
+    walking free under its balance controller (`demo --free-base` with
+    config/twins/free_base.yaml: from the start ramp, which the bag announces and both sides
+    follow), twelve cylinders each.
 
     The demo spins rclpy's EventsExecutor: with the wait-set executor a busy machine (two busy
     loops beside it) made the demo process fall behind the twin's 1 kHz, and the monitor's and
@@ -189,7 +191,9 @@ def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain
         exe += ["--config", str(config)]
         robot = robot_from_params(load_params(config))
     if kind == "free":
-        exe += ["--free-base"]
+        configs = pathlib.Path(__file__).resolve().parents[1] / "config"
+        exe += ["--free-base", "--config", str(configs / "scalf.yaml"),
+                "--config", str(configs / "twins" / "free_base.yaml")]
     if kind == "kinematic":
         returncode, stdout, stalled_at = _demo_stalled_mid_run(exe, ros_env(domain))
     else:
@@ -275,6 +279,12 @@ def test_demo_bag_analyses_to_what_the_monitor_published(tmp_path, robot, domain
         assert len(roll) == 4 and min(roll) > 2.0, report["joints"]
         assert sum(roll) > 0.003 * report["summary"]["energy_j"], report["joints"]
         assert "fell" not in stdout
+        from rosbags.highlevel import AnyReader
+        from scalf_energy_ros.bag.typestore import typestore
+        with AnyReader([bag], default_typestore=typestore()) as reader:
+            gaits = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(
+                [c for c in reader.connections if c.topic.endswith("gait_parameters")])]
+        assert gaits and gaits[0].blend_duration == pytest.approx(3 * gaits[0].gait_cycle)
     if kind != "kinematic":        # the recorder's own bag calibrates to the twin's trunk (the
         # kinematic robot replays the model, whose feet carry the trunk alone: no twin to find)
         from scalf_energy_ros.cli.main import main
