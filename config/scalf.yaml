@@ -14,7 +14,7 @@
     support_model: trunk     # "trunk" (the trunk's motion, docs/model.md), "physical", or "paper" (Tables 5-8)
     # How a walk starts from standing: its stride grows from stepping in place over this many
     # cycles, in [0, 3] (0: the full stride from the first step, as the paper's trot). A free base
-    # in a long-flight trot needs a ramp (docs/physics.md): 2 walks what 0 falls in.
+    # in a long-flight trot needs a ramp (docs/physics.md): 3 walks what 0 falls in.
     start_cycles: 0.0
 
     robot:

@@ -15,7 +15,7 @@
     support_model: trunk     # the whole robot's motion (docs/model.md); the paper's 4 x one leg would hide the hind legs
     # How a walk starts from standing: its stride grows from stepping in place over this many
     # cycles, in [0, 3] (0: the full stride from the first step, as the paper's trot). A free base
-    # in a long-flight trot needs a ramp (docs/physics.md): 2 walks what 0 falls in.
+    # in a long-flight trot needs a ramp (docs/physics.md): 3 walks what 0 falls in.
     start_cycles: 0.0
 
     robot:

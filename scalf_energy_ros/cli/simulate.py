@@ -106,16 +106,16 @@ def add_twin_options(p) -> None:
     p.add_argument("--start-cycles", type=ruled("start_cycles"), default=None, metavar="N",
                    help="cycles over which the walk's stride grows from stepping in place, in "
                         f"{RANGES['start_cycles'].text()} (default: the config's start_cycles; "
-                        "a free base needs 2 in long-flight trots)")
+                        "config/twins/free_base.yaml's 3 walks a free base through the "
+                        "long-flight trots that 0 falls in)")
 
 
 def twin_setup(args):
     """(physics parameters, start stamp, None) from the options, or (None, None, why);
     ``args.start_cycles`` becomes the config's where the option was not given."""
     from ..nodes.parameters import SCALF_PHYSICS_SIM, by_name
-    from ..model.description.config import load_params
+    from ..model.description.config import load_params, start_cycles_from_params
     from ..physics.params import physics_from_params
-    from ..model.description.config import start_cycles_from_params
     params = load_params(args.config)
     physics = physics_from_params(params)
     if args.start_cycles is None:

@@ -47,6 +47,14 @@ class GaitSegment:
         """Robot cycle phase (unwrapped: cycles since ``begin``)."""
         return (np.asarray(t, dtype=float) - self.begin) / self.gait.gait_cycle
 
+    @classmethod
+    def starting(cls, gait: Gait, support_model: str, begin: float,
+                 start_cycles: float = 0.0) -> "GaitSegment":
+        """A walk's first segment: ``gait`` from ``begin``, reached from stepping in place over
+        ``start_cycles`` of its cycles (0: at full stride from the first step)."""
+        return cls(gait, support_model, float(begin),
+                   validate_start_cycles(start_cycles) * gait.gait_cycle)
+
     def standing(self) -> "GaitSegment":
         """What a first segment's blend starts from: this gait stepping in place (the least
         stride of the rule table, 0.01 m), from the same begin."""
@@ -96,10 +104,10 @@ class GaitSchedule:
         that many of its cycles (0: at full stride from the first step)."""
         validate_gait(gait)
         validate_support_model(support_model)
-        ramp = validate_start_cycles(start_cycles) * gait.gait_cycle
         self.robot = robot
         self.history = history
-        self.segments: List[GaitSegment] = [GaitSegment(gait, support_model, float(start), ramp)]
+        self.segments: List[GaitSegment] = [
+            GaitSegment.starting(gait, support_model, start, start_cycles)]
         self._velocities: dict = {}
 
     @classmethod

@@ -57,8 +57,7 @@ class TwinRun:
     def segment(self) -> GaitSegment:
         """The gait segment the walk followed from t = 0, its start ramp included: what its
         bag announces on gait_parameters."""
-        return GaitSegment(self.gait, self.support_model, 0.0,
-                           self.start_cycles * self.gait.gait_cycle)
+        return GaitSegment.starting(self.gait, self.support_model, 0.0, self.start_cycles)
 
     @property
     def duration(self) -> float:
